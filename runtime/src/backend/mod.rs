@@ -1,0 +1,1 @@
+//! Backends: the worlds a program runs on (kinematic, rapier, styx) behind one trait (DESIGN.md §5).

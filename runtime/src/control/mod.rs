@@ -1,0 +1,1 @@
+//! Control: object stiffness and admittance for compliant moves, and the Styx controllers (seed 001 §3).

@@ -1,0 +1,1 @@
+//! Geometry: analytic surfaces with Gauss frames, curvature K, torsion T and metric M (seed 004 §2).

@@ -1,0 +1,7 @@
+//! Grasp analysis: the grip matrix G and null matrix N (seed 003 §4, seed 001 §2),
+//! force closure and prehensility, grasp force optimisation (seed 003 §5–6),
+//! Barkat's hyperstatic grasp (seed 002) and Montana's contact stability (seed 004).
+
+mod grip;
+
+pub use grip::GripMatrix;

@@ -1,0 +1,1 @@
+//! The interpreter: executes a checked program move by move, evaluates stop conditions, streams traces.

@@ -1,0 +1,5 @@
+//! The `dexl` command line: wires the language front end and the runtime together.
+
+fn main() {
+    println!("dexl");
+}
