@@ -121,7 +121,11 @@ impl Contact {
 /// continuous almost everywhere and reproducible.
 pub fn frame_from_normal(point: Vector3<f64>, normal: Vector3<f64>) -> Pose {
     let z = normal.normalize();
-    let seed = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let seed = if z.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let x = (seed - z * z.dot(&seed)).normalize();
     let y = z.cross(&x);
     let r = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);

@@ -88,7 +88,12 @@ fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
     // vectors completely (nalgebra's thin SVD would drop the null directions when n > 6).
     let gtg = g.transpose() * g;
     let eig = nalgebra::SymmetricEigen::new(gtg);
-    let smax = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max).sqrt();
+    let smax = eig
+        .eigenvalues
+        .iter()
+        .cloned()
+        .fold(0.0_f64, f64::max)
+        .sqrt();
     let tol = RANK_TOL * smax.max(1e-300);
     let mut idx: Vec<usize> = (0..n).collect();
     idx.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
@@ -106,7 +111,7 @@ fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
     for &i in &idx[..rank] {
         let v = eig.eigenvectors.column(i);
         let gv = g * v;
-        pinv += (&v * gv.transpose()) / eig.eigenvalues[i];
+        pinv += (v * gv.transpose()) / eig.eigenvalues[i];
     }
     (null, pinv, rank)
 }
@@ -150,8 +155,20 @@ mod tests {
     #[test]
     fn two_frictionless_points_leave_g_rank_deficient() {
         let c = vec![
-            Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), ContactModel::P, 0.0),
-            Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), ContactModel::P, 0.0),
+            Contact::new(
+                "a",
+                Vector3::x() * 0.03,
+                -Vector3::x(),
+                ContactModel::P,
+                0.0,
+            ),
+            Contact::new(
+                "b",
+                -Vector3::x() * 0.03,
+                Vector3::x(),
+                ContactModel::P,
+                0.0,
+            ),
         ];
         let gm = GripMatrix::new(&c);
         assert_eq!(gm.rank, 1);

@@ -96,7 +96,9 @@ impl ScrewMotion {
         let sigma = self.profile.position(self.tau(t));
         let rot = UnitQuaternion::from_axis_angle(&self.axis, self.angle * sigma);
         let p0 = start.translation.vector - self.axis_point.coords;
-        let p = self.axis_point.coords + rot * p0 + self.direction.into_inner() * (self.distance * sigma);
+        let p = self.axis_point.coords
+            + rot * p0
+            + self.direction.into_inner() * (self.distance * sigma);
         Pose::from_parts(Translation3::from(p), rot * start.rotation)
     }
 
@@ -111,7 +113,10 @@ impl ScrewMotion {
         let w = self.axis.into_inner() * (self.angle * dsigma);
         let pose = self.pose_at(start, t);
         let r = pose.translation.vector - self.axis_point.coords;
-        Twist::new(w.cross(&r) + self.direction.into_inner() * (self.distance * dsigma), w)
+        Twist::new(
+            w.cross(&r) + self.direction.into_inner() * (self.distance * dsigma),
+            w,
+        )
     }
 
     /// The end pose of the motion.
@@ -153,7 +158,10 @@ mod tests {
         assert!((end.translation.vector - expect).norm() < 1e-15);
         assert!(end.rotation.angle_to(&(rot * start().rotation)) < 1e-12);
         // A point on the axis only advances along it.
-        let on_axis = Pose::from_parts(Translation3::from(m.axis_point.coords), UnitQuaternion::identity());
+        let on_axis = Pose::from_parts(
+            Translation3::from(m.axis_point.coords),
+            UnitQuaternion::identity(),
+        );
         let moved = m.end_pose(&on_axis).translation.vector - m.axis_point.coords;
         assert!((moved - m.axis.into_inner() * m.distance).norm() < 1e-15);
     }
@@ -169,8 +177,14 @@ mod tests {
             let v_fd = (b.translation.vector - a.translation.vector) / (2.0 * h);
             let w_fd = (b.rotation * a.rotation.inverse()).scaled_axis() / (2.0 * h);
             let tw = m.velocity_at(&s, t);
-            assert!((tw.linear - v_fd).norm() < 1e-8 * (1.0 + v_fd.norm()), "v at {t}");
-            assert!((tw.angular - w_fd).norm() < 1e-8 * (1.0 + w_fd.norm()), "w at {t}");
+            assert!(
+                (tw.linear - v_fd).norm() < 1e-8 * (1.0 + v_fd.norm()),
+                "v at {t}"
+            );
+            assert!(
+                (tw.angular - w_fd).norm() < 1e-8 * (1.0 + w_fd.norm()),
+                "w at {t}"
+            );
         }
     }
 
