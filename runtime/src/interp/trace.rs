@@ -1,0 +1,263 @@
+//! Trace streaming: one record per simulation step, written as JSON lines or CSV
+//! while the run goes on (never buffered in memory), flushed after every move and on
+//! every error so a failing run loses nothing it computed. Schema: `docs/trace.md`.
+
+use serde::Serialize;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+/// One finger's state in a trace record. World coordinates, SI units.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FingerRecord {
+    /// Finger name.
+    pub name: String,
+    /// Joint positions (rad, or m for prismatic joints).
+    pub q: Vec<f64>,
+    /// Contact point on the fingertip surface, from forward kinematics (m).
+    pub tip_point: [f64; 3],
+    /// Contact point on the object surface, from the object pose and η_o (m).
+    pub object_point: [f64; 3],
+    /// Outward object normal at the contact.
+    pub normal: [f64; 3],
+    /// Force the finger applies to the object (N).
+    pub force: [f64; 3],
+    /// Coulomb friction coefficient of the contact.
+    pub mu: f64,
+    /// Contact coordinates η_f on the fingertip surface.
+    pub eta_finger: [f64; 2],
+    /// Contact coordinates η_o on the object surface.
+    pub eta_object: [f64; 2],
+    /// Contact angle ψ between the two Gauss frames (rad).
+    pub psi: f64,
+    /// `rolling`, `slipping` or `fixed`.
+    pub mode: &'static str,
+    /// Distance of the force to its friction cone's boundary (N); negative outside.
+    pub margin: f64,
+}
+
+/// One step of a run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TraceRecord {
+    /// Time since the start of the run (s).
+    pub t: f64,
+    /// Index of the move this step belongs to (0-based, in execution order).
+    pub step_move: usize,
+    /// Object position (m).
+    pub position: [f64; 3],
+    /// Object orientation as a unit quaternion (w, x, y, z).
+    pub quaternion: [f64; 4],
+    /// Environment wrench on the object, force part (N).
+    pub env_force: [f64; 3],
+    /// Per-finger states.
+    pub fingers: Vec<FingerRecord>,
+}
+
+/// The file formats a trace can be written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TraceFormat {
+    /// One JSON object per line.
+    JsonLines,
+    /// Comma-separated values, one row per step, a header from the first record.
+    Csv,
+}
+
+impl TraceFormat {
+    /// The format for a file name: `.jsonl` / `.json` or `.csv`; `None` otherwise.
+    pub fn from_path(path: &Path) -> Option<Self> {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("jsonl") | Some("json") | Some("ndjson") => Some(TraceFormat::JsonLines),
+            Some("csv") => Some(TraceFormat::Csv),
+            _ => None,
+        }
+    }
+}
+
+/// A destination for trace records.
+pub trait TraceSink {
+    /// Writes one record.
+    fn record(&mut self, r: &TraceRecord) -> io::Result<()>;
+    /// Pushes everything written so far to its destination.
+    fn flush(&mut self) -> io::Result<()>;
+}
+
+/// Discards every record (runs without `--trace`).
+#[derive(Debug, Default)]
+pub struct NullSink;
+
+impl TraceSink for NullSink {
+    fn record(&mut self, _: &TraceRecord) -> io::Result<()> {
+        Ok(())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Streams records to a writer as JSON lines or CSV.
+pub struct StreamSink<W: Write> {
+    out: W,
+    format: TraceFormat,
+    header_written: bool,
+}
+
+impl StreamSink<BufWriter<File>> {
+    /// Creates (truncates) `path` and streams to it in `format`.
+    pub fn create(path: &Path, format: TraceFormat) -> io::Result<Self> {
+        Ok(Self::new(BufWriter::new(File::create(path)?), format))
+    }
+}
+
+impl<W: Write> StreamSink<W> {
+    /// Streams to `out`.
+    pub fn new(out: W, format: TraceFormat) -> Self {
+        Self {
+            out,
+            format,
+            header_written: false,
+        }
+    }
+
+    fn csv_header(r: &TraceRecord) -> String {
+        let mut h = vec![
+            "t".to_string(),
+            "move".into(),
+            "x".into(),
+            "y".into(),
+            "z".into(),
+            "qw".into(),
+            "qx".into(),
+            "qy".into(),
+            "qz".into(),
+            "env_fx".into(),
+            "env_fy".into(),
+            "env_fz".into(),
+        ];
+        for f in &r.fingers {
+            let n = &f.name;
+            for (i, _) in f.q.iter().enumerate() {
+                h.push(format!("{n}.q{}", i + 1));
+            }
+            for key in ["tip", "obj", "normal", "force"] {
+                for c in ["x", "y", "z"] {
+                    h.push(format!("{n}.{key}_{c}"));
+                }
+            }
+            for key in ["mu", "eta_f_u", "eta_f_v", "eta_o_u", "eta_o_v", "psi", "mode", "margin"] {
+                h.push(format!("{n}.{key}"));
+            }
+        }
+        h.join(",")
+    }
+
+    fn csv_row(r: &TraceRecord) -> String {
+        let mut v: Vec<String> = vec![fmt_f(r.t), r.step_move.to_string()];
+        v.extend(r.position.iter().map(|x| fmt_f(*x)));
+        v.extend(r.quaternion.iter().map(|x| fmt_f(*x)));
+        v.extend(r.env_force.iter().map(|x| fmt_f(*x)));
+        for f in &r.fingers {
+            v.extend(f.q.iter().map(|x| fmt_f(*x)));
+            for a in [f.tip_point, f.object_point, f.normal, f.force] {
+                v.extend(a.iter().map(|x| fmt_f(*x)));
+            }
+            v.push(fmt_f(f.mu));
+            v.extend(f.eta_finger.iter().map(|x| fmt_f(*x)));
+            v.extend(f.eta_object.iter().map(|x| fmt_f(*x)));
+            v.push(fmt_f(f.psi));
+            v.push(f.mode.to_string());
+            v.push(fmt_f(f.margin));
+        }
+        v.join(",")
+    }
+}
+
+fn fmt_f(x: f64) -> String {
+    // Shortest representation that round-trips.
+    format!("{x:e}")
+}
+
+impl<W: Write> TraceSink for StreamSink<W> {
+    fn record(&mut self, r: &TraceRecord) -> io::Result<()> {
+        match self.format {
+            TraceFormat::JsonLines => {
+                serde_json::to_writer(&mut self.out, r).map_err(io::Error::other)?;
+                self.out.write_all(b"\n")
+            }
+            TraceFormat::Csv => {
+                if !self.header_written {
+                    writeln!(self.out, "{}", Self::csv_header(r))?;
+                    self.header_written = true;
+                }
+                writeln!(self.out, "{}", Self::csv_row(r))
+            }
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl<W: Write> Drop for StreamSink<W> {
+    fn drop(&mut self) {
+        // Last resort for early returns; errors were reported by explicit flushes.
+        let _ = self.out.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record() -> TraceRecord {
+        TraceRecord {
+            t: 0.001,
+            step_move: 0,
+            position: [0.0, 0.0, -0.15],
+            quaternion: [1.0, 0.0, 0.0, 0.0],
+            env_force: [0.0; 3],
+            fingers: vec![FingerRecord {
+                name: "f1".into(),
+                q: vec![0.1, 0.2, 0.3],
+                tip_point: [0.006, 0.0, -0.14],
+                object_point: [0.006, 0.0, -0.14],
+                normal: [1.0, 0.0, 0.0],
+                force: [-5.4, 0.0, 0.13],
+                mu: 0.5,
+                eta_finger: [0.0, 0.0],
+                eta_object: [0.0, 0.01],
+                psi: 0.0,
+                mode: "rolling",
+                margin: 2.5,
+            }],
+        }
+    }
+
+    #[test]
+    fn json_lines_round_trip_one_object_per_line() {
+        let mut s = StreamSink::new(Vec::new(), TraceFormat::JsonLines);
+        s.record(&record()).unwrap();
+        s.record(&record()).unwrap();
+        let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
+        let lines: Vec<_> = text.lines().collect();
+        assert_eq!(lines.len(), 2);
+        let v: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+        assert_eq!(v["fingers"][0]["mode"], "rolling");
+        assert_eq!(v["quaternion"][0], 1.0);
+    }
+
+    #[test]
+    fn csv_header_matches_row_width() {
+        let mut s = StreamSink::new(Vec::new(), TraceFormat::Csv);
+        s.record(&record()).unwrap();
+        s.record(&record()).unwrap();
+        let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
+        let lines: Vec<_> = text.lines().collect();
+        assert_eq!(lines.len(), 3);
+        let width = lines[0].split(',').count();
+        assert_eq!(width, 12 + 3 + 12 + 8);
+        assert!(lines.iter().all(|l| l.split(',').count() == width));
+        let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
+        assert_eq!(x, -0.15);
+    }
+}
