@@ -24,7 +24,14 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn every_module_states_its_role() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
-    for d in ["src", "lang/src", "runtime/src", "benches", "tests", "fuzz/fuzz_targets"] {
+    for d in [
+        "src",
+        "lang/src",
+        "runtime/src",
+        "benches",
+        "tests",
+        "fuzz/fuzz_targets",
+    ] {
         rust_files(&root.join(d), &mut files);
     }
     assert!(files.len() > 10, "found only {} files", files.len());
@@ -37,5 +44,8 @@ fn every_module_states_its_role() {
         })
         .map(|f| f.strip_prefix(root).unwrap_or(f).display().to_string())
         .collect();
-    assert!(missing.is_empty(), "modules without a `//!` role line: {missing:#?}");
+    assert!(
+        missing.is_empty(),
+        "modules without a `//!` role line: {missing:#?}"
+    );
 }

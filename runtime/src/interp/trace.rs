@@ -143,7 +143,9 @@ impl<W: Write> StreamSink<W> {
                     h.push(format!("{n}.{key}_{c}"));
                 }
             }
-            for key in ["mu", "eta_f_u", "eta_f_v", "eta_o_u", "eta_o_v", "psi", "mode", "margin"] {
+            for key in [
+                "mu", "eta_f_u", "eta_f_v", "eta_o_u", "eta_o_v", "psi", "mode", "margin",
+            ] {
                 h.push(format!("{n}.{key}"));
             }
         }
