@@ -5,3 +5,6 @@
 mod grip;
 
 pub use grip::GripMatrix;
+pub mod montana;
+
+pub use montana::{MontanaContact, MontanaError, MontanaGrasp, MontanaReport};

@@ -1,0 +1,1469 @@
+//! Contact stability of two-fingered grasps (seed 004, Montana, §3–§6): the linearised
+//! rolling dynamics `d/dt g = A g` of the two points of contact (eq. 12–14), the
+//! stability measure `max Re λ(A)` (eq. 15), the borderline condition (eq. 27) and the
+//! contact manipulability (§6.1, Definition 3).
+//!
+//! Symbols kept from the paper: curvatures `K_1` (object, here `K_o`) and `K_2`
+//! (fingertip, `K_f`), the relative curvature `K_r = K_o + K_f`, `J = [[0, 1], [−1, 0]]`,
+//! the finger force `F = (F_x, F_y, F_z)` and the vector `r` from the centre of mass to
+//! the contact, both in Montana's local frame `C_i` (z = **outward** object normal),
+//! the coefficient of rolling resistance `κ_f`, the inertia `M`, `R_0`, `R_22`, `M_22`,
+//! the state `g = [Δθ_1, Δθ_2, Δθ̇_1, Δθ̇_2]` and the 8×8 matrix `A`.
+//!
+//! `A` is built from the derivation of §4 written for a rigid object: both contacts see
+//! the same angular acceleration `Θ̈ = M⁻¹ Bᵀ τ`, with `Δθ_i = I_23 R_iᵀ Θ` (so
+//! `Δθ = B Θ`). For antipodal grasps this is exactly eq. 13; for other grasps eq. 10
+//! (`R_22` for the remote acceleration) is an approximation and dexl keeps the
+//! rigid-body form (see `docs/math/montana.md`).
+//!
+//! The accelerations `Δθ̈ = B M⁻¹ Bᵀ τ` lie in the range of `B` (4×3), so every left
+//! null vector `w` of `B` gives `d²/dt² (wᵀ Δθ) = 0`: a structural, defective pair of
+//! zero eigenvalues (two pairs when the contact normals are parallel, the paper's
+//! λ_1…λ_4 = 0). They are removed exactly by passing to the reduced coordinates
+//! `Θ = E φ`; the remaining 2r eigenvalues are those of the mechanical system
+//! `φ̈ = G_e (S_e φ + D_e φ̇)` and are classified from the inertia of its stiffness,
+//! not from the sign of eigenvalue noise.
+
+use crate::math::Pose;
+use nalgebra::{
+    Cholesky, Complex, DMatrix, Matrix2, Matrix3, Matrix4, Point3, SMatrix, Schur, SymmetricEigen,
+    Vector3,
+};
+use std::fmt;
+
+/// Relative tolerance of the rounding error in the rotational stiffness `S`: its entries
+/// are sums of a few products of inputs, each carrying a relative error of a few ε; on
+/// the boundary of eq. 27 they cancel to that rounding level (e.g. `1/(1/ρ) − ρ`).
+const STIFFNESS_RTOL: f64 = 1e-12;
+/// Two contact normals count as parallel (antipodal grasp) when `|n_1 × n_2|` is below
+/// this: a geometric tolerance on the input frames, not on eigenvalues.
+const PARALLEL_TOL: f64 = 1e-9;
+/// Relative asymmetry allowed in an input curvature form.
+const SYMMETRY_RTOL: f64 = 1e-9;
+/// Relative tolerance on the real part of eigenvalues of a circulatory (non-symmetric)
+/// system, the only case decided numerically: √ε-level, because the eigenvalues of a
+/// double imaginary pair move by √ε under rounding.
+const CIRCULATORY_RTOL: f64 = 1e-7;
+
+/// One finger's contact with the object, at the equilibrium grasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MontanaContact {
+    /// The contact frame in object coordinates, dexl convention: origin at the contact
+    /// point, z along the **inward** object normal (the direction the finger pushes).
+    pub frame: Pose,
+    /// Curvature form `K_o` of the object at the contact, in the frame's x, y axes,
+    /// positive for convex surfaces (`I/ρ` for a sphere of radius ρ), 1/m. A vertex or
+    /// sharp tip is `f64::INFINITY` on the diagonal.
+    pub k_object: Matrix2<f64>,
+    /// Curvature form `K_f` of the fingertip at the contact, in the same x, y axes,
+    /// positive for convex fingertips (`I/R` for a ball tip, 0 for a flat pad), 1/m.
+    pub k_finger: Matrix2<f64>,
+    /// Force of the finger on the object in the contact frame `(f_x, f_y, f_n)`, N;
+    /// `f_n > 0` pushes. Constant relative to the fingertip (seed 004 §4.1 (5)).
+    pub force: Vector3<f64>,
+    /// Coefficient of rolling resistance `κ_f` of the fingertip (its viscoelasticity,
+    /// eq. 7: `τ_d = −κ_f F_n ω`), m·s; 0 for rigid or purely elastic tips.
+    pub rolling_resistance: f64,
+}
+
+impl MontanaContact {
+    /// A contact pushing with normal force `f_n` only (no tangential force).
+    pub fn normal(
+        frame: Pose,
+        k_object: Matrix2<f64>,
+        k_finger: Matrix2<f64>,
+        f_n: f64,
+        rolling_resistance: f64,
+    ) -> Self {
+        Self {
+            frame,
+            k_object,
+            k_finger,
+            force: Vector3::new(0.0, 0.0, f_n),
+            rolling_resistance,
+        }
+    }
+}
+
+/// A two-fingered grasp: the two contacts, the centre of mass and the inertia.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MontanaGrasp {
+    /// The contacts `C_1`, `C_2`.
+    pub contacts: [MontanaContact; 2],
+    /// Centre of mass in object coordinates, m.
+    pub center_of_mass: Point3<f64>,
+    /// Inertia tensor about the centre of mass, object axes, kg·m² (symmetric positive
+    /// definite).
+    pub inertia: Matrix3<f64>,
+}
+
+/// Contact stability class.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stability {
+    /// Every eigenvalue has a negative real part: disturbances decay. The full 8×8
+    /// model never reaches this (structural zero modes); the reduced rigid-body
+    /// dynamics do when the stiffness is negative definite and the tips damp.
+    Stable,
+    /// No eigenvalue has a positive real part, some lie on the imaginary axis: the
+    /// paper's "borderline stable", eq. 27 holds.
+    Borderline,
+    /// Some eigenvalue has a positive real part.
+    Unstable,
+}
+
+/// How the non-structural eigenvalues were classified.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EigenMethod {
+    /// Symmetric stiffness whose modes the damping shares: closed-form modal roots
+    /// `λ = (δ ± √(δ² + 4σ))/2`, exact classification.
+    Modal,
+    /// Symmetric stiffness, non-proportional damping: classified exactly by the inertia
+    /// of the stiffness (Thomson–Tait), eigenvalues from a Schur decomposition.
+    Symmetric,
+    /// Non-symmetric (circulatory) stiffness from tangential forces or an off-axis
+    /// centre of mass: classified from Schur eigenvalues with a √ε tolerance.
+    Circulatory,
+}
+
+/// The result of [`analyze`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MontanaReport {
+    /// Stability of the paper's 8×8 system (eq. 12): `Borderline` or `Unstable`.
+    pub stability: Stability,
+    /// The measure of eq. 15, `max Re λ(A)` in 1/s: exactly 0 when borderline, the
+    /// growth rate of the worst contact disturbance when unstable.
+    pub measure: f64,
+    /// Stability of the reduced rigid-body dynamics (structural modes removed).
+    pub reduced: Stability,
+    /// `max Re λ` of the reduced dynamics, 1/s (negative when `reduced` is `Stable`).
+    pub reduced_measure: f64,
+    /// Contact manipulability (Definition 3): the smallest principal relative
+    /// curvature over both contacts, 1/m.
+    pub manipulability: f64,
+    /// Principal relative curvatures `(k_min, k_max)` of `K_r` at each contact, 1/m.
+    pub principal_relative_curvatures: [[f64; 2]; 2],
+    /// The 8 eigenvalues of `A`: the structural zeros first (exactly 0), then the
+    /// reduced ones by decreasing real part.
+    pub eigenvalues: Vec<Complex<f64>>,
+    /// Number of structural zero eigenvalues (4 when the normals are parallel, else 2).
+    pub structural_zeros: usize,
+    /// Which path classified the reduced eigenvalues.
+    pub method: EigenMethod,
+}
+
+/// Which surface an input curvature belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Surface {
+    /// The grasped object, `K_o`.
+    Object,
+    /// The fingertip, `K_f`.
+    Finger,
+}
+
+/// Why a grasp cannot be analysed. `contact` is 1 or 2, as `C_1`, `C_2` in the paper.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum MontanaError {
+    /// An input is NaN, −∞, or +∞ where only a curvature diagonal may be.
+    NonFinite {
+        /// The contact, or `None` for the centre of mass and inertia.
+        contact: Option<usize>,
+        /// Which input.
+        quantity: &'static str,
+    },
+    /// A curvature form is not symmetric.
+    AsymmetricCurvature {
+        /// The contact.
+        contact: usize,
+        /// Object or fingertip.
+        surface: Surface,
+        /// `|K_xy − K_yx|`, 1/m.
+        asymmetry: f64,
+    },
+    /// `K_r = K_o + K_f` is singular or indefinite: the contact equations (eq. 2–3)
+    /// do not determine the rolling (e.g. a flat pad on a flat face).
+    RelativeCurvature {
+        /// The contact.
+        contact: usize,
+        /// Smallest principal relative curvature, 1/m.
+        min_principal: f64,
+        /// Largest principal relative curvature, 1/m.
+        max_principal: f64,
+    },
+    /// The finger does not push (`f_n ≤ 0`): the contact would separate.
+    NotPushing {
+        /// The contact.
+        contact: usize,
+        /// The normal force, N.
+        normal_force: f64,
+    },
+    /// Negative coefficient of rolling resistance.
+    RollingResistance {
+        /// The contact.
+        contact: usize,
+        /// The coefficient, m·s.
+        kappa: f64,
+    },
+    /// The inertia tensor is not symmetric positive definite.
+    Inertia {
+        /// Smallest eigenvalue of its symmetric part, kg·m².
+        min_eigenvalue: f64,
+        /// Largest asymmetry `|M_ij − M_ji|`, kg·m².
+        asymmetry: f64,
+    },
+    /// The two contact points coincide.
+    CoincidentContacts {
+        /// Their distance, m.
+        distance: f64,
+    },
+    /// The Schur decomposition of the reduced system did not converge.
+    Eigen {
+        /// Size of the matrix.
+        size: usize,
+    },
+}
+
+impl MontanaError {
+    /// The diagnostic code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            MontanaError::NonFinite { .. } => "dexl::grasp::montana::non_finite",
+            MontanaError::AsymmetricCurvature { .. } => {
+                "dexl::grasp::montana::asymmetric_curvature"
+            }
+            MontanaError::RelativeCurvature { .. } => "dexl::grasp::montana::relative_curvature",
+            MontanaError::NotPushing { .. } => "dexl::grasp::montana::not_pushing",
+            MontanaError::RollingResistance { .. } => "dexl::grasp::montana::rolling_resistance",
+            MontanaError::Inertia { .. } => "dexl::grasp::montana::inertia",
+            MontanaError::CoincidentContacts { .. } => "dexl::grasp::montana::coincident_contacts",
+            MontanaError::Eigen { .. } => "dexl::grasp::montana::eigen",
+        }
+    }
+}
+
+impl fmt::Display for MontanaError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MontanaError::NonFinite { contact: Some(c), quantity } => {
+                write!(f, "contact {c}: {quantity} is not finite")
+            }
+            MontanaError::NonFinite { contact: None, quantity } => {
+                write!(f, "{quantity} is not finite")
+            }
+            MontanaError::AsymmetricCurvature { contact, surface, asymmetry } => write!(
+                f,
+                "contact {contact}: {surface:?} curvature form is not symmetric (|K_xy − K_yx| = {asymmetry:e} 1/m)"
+            ),
+            MontanaError::RelativeCurvature { contact, min_principal, max_principal } => write!(
+                f,
+                "contact {contact}: relative curvature K_o + K_f is not positive definite \
+                 (principal curvatures {min_principal:e}, {max_principal:e} 1/m)"
+            ),
+            MontanaError::NotPushing { contact, normal_force } => write!(
+                f,
+                "contact {contact}: the finger does not push (f_n = {normal_force:e} N)"
+            ),
+            MontanaError::RollingResistance { contact, kappa } => write!(
+                f,
+                "contact {contact}: negative coefficient of rolling resistance κ_f = {kappa:e} m·s"
+            ),
+            MontanaError::Inertia { min_eigenvalue, asymmetry } => write!(
+                f,
+                "inertia is not symmetric positive definite (smallest eigenvalue {min_eigenvalue:e} kg·m², asymmetry {asymmetry:e})"
+            ),
+            MontanaError::CoincidentContacts { distance } => {
+                write!(f, "the two contact points coincide (distance {distance:e} m)")
+            }
+            MontanaError::Eigen { size } => {
+                write!(f, "the {size}×{size} Schur decomposition did not converge")
+            }
+        }
+    }
+}
+
+impl std::error::Error for MontanaError {}
+
+/// `J = [[0, 1], [−1, 0]]` of eq. 5.
+fn j() -> Matrix2<f64> {
+    Matrix2::new(0.0, 1.0, -1.0, 0.0)
+}
+
+/// The model of one grasp in Montana's frames, ready for `A` and its reduction.
+struct Model {
+    /// `B` (4×3): `Δθ = B Θ`, rows `x_1ᵀ, y_1ᵀ, x_2ᵀ, y_2ᵀ` of the Montana frames.
+    b: SMatrix<f64, 4, 3>,
+    /// `M⁻¹` in object axes.
+    m_inv: Matrix3<f64>,
+    /// `blockdiag(S_1, S_2)`: torque per unit angular displacement at each contact.
+    s: Matrix4<f64>,
+    /// `blockdiag(κ_1 F_z1 I, κ_2 F_z2 I)`: torque per unit angular velocity.
+    d: Matrix4<f64>,
+    /// Basis `E` (3×r) of the object rotations the contacts see.
+    e: DMatrix<f64>,
+    /// Scale of the terms of `S`, N·m, for the rounding tolerance.
+    scale: f64,
+    /// `κ_i F_ni` per contact, N·m·s.
+    damping: [f64; 2],
+    /// Principal relative curvatures per contact.
+    principal: [[f64; 2]; 2],
+}
+
+/// Validates a curvature form and returns it in Montana's axes `(x, −y)`.
+fn montana_curvature(
+    k: &Matrix2<f64>,
+    contact: usize,
+    surface: Surface,
+) -> Result<Matrix2<f64>, MontanaError> {
+    let quantity = match surface {
+        Surface::Object => "object curvature K_o",
+        Surface::Finger => "fingertip curvature K_f",
+    };
+    let non_finite = MontanaError::NonFinite {
+        contact: Some(contact),
+        quantity,
+    };
+    if !k[(0, 1)].is_finite() || !k[(1, 0)].is_finite() {
+        return Err(non_finite);
+    }
+    for i in 0..2 {
+        let v = k[(i, i)];
+        if v.is_nan() || v == f64::NEG_INFINITY {
+            return Err(non_finite);
+        }
+    }
+    let largest = k
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let asymmetry = (k[(0, 1)] - k[(1, 0)]).abs();
+    if asymmetry > SYMMETRY_RTOL * largest {
+        return Err(MontanaError::AsymmetricCurvature {
+            contact,
+            surface,
+            asymmetry,
+        });
+    }
+    let off = 0.5 * (k[(0, 1)] + k[(1, 0)]);
+    // The frame (x, y, z) becomes Montana's (x, −y, −z): the off-diagonal changes sign.
+    Ok(Matrix2::new(k[(0, 0)], -off, -off, k[(1, 1)]))
+}
+
+/// The compliance `K_r⁻¹` and the principal curvatures `(k_min, k_max)` of a symmetric
+/// relative curvature, which may be +∞ on its diagonal (a vertex: zero compliance).
+fn compliance(k: &Matrix2<f64>, contact: usize) -> Result<(Matrix2<f64>, [f64; 2]), MontanaError> {
+    let (a, b, d) = (k[(0, 0)], k[(0, 1)], k[(1, 1)]);
+    let bad = |lo: f64, hi: f64| MontanaError::RelativeCurvature {
+        contact,
+        min_principal: lo,
+        max_principal: hi,
+    };
+    match (a.is_infinite(), d.is_infinite()) {
+        (true, true) => Ok((Matrix2::zeros(), [f64::INFINITY, f64::INFINITY])),
+        (true, false) if d > 0.0 => Ok((Matrix2::new(0.0, 0.0, 0.0, 1.0 / d), [d, f64::INFINITY])),
+        (false, true) if a > 0.0 => Ok((Matrix2::new(1.0 / a, 0.0, 0.0, 0.0), [a, f64::INFINITY])),
+        (true, false) => Err(bad(d, f64::INFINITY)),
+        (false, true) => Err(bad(a, f64::INFINITY)),
+        (false, false) => {
+            let mean = 0.5 * (a + d);
+            let half = (0.5 * (a - d)).hypot(b);
+            let (k_min, k_max) = (mean - half, mean + half);
+            if k_min.is_nan() || k_min <= 0.0 || k_min <= 1e-12 * k_max {
+                return Err(bad(k_min, k_max));
+            }
+            // Principal axis of k_max at angle φ = ½ atan2(2b, a − d).
+            let phi = 0.5 * (2.0 * b).atan2(a - d);
+            let (s, c) = phi.sin_cos();
+            let v_max = nalgebra::Vector2::new(c, s);
+            let v_min = nalgebra::Vector2::new(-s, c);
+            let comp = v_max * v_max.transpose() / k_max + v_min * v_min.transpose() / k_min;
+            Ok((comp, [k_min, k_max]))
+        }
+    }
+}
+
+impl Model {
+    fn new(grasp: &MontanaGrasp) -> Result<Self, MontanaError> {
+        let com = grasp.center_of_mass.coords;
+        if !com.iter().all(|v| v.is_finite()) {
+            return Err(MontanaError::NonFinite {
+                contact: None,
+                quantity: "centre of mass",
+            });
+        }
+        if !grasp.inertia.iter().all(|v| v.is_finite()) {
+            return Err(MontanaError::NonFinite {
+                contact: None,
+                quantity: "inertia",
+            });
+        }
+        let m = grasp.inertia;
+        let asymmetry = (m - m.transpose()).amax();
+        let m_sym = 0.5 * (m + m.transpose());
+        let min_eig = SymmetricEigen::new(m_sym).eigenvalues.min();
+        if asymmetry > SYMMETRY_RTOL * m.amax() || min_eig <= 0.0 {
+            return Err(MontanaError::Inertia {
+                min_eigenvalue: min_eig,
+                asymmetry,
+            });
+        }
+        // Invariant: m_sym is symmetric positive definite (checked just above).
+        let m_inv = Cholesky::new(m_sym)
+            .map(|c| c.inverse())
+            .ok_or(MontanaError::Inertia {
+                min_eigenvalue: min_eig,
+                asymmetry,
+            })?;
+
+        let mut b = SMatrix::<f64, 4, 3>::zeros();
+        let mut s = Matrix4::zeros();
+        let mut d = Matrix4::zeros();
+        let mut normals = [Vector3::zeros(); 2];
+        let mut points = [Vector3::zeros(); 2];
+        let mut principal = [[0.0; 2]; 2];
+        let mut damping = [0.0; 2];
+        let mut scale = 0.0;
+        for (i, c) in grasp.contacts.iter().enumerate() {
+            let id = i + 1;
+            let p = c.frame.translation.vector;
+            if !p.iter().all(|v| v.is_finite())
+                || !c.frame.rotation.coords.iter().all(|v| v.is_finite())
+            {
+                return Err(MontanaError::NonFinite {
+                    contact: Some(id),
+                    quantity: "frame",
+                });
+            }
+            if !c.force.iter().all(|v| v.is_finite()) {
+                return Err(MontanaError::NonFinite {
+                    contact: Some(id),
+                    quantity: "force",
+                });
+            }
+            if !c.rolling_resistance.is_finite() {
+                return Err(MontanaError::NonFinite {
+                    contact: Some(id),
+                    quantity: "rolling resistance",
+                });
+            }
+            if c.force.z <= 0.0 {
+                return Err(MontanaError::NotPushing {
+                    contact: id,
+                    normal_force: c.force.z,
+                });
+            }
+            if c.rolling_resistance < 0.0 {
+                return Err(MontanaError::RollingResistance {
+                    contact: id,
+                    kappa: c.rolling_resistance,
+                });
+            }
+            let k_o = montana_curvature(&c.k_object, id, Surface::Object)?;
+            let k_f = montana_curvature(&c.k_finger, id, Surface::Finger)?;
+            let k_r = k_o + k_f;
+            if k_r.iter().any(|v| v.is_nan()) {
+                return Err(MontanaError::NonFinite {
+                    contact: Some(id),
+                    quantity: "relative curvature K_o + K_f (∞ − ∞)",
+                });
+            }
+            let (comp, pr) = compliance(&k_r, id)?;
+            principal[i] = pr;
+
+            // Montana's frame C_i: (x, −y, −z) of the dexl frame; z is the outward normal.
+            let rot = c.frame.rotation.to_rotation_matrix().into_inner();
+            let (x, y, z) = (rot.column(0).into_owned(), -rot.column(1), -rot.column(2));
+            let rot_m = Matrix3::from_columns(&[x, y, z]);
+            let r = rot_m.transpose() * (p - com);
+            let f = Vector3::new(c.force.x, -c.force.y, -c.force.z);
+
+            // S_i = F_z Jᵀ K_r⁻¹ J − r_z F_z I + [r_y, −r_x]ᵀ [−F_y, F_x]   (eq. 14).
+            let attractive = f.z * (j().transpose() * comp * j());
+            let repulsive = -r.z * f.z * Matrix2::identity()
+                + nalgebra::Vector2::new(r.y, -r.x) * nalgebra::RowVector2::new(-f.y, f.x);
+            s.fixed_view_mut::<2, 2>(2 * i, 2 * i)
+                .copy_from(&(attractive + repulsive));
+            let kd = c.rolling_resistance * f.z;
+            d[(2 * i, 2 * i)] = kd;
+            d[(2 * i + 1, 2 * i + 1)] = kd;
+            damping[i] = -kd;
+            scale += f.norm() * (r.norm() + comp.amax());
+
+            b.set_row(2 * i, &x.transpose());
+            b.set_row(2 * i + 1, &y.transpose());
+            normals[i] = z;
+            points[i] = p;
+        }
+        let distance = (points[0] - points[1]).norm();
+        if distance <= 1e-12 * (1.0 + points[0].norm()) {
+            return Err(MontanaError::CoincidentContacts { distance });
+        }
+        let e = if normals[0].cross(&normals[1]).norm() <= PARALLEL_TOL {
+            // Parallel normals: the spin about the common normal is seen by neither
+            // contact; the rotations that matter are those about C_1's x and y axes.
+            DMatrix::from_fn(3, 2, |row, col| b[(col, row)])
+        } else {
+            DMatrix::identity(3, 3)
+        };
+        Ok(Self {
+            b,
+            m_inv,
+            s,
+            d,
+            e,
+            scale,
+            damping,
+            principal,
+        })
+    }
+
+    /// `H = B M⁻¹ Bᵀ`, the map from contact torques to contact angular accelerations.
+    fn h(&self) -> Matrix4<f64> {
+        self.b * self.m_inv * self.b.transpose()
+    }
+
+    /// The full 8×8 `A` of eq. 12.
+    fn a(&self) -> SMatrix<f64, 8, 8> {
+        let h = self.h();
+        let mut a = SMatrix::<f64, 8, 8>::zeros();
+        a.fixed_view_mut::<4, 4>(0, 4)
+            .copy_from(&Matrix4::identity());
+        a.fixed_view_mut::<4, 4>(4, 0).copy_from(&(h * self.s));
+        a.fixed_view_mut::<4, 4>(4, 4).copy_from(&(h * self.d));
+        a
+    }
+}
+
+/// The 8×8 system matrix `A` of eq. 12 (state `g = [Δθ_1, Δθ_2, Δθ̇_1, Δθ̇_2]`, each
+/// angle in Montana's frame `C_i` = dexl frame turned by π about its x axis).
+pub fn system_matrix(grasp: &MontanaGrasp) -> Result<SMatrix<f64, 8, 8>, MontanaError> {
+    Ok(Model::new(grasp)?.a())
+}
+
+/// Schur eigenvalues of a small dense matrix.
+fn schur_eigenvalues(m: DMatrix<f64>) -> Result<Vec<Complex<f64>>, MontanaError> {
+    let size = m.nrows();
+    let schur = Schur::try_new(m, f64::EPSILON, 10_000).ok_or(MontanaError::Eigen { size })?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+fn max_re(values: &[Complex<f64>]) -> f64 {
+    values
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn worst(a: Stability, b: Stability) -> Stability {
+    use Stability::*;
+    match (a, b) {
+        (Unstable, _) | (_, Unstable) => Unstable,
+        (Borderline, _) | (_, Borderline) => Borderline,
+        _ => Stable,
+    }
+}
+
+/// Snaps `v` to exactly 0 when within `tol`.
+fn snap(v: f64, tol: f64) -> f64 {
+    if v.abs() <= tol {
+        0.0
+    } else {
+        v
+    }
+}
+
+/// The modal roots of `λ² − δλ − σ = 0` and the mode's class.
+fn modal_roots(sigma: f64, delta: f64) -> ([Complex<f64>; 2], Stability) {
+    let disc = delta * delta + 4.0 * sigma;
+    let roots = if disc >= 0.0 {
+        let s = disc.sqrt();
+        [
+            Complex::new(0.5 * (delta + s), 0.0),
+            Complex::new(0.5 * (delta - s), 0.0),
+        ]
+    } else {
+        let w = 0.5 * (-disc).sqrt();
+        [Complex::new(0.5 * delta, w), Complex::new(0.5 * delta, -w)]
+    };
+    let class = if sigma > 0.0 {
+        Stability::Unstable
+    } else if sigma == 0.0 || delta == 0.0 {
+        Stability::Borderline
+    } else {
+        Stability::Stable
+    };
+    (roots, class)
+}
+
+/// Analyses the contact stability of a two-fingered grasp (seed 004 §4–§6).
+pub fn analyze(grasp: &MontanaGrasp) -> Result<MontanaReport, MontanaError> {
+    let model = Model::new(grasp)?;
+    let r = model.e.ncols();
+    let b = DMatrix::from_fn(4, 3, |i, k| model.b[(i, k)]);
+    let be = &b * &model.e;
+    let m_inv = DMatrix::from_fn(3, 3, |i, k| model.m_inv[(i, k)]);
+    let g_e = model.e.transpose() * m_inv * &model.e;
+    let s4 = DMatrix::from_fn(4, 4, |i, k| model.s[(i, k)]);
+    let d4 = DMatrix::from_fn(4, 4, |i, k| model.d[(i, k)]);
+    let s_e = be.transpose() * s4 * &be;
+    let d_e = be.transpose() * d4 * &be;
+    // Invariant: g_e = Eᵀ M⁻¹ E with M⁻¹ SPD and E of full column rank is SPD.
+    let l = Cholesky::new(g_e.clone())
+        .ok_or(MontanaError::Inertia {
+            min_eigenvalue: 0.0,
+            asymmetry: 0.0,
+        })?
+        .l();
+    // Mass-normalised coordinates φ = L ψ: ψ̈ = Σ ψ + Δ ψ̇.
+    let sigma = l.transpose() * &s_e * &l;
+    let delta = l.transpose() * &d_e * &l;
+    let sigma_sym = 0.5 * (&sigma + sigma.transpose());
+    let delta_sym = 0.5 * (&delta + delta.transpose());
+    let tol_s = STIFFNESS_RTOL * model.scale * g_e.norm();
+    let tol_d = STIFFNESS_RTOL * delta_sym.norm();
+    let undamped = model.damping.iter().all(|&c| c == 0.0);
+    // Δ is negative definite when every direction is damped: both contacts for r = 3
+    // (each damps only its tangent rotations), either contact for parallel normals.
+    let damped = if r == 2 {
+        model.damping.iter().any(|&c| c > 0.0)
+    } else {
+        model.damping.iter().all(|&c| c > 0.0)
+    };
+
+    let companion = || {
+        let mut c = DMatrix::zeros(2 * r, 2 * r);
+        c.view_mut((0, r), (r, r)).fill_with_identity();
+        c.view_mut((r, 0), (r, r)).copy_from(&sigma);
+        c.view_mut((r, r), (r, r)).copy_from(&delta);
+        c
+    };
+
+    let symmetric = (&sigma - sigma.transpose()).amax() <= tol_s;
+    let mut result: Option<(Vec<Complex<f64>>, Stability, EigenMethod)> = None;
+    if symmetric {
+        let commutator = (&sigma_sym * &delta_sym - &delta_sym * &sigma_sym).amax();
+        let commute = undamped
+            || commutator
+                <= STIFFNESS_RTOL * sigma_sym.norm() * delta_sym.norm() + tol_s * delta_sym.norm();
+        if commute {
+            let mix = if undamped || sigma_sym.norm() <= tol_s {
+                if undamped {
+                    sigma_sym.clone()
+                } else {
+                    delta_sym.clone()
+                }
+            } else {
+                // An irrational weight so that Σ + ξΔ has the common eigenvectors with
+                // distinct eigenvalues unless the modes are truly degenerate.
+                &sigma_sym
+                    + &delta_sym * (0.618_033_988_749_894_9 * sigma_sym.norm() / delta_sym.norm())
+            };
+            let v = SymmetricEigen::new(mix).eigenvectors;
+            let mut roots = Vec::with_capacity(2 * r);
+            let mut class = Stability::Stable;
+            let mut ok = true;
+            for k in 0..r {
+                let vk = v.column(k);
+                let sk = (vk.transpose() * &sigma_sym * vk)[(0, 0)];
+                let dk = (vk.transpose() * &delta_sym * vk)[(0, 0)];
+                let res_s = (&sigma_sym * vk - vk * sk).amax();
+                let res_d = (&delta_sym * vk - vk * dk).amax();
+                if res_s > 1e-9 * sigma_sym.norm() + tol_s
+                    || res_d > 1e-9 * delta_sym.norm() + tol_d
+                {
+                    ok = false;
+                    break;
+                }
+                let (pair, c) = modal_roots(snap(sk, tol_s), snap(dk.min(0.0), tol_d));
+                roots.extend_from_slice(&pair);
+                class = worst(class, c);
+            }
+            if ok {
+                result = Some((roots, class, EigenMethod::Modal));
+            }
+        }
+        if result.is_none() {
+            // Thomson–Tait: with Δ ≤ 0 symmetric, a positive stiffness eigenvalue gives a
+            // real positive λ, and Σ ≤ 0 gives Re λ ≤ 0 for every λ.
+            let mu = SymmetricEigen::new(sigma_sym.clone())
+                .eigenvalues
+                .map(|m| snap(m, tol_s));
+            let mut roots = schur_eigenvalues(companion())?;
+            let class = if mu.iter().any(|&m| m > 0.0) {
+                Stability::Unstable
+            } else if mu.iter().any(|&m| m == 0.0) || undamped {
+                Stability::Borderline
+            } else if damped {
+                Stability::Stable
+            } else {
+                let tol = CIRCULATORY_RTOL * (sigma.norm().sqrt() + delta.norm());
+                if max_re(&roots) < -tol {
+                    Stability::Stable
+                } else {
+                    Stability::Borderline
+                }
+            };
+            if class != Stability::Unstable {
+                // Rounding only: the theorem bounds every real part by 0.
+                for z in roots.iter_mut() {
+                    z.re = z.re.min(0.0);
+                }
+            }
+            result = Some((roots, class, EigenMethod::Symmetric));
+        }
+    }
+    let (mut roots, reduced, method) = match result {
+        Some(x) => x,
+        None => {
+            let mut roots = schur_eigenvalues(companion())?;
+            let tol = CIRCULATORY_RTOL * (sigma.norm().sqrt() + delta.norm());
+            let m = max_re(&roots);
+            let class = if m > tol {
+                Stability::Unstable
+            } else if m < -tol {
+                Stability::Stable
+            } else {
+                Stability::Borderline
+            };
+            if class == Stability::Borderline {
+                for z in roots.iter_mut() {
+                    if z.re.abs() <= tol {
+                        z.re = 0.0;
+                    }
+                }
+            }
+            (roots, class, EigenMethod::Circulatory)
+        }
+    };
+    roots.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+    let reduced_measure = max_re(&roots);
+    let structural_zeros = 8 - 2 * r;
+    let mut eigenvalues = vec![Complex::new(0.0, 0.0); structural_zeros];
+    eigenvalues.extend(roots);
+    let (stability, measure) = if reduced == Stability::Unstable {
+        (Stability::Unstable, reduced_measure)
+    } else {
+        (Stability::Borderline, 0.0)
+    };
+    let manipulability = model
+        .principal
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    Ok(MontanaReport {
+        stability,
+        measure,
+        reduced,
+        reduced_measure,
+        manipulability,
+        principal_relative_curvatures: model.principal,
+        eigenvalues,
+        structural_zeros,
+        method,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector2};
+
+    /// Contact frame at `p`, z along the inward normal `n`, x along `x` (projected).
+    fn frame(p: Vector3<f64>, n: Vector3<f64>, x: Vector3<f64>) -> Pose {
+        let z = n.normalize();
+        let x = (x - z * z.dot(&x)).normalize();
+        let y = z.cross(&x);
+        let r = Rotation3::from_basis_unchecked(&[x, y, z]);
+        Pose::from_parts(
+            Translation3::from(p),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
+    }
+
+    fn diag(a: f64, b: f64) -> Matrix2<f64> {
+        Matrix2::new(a, 0.0, 0.0, b)
+    }
+
+    /// Ellipsoid x²/a² + y²/b² + z²/c² = 1 of mass `m`, grasped at (±a, 0, 0) by flat
+    /// fingertips (seed 004 example 7). Frame x axes along y; curvature a/b², a/c².
+    fn ellipsoid(a: f64, b: f64, c: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGrasp {
+        let k_o = diag(a / (b * b), a / (c * c));
+        let c1 = MontanaContact::normal(
+            frame(Vector3::new(a, 0.0, 0.0), -Vector3::x(), Vector3::y()),
+            k_o,
+            Matrix2::zeros(),
+            f_n,
+            kappa,
+        );
+        let c2 = MontanaContact::normal(
+            frame(Vector3::new(-a, 0.0, 0.0), Vector3::x(), Vector3::y()),
+            k_o,
+            Matrix2::zeros(),
+            f_n,
+            kappa,
+        );
+        let inertia = Matrix3::from_diagonal(&Vector3::new(
+            m * (b * b + c * c) / 5.0,
+            m * (a * a + c * c) / 5.0,
+            m * (a * a + b * b) / 5.0,
+        ));
+        MontanaGrasp {
+            contacts: [c1, c2],
+            center_of_mass: Point3::origin(),
+            inertia,
+        }
+    }
+
+    /// Cube of side `l`, mass `m`, grasped at the centres of opposite faces by ball
+    /// fingertips of radius `r_tip` (seed 004 example 8).
+    fn cube(l: f64, r_tip: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGrasp {
+        let k_f = diag(1.0 / r_tip, 1.0 / r_tip);
+        let c1 = MontanaContact::normal(
+            frame(Vector3::new(0.5 * l, 0.0, 0.0), -Vector3::x(), Vector3::y()),
+            Matrix2::zeros(),
+            k_f,
+            f_n,
+            kappa,
+        );
+        let c2 = MontanaContact::normal(
+            frame(Vector3::new(-0.5 * l, 0.0, 0.0), Vector3::x(), Vector3::z()),
+            Matrix2::zeros(),
+            k_f,
+            f_n,
+            kappa,
+        );
+        let inertia = Matrix3::identity() * (m * l * l / 6.0);
+        MontanaGrasp {
+            contacts: [c1, c2],
+            center_of_mass: Point3::origin(),
+            inertia,
+        }
+    }
+
+    /// Right circular cone of height `h`, base radius `rho`, mass `m`, base centre at
+    /// the origin, apex at (0, 0, h); ball tips of radius `r_base` on the base centre
+    /// and `r_tip` on the apex (seed 004 examples 9 and 13). The apex is a vertex.
+    fn cone(h: f64, rho: f64, r_base: f64, r_tip: f64, f_n: f64, kappa: f64) -> MontanaGrasp {
+        let m = 0.2;
+        let c1 = MontanaContact::normal(
+            frame(Vector3::zeros(), Vector3::z(), Vector3::x()),
+            Matrix2::zeros(),
+            diag(1.0 / r_base, 1.0 / r_base),
+            f_n,
+            kappa,
+        );
+        let c2 = MontanaContact::normal(
+            frame(Vector3::new(0.0, 0.0, h), -Vector3::z(), Vector3::x()),
+            diag(f64::INFINITY, f64::INFINITY),
+            diag(1.0 / r_tip, 1.0 / r_tip),
+            f_n,
+            kappa,
+        );
+        let i_xx = m * (3.0 / 20.0 * rho * rho + 3.0 / 80.0 * h * h);
+        let inertia = Matrix3::from_diagonal(&Vector3::new(i_xx, i_xx, 0.3 * m * rho * rho));
+        MontanaGrasp {
+            contacts: [c1, c2],
+            center_of_mass: Point3::new(0.0, 0.0, 0.25 * h),
+            inertia,
+        }
+    }
+
+    /// Sphere of radius `rho` grasped at (±ρ, 0, 0) by tips of curvature `k_tip` I.
+    fn sphere(rho: f64, k_tip: f64, f_n: f64, kappa: f64) -> MontanaGrasp {
+        let m = 0.1;
+        let k_o = diag(1.0 / rho, 1.0 / rho);
+        let k_f = diag(k_tip, k_tip);
+        let c1 = MontanaContact::normal(
+            frame(Vector3::new(rho, 0.0, 0.0), -Vector3::x(), Vector3::y()),
+            k_o,
+            k_f,
+            f_n,
+            kappa,
+        );
+        let c2 = MontanaContact::normal(
+            frame(Vector3::new(-rho, 0.0, 0.0), Vector3::x(), Vector3::y()),
+            k_o,
+            k_f,
+            f_n,
+            kappa,
+        );
+        let inertia = Matrix3::identity() * (0.4 * m * rho * rho);
+        MontanaGrasp {
+            contacts: [c1, c2],
+            center_of_mass: Point3::origin(),
+            inertia,
+        }
+    }
+
+    /// The value of `x` in [lo, hi] where `unstable(x)` changes, by bisection.
+    fn bisect(mut lo: f64, mut hi: f64, unstable: impl Fn(f64) -> bool) -> f64 {
+        let at_lo = unstable(lo);
+        assert_ne!(
+            at_lo,
+            unstable(hi),
+            "bracket does not straddle the boundary"
+        );
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if unstable(mid) == at_lo {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    fn is_unstable(g: &MontanaGrasp) -> bool {
+        analyze(g).expect("valid grasp").stability == Stability::Unstable
+    }
+
+    /// Montana's frame of a dexl frame: (x, −y, −z).
+    fn montana_rot(p: &Pose) -> Matrix3<f64> {
+        let r = p.rotation.to_rotation_matrix().into_inner();
+        Matrix3::from_columns(&[r.column(0).into_owned(), -r.column(1), -r.column(2)])
+    }
+
+    /// Eq. 13–14 assembled literally in C_1 coordinates (R_0, R_22, M_22, M̃_22).
+    fn paper_eq13(g: &MontanaGrasp) -> SMatrix<f64, 8, 8> {
+        let r1 = montana_rot(&g.contacts[0].frame);
+        let r2 = montana_rot(&g.contacts[1].frame);
+        let r0 = r1.transpose() * r2;
+        let r22 = r0.fixed_view::<2, 2>(0, 0).into_owned();
+        let m_inv = (r1.transpose() * g.inertia * r1).try_inverse().unwrap();
+        let i23 = SMatrix::<f64, 2, 3>::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let m22 = i23 * m_inv * i23.transpose();
+        let m22t = i23 * r0.transpose() * m_inv * r0 * i23.transpose();
+        let t = diag(1.0, -1.0);
+        let block = |i: usize, mm: &Matrix2<f64>, rot: &Matrix3<f64>| {
+            let c = &g.contacts[i];
+            let k_r = t * (c.k_object + c.k_finger) * t;
+            let comp = k_r.try_inverse().unwrap();
+            let r = rot.transpose() * (c.frame.translation.vector - g.center_of_mass.coords);
+            let f = Vector3::new(c.force.x, -c.force.y, -c.force.z);
+            let stiff = mm
+                * (f.z * j().transpose() * comp * j() - r.z * f.z * Matrix2::identity()
+                    + Vector2::new(r.y, -r.x) * nalgebra::RowVector2::new(-f.y, f.x));
+            let damp = c.rolling_resistance * f.z * mm;
+            (stiff, damp)
+        };
+        let (a1, a3) = block(0, &m22, &r1);
+        let (a2, a4) = block(1, &m22t, &r2);
+        let mut a = SMatrix::<f64, 8, 8>::zeros();
+        a.fixed_view_mut::<4, 4>(0, 4)
+            .copy_from(&Matrix4::identity());
+        a.fixed_view_mut::<2, 2>(4, 0).copy_from(&a1);
+        a.fixed_view_mut::<2, 2>(4, 2).copy_from(&(r22 * a2));
+        a.fixed_view_mut::<2, 2>(4, 4).copy_from(&a3);
+        a.fixed_view_mut::<2, 2>(4, 6).copy_from(&(r22 * a4));
+        a.fixed_view_mut::<2, 2>(6, 0)
+            .copy_from(&(r22.transpose() * a1));
+        a.fixed_view_mut::<2, 2>(6, 2).copy_from(&a2);
+        a.fixed_view_mut::<2, 2>(6, 4)
+            .copy_from(&(r22.transpose() * a3));
+        a.fixed_view_mut::<2, 2>(6, 6).copy_from(&a4);
+        a
+    }
+
+    /// Corrected closed form of eq. 23–26 (one mode): λ = (F_n/m)(−κ ± √(κ² + m B/F_n)),
+    /// B = d − k_1⁻¹ − k_2⁻¹ (see docs/math/montana.md).
+    fn closed_form_mode(f_n: f64, m: f64, kappa: f64, b: f64) -> [Complex<f64>; 2] {
+        let g = f_n / m;
+        let disc = Complex::new(kappa * kappa + b / g, 0.0).sqrt();
+        [g * (-kappa + disc), g * (-kappa - disc)]
+    }
+
+    fn sorted(mut v: Vec<Complex<f64>>) -> Vec<Complex<f64>> {
+        v.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        v
+    }
+
+    /// A non-antipodal grasp of an ellipsoid with tangential forces and an off-axis
+    /// centre of mass: no symmetry at all.
+    fn skew_grasp(kappa: f64) -> MontanaGrasp {
+        let p1 = Vector3::new(0.04, 0.01, 0.0);
+        let p2 = Vector3::new(-0.035, -0.005, 0.012);
+        let c1 = MontanaContact {
+            frame: frame(
+                p1,
+                Vector3::new(-1.0, -0.1, 0.05),
+                Vector3::new(0.1, 1.0, 0.3),
+            ),
+            k_object: Matrix2::new(20.0, 3.0, 3.0, 35.0),
+            k_finger: Matrix2::new(40.0, -2.0, -2.0, 25.0),
+            force: Vector3::new(0.3, -0.2, 4.0),
+            rolling_resistance: kappa,
+        };
+        let c2 = MontanaContact {
+            frame: frame(
+                p2,
+                Vector3::new(0.9, 0.2, -0.3),
+                Vector3::new(0.0, 0.2, 1.0),
+            ),
+            k_object: Matrix2::new(25.0, -4.0, -4.0, 30.0),
+            k_finger: Matrix2::new(50.0, 0.0, 0.0, 50.0),
+            force: Vector3::new(-0.1, 0.4, 3.5),
+            rolling_resistance: 2.0 * kappa,
+        };
+        MontanaGrasp {
+            contacts: [c1, c2],
+            center_of_mass: Point3::new(0.003, -0.002, 0.004),
+            inertia: Matrix3::new(2e-4, 1e-5, -2e-5, 1e-5, 3e-4, 3e-5, -2e-5, 3e-5, 2.5e-4),
+        }
+    }
+
+    // ---- Curvature input (finite differences) ----
+
+    /// Example 7's curvature at (a, 0, 0) is a/b² and a/c² (the scan prints 1/b, 1/c):
+    /// central differences of the outward normal along the surface, h = 1e-5, rel 1e-6.
+    #[test]
+    fn ellipsoid_curvature_is_a_over_b_squared() {
+        let (a, b, c) = (0.03_f64, 0.045_f64, 0.06_f64);
+        let normal =
+            |p: Vector3<f64>| Vector3::new(p.x / (a * a), p.y / (b * b), p.z / (c * c)).normalize();
+        let h = 1e-5;
+        let on_y = |s: f64| Vector3::new(a * (1.0 - s * s / (b * b)).sqrt(), s, 0.0);
+        let on_z = |s: f64| Vector3::new(a * (1.0 - s * s / (c * c)).sqrt(), 0.0, s);
+        let k_yy = (normal(on_y(h)).y - normal(on_y(-h)).y) / (2.0 * h);
+        let k_zz = (normal(on_z(h)).z - normal(on_z(-h)).z) / (2.0 * h);
+        assert!(
+            (k_yy - a / (b * b)).abs() < 1e-6 * a / (b * b),
+            "k_yy = {k_yy}"
+        );
+        assert!(
+            (k_zz - a / (c * c)).abs() < 1e-6 * a / (c * c),
+            "k_zz = {k_zz}"
+        );
+        assert!(
+            (k_yy - 1.0 / b).abs() > 0.1 / b,
+            "the scan's 1/b is not the curvature"
+        );
+    }
+
+    // ---- Seed 004 §5, examples 7–9: stability boundaries by bisection, tol 1e-6 ----
+
+    /// Example 7: ellipsoid, flat tips, contacts (±a, 0, 0): borderline iff b ≥ a and
+    /// c ≥ a. Bisection on b (c = 2a) and on c (b = 2a) finds a within 1e-6.
+    #[test]
+    fn example7_ellipsoid_boundary_is_b_eq_a_and_c_eq_a() {
+        let a = 0.03;
+        let b_star = bisect(0.5 * a, 2.0 * a, |b| {
+            is_unstable(&ellipsoid(a, b, 2.0 * a, 5.0, 0.002, 0.1))
+        });
+        assert!(
+            (b_star - a).abs() < 1e-6,
+            "boundary b = {b_star}, expected {a}"
+        );
+        let c_star = bisect(0.5 * a, 2.0 * a, |c| {
+            is_unstable(&ellipsoid(a, 2.0 * a, c, 5.0, 0.002, 0.1))
+        });
+        assert!(
+            (c_star - a).abs() < 1e-6,
+            "boundary c = {c_star}, expected {a}"
+        );
+        assert!(is_unstable(&ellipsoid(
+            a,
+            0.9 * a,
+            2.0 * a,
+            5.0,
+            0.002,
+            0.1
+        )));
+        let inside = analyze(&ellipsoid(a, 1.1 * a, 1.2 * a, 5.0, 0.002, 0.1)).unwrap();
+        assert_eq!(inside.stability, Stability::Borderline);
+        assert_eq!(inside.measure, 0.0);
+    }
+
+    /// Example 8: cube of side l, ball tips of radius R at face centres: borderline iff
+    /// 2R ≥ l. Bisection on R (l = 0.05 m) finds l/2 within 1e-6.
+    #[test]
+    fn example8_cube_boundary_is_2r_eq_l() {
+        let l = 0.05;
+        let r_star = bisect(0.1 * l, 2.0 * l, |r| {
+            is_unstable(&cube(l, r, 3.0, 0.001, 0.2))
+        });
+        assert!(
+            (2.0 * r_star - l).abs() < 1e-6,
+            "boundary R = {r_star}, expected {}",
+            0.5 * l
+        );
+        let l_star = bisect(0.01, 0.2, |l| is_unstable(&cube(l, 0.04, 3.0, 0.001, 0.2)));
+        assert!(
+            (l_star - 0.08).abs() < 1e-6,
+            "boundary l = {l_star}, expected 0.08"
+        );
+    }
+
+    /// Example 9: cone of height h, ball tips of radius R on the apex (a vertex,
+    /// k = ∞) and on the base centre: borderline iff R ≥ h. Bisection on R, h = 0.04 m.
+    #[test]
+    fn example9_cone_boundary_is_r_eq_h() {
+        let h = 0.04;
+        let r_star = bisect(0.1 * h, 3.0 * h, |r| {
+            is_unstable(&cone(h, 0.02, r, r, 2.0, 0.001))
+        });
+        assert!(
+            (r_star - h).abs() < 1e-6,
+            "boundary R = {r_star}, expected {h}"
+        );
+        let h_star = bisect(0.01, 0.2, |h| {
+            is_unstable(&cone(h, 0.02, 0.05, 0.05, 2.0, 0.001))
+        });
+        assert!(
+            (h_star - 0.05).abs() < 1e-6,
+            "boundary h = {h_star}, expected 0.05"
+        );
+    }
+
+    /// Example 13: unequal ball tips r_1 < r_2; with r_1 on the base the grasp is
+    /// borderline iff h ≤ r_1 and the manipulability is 1/r_1 (the apex has k = ∞).
+    #[test]
+    fn example13_cone_matching_and_manipulability() {
+        let (r1, r2) = (0.02, 0.035);
+        let small_base = |h: f64| analyze(&cone(h, 0.015, r1, r2, 2.0, 0.001)).unwrap();
+        let large_base = |h: f64| analyze(&cone(h, 0.015, r2, r1, 2.0, 0.001)).unwrap();
+        assert_eq!(small_base(0.9 * r1).stability, Stability::Borderline);
+        assert_eq!(small_base(1.1 * r1).stability, Stability::Unstable);
+        assert_eq!(large_base(1.1 * r1).stability, Stability::Borderline);
+        assert!((small_base(0.01).manipulability - 1.0 / r1).abs() < 1e-9 / r1);
+        assert!((large_base(0.01).manipulability - 1.0 / r2).abs() < 1e-9 / r2);
+        // For a tall cone both are unstable and r_2 on the base is the less unstable.
+        assert!(large_base(0.1).measure < small_base(0.1).measure);
+    }
+
+    /// Example 11: cube of side d, tips k_0 I: on the boundary k_0 = 2/d the grasp is
+    /// borderline (λ_6 = λ_8 = 0 exactly), a percent more curvature makes it unstable.
+    #[test]
+    fn example11_cube_on_the_boundary_is_borderline() {
+        let d = 0.05;
+        let on = analyze(&cube(d, d / 2.0, 3.0, 0.001, 0.2)).unwrap();
+        assert_eq!(on.stability, Stability::Borderline);
+        assert_eq!(on.measure, 0.0);
+        assert_eq!(on.reduced, Stability::Borderline);
+        assert!(
+            on.eigenvalues
+                .iter()
+                .filter(|z| z.re == 0.0 && z.im == 0.0)
+                .count()
+                >= 6
+        );
+        let off = analyze(&cube(d, d / 2.02, 3.0, 0.001, 0.2)).unwrap();
+        assert_eq!(off.stability, Stability::Unstable);
+        assert!(off.measure > 0.0);
+    }
+
+    // ---- The system matrix against the paper's eq. 13–21 ----
+
+    /// For antipodal grasps the rigid-body A equals eq. 13 assembled from eq. 14, also
+    /// with a tilted inertia and tangential forces; tol 1e-12 relative.
+    #[test]
+    fn a_equals_eq13_for_antipodal_grasps() {
+        let mut g = ellipsoid(0.03, 0.04, 0.05, 4.0, 0.003, 0.1);
+        let q = Rotation3::from_euler_angles(0.3, -0.2, 0.5).into_inner();
+        g.inertia = q * g.inertia * q.transpose();
+        g.contacts[0].force = Vector3::new(0.2, -0.1, 4.0);
+        g.contacts[1].force = Vector3::new(-0.3, 0.05, 3.0);
+        g.contacts[1].k_finger = Matrix2::new(10.0, 2.0, 2.0, 5.0);
+        g.center_of_mass = Point3::new(0.002, 0.001, -0.003);
+        let a = system_matrix(&g).unwrap();
+        let p = paper_eq13(&g);
+        assert!(
+            (a - p).amax() <= 1e-12 * p.amax(),
+            "A − eq.13 = {}",
+            (a - p).amax()
+        );
+    }
+
+    /// Example 7 (a, b, c) = (30, 40, 50) mm, F_n = 4 N, κ_f = 3 mm·s, m = 0.1 kg: the
+    /// blocks of A are eq. 16–21 with k_1a = k_2a = a/b², k_1b = k_2b = a/c², r = a;
+    /// tol 1e-12 relative.
+    #[test]
+    fn a_blocks_match_eq16_to_eq21() {
+        let (a, b, c, f_n, kappa, m) = (0.03, 0.04, 0.05, 4.0, 0.003, 0.1);
+        let g = ellipsoid(a, b, c, f_n, kappa, m);
+        let am = system_matrix(&g).unwrap();
+        let (m_a, m_b) = (m * (a * a + c * c) / 5.0, m * (a * a + b * b) / 5.0);
+        let (k_a, k_b) = (a / (b * b), a / (c * c));
+        let a1 = diag(f_n / m_a * (a - 1.0 / k_b), f_n / m_b * (a - 1.0 / k_a)); // eq. 16, 17
+        let a3 = diag(-f_n / m_a * kappa, -f_n / m_b * kappa); // eq. 20
+        let flip = diag(1.0, -1.0);
+        let close = |x: Matrix2<f64>, y: Matrix2<f64>| (x - y).amax() <= 1e-12 * y.amax().max(1.0);
+        let blk = |i: usize, k: usize| am.fixed_view::<2, 2>(i, k).into_owned();
+        assert!(close(blk(4, 0), a1), "A_1");
+        assert!(close(blk(6, 2), a1), "A_2");
+        assert!(close(blk(6, 0), flip * a1), "R_22ᵀ A_1, eq. 18");
+        assert!(close(blk(4, 2), flip * a1), "R_22 A_2, eq. 19");
+        assert!(close(blk(4, 4), a3) && close(blk(6, 6), a3), "A_3 = A_4");
+        assert!(
+            close(blk(6, 4), flip * a3) && close(blk(4, 6), flip * a3),
+            "eq. 21"
+        );
+    }
+
+    /// The eigenvalues: λ_1…λ_4 = 0 exactly (eq. 22) and the others equal the corrected
+    /// closed form λ = (F_n/m)(−κ ± √(κ² + m B/F_n)); tol 1e-10 relative. The scan's
+    /// eq. 24 (F_n/2m)(−κ + √(κ² + B)) is dimensionally inconsistent and differs.
+    #[test]
+    fn eigenvalues_match_corrected_closed_form() {
+        let (a, b, c, f_n, kappa, m) = (0.03, 0.025, 0.05, 4.0, 0.003, 0.1);
+        let g = ellipsoid(a, b, c, f_n, kappa, m);
+        let rep = analyze(&g).unwrap();
+        assert_eq!(rep.structural_zeros, 4);
+        assert!(rep.eigenvalues[..4]
+            .iter()
+            .all(|z| z.re == 0.0 && z.im == 0.0));
+        let (m_a, m_b) = (m * (a * a + c * c) / 5.0, m * (a * a + b * b) / 5.0);
+        let d = 2.0 * a;
+        let b_x = d - 2.0 * c * c / a; // rotation about C_1's x: curvature a/c²
+        let b_y = d - 2.0 * b * b / a; // rotation about C_1's y: curvature a/b²
+        let mut expected: Vec<_> = closed_form_mode(f_n, m_a, kappa, b_x).to_vec();
+        expected.extend(closed_form_mode(f_n, m_b, kappa, b_y));
+        let expected = sorted(expected);
+        let got = sorted(rep.eigenvalues[4..].to_vec());
+        for (x, y) in got.iter().zip(&expected) {
+            assert!((x - y).norm() <= 1e-10 * y.norm().max(1.0), "{x} vs {y}");
+        }
+        assert_eq!(rep.stability, Stability::Unstable);
+        assert!((rep.measure - expected[0].re).abs() <= 1e-10 * expected[0].re);
+        // The scan's eq. 26 for the unstable mode (b < a): not the eigenvalue of A.
+        let printed = f_n / (2.0 * m_b) * (-kappa + (kappa * kappa + b_y).sqrt());
+        assert!(
+            (printed - rep.measure).abs() > 0.5 * rep.measure,
+            "printed {printed}"
+        );
+        // Also the full A's eigenvalues (Schur, no deflation) agree away from zero.
+        let full = schur_eigenvalues(DMatrix::from_fn(8, 8, |i, k| {
+            system_matrix(&g).unwrap()[(i, k)]
+        }))
+        .unwrap();
+        for y in &expected {
+            let nearest = full
+                .iter()
+                .map(|z| (z - y).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 1e-8 * y.norm(), "{y} not in eig(A)");
+        }
+    }
+
+    // ---- Exact handling of the structural zero modes ----
+
+    /// A borderline grasp reports Borderline with measure exactly 0, while a plain
+    /// eigen-solve of the 8×8 A puts the defective zero pairs at √ε-noise.
+    #[test]
+    fn structural_zero_modes_are_exact() {
+        let g = ellipsoid(0.03, 0.04, 0.05, 4.0, 0.003, 0.1);
+        let rep = analyze(&g).unwrap();
+        assert_eq!(rep.stability, Stability::Borderline);
+        assert_eq!(rep.measure, 0.0);
+        assert_eq!(rep.reduced, Stability::Stable);
+        assert!(rep.reduced_measure < 0.0);
+        let a = system_matrix(&g).unwrap();
+        let naive = schur_eigenvalues(DMatrix::from_fn(8, 8, |i, k| a[(i, k)])).unwrap();
+        let near_zero: Vec<_> = naive.iter().filter(|z| z.norm() < 1e-4).collect();
+        assert_eq!(near_zero.len(), 4, "{naive:?}");
+        // With no damping the oscillating modes sit exactly on the imaginary axis.
+        let undamped = analyze(&ellipsoid(0.03, 0.04, 0.05, 4.0, 0.0, 0.1)).unwrap();
+        assert_eq!(undamped.stability, Stability::Borderline);
+        assert_eq!(undamped.reduced, Stability::Borderline);
+        assert!(undamped.eigenvalues.iter().all(|z| z.re == 0.0));
+        assert!(undamped.eigenvalues[4..].iter().all(|z| z.im != 0.0));
+    }
+
+    /// A non-antipodal grasp has one structural pair (2 zeros); its other six
+    /// eigenvalues are those of the full A (tol 1e-8 relative), and eq. 13's R_22
+    /// remote term is then only an approximation of the rigid-body A.
+    #[test]
+    fn non_antipodal_grasp_has_two_structural_zeros() {
+        let g = skew_grasp(0.002);
+        let rep = analyze(&g).unwrap();
+        assert_eq!(rep.structural_zeros, 2);
+        assert_eq!(rep.method, EigenMethod::Circulatory);
+        let a = system_matrix(&g).unwrap();
+        let full = schur_eigenvalues(DMatrix::from_fn(8, 8, |i, k| a[(i, k)])).unwrap();
+        for y in &rep.eigenvalues[2..] {
+            let nearest = full
+                .iter()
+                .map(|z| (z - y).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest <= 1e-8 * y.norm().max(1.0),
+                "{y} not in eig(A): {full:?}"
+            );
+        }
+        let p = paper_eq13(&g);
+        assert!(
+            (a - p).amax() > 1e-3 * a.amax(),
+            "eq. 13 differs off the antipodal class"
+        );
+    }
+
+    // ---- Spheres (seed 004 §5: d vs k_1⁻¹ + k_2⁻¹) ----
+
+    /// Sphere of radius ρ = 30 mm at antipodal points. Flat tips: k⁻¹ sums to 2ρ = d,
+    /// exactly on the boundary (neutral rolling) → Borderline, measure 0, with or
+    /// without damping. Round convex tips (R = 20 mm): k⁻¹ = ρR/(ρ+R) < ρ → Unstable
+    /// with the closed-form rate. Concave tips (R = 60 mm): Borderline, reduced Stable.
+    #[test]
+    fn sphere_with_flat_round_and_concave_tips() {
+        let rho = 0.03;
+        for kappa in [0.0, 0.002] {
+            let flat = analyze(&sphere(rho, 0.0, 3.0, kappa)).unwrap();
+            assert_eq!(flat.stability, Stability::Borderline, "κ = {kappa}");
+            assert_eq!(flat.measure, 0.0);
+            assert_eq!(flat.reduced, Stability::Borderline);
+            assert_eq!(flat.reduced_measure, 0.0);
+            assert!((flat.manipulability - 1.0 / rho).abs() < 1e-9);
+        }
+        let r_tip = 0.02;
+        let round = analyze(&sphere(rho, 1.0 / r_tip, 3.0, 0.002)).unwrap();
+        assert_eq!(round.stability, Stability::Unstable);
+        let m = 0.4 * 0.1 * rho * rho;
+        let b = 2.0 * rho - 2.0 * rho * r_tip / (rho + r_tip);
+        let expected = closed_form_mode(3.0, m, 0.002, b)[0].re;
+        assert!(
+            (round.measure - expected).abs() <= 1e-10 * expected,
+            "{} vs {expected}",
+            round.measure
+        );
+        assert!((round.manipulability - (1.0 / rho + 1.0 / r_tip)).abs() < 1e-9);
+        let concave = analyze(&sphere(rho, -1.0 / 0.06, 3.0, 0.002)).unwrap();
+        assert_eq!(concave.stability, Stability::Borderline);
+        assert_eq!(concave.reduced, Stability::Stable);
+    }
+
+    // ---- §5.3: effects of force, viscoelasticity and mass on an unstable grasp ----
+
+    /// Unstable ellipsoid (b = 0.8a): the measure grows with F_n (example 5), falls
+    /// with κ_f (example 4) and falls with the mass (example 6).
+    #[test]
+    fn unstable_measure_trends() {
+        let measure = |f_n: f64, kappa: f64, m: f64| {
+            analyze(&ellipsoid(0.03, 0.024, 0.05, f_n, kappa, m))
+                .unwrap()
+                .measure
+        };
+        let base = measure(4.0, 0.003, 0.1);
+        assert!(base > 0.0);
+        assert!(measure(8.0, 0.003, 0.1) > base);
+        assert!(measure(4.0, 0.006, 0.1) < base);
+        assert!(measure(4.0, 0.003, 0.2) < base);
+        // Large κ_f: λ ≈ B/(2κ_f), inverse in κ_f (§5.3), here within 1 %.
+        let b = 0.06 - 2.0 * 0.024 * 0.024 / 0.03;
+        let big = measure(4.0, 1.0, 0.1);
+        assert!(
+            (big - b / 2.0).abs() < 0.01 * b / 2.0,
+            "{big} vs {}",
+            b / 2.0
+        );
+    }
+
+    // ---- Frame conventions ----
+
+    /// The eigenvalues do not depend on the object frame nor on the choice of x axis
+    /// of a contact frame (K and the tangential force turned with it); tol 1e-9.
+    #[test]
+    fn eigenvalues_are_frame_invariant() {
+        let g = skew_grasp(0.002);
+        let rep = analyze(&g).unwrap();
+        let q = UnitQuaternion::from_euler_angles(0.7, -0.4, 1.1);
+        let mut moved = g.clone();
+        for c in moved.contacts.iter_mut() {
+            c.frame = Pose::from_parts(Translation3::identity(), q) * c.frame;
+        }
+        moved.center_of_mass = q * g.center_of_mass;
+        let qm = q.to_rotation_matrix().into_inner();
+        moved.inertia = qm * g.inertia * qm.transpose();
+        let mut spun = g.clone();
+        let alpha: f64 = 0.9;
+        let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), alpha);
+        let r2 = nalgebra::Rotation2::new(alpha).into_inner();
+        let c = &mut spun.contacts[0];
+        c.frame = c.frame * Pose::from_parts(Translation3::identity(), rz);
+        c.k_object = r2.transpose() * c.k_object * r2;
+        c.k_finger = r2.transpose() * c.k_finger * r2;
+        let t = r2.transpose() * Vector2::new(c.force.x, c.force.y);
+        c.force = Vector3::new(t.x, t.y, c.force.z);
+        for other in [analyze(&moved).unwrap(), analyze(&spun).unwrap()] {
+            for (x, y) in rep.eigenvalues.iter().zip(&other.eigenvalues) {
+                assert!((x - y).norm() <= 1e-9 * x.norm().max(1.0), "{x} vs {y}");
+            }
+            assert!((rep.manipulability - other.manipulability).abs() < 1e-9);
+        }
+    }
+
+    // ---- Degenerate input: coded errors ----
+
+    #[test]
+    fn degenerate_input_is_reported() {
+        // A flat pad on a flat face: K_f + K_o = 0 is singular.
+        let g = cube(0.05, 0.02, 3.0, 0.001, 0.2);
+        let mut flat = g.clone();
+        flat.contacts[1].k_finger = Matrix2::zeros();
+        let e = analyze(&flat).unwrap_err();
+        assert!(
+            matches!(e, MontanaError::RelativeCurvature { contact: 2, .. }),
+            "{e}"
+        );
+        assert_eq!(e.code(), "dexl::grasp::montana::relative_curvature");
+        // A concave tip tighter than the object: K_r indefinite.
+        let mut tight = sphere(0.03, -1.0 / 0.02, 3.0, 0.0);
+        tight.contacts[0].k_finger = diag(-1.0 / 0.02, 10.0);
+        assert!(matches!(
+            analyze(&tight),
+            Err(MontanaError::RelativeCurvature { contact: 1, .. })
+        ));
+        let mut pull = g.clone();
+        pull.contacts[0].force.z = -1.0;
+        assert_eq!(
+            analyze(&pull),
+            Err(MontanaError::NotPushing {
+                contact: 1,
+                normal_force: -1.0
+            })
+        );
+        let mut neg = g.clone();
+        neg.contacts[1].rolling_resistance = -0.1;
+        assert!(matches!(
+            analyze(&neg),
+            Err(MontanaError::RollingResistance { contact: 2, .. })
+        ));
+        let mut bad_m = g.clone();
+        bad_m.inertia[(2, 2)] = -1.0;
+        assert!(matches!(analyze(&bad_m), Err(MontanaError::Inertia { .. })));
+        let mut nan = g.clone();
+        nan.contacts[0].k_object[(0, 1)] = f64::NAN;
+        assert!(matches!(
+            analyze(&nan),
+            Err(MontanaError::NonFinite {
+                contact: Some(1),
+                ..
+            })
+        ));
+        let mut asym = g.clone();
+        asym.contacts[0].k_object = Matrix2::new(1.0, 0.5, 0.0, 1.0);
+        assert!(matches!(
+            analyze(&asym),
+            Err(MontanaError::AsymmetricCurvature {
+                contact: 1,
+                surface: Surface::Object,
+                ..
+            })
+        ));
+        let mut same = g.clone();
+        same.contacts[1].frame = frame(Vector3::new(0.025, 0.0, 0.0), Vector3::x(), Vector3::y());
+        assert!(matches!(
+            analyze(&same),
+            Err(MontanaError::CoincidentContacts { .. })
+        ));
+        let mut inf = g;
+        inf.contacts[0].k_object = diag(f64::INFINITY, 0.0);
+        inf.contacts[0].k_finger = diag(f64::NEG_INFINITY, 0.0);
+        assert!(matches!(
+            analyze(&inf),
+            Err(MontanaError::NonFinite {
+                contact: Some(1),
+                ..
+            })
+        ));
+    }
+}
