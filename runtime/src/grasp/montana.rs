@@ -1378,7 +1378,7 @@ mod tests {
         let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), alpha);
         let r2 = nalgebra::Rotation2::new(alpha).into_inner();
         let c = &mut spun.contacts[0];
-        c.frame = c.frame * Pose::from_parts(Translation3::identity(), rz);
+        c.frame *= Pose::from_parts(Translation3::identity(), rz);
         c.k_object = r2.transpose() * c.k_object * r2;
         c.k_finger = r2.transpose() * c.k_finger * r2;
         let t = r2.transpose() * Vector2::new(c.force.x, c.force.y);
@@ -1388,6 +1388,38 @@ mod tests {
                 assert!((x - y).norm() <= 1e-9 * x.norm().max(1.0), "{x} vs {y}");
             }
             assert!((rep.manipulability - other.manipulability).abs() < 1e-9);
+        }
+    }
+
+    /// Eq. 27 contains no inertia: with the inertia turned about the grasp axis (so M
+    /// no longer shares the curvature axes and the damping is not modal) the boundary
+    /// of example 7 is still b = a within 1e-6, decided by the stiffness inertia.
+    #[test]
+    fn boundary_does_not_depend_on_inertia_axes() {
+        let tilted = |b: f64| {
+            let mut g = ellipsoid(0.03, b, 0.06, 5.0, 0.002, 0.1);
+            let q = Rotation3::from_axis_angle(&Vector3::x_axis(), 0.6).into_inner();
+            g.inertia = q * Matrix3::from_diagonal(&Vector3::new(4e-5, 3e-5, 7e-5)) * q.transpose();
+            g
+        };
+        let inside = analyze(&tilted(0.04)).unwrap();
+        assert_eq!(inside.method, EigenMethod::Symmetric);
+        assert_eq!(inside.stability, Stability::Borderline);
+        assert_eq!(inside.measure, 0.0);
+        assert_eq!(inside.reduced, Stability::Stable);
+        let b_star = bisect(0.015, 0.06, |b| is_unstable(&tilted(b)));
+        assert!((b_star - 0.03).abs() < 1e-6, "boundary b = {b_star}");
+        // The Schur eigenvalues of the reduced system are those of the full A.
+        let g = tilted(0.02);
+        let rep = analyze(&g).unwrap();
+        let a = system_matrix(&g).unwrap();
+        let full = schur_eigenvalues(DMatrix::from_fn(8, 8, |i, k| a[(i, k)])).unwrap();
+        for y in &rep.eigenvalues[4..] {
+            let nearest = full
+                .iter()
+                .map(|z| (z - y).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 1e-8 * y.norm().max(1.0), "{y} not in eig(A)");
         }
     }
 
