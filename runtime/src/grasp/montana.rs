@@ -1423,6 +1423,48 @@ mod tests {
         }
     }
 
+    // ---- The linearisation against finite differences ----
+
+    /// The stiffness blocks S_i of eq. 14 (attractive eq. 5 + repulsive eq. 6) are the
+    /// derivative of the torque `τ_i(Θ) = (r_i + [Δs_i; 0]) × F_i(Θ)` of a finite
+    /// object rotation Θ: the contact moves by `Δs_i = K_r⁻¹ Jᵀ Δθ_i` (eq. 2) and the
+    /// force, fixed in the fingertip, turns by `exp(−[Θ]×)`. Central differences,
+    /// h = 1e-6 rad, on the general grasp (tangential forces, off-axis centre of mass);
+    /// tol 1e-6 relative. Spin about the normal is excluded, as in the paper (ω_z = 0).
+    #[test]
+    fn stiffness_matches_finite_differences_of_the_torque() {
+        let g = skew_grasp(0.002);
+        let model = Model::new(&g).unwrap();
+        let h = 1e-6;
+        for (i, c) in g.contacts.iter().enumerate() {
+            let rot = montana_rot(&c.frame);
+            let t = diag(1.0, -1.0);
+            let comp = (t * (c.k_object + c.k_finger) * t).try_inverse().unwrap();
+            let r0 = rot.transpose() * (c.frame.translation.vector - g.center_of_mass.coords);
+            let f0 = Vector3::new(c.force.x, -c.force.y, -c.force.z);
+            let torque = |theta: Vector3<f64>| {
+                let local = rot.transpose() * theta;
+                let ds = comp * j().transpose() * Vector2::new(local.x, local.y);
+                let r = r0 + Vector3::new(ds.x, ds.y, 0.0);
+                let turn = rot.transpose() * Rotation3::new(-theta).into_inner() * rot;
+                let tau = r.cross(&(turn * f0));
+                Vector2::new(tau.x, tau.y)
+            };
+            // Rolling only (ω_z = 0, assumption (2)): Θ along C_i's x and y axes.
+            let mut fd = Matrix2::zeros();
+            for k in 0..2 {
+                let e = rot.column(k) * h;
+                fd.set_column(k, &((torque(e) - torque(-e)) / (2.0 * h)));
+            }
+            let lin = model.s.fixed_view::<2, 2>(2 * i, 2 * i).into_owned();
+            assert!(
+                (fd - lin).amax() <= 1e-6 * lin.amax(),
+                "contact {}: {fd} vs {lin}",
+                i + 1
+            );
+        }
+    }
+
     // ---- Degenerate input: coded errors ----
 
     #[test]
