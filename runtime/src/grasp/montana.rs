@@ -24,6 +24,7 @@
 //! `φ̈ = G_e (S_e φ + D_e φ̇)` and are classified from the inertia of its stiffness,
 //! not from the sign of eigenvalue noise.
 
+use crate::contact::Contact;
 use crate::math::Pose;
 use nalgebra::{
     Cholesky, Complex, DMatrix, Matrix2, Matrix3, Matrix4, Point3, SMatrix, Schur, SymmetricEigen,
@@ -67,6 +68,25 @@ pub struct MontanaContact {
 }
 
 impl MontanaContact {
+    /// The contact of a dexl [`Contact`] (its frame, z = inward normal) with the
+    /// curvature forms in that frame's x, y axes and the force `(f_x, f_y, f_n)` a grasp
+    /// force solver returns for a PF contact.
+    pub fn from_contact(
+        contact: &Contact,
+        k_object: Matrix2<f64>,
+        k_finger: Matrix2<f64>,
+        force: Vector3<f64>,
+        rolling_resistance: f64,
+    ) -> Self {
+        Self {
+            frame: contact.frame,
+            k_object,
+            k_finger,
+            force,
+            rolling_resistance,
+        }
+    }
+
     /// A contact pushing with normal force `f_n` only (no tangential force).
     pub fn normal(
         frame: Pose,
@@ -1462,6 +1482,37 @@ mod tests {
                 "contact {}: {fd} vs {lin}",
                 i + 1
             );
+        }
+    }
+
+    /// Wiring from dexl contacts: the cube of example 8 built from `Contact::new`
+    /// (tangent axes chosen by `frame_from_normal`) gives the same eigenvalues as the
+    /// hand-built frames, tol 1e-9 relative, since K_o = 0 and K_f = I/R are isotropic.
+    #[test]
+    fn from_dexl_contacts() {
+        use crate::contact::ContactModel;
+        let (l, r) = (0.05, 0.02);
+        let k_f = diag(1.0 / r, 1.0 / r);
+        let mk = |x: f64, n: Vector3<f64>| {
+            let c = Contact::new("f", Vector3::new(x, 0.0, 0.0), n, ContactModel::PF, 0.5);
+            MontanaContact::from_contact(
+                &c,
+                Matrix2::zeros(),
+                k_f,
+                Vector3::new(0.0, 0.0, 3.0),
+                0.001,
+            )
+        };
+        let g = MontanaGrasp {
+            contacts: [mk(0.5 * l, -Vector3::x()), mk(-0.5 * l, Vector3::x())],
+            center_of_mass: Point3::origin(),
+            inertia: Matrix3::identity() * (0.2 * l * l / 6.0),
+        };
+        let got = analyze(&g).unwrap();
+        let want = analyze(&cube(l, r, 3.0, 0.001, 0.2)).unwrap();
+        assert_eq!(got.stability, Stability::Unstable);
+        for (x, y) in got.eigenvalues.iter().zip(&want.eigenvalues) {
+            assert!((x - y).norm() <= 1e-9 * y.norm().max(1.0), "{x} vs {y}");
         }
     }
 
