@@ -1377,6 +1377,49 @@ mod tests {
         );
     }
 
+    /// Example 14 / heuristic 6: a cylinder of radius r = 20 mm (K_o = diag(1/r, 0) in
+    /// the transverse and axial directions) grasped across a cross-section by tips with
+    /// principal curvatures 10 and 60 1/m. Crossing the axes (minor tip axis along the
+    /// object's major) gives K_r = 60 I: manipulability 60 instead of 10 and a smaller
+    /// instability than aligning them (K_r = diag(110, 10)).
+    #[test]
+    fn example14_cross_the_principal_axes() {
+        let r = 0.02;
+        let m = 0.1;
+        let grasp = |k_f: Matrix2<f64>| {
+            let k_o = diag(1.0 / r, 0.0);
+            let c1 = MontanaContact::normal(
+                frame(Vector3::new(r, 0.0, 0.0), -Vector3::x(), Vector3::y()),
+                k_o,
+                k_f,
+                3.0,
+                0.002,
+            );
+            let c2 = MontanaContact::normal(
+                frame(Vector3::new(-r, 0.0, 0.0), Vector3::x(), Vector3::y()),
+                k_o,
+                k_f,
+                3.0,
+                0.002,
+            );
+            // Length L = √3 r: I_xx = I_yy = m (3r² + L²)/12 = I_zz = m r²/2.
+            let inertia = Matrix3::identity() * (m * r * r / 2.0);
+            MontanaGrasp {
+                contacts: [c1, c2],
+                center_of_mass: Point3::origin(),
+                inertia,
+            }
+        };
+        let crossed = analyze(&grasp(diag(10.0, 60.0))).unwrap();
+        let aligned = analyze(&grasp(diag(60.0, 10.0))).unwrap();
+        assert!((crossed.manipulability - 60.0).abs() < 1e-9);
+        assert!((aligned.manipulability - 10.0).abs() < 1e-9);
+        for k in crossed.principal_relative_curvatures[0] {
+            assert!((k - 60.0).abs() < 1e-9);
+        }
+        assert!(crossed.measure < aligned.measure);
+    }
+
     // ---- Frame conventions ----
 
     /// The eigenvalues do not depend on the object frame nor on the choice of x axis
