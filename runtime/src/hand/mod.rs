@@ -1,1 +1,31 @@
 //! Hands: kinematic chains of the fingers, forward kinematics, Jacobians, inverse kinematics (seed 003 §7, seed 001 App. A).
+//!
+//! Model/Data split after Pinocchio: [`HandModel`] is the constant description
+//! (fingers as serial chains of revolute/prismatic joints, base poses `hA_b`,
+//! fingertips, limits, inertias), [`HandState`] the per-step joint positions,
+//! velocities and kinematics workspace. One algorithm per file:
+//! [`kinematics`] (FK), [`jacobian`] (spatial, body and point Jacobians),
+//! [`ik`] (damped least squares with limits), [`dynamics`] (RNEA, CRBA);
+//! [`presets`] holds the papers' hands (`karlsruhe`, `styx`, `barkat`).
+
+pub mod dynamics;
+pub mod ik;
+pub mod jacobian;
+pub mod kinematics;
+mod model;
+pub mod presets;
+#[cfg(test)]
+mod testutil;
+
+pub use dynamics::{crba, gravity_torques, nonlinear_effects, potential_energy, rnea};
+pub use ik::{
+    solve as solve_ik, twist_step, velocity_step, IkError, IkOptions, IkSolution, IkTarget,
+};
+pub use jacobian::{
+    body_jacobian, point_force_torques, point_jacobian, spatial_jacobian, wrench_torques,
+};
+pub use kinematics::{forward_kinematics, tip_pose, FingerKinematics};
+pub use model::{
+    FingerModel, Fingertip, HandError, HandModel, HandState, Joint, JointKind, JointLimits,
+    LinkInertia,
+};

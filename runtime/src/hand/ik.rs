@@ -1,0 +1,780 @@
+//! Inverse kinematics of one finger (seed 003 §3.2: joint angles from fingertip
+//! positions, and joint velocities from fingertip velocities through the finger
+//! Jacobian J): damped least squares (Levenberg–Marquardt) for the position of a
+//! point fixed in the last link (and its orientation when the finger has ≥ 6
+//! joints), joint limits kept by projection with an active set, warm start from
+//! the previous q, and the velocity-level step `θ̇ = J⁺ v`.
+//!
+//! Symbols: θ = q (joint positions), J (point or tip Jacobian), e = target −
+//! current (residual), μ (Levenberg–Marquardt damping).
+
+use nalgebra::{DMatrix, DVector, Point3, Vector3};
+
+use super::jacobian::{point_jacobian_of, spatial_jacobian_of};
+use super::kinematics::chain;
+use super::model::{FingerModel, HandError};
+use crate::math::{Pose, Twist};
+
+/// Why an inverse-kinematics problem has no solution.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum IkError {
+    /// The target is out of the finger's reach (with its joint limits): the best
+    /// point the finger reaches is `distance_m` from it.
+    Unreachable {
+        /// Finger name.
+        finger: String,
+        /// Distance from the target to the closest point reached (m).
+        distance_m: f64,
+    },
+    /// The target is reachable only with joint `joint` beyond its limits: the
+    /// solution found without limits needs `required`, outside `[lo, hi]`; with
+    /// limits the closest point is `distance_m` away.
+    JointLimit {
+        /// Finger name.
+        finger: String,
+        /// Joint index (0 = closest to the base).
+        joint: usize,
+        /// Joint value the target needs (rad or m).
+        required: f64,
+        /// Lower limit.
+        lo: f64,
+        /// Upper limit.
+        hi: f64,
+        /// Distance from the target to the closest point reached within limits (m).
+        distance_m: f64,
+    },
+    /// An orientation target needs at least `needed` joints; the finger has `dof`.
+    TooFewJoints {
+        /// Finger name.
+        finger: String,
+        /// Joints of the finger.
+        dof: usize,
+        /// Joints needed.
+        needed: usize,
+    },
+    /// Bad input (wrong length, NaN, ...).
+    Hand(HandError),
+}
+
+impl std::fmt::Display for IkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IkError::Unreachable { finger, distance_m } => write!(
+                f,
+                "target out of reach of finger `{finger}`: the closest reachable point is {:.3} mm away",
+                distance_m * 1e3
+            ),
+            IkError::JointLimit {
+                finger,
+                joint,
+                required,
+                lo,
+                hi,
+                distance_m,
+            } => write!(
+                f,
+                "finger `{finger}` reaches the target only with joint {} at {required:.6}, outside [{lo:.6}, {hi:.6}]; within limits it stays {:.3} mm away",
+                joint + 1,
+                distance_m * 1e3
+            ),
+            IkError::TooFewJoints {
+                finger,
+                dof,
+                needed,
+            } => write!(
+                f,
+                "finger `{finger}` has {dof} joints; orientation control needs {needed}"
+            ),
+            IkError::Hand(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for IkError {}
+
+impl From<HandError> for IkError {
+    fn from(e: HandError) -> Self {
+        IkError::Hand(e)
+    }
+}
+
+/// What the finger should reach (hand frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IkTarget {
+    /// The point `p_tip` of the last link at this position.
+    Position(Point3<f64>),
+    /// The tip frame moved so that the point `p_tip` is at the pose's origin and
+    /// the tip axes are the pose's axes (fingers with ≥ 6 joints).
+    Pose(Pose),
+}
+
+/// Solver settings. Defaults: 1e-10 m and 1e-10 rad, 500 iterations, initial
+/// damping 1e-3 of the largest diagonal entry of JᵀJ, orientation weighted by a
+/// 50 mm length (rad → m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Position tolerance (m).
+    pub tolerance_m: f64,
+    /// Orientation tolerance (rad), for [`IkTarget::Pose`].
+    pub tolerance_rad: f64,
+    /// Iteration limit (Jacobian evaluations).
+    pub max_iterations: usize,
+    /// Initial damping relative to the largest diagonal entry of JᵀJ.
+    pub initial_damping: f64,
+    /// Length (m) that converts orientation error (rad) into the residual.
+    pub orientation_length_m: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_m: 1e-10,
+            tolerance_rad: 1e-10,
+            max_iterations: 500,
+            initial_damping: 1e-3,
+            orientation_length_m: 0.05,
+        }
+    }
+}
+
+/// A converged IK solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSolution {
+    /// Joint positions, inside the limits.
+    pub q: DVector<f64>,
+    /// Iterations used.
+    pub iterations: usize,
+    /// Remaining position error (m).
+    pub position_error_m: f64,
+    /// Remaining orientation error (rad), 0 for position targets.
+    pub orientation_error_rad: f64,
+}
+
+struct Residual {
+    e: DVector<f64>,
+    j: DMatrix<f64>,
+    pos: f64,
+    rot: f64,
+}
+
+fn residual(
+    finger: &FingerModel,
+    q: &DVector<f64>,
+    p_tip: &Vector3<f64>,
+    target: &IkTarget,
+    opts: &IkOptions,
+) -> Residual {
+    let k = chain(finger, q);
+    let jp = point_jacobian_of(finger, &k, p_tip);
+    let x = k.tip_point(p_tip);
+    match target {
+        IkTarget::Position(t) => {
+            let e = t - x;
+            Residual {
+                pos: e.norm(),
+                rot: 0.0,
+                e: DVector::from_column_slice(e.as_slice()),
+                j: DMatrix::from_column_slice(3, finger.dof(), jp.as_slice()),
+            }
+        }
+        IkTarget::Pose(t) => {
+            let ep = t.translation.vector - x.coords;
+            // Rotation error in the hand frame: log(R_t R⁻¹), consistent with ω.
+            let er = (t.rotation * k.tip.rotation.inverse()).scaled_axis();
+            let js = spatial_jacobian_of(finger, &k);
+            let l = opts.orientation_length_m;
+            let n = finger.dof();
+            let mut j = DMatrix::zeros(6, n);
+            let mut e = DVector::zeros(6);
+            for c in 0..n {
+                for r in 0..3 {
+                    j[(r, c)] = jp[(r, c)];
+                    j[(r + 3, c)] = js[(r + 3, c)] * l;
+                }
+            }
+            for r in 0..3 {
+                e[r] = ep[r];
+                e[r + 3] = er[r] * l;
+            }
+            Residual {
+                pos: ep.norm(),
+                rot: er.norm(),
+                e,
+                j,
+            }
+        }
+    }
+}
+
+fn converged(r: &Residual, opts: &IkOptions) -> bool {
+    r.pos <= opts.tolerance_m && r.rot <= opts.tolerance_rad
+}
+
+/// Joints at a limit whose descent direction `g = Jᵀe` pushes them outward.
+fn active_set(finger: &FingerModel, q: &DVector<f64>, g: &DVector<f64>, limits: bool) -> Vec<bool> {
+    finger
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            limits && ((q[i] <= j.limits.lo && g[i] < 0.0) || (q[i] >= j.limits.hi && g[i] > 0.0))
+        })
+        .collect()
+}
+
+fn project(finger: &FingerModel, q: DVector<f64>, limits: bool) -> DVector<f64> {
+    if limits {
+        finger.clamp(&q)
+    } else {
+        q
+    }
+}
+
+/// Levenberg–Marquardt with projection; returns the final q, residual and iterations.
+fn lm(
+    finger: &FingerModel,
+    target: &IkTarget,
+    p_tip: &Vector3<f64>,
+    q0: DVector<f64>,
+    opts: &IkOptions,
+    limits: bool,
+) -> (DVector<f64>, Residual, usize) {
+    let n = finger.dof();
+    let mut q = project(finger, q0, limits);
+    let mut r = residual(finger, &q, p_tip, target, opts);
+    let mut cost = r.e.norm_squared();
+    let mut mu = -1.0;
+    let mut it = 0;
+    while it < opts.max_iterations && !converged(&r, opts) {
+        it += 1;
+        let g = r.j.transpose() * &r.e;
+        let active = active_set(finger, &q, &g, limits);
+        let mut jtj = r.j.transpose() * &r.j;
+        let mut rhs = g.clone();
+        for i in (0..n).filter(|&i| active[i]) {
+            jtj.row_mut(i).fill(0.0);
+            jtj.column_mut(i).fill(0.0);
+            jtj[(i, i)] = 1.0;
+            rhs[i] = 0.0;
+        }
+        let scale = (0..n).map(|i| jtj[(i, i)]).fold(0.0, f64::max).max(1e-30);
+        if mu < 0.0 {
+            mu = opts.initial_damping * scale;
+        }
+        let mut accepted = false;
+        while mu <= 1e12 * scale {
+            let mut a = jtj.clone();
+            for i in 0..n {
+                a[(i, i)] += mu;
+            }
+            // A = JᵀJ + μI with μ > 0 is symmetric positive definite.
+            let Some(ch) = a.cholesky() else {
+                mu *= 4.0;
+                continue;
+            };
+            let dq = ch.solve(&rhs);
+            let q_new = project(finger, &q + &dq, limits);
+            let r_new = residual(finger, &q_new, p_tip, target, opts);
+            let c_new = r_new.e.norm_squared();
+            if c_new < cost {
+                let step = (&q_new - &q).norm();
+                q = q_new;
+                r = r_new;
+                let gain = cost - c_new;
+                cost = c_new;
+                mu = (mu / 3.0).max(1e-15 * scale);
+                accepted = true;
+                // Stagnation: the step no longer changes q or the cost.
+                if step <= 1e-15 * (1.0 + q.norm()) || gain <= 1e-30 {
+                    return (q, r, it);
+                }
+                break;
+            }
+            mu *= 4.0;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    (q, r, it)
+}
+
+/// Solves for joint positions that bring the point `p_tip` (tip-frame
+/// coordinates; zero = hemisphere centre) to `target`, starting from `q0`
+/// (warm start: pass the previous q). Joint limits hold in the result.
+pub fn solve(
+    finger: &FingerModel,
+    target: &IkTarget,
+    p_tip: &Vector3<f64>,
+    q0: &DVector<f64>,
+    opts: &IkOptions,
+) -> Result<IkSolution, IkError> {
+    finger.check_q(q0, "initial joint positions")?;
+    let finite = match target {
+        IkTarget::Position(p) => p.iter().all(|x| x.is_finite()),
+        IkTarget::Pose(t) => {
+            t.translation.vector.iter().all(|x| x.is_finite())
+                && t.rotation.coords.iter().all(|x| x.is_finite())
+        }
+    } && p_tip.iter().all(|x| x.is_finite());
+    if !finite {
+        return Err(HandError::NonFinite {
+            finger: finger.name.clone(),
+            what: "IK target",
+        }
+        .into());
+    }
+    if matches!(target, IkTarget::Pose(_)) && finger.dof() < 6 {
+        return Err(IkError::TooFewJoints {
+            finger: finger.name.clone(),
+            dof: finger.dof(),
+            needed: 6,
+        });
+    }
+    // With a pose target, the point p_tip is placed at the pose origin.
+    let (q, r, iterations) = lm(finger, target, p_tip, q0.clone(), opts, true);
+    if converged(&r, opts) {
+        return Ok(IkSolution {
+            q,
+            iterations,
+            position_error_m: r.pos,
+            orientation_error_rad: r.rot,
+        });
+    }
+    let distance_m = r.pos;
+    // Is a limit the reason? Retry without limits from the constrained optimum.
+    let g = r.j.transpose() * &r.e;
+    if active_set(finger, &q, &g, true).iter().any(|&a| a) {
+        let (qf, rf, _) = lm(finger, target, p_tip, q.clone(), opts, false);
+        if converged(&rf, opts) {
+            let worst = finger
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    let v = qf[i];
+                    (i, (j.limits.lo - v).max(v - j.limits.hi))
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((joint, excess)) = worst {
+                if excess > 0.0 {
+                    let l = finger.joints[joint].limits;
+                    return Err(IkError::JointLimit {
+                        finger: finger.name.clone(),
+                        joint,
+                        required: qf[joint],
+                        lo: l.lo,
+                        hi: l.hi,
+                        distance_m,
+                    });
+                }
+            }
+        }
+    }
+    Err(IkError::Unreachable {
+        finger: finger.name.clone(),
+        distance_m,
+    })
+}
+
+/// Damped pseudo-inverse solve `x = Jᵀ(JJᵀ + λ²I)⁻¹ b` through the SVD, with the
+/// joints flagged in `locked` held still.
+fn damped_pinv_solve(
+    j: &DMatrix<f64>,
+    b: &DVector<f64>,
+    lambda: f64,
+    locked: &[bool],
+) -> DVector<f64> {
+    let mut jl = j.clone();
+    for (i, &l) in locked.iter().enumerate() {
+        if l {
+            jl.column_mut(i).fill(0.0);
+        }
+    }
+    let svd = jl.svd(true, true);
+    // Both factors were requested above.
+    let (u, vt) = (svd.u.expect("U computed"), svd.v_t.expect("Vᵀ computed"));
+    let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max);
+    let mut x = DVector::zeros(j.ncols());
+    for (k, &s) in svd.singular_values.iter().enumerate() {
+        let w = if lambda > 0.0 {
+            s / (s * s + lambda * lambda)
+        } else if s > 1e-12 * smax.max(1e-300) {
+            1.0 / s
+        } else {
+            0.0
+        };
+        let c = u.column(k).dot(b) * w;
+        x += vt.row(k).transpose() * c;
+    }
+    for (i, &l) in locked.iter().enumerate() {
+        if l {
+            x[i] = 0.0;
+        }
+    }
+    x
+}
+
+fn velocity_with_limits(
+    finger: &FingerModel,
+    q: &DVector<f64>,
+    j: &DMatrix<f64>,
+    v: &DVector<f64>,
+    lambda: f64,
+) -> DVector<f64> {
+    let n = finger.dof();
+    let mut locked = vec![false; n];
+    loop {
+        let qd = damped_pinv_solve(j, v, lambda, &locked);
+        let mut changed = false;
+        for (i, jt) in finger.joints.iter().enumerate() {
+            let out =
+                (q[i] <= jt.limits.lo && qd[i] < 0.0) || (q[i] >= jt.limits.hi && qd[i] > 0.0);
+            if out && !locked[i] {
+                locked[i] = true;
+                changed = true;
+            }
+        }
+        if !changed {
+            return qd;
+        }
+    }
+}
+
+/// Velocity-level IK `θ̇ = J⁺ v` for the point `p_tip` of the last link moving
+/// at `v` (hand frame, m/s). `damping` λ (m) regularises near singularities
+/// (`J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹`; 0 = plain pseudo-inverse); joints at a limit are not
+/// driven further out.
+pub fn velocity_step(
+    finger: &FingerModel,
+    q: &DVector<f64>,
+    p_tip: &Vector3<f64>,
+    v: &Vector3<f64>,
+    damping: f64,
+) -> Result<DVector<f64>, IkError> {
+    finger.check_q(q, "joint positions")?;
+    if !(v.iter().all(|x| x.is_finite()) && damping.is_finite() && damping >= 0.0) {
+        return Err(HandError::NonFinite {
+            finger: finger.name.clone(),
+            what: "velocity target or damping",
+        }
+        .into());
+    }
+    let k = chain(finger, q);
+    let jp = point_jacobian_of(finger, &k, p_tip);
+    let j = DMatrix::from_column_slice(3, finger.dof(), jp.as_slice());
+    Ok(velocity_with_limits(
+        finger,
+        q,
+        &j,
+        &DVector::from_column_slice(v.as_slice()),
+        damping,
+    ))
+}
+
+/// Velocity-level IK for a full tip twist: `twist.linear` is the velocity of the
+/// tip centre and `twist.angular` the angular velocity, both in the hand frame.
+/// Least squares when the finger has fewer than 6 joints.
+pub fn twist_step(
+    finger: &FingerModel,
+    q: &DVector<f64>,
+    twist: &Twist,
+    damping: f64,
+) -> Result<DVector<f64>, IkError> {
+    finger.check_q(q, "joint positions")?;
+    let tv = twist.to_vector();
+    if !(tv.iter().all(|x| x.is_finite()) && damping.is_finite() && damping >= 0.0) {
+        return Err(HandError::NonFinite {
+            finger: finger.name.clone(),
+            what: "twist or damping",
+        }
+        .into());
+    }
+    let k = chain(finger, q);
+    let jp = point_jacobian_of(finger, &k, &Vector3::zeros());
+    let js = spatial_jacobian_of(finger, &k);
+    let n = finger.dof();
+    let mut j = DMatrix::zeros(6, n);
+    for c in 0..n {
+        for r in 0..3 {
+            j[(r, c)] = jp[(r, c)];
+            j[(r + 3, c)] = js[(r + 3, c)];
+        }
+    }
+    Ok(velocity_with_limits(
+        finger,
+        q,
+        &j,
+        &DVector::from_column_slice(tv.as_slice()),
+        damping,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::jacobian::point_jacobian;
+    use crate::hand::kinematics::forward_kinematics;
+    use crate::hand::model::{HandModel, Joint, JointLimits};
+    use crate::hand::testutil::{random_q, Rng};
+    use nalgebra::UnitQuaternion;
+
+    fn tip_at(f: &FingerModel, q: &DVector<f64>, p: &Vector3<f64>) -> Point3<f64> {
+        forward_kinematics(f, q).unwrap().tip_point(p)
+    }
+
+    #[test]
+    fn round_trip_fk_ik_within_1e9_m_for_every_preset() {
+        // Reachable targets x = FK(q*) for random q* inside the limits; warm start
+        // q* + uniform(±0.3) per joint (±10 mm prismatic), clamped. Asserted:
+        // |FK(IK(x)) − x| ≤ 1e-9 m and the result inside the limits; 100 targets
+        // per finger; point 2 mm off the tip centre.
+        let p = Vector3::new(0.002, 0.0, 0.001);
+        let mut rng = Rng::new(7);
+        for hand in [
+            HandModel::karlsruhe(),
+            HandModel::styx(),
+            HandModel::barkat(),
+        ] {
+            for f in hand.fingers() {
+                for _ in 0..100 {
+                    let qs = random_q(f, &mut rng);
+                    let x = tip_at(f, &qs, &p);
+                    let q0 = f.clamp(&DVector::from_iterator(
+                        f.dof(),
+                        qs.iter().zip(&f.joints).map(|(v, j)| {
+                            let s = match j.kind {
+                                crate::hand::JointKind::Revolute => 0.3,
+                                crate::hand::JointKind::Prismatic => 0.01,
+                            };
+                            v + rng.range(-s, s)
+                        }),
+                    ));
+                    let sol = solve(f, &IkTarget::Position(x), &p, &q0, &IkOptions::default())
+                        .unwrap_or_else(|e| panic!("{} {}: {e}", hand.name, f.name));
+                    let err = (tip_at(f, &sol.q, &p) - x).norm();
+                    assert!(err <= 1e-9, "{} {}: {err}", hand.name, f.name);
+                    for (v, j) in sol.q.iter().zip(&f.joints) {
+                        assert!(j.limits.contains(*v, 0.0));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn karlsruhe_ik_from_neutral_reaches_a_peg_grasp_point() {
+        // A contact-like target 16 mm from the hand axis at z = −150 mm, on the
+        // radius of finger f1's base (−y); solved from the neutral configuration.
+        let hand = HandModel::karlsruhe();
+        let f = &hand.fingers()[0];
+        let x = Point3::new(0.0, -0.016, -0.150);
+        let sol = solve(
+            f,
+            &IkTarget::Position(x),
+            &Vector3::zeros(),
+            &f.neutral(),
+            &IkOptions::default(),
+        )
+        .unwrap();
+        assert!((tip_at(f, &sol.q, &Vector3::zeros()) - x).norm() <= 1e-9);
+    }
+
+    #[test]
+    fn unreachable_target_reports_the_distance() {
+        // Karlsruhe f1: the base x axis points down (−z_h). A target 200 mm below
+        // the base along that axis is out of reach; the closest point is the
+        // straight finger at l1 + l2 + l3 = 129 mm, so the distance is 71 mm.
+        // Tolerance 1e-7 m.
+        let hand = HandModel::karlsruhe();
+        let f = &hand.fingers()[0];
+        let base = f.base.translation.vector;
+        let x = Point3::from(base + Vector3::new(0.0, 0.0, -0.200));
+        let q0 = DVector::from_vec(vec![0.1, 0.3, -0.4]);
+        match solve(
+            f,
+            &IkTarget::Position(x),
+            &Vector3::zeros(),
+            &q0,
+            &IkOptions::default(),
+        ) {
+            Err(IkError::Unreachable { finger, distance_m }) => {
+                assert_eq!(finger, "f1");
+                assert!((distance_m - 0.071).abs() < 1e-7, "distance {distance_m}");
+            }
+            other => panic!("expected Unreachable, got {other:?}"),
+        }
+        // Styx left finger: a target 40 cm from the base (reach 27.40 cm):
+        // distance 40 − 27.40 = 12.60 cm.
+        let hand = HandModel::styx();
+        let f = &hand.fingers()[0];
+        let base = f.base.translation.vector;
+        let x = Point3::from(base + Vector3::new(0.4 * 0.6, 0.4 * 0.8, 0.0));
+        match solve(
+            f,
+            &IkTarget::Position(x),
+            &Vector3::zeros(),
+            &DVector::from_vec(vec![0.2, 0.3]),
+            &IkOptions::default(),
+        ) {
+            Err(IkError::Unreachable { distance_m, .. }) => {
+                assert!(
+                    (distance_m - (0.4 - 0.1524 - 0.1216)).abs() < 1e-7,
+                    "{distance_m}"
+                );
+            }
+            other => panic!("expected Unreachable, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_target_behind_a_limit_gives_joint_limit() {
+        // Barkat c2 turns in [90°, 270°] about (0, b); a point on its circle at
+        // angle 0° (x = +r) is reachable only beyond the limits. Expected:
+        // JointLimit on joint 0, and the closest reachable point (at 90°) is
+        // √2·r away. Tolerance 1e-7 m.
+        let hand = HandModel::barkat();
+        let f = &hand.fingers()[1];
+        let r = crate::hand::presets::BARKAT_R_M;
+        let b = crate::hand::presets::BARKAT_B_M;
+        let x = Point3::new(r, b, 0.0);
+        let q0 = DVector::from_element(1, 2.0);
+        match solve(
+            f,
+            &IkTarget::Position(x),
+            &Vector3::zeros(),
+            &q0,
+            &IkOptions::default(),
+        ) {
+            Err(IkError::JointLimit {
+                joint,
+                required,
+                lo,
+                hi,
+                distance_m,
+                ..
+            }) => {
+                assert_eq!(joint, 0);
+                assert!(!(lo..=hi).contains(&required));
+                assert!((distance_m - 2f64.sqrt() * r).abs() < 1e-7, "{distance_m}");
+            }
+            other => panic!("expected JointLimit, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn limits_are_kept_when_the_optimum_lies_on_them() {
+        // Karlsruhe f1 with q2 capped at 10°: a target needing q2 ≈ 30° ends at
+        // the cap (JointLimit), and the returned distances are consistent.
+        let hand = HandModel::karlsruhe();
+        let mut f = hand.fingers()[0].clone();
+        f.joints[1].limits = JointLimits::degrees(-90.0, 10.0);
+        let qs = DVector::from_vec(vec![0.1, 30f64.to_radians(), 0.4]);
+        let x = tip_at(&f, &qs, &Vector3::zeros());
+        let q0 = DVector::from_vec(vec![0.0, 0.0, 0.0]);
+        let err = solve(
+            &f,
+            &IkTarget::Position(x),
+            &Vector3::zeros(),
+            &q0,
+            &IkOptions::default(),
+        );
+        match err {
+            Err(IkError::JointLimit {
+                joint, distance_m, ..
+            }) => {
+                assert_eq!(joint, 1);
+                assert!(distance_m > 1e-4);
+            }
+            Ok(sol) => {
+                // Another branch may reach x within the limits: then it must.
+                assert!(sol.q[1] <= 10f64.to_radians() + 1e-15);
+                assert!((tip_at(&f, &sol.q, &Vector3::zeros()) - x).norm() <= 1e-9);
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn velocity_step_tracks_v_and_respects_limits() {
+        // λ = 0: J θ̇ = v to 1e-12 m/s at random non-singular configurations.
+        let hand = HandModel::karlsruhe();
+        let f = &hand.fingers()[2];
+        let mut rng = Rng::new(9);
+        let p = Vector3::new(0.01, 0.0, 0.0);
+        for _ in 0..50 {
+            let q = random_q(f, &mut rng);
+            let j = point_jacobian(f, &q, &p).unwrap();
+            if (j.clone() * j.transpose()).determinant().abs() < 1e-14 {
+                continue;
+            }
+            let v = Vector3::new(
+                rng.range(-0.1, 0.1),
+                rng.range(-0.1, 0.1),
+                rng.range(-0.1, 0.1),
+            );
+            let qd = velocity_step(f, &q, &p, &v, 0.0).unwrap();
+            assert!((j * &qd - v).norm() < 1e-12);
+        }
+        // At q2 = upper limit, a velocity demanding q̇2 > 0 leaves joint 2 still.
+        let q = DVector::from_vec(vec![0.0, f.joints[1].limits.hi, 0.3]);
+        let j = point_jacobian(f, &q, &p).unwrap();
+        let v = j.column(1).into_owned();
+        let qd = velocity_step(f, &q, &p, &v, 0.0).unwrap();
+        assert_eq!(qd[1], 0.0);
+    }
+
+    #[test]
+    fn pose_target_needs_six_joints_and_a_6dof_chain_reaches_it() {
+        let hand = HandModel::karlsruhe();
+        let f = &hand.fingers()[0];
+        let t = IkTarget::Pose(Pose::identity());
+        assert!(matches!(
+            solve(
+                f,
+                &t,
+                &Vector3::zeros(),
+                &f.neutral(),
+                &IkOptions::default()
+            ),
+            Err(IkError::TooFewJoints {
+                dof: 3,
+                needed: 6,
+                ..
+            })
+        ));
+        // A 6-R chain (axes z, y, y, x, y, x with 50/40/30 mm links): pose round
+        // trip to 1e-9 m and 1e-9 rad from a warm start 0.2 rad off.
+        let lim = JointLimits::degrees(-170.0, 170.0);
+        let t = |x: f64| Pose::translation(x, 0.0, 0.0);
+        let arm = FingerModel::new("arm", Pose::identity())
+            .joint(Joint::revolute(Vector3::z(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.05), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.04), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), t(0.03), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), Pose::identity(), lim, 1.0))
+            .tip(0.005, t(0.01));
+        let hand = HandModel::new("arm", vec![arm]).unwrap();
+        let f = &hand.fingers()[0];
+        let mut rng = Rng::new(4);
+        for _ in 0..20 {
+            let qs = random_q(f, &mut rng).map(|v| v * 0.5);
+            let target = forward_kinematics(f, &qs).unwrap().tip;
+            let q0 = qs.map(|v| v + 0.2);
+            let sol = solve(
+                f,
+                &IkTarget::Pose(target),
+                &Vector3::zeros(),
+                &q0,
+                &IkOptions::default(),
+            )
+            .unwrap();
+            let got = forward_kinematics(f, &sol.q).unwrap().tip;
+            assert!((got.translation.vector - target.translation.vector).norm() < 1e-9);
+            let dr: UnitQuaternion<f64> = got.rotation.inverse() * target.rotation;
+            assert!(dr.angle() < 1e-9);
+        }
+    }
+}
