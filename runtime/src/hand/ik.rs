@@ -109,9 +109,9 @@ pub enum IkTarget {
     Pose(Pose),
 }
 
-/// Solver settings. Defaults: 1e-10 m and 1e-10 rad, 500 iterations, initial
-/// damping 1e-3 of the largest diagonal entry of JᵀJ, orientation weighted by a
-/// 50 mm length (rad → m).
+/// Solver settings. Defaults: 1e-10 m and 1e-10 rad, 500 iterations per start,
+/// initial damping 1e-3 of the largest diagonal entry of JᵀJ, orientation
+/// weighted by a 50 mm length (rad → m), 8 restarts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkOptions {
     /// Position tolerance (m).
@@ -124,6 +124,9 @@ pub struct IkOptions {
     pub initial_damping: f64,
     /// Length (m) that converts orientation error (rad) into the residual.
     pub orientation_length_m: f64,
+    /// Further starting points tried (spread over the joint ranges by a Halton
+    /// sequence) when the warm start does not converge.
+    pub restarts: usize,
 }
 
 impl Default for IkOptions {
@@ -134,6 +137,7 @@ impl Default for IkOptions {
             max_iterations: 500,
             initial_damping: 1e-3,
             orientation_length_m: 0.05,
+            restarts: 8,
         }
     }
 }
@@ -229,6 +233,25 @@ fn project(finger: &FingerModel, q: DVector<f64>, limits: bool) -> DVector<f64> 
     } else {
         q
     }
+}
+
+/// The k-th (k ≥ 1) point of a Halton sequence over the joint box, one prime
+/// base per joint.
+fn halton_start(finger: &FingerModel, k: usize) -> DVector<f64> {
+    const PRIMES: [usize; 12] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+    DVector::from_iterator(
+        finger.dof(),
+        finger.joints.iter().enumerate().map(|(i, j)| {
+            let base = PRIMES[i % PRIMES.len()];
+            let (mut f, mut x, mut n) = (1.0, 0.0, k);
+            while n > 0 {
+                f /= base as f64;
+                x += f * (n % base) as f64;
+                n /= base;
+            }
+            j.limits.lo + x * (j.limits.hi - j.limits.lo)
+        }),
+    )
 }
 
 /// Levenberg–Marquardt with projection; returns the final q, residual and iterations.
@@ -332,16 +355,30 @@ pub fn solve(
             needed: 6,
         });
     }
-    // With a pose target, the point p_tip is placed at the pose origin.
-    let (q, r, iterations) = lm(finger, target, p_tip, q0.clone(), opts, true);
-    if converged(&r, opts) {
-        return Ok(IkSolution {
-            q,
-            iterations,
-            position_error_m: r.pos,
-            orientation_error_rad: r.rot,
-        });
+    // With a pose target, the point p_tip is placed at the pose origin. First
+    // the warm start, then (only if that fails) deterministic restarts spread
+    // over the joint ranges; the best failure is the one reported.
+    let mut iterations = 0;
+    let mut best: Option<(DVector<f64>, Residual)> = None;
+    for start in
+        std::iter::once(q0.clone()).chain((1..=opts.restarts).map(|k| halton_start(finger, k)))
+    {
+        let (q, r, it) = lm(finger, target, p_tip, start, opts, true);
+        iterations += it;
+        if converged(&r, opts) {
+            return Ok(IkSolution {
+                q,
+                iterations,
+                position_error_m: r.pos,
+                orientation_error_rad: r.rot,
+            });
+        }
+        if best.as_ref().is_none_or(|(_, b)| r.e.norm() < b.e.norm()) {
+            best = Some((q, r));
+        }
     }
+    // The loop ran at least once (the warm start).
+    let (q, r) = best.expect("at least one start");
     let distance_m = r.pos;
     // Is a limit the reason? Retry without limits from the constrained optimum.
     let g = r.j.transpose() * &r.e;
@@ -564,6 +601,29 @@ mod tests {
     }
 
     #[test]
+    fn cold_start_from_neutral_reaches_every_reachable_target() {
+        // 100 targets FK(q*) per Karlsruhe and Styx finger, solved from the
+        // neutral configuration (no warm start; restarts allowed): all within 1e-9 m.
+        let mut rng = Rng::new(8);
+        for hand in [HandModel::karlsruhe(), HandModel::styx()] {
+            for f in hand.fingers() {
+                for _ in 0..100 {
+                    let x = tip_at(f, &random_q(f, &mut rng), &Vector3::zeros());
+                    let sol = solve(
+                        f,
+                        &IkTarget::Position(x),
+                        &Vector3::zeros(),
+                        &f.neutral(),
+                        &IkOptions::default(),
+                    )
+                    .unwrap_or_else(|e| panic!("{} {}: {e}", hand.name, f.name));
+                    assert!((tip_at(f, &sol.q, &Vector3::zeros()) - x).norm() <= 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn karlsruhe_ik_from_neutral_reaches_a_peg_grasp_point() {
         // A contact-like target 16 mm from the hand axis at z = −150 mm, on the
         // radius of finger f1's base (−y); solved from the neutral configuration.
@@ -665,34 +725,37 @@ mod tests {
 
     #[test]
     fn limits_are_kept_when_the_optimum_lies_on_them() {
-        // Karlsruhe f1 with q2 capped at 10°: a target needing q2 ≈ 30° ends at
-        // the cap (JointLimit), and the returned distances are consistent.
+        // Karlsruhe f1 with q2 capped at 10°: the target FK(0.1, 30°, 0.4) needs
+        // q2 = 30° (the other branches are outside the limits too). Expected:
+        // JointLimit on joint 2 (index 1) with required = 30° (1e-6 rad); the
+        // constrained optimum keeps q2 ≤ 10° and stays ≥ 1 mm away.
         let hand = HandModel::karlsruhe();
         let mut f = hand.fingers()[0].clone();
         f.joints[1].limits = JointLimits::degrees(-90.0, 10.0);
         let qs = DVector::from_vec(vec![0.1, 30f64.to_radians(), 0.4]);
         let x = tip_at(&f, &qs, &Vector3::zeros());
-        let q0 = DVector::from_vec(vec![0.0, 0.0, 0.0]);
-        let err = solve(
+        let q0 = DVector::zeros(3);
+        match solve(
             &f,
             &IkTarget::Position(x),
             &Vector3::zeros(),
             &q0,
             &IkOptions::default(),
-        );
-        match err {
+        ) {
             Err(IkError::JointLimit {
-                joint, distance_m, ..
+                finger,
+                joint,
+                required,
+                hi,
+                distance_m,
+                ..
             }) => {
-                assert_eq!(joint, 1);
-                assert!(distance_m > 1e-4);
+                assert_eq!((finger.as_str(), joint), ("f1", 1));
+                assert!((required - 30f64.to_radians()).abs() < 1e-6, "{required}");
+                assert_eq!(hi, 10f64.to_radians());
+                assert!(distance_m > 1e-3, "{distance_m}");
             }
-            Ok(sol) => {
-                // Another branch may reach x within the limits: then it must.
-                assert!(sol.q[1] <= 10f64.to_radians() + 1e-15);
-                assert!((tip_at(&f, &sol.q, &Vector3::zeros()) - x).norm() <= 1e-9);
-            }
-            Err(e) => panic!("{e}"),
+            other => panic!("expected JointLimit, got {other:?}"),
         }
     }
 

@@ -414,8 +414,10 @@ impl FingerModel {
             let inertia_ok = j.inertia.mass.is_finite()
                 && j.inertia.mass >= 0.0
                 && j.inertia.com.iter().all(|x| x.is_finite())
-                && j.inertia.inertia.iter().all(|x| x.is_finite());
-            if !inertia_ok || !(j.armature.is_finite() && j.armature >= 0.0) {
+                && j.inertia.inertia.iter().all(|x| x.is_finite())
+                && j.armature.is_finite()
+                && j.armature >= 0.0;
+            if !inertia_ok {
                 return Err(bad(
                     "negative or non-finite mass, inertia or armature".into()
                 ));
@@ -547,5 +549,106 @@ impl HandState {
             self.kinematics[i] = crate::hand::kinematics::chain(f, q);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finger(name: &str) -> FingerModel {
+        FingerModel::new(name, Pose::identity())
+            .joint(Joint::revolute(
+                Vector3::z(),
+                Pose::identity(),
+                JointLimits::degrees(-90.0, 90.0),
+                1.0,
+            ))
+            .tip(0.01, Pose::translation(0.05, 0.0, 0.0))
+    }
+
+    #[test]
+    fn bad_descriptions_are_errors_naming_finger_and_joint() {
+        assert!(matches!(
+            HandModel::new("h", vec![]),
+            Err(HandError::NoFingers { .. })
+        ));
+        assert_eq!(
+            HandModel::new("h", vec![finger("a"), finger("a")]).unwrap_err(),
+            HandError::DuplicateFinger { finger: "a".into() }
+        );
+        assert_eq!(
+            HandModel::new("h", vec![FingerModel::new("e", Pose::identity())]).unwrap_err(),
+            HandError::NoJoints { finger: "e".into() }
+        );
+        let mut f = finger("z");
+        f.joints[0].axis = Vector3::zeros();
+        assert!(matches!(
+            HandModel::new("h", vec![f]),
+            Err(HandError::InvalidJoint { ref finger, joint: 0, .. }) if finger == "z"
+        ));
+        let mut f = finger("l");
+        f.joints[0].limits = JointLimits::new(1.0, -1.0);
+        assert!(matches!(
+            HandModel::new("h", vec![f]),
+            Err(HandError::InvalidJoint { joint: 0, .. })
+        ));
+        let mut f = finger("t");
+        f.joints[0].effort_max = 0.0;
+        assert!(HandModel::new("h", vec![f]).is_err());
+        let f = finger("r").tip(-0.01, Pose::identity());
+        assert!(matches!(
+            HandModel::new("h", vec![f]),
+            Err(HandError::InvalidTip { .. })
+        ));
+        let hand = HandModel::new("h", vec![finger("a")]).unwrap();
+        assert!(matches!(
+            hand.finger_index("b"),
+            Err(HandError::UnknownFinger { .. })
+        ));
+        assert!(hand.finger(3).is_err());
+    }
+
+    #[test]
+    fn axes_are_normalised_and_state_follows_the_model() {
+        let mut f = finger("a");
+        f.joints[0].axis = Vector3::new(0.0, 0.0, 2.0);
+        let hand = HandModel::new("h", vec![f]).unwrap();
+        assert_eq!(hand.fingers()[0].joints[0].axis, Vector3::z());
+        assert_eq!(hand.nq(), 1);
+        let mut s = HandState::new(&hand);
+        // Neutral: tip 50 mm along x.
+        let tip = s.kinematics[0].tip.translation.vector;
+        assert!((tip - Vector3::new(0.05, 0.0, 0.0)).norm() < 1e-15);
+        s.set_q(
+            &hand,
+            0,
+            DVector::from_element(1, std::f64::consts::FRAC_PI_2),
+        )
+        .unwrap();
+        let tip = s.kinematics[0].tip.translation.vector;
+        assert!((tip - Vector3::new(0.0, 0.05, 0.0)).norm() < 1e-15);
+        assert!(s.set_q(&hand, 0, DVector::zeros(2)).is_err());
+        s.q[0] = DVector::from_element(1, f64::NAN);
+        assert!(matches!(
+            s.update_kinematics(&hand),
+            Err(HandError::NonFinite { .. })
+        ));
+    }
+
+    #[test]
+    fn point_mass_and_rod_inertias() {
+        // Two 1 kg points at ±1 m on x: com 0, I = diag(0, 2, 2) kg m².
+        let b = LinkInertia::point_masses(&[
+            (1.0, Vector3::new(1.0, 0.0, 0.0)),
+            (1.0, Vector3::new(-1.0, 0.0, 0.0)),
+        ]);
+        assert!(b.com.norm() < 1e-15);
+        assert!((b.inertia - Matrix3::from_diagonal(&Vector3::new(0.0, 2.0, 2.0))).norm() < 1e-15);
+        // Rod 3 kg, 2 m along y: I = m L²/12 = 1 about x and z.
+        let r = LinkInertia::rod(3.0, Vector3::new(0.0, 2.0, 0.0));
+        assert!((r.inertia - Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 1.0))).norm() < 1e-15);
+        let c = b.combine(&LinkInertia::zero());
+        assert_eq!(c, b);
     }
 }
