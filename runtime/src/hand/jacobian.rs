@@ -214,6 +214,37 @@ mod tests {
     }
 
     #[test]
+    fn styx_jacobian_determinant_and_inverse_equal_seed001_a1() {
+        // Seed 001 App. A.1: det(J_l) = −y_l l12 s112 + (x_l + b/2) l12 c112 and
+        // J_l⁻¹ = [[−l12 s112, −l12 c112], [x_l + b/2, y_l]] / det(J_l). For the
+        // right finger the scan prints det(J_r) with (x_r + b/2); its own J_r⁻¹
+        // and the derivation give (x_r − b/2), which is asserted here (see
+        // docs/math/hand.md). Tolerance 1e-12 relative.
+        let hand = HandModel::styx();
+        let b = crate::hand::presets::STYX_BASELINE_M;
+        let mut rng = Rng::new(6);
+        for (f, side) in hand.fingers().iter().zip([1.0, -1.0]) {
+            let l2 = f.tip.offset.translation.vector.y;
+            for _ in 0..100 {
+                let q = random_q(f, &mut rng);
+                let jp = point_jacobian(f, &q, &Vector3::zeros()).unwrap();
+                let j = nalgebra::Matrix2::new(jp[(0, 0)], jp[(0, 1)], jp[(1, 0)], jp[(1, 1)]);
+                let c = tip_pose(f, &q).unwrap().translation.vector;
+                let (s12, c12) = (q[0] + q[1]).sin_cos();
+                let xb = c.x + side * b / 2.0;
+                let det = -c.y * l2 * s12 + xb * l2 * c12;
+                if det.abs() < 1e-6 {
+                    continue;
+                }
+                assert!((j.determinant() - det).abs() <= 1e-12 * det.abs().max(1e-3));
+                let inv = nalgebra::Matrix2::new(-l2 * s12, -l2 * c12, xb, c.y) / det;
+                let e = (j.try_inverse().unwrap() - inv).abs().max();
+                assert!(e <= 1e-9 * inv.abs().max(), "{e}");
+            }
+        }
+    }
+
+    #[test]
     fn barkat_table2_securing_efforts_from_jt_f() {
         // Seed 002 Table 2 (symmetric grasp): normal forces 3.178 N at
         // A1 = (−55.88, 0, 0), A2 = (−31.88, 13.86, 0), A3 = (−31.88, −13.86, 0) mm

@@ -66,6 +66,17 @@ pub enum HandError {
         /// Length given.
         found: usize,
     },
+    /// A joint torque (force) exceeds the joint's effort limit.
+    EffortLimit {
+        /// Finger name.
+        finger: String,
+        /// Joint index (0 = closest to the base).
+        joint: usize,
+        /// The effort asked for (N·m or N).
+        effort: f64,
+        /// The limit |effort| ≤ limit.
+        limit: f64,
+    },
     /// A joint vector or a target contains NaN or ±∞.
     NonFinite {
         /// Finger name.
@@ -99,6 +110,17 @@ impl std::fmt::Display for HandError {
             } => write!(
                 f,
                 "finger `{finger}` has {expected} joints, but {found} values were given"
+            ),
+            HandError::EffortLimit {
+                finger,
+                joint,
+                effort,
+                limit,
+            } => write!(
+                f,
+                "finger `{finger}`, joint {}: effort {effort:.6} exceeds its limit {limit:.6} by {:.6}",
+                joint + 1,
+                effort.abs() - limit
             ),
             HandError::NonFinite { finger, what } => {
                 write!(f, "finger `{finger}`: {what} is not finite")
@@ -364,6 +386,32 @@ impl FingerModel {
         )
     }
 
+    /// Effort limits τ_max per joint (N·m or N).
+    pub fn effort_limits(&self) -> DVector<f64> {
+        DVector::from_iterator(self.dof(), self.joints.iter().map(|j| j.effort_max))
+    }
+
+    /// Checks `|τ_i| ≤ τ_max,i`; the error names the joint that exceeds its limit
+    /// by the most.
+    pub fn check_efforts(&self, tau: &DVector<f64>) -> Result<(), HandError> {
+        self.check_q(tau, "joint efforts")?;
+        let worst = tau
+            .iter()
+            .zip(&self.joints)
+            .enumerate()
+            .map(|(i, (t, j))| (i, t.abs() - j.effort_max))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((joint, excess)) if excess > 0.0 => Err(HandError::EffortLimit {
+                finger: self.name.clone(),
+                joint,
+                effort: tau[joint],
+                limit: self.joints[joint].effort_max,
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// The neutral configuration: every joint at 0 clamped into its limits.
     pub fn neutral(&self) -> DVector<f64> {
         self.clamp(&DVector::zeros(self.dof()))
@@ -607,6 +655,18 @@ mod tests {
             Err(HandError::UnknownFinger { .. })
         ));
         assert!(hand.finger(3).is_err());
+        let f = &hand.fingers()[0];
+        assert!(f.check_efforts(&DVector::from_element(1, -1.0)).is_ok());
+        assert_eq!(
+            f.check_efforts(&DVector::from_element(1, -1.5))
+                .unwrap_err(),
+            HandError::EffortLimit {
+                finger: "a".into(),
+                joint: 0,
+                effort: -1.5,
+                limit: 1.0
+            }
+        );
     }
 
     #[test]
