@@ -4,6 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use dexl_runtime::hand::jacobian::{body_jacobian_of, point_jacobian_of, spatial_jacobian_of};
 use dexl_runtime::hand::{
     body_jacobian, crba, forward_kinematics, point_jacobian, rnea, solve_ik, spatial_jacobian,
     HandModel, IkOptions, IkTarget,
@@ -24,6 +25,19 @@ fn bench_hand(c: &mut Criterion) {
             }
         })
     });
+    c.bench_function(
+        "karlsruhe FK once + J_s, J_b, J_p from it, 3 fingers",
+        |b| {
+            b.iter(|| {
+                for f in hand.fingers() {
+                    let k = forward_kinematics(f, black_box(&q)).unwrap();
+                    black_box(spatial_jacobian_of(f, &k));
+                    black_box(body_jacobian_of(f, &k));
+                    black_box(point_jacobian_of(f, &k, &Vector3::new(0.01, 0.0, 0.0)));
+                }
+            })
+        },
+    );
     let f = &hand.fingers()[0];
     let target = forward_kinematics(f, &DVector::from_vec(vec![0.2, 0.5, 0.6]))
         .unwrap()

@@ -33,8 +33,8 @@ fn bodies(finger: &FingerModel, q: &DVector<f64>) -> Bodies {
         let r = link.rotation.to_rotation_matrix().into_inner();
         inertias.push(r * j.inertia.inertia * r.transpose());
     }
-    // Link frame origins: for revolute joints they lie on the joint axis; the
-    // recursion below needs each link's origin, so use the link frames.
+    // Link frame origins: on the joint axis for revolute joints; for prismatic
+    // joints they move with q (the recursion accounts for that).
     Bodies {
         axes: k.axes,
         origins: k.links.iter().map(|l| l.translation.vector).collect(),
