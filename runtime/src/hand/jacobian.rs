@@ -7,10 +7,10 @@
 //! Spatial column i: revolute `[−ω_i × p_i; ω_i]` (ω_i axis, p_i a point on it,
 //! both in the hand frame), prismatic `[a_i; 0]`. Body: `J_b = Ad(g_hf⁻¹) J_s`.
 
-use nalgebra::{DVector, Matrix3xX, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3};
 
 use super::kinematics::{forward_kinematics, FingerKinematics};
-use super::model::{FingerModel, HandError, JointKind};
+use super::model::{FingerModel, HandError, HandModel, JointKind};
 use crate::math::{Twist, Wrench};
 
 /// Spatial Jacobian from a computed chain: column i is the unit twist of joint i
@@ -107,11 +107,39 @@ pub fn wrench_torques(
     Ok(spatial_jacobian(finger, q)?.transpose() * wrench.to_vector())
 }
 
+/// The hand Jacobian J_h (seed 001 eq. 2.18, seed 003 §4.3): block diagonal,
+/// rows `3i..3i+3` the point Jacobian of `points[i]` (tip-frame coordinates) of
+/// finger i, columns the joints of all fingers in order (3·fingers × nq). With
+/// `f` the stacked contact forces the fingers apply (hand frame), `τ = J_hᵀ f`.
+pub fn hand_point_jacobian(
+    model: &HandModel,
+    q: &[DVector<f64>],
+    points: &[Vector3<f64>],
+) -> Result<DMatrix<f64>, HandError> {
+    let nf = model.fingers().len();
+    for (len, what) in [(q.len(), "joint vectors"), (points.len(), "contact points")] {
+        if len != nf {
+            return Err(HandError::DimensionMismatch {
+                finger: format!("{} ({what})", model.name),
+                expected: nf,
+                found: len,
+            });
+        }
+    }
+    let mut j = DMatrix::zeros(3 * nf, model.nq());
+    let mut col = 0;
+    for (i, f) in model.fingers().iter().enumerate() {
+        let jp = point_jacobian(f, &q[i], &points[i])?;
+        j.view_mut((3 * i, col), (3, f.dof())).copy_from(&jp);
+        col += f.dof();
+    }
+    Ok(j)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::hand::kinematics::tip_pose;
-    use crate::hand::model::HandModel;
     use crate::hand::testutil::{random_q, Rng};
     use nalgebra::{Matrix3, Vector6};
 
@@ -284,6 +312,30 @@ mod tests {
         assert!((s[0] - 3.1779).abs() < 5e-4, "S1 = {}", s[0]);
         assert!((s[1] - 0.081211).abs() < 1e-5, "S2 = {}", s[1]);
         assert!((s[2] + 0.081211).abs() < 1e-5, "S3 = {}", s[2]);
+    }
+
+    #[test]
+    fn hand_jacobian_is_block_diagonal_of_finger_point_jacobians() {
+        // Styx: J_h (4×4 in the plane, here 6×4 with the z rows) equals App. A.1's
+        // block-diagonal J_h; checked block by block against point_jacobian (exact).
+        let hand = HandModel::styx();
+        let q = vec![
+            DVector::from_vec(vec![0.3, -0.8]),
+            DVector::from_vec(vec![-0.2, 0.9]),
+        ];
+        let pts = [Vector3::zeros(), Vector3::zeros()];
+        let jh = hand_point_jacobian(&hand, &q, &pts).unwrap();
+        assert_eq!(jh.shape(), (6, 4));
+        for (i, f) in hand.fingers().iter().enumerate() {
+            let jp = point_jacobian(f, &q[i], &pts[i]).unwrap();
+            for r in 0..3 {
+                for c in 0..4 {
+                    let expected = if c / 2 == i { jp[(r, c % 2)] } else { 0.0 };
+                    assert_eq!(jh[(3 * i + r, c)], expected);
+                }
+            }
+        }
+        assert!(hand_point_jacobian(&hand, &q[..1], &pts).is_err());
     }
 
     #[test]
