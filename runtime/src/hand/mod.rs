@@ -22,7 +22,8 @@ pub use ik::{
     solve as solve_ik, twist_step, velocity_step, IkError, IkOptions, IkSolution, IkTarget,
 };
 pub use jacobian::{
-    body_jacobian, point_force_torques, point_jacobian, spatial_jacobian, wrench_torques,
+    body_jacobian, hand_point_jacobian, point_force_torques, point_jacobian, spatial_jacobian,
+    wrench_torques,
 };
 pub use kinematics::{forward_kinematics, tip_pose, FingerKinematics};
 pub use model::{
