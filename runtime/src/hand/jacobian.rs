@@ -119,8 +119,9 @@ pub fn hand_point_jacobian(
     let nf = model.fingers().len();
     for (len, what) in [(q.len(), "joint vectors"), (points.len(), "contact points")] {
         if len != nf {
-            return Err(HandError::DimensionMismatch {
-                finger: format!("{} ({what})", model.name),
+            return Err(HandError::FingerCount {
+                hand: model.name.clone(),
+                what,
                 expected: nf,
                 found: len,
             });

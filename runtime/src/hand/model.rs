@@ -57,6 +57,17 @@ pub enum HandError {
         /// The name (or index, as text) asked for.
         finger: String,
     },
+    /// A per-finger list (joint vectors, contact points) has the wrong length.
+    FingerCount {
+        /// Hand name.
+        hand: String,
+        /// What the list holds.
+        what: &'static str,
+        /// Number of fingers.
+        expected: usize,
+        /// Length given.
+        found: usize,
+    },
     /// A joint vector has the wrong length for the finger.
     DimensionMismatch {
         /// Finger name.
@@ -102,6 +113,15 @@ impl std::fmt::Display for HandError {
             HandError::InvalidTip { finger, reason } => {
                 write!(f, "finger `{finger}` fingertip: {reason}")
             }
+            HandError::FingerCount {
+                hand,
+                what,
+                expected,
+                found,
+            } => write!(
+                f,
+                "hand `{hand}` has {expected} fingers, but {found} {what} were given"
+            ),
             HandError::UnknownFinger { finger } => write!(f, "no finger `{finger}` in the hand"),
             HandError::DimensionMismatch {
                 finger,
