@@ -3,5 +3,14 @@
 //! Barkat's hyperstatic grasp (seed 002) and Montana's contact stability (seed 004).
 
 mod grip;
+mod interval_search;
+mod stability;
+mod task_polytope;
 
 pub use grip::GripMatrix;
+pub use interval_search::{interval_search, AreaGraspForce, FirstRun, IntervalSearchParams};
+pub use stability::{
+    pair_squeezes, security_search, stability_search, ConeShape, GraspCones, GraspForce,
+    PairSqueeze, Stability, StabilityError, TruncatedCone,
+};
+pub use task_polytope::{ForceArea, GraspForceArea, TaskAreaError, TaskPolytope, WrenchComponent};
