@@ -17,6 +17,20 @@ use super::task_polytope::{GraspForceArea, TaskPolytope};
 use super::GripMatrix;
 use nalgebra::{DVector, Vector3};
 
+/// How the bisection decides whether one λ reaches Ψ_0 over the whole area.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BisectionOracle {
+    /// Solve the max-min program `max_λ min_{k,i} Ψ_i(f_k)` once; then Ψ_0 is
+    /// reachable iff Ψ_0 ≤ its optimum Ψ*. The feasible set shrinks monotonically in
+    /// Ψ_0, so this answers every bisection step exactly as `Feasibility` does, with
+    /// two conic solves in all instead of one per step.
+    #[default]
+    MaxMin,
+    /// The paper's loop: one "security search with minimum stability Ψ_0" over all
+    /// corners per bisection step.
+    Feasibility,
+}
+
 /// Parameters of the interval search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntervalSearchParams {
@@ -28,6 +42,8 @@ pub struct IntervalSearchParams {
     /// Accuracy ε: the search stops when Ψ_max − Ψ_min < ε (N). The paper's 0.01
     /// (mN) is 1e-5 N.
     pub epsilon: f64,
+    /// The bisection's feasibility test.
+    pub oracle: BisectionOracle,
 }
 
 impl Default for IntervalSearchParams {
@@ -36,6 +52,7 @@ impl Default for IntervalSearchParams {
             psi_min: 0.0,
             psi_max: None,
             epsilon: 1e-5,
+            oracle: BisectionOracle::MaxMin,
         }
     }
 }
@@ -184,26 +201,62 @@ pub fn interval_search(
         }
     };
 
-    if let Some(lambda) = common_lambda(grip, cones, &fps, psi_max) {
-        return Ok(finish(lambda, psi_max, psi_max, 0, first_run));
+    match params.oracle {
+        BisectionOracle::Feasibility => {
+            if let Some(lambda) = common_lambda(grip, cones, &fps, psi_max) {
+                return Ok(finish(lambda, psi_max, psi_max, 0, first_run));
+            }
+            let Some(mut best) = common_lambda(grip, cones, &fps, params.psi_min) else {
+                return Err(no_common(grip, cones, polytope, &fps, params.psi_min));
+            };
+            let (lo, hi, iterations) = bisect(params, psi_max, |psi0| {
+                match common_lambda(grip, cones, &fps, psi0) {
+                    Some(l) => {
+                        best = l;
+                        true
+                    }
+                    None => false,
+                }
+            });
+            Ok(finish(best, lo, hi, iterations, first_run))
+        }
+        BisectionOracle::MaxMin => {
+            let (star_lambda, star) = max_min(grip, cones, &fps)?;
+            if star < params.psi_min {
+                return Err(no_common(grip, cones, polytope, &fps, params.psi_min));
+            }
+            let (lo, hi, iterations) = if star >= psi_max {
+                (psi_max, psi_max, 0)
+            } else {
+                bisect(params, psi_max, |psi0| psi0 <= star)
+            };
+            // The most secure λ at Ψ_0 = lo; the max-min λ reaches Ψ* ≥ lo and
+            // stands in if the solver misses the (nearly point-like) feasible set.
+            let lambda = common_lambda(grip, cones, &fps, lo).unwrap_or(star_lambda);
+            Ok(finish(lambda, lo, hi, iterations, first_run))
+        }
     }
-    let Some(mut best) = common_lambda(grip, cones, &fps, params.psi_min) else {
-        return Err(no_common(grip, cones, polytope, &fps, params.psi_min));
-    };
+}
+
+/// Bisection of [Ψ_min, Ψ_max] to width < ε; `reached(Ψ_0)` says whether one λ
+/// attains Ψ_0 over the area (Ψ_min is known to be reached, Ψ_max not).
+fn bisect(
+    params: &IntervalSearchParams,
+    psi_max: f64,
+    mut reached: impl FnMut(f64) -> bool,
+) -> (f64, f64, usize) {
     let (mut lo, mut hi) = (params.psi_min, psi_max);
     let mut iterations = 0;
     while hi - lo >= params.epsilon {
         let mid = 0.5 * (lo + hi);
         iterations += 1;
-        match common_lambda(grip, cones, &fps, mid) {
-            Some(l) => {
-                lo = mid;
-                best = l;
-            }
-            None => hi = mid,
+        if reached(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
         }
     }
-    Ok(finish(best, lo, hi, iterations, first_run))
+    (lo, hi, iterations)
 }
 
 fn first_run(
@@ -397,8 +450,8 @@ mod tests {
     /// Seed 003 §7: task area fx ∈ [0, 550] mN, fz ∈ [0, 320] mN, my ∈ [−33000, 0]
     /// mN·mm, accuracy 0.01 mN → the paper reports a stability interval up to 1100 mN
     /// and internal forces (λ1, λ2, λ3) = (5400, 6300, 5200) mN. Our grasp (see
-    /// `peg_grasp`) gives Ψ_max = 1061.7 mN (paper 1100: within 5 %) and pair squeezes
-    /// (5088, 5026, 5106) mN for the pairs (f1,f2), (f1,f3), (f2,f3): each within a
+    /// `peg_grasp`) gives Ψ_max = 1061.7 mN (paper 1100: within 5 %), Ψ_0 = 1012.7 mN
+    /// and pair squeezes (5097, 5048, 5097) mN for the pairs (f1,f2), (f1,f3), (f2,f3): each within a
     /// factor 2 of the paper's figure. Our own figures are asserted to 1e-6 relative.
     #[test]
     fn peg_in_hole_internal_forces() {
@@ -410,17 +463,17 @@ mod tests {
         // Stability interval [0, Ψ_max] and the bisection result (N).
         assert_eq!(r.interval.0, 0.0);
         assert!(
-            rel(r.interval.1, 1.061_724_823_029) < 1e-6,
+            rel(r.interval.1, 1.061_724_823_031) < 1e-6,
             "{}",
             r.interval.1
         );
         assert!(rel(r.interval.1, 1.100) < 0.05, "paper: 1100 mN");
-        assert!(rel(r.psi, 1.012_653_099_260) < 1e-6, "{}", r.psi);
+        assert!(rel(r.psi, 1.012_661_199_579) < 1e-6, "{}", r.psi);
         assert!(r.psi_upper - r.psi < 1e-5);
         assert_eq!(r.iterations, 17);
         // The internal force as pair squeezes (mN).
         let sq = pair_squeezes(&gm, &c, &r.lambda).unwrap();
-        let ours = [5088.142_052_732, 5026.078_576_741, 5106.217_768_475];
+        let ours = [5_097.195_916_142, 5_047.864_229_791, 5_097.155_022_615];
         let paper = [5400.0, 6300.0, 5200.0];
         for ((s, o), p) in sq.iter().zip(ours).zip(paper) {
             let mn = s.force * 1e3;
@@ -448,7 +501,7 @@ mod tests {
         assert!(area.volume > 0.0);
         assert!(r.first_run.psi < r.psi);
         assert!(
-            rel(r.first_run.psi, 0.714_854_373_426) < 1e-6,
+            rel(r.first_run.psi, 0.714_856_878_165) < 1e-6,
             "{}",
             r.first_run.psi
         );
@@ -475,5 +528,208 @@ mod tests {
         let (_, star) = max_min(&gm, &cs, &fps).unwrap();
         let pad = PAD_REL * cs.force_scale();
         assert!(star >= r.psi - 1e-9 && star <= r.psi + params.epsilon + pad);
+    }
+
+    /// Three contacts 120° apart on a sphere of radius 30 mm, μ = 0.5, f_max = 2 N;
+    /// task area fx, fy ∈ [−F, F] N.
+    fn planar_case(f: f64) -> (GripMatrix, GraspCones, TaskPolytope) {
+        let c: Vec<Contact> = (0..3)
+            .map(|i| {
+                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
+                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
+                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
+            })
+            .collect();
+        let a = ForceArea::zero()
+            .with(WrenchComponent::Fx, -f, f)
+            .and_then(|a| a.with(WrenchComponent::Fy, -f, f))
+            .unwrap();
+        (
+            GripMatrix::new(&c),
+            GraspCones::uniform(&c, 2.0, ConeShape::Circular).unwrap(),
+            TaskPolytope::from_area(&a),
+        )
+    }
+
+    /// Every wrench of the area, not only the corners, is held (Ψ concave in w):
+    /// a 3 × 3 × 3 grid inside the peg-in-hole box.
+    #[test]
+    fn interior_wrenches_are_held() {
+        let (_c, gm, cs, _poly) = peg_setup();
+        let area = ForceArea::zero()
+            .with(WrenchComponent::Fx, 0.0, 0.55)
+            .and_then(|a| a.with(WrenchComponent::Fz, 0.0, 0.32))
+            .and_then(|a| a.with(WrenchComponent::My, -0.033, 0.0))
+            .unwrap();
+        let r = interval_search(
+            &gm,
+            &cs,
+            &TaskPolytope::from_area(&area),
+            &Default::default(),
+        )
+        .unwrap();
+        for i in 0..27 {
+            let t = |k: usize| [0.25, 0.5, 0.75][k % 3];
+            let w = area.at(&[t(i), 0.0, t(i / 3), 0.0, t(i / 9), 0.0]);
+            let psi = cs.stability(&gm.force(&w, &r.lambda)).unwrap().psi;
+            assert!(psi >= r.psi, "{w:?}: Ψ = {psi}");
+        }
+    }
+
+    /// A corner that cannot be held even alone is named with the limiting contact:
+    /// F = 2 N, corner 0 = (−2, −2, 0) N, contact c1, best Ψ = −0.2356 N.
+    #[test]
+    fn uncompensable_corner_is_named() {
+        let (gm, cs, poly) = planar_case(2.0);
+        let e = interval_search(&gm, &cs, &poly, &Default::default()).unwrap_err();
+        assert_eq!(e.code(), "dexl::grasp::infeasible");
+        match &e {
+            StabilityError::CornerNotCompensable {
+                corner,
+                wrench,
+                contact,
+                best,
+                ..
+            } => {
+                assert_eq!(*corner, 0);
+                assert_eq!(wrench.force, Vector3::new(-2.0, -2.0, 0.0));
+                assert_eq!(contact, "c1");
+                assert!((best + 0.235_593).abs() < 1e-5, "{best}");
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert!(e.to_string().contains("corner wrench 0"));
+    }
+
+    /// F = 1 N: each corner alone reaches Ψ ≥ 0.1912 N, one λ for all only 0.1636 N.
+    /// Asking Ψ_min = 0.18 N names the corner and contact of the common optimum.
+    #[test]
+    fn no_common_internal_force_is_named() {
+        let (gm, cs, poly) = planar_case(1.0);
+        let r = interval_search(&gm, &cs, &poly, &Default::default()).unwrap();
+        assert!(
+            (r.interval.1 - 0.191_220_380_8).abs() < 1e-6,
+            "{:?}",
+            r.interval
+        );
+        assert!((r.psi - 0.163_618_07).abs() < 2e-5, "{}", r.psi);
+        let params = IntervalSearchParams {
+            psi_min: 0.18,
+            ..Default::default()
+        };
+        let e = interval_search(&gm, &cs, &poly, &params).unwrap_err();
+        match &e {
+            StabilityError::NoCommonInternalForce {
+                corner,
+                wrench,
+                contact,
+                required,
+                best,
+            } => {
+                assert_eq!(*required, 0.18);
+                assert!((best - r.psi).abs() < params.epsilon + 1e-6, "{best}");
+                assert_eq!(*wrench, poly.corners[*corner]);
+                // The weakest contact at that corner really is at Ψ = best.
+                let (lambda, _) = max_min(
+                    &gm,
+                    &cs,
+                    &poly
+                        .corners
+                        .iter()
+                        .map(|w| gm.particular(w))
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap();
+                let st = cs.stability(&gm.force(wrench, &lambda)).unwrap();
+                assert_eq!(cs.name(st.weakest), contact);
+                assert!((st.psi - best).abs() < 1e-12);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    /// With Ψ_max set below the common optimum the search stops at once (no
+    /// bisection); the pyramid variant is no more stable than the cone.
+    #[test]
+    fn reachable_upper_bound_and_pyramid() {
+        let (gm, cs, poly) = planar_case(1.0);
+        let params = IntervalSearchParams {
+            psi_max: Some(0.1),
+            ..Default::default()
+        };
+        let r = interval_search(&gm, &cs, &poly, &params).unwrap();
+        assert_eq!((r.iterations, r.psi), (0, 0.1));
+        assert!(r.corner_psi.iter().all(|&p| p >= 0.1));
+        let cone = interval_search(&gm, &cs, &poly, &Default::default()).unwrap();
+        let c: Vec<Contact> = (0..3)
+            .map(|i| {
+                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
+                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
+                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
+            })
+            .collect();
+        let pyr = GraspCones::uniform(&c, 2.0, ConeShape::Pyramid { facets: 4 }).unwrap();
+        let p = interval_search(&gm, &pyr, &poly, &Default::default()).unwrap();
+        assert!(p.psi <= cone.psi + 1e-5 && p.psi > 0.0);
+        for (w, f) in poly.corners.iter().zip(&p.corner_forces) {
+            assert!(pyr.stability(f).unwrap().psi >= p.psi);
+            assert!(gm.residual(f, w).norm() <= 1e-9 * (w.norm() + f.norm()));
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        let (gm, cs, poly) = planar_case(1.0);
+        for params in [
+            IntervalSearchParams {
+                epsilon: 0.0,
+                ..Default::default()
+            },
+            IntervalSearchParams {
+                psi_min: -1.0,
+                ..Default::default()
+            },
+            IntervalSearchParams {
+                psi_min: 0.1,
+                psi_max: Some(0.05),
+                ..Default::default()
+            },
+        ] {
+            let e = interval_search(&gm, &cs, &poly, &params).unwrap_err();
+            assert_eq!(e.code(), "dexl::grasp::invalid");
+        }
+        let empty = TaskPolytope {
+            corners: vec![],
+            free: vec![],
+        };
+        assert!(interval_search(&gm, &cs, &empty, &Default::default()).is_err());
+    }
+
+    /// The paper's loop (one security search per bisection step) and the max-min
+    /// oracle find the same Ψ_0 within ε, and both λ hold every corner.
+    #[test]
+    fn both_oracles_agree_on_peg_area() {
+        let (_c, gm, cs, poly) = peg_setup();
+        let fast = interval_search(&gm, &cs, &poly, &Default::default()).unwrap();
+        let paper = interval_search(
+            &gm,
+            &cs,
+            &poly,
+            &IntervalSearchParams {
+                oracle: BisectionOracle::Feasibility,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            (fast.psi - paper.psi).abs() < 1e-5,
+            "{} {}",
+            fast.psi,
+            paper.psi
+        );
+        assert!(paper.psi_upper - paper.psi < 1e-5);
+        for r in [&fast, &paper] {
+            assert!(r.corner_psi.iter().all(|&p| p >= r.psi));
+        }
     }
 }

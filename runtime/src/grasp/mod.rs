@@ -8,7 +8,9 @@ mod stability;
 mod task_polytope;
 
 pub use grip::GripMatrix;
-pub use interval_search::{interval_search, AreaGraspForce, FirstRun, IntervalSearchParams};
+pub use interval_search::{
+    interval_search, AreaGraspForce, BisectionOracle, FirstRun, IntervalSearchParams,
+};
 pub use stability::{
     pair_squeezes, security_search, stability_search, ConeShape, GraspCones, GraspForce,
     PairSqueeze, Stability, StabilityError, TruncatedCone,

@@ -708,6 +708,10 @@ pub(super) fn solve(p: &Program) -> Outcome {
     }
     let settings = DefaultSettings {
         verbose: false,
+        presolve_enable: false,
+        // λ-space programs are small and well scaled (all rows in N); refinement
+        // costs ~30 % and changes nothing at the 1e-8 tolerances.
+        iterative_refinement_enable: false,
         ..DefaultSettings::default()
     };
     let mut solver = match DefaultSolver::new(&pm, &p.c, &a, &b, &cones, settings) {

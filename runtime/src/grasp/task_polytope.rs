@@ -279,7 +279,7 @@ impl GraspForceArea {
             vol += v;
             moment += (a + b + c) / 4.0 * v;
         }
-        if !(vol.abs() > 0.0) {
+        if vol.abs() == 0.0 || !vol.is_finite() {
             return Err(TaskAreaError::DegenerateHull {
                 points: points.len(),
                 rank: 2,
