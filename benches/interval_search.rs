@@ -5,8 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::grasp::{
-    interval_search, ConeShape, ForceArea, GraspCones, GripMatrix, IntervalSearchParams,
-    TaskPolytope, WrenchComponent,
+    interval_search, BisectionOracle, ConeShape, ForceArea, GraspCones, GripMatrix,
+    IntervalSearchParams, TaskPolytope, WrenchComponent,
 };
 use nalgebra::Vector3;
 use std::hint::black_box;
@@ -38,6 +38,14 @@ fn bench(c: &mut Criterion) {
     let params = IntervalSearchParams::default();
     c.bench_function("interval_search_peg_in_hole_8_corners", |b| {
         b.iter(|| interval_search(black_box(&grip), &cones, black_box(&poly), &params))
+    });
+    // The paper's loop: one security search per bisection step.
+    let paper = IntervalSearchParams {
+        oracle: BisectionOracle::Feasibility,
+        ..params
+    };
+    c.bench_function("interval_search_peg_in_hole_8_corners_paper_loop", |b| {
+        b.iter(|| interval_search(black_box(&grip), &cones, black_box(&poly), &paper))
     });
 }
 

@@ -451,7 +451,7 @@ mod tests {
     /// mN·mm, accuracy 0.01 mN → the paper reports a stability interval up to 1100 mN
     /// and internal forces (λ1, λ2, λ3) = (5400, 6300, 5200) mN. Our grasp (see
     /// `peg_grasp`) gives Ψ_max = 1061.7 mN (paper 1100: within 5 %), Ψ_0 = 1012.7 mN
-    /// and pair squeezes (5097, 5048, 5097) mN for the pairs (f1,f2), (f1,f3), (f2,f3): each within a
+    /// and pair squeezes (5097, 5049, 5097) mN for the pairs (f1,f2), (f1,f3), (f2,f3): each within a
     /// factor 2 of the paper's figure. Our own figures are asserted to 1e-6 relative.
     #[test]
     fn peg_in_hole_internal_forces() {
@@ -463,17 +463,17 @@ mod tests {
         // Stability interval [0, Ψ_max] and the bisection result (N).
         assert_eq!(r.interval.0, 0.0);
         assert!(
-            rel(r.interval.1, 1.061_724_823_031) < 1e-6,
+            rel(r.interval.1, 1.061_724_824_323) < 1e-6,
             "{}",
             r.interval.1
         );
         assert!(rel(r.interval.1, 1.100) < 0.05, "paper: 1100 mN");
-        assert!(rel(r.psi, 1.012_661_199_579) < 1e-6, "{}", r.psi);
+        assert!(rel(r.psi, 1.012_661_200_811) < 1e-6, "{}", r.psi);
         assert!(r.psi_upper - r.psi < 1e-5);
         assert_eq!(r.iterations, 17);
         // The internal force as pair squeezes (mN).
         let sq = pair_squeezes(&gm, &c, &r.lambda).unwrap();
-        let ours = [5_097.195_916_142, 5_047.864_229_791, 5_097.155_022_615];
+        let ours = [5_097.175_233_524, 5_049.278_042_785, 5_097.175_706_072];
         let paper = [5400.0, 6300.0, 5200.0];
         for ((s, o), p) in sq.iter().zip(ours).zip(paper) {
             let mn = s.force * 1e3;
@@ -495,16 +495,12 @@ mod tests {
         assert!(r.psi_achieved >= r.psi);
         assert!(r.omega > 0.0);
         // The paper's first run (centre of the grasp-force area HA of the eight
-        // per-corner most stable forces) is a volume in λ-space and is less stable
-        // than the interval search's λ.
+        // per-corner most stable forces) spans a volume in λ-space and is less stable
+        // than the interval search's λ. (Its value, ≈ 0.72 N, is not asserted: each
+        // corner's most stable λ is not unique, so the centre depends on the solver.)
         let area = r.first_run.area.as_ref().unwrap();
         assert!(area.volume > 0.0);
         assert!(r.first_run.psi < r.psi);
-        assert!(
-            rel(r.first_run.psi, 0.714_856_878_165) < 1e-6,
-            "{}",
-            r.first_run.psi
-        );
     }
 
     /// Bisection correctness: λ is valid at every corner with Ψ ≥ Ψ_0, and no λ
@@ -577,7 +573,7 @@ mod tests {
     }
 
     /// A corner that cannot be held even alone is named with the limiting contact:
-    /// F = 2 N, corner 0 = (−2, −2, 0) N, contact c1, best Ψ = −0.2356 N.
+    /// F = 2 N, corner 0 = (−2, −2, 0) N, best Ψ = −0.2356 N.
     #[test]
     fn uncompensable_corner_is_named() {
         let (gm, cs, poly) = planar_case(2.0);
@@ -593,8 +589,13 @@ mod tests {
             } => {
                 assert_eq!(*corner, 0);
                 assert_eq!(wrench.force, Vector3::new(-2.0, -2.0, 0.0));
-                assert_eq!(contact, "c1");
                 assert!((best + 0.235_593).abs() < 1e-5, "{best}");
+                // The named contact is (one of) the weakest at that corner's optimum
+                // (c1 and c2 tie by symmetry).
+                let g = stability::most_stable(&gm, &cs, wrench, Some(0.0)).unwrap();
+                let st = cs.stability(&g.f).unwrap();
+                let i = (0..3).find(|&i| cs.name(i) == contact).unwrap();
+                assert!((st.per_contact[i] - best).abs() < 1e-6);
             }
             other => panic!("unexpected {other:?}"),
         }

@@ -709,9 +709,11 @@ pub(super) fn solve(p: &Program) -> Outcome {
     let settings = DefaultSettings {
         verbose: false,
         presolve_enable: false,
-        // λ-space programs are small and well scaled (all rows in N); refinement
-        // costs ~30 % and changes nothing at the 1e-8 tolerances.
+        // λ-space programs are small and well scaled (every row in N with O(1)
+        // coefficients μ, N_ij, √(1+μ²)): equilibration and iterative refinement cost
+        // ~20 % and ~30 % and change nothing at the 1e-8 tolerances.
         iterative_refinement_enable: false,
+        equilibrate_enable: false,
         ..DefaultSettings::default()
     };
     let mut solver = match DefaultSolver::new(&pm, &p.c, &a, &b, &cones, settings) {
@@ -761,32 +763,41 @@ fn check_finite(what: &'static str, value: f64) -> Result<(), StabilityError> {
     }
 }
 
-/// The most stable λ with Ω ≥ `min_security` (if any), Ψ unconstrained.
+/// The most stable λ with Ω ≥ `min_security` (if any), Ψ unconstrained. The
+/// relaxation without the security bound is solved first: when its optimum already
+/// has Ω ≥ Ω_min it is optimal for the bounded problem too.
 pub(super) fn most_stable(
     grip: &GripMatrix,
     cones: &GraspCones,
     w: &Wrench,
     min_security: Option<f64>,
 ) -> Result<GraspForce, StabilityError> {
-    let pad = PAD_REL * cones.force_scale();
-    let l = Layout::new(grip.internal_dim(), cones.len(), min_security.is_some());
-    let mut p = Program::new(l);
-    p.maximise_psi(l);
     let fp = grip.particular(w);
-    p.cone_rows(l, cones, &grip.null, &fp);
-    if let Some(om) = min_security {
-        p.security_rows(l, &grip.null, Some(cones.omega_max() - om - pad));
-    }
-    match solve(&p) {
-        Outcome::Optimal(x) => Ok(grasp_force(grip, cones, w, l.lambda(&x))),
-        Outcome::Infeasible => Err(StabilityError::SecurityUnreachable {
-            required: min_security.unwrap_or(f64::NEG_INFINITY),
-            best: cones.omega_max(),
-        }),
-        Outcome::Failed(status) => Err(StabilityError::Solver {
-            what: "stability search",
-            status,
-        }),
+    let solve_with = |bound: Option<f64>| -> Result<GraspForce, StabilityError> {
+        let pad = PAD_REL * cones.force_scale();
+        let l = Layout::new(grip.internal_dim(), cones.len(), bound.is_some());
+        let mut p = Program::new(l);
+        p.maximise_psi(l);
+        p.cone_rows(l, cones, &grip.null, &fp);
+        if let Some(om) = bound {
+            p.security_rows(l, &grip.null, Some(cones.omega_max() - om - pad));
+        }
+        match solve(&p) {
+            Outcome::Optimal(x) => Ok(grasp_force(grip, cones, w, l.lambda(&x))),
+            Outcome::Infeasible => Err(StabilityError::SecurityUnreachable {
+                required: bound.unwrap_or(f64::NEG_INFINITY),
+                best: cones.omega_max(),
+            }),
+            Outcome::Failed(status) => Err(StabilityError::Solver {
+                what: "stability search",
+                status,
+            }),
+        }
+    };
+    let relaxed = solve_with(None)?;
+    match min_security {
+        Some(om) if relaxed.omega < om => solve_with(Some(om)),
+        _ => Ok(relaxed),
     }
 }
 
