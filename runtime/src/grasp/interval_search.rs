@@ -187,7 +187,7 @@ pub fn interval_search(
             .collect();
         let psi_achieved = corner_psi.iter().cloned().fold(f64::INFINITY, f64::min);
         AreaGraspForce {
-            omega: cones.security(&f_h).unwrap_or(f64::NAN),
+            omega: cones.security_unchecked(&f_h),
             lambda,
             f_h,
             psi,

@@ -784,9 +784,17 @@ pub(super) fn most_stable(
         }
         match solve(&p) {
             Outcome::Optimal(x) => Ok(grasp_force(grip, cones, w, l.lambda(&x))),
-            Outcome::Infeasible => Err(StabilityError::SecurityUnreachable {
-                required: bound.unwrap_or(f64::NEG_INFINITY),
-                best: cones.omega_max(),
+            // Only the security bound can make it infeasible (λ = 0, ψ → −∞ is
+            // feasible without it).
+            Outcome::Infeasible => Err(match bound {
+                Some(required) => StabilityError::SecurityUnreachable {
+                    required,
+                    best: cones.omega_max(),
+                },
+                None => StabilityError::Solver {
+                    what: "stability search",
+                    status: "reported infeasible without a security bound".into(),
+                },
             }),
             Outcome::Failed(status) => Err(StabilityError::Solver {
                 what: "stability search",
