@@ -1,0 +1,408 @@
+//! Rolling and slipping fingertips (seed 003 §3.3–3.4): integrates Montana's contact
+//! equations ([`super::kinematics`]) for several fingers at once with one RK4 step,
+//! then puts every contact back onto the constraint, and returns the new fingertip
+//! frames the hand's inverse kinematics must reach.
+//!
+//! Symbols kept from the papers: η_f, η_o, ψ (contact coordinates, seed 004 §3 /
+//! seed 003 §3.3 η_i, ξ_i, ϑ_i), (v, ω) the relative twist, v_x, v_y the sliding
+//! velocity of seed 003 §3.4.
+//!
+//! # API for the interpreter, per step and per finger
+//!
+//! *Object-driven rolling* ([`rk4_rolling_step`]): the object's motion is known
+//! (a [`Trajectory`]: pose and twist at any time, world frame, twist = velocity of the
+//! object origin and angular velocity, as [`crate::math::ScrewMotion::velocity_at`]),
+//! and each finger says how its tip may turn ([`TipConstraint`]) and how fast it
+//! slips ([`FingerMotion::slip`], zero = rolling without slipping). The contact point
+//! then follows from the object: the fingertip's material point at the contact moves
+//! with the object's (minus the slip), its normal stays opposite the object's. RK4
+//! advances (η_f, η_o, ψ) over [t, t + h]; then the fingertip frame is rebuilt from
+//! the contact ([`fingertip_pose`]): tip point = object point and normals opposite
+//! hold to rounding. The result per finger ([`FingerStep`]) is the new state, the
+//! fingertip pose and twist (world) for the hand IK, the contact point and normal.
+//!
+//! *Both motions known* ([`rk4_relative_step`]): the fingertip's motion is also given
+//! (e.g. from the hand's forward kinematics); the relative twist drives the contact
+//! equations, and [`super::kinematics::project`] re-solves the contact for the end poses
+//! (tangential residual ≤ 1e-10 m; the normal gap, fixed by the poses, is reported).
+//!
+//! Both steps write into caller-provided slices and allocate nothing.
+
+use nalgebra::{Matrix3, Point3, Vector2, Vector3};
+
+use super::kinematics::{
+    geo, montana_rates, project, r_psi3, wrap_angle, ContactError, ContactRates, ContactState,
+};
+use crate::geometry::Surface;
+use crate::math::{hat, Pose, ScrewMotion, Twist};
+
+/// A rigid-body motion: pose and twist (world axes; `linear` = velocity of the body
+/// origin) at time t. Closures `Fn(f64) -> (Pose, Twist)` are trajectories.
+pub trait Trajectory {
+    /// Pose and twist at time `t`.
+    fn at(&self, t: f64) -> (Pose, Twist);
+}
+
+impl<F: Fn(f64) -> (Pose, Twist)> Trajectory for F {
+    fn at(&self, t: f64) -> (Pose, Twist) {
+        self(t)
+    }
+}
+
+/// A screw motion from its start pose, t measured from the start of the motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScrewTrajectory<'a> {
+    /// The motion.
+    pub motion: &'a ScrewMotion,
+    /// Pose at t = 0.
+    pub start: Pose,
+}
+
+impl Trajectory for ScrewTrajectory<'_> {
+    fn at(&self, t: f64) -> (Pose, Twist) {
+        (
+            self.motion.pose_at(&self.start, t),
+            self.motion.velocity_at(&self.start, t),
+        )
+    }
+}
+
+/// A body at rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AtRest(pub Pose);
+
+impl Trajectory for AtRest {
+    fn at(&self, _t: f64) -> (Pose, Twist) {
+        (self.0, Twist::zero())
+    }
+}
+
+/// How a fingertip may turn while its contact point follows the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TipConstraint {
+    /// The tip moves rigidly with the object: no rolling (ω_tip = ω_object).
+    Fixed,
+    /// The tip's angular velocity (world, rad/s) is given, e.g. zero for a tip that
+    /// keeps its orientation, or from the finger Jacobian and the last joint rates.
+    Angular(Vector3<f64>),
+    /// The tip's angular velocity is `A v` with v the velocity of the fingertip frame
+    /// origin (world): for a 3-joint finger A = J_ω J_v⁻¹ at the current joints.
+    Coupled(Matrix3<f64>),
+}
+
+/// One finger's contact for [`rk4_rolling_step`].
+#[derive(Debug, Clone, Copy)]
+pub struct Finger<'a> {
+    /// The fingertip surface in fingertip-frame coordinates.
+    pub tip: &'a dyn Surface,
+    /// The object patch it touches, in object coordinates.
+    pub object: &'a dyn Surface,
+    /// How it turns and slips.
+    pub motion: FingerMotion,
+}
+
+/// How a finger moves relative to the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerMotion {
+    /// Rotation freedom of the tip.
+    pub tip: TipConstraint,
+    /// Sliding velocity (m/s) of the object relative to the tip at the contact, in
+    /// the tip's contact frame L_f (x, y); zero = rolling without slipping.
+    pub slip: Vector2<f64>,
+}
+
+impl FingerMotion {
+    /// Rolling without slipping under `tip`.
+    pub fn rolling(tip: TipConstraint) -> Self {
+        Self {
+            tip,
+            slip: Vector2::zeros(),
+        }
+    }
+}
+
+/// The outcome of a step for one finger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerStep {
+    /// Contact coordinates at t + h (wrapped into the charts' domains).
+    pub state: ContactState,
+    /// `world_from_tip` at t + h.
+    pub tip_pose: Pose,
+    /// The fingertip's twist at t + h (world; linear = velocity of the tip origin).
+    pub tip_twist: Twist,
+    /// Contact point (world).
+    pub point: Vector3<f64>,
+    /// Outward object normal at the contact (world).
+    pub normal: Vector3<f64>,
+    /// |tip surface point − object surface point| (m).
+    pub residual: f64,
+    /// Signed normal gap (m): 0 by construction for rolling steps, from the poses for
+    /// relative steps.
+    pub gap: f64,
+}
+
+impl Default for FingerStep {
+    fn default() -> Self {
+        Self {
+            state: ContactState::default(),
+            tip_pose: Pose::identity(),
+            tip_twist: Twist::zero(),
+            point: Vector3::zeros(),
+            normal: Vector3::z(),
+            residual: 0.0,
+            gap: 0.0,
+        }
+    }
+}
+
+/// `world_from_tip` that realises the contact `state` on the object at `object_pose`:
+/// L_f is built on the object side and the tip frame placed so that c_f(η_f) lies on
+/// it with n_f = −n_o.
+pub fn fingertip_pose<F: Surface + ?Sized, O: Surface + ?Sized>(
+    tip: &F,
+    object: &O,
+    object_pose: &Pose,
+    state: &ContactState,
+) -> Result<Pose, ContactError> {
+    let gf = tip.geometry(&state.eta_f).map_err(geo)?;
+    let go = object.geometry(&state.eta_o).map_err(geo)?;
+    let (p, r) = tip_pose_parts(
+        object_pose,
+        &gf.point,
+        &gf.frame,
+        &go.point,
+        &go.frame,
+        state.psi,
+    );
+    Ok(super::kinematics::pose_from(p, r))
+}
+
+/// (p_tip, R_tip) in world from the two Gauss frames: R_Lf = R_o F_o diag(R_ψ, −1),
+/// R_tip = R_Lf F_fᵀ, p_tip = p_c − R_tip c_f.
+fn tip_pose_parts(
+    object_pose: &Pose,
+    cf: &Vector3<f64>,
+    ff: &Matrix3<f64>,
+    co: &Vector3<f64>,
+    fo: &Matrix3<f64>,
+    psi: f64,
+) -> (Vector3<f64>, Matrix3<f64>) {
+    let ro = object_pose.rotation.to_rotation_matrix().into_inner();
+    let pc = (object_pose * Point3::from(*co)).coords;
+    let r_lf = ro * fo * r_psi3(psi);
+    let r_tip = r_lf * ff.transpose();
+    (pc - r_tip * cf, r_tip)
+}
+
+/// Rates and the tip twist of one finger under object-driven rolling at one instant.
+fn rolling_rates(
+    finger: &Finger<'_>,
+    s: &ContactState,
+    pose: &Pose,
+    twist: &Twist,
+) -> Result<(ContactRates, Twist), ContactError> {
+    let gf = finger.tip.geometry(&s.eta_f).map_err(geo)?;
+    let go = finger.object.geometry(&s.eta_o).map_err(geo)?;
+    let ro = pose.rotation.to_rotation_matrix().into_inner();
+    let r_lf = ro * go.frame * r_psi3(s.psi);
+    let pc = (pose * Point3::from(go.point)).coords;
+    // Object material point at the contact, and the tip's (object minus slip).
+    let v_obj_c = twist.point_velocity(&(pc - pose.translation.vector));
+    let slip3 = Vector3::new(finger.motion.slip.x, finger.motion.slip.y, 0.0);
+    let v_tip_c = v_obj_c - r_lf * slip3;
+    // r = tip origin − contact point = −R_tip c_f.
+    let r = -(r_lf * gf.frame.transpose()) * gf.point;
+    let (w_tip, v_tip) = match finger.motion.tip {
+        TipConstraint::Fixed => (twist.angular, v_tip_c + twist.angular.cross(&r)),
+        TipConstraint::Angular(w) => (w, v_tip_c + w.cross(&r)),
+        TipConstraint::Coupled(a) => {
+            // v = v_c + (A v) × r  ⇔  (I + [r]× A) v = v_c.
+            let m = Matrix3::identity() + hat(&r) * a;
+            let det = m.determinant();
+            let v = m
+                .try_inverse()
+                .ok_or(ContactError::CouplingSingular { finger: 0, det })?
+                * v_tip_c;
+            (a * v, v)
+        }
+    };
+    // Montana's (v, ω): the tip's twist relative to the object, in L_f.
+    let w_m = r_lf.transpose() * (w_tip - twist.angular);
+    let v_m = -finger.motion.slip;
+    let rates = montana_rates(&gf, &go, s.psi, &v_m, &w_m)?;
+    Ok((rates, Twist::new(v_tip, w_tip)))
+}
+
+fn check_lengths(n: usize, s: usize, o: usize) -> Result<(), ContactError> {
+    if n == s && n == o {
+        Ok(())
+    } else {
+        Err(ContactError::LengthMismatch {
+            fingers: n,
+            states: s,
+            outputs: o,
+        })
+    }
+}
+
+/// Tolerance (chart units) by which a contact may pass its patch's edge.
+pub const DOMAIN_TOL: f64 = 1e-9;
+
+/// Wraps a state into its charts' domains and fails if it left a patch.
+fn settle(
+    tip: &dyn Surface,
+    obj: &dyn Surface,
+    s: &ContactState,
+) -> Result<ContactState, ContactError> {
+    let eta_f = tip.domain().wrap(&s.eta_f);
+    let eta_o = obj.domain().wrap(&s.eta_o);
+    tip.check(&eta_f, DOMAIN_TOL).map_err(geo)?;
+    obj.check(&eta_o, DOMAIN_TOL).map_err(geo)?;
+    Ok(ContactState {
+        eta_f,
+        eta_o,
+        psi: wrap_angle(s.psi),
+    })
+}
+
+/// One RK4 step of object-driven rolling/slipping for all fingers, from `t` to
+/// `t + h`: updates `states` and writes each finger's [`FingerStep`] into `out`.
+/// On error `states` is left unchanged and the error names the finger.
+pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
+    fingers: &[Finger<'_>],
+    states: &mut [ContactState],
+    object: &T,
+    t: f64,
+    h: f64,
+    out: &mut [FingerStep],
+) -> Result<(), ContactError> {
+    check_lengths(fingers.len(), states.len(), out.len())?;
+    let (p0, v0) = object.at(t);
+    let (pm, vm) = object.at(t + 0.5 * h);
+    let (p1, v1) = object.at(t + h);
+    for (i, f) in fingers.iter().enumerate() {
+        let run = || -> Result<FingerStep, ContactError> {
+            let s = states[i];
+            let (k1, _) = rolling_rates(f, &s, &p0, &v0)?;
+            let (k2, _) = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &pm, &vm)?;
+            let (k3, _) = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &pm, &vm)?;
+            let (k4, _) = rolling_rates(f, &s.advanced(&k3, h), &p1, &v1)?;
+            let next = ContactState {
+                eta_f: s.eta_f + (k1.eta_f + 2.0 * (k2.eta_f + k3.eta_f) + k4.eta_f) * (h / 6.0),
+                eta_o: s.eta_o + (k1.eta_o + 2.0 * (k2.eta_o + k3.eta_o) + k4.eta_o) * (h / 6.0),
+                psi: s.psi + (k1.psi + 2.0 * (k2.psi + k3.psi) + k4.psi) * (h / 6.0),
+            };
+            let next = settle(f.tip, f.object, &next)?;
+            // Projection: rebuild the tip frame from the contact at t + h.
+            let gf = f.tip.geometry(&next.eta_f).map_err(geo)?;
+            let go = f.object.geometry(&next.eta_o).map_err(geo)?;
+            let (pt, rt) =
+                tip_pose_parts(&p1, &gf.point, &gf.frame, &go.point, &go.frame, next.psi);
+            let (_, tip_twist) = rolling_rates(f, &next, &p1, &v1)?;
+            let ro = p1.rotation.to_rotation_matrix().into_inner();
+            let point = (p1 * Point3::from(go.point)).coords;
+            let tip_point = pt + rt * gf.point;
+            Ok(FingerStep {
+                state: next,
+                tip_pose: super::kinematics::pose_from(pt, rt),
+                tip_twist,
+                point,
+                normal: ro * go.normal(),
+                residual: (tip_point - point).norm(),
+                gap: 0.0,
+            })
+        };
+        out[i] = run().map_err(|e| e.at_finger(i))?;
+    }
+    for (s, o) in states.iter_mut().zip(out.iter()) {
+        *s = o.state;
+    }
+    Ok(())
+}
+
+/// One finger for [`rk4_relative_step`]: surfaces and the fingertip's own motion.
+#[derive(Clone, Copy)]
+pub struct DrivenFinger<'a> {
+    /// Fingertip surface (fingertip coordinates).
+    pub tip: &'a dyn Surface,
+    /// Object patch (object coordinates).
+    pub object: &'a dyn Surface,
+    /// The fingertip frame's motion (world).
+    pub motion: &'a dyn Trajectory,
+}
+
+/// The object's twist relative to the tip at the contact of `s`, in L_f axes.
+pub fn relative_twist<F: Surface + ?Sized>(
+    tip: &F,
+    s: &ContactState,
+    tip_pose: &Pose,
+    tip_twist: &Twist,
+    object_pose: &Pose,
+    object_twist: &Twist,
+) -> Result<Twist, ContactError> {
+    let gf = tip.geometry(&s.eta_f).map_err(geo)?;
+    let rt = tip_pose.rotation.to_rotation_matrix().into_inner();
+    let r_lf = rt * gf.frame;
+    let pc = (tip_pose * Point3::from(gf.point)).coords;
+    let vo = object_twist.point_velocity(&(pc - object_pose.translation.vector));
+    let vf = tip_twist.point_velocity(&(pc - tip_pose.translation.vector));
+    Ok(Twist::new(
+        r_lf.transpose() * (vo - vf),
+        r_lf.transpose() * (object_twist.angular - tip_twist.angular),
+    ))
+}
+
+/// One RK4 step when both the object's and each fingertip's motions are known:
+/// integrates the contact equations under the relative twist, then projects onto
+/// the contact at the end poses. `out[i].gap` reports any normal gap the given poses
+/// imply (inconsistent motions), `out[i].residual` the remaining point mismatch.
+pub fn rk4_relative_step<T: Trajectory + ?Sized>(
+    fingers: &[DrivenFinger<'_>],
+    states: &mut [ContactState],
+    object: &T,
+    t: f64,
+    h: f64,
+    out: &mut [FingerStep],
+) -> Result<(), ContactError> {
+    check_lengths(fingers.len(), states.len(), out.len())?;
+    let obj = [object.at(t), object.at(t + 0.5 * h), object.at(t + h)];
+    for (i, f) in fingers.iter().enumerate() {
+        let run = || -> Result<FingerStep, ContactError> {
+            let tipm = [f.motion.at(t), f.motion.at(t + 0.5 * h), f.motion.at(t + h)];
+            let rate = |s: &ContactState, k: usize| -> Result<ContactRates, ContactError> {
+                let rel = relative_twist(f.tip, s, &tipm[k].0, &tipm[k].1, &obj[k].0, &obj[k].1)?;
+                super::kinematics::contact_rates(f.tip, f.object, s, &rel)
+            };
+            let s = states[i];
+            let k1 = rate(&s, 0)?;
+            let k2 = rate(&s.advanced(&k1, 0.5 * h), 1)?;
+            let k3 = rate(&s.advanced(&k2, 0.5 * h), 1)?;
+            let k4 = rate(&s.advanced(&k3, h), 2)?;
+            let next = ContactState {
+                eta_f: s.eta_f + (k1.eta_f + 2.0 * (k2.eta_f + k3.eta_f) + k4.eta_f) * (h / 6.0),
+                eta_o: s.eta_o + (k1.eta_o + 2.0 * (k2.eta_o + k3.eta_o) + k4.eta_o) * (h / 6.0),
+                psi: s.psi + (k1.psi + 2.0 * (k2.psi + k3.psi) + k4.psi) * (h / 6.0),
+            };
+            let (pf, vf) = tipm[2];
+            let (po, _) = obj[2];
+            let proj = project(f.tip, f.object, &(pf.inverse() * po), &next)?;
+            let next = settle(f.tip, f.object, &proj.state)?;
+            let go = f.object.geometry(&next.eta_o).map_err(geo)?;
+            let ro = po.rotation.to_rotation_matrix().into_inner();
+            Ok(FingerStep {
+                state: next,
+                tip_pose: pf,
+                tip_twist: vf,
+                point: (po * Point3::from(go.point)).coords,
+                normal: ro * go.normal(),
+                residual: proj.residual,
+                gap: proj.gap,
+            })
+        };
+        out[i] = run().map_err(|e| e.at_finger(i))?;
+    }
+    for (s, o) in states.iter_mut().zip(out.iter()) {
+        *s = o.state;
+    }
+    Ok(())
+}
