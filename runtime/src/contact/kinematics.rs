@@ -199,7 +199,8 @@ pub fn montana_rates(
     let kr = gf.curvature + ko;
     let det = kr.determinant();
     let scale = kr.norm_squared();
-    if !(det.abs() > 1e-12 * scale) {
+    // NaN curvatures fail here too.
+    if det.abs() <= 1e-12 * scale || det.is_nan() {
         return Err(ContactError::RelativeCurvatureSingular { finger: 0, det });
     }
     let kinv = Matrix2::new(kr[(1, 1)], -kr[(0, 1)], -kr[(1, 0)], kr[(0, 0)]) / det;

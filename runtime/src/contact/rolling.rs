@@ -194,42 +194,92 @@ fn tip_pose_parts(
     (pc - r_tip * cf, r_tip)
 }
 
-/// Rates and the tip twist of one finger under object-driven rolling at one instant.
+/// The object's state at one instant, with its rotation as a matrix.
+#[derive(Clone, Copy)]
+struct ObjectAt {
+    rot: Matrix3<f64>,
+    origin: Vector3<f64>,
+    twist: Twist,
+}
+
+impl ObjectAt {
+    fn new(pose: &Pose, twist: Twist) -> Self {
+        Self {
+            rot: pose.rotation.to_rotation_matrix().into_inner(),
+            origin: pose.translation.vector,
+            twist,
+        }
+    }
+}
+
+/// Rates of one finger under object-driven rolling at one instant.
 fn rolling_rates(
     finger: &Finger<'_>,
     s: &ContactState,
-    pose: &Pose,
-    twist: &Twist,
-) -> Result<(ContactRates, Twist), ContactError> {
+    obj: &ObjectAt,
+) -> Result<ContactRates, ContactError> {
     let gf = finger.tip.geometry(&s.eta_f).map_err(geo)?;
     let go = finger.object.geometry(&s.eta_o).map_err(geo)?;
-    let ro = pose.rotation.to_rotation_matrix().into_inner();
-    let r_lf = ro * go.frame * r_psi3(s.psi);
-    let pc = (pose * Point3::from(go.point)).coords;
-    // Object material point at the contact, and the tip's (object minus slip).
-    let v_obj_c = twist.point_velocity(&(pc - pose.translation.vector));
-    let slip3 = Vector3::new(finger.motion.slip.x, finger.motion.slip.y, 0.0);
-    let v_tip_c = v_obj_c - r_lf * slip3;
-    // r = tip origin − contact point = −R_tip c_f.
-    let r = -(r_lf * gf.frame.transpose()) * gf.point;
-    let (w_tip, v_tip) = match finger.motion.tip {
-        TipConstraint::Fixed => (twist.angular, v_tip_c + twist.angular.cross(&r)),
-        TipConstraint::Angular(w) => (w, v_tip_c + w.cross(&r)),
-        TipConstraint::Coupled(a) => {
-            // v = v_c + (A v) × r  ⇔  (I + [r]× A) v = v_c.
-            let m = Matrix3::identity() + hat(&r) * a;
-            let det = m.determinant();
-            let v = m
-                .try_inverse()
-                .ok_or(ContactError::CouplingSingular { finger: 0, det })?
-                * v_tip_c;
-            (a * v, v)
+    let (rates, _) = rolling_rates_at(finger, s, &gf, &go, obj, true)?;
+    Ok(rates)
+}
+
+/// Rates (if `with_rates`) and the tip twist from evaluated local geometries.
+fn rolling_rates_at(
+    finger: &Finger<'_>,
+    s: &ContactState,
+    gf: &crate::geometry::LocalGeometry,
+    go: &crate::geometry::LocalGeometry,
+    obj: &ObjectAt,
+    with_rates: bool,
+) -> Result<(ContactRates, Twist), ContactError> {
+    let twist = &obj.twist;
+    // R_Lf = R_o F_o diag(R_ψ, −1), column by column.
+    let ro_fo = obj.rot * go.frame;
+    let (sn, cs) = s.psi.sin_cos();
+    let (xo, yo) = (ro_fo.column(0), ro_fo.column(1));
+    let r_lf = Matrix3::from_columns(&[xo * cs - yo * sn, -(xo * sn) - yo * cs, -ro_fo.column(2)]);
+    let coupled = matches!(finger.motion.tip, TipConstraint::Coupled(_));
+    // The tip's linear velocity is needed for the output twist and for the coupling.
+    let (w_tip, v_tip) = if !with_rates || coupled {
+        let pc = obj.rot * go.point + obj.origin;
+        // Object material point at the contact, and the tip's (object minus slip).
+        let v_obj_c = twist.point_velocity(&(pc - obj.origin));
+        let slip3 = Vector3::new(finger.motion.slip.x, finger.motion.slip.y, 0.0);
+        let v_tip_c = v_obj_c - r_lf * slip3;
+        // r = tip origin − contact point = −R_tip c_f = −R_Lf (F_fᵀ c_f).
+        let r = -(r_lf * (gf.frame.transpose() * gf.point));
+        match finger.motion.tip {
+            TipConstraint::Fixed => (twist.angular, v_tip_c + twist.angular.cross(&r)),
+            TipConstraint::Angular(w) => (w, v_tip_c + w.cross(&r)),
+            TipConstraint::Coupled(a) => {
+                // v = v_c + (A v) × r  ⇔  (I + [r]× A) v = v_c.
+                let m = Matrix3::identity() + hat(&r) * a;
+                let det = m.determinant();
+                let v = m
+                    .try_inverse()
+                    .ok_or(ContactError::CouplingSingular { finger: 0, det })?
+                    * v_tip_c;
+                (a * v, v)
+            }
         }
+    } else {
+        let w = match finger.motion.tip {
+            TipConstraint::Fixed => twist.angular,
+            TipConstraint::Angular(w) => w,
+            // Unreachable: `coupled` took the branch above.
+            TipConstraint::Coupled(_) => twist.angular,
+        };
+        (w, Vector3::zeros())
     };
-    // Montana's (v, ω): the tip's twist relative to the object, in L_f.
-    let w_m = r_lf.transpose() * (w_tip - twist.angular);
-    let v_m = -finger.motion.slip;
-    let rates = montana_rates(&gf, &go, s.psi, &v_m, &w_m)?;
+    let rates = if with_rates {
+        // Montana's (v, ω): the tip's twist relative to the object, in L_f.
+        let w_m = r_lf.transpose() * (w_tip - twist.angular);
+        let v_m = -finger.motion.slip;
+        montana_rates(gf, go, s.psi, &v_m, &w_m)?
+    } else {
+        ContactRates::default()
+    };
     Ok((rates, Twist::new(v_tip, w_tip)))
 }
 
@@ -280,13 +330,18 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
     let (p0, v0) = object.at(t);
     let (pm, vm) = object.at(t + 0.5 * h);
     let (p1, v1) = object.at(t + h);
+    let (o0, om, o1) = (
+        ObjectAt::new(&p0, v0),
+        ObjectAt::new(&pm, vm),
+        ObjectAt::new(&p1, v1),
+    );
     for (i, f) in fingers.iter().enumerate() {
         let run = || -> Result<FingerStep, ContactError> {
             let s = states[i];
-            let (k1, _) = rolling_rates(f, &s, &p0, &v0)?;
-            let (k2, _) = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &pm, &vm)?;
-            let (k3, _) = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &pm, &vm)?;
-            let (k4, _) = rolling_rates(f, &s.advanced(&k3, h), &p1, &v1)?;
+            let k1 = rolling_rates(f, &s, &o0)?;
+            let k2 = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &om)?;
+            let k3 = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &om)?;
+            let k4 = rolling_rates(f, &s.advanced(&k3, h), &o1)?;
             let next = ContactState {
                 eta_f: s.eta_f + (k1.eta_f + 2.0 * (k2.eta_f + k3.eta_f) + k4.eta_f) * (h / 6.0),
                 eta_o: s.eta_o + (k1.eta_o + 2.0 * (k2.eta_o + k3.eta_o) + k4.eta_o) * (h / 6.0),
@@ -296,18 +351,18 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
             // Projection: rebuild the tip frame from the contact at t + h.
             let gf = f.tip.geometry(&next.eta_f).map_err(geo)?;
             let go = f.object.geometry(&next.eta_o).map_err(geo)?;
-            let (pt, rt) =
-                tip_pose_parts(&p1, &gf.point, &gf.frame, &go.point, &go.frame, next.psi);
-            let (_, tip_twist) = rolling_rates(f, &next, &p1, &v1)?;
-            let ro = p1.rotation.to_rotation_matrix().into_inner();
-            let point = (p1 * Point3::from(go.point)).coords;
+            let r_lf = o1.rot * go.frame * r_psi3(next.psi);
+            let rt = r_lf * gf.frame.transpose();
+            let point = o1.rot * go.point + o1.origin;
+            let pt = point - rt * gf.point;
+            let (_, tip_twist) = rolling_rates_at(f, &next, &gf, &go, &o1, false)?;
             let tip_point = pt + rt * gf.point;
             Ok(FingerStep {
                 state: next,
                 tip_pose: super::kinematics::pose_from(pt, rt),
                 tip_twist,
                 point,
-                normal: ro * go.normal(),
+                normal: o1.rot * go.normal(),
                 residual: (tip_point - point).norm(),
                 gap: 0.0,
             })

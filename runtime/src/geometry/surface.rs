@@ -304,7 +304,7 @@ pub fn local_geometry(
     let big_n = d.cu.cross(&d.cv);
     let area = big_n.norm();
     let scale = (d.cu.norm_squared() + d.cv.norm_squared()).max(f64::MIN_POSITIVE);
-    if !(area > SINGULAR_AREA * scale) || !(lu > 0.0) {
+    if area.is_nan() || area <= SINGULAR_AREA * scale || lu.is_nan() || lu <= 0.0 {
         return Err(GeometryError::Singular {
             surface: name,
             eta: [eta.x, eta.y],
@@ -419,6 +419,15 @@ impl<S: Surface> Surface for Placed<S> {
     }
     fn domain(&self) -> ChartDomain {
         self.surface.domain()
+    }
+    fn geometry(&self, eta: &Coords) -> Result<LocalGeometry, GeometryError> {
+        let g = self.surface.geometry(eta)?;
+        let r = self.pose.rotation.to_rotation_matrix().into_inner();
+        Ok(LocalGeometry {
+            point: (self.pose * nalgebra::Point3::from(g.point)).coords,
+            frame: r * g.frame,
+            ..g
+        })
     }
     fn coordinates(&self, p: &Vector3<f64>) -> Result<Coords, GeometryError> {
         let local = self

@@ -23,8 +23,42 @@ use nalgebra::{Vector2, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use super::surface::{
-    closest_by_newton, ChartDerivatives, ChartDomain, Coords, GeometryError, Region, Surface,
+    closest_by_newton, ChartDerivatives, ChartDomain, Coords, GeometryError, LocalGeometry, Region,
+    Surface,
 };
+use nalgebra::{Matrix2, Matrix3, RowVector2};
+
+/// A singular-chart error where |c_u| = R cos v vanishes.
+fn pole(surface: &'static str, e: &Coords, area: f64) -> GeometryError {
+    GeometryError::Singular {
+        surface,
+        eta: [e.x, e.y],
+        area,
+    }
+}
+
+/// Closed-form geometry of a latitude–longitude sphere chart: M = diag(R cos v, R),
+/// K = I/R, T = (tan v / R, 0).
+fn round_geometry(
+    name: &'static str,
+    r: f64,
+    e: &Coords,
+    point: Vector3<f64>,
+    [x, y]: [Vector3<f64>; 2],
+    (sv, cv): (f64, f64),
+) -> Result<LocalGeometry, GeometryError> {
+    let lu = r * cv;
+    if lu.is_nan() || lu <= 1e-12 * r {
+        return Err(pole(name, e, lu * r));
+    }
+    Ok(LocalGeometry {
+        point,
+        frame: Matrix3::from_columns(&[x, y, point / r]),
+        metric: Matrix2::new(lu, 0.0, 0.0, r),
+        curvature: Matrix2::identity() / r,
+        torsion: RowVector2::new(sv / lu, 0.0),
+    })
+}
 
 fn v3(x: f64, y: f64, z: f64) -> Vector3<f64> {
     Vector3::new(x, y, z)
@@ -93,6 +127,19 @@ impl Surface for Sphere {
             cvv: r * v3(-cu * cv, -su * cv, -sv),
         }
     }
+    fn geometry(&self, e: &Coords) -> Result<LocalGeometry, GeometryError> {
+        let r = self.radius;
+        let (su, cu) = e.x.sin_cos();
+        let (sv, cv) = e.y.sin_cos();
+        round_geometry(
+            self.name(),
+            r,
+            e,
+            r * v3(cu * cv, su * cv, sv),
+            [v3(-su, cu, 0.0), v3(-cu * sv, -su * sv, cv)],
+            (sv, cv),
+        )
+    }
     fn domain(&self) -> ChartDomain {
         ChartDomain {
             region: Region::Rect {
@@ -152,6 +199,19 @@ impl Surface for Hemisphere {
             cuv: r * v3(-cu * sv, 0.0, su * sv),
             cvv: r * v3(-su * cv, -sv, -cu * cv),
         }
+    }
+    fn geometry(&self, e: &Coords) -> Result<LocalGeometry, GeometryError> {
+        let r = self.radius;
+        let (su, cu) = e.x.sin_cos();
+        let (sv, cv) = e.y.sin_cos();
+        round_geometry(
+            self.name(),
+            r,
+            e,
+            r * v3(su * cv, sv, cu * cv),
+            [v3(cu, 0.0, -su), v3(-su * sv, cv, -cu * sv)],
+            (sv, cv),
+        )
     }
     fn domain(&self) -> ChartDomain {
         ChartDomain {
@@ -225,6 +285,23 @@ impl Surface for CylinderSide {
             cuv: Vector3::zeros(),
             cvv: Vector3::zeros(),
         }
+    }
+    /// Closed form: M = diag(R, 1), K = diag(±1/R, 0), T = 0.
+    fn geometry(&self, e: &Coords) -> Result<LocalGeometry, GeometryError> {
+        let r = self.radius;
+        let sg = self.s();
+        let (su, cu) = e.x.sin_cos();
+        Ok(LocalGeometry {
+            point: v3(r * cu, r * su, sg * e.y),
+            frame: Matrix3::from_columns(&[
+                v3(-su, cu, 0.0),
+                v3(0.0, 0.0, sg),
+                v3(sg * cu, sg * su, 0.0),
+            ]),
+            metric: Matrix2::new(r, 0.0, 0.0, 1.0),
+            curvature: Matrix2::new(sg / r, 0.0, 0.0, 0.0),
+            torsion: RowVector2::zeros(),
+        })
     }
     fn domain(&self) -> ChartDomain {
         ChartDomain {
@@ -300,6 +377,16 @@ impl Surface for Flat {
             cuv: Vector3::zeros(),
             cvv: Vector3::zeros(),
         }
+    }
+    /// Closed form: identity frame, M = I, K = 0, T = 0.
+    fn geometry(&self, e: &Coords) -> Result<LocalGeometry, GeometryError> {
+        Ok(LocalGeometry {
+            point: v3(e.x, e.y, 0.0),
+            frame: Matrix3::identity(),
+            metric: Matrix2::identity(),
+            curvature: Matrix2::zeros(),
+            torsion: RowVector2::zeros(),
+        })
     }
     fn domain(&self) -> ChartDomain {
         ChartDomain {
@@ -566,6 +653,9 @@ impl Surface for SurfaceKind {
     }
     fn domain(&self) -> ChartDomain {
         dispatch!(self, s => s.domain())
+    }
+    fn geometry(&self, e: &Coords) -> Result<LocalGeometry, GeometryError> {
+        dispatch!(self, s => s.geometry(e))
     }
     fn coordinates(&self, p: &Vector3<f64>) -> Result<Coords, GeometryError> {
         dispatch!(self, s => s.coordinates(p))

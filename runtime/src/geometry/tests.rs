@@ -385,3 +385,36 @@ fn distances_between_solids() {
     assert_eq!(peg.patches()[i].name, "top");
     assert!((dist - 0.005).abs() <= 1e-12 && (e.x - 0.001).abs() <= 1e-15);
 }
+
+/// Closed-form overrides of `geometry` (sphere, hemisphere, cylinder, flat, placed
+/// patches) agree with the generic formulas from the chart derivatives (1e-12 relative).
+#[test]
+fn closed_form_geometry_matches_generic() {
+    let mut all: Vec<(Box<dyn Surface>, f64, Vec<Coords>)> = cases()
+        .into_iter()
+        .map(|(s, l, e)| (Box::new(s) as Box<dyn Surface>, l, e))
+        .collect();
+    let cyl = Shape::new(Solid::Cylinder {
+        radius: 0.01,
+        half_height: 0.02,
+    })
+    .unwrap();
+    for p in cyl.patches() {
+        all.push((
+            Box::new(p.surface.clone()),
+            0.01,
+            vec![Coords::new(0.3, 0.004)],
+        ));
+    }
+    for (s, scale, samples) in &all {
+        for e in samples {
+            let a = s.geometry(e).unwrap();
+            let b = local_geometry(s.name(), &s.derivatives(e), e).unwrap();
+            assert!((a.point - b.point).norm() <= 1e-12 * scale);
+            assert!((a.frame - b.frame).norm() <= 1e-12);
+            assert!((a.metric - b.metric).norm() <= 1e-12 * scale.max(1.0));
+            assert!((a.curvature - b.curvature).norm() <= 1e-12 / scale);
+            assert!((a.torsion - b.torsion).norm() <= 1e-12 / scale);
+        }
+    }
+}
