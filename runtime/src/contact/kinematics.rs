@@ -194,7 +194,18 @@ pub fn montana_rates(
     v: &Vector2<f64>,
     w: &Vector3<f64>,
 ) -> Result<ContactRates, ContactError> {
-    let r = r_psi(psi);
+    montana_rates_r(gf, go, &r_psi(psi), v, w)
+}
+
+/// [`montana_rates`] with R_ψ already evaluated.
+pub(crate) fn montana_rates_r(
+    gf: &LocalGeometry,
+    go: &LocalGeometry,
+    r: &Matrix2<f64>,
+    v: &Vector2<f64>,
+    w: &Vector3<f64>,
+) -> Result<ContactRates, ContactError> {
+    let r = *r;
     let ko = r * go.curvature * r;
     let kr = gf.curvature + ko;
     let det = kr.determinant();

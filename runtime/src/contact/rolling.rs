@@ -31,7 +31,7 @@
 use nalgebra::{Matrix3, Point3, Vector2, Vector3};
 
 use super::kinematics::{
-    geo, montana_rates, project, r_psi3, wrap_angle, ContactError, ContactRates, ContactState,
+    geo, montana_rates_r, project, r_psi3, wrap_angle, ContactError, ContactRates, ContactState,
 };
 use crate::geometry::Surface;
 use crate::math::{hat, Pose, ScrewMotion, Twist};
@@ -276,7 +276,8 @@ fn rolling_rates_at(
         // Montana's (v, ω): the tip's twist relative to the object, in L_f.
         let w_m = r_lf.transpose() * (w_tip - twist.angular);
         let v_m = -finger.motion.slip;
-        montana_rates(gf, go, s.psi, &v_m, &w_m)?
+        let r2 = nalgebra::Matrix2::new(cs, -sn, -sn, -cs);
+        montana_rates_r(gf, go, &r2, &v_m, &w_m)?
     } else {
         ContactRates::default()
     };
