@@ -14,7 +14,10 @@
 //! primitives rotated from parry's y-axis to dexl's z-axis; plane → half-space;
 //! ellipsoid → convex hull of 32 × 17 surface points (inscribed: distances err by at
 //! most the chord sag, ≈ 0.5 % of the largest semi-axis); torus → triangle mesh of
-//! 64 × 32 surface points (inscribed, sag ≈ 0.5 % of r); plate with a hole →
+//! 64 × 32 surface points (chords deviate by at most (R + r)(1 − cos(π/64)) ≈
+//! 1.2·10⁻³ (R + r) around the axis and r(1 − cos(π/32)) ≈ 4.8·10⁻³ r around the
+//! tube; on the inner, saddle-shaped side the mesh bulges slightly out of the
+//! torus); plate with a hole →
 //! compound of 128 convex prisms between a regular 128-gon inscribed in the hole and
 //! the outer rectangle (the hole is made smaller by at most R(1 − cos(π/128)) ≈
 //! 3·10⁻⁴ R, so reported peg–hole clearances are conservative).

@@ -418,3 +418,32 @@ fn closed_form_geometry_matches_generic() {
         }
     }
 }
+
+/// Sampled colliders of the ellipsoid and torus: distances are within the chord sag
+/// of the true ones (source: shape.rs collider notes). On the torus's inner
+/// (saddle) equator the mesh chords bulge into the hole, so distances there are
+/// short by at most (R − r)(1 − cos(π/64)).
+#[test]
+fn inscribed_collider_distances() {
+    let probe_r = 0.001;
+    let probe = Shape::new(Solid::Sphere { radius: probe_r }).unwrap();
+    let (a, b, c) = (0.04, 0.03, 0.05);
+    let ell = Shape::new(Solid::Ellipsoid { a, b, c }).unwrap();
+    // Beyond the vertex (a, 0, 0), which is a hull vertex: exact up to GJK.
+    let d = distance(&ell, &Pose::identity(), &probe, &at(0.06, 0.0, 0.0)).unwrap();
+    assert!((d - (0.02 - probe_r)).abs() <= 1e-6, "ellipsoid {d}");
+    let (big, small) = (0.05, 0.02);
+    let torus = Shape::new(Solid::Torus {
+        major: big,
+        minor: small,
+    })
+    .unwrap();
+    let truth = big - small - probe_r;
+    let sag = (big - small) * (1.0 - (std::f64::consts::PI / 64.0).cos());
+    let d = distance(&torus, &Pose::identity(), &probe, &Pose::identity()).unwrap();
+    assert!(d >= truth - sag - 1e-9 && d <= truth + 1e-9, "torus {d}");
+    // The fingertip collides as a ball of its radius.
+    let tip = Shape::new(Solid::Fingertip { radius: 0.01 }).unwrap();
+    let d = distance(&tip, &at(0.0, 0.0, 0.03), &probe, &Pose::identity()).unwrap();
+    assert!((d - (0.02 - probe_r)).abs() <= 1e-12);
+}
