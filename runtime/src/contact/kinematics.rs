@@ -214,7 +214,7 @@ pub(crate) fn montana_rates_r(
     if det.abs() <= 1e-12 * scale || det.is_nan() {
         return Err(ContactError::RelativeCurvatureSingular { finger: 0, det });
     }
-    let kinv = Matrix2::new(kr[(1, 1)], -kr[(0, 1)], -kr[(1, 0)], kr[(0, 0)]) / det;
+    let kinv = Matrix2::new(kr[(1, 1)], -kr[(0, 1)], -kr[(1, 0)], kr[(0, 0)]) * (1.0 / det);
     let wv = Vector2::new(-w.y, w.x);
     let sf = kinv * (wv - ko * v); // M_f η̇_f
     let so = r * kinv * (wv + gf.curvature * v); // M_o η̇_o
@@ -371,4 +371,30 @@ pub fn project<F: Surface + ?Sized, O: Surface + ?Sized>(
         gap: gf.normal().dot(&d),
         residual: d.norm(),
     })
+}
+
+/// The contact state of a fingertip touching an object at the given poses (world):
+/// a guess from the inverse charts (object point nearest the tip origin, tip point
+/// nearest that), then [`project`]. For setting up a grasp before the first step.
+pub fn initial_contact<F: Surface + ?Sized, O: Surface + ?Sized>(
+    tip: &F,
+    object: &O,
+    tip_pose: &Pose,
+    object_pose: &Pose,
+) -> Result<Projection, ContactError> {
+    let tip_from_object = tip_pose.inverse() * object_pose;
+    let origin_in_obj = tip_from_object.inverse_transform_point(&nalgebra::Point3::origin());
+    let eta_o = object.coordinates(&origin_in_obj.coords).map_err(geo)?;
+    let po = tip_from_object * nalgebra::Point3::from(object.point(&eta_o));
+    let eta_f = tip.coordinates(&po.coords).map_err(geo)?;
+    project(
+        tip,
+        object,
+        &tip_from_object,
+        &ContactState {
+            eta_f,
+            eta_o,
+            psi: 0.0,
+        },
+    )
 }

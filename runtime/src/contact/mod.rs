@@ -9,8 +9,9 @@ mod rolling;
 mod rolling_tests;
 
 pub use kinematics::{
-    contact_angle, contact_rates, montana_rates, object_contact_frame, pose_from, project, r_psi,
-    r_psi3, tip_contact_frame, wrap_angle, ContactError, ContactRates, ContactState, Projection,
+    contact_angle, contact_rates, initial_contact, montana_rates, object_contact_frame, pose_from,
+    project, r_psi, r_psi3, tip_contact_frame, wrap_angle, ContactError, ContactRates,
+    ContactState, Projection,
 };
 pub use model::{frame_from_normal, Contact, ContactModel};
 pub use rolling::{

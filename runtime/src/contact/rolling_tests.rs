@@ -405,3 +405,26 @@ fn coupled_tip_and_slip_satisfy_their_conditions() {
     let rel = relative_twist(&tip, &o.state, &o.tip_pose, &tw, &po, &vo).unwrap();
     assert!((rel.linear - Vector3::new(slip.x, slip.y, 0.0)).norm() <= 1e-12);
 }
+
+/// `initial_contact` recovers the contact state of a tip placed on an ellipsoid from
+/// the two poses alone (1e-9), and `fingertip_pose` inverts it.
+#[test]
+fn initial_contact_from_poses() {
+    let tip = Hemisphere::new(0.01).unwrap();
+    let ell = Ellipsoid::new(0.04, 0.03, 0.05).unwrap();
+    let s = ContactState {
+        eta_f: Vector2::new(0.2, -0.3),
+        eta_o: Vector2::new(0.8, 0.4),
+        psi: -1.1,
+    };
+    let object_pose = pose(
+        Vector3::new(0.1, -0.2, 0.3),
+        rot(Vector3::new(1.0, 2.0, 3.0), 0.7),
+    );
+    let tip_pose = fingertip_pose(&tip, &ell, &object_pose, &s).unwrap();
+    let p = initial_contact(&tip, &ell, &tip_pose, &object_pose).unwrap();
+    assert!((p.state.eta_f - s.eta_f).norm() <= 1e-9);
+    assert!((p.state.eta_o - s.eta_o).norm() <= 1e-9);
+    assert!(wrap_angle(p.state.psi - s.psi).abs() <= 1e-9);
+    assert!(p.gap.abs() <= 1e-12 && p.residual <= 1e-12);
+}
