@@ -26,6 +26,9 @@
 //! equations, and [`super::kinematics::project`] re-solves the contact for the end poses
 //! (tangential residual ≤ 1e-10 m; the normal gap, fixed by the poses, is reported).
 //!
+//! Setting up: [`super::kinematics::initial_contact`] finds (η_f, η_o, ψ) from a
+//! fingertip pose and an object pose that touch; [`fingertip_pose`] is its inverse.
+//!
 //! Both steps write into caller-provided slices and allocate nothing.
 
 use nalgebra::{Matrix3, Point3, Vector2, Vector3};

@@ -428,3 +428,56 @@ fn initial_contact_from_poses() {
     assert!(wrap_angle(p.state.psi - s.psi).abs() <= 1e-9);
     assert!(p.gap.abs() <= 1e-12 && p.residual <= 1e-12);
 }
+
+/// Tips that do not roll (`Fixed`) on a cylinder screwing 40 mm down with a quintic
+/// profile (seed 003 §3.1): the contact coordinates stay put (1e-12) and each tip
+/// frame moves rigidly with the object, over the whole 500-step motion.
+#[test]
+fn fixed_tips_follow_a_screw_motion_rigidly() {
+    use crate::math::{Profile, ScrewMotion};
+    let tip = Hemisphere::new(0.01).unwrap();
+    let side = CylinderSide::new(0.02, 0.05, false).unwrap();
+    let fingers = [0, 1, 2].map(|_| Finger {
+        tip: &tip,
+        object: &side,
+        motion: FingerMotion::rolling(TipConstraint::Fixed),
+    });
+    let start = [0.0, 2.1, -2.1].map(|a| ContactState {
+        eta_f: Vector2::new(0.05, -0.02),
+        eta_o: Vector2::new(a, 0.01),
+        psi: 0.3,
+    });
+    let mut states = start;
+    let mut out = [FingerStep::default(); 3];
+    let screw = ScrewMotion::screw(
+        nalgebra::Point3::new(0.001, 0.0, 0.0),
+        Vector3::z_axis(),
+        0.5,
+        -0.04,
+        0.5,
+        Profile::Quintic,
+    );
+    let p0 = pose(Vector3::new(0.0, 0.0, 0.1), rot(Vector3::x(), 0.2));
+    let traj = ScrewTrajectory {
+        motion: &screw,
+        start: p0,
+    };
+    let h = 1e-3;
+    for k in 0..500 {
+        rk4_rolling_step(&fingers, &mut states, &traj, k as f64 * h, h, &mut out).unwrap();
+    }
+    let p_end = screw.end_pose(&p0);
+    for i in 0..3 {
+        assert!((states[i].eta_f - start[i].eta_f).norm() <= 1e-12);
+        assert!((states[i].eta_o - start[i].eta_o).norm() <= 1e-12);
+        assert!(wrap_angle(states[i].psi - start[i].psi).abs() <= 1e-12);
+        let rigid = p_end * fingertip_pose(&tip, &side, &Pose::identity(), &start[i]).unwrap();
+        let got = out[i].tip_pose;
+        assert!((got.translation.vector - rigid.translation.vector).norm() <= 1e-12);
+        assert!(got.rotation.angle_to(&rigid.rotation) <= 1e-12);
+        // The tip's twist is the object's rigid velocity at the tip origin.
+        let (_, v) = traj.at(0.5);
+        let want = v.point_velocity(&(got.translation.vector - p_end.translation.vector));
+        assert!((out[i].tip_twist.linear - want).norm() <= 1e-12);
+    }
+}
