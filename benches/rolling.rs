@@ -1,0 +1,92 @@
+//! Benchmark: one rolling-contact RK4 step for three fingers (DESIGN §7, target
+//! ≤ 5 µs): hemisphere tips (r = 10 mm) rolling without slipping on a cylinder
+//! (R = 20 mm) that screws about its axis (seed 003 §3.1 screw motion).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dexl_runtime::contact::{
+    rk4_rolling_step, ContactState, Finger, FingerMotion, FingerStep, ScrewTrajectory,
+    TipConstraint,
+};
+use dexl_runtime::geometry::{CylinderSide, Hemisphere};
+use dexl_runtime::math::{Pose, Profile, ScrewMotion};
+use nalgebra::{Point3, Vector2, Vector3};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Counts heap allocations, to check that the step allocates nothing.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn rolling_step(c: &mut Criterion) {
+    let tip = Hemisphere::new(0.01).expect("positive radius");
+    let side = CylinderSide::new(0.02, 0.05, false).expect("positive dimensions");
+    let motion = FingerMotion::rolling(TipConstraint::Angular(Vector3::zeros()));
+    let fingers = [0, 1, 2].map(|_| Finger {
+        tip: &tip,
+        object: &side,
+        motion,
+    });
+    let screw = ScrewMotion::screw(
+        Point3::origin(),
+        Vector3::z_axis(),
+        0.5,
+        -0.04,
+        2.0,
+        Profile::Quintic,
+    );
+    let object = ScrewTrajectory {
+        motion: &screw,
+        start: Pose::identity(),
+    };
+    let start = [0.0, 2.1, -2.1].map(|a| ContactState {
+        eta_f: Vector2::new(0.05, -0.02),
+        eta_o: Vector2::new(a, 0.01),
+        psi: 0.3,
+    });
+    let mut out = [FingerStep::default(); 3];
+    // The hot path must not allocate.
+    let mut s = start;
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    rk4_rolling_step(&fingers, &mut s, &object, 0.7, 1e-3, &mut out)
+        .expect("contacts stay on their patches");
+    let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert_eq!(allocated, 0, "rolling step allocated {allocated} times");
+    c.bench_function("rolling RK4 step, 3 fingers", |b| {
+        let mut states = start;
+        b.iter(|| {
+            let mut s = states;
+            rk4_rolling_step(
+                black_box(&fingers),
+                &mut s,
+                &object,
+                black_box(0.7),
+                1e-3,
+                &mut out,
+            )
+            .expect("contacts stay on their patches");
+            states = black_box(start);
+            black_box(&out);
+        })
+    });
+}
+
+criterion_group!(benches, rolling_step);
+criterion_main!(benches);
