@@ -5,3 +5,11 @@
 mod grip;
 
 pub use grip::GripMatrix;
+
+pub mod barkat;
+
+pub use barkat::{
+    solve as solve_barkat, BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel,
+    BarkatProblem, BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution,
+    JointKind, ObjectDisplacement,
+};

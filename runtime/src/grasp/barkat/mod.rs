@@ -1,0 +1,899 @@
+//! Barkat & Lallemand's hyperstatic grasp with finger compliance (seed 002 §2–4):
+//! the grasping forces, securing efforts, joint variations and object displacement
+//! of a multi-finger gripper whose fingers bend, chosen by the cone-angle criterion.
+//!
+//! Symbols kept from the paper (all in the gripper frame R, SI units):
+//! - `F` grasping forces, `S` securing efforts (joint actuator force or torque),
+//!   `δq` joint variations while securing, `d = (GG', θ)` object displacement
+//!   (translation of the centre of mass G and small rotation θ);
+//! - `J` block Jacobian of the fingertips (eq. 4, 9), `C` block compliance (eq. 6,
+//!   9, 27, Appendix), `H` object displacement matrix (eq. 15), `φ_i = arctan μ_i`.
+//!
+//! Equations: equilibrium (eq. 1–2), continuity of displacements `C F + J δq − H d = 0`
+//! (eq. 19), securing `Jᵀ F + S = 0` (eq. 23), bounds `|S_j| ≤ S_j,max` (eq. 26), and
+//! the criterion `Σ (arctan(T_i/N_i) − φ_i)²` (eq. 24–25).
+//!
+//! Sign convention: the paper's `F` is the force of the object on the finger. This
+//! module reports `P = −F`, the force each finger applies to the object (normal
+//! component N > 0), so securing is `S = Jᵀ P` and continuity reads
+//! `J δq − H d = C P`. Forces are additionally kept inside their friction cones
+//! (`T ≤ μ N`) and above a small normal force; see `docs/math/barkat.md`.
+
+mod beam;
+
+pub use beam::FingerBeam;
+
+use crate::contact::{frame_from_normal, Contact, ContactModel};
+use crate::grasp::GripMatrix;
+use crate::math::{hat, Pose, Wrench};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use std::fmt;
+
+/// Relative singular-value threshold for ranks of the small dense systems.
+const RANK_TOL: f64 = 1e-10;
+/// Smoothing of |T| at the cone axis (N), so that arctan(|T|/N) is differentiable.
+const T_SMOOTH: f64 = 1e-12;
+/// Phase-1 relative tolerance on the securing-bound excess τ.
+const TAU_TOL: f64 = 1e-7;
+/// Maximum Levenberg–Marquardt / SQP iterations.
+const MAX_ITER: usize = 200;
+
+/// Kind of a finger joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Translation along the axis; `δq` in m, `S` in N.
+    Prismatic,
+    /// Rotation about the axis through `point`; `δq` in rad, `S` in N·m.
+    Revolute,
+}
+
+/// One joint of a finger (one mobility of the kinematic chain C_i).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarkatJoint {
+    /// Prismatic or revolute.
+    pub kind: JointKind,
+    /// Unit axis in the gripper frame (translation direction or rotation axis).
+    pub axis: Vector3<f64>,
+    /// A point on the rotation axis (ignored for prismatic joints), gripper frame.
+    pub point: Vector3<f64>,
+    /// Bound `S_max` on the securing effort (N or N·m): `f64::INFINITY` for no
+    /// bound, `0` for a joint that is not powered (`S = 0`).
+    pub s_max: f64,
+}
+
+impl BarkatJoint {
+    /// A prismatic joint along `axis`.
+    pub fn prismatic(axis: Vector3<f64>, s_max: f64) -> Self {
+        Self {
+            kind: JointKind::Prismatic,
+            axis,
+            point: Vector3::zeros(),
+            s_max,
+        }
+    }
+
+    /// A revolute joint about `axis` through `point`.
+    pub fn revolute(axis: Vector3<f64>, point: Vector3<f64>, s_max: f64) -> Self {
+        Self {
+            kind: JointKind::Revolute,
+            axis,
+            point,
+            s_max,
+        }
+    }
+
+    /// Column of the fingertip Jacobian (eq. 4): `∂A/∂q` at the fingertip `a`.
+    pub fn jacobian_column(&self, a: &Vector3<f64>) -> Vector3<f64> {
+        let u = self.axis.normalize();
+        match self.kind {
+            JointKind::Prismatic => u,
+            JointKind::Revolute => u.cross(&(a - self.point)),
+        }
+    }
+}
+
+/// Compliance of a finger with its joints locked.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Compliance {
+    /// The angled beam of the paper's appendix.
+    Beam(FingerBeam),
+    /// A given symmetric 3×3 compliance (m/N) in the gripper frame.
+    Matrix(Matrix3<f64>),
+}
+
+impl Compliance {
+    /// The 3×3 compliance in the gripper frame, if the description is valid.
+    pub fn matrix(&self) -> Option<Matrix3<f64>> {
+        match self {
+            Compliance::Beam(b) if b.is_valid() => b.compliance(),
+            Compliance::Beam(_) => None,
+            Compliance::Matrix(m) => {
+                let ok = m.iter().all(|v| v.is_finite()) && (m - m.transpose()).norm() <= 1e-9 * m.norm();
+                ok.then_some(*m)
+            }
+        }
+    }
+}
+
+/// One finger: a serial chain of joints ending at one contact, and its compliance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarkatFinger {
+    /// Finger name for reports (C1, C2 …).
+    pub name: String,
+    /// Joints from base to tip.
+    pub joints: Vec<BarkatJoint>,
+    /// Compliance of the finger with locked joints.
+    pub compliance: Compliance,
+}
+
+/// The gripper: its fingers, in contact order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarkatModel {
+    /// Finger i touches contact i.
+    pub fingers: Vec<BarkatFinger>,
+}
+
+impl BarkatModel {
+    /// Total number of mobilities m.
+    pub fn mobilities(&self) -> usize {
+        self.fingers.iter().map(|f| f.joints.len()).sum()
+    }
+}
+
+/// A point contact with friction, in the gripper frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BarkatContact {
+    /// Initial contact point A_i (m).
+    pub point: Vector3<f64>,
+    /// Inward normal (the direction the finger pushes; the paper lists outward ones).
+    pub normal: Vector3<f64>,
+    /// Coulomb coefficient μ_i = tan φ_i (> 0).
+    pub mu: f64,
+}
+
+/// A grasp to secure: contacts, the object's load and the gripper.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarkatProblem {
+    /// One contact per finger, in finger order.
+    pub contacts: Vec<BarkatContact>,
+    /// Centre of mass G (m): the reference point of the object displacement `d`.
+    pub centre_of_mass: Vector3<f64>,
+    /// Weight `m g` as a force vector (N), acting at G.
+    pub weight: Vector3<f64>,
+    /// Any further external wrench on the object, about the gripper origin.
+    pub load: Wrench,
+    /// The gripper.
+    pub model: BarkatModel,
+    /// Smallest admissible normal force (N); keeps every contact pressed.
+    pub min_normal: f64,
+}
+
+impl BarkatProblem {
+    /// A problem with weight only and `min_normal` = 0.1 % of the weight.
+    pub fn new(
+        contacts: Vec<BarkatContact>,
+        centre_of_mass: Vector3<f64>,
+        weight: Vector3<f64>,
+        model: BarkatModel,
+    ) -> Self {
+        let min_normal = (1e-3 * weight.norm()).max(1e-9);
+        Self {
+            contacts,
+            centre_of_mass,
+            weight,
+            load: Wrench::zero(),
+            model,
+            min_normal,
+        }
+    }
+
+    /// External wrench on the object about the gripper origin: weight at G plus load.
+    pub fn external_wrench(&self) -> Wrench {
+        Wrench::force_at(self.weight, &self.centre_of_mass) + self.load
+    }
+}
+
+/// The grasping force of one finger on the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForce {
+    /// Contact frame (origin A_i, z = inward normal, x/y tangent), gripper frame.
+    pub frame: Pose,
+    /// Normal component N (N), > 0 pushes the object.
+    pub normal: f64,
+    /// Tangential components along the frame's x and y axes (N).
+    pub tangential: [f64; 2],
+    /// Tangential magnitude T (N).
+    pub tangential_norm: f64,
+    /// The force as a vector in the gripper frame (N).
+    pub vector: Vector3<f64>,
+    /// Cone angle arctan(T/N) (rad).
+    pub cone_angle: f64,
+    /// Friction angle φ = arctan μ (rad).
+    pub friction_angle: f64,
+}
+
+/// Small rigid displacement of the object while securing: `d = (GG', θ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectDisplacement {
+    /// Translation of the centre of mass GG' (m).
+    pub translation: Vector3<f64>,
+    /// Small rotation vector θ (rad).
+    pub rotation: Vector3<f64>,
+}
+
+impl ObjectDisplacement {
+    /// Displacement of the object point initially at `a` (eq. 15, `H d`).
+    pub fn point_displacement(&self, a: &Vector3<f64>, centre: &Vector3<f64>) -> Vector3<f64> {
+        self.translation + self.rotation.cross(&(a - centre))
+    }
+}
+
+/// Results of one finger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FingerSolution {
+    /// Finger name.
+    pub name: String,
+    /// Its grasping force on the object.
+    pub force: ContactForce,
+    /// Securing effort S of each joint (N or N·m), `S = Jᵀ P`.
+    pub securing: Vec<f64>,
+    /// Joint variation δq of each joint while securing (m or rad).
+    pub joint_variations: Vec<f64>,
+    /// Deflection of the fingertip due to compliance, `C F = −C P` (m).
+    pub deflection: Vector3<f64>,
+}
+
+/// The optimal securing of a grasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarkatSolution {
+    /// Per finger, in model order.
+    pub fingers: Vec<FingerSolution>,
+    /// Object displacement d.
+    pub displacement: ObjectDisplacement,
+    /// The criterion Σ (arctan(T_i/N_i) − φ_i)² (rad²).
+    pub objective: f64,
+    /// Optimisation iterations used (0 when the forces were determined).
+    pub iterations: usize,
+}
+
+impl BarkatSolution {
+    /// All securing efforts S, finger by finger.
+    pub fn securing(&self) -> Vec<f64> {
+        self.fingers.iter().flat_map(|f| f.securing.clone()).collect()
+    }
+
+    /// All joint variations δq, finger by finger.
+    pub fn delta_q(&self) -> Vec<f64> {
+        self.fingers
+            .iter()
+            .flat_map(|f| f.joint_variations.clone())
+            .collect()
+    }
+
+    /// Cone angles arctan(T_i/N_i) (rad).
+    pub fn cone_angles(&self) -> Vec<f64> {
+        self.fingers.iter().map(|f| f.force.cone_angle).collect()
+    }
+}
+
+/// Why a Barkat grasp could not be solved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BarkatError {
+    /// Contacts and fingers differ in number.
+    ContactCount {
+        /// Number of contacts.
+        contacts: usize,
+        /// Number of fingers.
+        fingers: usize,
+    },
+    /// A parameter is out of range (NaN, zero normal, μ ≤ 0, invalid beam …).
+    BadInput {
+        /// Which finger or contact (index from 1), if any.
+        finger: Option<usize>,
+        /// What is wrong.
+        what: String,
+    },
+    /// No contact forces at all balance the load (e.g. contacts on one line).
+    NoEquilibrium {
+        /// Smallest achievable ‖G P + w‖ relative to ‖w‖.
+        residual: f64,
+    },
+    /// With locked joints the object and fingers can still move together, so δq
+    /// and d are not determined (`[J  −H]` has a null space).
+    Mechanism {
+        /// Dimension of the free motion.
+        dof: usize,
+    },
+    /// No equilibrium force lies inside every friction cone (with the minimum
+    /// normal force), whatever the securing efforts.
+    NoFrictionalEquilibrium,
+    /// The load needs a securing effort beyond an actuator bound (eq. 26).
+    SecuringLimit {
+        /// Finger name.
+        finger: String,
+        /// Joint index within the finger (from 1).
+        joint: usize,
+        /// Smallest peak |S| any admissible force distribution needs at this joint.
+        required: f64,
+        /// The bound S_max.
+        limit: f64,
+        /// `required − limit`.
+        excess: f64,
+    },
+    /// The convex solver failed.
+    Solver {
+        /// Which stage ("phase 1", "step").
+        stage: &'static str,
+        /// Solver status.
+        status: String,
+    },
+}
+
+impl BarkatError {
+    /// Diagnostic code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            BarkatError::ContactCount { .. } | BarkatError::BadInput { .. } => {
+                "dexl::grasp::barkat::input"
+            }
+            BarkatError::NoEquilibrium { .. } => "dexl::grasp::no_equilibrium",
+            BarkatError::Mechanism { .. } => "dexl::grasp::barkat::mechanism",
+            BarkatError::NoFrictionalEquilibrium | BarkatError::SecuringLimit { .. } => {
+                "dexl::grasp::infeasible"
+            }
+            BarkatError::Solver { .. } => "dexl::grasp::solver",
+        }
+    }
+}
+
+impl fmt::Display for BarkatError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BarkatError::ContactCount { contacts, fingers } => {
+                write!(f, "{contacts} contacts for {fingers} fingers: give one contact per finger")
+            }
+            BarkatError::BadInput { finger: Some(i), what } => write!(f, "finger {i}: {what}"),
+            BarkatError::BadInput { finger: None, what } => write!(f, "{what}"),
+            BarkatError::NoEquilibrium { residual } => write!(
+                f,
+                "the contacts cannot balance the load (relative residual {residual:.3e})"
+            ),
+            BarkatError::Mechanism { dof } => write!(
+                f,
+                "with locked joints the grasp still moves ({dof} degrees of freedom): δq and d are undetermined"
+            ),
+            BarkatError::NoFrictionalEquilibrium => {
+                write!(f, "no equilibrium force lies inside every friction cone")
+            }
+            BarkatError::SecuringLimit {
+                finger,
+                joint,
+                required,
+                limit,
+                excess,
+            } => write!(
+                f,
+                "finger {finger} joint {joint} needs |S| = {required:.6} but S_max = {limit:.6} (exceeds by {excess:.6})"
+            ),
+            BarkatError::Solver { stage, status } => write!(f, "solver failed in {stage}: {status}"),
+        }
+    }
+}
+
+impl std::error::Error for BarkatError {}
+
+/// The affine description of every admissible state, `x = x₀ + Z λ`, and what the
+/// optimisation needs of it. Force components p are per contact (t₁, t₂, n).
+struct Affine {
+    /// Contact frames.
+    frames: Vec<Pose>,
+    /// p = p0 + N λ (3n).
+    p0: DVector<f64>,
+    n: DMatrix<f64>,
+    /// S = s0 + L λ (m).
+    s0: DVector<f64>,
+    l: DMatrix<f64>,
+    /// y = (δq, d) = y0 + Y λ (m + 6).
+    y0: DVector<f64>,
+    y: DMatrix<f64>,
+}
+
+fn bad(finger: Option<usize>, what: impl Into<String>) -> BarkatError {
+    BarkatError::BadInput {
+        finger,
+        what: what.into(),
+    }
+}
+
+fn finite(v: &Vector3<f64>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn validate(pb: &BarkatProblem) -> Result<Vec<Matrix3<f64>>, BarkatError> {
+    let n = pb.contacts.len();
+    if n != pb.model.fingers.len() {
+        return Err(BarkatError::ContactCount {
+            contacts: n,
+            fingers: pb.model.fingers.len(),
+        });
+    }
+    if n == 0 {
+        return Err(bad(None, "no contacts"));
+    }
+    if !finite(&pb.centre_of_mass) || !finite(&pb.weight) || !pb.load.norm().is_finite() {
+        return Err(bad(None, "centre of mass, weight and load must be finite"));
+    }
+    if !(pb.min_normal.is_finite() && pb.min_normal >= 0.0) {
+        return Err(bad(None, format!("min_normal = {} must be ≥ 0", pb.min_normal)));
+    }
+    let mut cs = Vec::with_capacity(n);
+    for (i, (c, f)) in pb.contacts.iter().zip(&pb.model.fingers).enumerate() {
+        let k = Some(i + 1);
+        if !finite(&c.point) || !finite(&c.normal) || c.normal.norm() < 1e-12 {
+            return Err(bad(k, "contact point and normal must be finite, normal non-zero"));
+        }
+        if !(c.mu.is_finite() && c.mu > 0.0) {
+            return Err(bad(k, format!("friction coefficient μ = {} must be > 0", c.mu)));
+        }
+        for (j, jt) in f.joints.iter().enumerate() {
+            if !finite(&jt.axis) || jt.axis.norm() < 1e-12 || !finite(&jt.point) {
+                return Err(bad(k, format!("joint {}: axis must be finite and non-zero", j + 1)));
+            }
+            if jt.s_max.is_nan() || jt.s_max < 0.0 {
+                return Err(bad(k, format!("joint {}: S_max = {} must be ≥ 0", j + 1, jt.s_max)));
+            }
+        }
+        let cm = f
+            .compliance
+            .matrix()
+            .ok_or_else(|| bad(k, "compliance: invalid beam or non-symmetric matrix"))?;
+        cs.push(cm);
+    }
+    Ok(cs)
+}
+
+/// Orthonormal null basis, pseudo-inverse and rank of a dense matrix (any shape).
+fn null_pinv(a: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
+    let (r, c) = a.shape();
+    // Pad to a tall matrix so the thin SVD returns the full right singular base.
+    let tall = if r >= c {
+        a.clone()
+    } else {
+        let mut t = DMatrix::zeros(c, c);
+        t.view_mut((0, 0), (r, c)).copy_from(a);
+        t
+    };
+    let svd = tall.svd(true, true);
+    // Invariant: both factors were requested above.
+    let u = svd.u.as_ref().expect("u requested");
+    let vt = svd.v_t.as_ref().expect("v_t requested");
+    let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max);
+    let tol = RANK_TOL * smax.max(1e-300);
+    let idx_r: Vec<usize> = (0..c).filter(|&i| svd.singular_values[i] > tol).collect();
+    let idx_n: Vec<usize> = (0..c).filter(|&i| svd.singular_values[i] <= tol).collect();
+    let mut null = DMatrix::zeros(c, idx_n.len());
+    for (k, &i) in idx_n.iter().enumerate() {
+        null.set_column(k, &vt.row(i).transpose());
+    }
+    let mut pinv = DMatrix::zeros(c, r);
+    for &i in &idx_r {
+        let v = vt.row(i).transpose();
+        let ucol = u.column(i).rows(0, r).into_owned();
+        pinv += (v * ucol.transpose()) / svd.singular_values[i];
+    }
+    (null, pinv, idx_r.len())
+}
+
+fn build(pb: &BarkatProblem, cs: &[Matrix3<f64>]) -> Result<Affine, BarkatError> {
+    let n = pb.contacts.len();
+    let m = pb.model.mobilities();
+    let contacts: Vec<Contact> = pb
+        .contacts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Contact::new(format!("A{}", i + 1), c.point, c.normal, ContactModel::PF, c.mu))
+        .collect();
+    let frames: Vec<Pose> = pb
+        .contacts
+        .iter()
+        .map(|c| frame_from_normal(c.point, c.normal))
+        .collect();
+    let grip = GripMatrix::new(&contacts);
+    let w = pb.external_wrench();
+    let wv = DVector::from_column_slice(w.to_vector().as_slice());
+
+    // M = blockdiag(C_i R_i) (3n × 3n), K = [J  −H] (3n × (m + 6)), Jᵀ R (m × 3n).
+    let mut mm = DMatrix::zeros(3 * n, 3 * n);
+    let mut k = DMatrix::zeros(3 * n, m + 6);
+    let mut jtr = DMatrix::zeros(m, 3 * n);
+    let mut col = 0;
+    for (i, (c, f)) in pb.contacts.iter().zip(&pb.model.fingers).enumerate() {
+        let r = frames[i].rotation.to_rotation_matrix().into_inner();
+        mm.view_mut((3 * i, 3 * i), (3, 3)).copy_from(&(cs[i] * r));
+        for jt in &f.joints {
+            let jc = jt.jacobian_column(&c.point);
+            k.view_mut((3 * i, col), (3, 1)).copy_from(&jc);
+            jtr.view_mut((col, 3 * i), (1, 3)).copy_from(&(jc.transpose() * r));
+            col += 1;
+        }
+        let rel = c.point - pb.centre_of_mass;
+        k.view_mut((3 * i, m), (3, 3)).copy_from(&(-Matrix3::identity()));
+        k.view_mut((3 * i, m + 3), (3, 3)).copy_from(&hat(&rel));
+    }
+    let (k_null, k_pinv, _) = null_pinv(&k);
+    if k_null.ncols() > 0 {
+        return Err(BarkatError::Mechanism { dof: k_null.ncols() });
+    }
+    // Continuity is solvable for (δq, d) iff (I − K K⁺) M p = 0; stack it with
+    // equilibrium G p = −w, the rows scaled to comparable size.
+    let proj = DMatrix::identity(3 * n, 3 * n) - &k * &k_pinv;
+    let mut compat = &proj * &mm;
+    let cscale = mm.amax();
+    if cscale > 0.0 {
+        compat /= cscale;
+    }
+    let mut e = DMatrix::zeros(6 + 3 * n, 3 * n);
+    e.view_mut((0, 0), (6, 3 * n)).copy_from(&grip.g);
+    e.view_mut((6, 0), (3 * n, 3 * n)).copy_from(&compat);
+    let mut rhs = DVector::zeros(6 + 3 * n);
+    rhs.rows_mut(0, 6).copy_from(&(-&wv));
+    let (null, pinv, _) = null_pinv(&e);
+    let p0 = &pinv * &rhs;
+    let res = (&e * &p0 - &rhs).norm() / wv.norm().max(1e-300);
+    if res > 1e-9 {
+        return Err(BarkatError::NoEquilibrium { residual: res });
+    }
+    let s0 = &jtr * &p0;
+    let l = &jtr * &null;
+    let y0 = &k_pinv * (&mm * &p0);
+    let y = &k_pinv * (&mm * &null);
+    Ok(Affine {
+        frames,
+        p0,
+        n: null,
+        s0,
+        l,
+        y0,
+        y,
+    })
+}
+
+/// Joint bounds flattened in joint order: (finger index, joint index, S_max).
+fn joint_bounds(model: &BarkatModel) -> Vec<(usize, usize, f64)> {
+    model
+        .fingers
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| f.joints.iter().enumerate().map(move |(j, jt)| (i, j, jt.s_max)))
+        .collect()
+}
+
+/// Dense rows to an upper-triangular-or-general CSC matrix.
+fn csc(rows: &[Vec<f64>], ncols: usize) -> CscMatrix<f64> {
+    if rows.is_empty() {
+        return CscMatrix::zeros((0, ncols));
+    }
+    CscMatrix::from(rows.iter().map(|r| r.iter()))
+}
+
+/// Constraint rows `A δ + s = b` of the admissible set at `λ + δ` (exact: every
+/// constraint is affine or a second-order cone in λ). Extra trailing columns are
+/// zero-padded to `ncols`; `tau_col` adds `−S_max τ` to the bound rows.
+struct Cons {
+    a: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+fn constraints(
+    pb: &BarkatProblem,
+    af: &Affine,
+    lambda: &DVector<f64>,
+    ncols: usize,
+    tau_col: Option<usize>,
+) -> Cons {
+    let k = af.n.ncols();
+    let p = &af.p0 + &af.n * lambda;
+    let s = &af.s0 + &af.l * lambda;
+    let bounds = joint_bounds(&pb.model);
+    let row = |src: &DMatrix<f64>, r: usize, scale: f64| -> Vec<f64> {
+        let mut v = vec![0.0; ncols];
+        for c in 0..k {
+            v[c] = scale * src[(r, c)];
+        }
+        v
+    };
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    let mut cones = Vec::new();
+    // Unpowered joints: S = 0.
+    let zero: Vec<usize> = (0..bounds.len()).filter(|&j| bounds[j].2 == 0.0).collect();
+    for &j in &zero {
+        a.push(row(&af.l, j, 1.0));
+        b.push(-s[j]);
+    }
+    if !zero.is_empty() {
+        cones.push(SupportedConeT::ZeroConeT(zero.len()));
+    }
+    let mut nn = 0;
+    for (j, &(_, _, smax)) in bounds.iter().enumerate() {
+        if smax > 0.0 && smax.is_finite() {
+            for sign in [1.0, -1.0] {
+                let mut r = row(&af.l, j, sign);
+                if let Some(t) = tau_col {
+                    r[t] = -smax;
+                }
+                a.push(r);
+                b.push(smax - sign * s[j]);
+                nn += 1;
+            }
+        }
+    }
+    for i in 0..pb.contacts.len() {
+        a.push(row(&af.n, 3 * i + 2, -1.0));
+        b.push(p[3 * i + 2] - pb.min_normal);
+        nn += 1;
+    }
+    if let Some(t) = tau_col {
+        let mut r = vec![0.0; ncols];
+        r[t] = -1.0;
+        a.push(r);
+        b.push(0.0);
+        nn += 1;
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(nn));
+    for (i, c) in pb.contacts.iter().enumerate() {
+        // (μ n, t1, t2) ∈ SOC₃ at λ + δ.
+        a.push(row(&af.n, 3 * i + 2, -c.mu));
+        b.push(c.mu * p[3 * i + 2]);
+        a.push(row(&af.n, 3 * i, -1.0));
+        b.push(p[3 * i]);
+        a.push(row(&af.n, 3 * i + 1, -1.0));
+        b.push(p[3 * i + 1]);
+        cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    Cons { a, b, cones }
+}
+
+fn run_clarabel(
+    stage: &'static str,
+    p: CscMatrix<f64>,
+    q: &[f64],
+    cons: &Cons,
+    ncols: usize,
+) -> Result<(Vec<f64>, SolverStatus), BarkatError> {
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .map_err(|e| BarkatError::Solver {
+            stage,
+            status: e.to_string(),
+        })?;
+    let a = csc(&cons.a, ncols);
+    let mut solver = DefaultSolver::new(&p, q, &a, &cons.b, &cons.cones, settings).map_err(|e| {
+        BarkatError::Solver {
+            stage,
+            status: e.to_string(),
+        }
+    })?;
+    solver.solve();
+    Ok((solver.solution.x.clone(), solver.solution.status))
+}
+
+/// Residuals r_i = arctan(T_i/N_i) − φ_i and their Jacobian ∂r/∂λ.
+fn residuals(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+    let nc = pb.contacts.len();
+    let k = af.n.ncols();
+    let p = &af.p0 + &af.n * lambda;
+    let mut r = DVector::zeros(nc);
+    let mut jac = DMatrix::zeros(nc, k);
+    for (i, c) in pb.contacts.iter().enumerate() {
+        let (t1, t2, nrm) = (p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+        let t = (t1 * t1 + t2 * t2 + T_SMOOTH * T_SMOOTH).sqrt();
+        r[i] = t.atan2(nrm) - c.mu.atan();
+        let den = nrm * nrm + t * t;
+        // dθ = (N dT − T dN)/(N² + T²), dT = (t1 dt1 + t2 dt2)/T.
+        let g = [nrm * t1 / t / den, nrm * t2 / t / den, -t / den];
+        for col in 0..k {
+            jac[(i, col)] = (0..3).map(|a| g[a] * af.n[(3 * i + a, col)]).sum();
+        }
+    }
+    (r, jac)
+}
+
+/// Phase 1: an admissible λ, minimising the relative securing excess τ (plus a tiny
+/// weight on the normal forces so the optimum is bounded). Returns λ and τ.
+fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), BarkatError> {
+    let k = af.n.ncols();
+    let ncols = k + 1;
+    let zero = DVector::zeros(k);
+    let cons = constraints(pb, af, &zero, ncols, Some(k));
+    let fscale = pb.external_wrench().force.norm().max(pb.min_normal).max(1e-9);
+    let mut q = vec![0.0; ncols];
+    for i in 0..pb.contacts.len() {
+        for (c, qc) in q.iter_mut().enumerate().take(k) {
+            *qc += 1e-6 * af.n[(3 * i + 2, c)] / fscale;
+        }
+    }
+    q[k] = 1.0;
+    let (x, status) = run_clarabel("phase 1", CscMatrix::zeros((ncols, ncols)), &q, &cons, ncols)?;
+    match status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(BarkatError::NoFrictionalEquilibrium)
+        }
+        s => {
+            return Err(BarkatError::Solver {
+                stage: "phase 1",
+                status: format!("{s:?}"),
+            })
+        }
+    }
+    Ok((DVector::from_column_slice(&x[..k]), x[k]))
+}
+
+/// Solves the Barkat–Lallemand securing problem (seed 002 §3): among all states
+/// satisfying equilibrium, continuity and securing, with forces inside their cones
+/// and |S| ≤ S_max, the one minimising Σ (arctan(T_i/N_i) − φ_i)².
+///
+/// Method: the linear equations leave an affine family of forces `P = P₀ + N λ`
+/// (λ has m components for a square `[J −H]`); a phase-1 SOCP finds an admissible λ
+/// (or proves the bounds infeasible and names the finger); then Levenberg–Marquardt
+/// steps, each a small convex QP with the exact cone and bound constraints, minimise
+/// the criterion. δq and d follow from continuity.
+pub fn solve(pb: &BarkatProblem) -> Result<BarkatSolution, BarkatError> {
+    let cs = validate(pb)?;
+    let af = build(pb, &cs)?;
+    let k = af.n.ncols();
+    let mut lambda = DVector::zeros(k);
+    let mut iterations = 0;
+    if k > 0 {
+        let (l0, tau) = phase_one(pb, &af)?;
+        if tau > TAU_TOL {
+            return Err(securing_excess(pb, &af, &l0));
+        }
+        lambda = l0;
+        let (mut r, mut jac) = residuals(pb, &af, &lambda);
+        let mut f = r.norm_squared();
+        let mut rho = 1e-3 * (jac.transpose() * &jac).amax().max(1e-12);
+        while iterations < MAX_ITER && f > 1e-28 {
+            iterations += 1;
+            // The step QP min ‖r + Aδ‖² + ρ‖δ‖², scaled by 1/f so that the solver's
+            // absolute gap tolerance stays meaningful as f → 0.
+            let scale = 1.0 / f;
+            let jtj = jac.transpose() * &jac;
+            let mut prow = vec![vec![0.0; k]; k];
+            for (a, pr) in prow.iter_mut().enumerate() {
+                for (b, v) in pr.iter_mut().enumerate().skip(a) {
+                    *v = 2.0 * scale * (jtj[(a, b)] + if a == b { rho } else { 0.0 });
+                }
+            }
+            let q: Vec<f64> = (jac.transpose() * &r * (2.0 * scale)).iter().cloned().collect();
+            let cons = constraints(pb, &af, &lambda, k, None);
+            let (x, status) = run_clarabel("step", csc(&prow, k), &q, &cons, k)?;
+            if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+                // The current point is admissible, so the step problem is feasible;
+                // a failure here is numerical: stop at the current point.
+                break;
+            }
+            let delta = DVector::from_vec(x);
+            let trial = &lambda + &delta;
+            let (rt, jt) = residuals(pb, &af, &trial);
+            let ft = rt.norm_squared();
+            if ft < f {
+                let small = delta.norm() <= 1e-13 * (1.0 + lambda.norm());
+                let stalled = f - ft <= 1e-16 * f;
+                lambda = trial;
+                r = rt;
+                jac = jt;
+                f = ft;
+                rho = (rho / 4.0).max(1e-16);
+                if small || stalled {
+                    break;
+                }
+            } else {
+                rho *= 8.0;
+                if rho > 1e12 || delta.norm() <= 1e-13 * (1.0 + lambda.norm()) {
+                    break;
+                }
+            }
+        }
+    } else {
+        // Forces are determined by equilibrium and continuity: check the bounds.
+        let s = &af.s0;
+        if let Some(e) = bound_violation(pb, s) {
+            return Err(e);
+        }
+        let p = &af.p0;
+        for (i, c) in pb.contacts.iter().enumerate() {
+            let t = p[3 * i].hypot(p[3 * i + 1]);
+            if p[3 * i + 2] < pb.min_normal || t > c.mu * p[3 * i + 2] * (1.0 + 1e-9) {
+                return Err(BarkatError::NoFrictionalEquilibrium);
+            }
+        }
+    }
+    Ok(assemble(pb, &af, &cs, &lambda, iterations))
+}
+
+fn bound_violation(pb: &BarkatProblem, s: &DVector<f64>) -> Option<BarkatError> {
+    let bounds = joint_bounds(&pb.model);
+    bounds
+        .iter()
+        .enumerate()
+        .map(|(j, &(fi, ji, smax))| (fi, ji, smax, s[j].abs() - smax))
+        .filter(|v| v.3 > TAU_TOL * v.2.max(1e-12))
+        .max_by(|a, b| a.3.total_cmp(&b.3))
+        .map(|(fi, ji, smax, excess)| BarkatError::SecuringLimit {
+            finger: pb.model.fingers[fi].name.clone(),
+            joint: ji + 1,
+            required: smax + excess,
+            limit: smax,
+            excess,
+        })
+}
+
+fn securing_excess(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> BarkatError {
+    let s = &af.s0 + &af.l * lambda;
+    bound_violation(pb, &s).unwrap_or(BarkatError::Solver {
+        stage: "phase 1",
+        status: "positive excess without a violated bound".into(),
+    })
+}
+
+fn assemble(
+    pb: &BarkatProblem,
+    af: &Affine,
+    cs: &[Matrix3<f64>],
+    lambda: &DVector<f64>,
+    iterations: usize,
+) -> BarkatSolution {
+    let p = &af.p0 + &af.n * lambda;
+    let s = &af.s0 + &af.l * lambda;
+    let y = &af.y0 + &af.y * lambda;
+    let m = pb.model.mobilities();
+    let displacement = ObjectDisplacement {
+        translation: Vector3::new(y[m], y[m + 1], y[m + 2]),
+        rotation: Vector3::new(y[m + 3], y[m + 4], y[m + 5]),
+    };
+    let mut objective = 0.0;
+    let mut col = 0;
+    let mut fingers = Vec::with_capacity(pb.contacts.len());
+    for (i, (c, f)) in pb.contacts.iter().zip(&pb.model.fingers).enumerate() {
+        let local = Vector3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+        let vector = af.frames[i].rotation * local;
+        let t = local.x.hypot(local.y);
+        let cone_angle = t.atan2(local.z);
+        let friction_angle = c.mu.atan();
+        objective += (cone_angle - friction_angle).powi(2);
+        let nj = f.joints.len();
+        fingers.push(FingerSolution {
+            name: f.name.clone(),
+            force: ContactForce {
+                frame: af.frames[i],
+                normal: local.z,
+                tangential: [local.x, local.y],
+                tangential_norm: t,
+                vector,
+                cone_angle,
+                friction_angle,
+            },
+            securing: s.rows(col, nj).iter().cloned().collect(),
+            joint_variations: y.rows(col, nj).iter().cloned().collect(),
+            deflection: -(cs[i] * vector),
+        });
+        col += nj;
+    }
+    BarkatSolution {
+        fingers,
+        displacement,
+        objective,
+        iterations,
+    }
+}
+
+#[cfg(test)]
+mod tests;
