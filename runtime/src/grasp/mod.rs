@@ -9,7 +9,8 @@ pub use grip::GripMatrix;
 pub mod barkat;
 
 pub use barkat::{
-    solve as solve_barkat, BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel,
-    BarkatProblem, BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution,
-    JointKind, ObjectDisplacement,
+    evaluate as evaluate_barkat, solve as solve_barkat, solve_from as solve_barkat_from,
+    BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel, BarkatProblem,
+    BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution, JointKind,
+    ObjectDisplacement,
 };

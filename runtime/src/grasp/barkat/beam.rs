@@ -100,13 +100,7 @@ impl FingerBeam {
     /// True when every length and modulus is finite and positive.
     pub fn is_valid(&self) -> bool {
         [
-            self.l,
-            self.h,
-            self.a,
-            self.b,
-            self.young,
-            self.shear,
-            self.beta,
+            self.l, self.h, self.a, self.b, self.young, self.shear, self.beta,
         ]
         .iter()
         .all(|v| v.is_finite() && *v > 0.0)
@@ -182,8 +176,8 @@ mod tests {
                     f[k] += sk * df;
                     energy(&beam, &f)
                 };
-                let fd = (e(1.0, 1.0) - e(1.0, -1.0) - e(-1.0, 1.0) + e(-1.0, -1.0))
-                    / (4.0 * df * df);
+                let fd =
+                    (e(1.0, 1.0) - e(1.0, -1.0) - e(-1.0, 1.0) + e(-1.0, -1.0)) / (4.0 * df * df);
                 let scale = c.norm();
                 assert!(
                     (fd - c[(j, k)]).abs() < 1e-6 * scale,

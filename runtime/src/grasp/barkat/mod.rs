@@ -112,7 +112,8 @@ impl Compliance {
             Compliance::Beam(b) if b.is_valid() => b.compliance(),
             Compliance::Beam(_) => None,
             Compliance::Matrix(m) => {
-                let ok = m.iter().all(|v| v.is_finite()) && (m - m.transpose()).norm() <= 1e-9 * m.norm();
+                let ok = m.iter().all(|v| v.is_finite())
+                    && (m - m.transpose()).norm() <= 1e-9 * m.norm();
                 ok.then_some(*m)
             }
         }
@@ -263,7 +264,10 @@ pub struct BarkatSolution {
 impl BarkatSolution {
     /// All securing efforts S, finger by finger.
     pub fn securing(&self) -> Vec<f64> {
-        self.fingers.iter().flat_map(|f| f.securing.clone()).collect()
+        self.fingers
+            .iter()
+            .flat_map(|f| f.securing.clone())
+            .collect()
     }
 
     /// All joint variations δq, finger by finger.
@@ -428,23 +432,38 @@ fn validate(pb: &BarkatProblem) -> Result<Vec<Matrix3<f64>>, BarkatError> {
         return Err(bad(None, "centre of mass, weight and load must be finite"));
     }
     if !(pb.min_normal.is_finite() && pb.min_normal >= 0.0) {
-        return Err(bad(None, format!("min_normal = {} must be ≥ 0", pb.min_normal)));
+        return Err(bad(
+            None,
+            format!("min_normal = {} must be ≥ 0", pb.min_normal),
+        ));
     }
     let mut cs = Vec::with_capacity(n);
     for (i, (c, f)) in pb.contacts.iter().zip(&pb.model.fingers).enumerate() {
         let k = Some(i + 1);
         if !finite(&c.point) || !finite(&c.normal) || c.normal.norm() < 1e-12 {
-            return Err(bad(k, "contact point and normal must be finite, normal non-zero"));
+            return Err(bad(
+                k,
+                "contact point and normal must be finite, normal non-zero",
+            ));
         }
         if !(c.mu.is_finite() && c.mu > 0.0) {
-            return Err(bad(k, format!("friction coefficient μ = {} must be > 0", c.mu)));
+            return Err(bad(
+                k,
+                format!("friction coefficient μ = {} must be > 0", c.mu),
+            ));
         }
         for (j, jt) in f.joints.iter().enumerate() {
             if !finite(&jt.axis) || jt.axis.norm() < 1e-12 || !finite(&jt.point) {
-                return Err(bad(k, format!("joint {}: axis must be finite and non-zero", j + 1)));
+                return Err(bad(
+                    k,
+                    format!("joint {}: axis must be finite and non-zero", j + 1),
+                ));
             }
             if jt.s_max.is_nan() || jt.s_max < 0.0 {
-                return Err(bad(k, format!("joint {}: S_max = {} must be ≥ 0", j + 1, jt.s_max)));
+                return Err(bad(
+                    k,
+                    format!("joint {}: S_max = {} must be ≥ 0", j + 1, jt.s_max),
+                ));
             }
         }
         let cm = f
@@ -495,7 +514,15 @@ fn build(pb: &BarkatProblem, cs: &[Matrix3<f64>]) -> Result<Affine, BarkatError>
         .contacts
         .iter()
         .enumerate()
-        .map(|(i, c)| Contact::new(format!("A{}", i + 1), c.point, c.normal, ContactModel::PF, c.mu))
+        .map(|(i, c)| {
+            Contact::new(
+                format!("A{}", i + 1),
+                c.point,
+                c.normal,
+                ContactModel::PF,
+                c.mu,
+            )
+        })
         .collect();
     let frames: Vec<Pose> = pb
         .contacts
@@ -517,16 +544,20 @@ fn build(pb: &BarkatProblem, cs: &[Matrix3<f64>]) -> Result<Affine, BarkatError>
         for jt in &f.joints {
             let jc = jt.jacobian_column(&c.point);
             k.view_mut((3 * i, col), (3, 1)).copy_from(&jc);
-            jtr.view_mut((col, 3 * i), (1, 3)).copy_from(&(jc.transpose() * r));
+            jtr.view_mut((col, 3 * i), (1, 3))
+                .copy_from(&(jc.transpose() * r));
             col += 1;
         }
         let rel = c.point - pb.centre_of_mass;
-        k.view_mut((3 * i, m), (3, 3)).copy_from(&(-Matrix3::identity()));
+        k.view_mut((3 * i, m), (3, 3))
+            .copy_from(&(-Matrix3::identity()));
         k.view_mut((3 * i, m + 3), (3, 3)).copy_from(&hat(&rel));
     }
     let (k_null, k_pinv, _) = null_pinv(&k);
     if k_null.ncols() > 0 {
-        return Err(BarkatError::Mechanism { dof: k_null.ncols() });
+        return Err(BarkatError::Mechanism {
+            dof: k_null.ncols(),
+        });
     }
     // Continuity is solvable for (δq, d) iff (I − K K⁺) M p = 0; stack it with
     // equilibrium G p = −w, the rows scaled to comparable size.
@@ -568,7 +599,12 @@ fn joint_bounds(model: &BarkatModel) -> Vec<(usize, usize, f64)> {
         .fingers
         .iter()
         .enumerate()
-        .flat_map(|(i, f)| f.joints.iter().enumerate().map(move |(j, jt)| (i, j, jt.s_max)))
+        .flat_map(|(i, f)| {
+            f.joints
+                .iter()
+                .enumerate()
+                .map(move |(j, jt)| (i, j, jt.s_max))
+        })
         .collect()
 }
 
@@ -674,18 +710,23 @@ fn run_clarabel(
             status: e.to_string(),
         })?;
     let a = csc(&cons.a, ncols);
-    let mut solver = DefaultSolver::new(&p, q, &a, &cons.b, &cons.cones, settings).map_err(|e| {
-        BarkatError::Solver {
-            stage,
-            status: e.to_string(),
-        }
-    })?;
+    let mut solver =
+        DefaultSolver::new(&p, q, &a, &cons.b, &cons.cones, settings).map_err(|e| {
+            BarkatError::Solver {
+                stage,
+                status: e.to_string(),
+            }
+        })?;
     solver.solve();
     Ok((solver.solution.x.clone(), solver.solution.status))
 }
 
 /// Residuals r_i = arctan(T_i/N_i) − φ_i and their Jacobian ∂r/∂λ.
-fn residuals(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+fn residuals(
+    pb: &BarkatProblem,
+    af: &Affine,
+    lambda: &DVector<f64>,
+) -> (DVector<f64>, DMatrix<f64>) {
     let nc = pb.contacts.len();
     let k = af.n.ncols();
     let p = &af.p0 + &af.n * lambda;
@@ -712,7 +753,12 @@ fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), Bar
     let ncols = k + 1;
     let zero = DVector::zeros(k);
     let cons = constraints(pb, af, &zero, ncols, Some(k));
-    let fscale = pb.external_wrench().force.norm().max(pb.min_normal).max(1e-9);
+    let fscale = pb
+        .external_wrench()
+        .force
+        .norm()
+        .max(pb.min_normal)
+        .max(1e-9);
     let mut q = vec![0.0; ncols];
     for i in 0..pb.contacts.len() {
         for (c, qc) in q.iter_mut().enumerate().take(k) {
@@ -720,7 +766,13 @@ fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), Bar
         }
     }
     q[k] = 1.0;
-    let (x, status) = run_clarabel("phase 1", CscMatrix::zeros((ncols, ncols)), &q, &cons, ncols)?;
+    let (x, status) = run_clarabel(
+        "phase 1",
+        CscMatrix::zeros((ncols, ncols)),
+        &q,
+        &cons,
+        ncols,
+    )?;
     match status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -746,77 +798,188 @@ fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), Bar
 /// steps, each a small convex QP with the exact cone and bound constraints, minimise
 /// the criterion. δq and d follow from continuity.
 pub fn solve(pb: &BarkatProblem) -> Result<BarkatSolution, BarkatError> {
+    solve_from(pb, None)
+}
+
+/// As [`solve`], but the optimisation starts from the given grasping forces (one
+/// vector per contact, gripper frame) when they are admissible. The criterion can
+/// have several zeros (every force on its cone boundary); this picks the one
+/// nearest a known distribution (e.g. a previous solution, or a published one).
+pub fn solve_from(
+    pb: &BarkatProblem,
+    start: Option<&[Vector3<f64>]>,
+) -> Result<BarkatSolution, BarkatError> {
     let cs = validate(pb)?;
     let af = build(pb, &cs)?;
     let k = af.n.ncols();
-    let mut lambda = DVector::zeros(k);
-    let mut iterations = 0;
-    if k > 0 {
-        let (l0, tau) = phase_one(pb, &af)?;
-        if tau > TAU_TOL {
-            return Err(securing_excess(pb, &af, &l0));
-        }
-        lambda = l0;
-        let (mut r, mut jac) = residuals(pb, &af, &lambda);
-        let mut f = r.norm_squared();
-        let mut rho = 1e-3 * (jac.transpose() * &jac).amax().max(1e-12);
-        while iterations < MAX_ITER && f > 1e-28 {
-            iterations += 1;
-            // The step QP min ‖r + Aδ‖² + ρ‖δ‖², scaled by 1/f so that the solver's
-            // absolute gap tolerance stays meaningful as f → 0.
-            let scale = 1.0 / f;
-            let jtj = jac.transpose() * &jac;
-            let mut prow = vec![vec![0.0; k]; k];
-            for (a, pr) in prow.iter_mut().enumerate() {
-                for (b, v) in pr.iter_mut().enumerate().skip(a) {
-                    *v = 2.0 * scale * (jtj[(a, b)] + if a == b { rho } else { 0.0 });
-                }
+    if k == 0 {
+        // Forces are determined by equilibrium and continuity: check the bounds.
+        let lambda = DVector::zeros(0);
+        admissible(pb, &af, &lambda)?;
+        return Ok(assemble(pb, &af, &cs, &lambda, 0));
+    }
+    let given = match start {
+        Some(forces) => {
+            let l = lambda_of(pb, &af, forces)?;
+            match admissible(pb, &af, &l) {
+                Ok(()) => Some(l),
+                Err(_) => nearest_admissible(pb, &af, &l)?,
             }
-            let q: Vec<f64> = (jac.transpose() * &r * (2.0 * scale)).iter().cloned().collect();
-            let cons = constraints(pb, &af, &lambda, k, None);
-            let (x, status) = run_clarabel("step", csc(&prow, k), &q, &cons, k)?;
-            if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-                // The current point is admissible, so the step problem is feasible;
-                // a failure here is numerical: stop at the current point.
+        }
+        None => None,
+    };
+    let lambda = match given {
+        Some(l) => l,
+        None => {
+            let (l0, tau) = phase_one(pb, &af)?;
+            if tau > TAU_TOL {
+                return Err(securing_excess(pb, &af, &l0));
+            }
+            l0
+        }
+    };
+    let (lambda, iterations) = optimise(pb, &af, lambda)?;
+    Ok(assemble(pb, &af, &cs, &lambda, iterations))
+}
+
+/// Evaluates a given force distribution (one force per contact, on the object,
+/// gripper frame): securing efforts, δq, d and the criterion, without optimising.
+/// Errors when the forces are not in equilibrium with the load or not compatible.
+pub fn evaluate(
+    pb: &BarkatProblem,
+    forces: &[Vector3<f64>],
+) -> Result<BarkatSolution, BarkatError> {
+    let cs = validate(pb)?;
+    let af = build(pb, &cs)?;
+    let lambda = lambda_of(pb, &af, forces)?;
+    Ok(assemble(pb, &af, &cs, &lambda, 0))
+}
+
+/// λ of the affine family reproducing `forces` (least squares), or NoEquilibrium
+/// when they are not in it (relative residual above 1e-3: published figures are
+/// rounded to four digits).
+fn lambda_of(
+    pb: &BarkatProblem,
+    af: &Affine,
+    forces: &[Vector3<f64>],
+) -> Result<DVector<f64>, BarkatError> {
+    if forces.len() != pb.contacts.len() {
+        return Err(BarkatError::ContactCount {
+            contacts: forces.len(),
+            fingers: pb.contacts.len(),
+        });
+    }
+    let mut p = DVector::zeros(3 * forces.len());
+    for (i, f) in forces.iter().enumerate() {
+        if !finite(f) {
+            return Err(bad(Some(i + 1), "given force must be finite"));
+        }
+        let local = af.frames[i].rotation.inverse() * f;
+        p.rows_mut(3 * i, 3).copy_from(&local);
+    }
+    // N has orthonormal columns.
+    let lambda = af.n.transpose() * (&p - &af.p0);
+    let fit = &af.p0 + &af.n * &lambda;
+    let residual = (&p - fit).norm() / p.norm().max(1e-300);
+    if residual > 1e-3 {
+        return Err(BarkatError::NoEquilibrium { residual });
+    }
+    Ok(lambda)
+}
+
+/// The admissible λ nearest `ls` (min ‖λ − ls‖² over the exact admissible set), or
+/// `None` when the admissible set is empty (phase 1 then reports why).
+fn nearest_admissible(
+    pb: &BarkatProblem,
+    af: &Affine,
+    ls: &DVector<f64>,
+) -> Result<Option<DVector<f64>>, BarkatError> {
+    let k = af.n.ncols();
+    let cons = constraints(pb, af, ls, k, None);
+    let prow: Vec<Vec<f64>> = (0..k)
+        .map(|a| (0..k).map(|b| if a == b { 2.0 } else { 0.0 }).collect())
+        .collect();
+    let (x, status) = run_clarabel("start", csc(&prow, k), &vec![0.0; k], &cons, k)?;
+    Ok(match status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Some(ls + DVector::from_vec(x)),
+        _ => None,
+    })
+}
+
+/// Checks cones, minimum normal force and securing bounds at λ.
+fn admissible(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> Result<(), BarkatError> {
+    let s = &af.s0 + &af.l * lambda;
+    if let Some(e) = bound_violation(pb, &s) {
+        return Err(e);
+    }
+    let p = &af.p0 + &af.n * lambda;
+    for (i, c) in pb.contacts.iter().enumerate() {
+        let t = p[3 * i].hypot(p[3 * i + 1]);
+        if p[3 * i + 2] < pb.min_normal || t > c.mu * p[3 * i + 2] * (1.0 + 1e-9) {
+            return Err(BarkatError::NoFrictionalEquilibrium);
+        }
+    }
+    Ok(())
+}
+
+/// Levenberg–Marquardt on the criterion from an admissible λ; every step is a
+/// convex QP over the exact admissible set, so iterates stay admissible.
+fn optimise(
+    pb: &BarkatProblem,
+    af: &Affine,
+    mut lambda: DVector<f64>,
+) -> Result<(DVector<f64>, usize), BarkatError> {
+    let k = af.n.ncols();
+    let mut iterations = 0;
+    let (mut r, mut jac) = residuals(pb, af, &lambda);
+    let mut f = r.norm_squared();
+    let mut rho = 1e-3 * (jac.transpose() * &jac).amax().max(1e-12);
+    while iterations < MAX_ITER && f > 1e-28 {
+        iterations += 1;
+        // The step QP min ‖r + Aδ‖² + ρ‖δ‖², scaled by 1/f so that the solver's
+        // absolute gap tolerance stays meaningful as f → 0.
+        let scale = 1.0 / f;
+        let jtj = jac.transpose() * &jac;
+        let mut prow = vec![vec![0.0; k]; k];
+        for (a, pr) in prow.iter_mut().enumerate() {
+            for (b, v) in pr.iter_mut().enumerate().skip(a) {
+                *v = 2.0 * scale * (jtj[(a, b)] + if a == b { rho } else { 0.0 });
+            }
+        }
+        let q: Vec<f64> = (jac.transpose() * &r * (2.0 * scale))
+            .iter()
+            .cloned()
+            .collect();
+        let cons = constraints(pb, af, &lambda, k, None);
+        let (x, status) = run_clarabel("step", csc(&prow, k), &q, &cons, k)?;
+        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            // The current point is admissible, so the step problem is feasible;
+            // a failure here is numerical: stop at the current point.
+            break;
+        }
+        let delta = DVector::from_vec(x);
+        let trial = &lambda + &delta;
+        let (rt, jt) = residuals(pb, af, &trial);
+        let ft = rt.norm_squared();
+        if ft < f {
+            let small = delta.norm() <= 1e-13 * (1.0 + lambda.norm());
+            let stalled = f - ft <= 1e-16 * f;
+            lambda = trial;
+            r = rt;
+            jac = jt;
+            f = ft;
+            rho = (rho / 4.0).max(1e-16);
+            if small || stalled {
                 break;
             }
-            let delta = DVector::from_vec(x);
-            let trial = &lambda + &delta;
-            let (rt, jt) = residuals(pb, &af, &trial);
-            let ft = rt.norm_squared();
-            if ft < f {
-                let small = delta.norm() <= 1e-13 * (1.0 + lambda.norm());
-                let stalled = f - ft <= 1e-16 * f;
-                lambda = trial;
-                r = rt;
-                jac = jt;
-                f = ft;
-                rho = (rho / 4.0).max(1e-16);
-                if small || stalled {
-                    break;
-                }
-            } else {
-                rho *= 8.0;
-                if rho > 1e12 || delta.norm() <= 1e-13 * (1.0 + lambda.norm()) {
-                    break;
-                }
-            }
-        }
-    } else {
-        // Forces are determined by equilibrium and continuity: check the bounds.
-        let s = &af.s0;
-        if let Some(e) = bound_violation(pb, s) {
-            return Err(e);
-        }
-        let p = &af.p0;
-        for (i, c) in pb.contacts.iter().enumerate() {
-            let t = p[3 * i].hypot(p[3 * i + 1]);
-            if p[3 * i + 2] < pb.min_normal || t > c.mu * p[3 * i + 2] * (1.0 + 1e-9) {
-                return Err(BarkatError::NoFrictionalEquilibrium);
+        } else {
+            rho *= 8.0;
+            if rho > 1e12 || delta.norm() <= 1e-13 * (1.0 + lambda.norm()) {
+                break;
             }
         }
     }
-    Ok(assemble(pb, &af, &cs, &lambda, iterations))
+    Ok((lambda, iterations))
 }
 
 fn bound_violation(pb: &BarkatProblem, s: &DVector<f64>) -> Option<BarkatError> {

@@ -7,14 +7,17 @@ const MM: f64 = 1e-3;
 /// Half distance between the revolute axes of fingers C2, C3, reconstructed from the
 /// published S2 = 0.081211 N·m (docs/math/barkat.md §3): joints at (0, ±B_JOINT, 0).
 const B_JOINT: f64 = 17.965 * MM;
-/// Fig. 11 beams (reconstructed, docs/math/barkat.md §4): aluminium, h = l = 40 mm
-/// for C1, l = joint–tip distance for C2/C3, square sections fitted to the published δq.
-const E_ALU: f64 = 7.0e10;
-const G_ALU: f64 = 2.6e10;
-const BEAM_H: f64 = 40.0 * MM;
-const BEAM_L1: f64 = 40.0 * MM;
-const SECTION_C1: f64 = 5.093 * MM;
-const SECTION_C23: f64 = 5.327 * MM;
+/// Fig. 11 beams, reconstructed (docs/math/barkat.md §4) from the displacements of
+/// Tables 1 and 2: aluminium (E = 72 GPa, ν = 0.33), square 5 × 5 mm section, tip
+/// segment h = 35 mm hanging down (−z), clamped segment l = 15 mm along −x for C1 and
+/// the joint–tip radius (32.14 mm) along the link for C2, C3.
+const E_ALU: f64 = 7.2e10;
+const NU_ALU: f64 = 0.33;
+const SECTION: f64 = 5.0 * MM;
+const BEAM_H: f64 = 35.0 * MM;
+const BEAM_L1: f64 = 15.0 * MM;
+/// Torsion coefficient of a square section, I₀ = β a⁴ (Timoshenko).
+const BETA_SQUARE: f64 = 0.1406;
 
 fn table2_contacts() -> Vec<BarkatContact> {
     // Seed 002, Table 2-a: points in mm, outward normals; μ = 0.8391.
@@ -30,17 +33,17 @@ fn table2_contacts() -> Vec<BarkatContact> {
         .collect()
 }
 
-fn beam(l_dir: Vector3<f64>, l: f64, section: f64) -> FingerBeam {
+fn beam(l_dir: Vector3<f64>, l: f64) -> FingerBeam {
     FingerBeam {
         l,
         h: BEAM_H,
-        a: section,
-        b: section,
+        a: SECTION,
+        b: SECTION,
         young: E_ALU,
-        shear: G_ALU,
-        beta: 0.1406,
+        shear: E_ALU / (2.0 * (1.0 + NU_ALU)),
+        beta: BETA_SQUARE,
         l_dir,
-        h_dir: Vector3::z(),
+        h_dir: -Vector3::z(),
     }
 }
 
@@ -56,17 +59,17 @@ fn lms_gripper(contacts: &[BarkatContact], s_max: [f64; 3]) -> BarkatModel {
             BarkatFinger {
                 name: "C1".into(),
                 joints: vec![BarkatJoint::prismatic(Vector3::x(), s_max[0])],
-                compliance: Compliance::Beam(beam(Vector3::x(), BEAM_L1, SECTION_C1)),
+                compliance: Compliance::Beam(beam(-Vector3::x(), BEAM_L1)),
             },
             BarkatFinger {
                 name: "C2".into(),
                 joints: vec![BarkatJoint::revolute(Vector3::z(), j2, s_max[1])],
-                compliance: Compliance::Beam(beam(r2.normalize(), r2.norm(), SECTION_C23)),
+                compliance: Compliance::Beam(beam(r2.normalize(), r2.norm())),
             },
             BarkatFinger {
                 name: "C3".into(),
                 joints: vec![BarkatJoint::revolute(Vector3::z(), j3, s_max[2])],
-                compliance: Compliance::Beam(beam(r3.normalize(), r3.norm(), SECTION_C23)),
+                compliance: Compliance::Beam(beam(r3.normalize(), r3.norm())),
             },
         ],
     }
@@ -103,10 +106,25 @@ fn table2_symmetric_grasp_forces_and_securing() {
     let sol = solve(&table2_problem()).expect("Table 2 grasp is feasible");
     for f in &sol.fingers {
         close(&format!("{} N", f.name), f.force.normal, 3.178, 0.002);
-        close(&format!("{} T", f.name), f.force.tangential_norm, 2.667, 0.002);
-        close(&format!("{} T vertical", f.name), f.force.vector.z, 2.667, 0.002);
+        close(
+            &format!("{} T", f.name),
+            f.force.tangential_norm,
+            2.667,
+            0.002,
+        );
+        close(
+            &format!("{} T vertical", f.name),
+            f.force.vector.z,
+            2.667,
+            0.002,
+        );
         let horizontal = f.force.vector - f.force.frame.rotation * Vector3::z() * f.force.normal;
-        close(&format!("{} T horizontal", f.name), horizontal.xy().norm(), 0.0, 0.002);
+        close(
+            &format!("{} T horizontal", f.name),
+            horizontal.xy().norm(),
+            0.0,
+            0.002,
+        );
         // On the cone boundary: arctan(T/N) = φ.
         close(
             &format!("{} cone angle", f.name),
@@ -122,19 +140,26 @@ fn table2_symmetric_grasp_forces_and_securing() {
     assert!(sol.objective < 1e-12, "objective {}", sol.objective);
 }
 
-/// Seed 002, Table 2-b: δq = (0.06603 mm, 0.001996 rad, −0.001996 rad). The finger
-/// sections were fitted to these figures and rounded to 1 µm (δq ∝ a⁻⁴: ±0.04 %);
-/// the forces carry the paper's 4-digit rounding (±0.03 %). Tolerance 0.5 %.
+/// Seed 002, Table 2-b: δq = (0.06603 mm, 0.001996 rad, −0.001996 rad),
+/// GG' = (0.04092, ≈0, −0.01077) mm, θ = (≈0, 0.8241e-3, ≈0) rad. They depend on the
+/// Fig. 11 beams, whose dimensions the scan lacks: with the reconstructed round
+/// parameters (aluminium, 5 mm square, h = 35 mm, l = 15 / 32.14 mm) the model gives
+/// δq within 0.4 % and d within 0.3 %. Tolerance 0.5 % of each figure (1e-4 mm on the
+/// components the paper prints as ≈ 0).
 #[test]
-fn table2_joint_variations() {
+fn table2_joint_variations_and_object_displacement() {
     let sol = solve(&table2_problem()).expect("feasible");
     let dq = sol.delta_q();
     close("δq1 (mm)", dq[0] / MM, 0.06603, 0.005 * 0.06603);
     close("δq2 (rad)", dq[1], 0.001996, 0.005 * 0.001996);
     close("δq3 (rad)", dq[2], -0.001996, 0.005 * 0.001996);
-    // The displacement is symmetric: no y translation, rotation about y only.
     let d = sol.displacement;
-    assert!(d.translation.y.abs() < 1e-12 && d.rotation.x.abs() < 1e-12 && d.rotation.z.abs() < 1e-12);
+    close("GG'x (mm)", d.translation.x / MM, 0.04092, 0.005 * 0.04092);
+    close("GG'y (mm)", d.translation.y / MM, -0.5701e-6, 1e-4);
+    close("GG'z (mm)", d.translation.z / MM, -0.01077, 0.005 * 0.01077);
+    close("θx (rad)", d.rotation.x, -0.5383e-8, 1e-7);
+    close("θy (rad)", d.rotation.y, 0.8241e-3, 0.005 * 0.8241e-3);
+    close("θz (rad)", d.rotation.z, -0.2323e-7, 1e-7);
 }
 
 /// Equilibrium (eq. 1–2) to 1e-9 of the load, forces inside their cones, and the
@@ -148,10 +173,18 @@ fn table2_solution_satisfies_the_model_equations() {
     for (c, f) in pb.contacts.iter().zip(&sol.fingers) {
         total = total + Wrench::force_at(f.force.vector, &c.point);
         let t = f.force.tangential_norm;
-        assert!(t <= c.mu * f.force.normal * (1.0 + 1e-7), "{} outside its cone", f.name);
+        assert!(
+            t <= c.mu * f.force.normal * (1.0 + 1e-7),
+            "{} outside its cone",
+            f.name
+        );
         assert!(f.force.normal >= pb.min_normal);
     }
-    assert!(total.norm() <= 1e-9 * w.norm(), "equilibrium residual {}", total.norm());
+    assert!(
+        total.norm() <= 1e-9 * w.norm(),
+        "equilibrium residual {}",
+        total.norm()
+    );
     for ((c, fm), fs) in pb.contacts.iter().zip(&pb.model.fingers).zip(&sol.fingers) {
         let cm = fm.compliance.matrix().expect("valid beam");
         let big_f = -fs.force.vector;
@@ -161,12 +194,24 @@ fn table2_solution_satisfies_the_model_equations() {
             .zip(&fs.joint_variations)
             .map(|(j, dq)| j.jacobian_column(&c.point) * *dq)
             .sum();
-        let hd = sol.displacement.point_displacement(&c.point, &pb.centre_of_mass);
+        let hd = sol
+            .displacement
+            .point_displacement(&c.point, &pb.centre_of_mass);
         let r = cm * big_f + jdq - hd;
-        assert!(r.norm() <= 1e-9 * hd.norm().max(jdq.norm()), "{}: continuity residual {:e}", fs.name, r.norm());
+        assert!(
+            r.norm() <= 1e-9 * hd.norm().max(jdq.norm()),
+            "{}: continuity residual {:e}",
+            fs.name,
+            r.norm()
+        );
         // Securing S = −Jᵀ F (eq. 23).
         for (j, s) in fm.joints.iter().zip(&fs.securing) {
-            close("securing", *s, -j.jacobian_column(&c.point).dot(&big_f), 1e-12);
+            close(
+                "securing",
+                *s,
+                -j.jacobian_column(&c.point).dot(&big_f),
+                1e-12,
+            );
         }
     }
 }
@@ -203,7 +248,10 @@ fn active_torque_bounds_are_respected() {
     let pb = problem_with(table2_contacts(), [10.0, 0.07, 0.07]);
     let sol = solve(&pb).expect("still feasible with in-plane friction");
     let s = sol.securing();
-    assert!(s[1].abs() <= 0.07 * (1.0 + 1e-7) && s[2].abs() <= 0.07 * (1.0 + 1e-7), "{s:?}");
+    assert!(
+        s[1].abs() <= 0.07 * (1.0 + 1e-7) && s[2].abs() <= 0.07 * (1.0 + 1e-7),
+        "{s:?}"
+    );
     assert!(sol.objective > 1e-8, "objective {}", sol.objective);
     for (c, f) in pb.contacts.iter().zip(&sol.fingers) {
         assert!(f.force.tangential_norm <= c.mu * f.force.normal * (1.0 + 1e-7));
@@ -223,35 +271,183 @@ fn no_force_inside_the_cones_is_reported() {
         })
         .collect();
     let pb = problem_with(contacts, [f64::INFINITY; 3]);
-    assert_eq!(solve(&pb).unwrap_err(), BarkatError::NoFrictionalEquilibrium);
+    assert_eq!(
+        solve(&pb).unwrap_err(),
+        BarkatError::NoFrictionalEquilibrium
+    );
 }
 
 #[test]
 fn mechanism_and_bad_input_are_errors() {
     let mut pb = table2_problem();
-    pb.model.fingers[0].joints.push(BarkatJoint::prismatic(Vector3::y(), 10.0));
-    pb.model.fingers[0].joints.push(BarkatJoint::prismatic(Vector3::z(), 10.0));
+    pb.model.fingers[0]
+        .joints
+        .push(BarkatJoint::prismatic(Vector3::y(), 10.0));
+    pb.model.fingers[0]
+        .joints
+        .push(BarkatJoint::prismatic(Vector3::z(), 10.0));
     assert!(matches!(solve(&pb), Err(BarkatError::Mechanism { dof: 2 })));
 
     let mut pb = table2_problem();
     pb.contacts[1].mu = -0.1;
-    assert!(matches!(solve(&pb), Err(BarkatError::BadInput { finger: Some(2), .. })));
+    assert!(matches!(
+        solve(&pb),
+        Err(BarkatError::BadInput {
+            finger: Some(2),
+            ..
+        })
+    ));
 
     let mut pb = table2_problem();
     pb.contacts.pop();
     assert_eq!(
         solve(&pb).unwrap_err(),
-        BarkatError::ContactCount { contacts: 2, fingers: 3 }
+        BarkatError::ContactCount {
+            contacts: 2,
+            fingers: 3
+        }
     );
 }
 
+/// The nonsymmetrical workpiece of seed 002, Table 1 (Fig. 5), with S_max =
+/// (8 N, 0.29 N·m, 0.29 N·m) and μ = (0.90, 0.589, 0.70).
+fn table1_problem() -> BarkatProblem {
+    let pts = [(-66.34, -0.000121), (-5.247, 49.67), (-31.67, -12.46)];
+    let outward = [(-0.9766, -0.2152), (0.5384, 0.8427), (0.02493, -0.9997)];
+    let mu = [0.90, 0.589, 0.70];
+    let contacts: Vec<BarkatContact> = (0..3)
+        .map(|i| BarkatContact {
+            point: Vector3::new(pts[i].0, pts[i].1, 0.0) * MM,
+            normal: -Vector3::new(outward[i].0, outward[i].1, 0.0),
+            mu: mu[i],
+        })
+        .collect();
+    let model = lms_gripper(&contacts, [8.0, 0.29, 0.29]);
+    BarkatProblem::new(
+        contacts,
+        Vector3::new(-32.16, 12.53, 0.0) * MM,
+        Vector3::new(0.0, 0.0, -8.0),
+        model,
+    )
+}
+
+/// Table 1-b lists the forces of the object on the fingers (global frame); the
+/// grasping forces on the object are their opposites.
+fn table1_paper_forces() -> Vec<Vector3<f64>> {
+    [
+        Vector3::new(-0.7934e1, 0.4147e1, -0.2227e1),
+        Vector3::new(0.1582e1, 0.5422e1, -0.2772e1),
+        Vector3::new(0.6352e1, -0.9569e1, -0.3002e1),
+    ]
+    .iter()
+    .map(|f| -f)
+    .collect()
+}
+
+/// Seed 002, Table 1-b, evaluated through the model (no optimisation): the paper's
+/// forces balance the 8 N weight, lie on their cones, and give S1 = 7.9340 N,
+/// S2 = 0.07861 N·m (the scan prints 0.7861, above its own 0.29 bound: a dropped
+/// zero), S3 = −0.268 N·m — an independent check of the joint geometry b = 17.965 mm
+/// and r = 32.14 mm, which were read off Table 2. The displacements check the
+/// reconstructed beams on a second configuration: δq = (0.2027 mm, −0.002034 rad,
+/// −0.008833 rad), GG' = (0.1292, 0.06587, −0.009991) mm, θ = (0.001466, 0.001051,
+/// 0.0004906) rad, within 0.5 % (δq) and 1.5 % (d).
 #[test]
-fn zz_print() {
-    for pb in [table2_problem(), problem_with(table2_contacts(), [10.0, 0.07, 0.07])] {
-        let sol = solve(&pb).unwrap();
-        for f in &sol.fingers {
-            println!("{} P {:?} N {} T {} S {:?} dq {:?} defl {:?}", f.name, f.force.vector.as_slice(), f.force.normal, f.force.tangential_norm, f.securing, f.joint_variations, (f.deflection/MM).as_slice());
+fn table1_published_forces_reproduce_securing_and_displacements() {
+    let pb = table1_problem();
+    let sol = evaluate(&pb, &table1_paper_forces()).expect("published forces are in equilibrium");
+    let s = sol.securing();
+    close("S1 (N)", s[0], 7.9340, 0.002);
+    close("S2 (N·m)", s[1], 0.07861, 0.0001);
+    close("S3 (N·m)", s[2], -0.268, 0.0005);
+    for f in &sol.fingers {
+        // On the cone boundary to the paper's four digits.
+        close(
+            &format!("{} cone angle", f.name),
+            f.force.cone_angle,
+            f.force.friction_angle,
+            3e-4,
+        );
+    }
+    let dq = sol.delta_q();
+    close("δq1 (mm)", dq[0] / MM, 0.2027, 0.005 * 0.2027);
+    close("δq2 (rad)", dq[1], -0.002034, 0.005 * 0.002034);
+    close("δq3 (rad)", dq[2], -0.008833, 0.005 * 0.008833);
+    let d = sol.displacement;
+    let want_t = [0.1292, 0.06587, -0.009991];
+    let want_r = [0.001466, 0.001051, 0.0004906];
+    for k in 0..3 {
+        close(
+            "GG' (mm)",
+            d.translation[k] / MM,
+            want_t[k],
+            0.015 * want_t[k].abs(),
+        );
+        close("θ (rad)", d.rotation[k], want_r[k], 0.015 * want_r[k].abs());
+    }
+}
+
+/// Table 1 solved from the published distribution: the optimiser moves it onto the
+/// cones (the paper's force 1 is 2e-4 rad outside) and stays within 0.02 N of it.
+/// Started from nothing, it finds another zero of the criterion with smaller
+/// forces: Σ(arctan(T/N) − φ)² does not single out one distribution here.
+#[test]
+fn table1_criterion_has_several_zeros() {
+    let pb = table1_problem();
+    let paper = table1_paper_forces();
+    let near = solve_from(&pb, Some(&paper)).expect("feasible");
+    assert!(near.objective < 1e-12, "objective {}", near.objective);
+    for (f, p) in near.fingers.iter().zip(&paper) {
+        assert!(
+            (f.force.vector - p).norm() < 0.02,
+            "{}: {:?} vs {:?}",
+            f.name,
+            f.force.vector,
+            p
+        );
+    }
+    close("S1 (N)", near.securing()[0], 7.9340, 0.02);
+    let dq = near.delta_q();
+    close("δq1 (mm)", dq[0] / MM, 0.2027, 0.01 * 0.2027);
+
+    let other = solve(&pb).expect("feasible");
+    assert!(other.objective < 1e-12, "objective {}", other.objective);
+    for (f, c) in other.fingers.iter().zip(&pb.contacts) {
+        assert!(f.force.tangential_norm <= c.mu * f.force.normal * (1.0 + 1e-7));
+    }
+    assert!(near.fingers[0].force.normal - other.fingers[0].force.normal > 1.0);
+    let s = other.securing();
+    assert!(
+        s[0].abs() <= 8.0 && s[1].abs() <= 0.29 && s[2].abs() <= 0.29,
+        "{s:?}"
+    );
+}
+
+/// ∂r/∂λ of the criterion's residuals r_i = arctan(T_i/N_i) − φ_i against central
+/// differences, at an admissible λ off the optimum.
+#[test]
+fn residual_jacobian_matches_finite_differences() {
+    let pb = table1_problem();
+    let cs = validate(&pb).expect("valid");
+    let af = build(&pb, &cs).expect("determinate");
+    let lambda = DVector::from_vec(vec![0.7, -1.3, 2.1]);
+    let (_, jac) = residuals(&pb, &af, &lambda);
+    let h = 1e-6;
+    for c in 0..lambda.len() {
+        let mut lp = lambda.clone();
+        let mut lm = lambda.clone();
+        lp[c] += h;
+        lm[c] -= h;
+        let fd = (residuals(&pb, &af, &lp).0 - residuals(&pb, &af, &lm).0) / (2.0 * h);
+        for i in 0..fd.len() {
+            assert!(
+                (fd[i] - jac[(i, c)]).abs() < 1e-7 * (1.0 + jac.amax()),
+                "∂r{}/∂λ{}: analytic {}, FD {}",
+                i + 1,
+                c + 1,
+                jac[(i, c)],
+                fd[i]
+            );
         }
-        println!("d {:?} {:?} obj {} it {}", (sol.displacement.translation/MM).as_slice(), sol.displacement.rotation.as_slice(), sol.objective, sol.iterations);
     }
 }
