@@ -20,6 +20,7 @@
 //! (`T ≤ μ N`) and above a small normal force; see `docs/math/barkat.md`.
 
 mod beam;
+pub mod lms;
 
 pub use beam::FingerBeam;
 

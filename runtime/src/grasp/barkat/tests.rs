@@ -1,23 +1,8 @@
-//! Tests of the Barkat–Lallemand securing model against seed 002, Table 2.
+//! Tests of the Barkat–Lallemand securing model against seed 002, Tables 1 and 2.
 
 use super::*;
 
 const MM: f64 = 1e-3;
-
-/// Half distance between the revolute axes of fingers C2, C3, reconstructed from the
-/// published S2 = 0.081211 N·m (docs/math/barkat.md §3): joints at (0, ±B_JOINT, 0).
-const B_JOINT: f64 = 17.965 * MM;
-/// Fig. 11 beams, reconstructed (docs/math/barkat.md §4) from the displacements of
-/// Tables 1 and 2: aluminium (E = 72 GPa, ν = 0.33), square 5 × 5 mm section, tip
-/// segment h = 35 mm hanging down (−z), clamped segment l = 15 mm along −x for C1 and
-/// the joint–tip radius (32.14 mm) along the link for C2, C3.
-const E_ALU: f64 = 7.2e10;
-const NU_ALU: f64 = 0.33;
-const SECTION: f64 = 5.0 * MM;
-const BEAM_H: f64 = 35.0 * MM;
-const BEAM_L1: f64 = 15.0 * MM;
-/// Torsion coefficient of a square section, I₀ = β a⁴ (Timoshenko).
-const BETA_SQUARE: f64 = 0.1406;
 
 fn table2_contacts() -> Vec<BarkatContact> {
     // Seed 002, Table 2-a: points in mm, outward normals; μ = 0.8391.
@@ -33,50 +18,8 @@ fn table2_contacts() -> Vec<BarkatContact> {
         .collect()
 }
 
-fn beam(l_dir: Vector3<f64>, l: f64) -> FingerBeam {
-    FingerBeam {
-        l,
-        h: BEAM_H,
-        a: SECTION,
-        b: SECTION,
-        young: E_ALU,
-        shear: E_ALU / (2.0 * (1.0 + NU_ALU)),
-        beta: BETA_SQUARE,
-        l_dir,
-        h_dir: -Vector3::z(),
-    }
-}
-
-/// The L.M.S. gripper of seed 002 §4.1 (Fig. 2–3): C1 prismatic along x, C2 and C3
-/// revolute about z through (0, ±b, 0); bounds of Table 2-a.
-fn lms_gripper(contacts: &[BarkatContact], s_max: [f64; 3]) -> BarkatModel {
-    let j2 = Vector3::new(0.0, B_JOINT, 0.0);
-    let j3 = Vector3::new(0.0, -B_JOINT, 0.0);
-    let r2 = contacts[1].point - j2;
-    let r3 = contacts[2].point - j3;
-    BarkatModel {
-        fingers: vec![
-            BarkatFinger {
-                name: "C1".into(),
-                joints: vec![BarkatJoint::prismatic(Vector3::x(), s_max[0])],
-                compliance: Compliance::Beam(beam(-Vector3::x(), BEAM_L1)),
-            },
-            BarkatFinger {
-                name: "C2".into(),
-                joints: vec![BarkatJoint::revolute(Vector3::z(), j2, s_max[1])],
-                compliance: Compliance::Beam(beam(r2.normalize(), r2.norm())),
-            },
-            BarkatFinger {
-                name: "C3".into(),
-                joints: vec![BarkatJoint::revolute(Vector3::z(), j3, s_max[2])],
-                compliance: Compliance::Beam(beam(r3.normalize(), r3.norm())),
-            },
-        ],
-    }
-}
-
 fn problem_with(contacts: Vec<BarkatContact>, s_max: [f64; 3]) -> BarkatProblem {
-    let model = lms_gripper(&contacts, s_max);
+    let model = lms::gripper(&contacts[..3].try_into().expect("three contacts"), s_max);
     BarkatProblem::new(
         contacts,
         Vector3::new(-39.88, 0.0, 0.0) * MM,
@@ -322,7 +265,10 @@ fn table1_problem() -> BarkatProblem {
             mu: mu[i],
         })
         .collect();
-    let model = lms_gripper(&contacts, [8.0, 0.29, 0.29]);
+    let model = lms::gripper(
+        &contacts[..3].try_into().expect("three contacts"),
+        [8.0, 0.29, 0.29],
+    );
     BarkatProblem::new(
         contacts,
         Vector3::new(-32.16, 12.53, 0.0) * MM,
