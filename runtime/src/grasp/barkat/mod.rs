@@ -102,7 +102,7 @@ impl BarkatJoint {
 pub enum Compliance {
     /// The angled beam of the paper's appendix.
     Beam(FingerBeam),
-    /// A given symmetric 3×3 compliance (m/N) in the gripper frame.
+    /// A given symmetric positive semi-definite 3×3 compliance (m/N), gripper frame.
     Matrix(Matrix3<f64>),
 }
 
@@ -114,7 +114,11 @@ impl Compliance {
             Compliance::Beam(_) => None,
             Compliance::Matrix(m) => {
                 let ok = m.iter().all(|v| v.is_finite())
-                    && (m - m.transpose()).norm() <= 1e-9 * m.norm();
+                    && (m - m.transpose()).norm() <= 1e-9 * m.norm()
+                    && m.symmetric_eigen()
+                        .eigenvalues
+                        .iter()
+                        .all(|&e| e >= -1e-12 * m.norm());
                 ok.then_some(*m)
             }
         }
@@ -467,10 +471,12 @@ fn validate(pb: &BarkatProblem) -> Result<Vec<Matrix3<f64>>, BarkatError> {
                 ));
             }
         }
-        let cm = f
-            .compliance
-            .matrix()
-            .ok_or_else(|| bad(k, "compliance: invalid beam or non-symmetric matrix"))?;
+        let cm = f.compliance.matrix().ok_or_else(|| {
+            bad(
+                k,
+                "compliance: invalid beam, or matrix not symmetric positive semi-definite",
+            )
+        })?;
         cs.push(cm);
     }
     Ok(cs)
@@ -647,8 +653,11 @@ fn constraints(
     let mut a = Vec::new();
     let mut b = Vec::new();
     let mut cones = Vec::new();
-    // Unpowered joints: S = 0.
-    let zero: Vec<usize> = (0..bounds.len()).filter(|&j| bounds[j].2 == 0.0).collect();
+    // Unpowered joints: S = 0 (in phase 1 relaxed to |S| ≤ τ · 1 N or N·m, so that
+    // an impossible S = 0 is reported as a securing excess, not as infeasibility).
+    let zero: Vec<usize> = (0..bounds.len())
+        .filter(|&j| bounds[j].2 == 0.0 && tau_col.is_none())
+        .collect();
     for &j in &zero {
         a.push(row(&af.l, j, 1.0));
         b.push(-s[j]);
@@ -658,11 +667,12 @@ fn constraints(
     }
     let mut nn = 0;
     for (j, &(_, _, smax)) in bounds.iter().enumerate() {
-        if smax > 0.0 && smax.is_finite() {
+        let relaxed_zero = smax == 0.0 && tau_col.is_some();
+        if (smax > 0.0 && smax.is_finite()) || relaxed_zero {
             for sign in [1.0, -1.0] {
                 let mut r = row(&af.l, j, sign);
                 if let Some(t) = tau_col {
-                    r[t] = -smax;
+                    r[t] = if relaxed_zero { -1.0 } else { -smax };
                 }
                 a.push(r);
                 b.push(smax - sign * s[j]);

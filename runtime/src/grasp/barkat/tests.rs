@@ -397,3 +397,49 @@ fn residual_jacobian_matches_finite_differences() {
         }
     }
 }
+
+/// An unpowered joint (S_max = 0) must have S = 0. C2 of Table 2 would have to hold
+/// its 25.6 mm moment arm by in-plane friction alone, which its cone cannot give:
+/// reported as a securing excess at C2 with limit 0.
+#[test]
+fn unpowered_joint_that_must_carry_a_moment_is_reported() {
+    let pb = problem_with(table2_contacts(), [10.0, 0.0, 0.15]);
+    match solve(&pb) {
+        Err(BarkatError::SecuringLimit {
+            finger,
+            joint,
+            required,
+            limit,
+            excess,
+        }) => {
+            assert_eq!((finger.as_str(), joint, limit), ("C2", 1, 0.0));
+            assert!(
+                required > 1e-3 && (excess - required).abs() < 1e-15,
+                "{required}"
+            );
+        }
+        other => panic!("expected SecuringLimit, got {other:?}"),
+    }
+}
+
+/// A given compliance matrix must be symmetric positive semi-definite.
+#[test]
+fn indefinite_compliance_matrix_is_rejected() {
+    let mut pb = table2_problem();
+    pb.model.fingers[2].compliance =
+        Compliance::Matrix(Matrix3::from_diagonal(&Vector3::new(1e-5, -1e-5, 1e-5)));
+    assert!(matches!(
+        solve(&pb),
+        Err(BarkatError::BadInput {
+            finger: Some(3),
+            ..
+        })
+    ));
+    // The beam's own matrix, given directly, solves the same as the beam.
+    let mut pb = table2_problem();
+    let reference = solve(&pb).expect("feasible");
+    let c = pb.model.fingers[1].compliance.matrix().expect("valid beam");
+    pb.model.fingers[1].compliance = Compliance::Matrix(c);
+    let sol = solve(&pb).expect("feasible");
+    assert!((sol.delta_q()[1] - reference.delta_q()[1]).abs() < 1e-12);
+}
