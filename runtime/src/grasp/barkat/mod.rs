@@ -615,7 +615,7 @@ fn joint_bounds(model: &BarkatModel) -> Vec<(usize, usize, f64)> {
         .collect()
 }
 
-/// Dense rows to an upper-triangular-or-general CSC matrix.
+/// Dense rows (a constraint matrix, or the upper triangle of P) to CSC.
 fn csc(rows: &[Vec<f64>], ncols: usize) -> CscMatrix<f64> {
     if rows.is_empty() {
         return CscMatrix::zeros((0, ncols));
@@ -625,7 +625,7 @@ fn csc(rows: &[Vec<f64>], ncols: usize) -> CscMatrix<f64> {
 
 /// Constraint rows `A δ + s = b` of the admissible set at `λ + δ` (exact: every
 /// constraint is affine or a second-order cone in λ). Extra trailing columns are
-/// zero-padded to `ncols`; `tau_col` adds `−S_max τ` to the bound rows.
+/// zero-padded to `ncols`; `tau_col` (phase 1) adds `−S_max τ` to the bound rows.
 struct Cons {
     a: Vec<Vec<f64>>,
     b: Vec<f64>,
