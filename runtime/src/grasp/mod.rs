@@ -19,3 +19,9 @@ pub use stability::{
     PairSqueeze, Stability, StabilityError, TruncatedCone,
 };
 pub use task_polytope::{ForceArea, GraspForceArea, TaskAreaError, TaskPolytope, WrenchComponent};
+pub mod barkat;
+pub use barkat::{
+    evaluate as evaluate_barkat, solve as solve_barkat, solve_from as solve_barkat_from,
+    BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel, BarkatProblem,
+    BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution, JointKind,
+    ObjectDisplacement,
