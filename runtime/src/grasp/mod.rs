@@ -25,3 +25,4 @@ pub use barkat::{
     BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel, BarkatProblem,
     BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution, JointKind,
     ObjectDisplacement,
+};
