@@ -81,6 +81,42 @@ impl GripMatrix {
     }
 }
 
+/// The pairwise squeeze basis E (n × m(m−1)/2): column k holds unit forces along
+/// the line between the contacts of pair k, each pushing towards the other, in
+/// contact-frame components (pairs (1,2), (1,3), …, (2,3), … in lexicographic
+/// order; the SF torsion component is zero). G E = 0 for PF and SF contacts: these
+/// are the "internal forces acting crosswise between the contact points" of seed 003
+/// §4.3, the basis in which §7 reports λ. Returns the pairs with the matrix.
+pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>) {
+    let m = contacts.len();
+    let pairs: Vec<(usize, usize)> = (0..m)
+        .flat_map(|a| (a + 1..m).map(move |b| (a, b)))
+        .collect();
+    let mut offsets = Vec::with_capacity(m);
+    let mut n = 0;
+    for c in contacts {
+        offsets.push(n);
+        n += c.model.dof();
+    }
+    let mut e = DMatrix::zeros(n, pairs.len());
+    for (k, &(a, b)) in pairs.iter().enumerate() {
+        let d = contacts[b].point() - contacts[a].point();
+        let u = d / d.norm().max(f64::MIN_POSITIVE);
+        for (i, dir) in [(a, u), (b, -u)] {
+            let local = contacts[i].frame.rotation.inverse() * dir;
+            match contacts[i].model {
+                crate::contact::ContactModel::P => e[(offsets[i], k)] = local.z,
+                _ => {
+                    for r in 0..3 {
+                        e[(offsets[i] + r, k)] = local[r];
+                    }
+                }
+            }
+        }
+    }
+    (pairs, e)
+}
+
 /// Null-space basis, pseudo-inverse and rank of a 6 × n matrix.
 fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
     let n = g.ncols();

@@ -7,7 +7,7 @@ mod interval_search;
 mod stability;
 mod task_polytope;
 
-pub use grip::GripMatrix;
+pub use grip::{squeeze_basis, GripMatrix};
 pub mod montana;
 
 pub use interval_search::{

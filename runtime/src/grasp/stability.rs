@@ -931,21 +931,7 @@ pub fn pair_squeezes(
             got: lambda.len(),
         });
     }
-    let m = contacts.len();
-    let pairs: Vec<(usize, usize)> = (0..m)
-        .flat_map(|a| (a + 1..m).map(move |b| (a, b)))
-        .collect();
-    let mut e = nalgebra::DMatrix::zeros(3 * m, pairs.len());
-    for (k, &(a, b)) in pairs.iter().enumerate() {
-        let d = contacts[b].point() - contacts[a].point();
-        let u = d / d.norm().max(f64::MIN_POSITIVE);
-        let ua = contacts[a].frame.rotation.inverse() * u;
-        let ub = contacts[b].frame.rotation.inverse() * (-u);
-        for r in 0..3 {
-            e[(3 * a + r, k)] = ua[r];
-            e[(3 * b + r, k)] = ub[r];
-        }
-    }
+    let (pairs, e) = super::grip::squeeze_basis(contacts);
     let f_h = &grip.null * lambda;
     let svd = e.svd(true, true);
     let x = svd.solve(&f_h, 1e-12).map_err(|s| StabilityError::Solver {

@@ -1,0 +1,275 @@
+//! Grasp forces during a run: turns a move's force spec into contact forces at every
+//! step, `f = G⁺(−w) + (internal part)`, and checks what every solution must satisfy:
+//! equilibrium, friction cones, normal-force bounds and joint torque limits, naming
+//! the finger and the amount when one fails (seed 003 §4–6).
+//!
+//! Internal forces given by the script (`internal (λ…)`) and found by the interval
+//! search over a task area are held as pairwise squeezes (seed 003 §4.3,
+//! [`squeeze_basis`]) rather than as coordinates in an arbitrary null-space basis, so
+//! they keep their meaning while the contacts roll.
+
+use super::error::RunError;
+use crate::contact::{Contact, ContactModel};
+use crate::grasp::{
+    interval_search, pair_squeezes, security_search, squeeze_basis, stability_search, ConeShape,
+    ForceArea, GraspCones, GripMatrix, IntervalSearchParams, StabilityError, TaskPolytope,
+    WrenchComponent,
+};
+use crate::math::Wrench;
+use crate::program::{self, Bounds, ForceSpec, Span};
+use nalgebra::{DVector, Vector3};
+
+/// Relative equilibrium residual |G f + w| / |w| every solution must reach.
+pub const EQUILIBRIUM_TOL: f64 = 1e-9;
+
+/// The contact forces of one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceSolution {
+    /// Contact-frame components of all contacts (N).
+    pub f: DVector<f64>,
+    /// Force of each contact on the object, object frame (N).
+    pub forces: Vec<Vector3<f64>>,
+    /// Normal component of each contact (N).
+    pub normal: Vec<f64>,
+    /// Tangential magnitude of each contact (N).
+    pub tangential: Vec<f64>,
+    /// Distance to the friction cone: μ f_n − |f_t| (N); negative outside.
+    pub margin: Vec<f64>,
+    /// The internal part as pairwise squeezes (N), pairs (1,2), (1,3), …, (2,3), ….
+    pub squeeze: Vec<f64>,
+}
+
+impl ForceSolution {
+    /// Splits `f` per contact and measures it against each contact's cone.
+    pub fn new(contacts: &[Contact], f: DVector<f64>) -> Self {
+        let mut forces = Vec::with_capacity(contacts.len());
+        let mut normal = Vec::with_capacity(contacts.len());
+        let mut tangential = Vec::with_capacity(contacts.len());
+        let mut margin = Vec::with_capacity(contacts.len());
+        let mut k = 0;
+        for c in contacts {
+            let fi = &f.as_slice()[k..k + c.model.dof()];
+            let fn_ = fi[c.model.normal_index()];
+            let ft = match c.model {
+                ContactModel::P => 0.0,
+                _ => fi[0].hypot(fi[1]),
+            };
+            forces.push(c.force_vector(fi));
+            normal.push(fn_);
+            tangential.push(ft);
+            margin.push(match c.model {
+                ContactModel::P => fn_,
+                _ => c.mu * fn_ - ft,
+            });
+            k += c.model.dof();
+        }
+        let (_, e) = squeeze_basis(contacts);
+        let squeeze = e
+            .svd(true, true)
+            .solve(&f, 1e-12)
+            .map(|x| x.iter().copied().collect())
+            .unwrap_or_default();
+        Self {
+            f,
+            forces,
+            normal,
+            tangential,
+            margin,
+            squeeze,
+        }
+    }
+}
+
+/// Converts a checked force area to the grasp module's (SI, object frame).
+pub fn force_area(area: &program::ForceArea) -> Result<ForceArea, RunError> {
+    use WrenchComponent::*;
+    let comps = [Fx, Fy, Fz, Mx, My, Mz];
+    let mut fa = ForceArea::zero();
+    for (i, c) in comps.into_iter().enumerate() {
+        let [lo, hi] = if i < 3 {
+            area.force_n[i]
+        } else {
+            area.moment_n_m[i - 3]
+        };
+        fa = fa.with(c, lo, hi).map_err(|e| {
+            RunError::new(
+                "dexl::grasp::area",
+                format!("force area `{}`: {e}", area.name),
+                "write each interval as [lo, hi] with lo ≤ hi",
+            )
+            .at(area.span)
+        })?;
+    }
+    Ok(fa)
+}
+
+fn stability_error(e: StabilityError, span: Span) -> RunError {
+    RunError::new(
+        e.code(),
+        e.to_string(),
+        "lower the required stability or security, add friction, or move the contacts",
+    )
+    .at(span)
+}
+
+/// How one move chooses its forces; state that lasts the move (the λ of an
+/// interval search) lives here.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ForcePlan {
+    /// f = G⁺(−w) + E s with fixed squeezes s.
+    Squeeze(Vec<f64>),
+    /// Stability search with minimum security Ω ≥ fraction · Ω_max.
+    Stable(f64),
+    /// Security search with minimum stability Ψ ≥ fraction · Ψ_max.
+    Secure(f64),
+}
+
+/// The largest normal force of a grasp, required by the stability measures.
+fn f_max(bounds: &Bounds, span: Span) -> Result<f64, RunError> {
+    if bounds.max.is_finite() && bounds.max > 0.0 {
+        Ok(bounds.max)
+    } else {
+        Err(RunError::new(
+            "dexl::grasp::unbounded",
+            "stability and security need a largest normal force",
+            "add `normal_force <= 10 N` (or your hand's limit) to the grasp",
+        )
+        .at(span))
+    }
+}
+
+impl ForcePlan {
+    /// The plan for `spec` at the start of a move with contacts `contacts` and
+    /// external wrench `w` (object frame). `areas` resolves `optimal over AREA`.
+    pub fn new(
+        spec: &ForceSpec,
+        contacts: &[Contact],
+        w: &Wrench,
+        bounds: &Bounds,
+        areas: &[program::ForceArea],
+        span: Span,
+    ) -> Result<Self, RunError> {
+        match spec {
+            ForceSpec::Internal { lambda_n } => {
+                let (pairs, _) = squeeze_basis(contacts);
+                if lambda_n.len() != pairs.len() {
+                    return Err(RunError::new(
+                        "dexl::grasp::internal",
+                        format!(
+                            "this grasp has {} contact pairs, so `internal` takes {} squeezes; {} given",
+                            pairs.len(),
+                            pairs.len(),
+                            lambda_n.len()
+                        ),
+                        "give one squeezing force per contact pair: (1,2), (1,3), …, (2,3), …",
+                    )
+                    .at(span));
+                }
+                if contacts.iter().any(|c| c.model == ContactModel::P) {
+                    return Err(RunError::new(
+                        "dexl::grasp::internal",
+                        "frictionless (P) contacts cannot squeeze along the lines between contacts",
+                        "use PF or SF contacts, or let dexl choose the forces (`min_normal`)",
+                    )
+                    .at(span));
+                }
+                Ok(ForcePlan::Squeeze(lambda_n.clone()))
+            }
+            ForceSpec::Stable { min_security } => Ok(ForcePlan::Stable(*min_security)),
+            ForceSpec::Secure { min_stability } => Ok(ForcePlan::Secure(*min_stability)),
+            ForceSpec::OptimalOver { area, max_stability, accuracy } => {
+                let Some(a) = areas.iter().find(|a| &a.name == area) else {
+                    return Err(RunError::new(
+                        "dexl::name::unknown",
+                        format!("no force area `{area}`"),
+                        "define it with `forces NAME { … }`",
+                    )
+                    .at(span));
+                };
+                let grip = GripMatrix::new(contacts);
+                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                    .map_err(|e| stability_error(e, span))?;
+                let polytope = TaskPolytope::from_area(&force_area(a)?).with_load(w);
+                let params = IntervalSearchParams {
+                    psi_max: *max_stability,
+                    epsilon: accuracy.unwrap_or(IntervalSearchParams::default().epsilon),
+                    ..Default::default()
+                };
+                let r = interval_search(&grip, &cones, &polytope, &params)
+                    .map_err(|e| stability_error(e, span))?;
+                let s = pair_squeezes(&grip, contacts, &r.lambda)
+                    .map_err(|e| stability_error(e, span))?;
+                Ok(ForcePlan::Squeeze(s.iter().map(|p| p.force).collect()))
+            }
+            other => Err(RunError::new(
+                "dexl::run::not_supported",
+                format!("the force spec `{}` is not supported by the interpreter yet", spec_name(other)),
+                "use `internal (…)`, `stable(…)`, `secure(…)` or `optimal over AREA`",
+            )
+            .at(span)),
+        }
+    }
+
+    /// The contact forces for contacts `contacts` under external wrench `w`.
+    pub fn solve(
+        &self,
+        contacts: &[Contact],
+        w: &Wrench,
+        bounds: &Bounds,
+        span: Span,
+    ) -> Result<ForceSolution, RunError> {
+        let grip = GripMatrix::new(contacts);
+        let f = match self {
+            ForcePlan::Squeeze(s) => {
+                let (_, e) = squeeze_basis(contacts);
+                grip.particular(w) + e * DVector::from_column_slice(s)
+            }
+            ForcePlan::Stable(frac) => {
+                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                    .map_err(|e| stability_error(e, span))?;
+                stability_search(&grip, &cones, w, frac * cones.omega_max())
+                    .map_err(|e| stability_error(e, span))?
+                    .f
+            }
+            ForcePlan::Secure(frac) => {
+                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                    .map_err(|e| stability_error(e, span))?;
+                let psi_max = cones
+                    .cones
+                    .iter()
+                    .map(|c| c.max_stability())
+                    .fold(f64::INFINITY, f64::min);
+                security_search(&grip, &cones, w, frac * psi_max)
+                    .map_err(|e| stability_error(e, span))?
+                    .f
+            }
+        };
+        let r = grip.residual(&f, w).norm();
+        if r > EQUILIBRIUM_TOL * w.norm().max(1e-12) + 1e-12 {
+            return Err(RunError::new(
+                "dexl::grasp::equilibrium",
+                format!(
+                    "the contacts cannot balance the object's load: {r:.3e} of {:.3e} N remains (G has rank {})",
+                    w.norm(),
+                    grip.rank
+                ),
+                "the grasp cannot resist this wrench: add a contact or friction",
+            )
+            .at(span));
+        }
+        Ok(ForceSolution::new(contacts, f))
+    }
+}
+
+/// The script name of a force spec, for messages.
+pub fn spec_name(spec: &ForceSpec) -> &'static str {
+    match spec {
+        ForceSpec::Internal { .. } => "internal",
+        ForceSpec::MinNormal => "min_normal",
+        ForceSpec::MaxMargin { .. } => "max_margin",
+        ForceSpec::Stable { .. } => "stable",
+        ForceSpec::Secure { .. } => "secure",
+        ForceSpec::OptimalOver { .. } => "optimal over",
+        ForceSpec::Barkat { .. } => "barkat",
+    }
+}
