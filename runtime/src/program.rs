@@ -1,1 +1,1058 @@
 //! The checked program: what the language front end hands to the runtime, in SI units, without source text.
+//!
+//! Produced by `dexl_lang::check_source` (DESIGN §1: AST → check → `Program`).
+//! Everything is SI (m, kg, s, N, rad) and the field names say the unit
+//! (`duration_s`, `radius_m`, `force_n`, `moment_n_m`). Vectors are `[f64; 3]`,
+//! poses are a [`Placement`] (position + unit quaternion). Task calls and `repeat`
+//! are already expanded: [`Program::statements`] is the ordered list the
+//! interpreter executes. Spans are byte offsets into the file named by
+//! `Program::files[span.file]`, for error reports only.
+//!
+//! Conventions kept from the papers: contact normals point INTO the object (the
+//! direction a finger pushes, seed 003 §4.1); a force area is a box of external
+//! wrenches (fx … mz, seed 003 §5); FREE_MOVE / GUARDED_MOVE / COMPLIANT_MOVE are
+//! the three move types of seed 003 §2.
+
+use crate::math::Pose;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A byte range in a source file, for error reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+pub struct Span {
+    /// Index into [`Program::files`].
+    pub file: u32,
+    /// First byte.
+    pub start: usize,
+    /// One past the last byte.
+    pub end: usize,
+}
+
+/// The whole checked script.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Program {
+    /// Source file names; `Span::file` indexes this list (0 = the main script,
+    /// then stdlib files in the order they were used, e.g. `<stdlib>/hands/karlsruhe.dex`).
+    pub files: Vec<String>,
+    /// `set …` and `use backend …`.
+    pub settings: Settings,
+    /// Movable objects (`object`).
+    pub objects: Vec<Object>,
+    /// Fixed bodies of the environment (`fixture`).
+    pub fixtures: Vec<Fixture>,
+    /// Hands (from `hand` definitions and `use hand`).
+    pub hands: Vec<Hand>,
+    /// Grasps in declaration order; [`Statement::Grasp`] and [`Move::grasp`] index this.
+    pub grasps: Vec<Grasp>,
+    /// Task force areas (`forces`).
+    pub force_areas: Vec<ForceArea>,
+    /// The statements to execute, in order, with task calls and `repeat` expanded.
+    pub statements: Vec<Statement>,
+}
+
+impl Program {
+    /// The object with this name.
+    pub fn object(&self, name: &str) -> Option<&Object> {
+        self.objects.iter().find(|o| o.name == name)
+    }
+    /// The fixture with this name.
+    pub fn fixture(&self, name: &str) -> Option<&Fixture> {
+        self.fixtures.iter().find(|o| o.name == name)
+    }
+    /// The hand with this name.
+    pub fn hand(&self, name: &str) -> Option<&Hand> {
+        self.hands.iter().find(|o| o.name == name)
+    }
+    /// The force area with this name.
+    pub fn force_area(&self, name: &str) -> Option<&ForceArea> {
+        self.force_areas.iter().find(|o| o.name == name)
+    }
+}
+
+/// Global settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Integration / control step (`set timestep = 1 ms`), > 0.
+    pub timestep_s: f64,
+    /// World the program runs on (`use backend …`); the CLI may override it.
+    pub backend: Backend,
+    /// Gravity in world coordinates (`set gravity = (0, 0, -9.81) m/s^2`), default −9.81 z.
+    pub gravity_m_s2: [f64; 3],
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            timestep_s: 1e-3,
+            backend: Backend::Kinematic,
+            gravity_m_s2: [0.0, 0.0, -9.81],
+        }
+    }
+}
+
+/// The world a program runs on (DESIGN §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Backend {
+    /// Exact kinematics, no physics (the default).
+    Kinematic,
+    /// rapier3d physics.
+    Rapier,
+    /// Planar two-finger Styx dynamics (seed 001).
+    Styx,
+}
+
+/// A rigid transform: position (m) and orientation as a unit quaternion `[w, x, y, z]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// Translation, m.
+    pub position_m: [f64; 3],
+    /// Unit quaternion `[w, x, y, z]`.
+    pub rotation_wxyz: [f64; 4],
+}
+
+impl Default for Placement {
+    fn default() -> Self {
+        Placement::IDENTITY
+    }
+}
+
+impl Placement {
+    /// No translation, no rotation.
+    pub const IDENTITY: Placement = Placement {
+        position_m: [0.0; 3],
+        rotation_wxyz: [1.0, 0.0, 0.0, 0.0],
+    };
+
+    /// As a nalgebra isometry ([`Pose`]).
+    pub fn to_pose(&self) -> Pose {
+        let [w, x, y, z] = self.rotation_wxyz;
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        let [px, py, pz] = self.position_m;
+        Pose::from_parts(Translation3::new(px, py, pz), q)
+    }
+
+    /// From a nalgebra isometry.
+    pub fn from_pose(p: &Pose) -> Placement {
+        let q = p.rotation.quaternion();
+        Placement {
+            position_m: [p.translation.x, p.translation.y, p.translation.z],
+            rotation_wxyz: [q.w, q.i, q.j, q.k],
+        }
+    }
+
+    /// Translation only.
+    pub fn translation(position_m: [f64; 3]) -> Placement {
+        Placement {
+            position_m,
+            rotation_wxyz: [1.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// Position as a nalgebra vector.
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::from(self.position_m)
+    }
+}
+
+/// Analytic shapes (DESIGN §2 geometry), parameters in SI. Each shape's own frame:
+/// centred at the origin unless noted, symmetry axis z.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    /// Sphere about the origin.
+    Sphere {
+        /// Radius, m.
+        radius_m: f64,
+    },
+    /// Cylinder along z, z ∈ [−h/2, h/2].
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Height, m.
+        height_m: f64,
+    },
+    /// Ellipsoid x²/a² + y²/b² + z²/c² = 1.
+    Ellipsoid {
+        /// Semi-axes (a, b, c), m.
+        semi_axes_m: [f64; 3],
+    },
+    /// Axis-aligned box centred at the origin.
+    Box {
+        /// Edge lengths (x, y, z), m.
+        size_m: [f64; 3],
+    },
+    /// The plane z = 0, outward normal +z (the solid side is z < 0).
+    Plane,
+    /// Cone with its base circle (radius) in z = 0 and apex at z = height.
+    Cone {
+        /// Base radius, m.
+        radius_m: f64,
+        /// Height, m.
+        height_m: f64,
+    },
+    /// Torus about z: major radius R (centre to tube centre), minor radius r (tube).
+    Torus {
+        /// R, m.
+        major_radius_m: f64,
+        /// r, m.
+        minor_radius_m: f64,
+    },
+    /// Box with a cylindrical through-hole along z at its centre.
+    PlateWithHole {
+        /// Edge lengths (x, y, z), m.
+        size_m: [f64; 3],
+        /// Hole radius, m.
+        hole_radius_m: f64,
+    },
+}
+
+/// A movable object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Object {
+    /// Name in the script.
+    pub name: String,
+    /// Geometry.
+    pub shape: Shape,
+    /// Mass, kg (> 0).
+    pub mass_kg: f64,
+    /// Initial pose in the world (hand base frame).
+    pub pose: Placement,
+    /// Centre of mass in the object frame (`com = (…) mm`), m.
+    pub center_of_mass_m: [f64; 3],
+    /// Inertia about the centre of mass, object axes, kg·m² (`inertia = (Ixx, Iyy, Izz) kg*m^2`).
+    pub inertia_kg_m2: Option<[[f64; 3]; 3]>,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// A fixed body of the environment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fixture {
+    /// Name in the script.
+    pub name: String,
+    /// Geometry.
+    pub shape: Shape,
+    /// Pose in the world.
+    pub pose: Placement,
+    /// Contact stiffness the kinematic backend uses for it (`stiffness = 10 N/mm`), N/m.
+    pub stiffness_n_m: Option<f64>,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// A multi-fingered hand: serial-chain fingers on a common base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hand {
+    /// Name.
+    pub name: String,
+    /// Hand base frame in the world (`pose = …`), identity by default.
+    pub pose: Placement,
+    /// Fingers in definition order.
+    pub fingers: Vec<Finger>,
+    /// Definition span.
+    pub span: Span,
+}
+
+impl Hand {
+    /// The finger with this name.
+    pub fn finger(&self, name: &str) -> Option<&Finger> {
+        self.fingers.iter().find(|f| f.name == name)
+    }
+}
+
+/// One finger: base frame, joints outward from the base, fingertip.
+///
+/// Chain: `hand_from_tip = base · J₁.offset · M₁(q₁) · J₂.offset · M₂(q₂) … · tip.offset`,
+/// with Mᵢ a rotation about (revolute) or translation along (prismatic) `axis`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Finger {
+    /// Name (`f1`).
+    pub name: String,
+    /// Finger base frame in the hand frame.
+    pub base: Placement,
+    /// Joints from the base outward (at least one).
+    pub joints: Vec<Joint>,
+    /// Fingertip.
+    pub tip: Tip,
+    /// Lumped tip compliance (`compliance = 0.01 mm/N`), m/N, for Barkat's model (seed 002).
+    pub compliance_m_per_n: Option<f64>,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// Joint type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointKind {
+    /// Rotation about `axis`; q in rad.
+    Revolute,
+    /// Translation along `axis`; q in m.
+    Prismatic,
+}
+
+/// One joint of a finger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Joint {
+    /// Name (`q1`), unique within its finger.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame.
+    pub axis: [f64; 3],
+    /// Fixed transform from the previous joint frame (or the finger base) to this
+    /// joint's frame: the link(s) written before the joint.
+    pub offset: Placement,
+    /// Joint limits [lower, upper] (rad or m), lower ≤ upper; ±∞ when not given.
+    pub limits: [f64; 2],
+    /// Actuator limit: |τ| ≤ N·m (revolute) or |F| ≤ N (prismatic).
+    pub effort_limit: Option<f64>,
+    /// Initial joint value (rad or m), 0 unless `home = …`.
+    pub home: f64,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// Fingertip geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Tip {
+    /// A point at `offset_m` in the last joint frame.
+    Point {
+        /// Offset from the last joint frame, m.
+        offset_m: [f64; 3],
+    },
+    /// A hemisphere whose centre is at `offset_m` in the last joint frame.
+    Hemisphere {
+        /// Centre offset from the last joint frame, m.
+        offset_m: [f64; 3],
+        /// Radius, m.
+        radius_m: f64,
+    },
+}
+
+/// Contact model (seed 003 §4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ContactModelKind {
+    /// Frictionless point.
+    P,
+    /// Point with friction.
+    PF,
+    /// Soft finger.
+    SF,
+}
+
+/// Whether a contact rolls, slips or stays fixed on the object during moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ContactMode {
+    /// Rolling without slipping (default).
+    Rolls,
+    /// Sliding allowed.
+    Slips,
+    /// Fixed contact point (no rolling).
+    Fixed,
+}
+
+/// A grasp of an object, by a hand or analysed alone.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grasp {
+    /// The grasped object (an entry of [`Program::objects`]).
+    pub object: String,
+    /// The hand, when the grasp is `with` one; contacts then name its fingers.
+    pub hand: Option<String>,
+    /// Contacts.
+    pub contacts: Vec<GraspContact>,
+    /// Bounds on every normal force (`normal_force <= 10 N`), N; a contact's own bounds override.
+    pub normal_force_n: Bounds,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// Closed interval [min, max]; `max` may be +∞.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound (f64::INFINITY when unbounded; serialised as null).
+    #[serde(with = "inf_as_null")]
+    pub max: f64,
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Bounds {
+            min: 0.0,
+            max: f64::INFINITY,
+        }
+    }
+}
+
+/// One contact of a grasp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspContact {
+    /// Label (`c1`) or finger name (`f1`).
+    pub name: String,
+    /// The finger making this contact (Some exactly when the grasp has a hand).
+    pub finger: Option<String>,
+    /// Where the contact is on the object.
+    pub location: ContactLocation,
+    /// Contact point in the object frame, m (resolved from the location).
+    pub point_m: [f64; 3],
+    /// Unit INWARD normal in the object frame (resolved from the location).
+    pub normal: [f64; 3],
+    /// Contact model.
+    pub model: ContactModelKind,
+    /// Coulomb friction coefficient μ ≥ 0.
+    pub mu: f64,
+    /// Torsional friction (SF): |m_n| ≤ γ f_n, γ in m.
+    pub mu_torsion_m: f64,
+    /// Rolling / slipping / fixed.
+    pub mode: ContactMode,
+    /// Per-contact normal force bounds (override the grasp's), N.
+    pub normal_force_n: Option<Bounds>,
+    /// Definition span.
+    pub span: Span,
+}
+
+/// A contact location as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ContactLocation {
+    /// Shape coordinates (`at surface(angle = 0 deg, z = 10 mm)`), validated against the shape.
+    Surface(SurfaceCoords),
+    /// Explicit point and inward normal in the object frame.
+    PointNormal {
+        /// Point, m.
+        point_m: [f64; 3],
+        /// Unit inward normal.
+        normal: [f64; 3],
+    },
+}
+
+/// Box face, named by its outward normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BoxFace {
+    /// +x face.
+    PosX,
+    /// −x face.
+    NegX,
+    /// +y face.
+    PosY,
+    /// −y face.
+    NegY,
+    /// +z face.
+    PosZ,
+    /// −z face.
+    NegZ,
+}
+
+/// Surface coordinates per shape, SI.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum SurfaceCoords {
+    /// Sphere and ellipsoid: longitude about z from +x, latitude from the xy plane.
+    LongitudeLatitude {
+        /// rad.
+        longitude_rad: f64,
+        /// rad, in [−π/2, π/2].
+        latitude_rad: f64,
+    },
+    /// Cylinder or cone mantle: angle about z from +x and height z.
+    AngleHeight {
+        /// rad.
+        angle_rad: f64,
+        /// m.
+        z_m: f64,
+    },
+    /// A box (or plate) face with in-face coordinates: ±x face (y, z), ±y face (x, z), ±z face (x, y).
+    Face {
+        /// Which face.
+        face: BoxFace,
+        /// First in-face coordinate, m.
+        u_m: f64,
+        /// Second in-face coordinate, m.
+        v_m: f64,
+    },
+    /// The plane z = 0: (x, y).
+    PlaneXY {
+        /// m.
+        x_m: f64,
+        /// m.
+        y_m: f64,
+    },
+    /// Torus: u about z, v about the tube.
+    Torus {
+        /// rad.
+        u_rad: f64,
+        /// rad.
+        v_rad: f64,
+    },
+}
+
+/// A task force area: a box of external wrenches on the object (seed 003 §5),
+/// components not written are [0, 0].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ForceArea {
+    /// Name.
+    pub name: String,
+    /// [lo, hi] of fx, fy, fz, N.
+    pub force_n: [[f64; 2]; 3],
+    /// [lo, hi] of mx, my, mz, N·m.
+    pub moment_n_m: [[f64; 2]; 3],
+    /// Definition span.
+    pub span: Span,
+}
+
+/// An external wrench on an object about its origin, object coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct WrenchSi {
+    /// Force, N.
+    pub force_n: [f64; 3],
+    /// Moment, N·m.
+    pub moment_n_m: [f64; 3],
+}
+
+/// One executable statement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Statement {
+    /// Establish grasp `grasp` (index into [`Program::grasps`]) at this point.
+    Grasp {
+        /// Index into [`Program::grasps`].
+        grasp: usize,
+        /// Span of the grasp definition.
+        span: Span,
+    },
+    /// A move of the grasped object (boxed: it is the largest statement).
+    Move(Box<Move>),
+    /// A report.
+    Report(Report),
+    /// A check of the world that fails the run when it does not hold.
+    Expect(Expect),
+    /// A persistent external load on an object (replaces the previous one).
+    Load(Load),
+}
+
+impl Statement {
+    /// The span of the statement.
+    pub fn span(&self) -> Span {
+        match self {
+            Statement::Grasp { span, .. } => *span,
+            Statement::Move(m) => m.span,
+            Statement::Report(r) => r.span,
+            Statement::Expect(e) => e.span,
+            Statement::Load(l) => l.span,
+        }
+    }
+}
+
+/// A `load obj force (…) N moment (…) N*m` statement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Load {
+    /// The loaded object.
+    pub object: String,
+    /// The wrench about the object origin, object coordinates (gravity is added by the runtime).
+    pub wrench: WrenchSi,
+    /// Span.
+    pub span: Span,
+}
+
+/// The three move types of seed 003 §2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MoveKind {
+    /// FREE_MOVE: motion without environment contact.
+    Free,
+    /// GUARDED_MOVE: motion until a sensor condition holds.
+    Guarded,
+    /// COMPLIANT_MOVE: motion under object stiffness control.
+    Compliant,
+}
+
+/// A task call that led to a statement (outermost first).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CallSite {
+    /// Task name.
+    pub task: String,
+    /// Span of the call.
+    pub span: Span,
+}
+
+/// One move.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Move {
+    /// FREE / GUARDED / COMPLIANT.
+    pub kind: MoveKind,
+    /// Index of the active grasp in [`Program::grasps`].
+    pub grasp: usize,
+    /// The moved object (the grasp's object).
+    pub object: String,
+    /// What the object does, in the world (hand base) frame.
+    pub motion: Motion,
+    /// How long it takes.
+    pub timing: Timing,
+    /// Velocity profile (quintic by default).
+    pub profile: ProfileKind,
+    /// How the grasp forces are chosen; `None` = the runtime's default (min_normal).
+    pub force: Option<ForceSpec>,
+    /// Extra external load during this move (gravity is always included).
+    pub load: Option<WrenchSi>,
+    /// Stop condition (GUARDED_MOVE always has one).
+    pub until: Option<Condition>,
+    /// Object stiffness (COMPLIANT_MOVE always has one).
+    pub stiffness: Option<Stiffness>,
+    /// Task calls that led here (outermost first); empty at top level.
+    pub call_stack: Vec<CallSite>,
+    /// Span of the move.
+    pub span: Span,
+}
+
+/// Object motion of a move (seed 003 §3.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Motion {
+    /// Translation by a displacement, m.
+    Translate {
+        /// Displacement, m.
+        displacement_m: [f64; 3],
+    },
+    /// Rotation about an axis through a point.
+    Rotate {
+        /// Unit axis.
+        axis: [f64; 3],
+        /// Angle, rad.
+        angle_rad: f64,
+        /// Point on the axis, world frame, m; `None` = the object's current origin.
+        about_m: Option<[f64; 3]>,
+    },
+    /// Screw: rotation by `angle_rad` about the axis through `point_m` plus
+    /// translation `distance_m` along it (`pitch` is resolved to distance = pitch·angle/2π).
+    Screw {
+        /// Unit axis.
+        axis: [f64; 3],
+        /// Point on the axis, m; `None` = the object's current origin.
+        point_m: Option<[f64; 3]>,
+        /// Rotation, rad.
+        angle_rad: f64,
+        /// Translation along the axis, m.
+        distance_m: f64,
+    },
+    /// Move to an absolute pose.
+    To {
+        /// Target pose in the world.
+        pose: Placement,
+    },
+    /// Circle of the object origin in a plane (Styx experiment, seed 001 §4).
+    Circle {
+        /// Centre, m.
+        center_m: [f64; 3],
+        /// Radius, m.
+        radius_m: f64,
+        /// Unit normal of the circle's plane.
+        normal: [f64; 3],
+        /// Revolutions per second, Hz.
+        frequency_hz: f64,
+    },
+    /// Through a list of poses.
+    Path {
+        /// Via poses, world.
+        poses: Vec<Placement>,
+    },
+}
+
+/// How long a move takes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Timing {
+    /// `in T`.
+    Duration {
+        /// T, s.
+        duration_s: f64,
+    },
+    /// `at v` (m/s): duration = path length / v.
+    LinearSpeed {
+        /// m/s.
+        speed_m_s: f64,
+    },
+    /// `at ω` (rad/s): duration = angle / ω.
+    AngularSpeed {
+        /// rad/s.
+        speed_rad_s: f64,
+    },
+}
+
+/// Velocity profile (runtime `math::Profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ProfileKind {
+    /// Quintic (default).
+    Quintic,
+    /// Trapezoidal.
+    Trapezoid,
+    /// Constant velocity.
+    Linear,
+}
+
+/// How the max-margin problem is solved (seed 003 §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MarginMethod {
+    /// Exact Chebyshev-centre LP (default).
+    Lp,
+    /// The paper's Hooke–Jeeves search.
+    HookeJeeves,
+}
+
+/// How grasp forces are chosen (DESIGN §3 force_spec, §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ForceSpec {
+    /// Fixed internal force coordinates λ (N), f = G⁺(−w) + Nλ.
+    Internal {
+        /// λ, N.
+        lambda_n: Vec<f64>,
+    },
+    /// Minimise Σ f_n.
+    MinNormal,
+    /// Maximise the smallest distance to a friction pyramid face (seed 003 §6).
+    MaxMargin {
+        /// Solver.
+        method: MarginMethod,
+        /// Pyramid facets (4 = μ/√2 inscribed); default 4.
+        facets: u32,
+    },
+    /// Stability search Ψ with a minimum security Ω (seed 003 §5).
+    Stable {
+        /// Ω_min (dimensionless, as in the paper).
+        min_security: f64,
+    },
+    /// Security search Ω with a minimum stability Ψ (seed 003 §5).
+    Secure {
+        /// Ψ_min (dimensionless).
+        min_stability: f64,
+    },
+    /// Interval search over a task force area (seed 003 §5).
+    OptimalOver {
+        /// Name of the [`ForceArea`].
+        area: String,
+        /// Ψ_max of the interval search, if given.
+        max_stability: Option<f64>,
+        /// Accuracy ε of the interval search, if given.
+        accuracy: Option<f64>,
+    },
+    /// Barkat & Lallemand hyperstatic grasp (seed 002).
+    Barkat {
+        /// Securing force/torque limit |S| ≤ S_max, if given (N or N·m per joint kind).
+        s_max: Option<f64>,
+        /// Iteration limit of the optimiser, if given.
+        iterations: Option<u32>,
+    },
+}
+
+/// Stop condition tree (`until …`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Condition {
+    /// Any term holds.
+    Or {
+        /// Terms.
+        terms: Vec<Condition>,
+        /// Span.
+        span: Span,
+    },
+    /// All terms hold.
+    And {
+        /// Terms.
+        terms: Vec<Condition>,
+        /// Span.
+        span: Span,
+    },
+    /// One sensor test.
+    Atom(ConditionAtom),
+}
+
+/// A sensor test with its span.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionAtom {
+    /// What is tested.
+    pub test: SensorTest,
+    /// Span.
+    pub span: Span,
+}
+
+/// The sensor tests of DESIGN §3 sensor_spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SensorTest {
+    /// The two bodies touch (`contact(peg, block)`).
+    Contact {
+        /// Body name (object, fixture or finger).
+        a: String,
+        /// Body name.
+        b: String,
+    },
+    /// Compare a measured quantity with a value.
+    Compare {
+        /// The measured quantity.
+        quantity: Measured,
+        /// Comparison.
+        op: CompareOp,
+        /// Threshold in SI (the quantity's unit).
+        value_si: f64,
+    },
+    /// A finger slips (`slip(f1)`), or any finger (`slip(any)`).
+    Slip {
+        /// The finger; `None` = any.
+        finger: Option<String>,
+    },
+    /// The move has lasted this long.
+    Timeout {
+        /// s.
+        duration_s: f64,
+    },
+}
+
+/// Comparison operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CompareOp {
+    /// `<`
+    Lt,
+    /// `<=`
+    Le,
+    /// `>`
+    Gt,
+    /// `>=`
+    Ge,
+}
+
+impl CompareOp {
+    /// Evaluates `lhs op rhs`.
+    pub fn holds(self, lhs: f64, rhs: f64) -> bool {
+        match self {
+            CompareOp::Lt => lhs < rhs,
+            CompareOp::Le => lhs <= rhs,
+            CompareOp::Gt => lhs > rhs,
+            CompareOp::Ge => lhs >= rhs,
+        }
+    }
+}
+
+/// Component of a wrench.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WrenchComponent {
+    /// Force x, N.
+    Fx,
+    /// Force y, N.
+    Fy,
+    /// Force z, N.
+    Fz,
+    /// Moment x, N·m.
+    Mx,
+    /// Moment y, N·m.
+    My,
+    /// Moment z, N·m.
+    Mz,
+}
+
+/// Which part of a finger's contact force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FingerForcePart {
+    /// Normal component, N.
+    Normal,
+    /// Magnitude of the tangential component, N.
+    Tangential,
+    /// Magnitude of the whole force, N.
+    Magnitude,
+}
+
+/// Axis of a position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+/// A measured quantity a condition or an expectation reads (SI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Measured {
+    /// Component of the measured environment wrench on the grasped object
+    /// (world axes, about the object origin): `fz > 300 mN`.
+    ObjectWrench {
+        /// Component.
+        component: WrenchComponent,
+    },
+    /// A finger's contact force: `f2.normal > 2 N`.
+    FingerForce {
+        /// Finger.
+        finger: String,
+        /// Part.
+        part: FingerForcePart,
+    },
+    /// A joint value (rad or m): `joint(f1.q2) > 30 deg`.
+    JointValue {
+        /// Finger.
+        finger: String,
+        /// Joint.
+        joint: String,
+    },
+    /// Smallest distance between two bodies, m.
+    Distance {
+        /// Body.
+        a: String,
+        /// Body.
+        b: String,
+    },
+    /// Insertion depth of `a` into `b`, m (how far a has passed b's top face along −z of b).
+    Depth {
+        /// Body.
+        a: String,
+        /// Body.
+        b: String,
+    },
+    /// A coordinate of an object's position in the world: `pose(peg).z`, m.
+    Position {
+        /// Object or fixture.
+        body: String,
+        /// Axis.
+        axis: Axis,
+    },
+}
+
+/// Object stiffness for COMPLIANT_MOVE (seed 003 §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stiffness {
+    /// The 6×6 stiffness matrix in SI, rows/columns (x, y, z, rx, ry, rz):
+    /// N/m in the upper-left block, N·m/rad in the lower-right, N/rad and N
+    /// in the coupling blocks. Diagonal for `stiffness linear … angular …`.
+    pub matrix: [[f64; 6]; 6],
+    /// True when written as a diagonal (`linear` / `angular`).
+    pub diagonal: bool,
+    /// Optional damping.
+    pub damping: Option<Damping>,
+}
+
+/// Damping of a compliant move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Damping {
+    /// Damping ratio ζ of each axis.
+    Ratio {
+        /// ζ ≥ 0.
+        zeta: f64,
+    },
+    /// Diagonal damping.
+    Diagonal {
+        /// N·s/m.
+        linear_n_s_m: [f64; 3],
+        /// N·m·s/rad.
+        angular_n_m_s_rad: [f64; 3],
+    },
+}
+
+/// A report request (`report grasp`, `report forces with …`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// What to report.
+    pub kind: ReportKind,
+    /// Active grasp index, if any.
+    pub grasp: Option<usize>,
+    /// Task calls that led here.
+    pub call_stack: Vec<CallSite>,
+    /// Span.
+    pub span: Span,
+}
+
+/// Report kinds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ReportKind {
+    /// G rank, force closure, prehensility, Montana measures.
+    Grasp,
+    /// Contact forces by a method (`None` = min_normal).
+    Forces {
+        /// Method.
+        method: Option<ForceSpec>,
+    },
+    /// Pose of a body.
+    Pose {
+        /// Object or fixture.
+        body: String,
+    },
+    /// Joint values of the active hand.
+    Joints,
+}
+
+/// An expectation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Expect {
+    /// What must hold.
+    pub check: ExpectCheck,
+    /// Written with `final` (evaluated at the end of the run instead of here).
+    pub at_end: bool,
+    /// Task calls that led here.
+    pub call_stack: Vec<CallSite>,
+    /// Span.
+    pub span: Span,
+}
+
+/// What an expectation tests.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ExpectCheck {
+    /// `|q − target| ≤ tolerance`.
+    Within {
+        /// Quantity.
+        quantity: Measured,
+        /// Target, SI.
+        target_si: f64,
+        /// Tolerance ≥ 0, SI.
+        tolerance_si: f64,
+    },
+    /// `q op value`.
+    Compare {
+        /// Quantity.
+        quantity: Measured,
+        /// Operator.
+        op: CompareOp,
+        /// SI value.
+        value_si: f64,
+    },
+    /// The active grasp is force closure.
+    ForceClosure,
+    /// The active grasp's forces are feasible (a solution within cones and bounds exists).
+    Feasible,
+    /// The active grasp is prehensile.
+    Prehensile,
+}
+
+/// Serialise ±∞ as JSON null (JSON has no infinity).
+mod inf_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_round_trips_through_pose() {
+        let p = Placement {
+            position_m: [0.01, -0.02, 0.15],
+            rotation_wxyz: [(0.5f64).sqrt(), 0.0, 0.0, (0.5f64).sqrt()],
+        };
+        let back = Placement::from_pose(&p.to_pose());
+        for i in 0..3 {
+            assert!((back.position_m[i] - p.position_m[i]).abs() < 1e-15);
+        }
+        for i in 0..4 {
+            assert!((back.rotation_wxyz[i] - p.rotation_wxyz[i]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn unbounded_max_serialises_as_null() {
+        let b = Bounds::default();
+        let s = serde_json::to_string(&b).expect("serialise");
+        assert_eq!(s, r#"{"min":0.0,"max":null}"#);
+        let back: Bounds = serde_json::from_str(&s).expect("parse");
+        assert_eq!(back.max, f64::INFINITY);
+    }
+}

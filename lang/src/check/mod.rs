@@ -1,0 +1,728 @@
+//! The checker: resolves names, computes the dimension of every expression,
+//! checks ranges and move rules, expands task calls and `repeat`, and builds the
+//! SI [`Program`] the runtime executes (DESIGN §1, §3).
+//!
+//! It collects every error it can find rather than stopping at the first; a value
+//! that failed to check becomes `Value::Unknown`, which is silently accepted
+//! downstream so that one mistake gives one diagnostic, not a cascade.
+//! Move rules follow seed 003 §2: GUARDED_MOVE needs a sensor condition
+//! (`until`), COMPLIANT_MOVE an object stiffness; FREE_MOVE takes neither.
+
+mod body;
+mod moves;
+mod value;
+
+use crate::ast::*;
+use crate::diag::{did_you_mean, Diagnostic};
+use crate::stdlib;
+use dexl_runtime::program::*;
+use dexl_runtime::units::Dimension;
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+pub(crate) use value::Value;
+
+/// Largest number of statements an expanded program may have.
+pub const MAX_STATEMENTS: usize = 1_000_000;
+
+/// What a global name refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Object,
+    Fixture,
+    Hand,
+    Forces,
+    Task,
+}
+
+impl Kind {
+    fn word(self) -> &'static str {
+        match self {
+            Kind::Object => "object",
+            Kind::Fixture => "fixture",
+            Kind::Hand => "hand",
+            Kind::Forces => "force area",
+            Kind::Task => "task",
+        }
+    }
+}
+
+/// A checker over one main script and the stdlib files it uses.
+pub(crate) struct Checker {
+    pub sources: Vec<(String, Arc<str>)>,
+    pub file: u32,
+    pub diags: Vec<Diagnostic>,
+    pub prog: Program,
+    pub names: HashMap<String, (Kind, Span)>,
+    pub scopes: Vec<HashMap<String, Value>>,
+    pub tasks: HashMap<String, (Arc<TaskDef>, u32)>,
+    pub called: HashSet<String>,
+    pub used: HashSet<String>,
+    pub grasp: Option<usize>,
+    pub call_stack: Vec<CallSite>,
+    pub statement_limit_hit: bool,
+    /// Checking an uncalled task: no statements are kept, no `no_grasp` errors.
+    pub dry: bool,
+    settings_seen: HashMap<String, Span>,
+}
+
+/// Source files: (name, text), indexed by `Span::file`.
+pub(crate) type Sources = Vec<(String, Arc<str>)>;
+
+/// Checks a parsed main script (file 0 of `sources`).
+pub(crate) fn check_script(
+    sources: Vec<(String, Arc<str>)>,
+    script: &Script,
+) -> (Program, Vec<Diagnostic>, Sources) {
+    let mut c = Checker {
+        prog: Program {
+            files: sources.iter().map(|(n, _)| n.clone()).collect(),
+            ..Program::default()
+        },
+        sources,
+        file: 0,
+        diags: Vec::new(),
+        names: HashMap::new(),
+        scopes: vec![HashMap::new()],
+        tasks: HashMap::new(),
+        called: HashSet::new(),
+        used: HashSet::new(),
+        grasp: None,
+        call_stack: Vec::new(),
+        statement_limit_hit: false,
+        dry: false,
+        settings_seen: HashMap::new(),
+    };
+    c.items(&script.items);
+    c.check_uncalled_tasks();
+    c.prog.files = c.sources.iter().map(|(n, _)| n.clone()).collect();
+    (c.prog, c.diags, c.sources)
+}
+
+impl Checker {
+    /// A program span in the current file.
+    pub fn sp(&self, s: Sp) -> Span {
+        Span {
+            file: self.file,
+            start: s.start,
+            end: s.end,
+        }
+    }
+
+    /// The source text of a span of the current file.
+    pub fn text(&self, s: Sp) -> &str {
+        self.sources
+            .get(self.file as usize)
+            .and_then(|(_, t)| t.get(s.start..s.end))
+            .unwrap_or("")
+    }
+
+    pub fn err(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    fn items(&mut self, items: &[Item]) {
+        // Tasks may be called before they are defined: register them first.
+        for it in items {
+            if let Item::Task(t) = it {
+                self.register_task(t);
+            }
+        }
+        for it in items {
+            match it {
+                Item::Use { kind, name, span } => self.use_item(kind, name, *span),
+                Item::Set { name, value, span } => self.set_item(name, value, *span),
+                Item::Body(b) => self.body(b),
+                Item::Hand(h) => self.hand(h),
+                Item::Grasp(g) => self.grasp_def(g),
+                Item::Forces(f) => self.forces(f),
+                Item::Task(_) => {}
+                Item::Stmt(s) => {
+                    let out = self.stmt(s);
+                    self.push_statements(out, s_span(s));
+                }
+            }
+        }
+    }
+
+    pub fn push_statements(&mut self, out: Vec<Statement>, span: Sp) {
+        if self.dry {
+            return;
+        }
+        if self.prog.statements.len() + out.len() > MAX_STATEMENTS {
+            if !self.statement_limit_hit {
+                self.statement_limit_hit = true;
+                let d = Diagnostic::new(
+                    "dexl::range::limit",
+                    format!("the expanded program has more than {MAX_STATEMENTS} statements"),
+                    self.sp(span),
+                )
+                .label("expanding this goes over the limit")
+                .help("lower the `repeat` counts");
+                self.err(d);
+            }
+            return;
+        }
+        self.prog.statements.extend(out);
+    }
+
+    /// Defines a global name, reporting duplicates.
+    pub fn define(&mut self, name: &Name, kind: Kind) -> bool {
+        let span = self.sp(name.span);
+        if let Some((k, prev)) = self.names.get(&name.text).copied() {
+            let mut d = Diagnostic::new(
+                "dexl::name::duplicate",
+                format!("`{}` is already defined (as a {})", name.text, k.word()),
+                span,
+            )
+            .label(format!("second definition of `{}`", name.text))
+            .help("choose another name");
+            if prev.file == span.file {
+                d = d.note(prev, "first defined here");
+            }
+            self.err(d);
+            return false;
+        }
+        self.names.insert(name.text.clone(), (kind, span));
+        true
+    }
+
+    /// Resolves a global name of one of the `kinds`, reporting unknown and wrong-kind names.
+    pub fn resolve(&mut self, name: &Name, kinds: &[Kind], what: &str) -> Option<Kind> {
+        match self.names.get(&name.text).copied() {
+            Some((k, _)) if kinds.contains(&k) => Some(k),
+            Some((k, _)) => {
+                let d = Diagnostic::new(
+                    "dexl::name::kind",
+                    format!("`{}` is a {}, not {what}", name.text, k.word()),
+                    self.sp(name.span),
+                )
+                .label(format!("expected {what}"));
+                let cands: Vec<String> = self
+                    .names
+                    .iter()
+                    .filter(|(_, (k, _))| kinds.contains(k))
+                    .map(|(n, _)| n.clone())
+                    .collect();
+                let d = match cands.len() {
+                    0 => d,
+                    1 => d.help(format!("the only {what} here is `{}`", cands[0])),
+                    _ => {
+                        let mut c = cands;
+                        c.sort();
+                        d.help(format!("{what}s here: {}", c.join(", ")))
+                    }
+                };
+                self.err(d);
+                None
+            }
+            None => {
+                let cands: Vec<String> = self
+                    .names
+                    .iter()
+                    .filter(|(_, (k, _))| kinds.contains(k))
+                    .map(|(n, _)| n.clone())
+                    .collect();
+                let help = did_you_mean(&name.text, cands.iter().map(|s| s.as_str()));
+                let d = Diagnostic::new(
+                    "dexl::name::unknown",
+                    format!("unknown {what} `{}`", name.text),
+                    self.sp(name.span),
+                )
+                .label(format!("no {what} of this name"))
+                .maybe_help(help.or_else(|| {
+                    if cands.is_empty() {
+                        Some(format!("define it first, e.g. `{}`", example_def(kinds[0])))
+                    } else {
+                        None
+                    }
+                }));
+                self.err(d);
+                None
+            }
+        }
+    }
+
+    fn use_item(&mut self, kind: &Name, name: &Name, span: Sp) {
+        match kind.text.as_str() {
+            "backend" => {
+                let b = match name.text.as_str() {
+                    "kinematic" => Backend::Kinematic,
+                    "rapier" => Backend::Rapier,
+                    "styx" => Backend::Styx,
+                    _ => {
+                        let d = Diagnostic::new(
+                            "dexl::use::unknown",
+                            format!("unknown backend `{}`", name.text),
+                            self.sp(name.span),
+                        )
+                        .label("not a backend")
+                        .help(
+                            did_you_mean(&name.text, ["kinematic", "rapier", "styx"])
+                                .unwrap_or_else(|| {
+                                    "backends are kinematic, rapier and styx".to_string()
+                                }),
+                        );
+                        self.err(d);
+                        return;
+                    }
+                };
+                self.prog.settings.backend = b;
+            }
+            k => {
+                let dir = if k == "hand" { "hands" } else { "shapes" };
+                let key = format!("{dir}/{}", name.text);
+                let Some(text) = stdlib::file(dir, &name.text) else {
+                    let avail = stdlib::names(dir);
+                    let d = Diagnostic::new(
+                        "dexl::use::unknown",
+                        format!("the stdlib has no {k} `{}`", name.text),
+                        self.sp(name.span),
+                    )
+                    .label("not in the stdlib")
+                    .help(
+                        did_you_mean(&name.text, avail.iter().copied())
+                            .unwrap_or_else(|| format!("available: {}", avail.join(", "))),
+                    );
+                    self.err(d);
+                    return;
+                };
+                if !self.used.insert(key.clone()) {
+                    return;
+                }
+                let file_name = format!("<stdlib>/{key}.dex");
+                let id = self.sources.len() as u32;
+                self.sources.push((file_name, Arc::from(text)));
+                match crate::parse::parse(text, id) {
+                    Ok(script) => {
+                        let saved = self.file;
+                        self.file = id;
+                        self.items(&script.items);
+                        self.file = saved;
+                    }
+                    Err(mut e) => {
+                        self.diags.append(&mut e);
+                        let d = Diagnostic::new(
+                            "dexl::use::unknown",
+                            format!("the stdlib file for `{}` does not parse", name.text),
+                            self.sp(span),
+                        );
+                        self.err(d);
+                    }
+                }
+            }
+        }
+    }
+
+    fn set_item(&mut self, name: &Name, value: &Expr, span: Sp) {
+        let s = self.sp(span);
+        if let Some(prev) = self.settings_seen.insert(name.text.clone(), s) {
+            let d = Diagnostic::new(
+                "dexl::arg::duplicate",
+                format!("`{}` is set twice", name.text),
+                self.sp(name.span),
+            )
+            .label("second setting")
+            .note(prev, "first set here");
+            self.err(d);
+        }
+        match name.text.as_str() {
+            "timestep" => {
+                if let Some(v) = self.num(value, Dimension::TIME, "the timestep") {
+                    if self.positive(v, value.span, "the timestep") {
+                        self.prog.settings.timestep_s = v;
+                    }
+                }
+            }
+            "gravity" => {
+                if let Some(v) = self.vec3(value, Dimension::ACCELERATION, "gravity") {
+                    self.prog.settings.gravity_m_s2 = v;
+                }
+            }
+            other => {
+                let d = Diagnostic::new(
+                    "dexl::arg::unknown",
+                    format!("unknown setting `{other}`"),
+                    self.sp(name.span),
+                )
+                .label("not a setting")
+                .help(
+                    did_you_mean(other, ["timestep", "gravity"])
+                        .unwrap_or_else(|| "settings are `timestep` and `gravity`".into()),
+                );
+                self.err(d);
+            }
+        }
+    }
+
+    fn forces(&mut self, f: &ForcesDef) {
+        self.define(&f.name, Kind::Forces);
+        let mut area = ForceArea {
+            name: f.name.text.clone(),
+            force_n: [[0.0; 2]; 3],
+            moment_n_m: [[0.0; 2]; 3],
+            span: self.sp(f.span),
+        };
+        let mut seen: HashMap<String, Sp> = HashMap::new();
+        for (c, iv) in &f.ranges {
+            if let Some(prev) = seen.insert(c.text.clone(), c.span) {
+                let d = Diagnostic::new(
+                    "dexl::arg::duplicate",
+                    format!(
+                        "`{}` is given twice in force area `{}`",
+                        c.text, f.name.text
+                    ),
+                    self.sp(c.span),
+                )
+                .label("second range")
+                .note(self.sp(prev), "first range");
+                self.err(d);
+                continue;
+            }
+            let (dim, what) = if c.text.starts_with('f') {
+                (Dimension::FORCE, format!("the range of {}", c.text))
+            } else {
+                (Dimension::MOMENT, format!("the range of {}", c.text))
+            };
+            if let Some([lo, hi]) = self.interval(iv, dim, &what) {
+                let idx = match &c.text[1..] {
+                    "x" => 0,
+                    "y" => 1,
+                    _ => 2,
+                };
+                if c.text.starts_with('f') {
+                    area.force_n[idx] = [lo, hi];
+                } else {
+                    area.moment_n_m[idx] = [lo, hi];
+                }
+            }
+        }
+        self.prog.force_areas.push(area);
+    }
+
+    fn register_task(&mut self, t: &TaskDef) {
+        if self.define(&t.name, Kind::Task) {
+            let mut seen: HashMap<&str, Sp> = HashMap::new();
+            for (p, _) in &t.params {
+                if let Some(prev) = seen.insert(&p.text, p.span) {
+                    let d = Diagnostic::new(
+                        "dexl::name::duplicate",
+                        format!("parameter `{}` is declared twice", p.text),
+                        self.sp(p.span),
+                    )
+                    .label("second declaration")
+                    .note(self.sp(prev), "first declaration");
+                    self.err(d);
+                }
+            }
+            self.tasks
+                .insert(t.name.text.clone(), (Arc::new(t.clone()), self.file));
+        }
+    }
+
+    fn check_uncalled_tasks(&mut self) {
+        let mut names: Vec<String> = self
+            .tasks
+            .keys()
+            .filter(|n| !self.called.contains(*n))
+            .cloned()
+            .collect();
+        names.sort();
+        for n in names {
+            let (t, file) = self.tasks[&n].clone();
+            let saved_file = self.file;
+            let saved_dry = self.dry;
+            self.file = file;
+            self.dry = true;
+            if self.grasp.is_none() && !self.prog.grasps.is_empty() {
+                self.grasp = Some(self.prog.grasps.len() - 1);
+            }
+            let mut scope = HashMap::new();
+            for (p, default) in &t.params {
+                let v = match default {
+                    Some(e) => self.eval(e),
+                    None => Value::Unknown,
+                };
+                scope.insert(p.text.clone(), v);
+            }
+            self.scopes.push(scope);
+            self.call_stack.push(CallSite {
+                task: n.clone(),
+                span: self.sp(t.name.span),
+            });
+            for s in &t.body {
+                self.stmt(s);
+            }
+            self.call_stack.pop();
+            self.scopes.pop();
+            self.file = saved_file;
+            self.dry = saved_dry;
+        }
+    }
+
+    /// Checks a statement; returns the program statements it expands to.
+    pub fn stmt(&mut self, s: &Stmt) -> Vec<Statement> {
+        match s {
+            Stmt::Let { name, value, .. } => {
+                let v = self.eval(value);
+                if let Some(scope) = self.scopes.last_mut() {
+                    scope.insert(name.text.clone(), v);
+                }
+                Vec::new()
+            }
+            Stmt::Move(m) => self
+                .move_stmt(m)
+                .map(|m| Statement::Move(Box::new(m)))
+                .into_iter()
+                .collect(),
+            Stmt::Call { name, args, span } => self.call(name, args, *span),
+            Stmt::Repeat { count, body, span } => {
+                let n = self.count(count);
+                self.scopes.push(HashMap::new());
+                let mut once = Vec::new();
+                for st in body {
+                    once.extend(self.stmt(st));
+                }
+                self.scopes.pop();
+                let n = n.unwrap_or(0);
+                if once.len().saturating_mul(n) > MAX_STATEMENTS {
+                    if !self.statement_limit_hit && !self.dry {
+                        self.statement_limit_hit = true;
+                        let d = Diagnostic::new(
+                            "dexl::range::limit",
+                            format!("this repeat expands to more than {MAX_STATEMENTS} statements"),
+                            self.sp(*span),
+                        )
+                        .label(format!("{n} × {} statements", once.len()))
+                        .help("lower the repeat count");
+                        self.err(d);
+                    }
+                    return Vec::new();
+                }
+                let mut out = Vec::with_capacity(once.len() * n);
+                for _ in 0..n {
+                    out.extend(once.iter().cloned());
+                }
+                out
+            }
+            Stmt::Report(r) => self.report(r).map(Statement::Report).into_iter().collect(),
+            Stmt::Expect(e) => self.expect(e).map(Statement::Expect).into_iter().collect(),
+            Stmt::Load {
+                object,
+                wrench,
+                span,
+            } => {
+                let ok = self.resolve(object, &[Kind::Object], "an object").is_some();
+                let w = self.wrench(wrench);
+                match (ok, w) {
+                    (true, Some(w)) => vec![Statement::Load(Load {
+                        object: object.text.clone(),
+                        wrench: w,
+                        span: self.sp(*span),
+                    })],
+                    _ => Vec::new(),
+                }
+            }
+        }
+    }
+
+    fn count(&mut self, e: &Expr) -> Option<usize> {
+        let v = self.num(e, Dimension::DIMENSIONLESS, "the repeat count")?;
+        if v < 0.0 || v.fract() != 0.0 || v > MAX_STATEMENTS as f64 {
+            let d = Diagnostic::new(
+                "dexl::range::count",
+                format!(
+                    "the repeat count must be a whole number from 0 to {MAX_STATEMENTS}, found {v}"
+                ),
+                self.sp(e.span),
+            )
+            .label("not a valid count");
+            self.err(d);
+            return None;
+        }
+        Some(v as usize)
+    }
+
+    fn call(&mut self, name: &Name, args: &[Arg], span: Sp) -> Vec<Statement> {
+        if self.resolve(name, &[Kind::Task], "a task").is_none() {
+            for a in args {
+                self.eval(&a.value);
+            }
+            return Vec::new();
+        }
+        let Some((task, file)) = self.tasks.get(&name.text).cloned() else {
+            return Vec::new();
+        };
+        if self.call_stack.iter().any(|c| c.task == name.text) {
+            let d = Diagnostic::new(
+                "dexl::task::recursion",
+                format!("task `{}` calls itself", name.text),
+                self.sp(name.span),
+            )
+            .label("recursive call")
+            .help("tasks are expanded at check time; use `repeat n { … }` to repeat moves");
+            self.err(d);
+            return Vec::new();
+        }
+        if !self.dry {
+            self.called.insert(name.text.clone());
+        }
+        // Bind arguments in the caller's scope.
+        let mut bound: HashMap<String, Value> = HashMap::new();
+        let mut positional = 0usize;
+        for a in args {
+            let v = self.eval(&a.value);
+            let pname = match &a.name {
+                Some(n) => {
+                    if !task.params.iter().any(|(p, _)| p.text == n.text) {
+                        let help =
+                            did_you_mean(&n.text, task.params.iter().map(|(p, _)| p.text.as_str()));
+                        let d = Diagnostic::new(
+                            "dexl::arg::unknown",
+                            format!("task `{}` has no parameter `{}`", name.text, n.text),
+                            self.sp(n.span),
+                        )
+                        .label("unknown parameter")
+                        .maybe_help(help.or_else(|| Some(param_list(&task))));
+                        self.err(d);
+                        continue;
+                    }
+                    n.text.clone()
+                }
+                None => {
+                    let Some((p, _)) = task.params.get(positional) else {
+                        let d = Diagnostic::new(
+                            "dexl::type::arity",
+                            format!(
+                                "task `{}` takes {} argument(s), found more",
+                                name.text,
+                                task.params.len()
+                            ),
+                            self.sp(a.span),
+                        )
+                        .label("extra argument")
+                        .help(param_list(&task));
+                        self.err(d);
+                        continue;
+                    };
+                    positional += 1;
+                    p.text.clone()
+                }
+            };
+            if bound.insert(pname.clone(), v).is_some() {
+                let d = Diagnostic::new(
+                    "dexl::arg::duplicate",
+                    format!("parameter `{pname}` is given twice"),
+                    self.sp(a.span),
+                )
+                .label("second value");
+                self.err(d);
+            }
+        }
+        let saved_file = self.file;
+        self.file = file;
+        let mut scope = HashMap::new();
+        let mut missing = Vec::new();
+        for (p, default) in &task.params {
+            let v = match bound.remove(&p.text) {
+                Some(v) => v,
+                None => match default {
+                    Some(e) => self.eval(e),
+                    None => {
+                        missing.push(p.text.clone());
+                        Value::Unknown
+                    }
+                },
+            };
+            scope.insert(p.text.clone(), v);
+        }
+        self.file = saved_file;
+        if !missing.is_empty() {
+            let d = Diagnostic::new(
+                "dexl::arg::missing",
+                format!(
+                    "task `{}` needs a value for {}",
+                    name.text,
+                    missing
+                        .iter()
+                        .map(|m| format!("`{m}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                self.sp(span),
+            )
+            .label("missing argument")
+            .help(format!("write `{}({} = …)`", name.text, missing[0]));
+            self.err(d);
+        }
+        self.call_stack.push(CallSite {
+            task: name.text.clone(),
+            span: self.sp(span),
+        });
+        let globals = self.scopes[0].clone();
+        let saved_scopes = std::mem::replace(&mut self.scopes, vec![globals, scope]);
+        self.file = file;
+        let mut out = Vec::new();
+        for s in &task.body {
+            out.extend(self.stmt(s));
+            if out.len() > MAX_STATEMENTS {
+                break;
+            }
+        }
+        self.file = saved_file;
+        self.scopes = saved_scopes;
+        self.call_stack.pop();
+        out
+    }
+
+    /// The active grasp, or a `no_grasp` error at `span`.
+    pub fn active_grasp(&mut self, span: Sp, what: &str) -> Option<usize> {
+        if self.grasp.is_none() && !self.dry {
+            let d = Diagnostic::new(
+                "dexl::move::no_grasp",
+                format!("{what} needs a grasp, but no grasp is defined before it"),
+                self.sp(span),
+            )
+            .label("no object is held here")
+            .help("define `grasp OBJECT with HAND { … }` before this line");
+            self.err(d);
+        }
+        self.grasp
+    }
+}
+
+fn s_span(s: &Stmt) -> Sp {
+    match s {
+        Stmt::Let { span, .. }
+        | Stmt::Call { span, .. }
+        | Stmt::Repeat { span, .. }
+        | Stmt::Load { span, .. } => *span,
+        Stmt::Move(m) => m.span,
+        Stmt::Report(r) => r.span,
+        Stmt::Expect(e) => e.span,
+    }
+}
+
+fn param_list(t: &TaskDef) -> String {
+    if t.params.is_empty() {
+        format!("`{}` takes no parameters", t.name.text)
+    } else {
+        format!(
+            "parameters: {}",
+            t.params
+                .iter()
+                .map(|(p, _)| p.text.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+}
+
+fn example_def(k: Kind) -> &'static str {
+    match k {
+        Kind::Object => "object ball = sphere(radius = 20 mm) { mass = 50 g }",
+        Kind::Fixture => "fixture table = plane()",
+        Kind::Hand => "use hand karlsruhe",
+        Kind::Forces => "forces area { fz in [0, 1] N }",
+        Kind::Task => "task name() { … }",
+    }
+}

@@ -1,0 +1,1097 @@
+//! Parser: source text → [`ast::Script`] with spans, via the pest grammar `dexl.pest`.
+//!
+//! Syntax errors become `dexl::syntax` diagnostics that say in words what was
+//! expected. Before pest runs, the bracket nesting is bounded
+//! ([`MAX_NESTING`]) so that deeply nested input gives a diagnostic instead of a
+//! stack overflow; the grammar has no other unbounded recursion.
+
+use crate::ast::*;
+use crate::diag::{did_you_mean, Diagnostic};
+use dexl_runtime::program::Span;
+use dexl_runtime::units::{lookup_unit, UnitOp, UNITS};
+use pest::iterators::Pair;
+use pest::Parser as _;
+
+/// Deepest bracket nesting `(`, `[`, `{` accepted.
+pub const MAX_NESTING: usize = 32;
+
+mod grammar {
+    //! The pest parser generated from `dexl.pest`.
+    #![allow(missing_docs)]
+    #[derive(pest_derive::Parser)]
+    #[grammar = "dexl.pest"]
+    pub struct DexlParser;
+}
+use grammar::{DexlParser, Rule};
+
+/// Parses a script. `file` is the file id the diagnostics' spans carry.
+pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
+    if let Some(d) = check_nesting(text, file) {
+        return Err(vec![d]);
+    }
+    let pairs = match DexlParser::parse(Rule::file, text) {
+        Ok(p) => p,
+        Err(e) => return Err(vec![syntax_error(text, file, e)]),
+    };
+    let mut b = Builder {
+        file,
+        errors: Vec::new(),
+    };
+    let mut items = Vec::new();
+    for pair in pairs {
+        if pair.as_rule() == Rule::file {
+            for p in pair.into_inner() {
+                if p.as_rule() != Rule::EOI {
+                    items.push(b.item(p));
+                }
+            }
+        }
+    }
+    if b.errors.is_empty() {
+        Ok(Script { items })
+    } else {
+        Err(b.errors)
+    }
+}
+
+fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
+    let bytes = text.as_bytes();
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(
+                        Diagnostic::new(
+                            "dexl::syntax::nesting",
+                            format!("brackets are nested more than {MAX_NESTING} deep"),
+                            Span {
+                                file,
+                                start: i,
+                                end: i + 1,
+                            },
+                        )
+                        .label("this bracket is too deep")
+                        .help("split the expression with `let` bindings"),
+                    );
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+/// What a grammar rule means to a user (None: not worth mentioning).
+fn rule_words(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::EOI => "end of file",
+        Rule::ident | Rule::word_ref => "a name",
+        Rule::field | Rule::arg_name => "a name",
+        Rule::number | Rule::quantity => "a number",
+        Rule::unit | Rule::unit_factor | Rule::unit_sym => "a unit",
+        Rule::expr | Rule::term | Rule::unary | Rule::tuple => "a value",
+        Rule::pose_lit => "a pose (`at (x, y, z) mm`)",
+        Rule::interval => "an interval `[lo, hi]`",
+        Rule::args => "an argument list `(…)`",
+        Rule::move_kind => "FREE_MOVE, GUARDED_MOVE or COMPLIANT_MOVE",
+        Rule::contact_model => "a contact model (P, PF or SF)",
+        Rule::wrench_comp | Rule::q_wrench => "a wrench component (fx fy fz mx my mz)",
+        Rule::cmp_op => "a comparison (<, <=, >, >=)",
+        Rule::cond | Rule::cond_and | Rule::c_compare => "a condition",
+        Rule::use_kind => "`hand`, `backend` or `shapes`",
+        Rule::joint_kind => "`revolute` or `prismatic`",
+        Rule::e_word => "force_closure, feasible or prehensile",
+        Rule::contact_mode => "rolls, slips or fixed",
+        Rule::mu_name => "`mu`",
+        Rule::axis_name => "an axis (x, y or z)",
+        Rule::block | Rule::body_block => "a block `{ … }`",
+        Rule::call_stmt => "a task call",
+        Rule::move_stmt => "a move",
+        _ => return None,
+    })
+}
+
+fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnostic {
+    let pos = match e.location {
+        pest::error::InputLocation::Pos(p) => p,
+        pest::error::InputLocation::Span((s, _)) => s,
+    };
+    let mut expected: Vec<String> = Vec::new();
+    if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        for r in positives {
+            if let Some(w) = rule_words(*r) {
+                if !expected.iter().any(|x| x == w) {
+                    expected.push(w.to_string());
+                }
+            }
+        }
+    }
+    // Literal tokens (`=`, `{`, keywords) need pest's detailed attempts.
+    pest::set_error_detail(true);
+    if let Err(e2) = DexlParser::parse(Rule::file, text) {
+        if let Some(att) = e2.parse_attempts() {
+            for t in att.expected_tokens() {
+                let token = t.to_string();
+                if token.trim().is_empty()
+                    || token == "//"
+                    || token == "BUILTIN_RULE"
+                    || token == "E"
+                    || token == "_"
+                    || (token.len() == 4 && token.contains(".."))
+                {
+                    continue;
+                }
+                let w = format!("`{token}`");
+                if !expected.contains(&w) {
+                    expected.push(w);
+                }
+            }
+        }
+    }
+    pest::set_error_detail(false);
+    let found = found_at(text, pos);
+    let span = Span {
+        file,
+        start: pos,
+        end: (pos + found.1).min(text.len()),
+    };
+    // A word right after a number that is not a unit: an unknown unit.
+    if let Some(d) = unknown_unit(text, file, pos, &found.0) {
+        return d;
+    }
+    // … or the word just before the error (the parser got past it as a name).
+    if let Some((wstart, word)) = word_before(text, pos) {
+        if let Some(d) = unknown_unit(text, file, wstart, &format!("`{word}`")) {
+            return d;
+        }
+    }
+    expected.truncate(12);
+    let message = if expected.is_empty() {
+        format!("unexpected {}", found.0)
+    } else {
+        format!("expected {}, found {}", join_or(&expected), found.0)
+    };
+    let mut d =
+        Diagnostic::new("dexl::syntax", message, span).label(format!("unexpected {}", found.0));
+    if found.0.starts_with('`') && expected.iter().any(|x| x == "a name") {
+        let w = found.0.trim_matches('`');
+        if is_keyword(w) {
+            d = d.help(format!("`{w}` is a keyword; choose another name"));
+        }
+    }
+    d
+}
+
+fn join_or(v: &[String]) -> String {
+    match v.len() {
+        0 => String::new(),
+        1 => v[0].clone(),
+        _ => format!("{} or {}", v[..v.len() - 1].join(", "), v[v.len() - 1]),
+    }
+}
+
+/// The token found at `pos`, in words, and its byte length.
+fn found_at(text: &str, pos: usize) -> (String, usize) {
+    let rest = text.get(pos..).unwrap_or("");
+    let Some(c) = rest.chars().next() else {
+        return ("end of file".into(), 0);
+    };
+    if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
+        let len = rest
+            .char_indices()
+            .find(|(_, ch)| !(ch.is_ascii_alphanumeric() || *ch == '_' || *ch == '.'))
+            .map(|(i, _)| i)
+            .unwrap_or(rest.len());
+        let len = len.max(1);
+        let word = &rest[..len];
+        let shown: String = word.chars().take(40).collect();
+        (format!("`{shown}`"), len)
+    } else if c == '\n' {
+        ("end of line".into(), 1)
+    } else {
+        (format!("`{c}`"), c.len_utf8())
+    }
+}
+
+fn word_before(text: &str, pos: usize) -> Option<(usize, &str)> {
+    let before = text.get(..pos)?.trim_end();
+    let start = before
+        .char_indices()
+        .rev()
+        .take_while(|(_, c)| c.is_ascii_alphanumeric() || *c == '_')
+        .last()
+        .map(|(i, _)| i)?;
+    Some((start, &before[start..]))
+}
+
+fn is_keyword(w: &str) -> bool {
+    DexlParser::parse(Rule::keyword, w)
+        .map(|p| p.as_str().len() == w.len())
+        .unwrap_or(false)
+}
+
+fn unknown_unit(text: &str, file: u32, pos: usize, found: &str) -> Option<Diagnostic> {
+    let word = found.strip_prefix('`')?.strip_suffix('`')?;
+    if !word.chars().next()?.is_ascii_alphabetic() || lookup_unit(word).is_some() {
+        return None;
+    }
+    // The previous non-space character must end a number or a unit operator.
+    let before = text.get(..pos)?.trim_end_matches([' ', '\t']);
+    let prev = before.chars().last()?;
+    let after_number = prev.is_ascii_digit() || prev == ')' || prev == ']';
+    let after_op = (prev == '*' || prev == '/')
+        && before[..before.len() - 1]
+            .trim_end()
+            .chars()
+            .last()
+            .is_some_and(|c| c.is_ascii_alphabetic());
+    let near = did_you_mean(word, UNITS.iter().map(|u| u.symbol));
+    if !(after_op || (after_number && (near.is_some() || looks_like_unit(word)))) {
+        return None;
+    }
+    let span = Span {
+        file,
+        start: pos,
+        end: pos + word.len(),
+    };
+    let known: Vec<&str> = UNITS.iter().map(|u| u.symbol).collect();
+    Some(
+        Diagnostic::new(
+            "dexl::unit::unknown",
+            format!("unknown unit `{word}`"),
+            span,
+        )
+        .label("not a unit")
+        .help(near.unwrap_or_else(|| format!("units are {}", known.join(" ")))),
+    )
+}
+
+fn looks_like_unit(w: &str) -> bool {
+    const COMMON: &[&str] = &[
+        "inch", "in", "ft", "lb", "lbs", "kN", "dN", "nm", "km", "min", "h", "us", "ns", "Nm",
+        "Nmm", "degree", "degrees", "radian", "sec", "mg", "t", "mrad", "kHz", "MPa", "kPa",
+    ];
+    COMMON.contains(&w)
+}
+
+struct Builder {
+    file: u32,
+    errors: Vec<Diagnostic>,
+}
+
+fn sp(p: &Pair<Rule>) -> Sp {
+    let s = p.as_span();
+    Sp {
+        start: s.start(),
+        end: s.end(),
+    }
+}
+
+fn name(p: Pair<Rule>) -> Name {
+    Name {
+        text: p.as_str().to_string(),
+        span: sp(&p),
+    }
+}
+
+fn cmp_op(p: &Pair<Rule>) -> CmpOp {
+    match p.as_str() {
+        "<" => CmpOp::Lt,
+        "<=" => CmpOp::Le,
+        ">" => CmpOp::Gt,
+        _ => CmpOp::Ge,
+    }
+}
+
+impl Builder {
+    fn span(&self, s: Sp) -> Span {
+        Span {
+            file: self.file,
+            start: s.start,
+            end: s.end,
+        }
+    }
+
+    fn item(&mut self, p: Pair<Rule>) -> Item {
+        let span = sp(&p);
+        match p.as_rule() {
+            Rule::use_item => {
+                let mut it = p.into_inner();
+                let kind = name(it.next().expect("grammar: use kind"));
+                let n = name(it.next().expect("grammar: use name"));
+                Item::Use {
+                    kind,
+                    name: n,
+                    span,
+                }
+            }
+            Rule::set_item => {
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: set name"));
+                let value = self.expr(it.next().expect("grammar: set value"));
+                Item::Set {
+                    name: n,
+                    value,
+                    span,
+                }
+            }
+            Rule::object_item | Rule::fixture_item => {
+                let fixture = p.as_rule() == Rule::fixture_item;
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: body name"));
+                let call = it.next().expect("grammar: shape call");
+                let mut ci = call.into_inner();
+                let shape = name(ci.next().expect("grammar: shape name"));
+                let args_pair = ci.next().expect("grammar: shape args");
+                let args_span = sp(&args_pair);
+                let args = self.args(args_pair);
+                let mut fields = Vec::new();
+                if let Some(block) = it.next() {
+                    for f in block.into_inner() {
+                        fields.push(self.field(f));
+                    }
+                }
+                Item::Body(BodyDef {
+                    fixture,
+                    name: n,
+                    shape,
+                    args,
+                    args_span,
+                    fields,
+                    span,
+                })
+            }
+            Rule::hand_item => Item::Hand(self.hand(p)),
+            Rule::grasp_item => Item::Grasp(self.grasp(p)),
+            Rule::forces_item => {
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: forces name"));
+                let mut ranges = Vec::new();
+                for r in it {
+                    let mut ri = r.into_inner();
+                    let c = name(ri.next().expect("grammar: component"));
+                    let iv = self.interval(ri.next().expect("grammar: interval"));
+                    ranges.push((c, iv));
+                }
+                Item::Forces(ForcesDef {
+                    name: n,
+                    ranges,
+                    span,
+                })
+            }
+            Rule::task_item => {
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: task name"));
+                let mut params = Vec::new();
+                for prm in it.next().expect("grammar: params").into_inner() {
+                    let mut pi = prm.into_inner();
+                    let pn = name(pi.next().expect("grammar: param name"));
+                    let default = pi.next().map(|e| self.expr(e));
+                    params.push((pn, default));
+                }
+                let body = self.block(it.next().expect("grammar: task body"));
+                Item::Task(TaskDef {
+                    name: n,
+                    params,
+                    body,
+                    span,
+                })
+            }
+            _ => Item::Stmt(self.stmt(p)),
+        }
+    }
+
+    fn block(&mut self, p: Pair<Rule>) -> Vec<Stmt> {
+        p.into_inner().map(|s| self.stmt(s)).collect()
+    }
+
+    fn stmt(&mut self, p: Pair<Rule>) -> Stmt {
+        let span = sp(&p);
+        match p.as_rule() {
+            Rule::let_stmt => {
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: let name"));
+                let value = self.expr(it.next().expect("grammar: let value"));
+                Stmt::Let {
+                    name: n,
+                    value,
+                    span,
+                }
+            }
+            Rule::call_stmt => {
+                let mut it = p.into_inner();
+                let n = name(it.next().expect("grammar: call name"));
+                let args = self.args(it.next().expect("grammar: call args"));
+                Stmt::Call {
+                    name: n,
+                    args,
+                    span,
+                }
+            }
+            Rule::repeat_stmt => {
+                let mut it = p.into_inner();
+                let count = self.expr(it.next().expect("grammar: repeat count"));
+                let body = self.block(it.next().expect("grammar: repeat body"));
+                Stmt::Repeat { count, body, span }
+            }
+            Rule::move_stmt => Stmt::Move(Box::new(self.move_stmt(p))),
+            Rule::report_stmt => {
+                let inner = p.into_inner().next().expect("grammar: report kind");
+                let kind = match inner.as_rule() {
+                    Rule::r_grasp => ReportKindDef::Grasp,
+                    Rule::r_joints => ReportKindDef::Joints,
+                    Rule::r_pose => {
+                        ReportKindDef::Pose(name(inner.into_inner().next().expect("grammar")))
+                    }
+                    _ => {
+                        ReportKindDef::Forces(inner.into_inner().next().map(|f| self.force_spec(f)))
+                    }
+                };
+                Stmt::Report(ReportDef { kind, span })
+            }
+            Rule::expect_stmt => {
+                let mut at_end = false;
+                let mut kind = None;
+                for q in p.into_inner() {
+                    match q.as_rule() {
+                        Rule::expect_final => at_end = true,
+                        Rule::e_word => kind = Some(ExpectKindDef::Word(name(q))),
+                        Rule::e_within => {
+                            let mut it = q.into_inner();
+                            let m = self.measured(it.next().expect("grammar"));
+                            let tol = self.expr(it.next().expect("grammar"));
+                            let target = self.expr(it.next().expect("grammar"));
+                            kind = Some(ExpectKindDef::Within(m, tol, target));
+                        }
+                        _ => {
+                            let mut it = q.into_inner();
+                            let m = self.measured(it.next().expect("grammar"));
+                            let op = cmp_op(&it.next().expect("grammar"));
+                            let v = self.expr(it.next().expect("grammar"));
+                            kind = Some(ExpectKindDef::Compare(m, op, v));
+                        }
+                    }
+                }
+                Stmt::Expect(ExpectDef {
+                    at_end,
+                    // The grammar always has one of the three forms.
+                    kind: kind.expect("grammar: expect kind"),
+                    span,
+                })
+            }
+            _ => {
+                // load_stmt
+                let mut it = p.into_inner();
+                let object = name(it.next().expect("grammar: load object"));
+                let wrench = self.wrench(it.next().expect("grammar: load wrench"));
+                Stmt::Load {
+                    object,
+                    wrench,
+                    span,
+                }
+            }
+        }
+    }
+
+    fn wrench(&mut self, p: Pair<Rule>) -> WrenchDef {
+        let mut w = WrenchDef::default();
+        for q in p.into_inner() {
+            let e = self.expr(
+                q.clone()
+                    .into_inner()
+                    .next()
+                    .expect("grammar: wrench value"),
+            );
+            if q.as_rule() == Rule::wrench_force {
+                w.force = Some(e);
+            } else {
+                w.moment = Some(e);
+            }
+        }
+        w
+    }
+
+    fn field(&mut self, p: Pair<Rule>) -> Field {
+        let span = sp(&p);
+        let mut it = p.into_inner();
+        let n = name(it.next().expect("grammar: field name"));
+        let value = self.expr(it.next().expect("grammar: field value"));
+        Field {
+            name: n,
+            value,
+            span,
+        }
+    }
+
+    fn hand(&mut self, p: Pair<Rule>) -> HandDef {
+        let span = sp(&p);
+        let mut it = p.into_inner();
+        let n = name(it.next().expect("grammar: hand name"));
+        let mut fields = Vec::new();
+        let mut fingers = Vec::new();
+        for q in it {
+            if q.as_rule() == Rule::hand_field {
+                fields.push(self.field(q));
+                continue;
+            }
+            let fspan = sp(&q);
+            let mut fi = q.into_inner();
+            let fname = name(fi.next().expect("grammar: finger name"));
+            let mut parts = Vec::new();
+            for part in fi {
+                let pspan = sp(&part);
+                parts.push(match part.as_rule() {
+                    Rule::finger_field => FingerPart::Field(self.field(part)),
+                    Rule::link_def => FingerPart::Link {
+                        value: self.expr(part.into_inner().next().expect("grammar: link")),
+                        span: pspan,
+                    },
+                    Rule::tip_def => {
+                        let t = part.into_inner().next().expect("grammar: tip");
+                        let shape = if t.as_rule() == Rule::tip_shape {
+                            let mut ti = t.into_inner();
+                            let sn = name(ti.next().expect("grammar: tip shape"));
+                            let a = self.args(ti.next().expect("grammar: tip args"));
+                            Some((sn, a))
+                        } else {
+                            None
+                        };
+                        FingerPart::Tip { shape, span: pspan }
+                    }
+                    _ => {
+                        let mut ji = part.into_inner();
+                        let jn = name(ji.next().expect("grammar: joint name"));
+                        let kind = name(ji.next().expect("grammar: joint kind"));
+                        let mut j = JointDef {
+                            name: jn,
+                            kind,
+                            axis: None,
+                            limits: None,
+                            effort: None,
+                            home: None,
+                            span: pspan,
+                        };
+                        for opt in ji {
+                            match opt.as_rule() {
+                                Rule::joint_axis => {
+                                    j.axis = Some(self.expr(opt.into_inner().next().expect("g")))
+                                }
+                                Rule::joint_limits => {
+                                    j.limits =
+                                        Some(self.interval(opt.into_inner().next().expect("g")))
+                                }
+                                Rule::joint_effort => {
+                                    j.effort = Some(self.expr(opt.into_inner().next().expect("g")))
+                                }
+                                _ => j.home = Some(self.expr(opt.into_inner().next().expect("g"))),
+                            }
+                        }
+                        FingerPart::Joint(Box::new(j))
+                    }
+                });
+            }
+            fingers.push(FingerDef {
+                name: fname,
+                parts,
+                span: fspan,
+            });
+        }
+        HandDef {
+            name: n,
+            fields,
+            fingers,
+            span,
+        }
+    }
+
+    fn grasp(&mut self, p: Pair<Rule>) -> GraspDef {
+        let span = sp(&p);
+        let mut it = p.into_inner().peekable();
+        let object = name(it.next().expect("grammar: grasp object"));
+        let hand = if it.peek().is_some_and(|q| q.as_rule() == Rule::ident) {
+            it.next().map(name)
+        } else {
+            None
+        };
+        let mut contacts = Vec::new();
+        let mut bounds = Vec::new();
+        for q in it {
+            if q.as_rule() == Rule::normal_bound {
+                bounds.push(self.normal_bound(q));
+                continue;
+            }
+            let cspan = sp(&q);
+            let mut ci = q.into_inner();
+            let cname = name(ci.next().expect("grammar: contact name"));
+            let model = name(ci.next().expect("grammar: contact model"));
+            let loc = ci.next().expect("grammar: location");
+            let location = if loc.as_rule() == Rule::loc_surface {
+                let a = loc.into_inner().next().expect("grammar: surface args");
+                let s = sp(&a);
+                LocationDef::Surface {
+                    args: self.args(a),
+                    span: s,
+                }
+            } else {
+                let mut li = loc.into_inner();
+                LocationDef::PointNormal {
+                    point: self.expr(li.next().expect("grammar: point")),
+                    normal: self.expr(li.next().expect("grammar: normal")),
+                }
+            };
+            let mut mus = Vec::new();
+            let mut modes = Vec::new();
+            for opt in ci {
+                if opt.as_rule() == Rule::contact_mu {
+                    let mut oi = opt.into_inner();
+                    let n = name(oi.next().expect("grammar: mu"));
+                    let e = self.expr(oi.next().expect("grammar: mu value"));
+                    mus.push((n, e));
+                } else {
+                    modes.push(name(opt));
+                }
+            }
+            contacts.push(ContactDef {
+                name: cname,
+                model,
+                location,
+                mus,
+                modes,
+                span: cspan,
+            });
+        }
+        GraspDef {
+            object,
+            hand,
+            contacts,
+            bounds,
+            span,
+        }
+    }
+
+    fn normal_bound(&mut self, p: Pair<Rule>) -> NormalBound {
+        let q = p.into_inner().next().expect("grammar: bound");
+        let span = sp(&q);
+        if q.as_rule() == Rule::bound_in {
+            NormalBound::In(self.interval(q.into_inner().next().expect("grammar: interval")))
+        } else {
+            let mut it = q.into_inner();
+            let op = cmp_op(&it.next().expect("grammar: op"));
+            let value = self.expr(it.next().expect("grammar: value"));
+            NormalBound::Cmp { op, value, span }
+        }
+    }
+
+    fn move_stmt(&mut self, p: Pair<Rule>) -> MoveDef {
+        let span = sp(&p);
+        let mut it = p.into_inner();
+        let kind = name(it.next().expect("grammar: move kind"));
+        let m = it.next().expect("grammar: motion");
+        let mspan = sp(&m);
+        let motion = match m.as_rule() {
+            Rule::m_translate => MotionDef::Translate(self.expr(m.into_inner().next().expect("g"))),
+            Rule::m_to => MotionDef::To(self.expr(m.into_inner().next().expect("g"))),
+            Rule::m_rotate => {
+                MotionDef::Rotate(self.args(m.into_inner().next().expect("g")), mspan)
+            }
+            Rule::m_screw => MotionDef::Screw(self.args(m.into_inner().next().expect("g")), mspan),
+            Rule::m_circle => {
+                MotionDef::Circle(self.args(m.into_inner().next().expect("g")), mspan)
+            }
+            _ => MotionDef::Path(m.into_inner().map(|e| self.expr(e)).collect()),
+        };
+        let mut clauses = Vec::new();
+        for c in it {
+            let cs = sp(&c);
+            clauses.push(match c.as_rule() {
+                Rule::timing_in => Clause::In(self.expr(c.into_inner().next().expect("g")), cs),
+                Rule::timing_at => Clause::At(self.expr(c.into_inner().next().expect("g")), cs),
+                Rule::profile_cl => Clause::Profile(name(c.into_inner().next().expect("g")), cs),
+                Rule::force_cl => {
+                    let mut ci = c.into_inner();
+                    let f = self.force_spec(ci.next().expect("grammar: force spec"));
+                    let load = ci
+                        .next()
+                        .map(|l| self.wrench(l.into_inner().next().expect("grammar: wrench")));
+                    Clause::Force(f, load, cs)
+                }
+                Rule::until_cl => Clause::Until(self.cond(c.into_inner().next().expect("g")), cs),
+                Rule::stiffness_cl => {
+                    let s = c.into_inner().next().expect("grammar: stiffness");
+                    let ss = sp(&s);
+                    if s.as_rule() == Rule::stiff_full {
+                        Clause::Stiffness(
+                            StiffDef::Full(s.into_inner().map(|e| self.expr(e)).collect(), ss),
+                            cs,
+                        )
+                    } else {
+                        let (linear, angular) = self.lin_ang(s);
+                        Clause::Stiffness(StiffDef::Diag { linear, angular }, cs)
+                    }
+                }
+                _ => {
+                    let s = c.into_inner().next().expect("grammar: damping");
+                    if s.as_rule() == Rule::damp_ratio {
+                        Clause::Damping(
+                            DampDef::Ratio(self.expr(s.into_inner().next().expect("g"))),
+                            cs,
+                        )
+                    } else {
+                        let (linear, angular) = self.lin_ang(s);
+                        Clause::Damping(DampDef::Diag { linear, angular }, cs)
+                    }
+                }
+            });
+        }
+        MoveDef {
+            kind,
+            motion,
+            clauses,
+            span,
+        }
+    }
+
+    fn lin_ang(&mut self, p: Pair<Rule>) -> (Option<Expr>, Option<Expr>) {
+        let mut lin = None;
+        let mut ang = None;
+        for q in p.into_inner() {
+            let e = self.expr(q.clone().into_inner().next().expect("grammar: value"));
+            if q.as_rule() == Rule::stiff_linear {
+                lin = Some(e);
+            } else {
+                ang = Some(e);
+            }
+        }
+        (lin, ang)
+    }
+
+    fn force_spec(&mut self, p: Pair<Rule>) -> ForceSpecDef {
+        let s = sp(&p);
+        match p.as_rule() {
+            Rule::fs_internal => {
+                ForceSpecDef::Internal(self.expr(p.into_inner().next().expect("grammar")))
+            }
+            Rule::fs_min_normal => ForceSpecDef::MinNormal,
+            Rule::fs_max_margin => ForceSpecDef::MaxMargin(self.opt_args(p)),
+            Rule::fs_stable => ForceSpecDef::Stable(self.opt_args(p), s),
+            Rule::fs_secure => ForceSpecDef::Secure(self.opt_args(p), s),
+            Rule::fs_barkat => ForceSpecDef::Barkat(self.opt_args(p)),
+            _ => {
+                let mut it = p.into_inner();
+                let area = name(it.next().expect("grammar: area"));
+                let args = it.next().map(|a| self.args(a)).unwrap_or_default();
+                ForceSpecDef::Optimal(area, args)
+            }
+        }
+    }
+
+    fn opt_args(&mut self, p: Pair<Rule>) -> Vec<Arg> {
+        p.into_inner()
+            .next()
+            .map(|a| self.args(a))
+            .unwrap_or_default()
+    }
+
+    fn cond(&mut self, p: Pair<Rule>) -> CondDef {
+        let s = sp(&p);
+        match p.as_rule() {
+            Rule::cond => {
+                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
+                if v.len() == 1 {
+                    v.pop().expect("one element")
+                } else {
+                    CondDef::Or(v, s)
+                }
+            }
+            Rule::cond_and => {
+                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
+                if v.len() == 1 {
+                    v.pop().expect("one element")
+                } else {
+                    CondDef::And(v, s)
+                }
+            }
+            Rule::cond_group => self.cond(p.into_inner().next().expect("grammar")),
+            Rule::c_contact => {
+                let mut it = p.into_inner();
+                let a = name(it.next().expect("grammar"));
+                let b = name(it.next().expect("grammar"));
+                CondDef::Contact(a, b, s)
+            }
+            Rule::c_slip => CondDef::Slip(name(p.into_inner().next().expect("grammar")), s),
+            Rule::c_timeout => CondDef::Timeout(self.expr(p.into_inner().next().expect("g")), s),
+            _ => {
+                let mut it = p.into_inner();
+                let m = self.measured(it.next().expect("grammar"));
+                let op = cmp_op(&it.next().expect("grammar"));
+                let v = self.expr(it.next().expect("grammar"));
+                CondDef::Compare(m, op, v, s)
+            }
+        }
+    }
+
+    fn measured(&mut self, p: Pair<Rule>) -> MeasuredDef {
+        let s = sp(&p);
+        let rule = p.as_rule();
+        let mut it = p.into_inner();
+        match rule {
+            Rule::q_wrench => MeasuredDef::Wrench(name(it.next().expect("grammar"))),
+            _ => {
+                let a = name(it.next().expect("grammar"));
+                let b = name(it.next().expect("grammar"));
+                match rule {
+                    Rule::q_distance => MeasuredDef::Distance(a, b, s),
+                    Rule::q_depth => MeasuredDef::Depth(a, b, s),
+                    Rule::q_joint => MeasuredDef::Joint(a, b, s),
+                    Rule::q_pose => MeasuredDef::Pose(a, b, s),
+                    _ => MeasuredDef::Finger(a, b, s),
+                }
+            }
+        }
+    }
+
+    fn args(&mut self, p: Pair<Rule>) -> Vec<Arg> {
+        p.into_inner()
+            .map(|a| {
+                let span = sp(&a);
+                let inner: Vec<Pair<Rule>> = a.into_inner().collect();
+                let (n, e) = if inner.len() == 2 {
+                    let mut it = inner.into_iter();
+                    let n = it.next().map(name);
+                    (n, it.next().expect("grammar: arg value"))
+                } else {
+                    (None, inner.into_iter().next().expect("grammar: arg value"))
+                };
+                Arg {
+                    name: n,
+                    value: self.expr(e),
+                    span,
+                }
+            })
+            .collect()
+    }
+
+    fn interval(&mut self, p: Pair<Rule>) -> Interval {
+        let span = sp(&p);
+        let mut it = p.into_inner();
+        let lo = self.expr(it.next().expect("grammar: lo"));
+        let hi = self.expr(it.next().expect("grammar: hi"));
+        let unit = it.next().map(|u| self.unit(u));
+        Interval { lo, hi, unit, span }
+    }
+
+    fn unit(&mut self, p: Pair<Rule>) -> UnitExpr {
+        let span = sp(&p);
+        let mut factors = Vec::new();
+        let mut op = UnitOp::Mul;
+        for q in p.into_inner() {
+            match q.as_rule() {
+                Rule::unit_mul => op = UnitOp::Mul,
+                Rule::unit_div => op = UnitOp::Div,
+                _ => {
+                    let qs = sp(&q);
+                    let mut it = q.into_inner();
+                    let sym = it
+                        .next()
+                        .expect("grammar: unit symbol")
+                        .as_str()
+                        .to_string();
+                    let pow = match it.next() {
+                        Some(pw) => match pw.as_str().parse::<i8>() {
+                            Ok(v) if (-9..=9).contains(&v) => v,
+                            _ => {
+                                self.errors.push(
+                                    Diagnostic::new(
+                                        "dexl::syntax::number",
+                                        "unit power out of range",
+                                        self.span(qs),
+                                    )
+                                    .label("powers go from -9 to 9"),
+                                );
+                                1
+                            }
+                        },
+                        None => 1,
+                    };
+                    factors.push((op, sym, pow));
+                }
+            }
+        }
+        UnitExpr { factors, span }
+    }
+
+    fn expr(&mut self, p: Pair<Rule>) -> Expr {
+        let span = sp(&p);
+        match p.as_rule() {
+            Rule::expr | Rule::term => {
+                let mut it = p.into_inner();
+                let first = self.expr(it.next().expect("grammar: operand"));
+                let mut rest = Vec::new();
+                while let Some(op) = it.next() {
+                    let o = match op.as_rule() {
+                        Rule::op_add => BinOp::Add,
+                        Rule::op_sub => BinOp::Sub,
+                        Rule::op_mul => BinOp::Mul,
+                        _ => BinOp::Div,
+                    };
+                    let e = self.expr(it.next().expect("grammar: operand"));
+                    rest.push((o, e));
+                }
+                if rest.is_empty() {
+                    first
+                } else {
+                    Expr {
+                        kind: ExprKind::Chain(Box::new(first), rest),
+                        span,
+                    }
+                }
+            }
+            Rule::unary | Rule::pose_ang => {
+                let mut negs = 0usize;
+                let mut inner = None;
+                for q in p.into_inner() {
+                    if q.as_rule() == Rule::op_neg {
+                        negs += 1;
+                    } else {
+                        inner = Some(self.expr(q));
+                    }
+                }
+                let e = inner.expect("grammar: unary operand");
+                if negs % 2 == 1 {
+                    Expr {
+                        kind: ExprKind::Neg(Box::new(e)),
+                        span,
+                    }
+                } else {
+                    e
+                }
+            }
+            Rule::quantity => {
+                let mut it = p.into_inner();
+                let n = it.next().expect("grammar: number");
+                let text = n.as_str().to_string();
+                let value = text.parse::<f64>().unwrap_or(f64::INFINITY);
+                if !value.is_finite() {
+                    self.errors.push(
+                        Diagnostic::new(
+                            "dexl::syntax::number",
+                            "this number is too large",
+                            self.span(sp(&n)),
+                        )
+                        .label("not a finite number")
+                        .help("numbers must fit a 64-bit float (below 1.8e308)"),
+                    );
+                }
+                let unit = it.next().map(|u| self.unit(u));
+                Expr {
+                    kind: ExprKind::Quantity { value, text, unit },
+                    span,
+                }
+            }
+            Rule::tuple => {
+                let mut elems = Vec::new();
+                let mut unit = None;
+                for q in p.into_inner() {
+                    if q.as_rule() == Rule::unit {
+                        unit = Some(self.unit(q));
+                    } else {
+                        elems.push(self.expr(q));
+                    }
+                }
+                if elems.len() == 1 && unit.is_none() {
+                    let mut e = elems.pop().expect("one element");
+                    e.span = span;
+                    e
+                } else {
+                    Expr {
+                        kind: ExprKind::Tuple(elems, unit),
+                        span,
+                    }
+                }
+            }
+            Rule::word_ref => Expr {
+                kind: ExprKind::Word(p.as_str().to_string()),
+                span,
+            },
+            Rule::pose_lit => {
+                let mut it = p.into_inner();
+                let pos = self.expr(it.next().expect("grammar: position"));
+                let mut orients = Vec::new();
+                for o in it {
+                    let q = o.into_inner().next().expect("grammar: orientation");
+                    let os = sp(&q);
+                    match q.as_rule() {
+                        Rule::rot_axis => {
+                            let mut qi = q.into_inner();
+                            let ax = qi.next().expect("g").as_str().chars().next().unwrap_or('z');
+                            let ang = self.expr(qi.next().expect("g"));
+                            orients.push(Orient::Axis(ax, ang, os));
+                        }
+                        Rule::rot_vec => {
+                            let mut qi = q.into_inner();
+                            let ax = self.expr(qi.next().expect("g"));
+                            let ang = self.expr(qi.next().expect("g"));
+                            orients.push(Orient::Vector(ax, ang, os));
+                        }
+                        _ => {
+                            let e = self.expr(q.into_inner().next().expect("g"));
+                            orients.push(Orient::Rpy(e, os));
+                        }
+                    }
+                }
+                Expr {
+                    kind: ExprKind::Pose(Box::new(pos), orients),
+                    span,
+                }
+            }
+            _ => {
+                // Any other wrapper: descend into its only child.
+                let inner = p.into_inner().next().expect("grammar: expression");
+                self.expr(inner)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn design_sketch_parses() {
+        let src = include_str!("../../examples/peg_in_hole.dex");
+        let s = parse(src, 0).unwrap_or_else(|e| panic!("{:?}", e));
+        assert!(s.items.len() > 5);
+    }
+
+    #[test]
+    fn deep_nesting_is_a_diagnostic() {
+        let src = format!("let x = {}1{}", "(".repeat(1000), ")".repeat(1000));
+        let e = parse(&src, 0).expect_err("too deep");
+        assert_eq!(e[0].code, "dexl::syntax::nesting");
+    }
+
+    #[test]
+    fn missing_equals_says_what_was_expected() {
+        let e = parse("set timestep 1 ms", 0).expect_err("syntax");
+        assert_eq!(e[0].code, "dexl::syntax");
+        assert!(e[0].message.contains("`=`"), "{}", e[0].message);
+    }
+
+    #[test]
+    fn unknown_unit_after_number() {
+        let e = parse("let x = 3 inch", 0).expect_err("unit");
+        assert_eq!(e[0].code, "dexl::unit::unknown");
+    }
+}
