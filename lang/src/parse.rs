@@ -143,13 +143,21 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnosti
         if let Some(att) = e2.parse_attempts() {
             for t in att.expected_tokens() {
                 let token = t.to_string();
-                if token.trim().is_empty()
+                if token.trim_matches(|c: char| c.is_whitespace() || c == '\u{FEFF}').is_empty()
+                    || token == "."
                     || token == "//"
                     || token == "BUILTIN_RULE"
                     || token == "E"
                     || token == "_"
                     || (token.len() == 4 && token.contains(".."))
                 {
+                    continue;
+                }
+                let covered = expected.iter().any(|e| {
+                    e.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                        .any(|part| part == token)
+                });
+                if covered || (token == "(" && expected.iter().any(|e| e.contains("`(…)`"))) {
                     continue;
                 }
                 let w = format!("`{token}`");
@@ -184,6 +192,14 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnosti
     };
     let mut d =
         Diagnostic::new("dexl::syntax", message, span).label(format!("unexpected {}", found.0));
+    // A misspelt keyword just before the error (`FREE_MOVES translate …`).
+    if let Some((_, w)) = word_before(text, pos) {
+        if !is_keyword(w) {
+            if let Some(h) = did_you_mean(w, KEYWORDS.iter().copied()) {
+                d = d.help(h);
+            }
+        }
+    }
     if found.0.starts_with('`') && expected.iter().any(|x| x == "a name") {
         let w = found.0.trim_matches('`');
         if is_keyword(w) {
@@ -223,6 +239,14 @@ fn found_at(text: &str, pos: usize) -> (String, usize) {
         (format!("`{c}`"), c.len_utf8())
     }
 }
+
+/// Keywords offered as "did you mean" for a misspelt word.
+const KEYWORDS: &[&str] = &[
+    "FREE_MOVE", "GUARDED_MOVE", "COMPLIANT_MOVE", "object", "fixture", "hand", "grasp",
+    "forces", "task", "repeat", "report", "expect", "load", "translate", "rotate", "screw",
+    "circle", "path", "until", "stiffness", "damping", "profile", "finger", "joint", "link",
+    "surface", "point", "normal", "timeout",
+];
 
 fn word_before(text: &str, pos: usize) -> Option<(usize, &str)> {
     let before = text.get(..pos)?.trim_end();
@@ -290,11 +314,22 @@ struct Builder {
     errors: Vec<Diagnostic>,
 }
 
+/// The span of a pair without the whitespace and comments pest's implicit
+/// skipping may leave at its end.
 fn sp(p: &Pair<Rule>) -> Sp {
     let s = p.as_span();
+    let mut t = p.as_str();
+    loop {
+        t = t.trim_end();
+        let line_start = t.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        match t[line_start..].find("//") {
+            Some(i) => t = &t[..line_start + i],
+            None => break,
+        }
+    }
     Sp {
         start: s.start(),
-        end: s.end(),
+        end: s.start() + t.len(),
     }
 }
 

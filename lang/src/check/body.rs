@@ -548,7 +548,7 @@ impl Checker {
                 }
             }
         }
-        if joints.is_empty() {
+        if !f.parts.iter().any(|p| matches!(p, FingerPart::Joint(_))) {
             let d = Diagnostic::new(
                 "dexl::hand::empty",
                 format!("{what} has no joints"),
@@ -557,6 +557,9 @@ impl Checker {
             .label("a finger needs at least one joint")
             .help("add `joint q1 revolute axis (0, 0, 1)`");
             self.err(d);
+            return None;
+        }
+        if joints.is_empty() {
             return None;
         }
         let tip = tip.unwrap_or(Tip::Point {

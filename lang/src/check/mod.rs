@@ -22,7 +22,7 @@ use std::sync::Arc;
 pub(crate) use value::Value;
 
 /// Largest number of statements an expanded program may have.
-pub const MAX_STATEMENTS: usize = 1_000_000;
+pub const MAX_STATEMENTS: usize = 100_000;
 
 /// What a global name refers to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,6 +35,16 @@ pub(crate) enum Kind {
 }
 
 impl Kind {
+    fn article(self) -> &'static str {
+        match self {
+            Kind::Object => "an object",
+            Kind::Fixture => "a fixture",
+            Kind::Hand => "a hand",
+            Kind::Forces => "a force area",
+            Kind::Task => "a task",
+        }
+    }
+
     fn word(self) -> &'static str {
         match self {
             Kind::Object => "object",
@@ -171,7 +181,7 @@ impl Checker {
         if let Some((k, prev)) = self.names.get(&name.text).copied() {
             let mut d = Diagnostic::new(
                 "dexl::name::duplicate",
-                format!("`{}` is already defined (as a {})", name.text, k.word()),
+                format!("`{}` is already defined (as {})", name.text, k.article()),
                 span,
             )
             .label(format!("second definition of `{}`", name.text))
@@ -188,12 +198,13 @@ impl Checker {
 
     /// Resolves a global name of one of the `kinds`, reporting unknown and wrong-kind names.
     pub fn resolve(&mut self, name: &Name, kinds: &[Kind], what: &str) -> Option<Kind> {
+        let noun = what.trim_start_matches("an ").trim_start_matches("a ");
         match self.names.get(&name.text).copied() {
             Some((k, _)) if kinds.contains(&k) => Some(k),
             Some((k, _)) => {
                 let d = Diagnostic::new(
                     "dexl::name::kind",
-                    format!("`{}` is a {}, not {what}", name.text, k.word()),
+                    format!("`{}` is {}, not {what}", name.text, k.article()),
                     self.sp(name.span),
                 )
                 .label(format!("expected {what}"));
@@ -205,11 +216,11 @@ impl Checker {
                     .collect();
                 let d = match cands.len() {
                     0 => d,
-                    1 => d.help(format!("the only {what} here is `{}`", cands[0])),
+                    1 => d.help(format!("the only {noun} here is `{}`", cands[0])),
                     _ => {
                         let mut c = cands;
                         c.sort();
-                        d.help(format!("{what}s here: {}", c.join(", ")))
+                        d.help(format!("{noun}s here: {}", c.join(", ")))
                     }
                 };
                 self.err(d);
@@ -225,10 +236,10 @@ impl Checker {
                 let help = did_you_mean(&name.text, cands.iter().map(|s| s.as_str()));
                 let d = Diagnostic::new(
                     "dexl::name::unknown",
-                    format!("unknown {what} `{}`", name.text),
+                    format!("unknown {noun} `{}`", name.text),
                     self.sp(name.span),
                 )
-                .label(format!("no {what} of this name"))
+                .label(format!("no {noun} of this name"))
                 .maybe_help(help.or_else(|| {
                     if cands.is_empty() {
                         Some(format!("define it first, e.g. `{}`", example_def(kinds[0])))

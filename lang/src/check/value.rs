@@ -530,7 +530,7 @@ impl Checker {
             other => {
                 let d = Diagnostic::new(
                     "dexl::type::mismatch",
-                    format!("{what} must be a pose, found {}", other.kind()),
+                    format!("expected a pose for {what}, found {}", other.kind()),
                     self.sp(e.span),
                 )
                 .label(format!("this is {}", other.kind()))
@@ -580,7 +580,7 @@ impl Checker {
         }
         let d = Diagnostic::new(
             "dexl::range::positive",
-            format!("{what} must be positive, found {}", show(v)),
+            format!("{what} must be positive, found `{}`", self.text(sp)),
             self.sp(sp),
         )
         .label("must be > 0");
@@ -595,7 +595,7 @@ impl Checker {
         }
         let d = Diagnostic::new(
             "dexl::range::negative",
-            format!("{what} must not be negative, found {}", show(v)),
+            format!("{what} must not be negative, found `{}`", self.text(sp)),
             self.sp(sp),
         )
         .label("must be ≥ 0");
@@ -682,13 +682,13 @@ impl Checker {
             let d = Diagnostic::new(
                 "dexl::range::interval",
                 format!(
-                    "{what}: the lower end {} is above the upper end {}",
-                    show(lo),
-                    show(hi)
+                    "{what}: the lower end `{}` is above the upper end `{}`",
+                    self.text(iv.lo.span),
+                    self.text(iv.hi.span)
                 ),
                 self.sp(iv.span),
             )
-            .label("empty interval")
+            .label(format!("empty interval ({} > {} in SI)", show(lo), show(hi)))
             .help("write the smaller value first");
             self.err(d);
             return None;
@@ -799,9 +799,13 @@ fn finite(v: Value) -> Value {
 /// A number for messages: short, no trailing noise.
 pub(crate) fn show(v: f64) -> String {
     let s = format!("{v}");
-    if s.len() > 12 {
-        format!("{v:.6e}")
+    if s.len() <= 10 {
+        return s;
+    }
+    if v.abs() >= 1e-4 && v.abs() < 1e6 {
+        let t = format!("{v:.6}");
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
-        s
+        format!("{v:.4e}")
     }
 }

@@ -1,0 +1,195 @@
+//! Golden script tests: one test per file.
+//!
+//! - `tests/scripts/ok/*.dex` must check clean; `NAME.json` holds the checked
+//!   program and `NAME.fmt` the formatted text (formatting it again is a no-op).
+//! - `tests/scripts/err/*.dex` must fail; `NAME.err` holds the rendered
+//!   diagnostics (unicode, no colour, width 80).
+//! - `examples/*.dex`, `stdlib/**/*.dex` and every ```dex block of
+//!   `docs/language.md` must check clean and be formatted.
+//! - every diagnostic code of `dexl_lang::diag::CODES` appears in some `.err` file.
+//!
+//! `DEXL_BLESS=1 cargo test --test golden` rewrites the expectations.
+
+use libtest_mimic::{Arguments, Failed, Trial};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bless() -> bool {
+    std::env::var_os("DEXL_BLESS").is_some_and(|v| v == "1")
+}
+
+fn rel(p: &Path) -> String {
+    p.strip_prefix(root())
+        .unwrap_or(p)
+        .to_string_lossy()
+        .replace('\\', "/")
+}
+
+fn dex_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "dex"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Compares `actual` with the file `path`, or rewrites it when blessing.
+fn expect_file(path: &Path, actual: &str) -> Result<(), Failed> {
+    if bless() {
+        fs::write(path, actual).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        return Ok(());
+    }
+    let expected = fs::read_to_string(path).map_err(|e| {
+        format!(
+            "missing expectation {} ({e}); run with DEXL_BLESS=1",
+            rel(path)
+        )
+    })?;
+    if expected != actual {
+        return Err(format!(
+            "{} differs (DEXL_BLESS=1 to accept)\n--- expected\n{expected}\n--- actual\n{actual}",
+            rel(path)
+        )
+        .into());
+    }
+    Ok(())
+}
+
+fn ok_script(path: PathBuf) -> Result<(), Failed> {
+    let name = rel(&path);
+    let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    let program = dexl_lang::check_source(&name, &text).map_err(|d| d.render())?;
+    let json = serde_json::to_string_pretty(&program).map_err(|e| e.to_string())? + "\n";
+    expect_file(&path.with_extension("json"), &json)?;
+    let formatted = dexl_lang::format_source(&text).map_err(|d| d.render())?;
+    expect_file(&path.with_extension("fmt"), &formatted)?;
+    let again = dexl_lang::format_source(&formatted).map_err(|d| d.render())?;
+    if again != formatted {
+        return Err(format!("formatting {name} twice changes it:\n{again}").into());
+    }
+    // The formatted script means the same program.
+    let p2 = dexl_lang::check_source(&name, &formatted).map_err(|d| d.render())?;
+    if strip_spans(serde_json::to_value(&p2).map_err(|e| e.to_string())?)
+        != strip_spans(serde_json::to_value(&program).map_err(|e| e.to_string())?)
+    {
+        return Err(format!("formatting {name} changed its meaning").into());
+    }
+    Ok(())
+}
+
+/// The program without its source positions (formatting moves them).
+fn strip_spans(v: serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(k, _)| k != "span")
+                .map(|(k, v)| (k, strip_spans(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.into_iter().map(strip_spans).collect()),
+        other => other,
+    }
+}
+
+fn err_script(path: PathBuf) -> Result<(), Failed> {
+    let name = rel(&path);
+    let bytes = fs::read(&path).map_err(|e| e.to_string())?;
+    match dexl_lang::check_bytes(&name, &bytes) {
+        Ok(_) => Err(format!("{name} checked clean, but it is an error script").into()),
+        Err(d) => expect_file(&path.with_extension("err"), &d.render()),
+    }
+}
+
+fn clean_script(path: PathBuf) -> Result<(), Failed> {
+    let name = rel(&path);
+    let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    dexl_lang::check_source(&name, &text).map_err(|d| d.render())?;
+    let f = dexl_lang::format_source(&text).map_err(|d| d.render())?;
+    if f != text {
+        return Err(format!("{name} is not formatted; run `dexl fmt {name}`").into());
+    }
+    Ok(())
+}
+
+/// The ```dex blocks of the language reference.
+fn doc_blocks() -> Vec<(usize, String)> {
+    let text = fs::read_to_string(root().join("docs/language.md")).unwrap_or_default();
+    let mut out = Vec::new();
+    let mut cur: Option<(usize, String)> = None;
+    for (i, line) in text.lines().enumerate() {
+        match &mut cur {
+            None if line.trim_start() == "```dex" => cur = Some((i + 1, String::new())),
+            Some((start, body)) => {
+                if line.trim_start() == "```" {
+                    out.push((*start, std::mem::take(body)));
+                    cur = None;
+                } else {
+                    body.push_str(line);
+                    body.push('\n');
+                }
+            }
+            None => {}
+        }
+    }
+    out
+}
+
+fn codes_covered() -> Result<(), Failed> {
+    let mut all = String::new();
+    let dir = root().join("tests/scripts/err");
+    for e in fs::read_dir(&dir).map_err(|e| e.to_string())? {
+        let p = e.map_err(|e| e.to_string())?.path();
+        if p.extension().is_some_and(|x| x == "err") {
+            all.push_str(&fs::read_to_string(&p).map_err(|e| e.to_string())?);
+        }
+    }
+    let missing: Vec<&str> = dexl_lang::diag::CODES
+        .iter()
+        .map(|(c, _)| *c)
+        .filter(|c| !all.lines().any(|l| l.trim() == *c))
+        .collect();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("no error script shows {}", missing.join(", ")).into())
+    }
+}
+
+fn main() {
+    let args = Arguments::from_args();
+    let r = root();
+    let mut trials = Vec::new();
+    for p in dex_files(&r.join("tests/scripts/ok")) {
+        let n = format!("ok::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        trials.push(Trial::test(n, move || ok_script(p)));
+    }
+    for p in dex_files(&r.join("tests/scripts/err")) {
+        let n = format!("err::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        trials.push(Trial::test(n, move || err_script(p)));
+    }
+    for dir in ["examples", "stdlib/hands", "stdlib/shapes"] {
+        for p in dex_files(&r.join(dir)) {
+            let n = format!("{}::{}", dir.replace('/', "::"), p.file_stem().unwrap_or_default().to_string_lossy());
+            trials.push(Trial::test(n, move || clean_script(p)));
+        }
+    }
+    for (line, block) in doc_blocks() {
+        trials.push(Trial::test(format!("docs::language_md_line_{line}"), move || {
+            let name = format!("docs/language.md:{line}");
+            dexl_lang::check_source(&name, &block)
+                .map(|_| ())
+                .map_err(|d| Failed::from(d.render()))
+        }));
+    }
+    trials.push(Trial::test("err::every_code_has_a_script", codes_covered));
+    libtest_mimic::run(&args, trials).exit();
+}
