@@ -1,0 +1,506 @@
+//! Grasp force optimisation (seed 003 §6, DESIGN §4): the problem data shared by
+//! every method (contacts, G, N, external wrench w, normal bounds, joint torque
+//! limits), the linear constraint system `H f ≥ g` of seed 003 §6.1–6.2 (friction
+//! pyramids, bounds, torque limits) and its λ-space form `H N λ ≥ g − H G⁺(−w)`,
+//! the result types ([`ForceSolution`], [`ContactForce`]) and the error enum.
+//!
+//! Symbols kept from the papers: G (grip matrix), N (null matrix), λ (internal-force
+//! parameters), f = G⁺(−w) + Nλ, H, g, μ (Coulomb), γ (torsional, SF), τ = Jᵀf.
+//! Contact forces are in contact-frame components (`(f_x, f_y, f_n)`, SF adds m_n,
+//! P has only f_n), z = inward normal.
+
+use crate::contact::{Contact, ContactModel};
+use crate::grasp::GripMatrix;
+use crate::math::Wrench;
+use nalgebra::{DMatrix, DVector, Vector3};
+
+/// Joint-torque limit of the finger that makes one contact: `|J_iᵀ f_i| ≤ τ_max`
+/// componentwise (seed 003 §6.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueLimit {
+    /// `J_iᵀ` restricted to this contact: joints × dof_i, mapping the contact-frame
+    /// force components to joint torques (N·m per N).
+    pub jt: DMatrix<f64>,
+    /// Largest admissible |τ_j| per joint (N·m), > 0.
+    pub tau_max: DVector<f64>,
+}
+
+/// Bounds on one contact's force.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactLimits {
+    /// Smallest normal force (N), ≥ 0.
+    pub f_min: f64,
+    /// Largest normal force (N), `f64::INFINITY` for none.
+    pub f_max: f64,
+    /// The finger's joint-torque limit, if any.
+    pub torque: Option<TorqueLimit>,
+}
+
+impl Default for ContactLimits {
+    fn default() -> Self {
+        Self {
+            f_min: 0.0,
+            f_max: f64::INFINITY,
+            torque: None,
+        }
+    }
+}
+
+/// One grasp force optimisation problem: the contacts, their grip matrix, the
+/// limits per contact and the external wrench w (`G f + w = 0`).
+#[derive(Debug, Clone, Copy)]
+pub struct GfoProblem<'a> {
+    /// The contacts, in the column order of `grip`.
+    pub contacts: &'a [Contact],
+    /// `GripMatrix::new(contacts)`.
+    pub grip: &'a GripMatrix,
+    /// One entry per contact.
+    pub limits: &'a [ContactLimits],
+    /// External wrench on the object (object frame, about its origin).
+    pub wrench: Wrench,
+}
+
+/// Which constraint a row of `H f ≥ g` (or an exact cone) stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// Facet `k` of the friction pyramid (PF/SF).
+    FrictionFace(usize),
+    /// The exact Coulomb cone `|f_t| ≤ μ f_n`.
+    FrictionCone,
+    /// Torsional friction `|m_n| ≤ γ f_n` (SF), `upper` for `m_n ≤ γ f_n`.
+    Torsion {
+        /// True for the `+m_n` side.
+        upper: bool,
+    },
+    /// `f_n ≥ f_min` (the cone's bottom face).
+    MinNormal,
+    /// `f_n ≤ f_max`.
+    MaxNormal,
+    /// `|τ_j| ≤ τ_max,j` of joint `joint`; `upper` for `τ_j ≤ τ_max`.
+    JointTorque {
+        /// Joint index within the finger.
+        joint: usize,
+        /// True for the `+τ_max` side.
+        upper: bool,
+    },
+}
+
+impl std::fmt::Display for ConstraintKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ConstraintKind::FrictionFace(k) => write!(f, "friction pyramid face {k}"),
+            ConstraintKind::FrictionCone => write!(f, "friction cone"),
+            ConstraintKind::Torsion { upper } => {
+                write!(f, "torsional friction ({})", if *upper { "+" } else { "−" })
+            }
+            ConstraintKind::MinNormal => write!(f, "minimum normal force"),
+            ConstraintKind::MaxNormal => write!(f, "maximum normal force"),
+            ConstraintKind::JointTorque { joint, upper } => write!(
+                f,
+                "joint {joint} torque limit ({})",
+                if *upper { "+" } else { "−" }
+            ),
+        }
+    }
+}
+
+/// Why a grasp force could not be computed.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum GfoError {
+    /// The input is malformed (dimension mismatch, negative μ, f_min > f_max …).
+    BadInput {
+        /// The contact concerned (empty when global).
+        contact: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No force satisfies the constraints. `contact` and `constraint` name the
+    /// constraint that stays most violated at the best compromise (the Chebyshev
+    /// point of the pyramid LP), `violation` by how much, in the constraint's own
+    /// units (N for forces, N·m for torques).
+    Infeasible {
+        /// Contact (finger) name.
+        contact: String,
+        /// The violated constraint.
+        constraint: ConstraintKind,
+        /// Amount of violation (> 0).
+        violation: f64,
+    },
+    /// The external wrench is outside the range of G: no contact force balances
+    /// it whatever the cones (the grasp does not have full rank in that direction).
+    NotForceClosure {
+        /// Rank of G.
+        rank: usize,
+        /// |G G⁺ w − w|, the unbalanced part of w.
+        residual: f64,
+    },
+    /// The margin is unbounded: without `f_max` or torque limits, squeezing harder
+    /// always increases it (seed 003 assumes `f_max`).
+    Unbounded,
+    /// The numerical solver gave up.
+    Solver {
+        /// The solver's own status.
+        status: String,
+    },
+}
+
+impl std::fmt::Display for GfoError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GfoError::BadInput { contact, reason } => {
+                write!(f, "bad grasp-force input at contact `{contact}`: {reason}")
+            }
+            GfoError::Infeasible {
+                contact,
+                constraint,
+                violation,
+            } => write!(
+                f,
+                "no admissible grasp force: contact `{contact}` violates its {constraint} by {violation:.3e}"
+            ),
+            GfoError::NotForceClosure { rank, residual } => write!(
+                f,
+                "the external wrench cannot be balanced: rank G = {rank}, unbalanced part {residual:.3e}"
+            ),
+            GfoError::Unbounded => write!(
+                f,
+                "the force margin is unbounded: give f_max or joint torque limits"
+            ),
+            GfoError::Solver { status } => write!(f, "the solver failed: {status}"),
+        }
+    }
+}
+
+impl std::error::Error for GfoError {}
+
+/// Which method produced a [`ForceSolution`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GfoMethod {
+    /// min Σ f_n, exact cones, barrier method in λ-space (fast path).
+    MinNormalBarrier,
+    /// min Σ f_n, exact cones, clarabel SOCP.
+    MinNormalClarabel,
+    /// max margin, Chebyshev-centre LP by the dense simplex.
+    MaxMarginLp,
+    /// max margin by the paper's Hooke–Jeeves search.
+    HookeJeeves,
+}
+
+/// How well a method converged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// Converged to the optimum within the method's tolerance.
+    Optimal,
+    /// Stopped at a feasible point short of the optimum (Hooke–Jeeves).
+    StoppedShort,
+}
+
+/// The force at one contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactForce {
+    /// Contact (finger) name.
+    pub name: String,
+    /// Normal component f_n (N), positive = pushing.
+    pub normal: f64,
+    /// Tangential magnitude |f_t| (N).
+    pub tangential: f64,
+    /// Torsional moment m_n (N·m, SF only, else 0).
+    pub torsion: f64,
+    /// The force as a vector in object coordinates (N).
+    pub force: Vector3<f64>,
+    /// Reserve to the exact cone: μ f_n − |f_t| for PF, min of that and γ f_n − |m_n|
+    /// for SF, f_n for P (N). Negative = outside.
+    pub cone_margin: f64,
+    /// max_j |τ_j| / τ_max,j over the finger's joints (0 without torque limits).
+    pub torque_use: f64,
+}
+
+/// A grasp force: `f = G⁺(−w) + N λ` with per-contact detail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceSolution {
+    /// Stacked contact-frame components, in contact order (n).
+    pub f: DVector<f64>,
+    /// Per contact.
+    pub contacts: Vec<ContactForce>,
+    /// Internal-force parameters λ (dim ker G).
+    pub lambda: DVector<f64>,
+    /// The method's objective: Σ f_n (min_normal) or the margin d (max_margin).
+    pub objective: f64,
+    /// Smallest `cone_margin` over the contacts (N).
+    pub cone_margin: f64,
+    /// Method used.
+    pub method: GfoMethod,
+    /// Convergence.
+    pub status: SolveStatus,
+}
+
+impl ForceSolution {
+    /// Assembles the per-contact report of `f`.
+    pub fn from_force(
+        p: &GfoProblem<'_>,
+        f: DVector<f64>,
+        objective: f64,
+        method: GfoMethod,
+        status: SolveStatus,
+    ) -> Self {
+        let particular = p.grip.particular(&p.wrench);
+        let lambda = p.grip.null.transpose() * (&f - particular);
+        let mut contacts = Vec::with_capacity(p.contacts.len());
+        for (i, c) in p.contacts.iter().enumerate() {
+            let off = p.grip.offsets[i];
+            let fi = &f.as_slice()[off..off + c.model.dof()];
+            contacts.push(contact_force(c, &p.limits[i], fi));
+        }
+        let cone_margin = contacts
+            .iter()
+            .map(|c| c.cone_margin)
+            .fold(f64::INFINITY, f64::min);
+        Self {
+            f,
+            contacts,
+            lambda,
+            objective,
+            cone_margin,
+            method,
+            status,
+        }
+    }
+}
+
+/// Per-contact detail of the components `fi` of contact `c`.
+pub(crate) fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactForce {
+    let (normal, tangential, torsion) = match c.model {
+        ContactModel::P => (fi[0], 0.0, 0.0),
+        ContactModel::PF => (fi[2], fi[0].hypot(fi[1]), 0.0),
+        ContactModel::SF => (fi[2], fi[0].hypot(fi[1]), fi[3]),
+    };
+    let cone_margin = match c.model {
+        ContactModel::P => normal,
+        ContactModel::PF => c.mu * normal - tangential,
+        ContactModel::SF => (c.mu * normal - tangential).min(c.mu_torsion * normal - torsion.abs()),
+    };
+    let torque_use = lim.torque.as_ref().map_or(0.0, |t| {
+        (0..t.jt.nrows())
+            .map(|j| {
+                let tau: f64 = (0..t.jt.ncols()).map(|k| t.jt[(j, k)] * fi[k]).sum();
+                tau.abs() / t.tau_max[j]
+            })
+            .fold(0.0, f64::max)
+    });
+    ContactForce {
+        name: c.name.clone(),
+        normal,
+        tangential,
+        torsion,
+        force: c.force_vector(fi),
+        cone_margin,
+        torque_use,
+    }
+}
+
+/// Checks the problem's dimensions and numbers.
+pub(crate) fn validate(p: &GfoProblem<'_>) -> Result<(), GfoError> {
+    let bad = |contact: &str, reason: String| GfoError::BadInput {
+        contact: contact.to_string(),
+        reason,
+    };
+    if p.limits.len() != p.contacts.len() {
+        return Err(bad(
+            "",
+            format!(
+                "{} limits for {} contacts",
+                p.limits.len(),
+                p.contacts.len()
+            ),
+        ));
+    }
+    if p.grip.offsets.len() != p.contacts.len() {
+        return Err(bad(
+            "",
+            "grip matrix built for other contacts".to_string(),
+        ));
+    }
+    if !p.wrench.to_vector().iter().all(|v| v.is_finite()) {
+        return Err(bad("", "external wrench is not finite".to_string()));
+    }
+    for (c, l) in p.contacts.iter().zip(p.limits) {
+        if !(c.mu >= 0.0 && c.mu.is_finite()) {
+            return Err(bad(&c.name, format!("friction coefficient μ = {}", c.mu)));
+        }
+        if c.model == ContactModel::SF && !(c.mu_torsion >= 0.0 && c.mu_torsion.is_finite()) {
+            return Err(bad(&c.name, format!("torsional coefficient γ = {}", c.mu_torsion)));
+        }
+        if !(l.f_min >= 0.0 && l.f_min.is_finite()) || l.f_max.is_nan() || l.f_max < l.f_min {
+            return Err(bad(
+                &c.name,
+                format!("normal bounds [{}, {}] N", l.f_min, l.f_max),
+            ));
+        }
+        if let Some(t) = &l.torque {
+            if t.jt.ncols() != c.model.dof() || t.jt.nrows() != t.tau_max.len() {
+                return Err(bad(
+                    &c.name,
+                    format!(
+                        "Jᵀ is {}×{}, τ_max has {} entries, contact has {} force components",
+                        t.jt.nrows(),
+                        t.jt.ncols(),
+                        t.tau_max.len(),
+                        c.model.dof()
+                    ),
+                ));
+            }
+            if let Some(j) = t.tau_max.iter().position(|v| !(*v > 0.0)) {
+                return Err(bad(
+                    &c.name,
+                    format!("τ_max of joint {j} is {}", t.tau_max[j]),
+                ));
+            }
+            if !t.jt.iter().all(|v| v.is_finite()) {
+                return Err(bad(&c.name, "Jᵀ is not finite".to_string()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes f₀ = G⁺(−w) into `f0` (no allocation once sized) and checks that w lies
+/// in the range of G.
+pub(crate) fn particular_checked(p: &GfoProblem<'_>, f0: &mut Vec<f64>) -> Result<(), GfoError> {
+    let w = p.wrench.to_vector();
+    let (pinv, g) = (&p.grip.pinv, &p.grip.g);
+    let n = pinv.nrows();
+    f0.clear();
+    for i in 0..n {
+        f0.push(-(0..6).map(|j| pinv[(i, j)] * w[j]).sum::<f64>());
+    }
+    let mut r2 = 0.0;
+    for (i, wi) in w.iter().enumerate() {
+        let ri: f64 = wi + (0..n).map(|j| g[(i, j)] * f0[j]).sum::<f64>();
+        r2 += ri * ri;
+    }
+    let residual = r2.sqrt();
+    if residual > 1e-9 * (1.0 + p.wrench.norm()) {
+        return Err(GfoError::NotForceClosure {
+            rank: p.grip.rank,
+            residual,
+        });
+    }
+    Ok(())
+}
+
+/// One row `h · f_i ≥ g` of `H f ≥ g`, acting on the components of one contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Row {
+    /// Contact index.
+    pub contact: usize,
+    /// What the row means.
+    pub kind: ConstraintKind,
+    /// Coefficients on the contact's components (first `dof` used).
+    pub h: [f64; 4],
+    /// Right-hand side.
+    pub g: f64,
+}
+
+/// Appends the rows of `H f ≥ g` (seed 003 §6.1): `facets`-sided friction pyramids
+/// inscribed in the Coulomb cones (faces `cos θ_k f_x + sin θ_k f_y ≤ μ cos(π/n) f_n`,
+/// θ_k = 2πk/n, so n = 4 gives the paper's μ/√2), SF torsion, normal bounds,
+/// joint torque limits. With `pyramids = false` the friction faces are left out
+/// (the barrier method treats the exact cones itself).
+pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows: &mut Vec<Row>) {
+    rows.clear();
+    let mu_scale = (std::f64::consts::PI / facets as f64).cos();
+    for (i, (c, l)) in p.contacts.iter().zip(p.limits).enumerate() {
+        let ni = c.model.normal_index();
+        let unit = |k: usize, s: f64| {
+            let mut h = [0.0; 4];
+            h[k] = s;
+            h
+        };
+        if pyramids && c.model != ContactModel::P {
+            for k in 0..facets {
+                let th = 2.0 * std::f64::consts::PI * k as f64 / facets as f64;
+                rows.push(Row {
+                    contact: i,
+                    kind: ConstraintKind::FrictionFace(k),
+                    h: [-th.cos(), -th.sin(), c.mu * mu_scale, 0.0],
+                    g: 0.0,
+                });
+            }
+        }
+        if c.model == ContactModel::SF {
+            for upper in [true, false] {
+                let s = if upper { -1.0 } else { 1.0 };
+                rows.push(Row {
+                    contact: i,
+                    kind: ConstraintKind::Torsion { upper },
+                    h: [0.0, 0.0, c.mu_torsion, s],
+                    g: 0.0,
+                });
+            }
+        }
+        if pyramids || c.model == ContactModel::P || l.f_min > 0.0 {
+            rows.push(Row {
+                contact: i,
+                kind: ConstraintKind::MinNormal,
+                h: unit(ni, 1.0),
+                g: l.f_min,
+            });
+        }
+        if l.f_max.is_finite() {
+            rows.push(Row {
+                contact: i,
+                kind: ConstraintKind::MaxNormal,
+                h: unit(ni, -1.0),
+                g: -l.f_max,
+            });
+        }
+        if let Some(t) = &l.torque {
+            for j in 0..t.jt.nrows() {
+                for upper in [true, false] {
+                    let s = if upper { -1.0 } else { 1.0 };
+                    let mut h = [0.0; 4];
+                    for (k, hk) in h.iter_mut().enumerate().take(c.model.dof()) {
+                        *hk = s * t.jt[(j, k)];
+                    }
+                    rows.push(Row {
+                        contact: i,
+                        kind: ConstraintKind::JointTorque { joint: j, upper },
+                        h,
+                        g: -t.tau_max[j],
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The λ-space form of the rows: `a_k · λ + c_k ≥ 0` with
+/// `a_k = h_k N_i` and `c_k = h_k f₀,i − g_k` (row k of `H N λ ≥ g − H f₀`).
+/// Writes `a` row-major (rows × L) and `c`.
+pub(crate) fn lambda_rows(
+    p: &GfoProblem<'_>,
+    rows: &[Row],
+    f0: &[f64],
+    a: &mut [f64],
+    c: &mut [f64],
+) {
+    let null = &p.grip.null;
+    let l = null.ncols();
+    for (k, r) in rows.iter().enumerate() {
+        let off = p.grip.offsets[r.contact];
+        let dof = p.contacts[r.contact].model.dof();
+        let ak = &mut a[k * l..(k + 1) * l];
+        ak.fill(0.0);
+        let mut ck = -r.g;
+        for (j, &hj) in r.h.iter().enumerate().take(dof) {
+            if hj != 0.0 {
+                ck += hj * f0[off + j];
+                for (q, akq) in ak.iter_mut().enumerate() {
+                    *akq += hj * null[(off + j, q)];
+                }
+            }
+        }
+        c[k] = ck;
+    }
+}

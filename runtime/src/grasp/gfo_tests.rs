@@ -1,0 +1,349 @@
+//! Tests of grasp force optimisation (seed 003 §6, DESIGN §4/§7): closed-form
+//! cases, error reporting, and seeded property tests on random 3- and 4-contact PF
+//! grasps comparing the barrier fast path, clarabel, the dense-simplex LP and
+//! Hooke–Jeeves.
+
+use crate::contact::{Contact, ContactModel};
+use crate::grasp::{
+    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, ForceSolution, GfoError,
+    GfoMethod, GfoProblem, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
+    MinNormalSolver, TorqueLimit,
+};
+use crate::math::Wrench;
+use nalgebra::{DMatrix, DVector, Vector3};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+
+/// Three PF contacts in the equator of a sphere of radius r, 120° apart, normals
+/// pointing at the centre.
+fn tripod(r: f64, mu: f64) -> Vec<Contact> {
+    (0..3)
+        .map(|i| {
+            let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
+            let p = Vector3::new(a.cos(), a.sin(), 0.0) * r;
+            Contact::new(format!("finger{}", i + 1), p, -p, ContactModel::PF, mu)
+        })
+        .collect()
+}
+
+fn limits(m: usize, f_max: f64) -> Vec<ContactLimits> {
+    vec![
+        ContactLimits {
+            f_min: 0.0,
+            f_max,
+            torque: None
+        };
+        m
+    ]
+}
+
+/// Seed 003 §6 / DESIGN §4, closed form: a symmetric tripod holding a weight W
+/// along its axis needs, per contact, |f_t| = W/3 and hence at least
+/// f_n = W/(3μ): Σ f_n = W/μ. W = 1 N, μ = 0.5 → 2 N. Tolerance 1e-6 relative
+/// (DESIGN §7: the solvers agree to ~1e-7).
+#[test]
+fn tripod_holding_a_weight_needs_w_over_mu() {
+    let contacts = tripod(0.03, 0.5);
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(3, 20.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros()),
+    };
+    for method in [MinNormalMethod::Barrier, MinNormalMethod::Clarabel] {
+        let s = MinNormalSolver::new(method).solve(&p).unwrap();
+        assert!((s.objective - 2.0).abs() < 2e-6, "{method:?}: {}", s.objective);
+        for c in &s.contacts {
+            assert!((c.normal - 2.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
+            assert!((c.tangential - 1.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
+        }
+    }
+}
+
+/// Infeasible: 40 N along the axis of a μ = 0.5 tripod needs f_n ≥ 26.7 N per
+/// finger, but f_max = 10 N. The error names a finger, the violated constraint and
+/// by how much (> 0).
+#[test]
+fn infeasible_grasp_names_the_violated_constraint() {
+    let contacts = tripod(0.03, 0.5);
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(3, 10.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 0.0, -40.0), Vector3::zeros()),
+    };
+    for method in [
+        MinNormalMethod::Auto,
+        MinNormalMethod::Clarabel,
+        MinNormalMethod::Barrier,
+    ] {
+        let err = MinNormalSolver::new(method).solve(&p).unwrap_err();
+        match err {
+            GfoError::Infeasible {
+                contact,
+                constraint,
+                violation,
+            } => {
+                assert!(contact.starts_with("finger"), "{contact}");
+                assert!(
+                    matches!(
+                        constraint,
+                        ConstraintKind::MaxNormal | ConstraintKind::FrictionFace(_)
+                    ),
+                    "{constraint:?}"
+                );
+                assert!(violation > 0.1, "{violation}");
+            }
+            other => panic!("{method:?}: expected Infeasible, got {other:?}"),
+        }
+    }
+    assert!(matches!(
+        MaxMarginSolver::new(8).solve(&p),
+        Err(GfoError::Infeasible { .. })
+    ));
+}
+
+/// Two frictionless fingers on the x axis cannot balance a sideways force: the
+/// wrench is outside the range of G (rank 1), |residual| = 1 N.
+#[test]
+fn wrench_outside_the_range_of_g_is_not_force_closure() {
+    let contacts = vec![
+        Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), ContactModel::P, 0.0),
+        Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), ContactModel::P, 0.0),
+    ];
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(2, 10.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 1.0, 0.0), Vector3::zeros()),
+    };
+    for method in [MinNormalMethod::Auto, MinNormalMethod::Clarabel] {
+        match MinNormalSolver::new(method).solve(&p) {
+            Err(GfoError::NotForceClosure { rank, residual }) => {
+                assert_eq!(rank, 1);
+                assert!((residual - 1.0).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // Along the squeeze axis the same grasp is fine: the balancing force is 2 N on
+    // finger b only… and min Σ f_n = 2 N with f_min = 0.
+    let p2 = GfoProblem {
+        wrench: Wrench::new(Vector3::new(2.0, 0.0, 0.0), Vector3::zeros()),
+        ..p
+    };
+    let s = MinNormalSolver::new(MinNormalMethod::Clarabel)
+        .solve(&p2)
+        .unwrap();
+    assert!((s.objective - 2.0).abs() < 1e-6);
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let contacts = tripod(0.03, 0.5);
+    let grip = GripMatrix::new(&contacts);
+    let mut lim = limits(3, 10.0);
+    lim[1].torque = Some(TorqueLimit {
+        jt: DMatrix::zeros(3, 2),
+        tau_max: DVector::from_element(3, 1.0),
+    });
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::zero(),
+    };
+    match MinNormalSolver::new(MinNormalMethod::Auto).solve(&p) {
+        Err(GfoError::BadInput { contact, .. }) => assert_eq!(contact, "finger2"),
+        other => panic!("{other:?}"),
+    }
+    let lim = limits(2, 10.0);
+    let p = GfoProblem { limits: &lim, ..p };
+    assert!(matches!(
+        MaxMarginSolver::new(4).solve(&p),
+        Err(GfoError::BadInput { .. })
+    ));
+}
+
+/// Without f_max or torque limits the max-margin LP is unbounded (seed 003 §6
+/// always has f_max).
+#[test]
+fn margin_without_upper_bounds_is_unbounded() {
+    let contacts = tripod(0.03, 0.5);
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(3, f64::INFINITY);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros()),
+    };
+    assert_eq!(MaxMarginSolver::new(8).solve(&p), Err(GfoError::Unbounded));
+    // min_normal still works: the barrier's warm start is capped.
+    let s = MinNormalSolver::new(MinNormalMethod::Barrier)
+        .solve(&p)
+        .unwrap();
+    assert!((s.objective - 2.0).abs() < 2e-6);
+}
+
+/// The clarabel solver is kept and updated in place when only the numbers change,
+/// and the updated solve equals a fresh one.
+#[test]
+fn clarabel_solver_is_updated_not_rebuilt() {
+    let mut kept = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    let lim = limits(3, 20.0);
+    for (k, r) in [0.03, 0.035, 0.04].iter().enumerate() {
+        let contacts = tripod(*r, 0.5 + 0.1 * k as f64);
+        let grip = GripMatrix::new(&contacts);
+        let p = GfoProblem {
+            contacts: &contacts,
+            grip: &grip,
+            limits: &lim,
+            wrench: Wrench::new(Vector3::new(0.2, 0.0, -1.0), Vector3::new(0.0, 0.01, 0.0)),
+        };
+        let a = kept.solve(&p).unwrap();
+        let b = MinNormalSolver::new(MinNormalMethod::Clarabel)
+            .solve(&p)
+            .unwrap();
+        assert!((a.objective - b.objective).abs() < 1e-7 * b.objective);
+    }
+    assert_eq!(kept.rebuilds, 1);
+    assert_eq!(kept.updates, 2);
+}
+
+// ---------------------------------------------------------------------------
+// Property tests on random PF grasps.
+
+/// A random PF grasp: contacts spread around a sphere of radius r, normals tilted
+/// from the radial direction, random μ, load, and per-finger joint torque limits.
+#[derive(Debug, Clone)]
+struct RandomGrasp {
+    contacts: Vec<Contact>,
+    limits: Vec<ContactLimits>,
+    wrench: Wrench,
+}
+
+fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
+    let contact = (
+        -0.5..0.5f64,
+        -0.5..0.5f64,
+        -0.25..0.25f64,
+        -0.25..0.25f64,
+        0.4..1.0f64,
+        prop::collection::vec(-0.08..0.08f64, 9),
+        0.0..0.3f64,
+    );
+    (
+        prop::collection::vec(contact, m),
+        0.02..0.05f64,
+        prop::collection::vec(-1.0..1.0f64, 6),
+    )
+        .prop_map(move |(cs, r, w)| {
+            let mut contacts = Vec::new();
+            let mut limits = Vec::new();
+            for (i, (da, el, tx, ty, mu, jt, fmin)) in cs.into_iter().enumerate() {
+                let a = 2.0 * std::f64::consts::PI * i as f64 / m as f64 + da;
+                let p = Vector3::new(a.cos() * el.cos(), a.sin() * el.cos(), el.sin()) * r;
+                let radial = -p.normalize();
+                let tilt = Vector3::new(tx, ty, 0.0);
+                let normal = (radial + tilt - radial * radial.dot(&tilt)).normalize();
+                contacts.push(Contact::new(format!("c{i}"), p, normal, ContactModel::PF, mu));
+                limits.push(ContactLimits {
+                    f_min: fmin,
+                    f_max: 25.0,
+                    torque: Some(TorqueLimit {
+                        jt: DMatrix::from_row_slice(3, 3, &jt),
+                        tau_max: DVector::from_element(3, 1.2),
+                    }),
+                });
+            }
+            let wrench = Wrench::new(
+                Vector3::new(w[0], w[1], w[2]) * 2.0,
+                Vector3::new(w[3], w[4], w[5]) * 0.02,
+            );
+            RandomGrasp {
+                contacts,
+                limits,
+                wrench,
+            }
+        })
+}
+
+/// Every solution: equilibrium |G f + w| ≤ 1e-9 (1 + |w|), every cone, normal
+/// bound and torque bound (tolerance 1e-7 N, the interior-point accuracy).
+fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
+    let res = p.grip.residual(&s.f, &p.wrench).norm();
+    assert!(res <= 1e-9 * (1.0 + p.wrench.norm()), "{:?} residual {res}", s.method);
+    let tol = 1e-7;
+    for (c, l) in s.contacts.iter().zip(p.limits) {
+        assert!(c.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
+        assert!(c.normal >= l.f_min - tol && c.normal <= l.f_max + tol, "{c:?}");
+        assert!(c.torque_use <= 1.0 + tol, "{:?} torque {c:?}", s.method);
+    }
+}
+
+fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
+    let grip = GripMatrix::new(&g.contacts);
+    let p = GfoProblem {
+        contacts: &g.contacts,
+        grip: &grip,
+        limits: &g.limits,
+        wrench: g.wrench,
+    };
+    let mut mm = MaxMarginSolver::new(8);
+    let lp = mm.solve(&p);
+    prop_assume!(lp.as_ref().is_ok_and(|s| s.objective > 1e-6));
+    let lp = lp.unwrap();
+    assert_admissible(&p, &lp);
+    let fast = MinNormalSolver::new(MinNormalMethod::Barrier).solve(&p).unwrap();
+    let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
+    assert_eq!(fast.method, GfoMethod::MinNormalBarrier);
+    assert_admissible(&p, &fast);
+    assert_admissible(&p, &clar);
+    // Never worse than a feasible point of another method (the max-margin force).
+    let lp_sum: f64 = lp.contacts.iter().map(|c| c.normal).sum();
+    prop_assert!(fast.objective <= lp_sum + 1e-9 * lp_sum);
+    prop_assert!(clar.objective <= lp_sum + 1e-7 * lp_sum);
+    // Fast path agrees with clarabel on the objective (≤ 1e-6 relative).
+    let rel = (fast.objective - clar.objective).abs() / clar.objective.max(1e-9);
+    prop_assert!(rel <= 1e-6, "fast {} clarabel {} rel {rel}", fast.objective, clar.objective);
+    // The dense simplex agrees with clarabel on the LP optimum.
+    let (d_cl, _) = max_margin_clarabel(&p, 8).unwrap();
+    prop_assert!((lp.objective - d_cl).abs() <= 1e-6 * (1.0 + d_cl.abs()));
+    // LP ≥ Hooke–Jeeves (same pyramids), and the report's gap is consistent.
+    let hj = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()).unwrap();
+    prop_assert!(lp.objective >= hj.solution.objective - 1e-12);
+    prop_assert!((hj.gap - (lp.objective - hj.solution.objective)).abs() < 1e-9);
+    Ok(())
+}
+
+fn config(seed: u64) -> Config {
+    Config {
+        cases: 100,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(config(0x6f0_0003))]
+    #[test]
+    fn random_three_contact_pf_grasps(g in random_grasp(3)) {
+        check(&g)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(config(0x6f0_0004))]
+    #[test]
+    fn random_four_contact_pf_grasps(g in random_grasp(4)) {
+        check(&g)?;
+    }
+}

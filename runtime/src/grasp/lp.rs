@@ -1,0 +1,427 @@
+//! A small dense linear-programming solver for the grasp-force LPs of seed 003 §6.3
+//! (the Chebyshev centre of `H N λ ≥ g − H G⁺(−w)`) and any other small LP.
+//!
+//! Problem form (inequality form, free variables):
+//!
+//! ```text
+//!     maximise cᵀx   subject to   A x ≤ b,   x ∈ Rⁿ
+//! ```
+//!
+//! It is solved exactly (up to rounding) by the two-phase simplex method applied to
+//! its dual `minimise bᵀy s.t. Aᵀy = c, y ≥ 0`, whose tableau has only n rows: for
+//! the grasp LPs n = dim λ + 1 (4 for three PF contacts) while m, the number of
+//! constraints, is 30–60. The primal solution is read from the simplex multipliers
+//! of the dual; `y` are the multipliers (shadow prices) of the rows of `A x ≤ b`, and
+//! the rows with `y_j > 0` are the active constraints.
+//!
+//! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`) and
+//! never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
+//! Bland's rule (which cannot cycle) after `BLAND_AFTER` pivots.
+
+/// Pivots with Dantzig's rule before switching to Bland's anti-cycling rule.
+const BLAND_AFTER: usize = 64;
+/// Hard limit on pivots per phase.
+const MAX_PIVOTS: usize = 5000;
+/// Pivot-element tolerance.
+const PIVOT_TOL: f64 = 1e-11;
+/// Reduced-cost tolerance (relative to the cost scale).
+const COST_TOL: f64 = 1e-11;
+
+/// What the simplex method found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpStatus {
+    /// An optimal vertex; [`DenseLp::x`], [`DenseLp::duals`] and
+    /// [`DenseLp::objective`] hold it.
+    Optimal,
+    /// `A x ≤ b` has no solution (the dual is unbounded; [`DenseLp::duals`] holds
+    /// the Farkas ray `y ≥ 0`, `Aᵀy = 0`, `bᵀy < 0` direction of the last phase).
+    Infeasible,
+    /// The dual is infeasible: the objective is unbounded above on a non-empty
+    /// feasible set (or, degenerate case, the primal is also infeasible).
+    Unbounded,
+    /// The pivot limit was reached (numerical trouble).
+    IterationLimit,
+}
+
+/// Errors in the LP data itself.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LpError {
+    /// The problem exceeds the workspace capacity.
+    Capacity {
+        /// Rows and variables asked for.
+        rows: usize,
+        /// Variables asked for.
+        vars: usize,
+        /// Rows the workspace holds.
+        max_rows: usize,
+        /// Variables the workspace holds.
+        max_vars: usize,
+    },
+    /// Slice lengths do not match `rows × vars`.
+    Shape {
+        /// Which argument is wrong.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// A NaN or infinite coefficient.
+    NotFinite {
+        /// Which argument holds it.
+        what: &'static str,
+        /// Its index.
+        index: usize,
+    },
+}
+
+impl std::fmt::Display for LpError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LpError::Capacity {
+                rows,
+                vars,
+                max_rows,
+                max_vars,
+            } => write!(
+                f,
+                "LP with {rows} rows × {vars} variables exceeds the workspace ({max_rows} × {max_vars})"
+            ),
+            LpError::Shape { what, len, expected } => {
+                write!(f, "LP argument `{what}` has length {len}, expected {expected}")
+            }
+            LpError::NotFinite { what, index } => {
+                write!(f, "LP argument `{what}` has a non-finite entry at {index}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for LpError {}
+
+/// Dense two-phase simplex on the dual, with a preallocated workspace.
+#[derive(Debug, Clone)]
+pub struct DenseLp {
+    max_rows: usize,
+    max_vars: usize,
+    /// Tableau, row-major: `vars + 2` rows (constraints, phase-2 costs, phase-1
+    /// costs) × `rows + vars + 1` columns (y, artificials, right-hand side).
+    tab: Vec<f64>,
+    /// Basic column of each tableau row.
+    basis: Vec<usize>,
+    /// Sign flips applied to the dual equality rows (so that c' ≥ 0).
+    sign: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    m: usize,
+    n: usize,
+    objective: f64,
+    pivots: usize,
+}
+
+impl DenseLp {
+    /// A workspace for LPs with up to `max_rows` constraints and `max_vars` variables.
+    pub fn new(max_rows: usize, max_vars: usize) -> Self {
+        let cols = max_rows + max_vars + 1;
+        Self {
+            max_rows,
+            max_vars,
+            tab: vec![0.0; (max_vars + 2) * cols],
+            basis: vec![0; max_vars],
+            sign: vec![1.0; max_vars],
+            x: vec![0.0; max_vars],
+            y: vec![0.0; max_rows],
+            m: 0,
+            n: 0,
+            objective: f64::NAN,
+            pivots: 0,
+        }
+    }
+
+    /// Capacity `(max_rows, max_vars)`.
+    pub fn capacity(&self) -> (usize, usize) {
+        (self.max_rows, self.max_vars)
+    }
+
+    /// Solves `max cᵀx s.t. A x ≤ b` with `a` row-major (`b.len()` rows ×
+    /// `c.len()` columns). Never allocates.
+    pub fn solve(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<LpStatus, LpError> {
+        let (m, n) = (b.len(), c.len());
+        if m > self.max_rows || n > self.max_vars {
+            return Err(LpError::Capacity {
+                rows: m,
+                vars: n,
+                max_rows: self.max_rows,
+                max_vars: self.max_vars,
+            });
+        }
+        if a.len() != m * n {
+            return Err(LpError::Shape {
+                what: "a",
+                len: a.len(),
+                expected: m * n,
+            });
+        }
+        for (what, v) in [("a", a), ("b", b), ("c", c)] {
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(LpError::NotFinite { what, index });
+            }
+        }
+        self.m = m;
+        self.n = n;
+        self.pivots = 0;
+        self.objective = f64::NAN;
+        self.x[..n].fill(0.0);
+        self.y[..m].fill(0.0);
+        let cols = m + n + 1;
+        let rhs = m + n;
+        let tab = &mut self.tab[..(n + 2) * cols];
+        tab.fill(0.0);
+        // Dual equality rows: Σ_j A[j][i] y_j + art_i = c_i, flipped so c_i ≥ 0.
+        for i in 0..n {
+            let s = if c[i] < 0.0 { -1.0 } else { 1.0 };
+            self.sign[i] = s;
+            let row = &mut tab[i * cols..(i + 1) * cols];
+            for j in 0..m {
+                row[j] = s * a[j * n + i];
+            }
+            row[m + i] = 1.0;
+            row[rhs] = s * c[i];
+            self.basis[i] = m + i;
+        }
+        // Phase-2 cost row: bᵀy (artificials cost 0, already canonical).
+        let p2 = n * cols;
+        tab[p2..p2 + m].copy_from_slice(b);
+        // Phase-1 cost row: Σ art, made canonical by subtracting every row.
+        let p1 = (n + 1) * cols;
+        for i in 0..n {
+            for j in 0..m {
+                tab[p1 + j] -= tab[i * cols + j];
+            }
+            tab[p1 + rhs] -= tab[i * cols + rhs];
+        }
+        let cost_scale = 1.0 + b.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+
+        // Phase 1: minimise the artificials over all columns.
+        match self.run(n + 1, m + n, 1.0) {
+            Phase::Optimal => {}
+            Phase::Unbounded => return Ok(LpStatus::IterationLimit),
+            Phase::Limit => return Ok(LpStatus::IterationLimit),
+        }
+        let c_scale = 1.0 + c.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        if -self.tab[p1 + rhs] > 1e-9 * c_scale {
+            return Ok(LpStatus::Unbounded);
+        }
+        // Drive basic artificials (at zero) out of the basis where possible.
+        for i in 0..n {
+            if self.basis[i] >= m {
+                let row = i * cols;
+                let mut best = (0, 0.0);
+                for j in 0..m {
+                    let v = self.tab[row + j].abs();
+                    if v > best.1 {
+                        best = (j, v);
+                    }
+                }
+                if best.1 > 1e-9 {
+                    self.pivot(i, best.0);
+                }
+            }
+        }
+        // Phase 2: minimise bᵀy over the y columns only.
+        match self.run(n, m, cost_scale) {
+            Phase::Optimal => {}
+            Phase::Unbounded => {
+                return Ok(LpStatus::Infeasible);
+            }
+            Phase::Limit => return Ok(LpStatus::IterationLimit),
+        }
+        let cols = self.m + self.n + 1;
+        let rhs = self.m + self.n;
+        for i in 0..n {
+            // x = D π, π_i = −(reduced cost of artificial column i).
+            self.x[i] = -self.sign[i] * self.tab[n * cols + m + i];
+            let bj = self.basis[i];
+            if bj < m {
+                self.y[bj] = self.tab[i * cols + rhs];
+            }
+        }
+        self.objective = c.iter().zip(&self.x[..n]).map(|(c, x)| c * x).sum();
+        Ok(LpStatus::Optimal)
+    }
+
+    /// Runs simplex pivots minimising the cost row `cost_row` over columns
+    /// `0..ncols`.
+    fn run(&mut self, cost_row: usize, ncols: usize, scale: f64) -> Phase {
+        let (m, n) = (self.m, self.n);
+        let cols = m + n + 1;
+        let rhs = m + n;
+        let tol = COST_TOL * scale;
+        for it in 0..MAX_PIVOTS {
+            let cr = cost_row * cols;
+            // Entering column.
+            let mut enter = usize::MAX;
+            let mut best = -tol;
+            for j in 0..ncols {
+                let r = self.tab[cr + j];
+                if r < best {
+                    enter = j;
+                    if it >= BLAND_AFTER {
+                        break;
+                    }
+                    best = r;
+                }
+            }
+            if enter == usize::MAX {
+                return Phase::Optimal;
+            }
+            // Ratio test; ties broken by the smallest basic index (Bland).
+            let mut leave = usize::MAX;
+            let mut ratio = f64::INFINITY;
+            for i in 0..n {
+                let p = self.tab[i * cols + enter];
+                if p > PIVOT_TOL {
+                    let r = self.tab[i * cols + rhs] / p;
+                    if r < ratio - 1e-14
+                        || (r <= ratio + 1e-14
+                            && leave != usize::MAX
+                            && self.basis[i] < self.basis[leave])
+                    {
+                        ratio = r;
+                        leave = i;
+                    }
+                }
+            }
+            if leave == usize::MAX {
+                return Phase::Unbounded;
+            }
+            self.pivot(leave, enter);
+            self.pivots += 1;
+        }
+        Phase::Limit
+    }
+
+    /// Gauss–Jordan pivot on (row, col) over all n + 2 rows.
+    fn pivot(&mut self, row: usize, col: usize) {
+        let cols = self.m + self.n + 1;
+        let rows = self.n + 2;
+        let p = self.tab[row * cols + col];
+        let inv = 1.0 / p;
+        for k in 0..cols {
+            self.tab[row * cols + k] *= inv;
+        }
+        self.tab[row * cols + col] = 1.0;
+        for i in 0..rows {
+            if i == row {
+                continue;
+            }
+            let f = self.tab[i * cols + col];
+            if f != 0.0 {
+                for k in 0..cols {
+                    self.tab[i * cols + k] -= f * self.tab[row * cols + k];
+                }
+                self.tab[i * cols + col] = 0.0;
+            }
+        }
+        self.basis[row] = col;
+    }
+
+    /// The primal solution x of the last optimal solve.
+    pub fn x(&self) -> &[f64] {
+        &self.x[..self.n]
+    }
+
+    /// The multipliers y ≥ 0 of the rows of `A x ≤ b` (non-zero on active rows).
+    pub fn duals(&self) -> &[f64] {
+        &self.y[..self.m]
+    }
+
+    /// The optimal objective cᵀx (NaN unless the last status was `Optimal`).
+    pub fn objective(&self) -> f64 {
+        self.objective
+    }
+
+    /// Simplex pivots of the last solve (both phases).
+    pub fn pivots(&self) -> usize {
+        self.pivots
+    }
+}
+
+enum Phase {
+    Optimal,
+    Unbounded,
+    Limit,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textbook LP: max 3x + 5y s.t. x ≤ 4, 2y ≤ 12, 3x + 2y ≤ 18, x, y ≥ 0
+    /// (Hillier & Lieberman's Wyndor example): optimum (2, 6), value 36.
+    #[test]
+    fn wyndor_glass() {
+        let a = [
+            1.0, 0.0, //
+            0.0, 2.0, //
+            3.0, 2.0, //
+            -1.0, 0.0, //
+            0.0, -1.0,
+        ];
+        let b = [4.0, 12.0, 18.0, 0.0, 0.0];
+        let c = [3.0, 5.0];
+        let mut lp = DenseLp::new(8, 3);
+        assert_eq!(lp.solve(&a, &b, &c), Ok(LpStatus::Optimal));
+        assert!((lp.objective() - 36.0).abs() < 1e-12);
+        assert!((lp.x()[0] - 2.0).abs() < 1e-12 && (lp.x()[1] - 6.0).abs() < 1e-12);
+        // Shadow prices of the Wyndor example: (0, 1.5, 1).
+        let y = lp.duals();
+        assert!(y[0].abs() < 1e-12 && (y[1] - 1.5).abs() < 1e-12 && (y[2] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn chebyshev_centre_of_a_triangle() {
+        // Triangle x ≥ 0, y ≥ 0, x + y ≤ 1: incircle radius 1/(2 + √2) at (r, r).
+        let s = 1.0 / 2f64.sqrt();
+        let a = [
+            -1.0, 0.0, 1.0, //
+            0.0, -1.0, 1.0, //
+            s, s, 1.0,
+        ];
+        let b = [0.0, 0.0, s];
+        let mut lp = DenseLp::new(3, 3);
+        assert_eq!(lp.solve(&a, &b, &[0.0, 0.0, 1.0]), Ok(LpStatus::Optimal));
+        let r = 1.0 / (2.0 + 2f64.sqrt());
+        assert!((lp.objective() - r).abs() < 1e-14);
+        assert!((lp.x()[0] - r).abs() < 1e-14 && (lp.x()[1] - r).abs() < 1e-14);
+    }
+
+    #[test]
+    fn infeasible_and_unbounded_are_told_apart() {
+        let mut lp = DenseLp::new(4, 2);
+        // x ≤ −1 and −x ≤ −1 (x ≥ 1): infeasible.
+        assert_eq!(
+            lp.solve(&[1.0, -1.0], &[-1.0, -1.0], &[1.0]),
+            Ok(LpStatus::Infeasible)
+        );
+        // max x s.t. −x ≤ 0: unbounded.
+        assert_eq!(lp.solve(&[-1.0], &[0.0], &[1.0]), Ok(LpStatus::Unbounded));
+    }
+
+    #[test]
+    fn bad_data_is_an_error() {
+        let mut lp = DenseLp::new(2, 2);
+        assert!(matches!(
+            lp.solve(&[1.0; 9], &[1.0; 3], &[1.0; 3]),
+            Err(LpError::Capacity { .. })
+        ));
+        assert!(matches!(
+            lp.solve(&[1.0; 3], &[1.0; 2], &[1.0; 2]),
+            Err(LpError::Shape { .. })
+        ));
+        assert!(matches!(
+            lp.solve(&[f64::NAN; 4], &[1.0; 2], &[1.0; 2]),
+            Err(LpError::NotFinite { what: "a", index: 0 })
+        ));
+    }
+}

@@ -1,0 +1,281 @@
+//! Max-margin grasp forces, seed 003 §6.1–6.3: friction pyramids (inscribed, n
+//! facets; n = 4 is the paper's μ/√2), SF torsion, normal bounds and joint torque
+//! limits as `H f ≥ g`; with `f = G⁺(−w) + N λ` each row k becomes
+//! `(H N)_k λ ≥ g_k − (H G⁺(−w))_k`, and its distance in λ-space is
+//!
+//! ```text
+//!     d_k(λ) = ((H N)_k λ + (H G⁺(−w))_k − g_k) / ‖(H N)_k‖ .
+//! ```
+//!
+//! The paper maximises d(λ) = min_k d_k(λ) by Hooke–Jeeves (see
+//! [`crate::grasp::hooke_jeeves`]); here it is solved exactly as the Chebyshev-centre
+//! LP `max d s.t. d ≤ d_k(λ) ∀k` by the dense simplex of [`crate::grasp::lp`], with
+//! clarabel as the reference ([`max_margin_clarabel`]). d is in newtons of λ-space
+//! (N is orthonormal, so |Δλ| = |Δf|): every admissible force within d of f(λ*)
+//! satisfies every constraint. Symbols: G, N, λ, H, g, d.
+
+use crate::grasp::gfo::{
+    build_rows, lambda_rows, particular_checked, validate, ForceSolution, GfoError, GfoMethod,
+    GfoProblem, Row, SolveStatus,
+};
+use crate::grasp::lp::{DenseLp, LpStatus};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DVector;
+
+/// Rows whose λ-coefficients are smaller than this (relative) do not depend on λ.
+const CONST_ROW_TOL: f64 = 1e-12;
+
+/// The Chebyshev-centre LP of seed 003 §6.3, with reusable buffers: after the
+/// first solve of a given size, [`MaxMarginSolver::solve_lambda`] does not allocate.
+#[derive(Debug, Clone)]
+pub struct MaxMarginSolver {
+    /// Number of friction-pyramid facets (≥ 3; 4 = the paper's μ/√2, 8 is tighter).
+    pub facets: usize,
+    pub(crate) rows: Vec<Row>,
+    pub(crate) a: Vec<f64>,
+    pub(crate) c: Vec<f64>,
+    lp_a: Vec<f64>,
+    lp_b: Vec<f64>,
+    lp_c: Vec<f64>,
+    lp_row: Vec<usize>,
+    pub(crate) f0: Vec<f64>,
+    pub(crate) norms: Vec<f64>,
+    lambda: Vec<f64>,
+    margin: f64,
+    lp: DenseLp,
+}
+
+impl MaxMarginSolver {
+    /// A solver with `facets`-sided pyramids.
+    pub fn new(facets: usize) -> Self {
+        Self {
+            facets: facets.max(3),
+            rows: Vec::new(),
+            a: Vec::new(),
+            c: Vec::new(),
+            lp_a: Vec::new(),
+            lp_b: Vec::new(),
+            lp_c: Vec::new(),
+            lp_row: Vec::new(),
+            f0: Vec::new(),
+            norms: Vec::new(),
+            lambda: Vec::new(),
+            margin: f64::NAN,
+            lp: DenseLp::new(0, 0),
+        }
+    }
+
+    /// Maximises the margin and returns the force at the Chebyshev centre
+    /// (`objective` = d, N).
+    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+        let d = self.solve_lambda(p, None)?;
+        let lambda = DVector::from_column_slice(&self.lambda);
+        let f = DVector::from_column_slice(&self.f0) + &p.grip.null * &lambda;
+        Ok(ForceSolution::from_force(
+            p,
+            f,
+            d,
+            GfoMethod::MaxMarginLp,
+            SolveStatus::Optimal,
+        ))
+    }
+
+    /// λ* of the last solve.
+    pub fn lambda(&self) -> &[f64] {
+        &self.lambda
+    }
+
+    /// d(λ*) of the last solve (N).
+    pub fn margin(&self) -> f64 {
+        self.margin
+    }
+
+    /// Builds `H N λ + c ≥ 0` (rows, `a`, `c`, f₀) for `p` into the buffers.
+    pub(crate) fn build(&mut self, p: &GfoProblem<'_>) -> Result<(), GfoError> {
+        validate(p)?;
+        particular_checked(p, &mut self.f0)?;
+        build_rows(p, self.facets, true, &mut self.rows);
+        let l = p.grip.internal_dim();
+        let m = self.rows.len();
+        self.a.resize(m * l, 0.0);
+        self.c.resize(m, 0.0);
+        lambda_rows(p, &self.rows, &self.f0, &mut self.a, &mut self.c);
+        self.norms.clear();
+        for k in 0..m {
+            let ak = &self.a[k * l..(k + 1) * l];
+            let hn = self.rows[k].h.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let norm = ak.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // A row that does not depend on λ holds or fails for every λ: norm 0.
+            self.norms
+                .push(if norm <= CONST_ROW_TOL * hn.max(1e-300) { 0.0 } else { norm });
+        }
+        Ok(())
+    }
+
+    /// Solves the Chebyshev LP; the optional `d_cap` bounds d from above (used by
+    /// the barrier warm start when the margin is unbounded). Returns d*.
+    pub fn solve_lambda(
+        &mut self,
+        p: &GfoProblem<'_>,
+        d_cap: Option<f64>,
+    ) -> Result<f64, GfoError> {
+        self.build(p)?;
+        let l = p.grip.internal_dim();
+        let m = self.rows.len();
+        let nv = l + 1;
+        let cap_rows = m + 1;
+        if self.lp.capacity().0 < cap_rows || self.lp.capacity().1 < nv {
+            self.lp = DenseLp::new(cap_rows, nv);
+        }
+        self.lp_a.clear();
+        self.lp_b.clear();
+        self.lp_row.clear();
+        let scale = 1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        for k in 0..m {
+            let ak = &self.a[k * l..(k + 1) * l];
+            let norm = self.norms[k];
+            if norm == 0.0 {
+                if self.c[k] < -1e-12 * scale {
+                    return Err(infeasible(p, &self.rows[k], -self.c[k]));
+                }
+                continue;
+            }
+            for v in ak {
+                self.lp_a.push(-v / norm);
+            }
+            self.lp_a.push(1.0);
+            self.lp_b.push(self.c[k] / norm);
+            self.lp_row.push(k);
+        }
+        if let Some(cap) = d_cap {
+            self.lp_a.extend(std::iter::repeat_n(0.0, l));
+            self.lp_a.push(1.0);
+            self.lp_b.push(cap);
+        }
+        self.lp_c.clear();
+        self.lp_c.resize(nv, 0.0);
+        self.lp_c[l] = 1.0;
+        let status = self
+            .lp
+            .solve(&self.lp_a, &self.lp_b, &self.lp_c)
+            .map_err(|e| GfoError::Solver {
+                status: e.to_string(),
+            })?;
+        match status {
+            LpStatus::Optimal => {}
+            LpStatus::Unbounded => return Err(GfoError::Unbounded),
+            other => {
+                return Err(GfoError::Solver {
+                    status: format!("dense simplex: {other:?}"),
+                })
+            }
+        }
+        let x = self.lp.x();
+        self.lambda.clear();
+        self.lambda.extend_from_slice(&x[..l]);
+        let d = x[l];
+        self.margin = d;
+        if d < -1e-12 * scale {
+            // Name the active constraint violated most, in its own units.
+            let mut worst = (0, 0.0);
+            for (j, &k) in self.lp_row.iter().enumerate() {
+                let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
+                if self.lp.duals()[j] > 0.0 && viol > worst.1 {
+                    worst = (k, viol);
+                }
+            }
+            return Err(infeasible(p, &self.rows[worst.0], worst.1));
+        }
+        Ok(d)
+    }
+
+    /// d(λ) = min_k d_k(λ) for the rows of the last [`MaxMarginSolver::build`].
+    pub(crate) fn margin_at(&self, l: usize, lambda: &[f64]) -> f64 {
+        let mut d = f64::INFINITY;
+        for k in 0..self.rows.len() {
+            let norm = self.norms[k];
+            if norm > 0.0 {
+                d = d.min((dot(&self.a[k * l..(k + 1) * l], lambda) + self.c[k]) / norm);
+            }
+        }
+        d
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(crate) fn infeasible(p: &GfoProblem<'_>, r: &Row, violation: f64) -> GfoError {
+    GfoError::Infeasible {
+        contact: p.contacts[r.contact].name.clone(),
+        constraint: r.kind,
+        violation,
+    }
+}
+
+/// Reference: the same Chebyshev LP solved by clarabel (interior point). Returns
+/// `(d*, λ*)`.
+pub fn max_margin_clarabel(
+    p: &GfoProblem<'_>,
+    facets: usize,
+) -> Result<(f64, DVector<f64>), GfoError> {
+    let mut s = MaxMarginSolver::new(facets);
+    s.build(p)?;
+    let l = p.grip.internal_dim();
+    let mut rows = Vec::new();
+    for k in 0..s.rows.len() {
+        let ak = &s.a[k * l..(k + 1) * l];
+        let norm = s.norms[k];
+        if norm > 0.0 {
+            rows.push((ak.iter().map(|v| -v / norm).collect::<Vec<_>>(), s.c[k] / norm));
+        }
+    }
+    let m = rows.len();
+    let nv = l + 1;
+    // A x + s = b, s ≥ 0 with A row [−â_k, 1], b = ĉ_k; dense columns.
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..nv {
+        for (k, (a, _)) in rows.iter().enumerate() {
+            rowval.push(k);
+            nzval.push(if j < l { a[j] } else { 1.0 });
+        }
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let mut q = vec![0.0; nv];
+    q[l] = -1.0;
+    let pm = CscMatrix::zeros((nv, nv));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .build()
+        .map_err(|e| GfoError::Solver {
+            status: format!("{e:?}"),
+        })?;
+    let cones = [SupportedConeT::NonnegativeConeT(m)];
+    let mut solver =
+        DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).map_err(|e| GfoError::Solver {
+            status: format!("{e:?}"),
+        })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+            return Err(GfoError::Unbounded)
+        }
+        other => {
+            return Err(GfoError::Solver {
+                status: format!("clarabel: {other:?}"),
+            })
+        }
+    }
+    let x = &solver.solution.x;
+    Ok((x[l], DVector::from_column_slice(&x[..l])))
+}

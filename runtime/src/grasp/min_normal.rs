@@ -1,0 +1,307 @@
+//! `min_normal` grasp force optimisation (DESIGN §4): minimise Σ f_n subject to
+//! equilibrium `G f = −w` (seed 003 §4.2), the exact Coulomb cones
+//! `‖(f_x, f_y)‖ ≤ μ f_n` (seed 001 eq. 2.9), SF torsion `|m_n| ≤ γ f_n`, normal
+//! bounds `f_min ≤ f_n ≤ f_max` and joint torque limits `|J_iᵀ f_i| ≤ τ_max`
+//! (seed 003 §6.1).
+//!
+//! Two solvers: the general one is a clarabel SOCP in f whose solver object is kept
+//! between steps and updated in place (`update_A`, `update_b`) as long as the
+//! problem structure (contact models, which bounds exist, joint counts) is
+//! unchanged; the fast path ([`BarrierMinNormal`]) works in λ-space
+//! (f = G⁺(−w) + N λ). [`MinNormalMethod::Auto`] takes the fast path and falls back
+//! to clarabel when it cannot start (no strictly interior pyramid point) or fails.
+//! Symbols: G, N, λ, μ, γ, τ = Jᵀ f.
+
+use crate::contact::ContactModel;
+use crate::grasp::barrier::{BarrierFailure, BarrierMinNormal};
+use crate::grasp::gfo::{
+    build_rows, particular_checked, validate, ConstraintKind, ForceSolution, GfoError,
+    GfoMethod, GfoProblem, Row, SolveStatus,
+};
+use crate::grasp::max_margin::MaxMarginSolver;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT,
+};
+use nalgebra::DVector;
+
+/// Which solver [`MinNormalSolver`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MinNormalMethod {
+    /// The λ-space barrier method, clarabel when it cannot be used.
+    Auto,
+    /// The λ-space barrier method only (errors if it cannot start).
+    Barrier,
+    /// clarabel only.
+    Clarabel,
+}
+
+/// The structure of the SOCP: if it is unchanged the clarabel solver is updated
+/// in place rather than rebuilt.
+#[derive(Debug, Clone, PartialEq)]
+struct Structure {
+    models: Vec<ContactModel>,
+    eq_rows: usize,
+    rows: Vec<(usize, ConstraintKind)>,
+}
+
+struct Socp {
+    structure: Structure,
+    solver: DefaultSolver<f64>,
+}
+
+/// `min_normal` solver keeping its clarabel solver and fast-path workspace
+/// between calls.
+pub struct MinNormalSolver {
+    /// Solver choice.
+    pub method: MinNormalMethod,
+    fast: BarrierMinNormal,
+    socp: Option<Socp>,
+    rows: Vec<Row>,
+    f0: Vec<f64>,
+    nzval: Vec<f64>,
+    b: Vec<f64>,
+    /// Clarabel rebuilds (a new solver object) so far.
+    pub rebuilds: usize,
+    /// Clarabel in-place updates so far.
+    pub updates: usize,
+}
+
+impl std::fmt::Debug for MinNormalSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MinNormalSolver")
+            .field("method", &self.method)
+            .field("rebuilds", &self.rebuilds)
+            .field("updates", &self.updates)
+            .finish()
+    }
+}
+
+impl MinNormalSolver {
+    /// A solver using `method`.
+    pub fn new(method: MinNormalMethod) -> Self {
+        Self {
+            method,
+            fast: BarrierMinNormal::new(),
+            socp: None,
+            rows: Vec::new(),
+            f0: Vec::new(),
+            nzval: Vec::new(),
+            b: Vec::new(),
+            rebuilds: 0,
+            updates: 0,
+        }
+    }
+
+    /// The fast-path workspace (its last λ, f and objective).
+    pub fn barrier(&self) -> &BarrierMinNormal {
+        &self.fast
+    }
+
+    /// Minimises Σ f_n for `p`.
+    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+        validate(p)?;
+        if self.method != MinNormalMethod::Clarabel {
+            match self.fast.solve(p) {
+                Ok(obj) => {
+                    let f = DVector::from_column_slice(self.fast.force());
+                    return Ok(ForceSolution::from_force(
+                        p,
+                        f,
+                        obj,
+                        GfoMethod::MinNormalBarrier,
+                        SolveStatus::Optimal,
+                    ));
+                }
+                Err(BarrierFailure::Problem(e)) => return Err(e),
+                Err(e) if self.method == MinNormalMethod::Barrier => {
+                    return Err(match e {
+                        BarrierFailure::NoInteriorStart => diagnose(p),
+                        _ => GfoError::Solver {
+                            status: format!("barrier: {e:?}"),
+                        },
+                    })
+                }
+                Err(_) => {}
+            }
+        }
+        self.solve_clarabel(p)
+    }
+
+    /// The clarabel SOCP (general contact models), kept and updated in place.
+    pub fn solve_clarabel(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+        validate(p)?;
+        particular_checked(p, &mut self.f0)?;
+        let n = p.grip.ncols();
+        // Equality rows: G itself at full row rank, else an orthonormal basis of
+        // its row space (U_rᵀ G f = −U_rᵀ w), so that the rows are independent.
+        let (eq, weq) = equality_rows(p);
+        let r = eq.nrows();
+        build_rows(p, 8, false, &mut self.rows);
+        let structure = Structure {
+            models: p.contacts.iter().map(|c| c.model).collect(),
+            eq_rows: r,
+            rows: self.rows.iter().map(|r| (r.contact, r.kind)).collect(),
+        };
+        // Assemble A (column-major, fixed pattern) and b for A f + s = b, s ∈ K with
+        // K = {0}^r × R₊^rows × SOC(3)^cones.
+        let nrows_lin = self.rows.len();
+        let cone_contacts: Vec<usize> = (0..p.contacts.len())
+            .filter(|&i| p.contacts[i].model != ContactModel::P)
+            .collect();
+        let m = r + nrows_lin + 3 * cone_contacts.len();
+        // Column j entries: (row, value), in row order.
+        let mut colptr = Vec::with_capacity(n + 1);
+        let mut rowval = Vec::new();
+        self.nzval.clear();
+        colptr.push(0);
+        for j in 0..n {
+            for i in 0..r {
+                rowval.push(i);
+                self.nzval.push(eq[(i, j)]);
+            }
+            for (k, row) in self.rows.iter().enumerate() {
+                let off = p.grip.offsets[row.contact];
+                let dof = p.contacts[row.contact].model.dof();
+                if j >= off && j < off + dof {
+                    rowval.push(r + k);
+                    self.nzval.push(-row.h[j - off]);
+                }
+            }
+            for (q, &ci) in cone_contacts.iter().enumerate() {
+                let off = p.grip.offsets[ci];
+                let base = r + nrows_lin + 3 * q;
+                // s = (μ f_n, f_x, f_y) = −A f.
+                if j == off + 2 {
+                    rowval.push(base);
+                    self.nzval.push(-p.contacts[ci].mu);
+                } else if j == off {
+                    rowval.push(base + 1);
+                    self.nzval.push(-1.0);
+                } else if j == off + 1 {
+                    rowval.push(base + 2);
+                    self.nzval.push(-1.0);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        self.b.clear();
+        self.b.extend(weq.iter().map(|v| -v));
+        self.b.extend(self.rows.iter().map(|r| -r.g));
+        self.b.extend(std::iter::repeat_n(0.0, 3 * cone_contacts.len()));
+
+        // The pattern depends on the structure only (explicit zeros are kept).
+        let reuse = matches!(&self.socp, Some(s) if s.structure == structure);
+        if reuse {
+            // Checked just above: `socp` is Some.
+            let s = self.socp.as_mut().expect("socp present");
+            s.solver
+                .update_A(&self.nzval)
+                .and_then(|_| s.solver.update_b(&self.b))
+                .map_err(|e| GfoError::Solver {
+                    status: format!("clarabel update: {e}"),
+                })?;
+            self.updates += 1;
+        } else {
+            let a = CscMatrix::new(m, n, colptr, rowval, self.nzval.clone());
+            let mut q = vec![0.0; n];
+            for (i, c) in p.contacts.iter().enumerate() {
+                q[p.grip.offsets[i] + c.model.normal_index()] = 1.0;
+            }
+            let pm = CscMatrix::zeros((n, n));
+            let mut cones = Vec::new();
+            if r > 0 {
+                cones.push(SupportedConeT::ZeroConeT(r));
+            }
+            if nrows_lin > 0 {
+                cones.push(SupportedConeT::NonnegativeConeT(nrows_lin));
+            }
+            for _ in &cone_contacts {
+                cones.push(SupportedConeT::SecondOrderConeT(3));
+            }
+            let solver = DefaultSolver::new(&pm, &q, &a, &self.b, &cones, settings()?).map_err(
+                |e| GfoError::Solver {
+                    status: format!("clarabel setup: {e:?}"),
+                },
+            )?;
+            self.socp = Some(Socp { structure, solver });
+            self.rebuilds += 1;
+        }
+        // Set or updated just above.
+        let s = self.socp.as_mut().expect("socp present");
+        s.solver.solve();
+        match s.solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                // Project onto the equilibrium manifold f = f₀ + N λ: clarabel meets
+                // G f = −w only to its feasibility tolerance (1e-8); the projection
+                // makes it exact and moves f by no more than that residual.
+                let raw = DVector::from_column_slice(&s.solver.solution.x);
+                let f0 = DVector::from_column_slice(&self.f0);
+                let lambda = p.grip.null.transpose() * (&raw - &f0);
+                let f = f0 + &p.grip.null * lambda;
+                let obj = p
+                    .contacts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| f[p.grip.offsets[i] + c.model.normal_index()])
+                    .sum();
+                Ok(ForceSolution::from_force(
+                    p,
+                    f,
+                    obj,
+                    GfoMethod::MinNormalClarabel,
+                    SolveStatus::Optimal,
+                ))
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Err(diagnose(p))
+            }
+            other => Err(GfoError::Solver {
+                status: format!("clarabel: {other:?}"),
+            }),
+        }
+    }
+}
+
+fn settings() -> Result<DefaultSettings<f64>, GfoError> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .build()
+        .map_err(|e| GfoError::Solver {
+            status: format!("clarabel settings: {e:?}"),
+        })
+}
+
+/// Equality rows E f = −w_E: G when it has full row rank, else U_rᵀ G.
+fn equality_rows(p: &GfoProblem<'_>) -> (nalgebra::DMatrix<f64>, DVector<f64>) {
+    let g = &p.grip.g;
+    let w = DVector::from_column_slice(p.wrench.to_vector().as_slice());
+    if p.grip.rank == g.nrows() {
+        return (g.clone(), w);
+    }
+    let svd = nalgebra::SVD::new(g.clone(), true, false);
+    // `compute_u = true` above, so U is present.
+    let u = svd.u.expect("U computed");
+    let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
+    idx.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+    let ur = nalgebra::DMatrix::from_fn(g.nrows(), p.grip.rank, |i, k| u[(i, idx[k])]);
+    (ur.transpose() * g, ur.transpose() * w)
+}
+
+/// Names the constraint that stays most violated at the Chebyshev point of the
+/// 8-facet pyramid LP (used when the exact problem is infeasible; pyramids are
+/// inscribed, so an infeasible cone problem has an infeasible pyramid LP).
+fn diagnose(p: &GfoProblem<'_>) -> GfoError {
+    let mut mm = MaxMarginSolver::new(8);
+    match mm.solve_lambda(p, Some(1.0)) {
+        Err(e) => e,
+        Ok(d) => GfoError::Solver {
+            status: format!(
+                "clarabel reports infeasible but the pyramid LP has margin {d:.3e}"
+            ),
+        },
+    }
+}
