@@ -13,13 +13,21 @@
 //! sized on the first solve; afterwards a solve does not allocate.
 
 use crate::contact::ContactModel;
-use crate::grasp::gfo::{build_rows, lambda_rows, GfoError, GfoProblem, Row};
+use crate::grasp::gfo::{ConstraintKind, GfoError, GfoProblem, Row};
+use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::max_margin::MaxMarginSolver;
 
 /// Centring-parameter growth per outer iteration.
-const T_GROWTH: f64 = 20.0;
+const T_GROWTH: f64 = 30.0;
 /// Relative duality gap at which the barrier stops.
-const GAP_REL: f64 = 1e-10;
+const GAP_REL: f64 = 1e-8;
+/// Newton-decrement² / 2 at which an intermediate centring stops.
+const INNER_TOL: f64 = 1.0;
+/// Newton-decrement² / 2 at which the final centring stops.
+const FINAL_TOL: f64 = 1e-11;
+/// Fraction of the way from the pyramid-optimal vertex to the Chebyshev centre
+/// at which the barrier starts.
+const START_THETA: f64 = 0.02;
 /// Newton iterations per centring at most.
 const MAX_NEWTON: usize = 60;
 
@@ -33,6 +41,8 @@ pub enum BarrierFailure {
     NoInteriorStart,
     /// Newton's method lost strict feasibility or did not converge.
     Numerical,
+    /// More than 12 internal-force dimensions (the fixed-size capacity).
+    Capacity,
 }
 
 /// Barrier-method workspace.
@@ -55,6 +65,12 @@ pub struct BarrierMinNormal {
     dir: Vec<f64>,
     gq: Vec<f64>,
     f: Vec<f64>,
+    slack: Vec<f64>,
+    trial_slack: Vec<f64>,
+    lp: DenseLp,
+    lp_a: Vec<f64>,
+    lp_b: Vec<f64>,
+    lp_c: Vec<f64>,
     /// Σ f_n at the last solution.
     pub objective: f64,
     /// Newton steps of the last solve.
@@ -86,6 +102,12 @@ impl BarrierMinNormal {
             dir: Vec::new(),
             gq: Vec::new(),
             f: Vec::new(),
+            slack: Vec::new(),
+            trial_slack: Vec::new(),
+            lp: DenseLp::new(0, 0),
+            lp_a: Vec::new(),
+            lp_b: Vec::new(),
+            lp_c: Vec::new(),
             objective: f64::NAN,
             newton_steps: 0,
         }
@@ -117,11 +139,26 @@ impl BarrierMinNormal {
         let l = p.grip.internal_dim();
         let n = p.grip.ncols();
         // Problem data in λ-space.
-        build_rows(p, 8, false, &mut self.rows);
+        // The linear rows (all but the pyramid faces, and but f_n ≥ 0 where the
+        // cone implies it), taken from the warm-start LP's λ-space rows.
+        self.rows.clear();
+        self.a.clear();
+        self.c.clear();
+        for (k, r) in self.warm.rows.iter().enumerate() {
+            let keep = match r.kind {
+                ConstraintKind::FrictionFace(_) => false,
+                ConstraintKind::MinNormal => {
+                    p.contacts[r.contact].model == ContactModel::P || p.limits[r.contact].f_min > 0.0
+                }
+                _ => true,
+            };
+            if keep {
+                self.rows.push(*r);
+                self.a.extend_from_slice(&self.warm.a[k * l..(k + 1) * l]);
+                self.c.push(self.warm.c[k]);
+            }
+        }
         let m = self.rows.len();
-        self.a.resize(m * l, 0.0);
-        self.c.resize(m, 0.0);
-        lambda_rows(p, &self.rows, &self.warm.f0, &mut self.a, &mut self.c);
         self.cones.clear();
         self.obj.clear();
         self.obj.resize(l, 0.0);
@@ -145,6 +182,7 @@ impl BarrierMinNormal {
         }
         self.lambda.clear();
         self.lambda.extend_from_slice(self.warm.lambda());
+        let start_gap = self.pyramid_start(l);
         for v in [
             &mut self.trial,
             &mut self.grad,
@@ -155,123 +193,88 @@ impl BarrierMinNormal {
         }
         self.hess.resize(l * l, 0.0);
         self.f.resize(n, 0.0);
+        self.slack.resize(m, 0.0);
+        self.trial_slack.resize(m, 0.0);
         self.newton_steps = 0;
 
         if l > 0 {
             let nu = (2 * self.cones.len() + m) as f64;
             let abs_tol = 1e-12 * (1.0 + cap);
-            let mut obj = self.obj0 + dot(&self.obj, &self.lambda);
-            let mut t = nu / obj.abs().max(abs_tol);
-            loop {
-                let last = nu / t <= GAP_REL * obj.abs() + abs_tol;
-                self.centre(t, if last { 1e-18 } else { 1e-8 })?;
-                obj = self.obj0 + dot(&self.obj, &self.lambda);
-                if last {
-                    break;
-                }
-                t *= T_GROWTH;
-            }
+            let obj = self.obj0 + dot(&self.obj, &self.lambda);
+            let t0 = nu / start_gap.unwrap_or(obj.abs()).max(abs_tol);
+            let mut path = Path {
+                f0: &self.warm.f0,
+                null: &self.null,
+                a: &self.a,
+                c: &self.c,
+                cones: &self.cones,
+                obj: &self.obj,
+                obj0: self.obj0,
+                f: &mut self.f,
+                slack: &mut self.slack,
+                trial_slack: &mut self.trial_slack,
+                steps: 0,
+            };
+            let lam = &mut self.lambda;
+            let r = match l {
+                1 => path.run::<1>(lam, t0, nu, abs_tol),
+                2 => path.run::<2>(lam, t0, nu, abs_tol),
+                3 => path.run::<3>(lam, t0, nu, abs_tol),
+                4 => path.run::<4>(lam, t0, nu, abs_tol),
+                5 => path.run::<5>(lam, t0, nu, abs_tol),
+                6 => path.run::<6>(lam, t0, nu, abs_tol),
+                7 => path.run::<7>(lam, t0, nu, abs_tol),
+                8 => path.run::<8>(lam, t0, nu, abs_tol),
+                9 => path.run::<9>(lam, t0, nu, abs_tol),
+                10 => path.run::<10>(lam, t0, nu, abs_tol),
+                11 => path.run::<11>(lam, t0, nu, abs_tol),
+                12 => path.run::<12>(lam, t0, nu, abs_tol),
+                _ => Err(BarrierFailure::Capacity),
+            };
+            self.newton_steps = path.steps;
+            r?;
         }
-        self.eval_force(false);
+        if l == 0 {
+            // No internal force: the particular solution is the only one.
+            self.f.copy_from_slice(&self.warm.f0);
+        }
         self.objective = self.obj0 + dot(&self.obj, &self.lambda);
         Ok(self.objective)
     }
 
-    /// f = f₀ + N λ (or + N trial) into `self.f`.
-    fn eval_force(&mut self, trial: bool) {
-        let l = self.lambda.len();
-        let x = if trial { &self.trial } else { &self.lambda };
-        for (i, fi) in self.f.iter_mut().enumerate() {
-            *fi = self.warm.f0[i] + dot(&self.null[i * l..(i + 1) * l], x);
-        }
-    }
-
-    /// Strict feasibility of `self.f` (and the trial λ for the linear rows).
-    fn feasible(&self, x: &[f64]) -> bool {
-        let l = x.len();
-        for &(off, mu) in &self.cones {
-            let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
-            let u = mu * fnn;
-            if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
-                return false;
+    /// Moves the start from the Chebyshev centre λ_c towards the vertex λ_v that
+    /// minimises Σ f_n over the same inscribed pyramids (a second dense LP):
+    /// λ₀ = λ_v + θ (λ_c − λ_v), strictly interior by convexity, with Σ f_n within
+    /// about 1 − cos(π/8) ≈ 8 % of the cone optimum. Returns the gap estimate for
+    /// the first centring parameter, or `None` (start stays at λ_c).
+    fn pyramid_start(&mut self, l: usize) -> Option<f64> {
+        let w = &self.warm;
+        self.lp_a.clear();
+        self.lp_b.clear();
+        for k in 0..w.rows.len() {
+            let norm = w.norms[k];
+            if norm > 0.0 {
+                self.lp_a.extend(w.a[k * l..(k + 1) * l].iter().map(|v| -v / norm));
+                self.lp_b.push(w.c[k] / norm);
             }
         }
-        (0..self.rows.len()).all(|k| dot(&self.a[k * l..(k + 1) * l], x) + self.c[k] > 0.0)
-    }
-
-    /// Damped Newton centring of F_t from the current λ.
-    fn centre(&mut self, t: f64, tol: f64) -> Result<(), BarrierFailure> {
-        let l = self.lambda.len();
-        for _ in 0..MAX_NEWTON {
-            self.eval_force(false);
-            // Gradient and Hessian.
-            for q in 0..l {
-                self.grad[q] = t * self.obj[q];
-            }
-            self.hess.fill(0.0);
-            for &(off, mu) in &self.cones {
-                let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
-                let u = mu * fnn;
-                let qv = u * u - fx * fx - fy * fy;
-                let nx = &self.null[off * l..(off + 1) * l];
-                let ny = &self.null[(off + 1) * l..(off + 2) * l];
-                let nn = &self.null[(off + 2) * l..(off + 3) * l];
-                for r in 0..l {
-                    self.gq[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
-                }
-                let (iq, iq2) = (1.0 / qv, 1.0 / (qv * qv));
-                for r in 0..l {
-                    self.grad[r] -= self.gq[r] * iq;
-                    for s in 0..=r {
-                        let hq = 2.0 * (mu * mu * nn[r] * nn[s] - nx[r] * nx[s] - ny[r] * ny[s]);
-                        self.hess[r * l + s] += self.gq[r] * self.gq[s] * iq2 - hq * iq;
-                    }
-                }
-            }
-            for k in 0..self.rows.len() {
-                let ak = &self.a[k * l..(k + 1) * l];
-                let s = dot(ak, &self.lambda) + self.c[k];
-                let (is, is2) = (1.0 / s, 1.0 / (s * s));
-                for r in 0..l {
-                    self.grad[r] -= ak[r] * is;
-                    for q in 0..=r {
-                        self.hess[r * l + q] += ak[r] * ak[q] * is2;
-                    }
-                }
-            }
-            // Newton direction by Cholesky of the lower triangle.
-            if !cholesky_solve(&mut self.hess, &self.grad, &mut self.dir, l) {
-                return Err(BarrierFailure::Numerical);
-            }
-            let dec2: f64 = -dot(&self.grad, &self.dir);
-            self.newton_steps += 1;
-            if !(dec2 >= 0.0) {
-                return Err(BarrierFailure::Numerical);
-            }
-            let delta = dec2.sqrt();
-            let mut alpha = if delta < 0.25 { 1.0 } else { 1.0 / (1.0 + delta) };
-            let mut ok = false;
-            for _ in 0..40 {
-                for q in 0..l {
-                    self.trial[q] = self.lambda[q] + alpha * self.dir[q];
-                }
-                self.eval_force(true);
-                if self.feasible(&self.trial) {
-                    ok = true;
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            if !ok {
-                return Err(BarrierFailure::Numerical);
-            }
-            std::mem::swap(&mut self.lambda, &mut self.trial);
-            if dec2 * 0.5 <= tol {
-                return Ok(());
-            }
+        self.lp_c.clear();
+        self.lp_c.extend(self.obj.iter().map(|v| -v));
+        if self.lp.capacity().0 < self.lp_b.len() || self.lp.capacity().1 < l {
+            self.lp = DenseLp::new(self.lp_b.len(), l);
         }
-        // The last centring may stall at rounding level: accept it.
-        Ok(())
+        match self.lp.solve(&self.lp_a, &self.lp_b, &self.lp_c) {
+            Ok(LpStatus::Optimal) => {}
+            _ => return None,
+        }
+        let obj_c = self.obj0 + dot(&self.obj, &self.lambda);
+        let obj_v = self.obj0 - self.lp.objective();
+        let theta = START_THETA;
+        for q in 0..l {
+            self.lambda[q] = self.lp.x()[q] + theta * (self.lambda[q] - self.lp.x()[q]);
+        }
+        let obj0 = obj_v + theta * (obj_c - obj_v);
+        Some(0.1 * obj0.abs())
     }
 }
 
@@ -279,40 +282,258 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Solves `H x = −g` for symmetric positive definite H given by its lower
-/// triangle (row-major l × l, overwritten by its Cholesky factor).
-fn cholesky_solve(h: &mut [f64], g: &[f64], x: &mut [f64], l: usize) -> bool {
-    for j in 0..l {
-        let mut d = h[j * l + j];
+
+/// The data of one path-following run, borrowed from the workspace; the λ-sized
+/// vectors and the Hessian are fixed-size arrays of the const dimension L.
+struct Path<'a> {
+    f0: &'a [f64],
+    /// N row-major (n × L).
+    null: &'a [f64],
+    /// Rows a_k (m × L), slack a_k · λ + c_k.
+    a: &'a [f64],
+    c: &'a [f64],
+    /// (offset, μ) per cone.
+    cones: &'a [(usize, f64)],
+    obj: &'a [f64],
+    obj0: f64,
+    f: &'a mut [f64],
+    slack: &'a mut [f64],
+    trial_slack: &'a mut [f64],
+    steps: usize,
+}
+
+fn arr<const L: usize>(x: &[f64]) -> &[f64; L] {
+    // Callers slice exactly L entries.
+    x.try_into().expect("slice of length L")
+}
+
+fn dotl<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..L {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+impl Path<'_> {
+    /// Short-step-free path following: centre, predict, grow t, until ν/t is
+    /// below the gap tolerance; λ in and out.
+    fn run<const L: usize>(
+        &mut self,
+        lambda: &mut [f64],
+        t0: f64,
+        nu: f64,
+        abs_tol: f64,
+    ) -> Result<(), BarrierFailure> {
+        let mut lam: [f64; L] = *arr::<L>(lambda);
+        let obj: [f64; L] = *arr::<L>(self.obj);
+        let mut hess = [[0.0; L]; L];
+        let mut t = t0;
+        loop {
+            let objv = self.obj0 + dotl(&obj, &lam);
+            let last = nu / t <= GAP_REL * objv.abs() + abs_tol;
+            self.centre::<L>(&mut lam, &obj, &mut hess, t, if last { FINAL_TOL } else { INNER_TOL })?;
+            if last {
+                break;
+            }
+            self.predict::<L>(&mut lam, &obj, &hess, t, T_GROWTH);
+            t *= T_GROWTH;
+        }
+        lambda.copy_from_slice(&lam);
+        // Leave f at the final λ.
+        self.eval_force::<L>(&lam);
+        Ok(())
+    }
+
+    fn eval_force<const L: usize>(&mut self, x: &[f64; L]) {
+        for (i, fi) in self.f.iter_mut().enumerate() {
+            *fi = self.f0[i] + dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), x);
+        }
+    }
+
+    /// Strict feasibility of f(x) (already in `f`) and of x for the rows; writes
+    /// the row slacks into `trial_slack`.
+    fn feasible<const L: usize>(&mut self, x: &[f64; L]) -> bool {
+        for &(off, mu) in self.cones {
+            let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+            let u = mu * fnn;
+            if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
+                return false;
+            }
+        }
+        for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
+            let s = dotl(arr::<L>(ak), x) + ck;
+            if !(s > 0.0) {
+                return false;
+            }
+            self.trial_slack[k] = s;
+        }
+        true
+    }
+
+    /// Predictor along the central path from a centred λ(t) to t' = grow · t,
+    /// assuming λ(t) ≈ λ* + a/t (the duality gap is ν/t):
+    /// λ(t') ≈ λ(t) − t (1 − 1/grow) H⁻¹ c, where dλ/dt = −H⁻¹ c and H is the
+    /// barrier Hessian (its Cholesky factor, left by the centring). Backtracks to
+    /// stay strictly feasible; keeps λ(t) if it cannot.
+    fn predict<const L: usize>(
+        &mut self,
+        lam: &mut [f64; L],
+        obj: &[f64; L],
+        chol: &[[f64; L]; L],
+        t: f64,
+        grow: f64,
+    ) {
+        let dir = chol_apply::<L>(chol, obj);
+        let mut alpha = t * (1.0 - 1.0 / grow);
+        for _ in 0..12 {
+            let mut trial = *lam;
+            for q in 0..L {
+                trial[q] -= alpha * dir[q];
+            }
+            self.eval_force::<L>(&trial);
+            if self.feasible::<L>(&trial) {
+                *lam = trial;
+                return;
+            }
+            alpha *= 0.5;
+        }
+    }
+
+    /// Damped Newton centring of F_t from λ; leaves the Cholesky factor of the
+    /// last Hessian in `hess`.
+    fn centre<const L: usize>(
+        &mut self,
+        lam: &mut [f64; L],
+        obj: &[f64; L],
+        hess: &mut [[f64; L]; L],
+        t: f64,
+        tol: f64,
+    ) -> Result<(), BarrierFailure> {
+        let mut prev = f64::INFINITY;
+        // f and the row slacks at λ (afterwards kept from the accepted trial).
+        self.eval_force::<L>(lam);
+        for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
+            self.slack[k] = dotl(arr::<L>(ak), lam) + ck;
+        }
+        for _ in 0..MAX_NEWTON {
+            let mut grad = [0.0; L];
+            for q in 0..L {
+                grad[q] = t * obj[q];
+            }
+            *hess = [[0.0; L]; L];
+            for &(off, mu) in self.cones {
+                let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+                let u = mu * fnn;
+                let qv = u * u - fx * fx - fy * fy;
+                let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
+                let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
+                let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+                let mut gq = [0.0; L];
+                for r in 0..L {
+                    gq[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
+                }
+                let (iq, iq2) = (1.0 / qv, 1.0 / (qv * qv));
+                let mu2 = mu * mu;
+                for r in 0..L {
+                    grad[r] -= gq[r] * iq;
+                    for s in 0..=r {
+                        let hq = 2.0 * (mu2 * nn[r] * nn[s] - nx[r] * nx[s] - ny[r] * ny[s]);
+                        hess[r][s] += gq[r] * gq[s] * iq2 - hq * iq;
+                    }
+                }
+            }
+            for (ak, &s) in self.a.chunks_exact(L).zip(self.slack.iter()) {
+                let ak = arr::<L>(ak);
+                let (is, is2) = (1.0 / s, 1.0 / (s * s));
+                for r in 0..L {
+                    grad[r] -= ak[r] * is;
+                    for q in 0..=r {
+                        hess[r][q] += ak[r] * ak[q] * is2;
+                    }
+                }
+            }
+            // Newton direction by Cholesky of the lower triangle.
+            if !chol_factor::<L>(hess) {
+                return Err(BarrierFailure::Numerical);
+            }
+            let g_h = chol_apply::<L>(hess, &grad);
+            let dec2 = dotl(&grad, &g_h);
+            self.steps += 1;
+            if !(dec2 >= 0.0) {
+                return Err(BarrierFailure::Numerical);
+            }
+            let delta = dec2.sqrt();
+            let mut alpha = if delta < 0.25 { 1.0 } else { 1.0 / (1.0 + delta) };
+            let mut accepted = None;
+            for _ in 0..40 {
+                let mut trial = *lam;
+                for q in 0..L {
+                    trial[q] -= alpha * g_h[q];
+                }
+                self.eval_force::<L>(&trial);
+                if self.feasible::<L>(&trial) {
+                    accepted = Some(trial);
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let Some(trial) = accepted else {
+                return Err(BarrierFailure::Numerical);
+            };
+            *lam = trial;
+            self.slack.copy_from_slice(self.trial_slack);
+            if dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev) {
+                // Converged, or no longer quadratically convergent: the rounding
+                // floor of the gradient near the boundary has been reached.
+                return Ok(());
+            }
+            prev = dec2;
+        }
+        // The last centring may stall at rounding level: accept it.
+        Ok(())
+    }
+}
+
+/// In-place Cholesky factor of the SPD matrix given by its lower triangle.
+fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
+    for j in 0..L {
+        let mut d = h[j][j];
         for k in 0..j {
-            d -= h[j * l + k] * h[j * l + k];
+            d -= h[j][k] * h[j][k];
         }
         if !(d > 0.0) {
             return false;
         }
         let d = d.sqrt();
-        h[j * l + j] = d;
-        for i in j + 1..l {
-            let mut s = h[i * l + j];
+        h[j][j] = d;
+        for i in j + 1..L {
+            let mut s = h[i][j];
             for k in 0..j {
-                s -= h[i * l + k] * h[j * l + k];
+                s -= h[i][k] * h[j][k];
             }
-            h[i * l + j] = s / d;
+            h[i][j] = s / d;
         }
-    }
-    for i in 0..l {
-        let mut s = -g[i];
-        for k in 0..i {
-            s -= h[i * l + k] * x[k];
-        }
-        x[i] = s / h[i * l + i];
-    }
-    for i in (0..l).rev() {
-        let mut s = x[i];
-        for k in i + 1..l {
-            s -= h[k * l + i] * x[k];
-        }
-        x[i] = s / h[i * l + i];
     }
     true
+}
+
+/// H⁻¹ g from the factor of [`chol_factor`].
+fn chol_apply<const L: usize>(h: &[[f64; L]; L], g: &[f64; L]) -> [f64; L] {
+    let mut x = [0.0; L];
+    for i in 0..L {
+        let mut s = g[i];
+        for k in 0..i {
+            s -= h[i][k] * x[k];
+        }
+        x[i] = s / h[i][i];
+    }
+    for i in (0..L).rev() {
+        let mut s = x[i];
+        for k in i + 1..L {
+            s -= h[k][i] * x[k];
+        }
+        x[i] = s / h[i][i];
+    }
+    x
 }

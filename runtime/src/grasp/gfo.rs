@@ -410,6 +410,7 @@ pub(crate) struct Row {
 pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows: &mut Vec<Row>) {
     rows.clear();
     let mu_scale = (std::f64::consts::PI / facets as f64).cos();
+    let (step_s, step_c) = (2.0 * std::f64::consts::PI / facets as f64).sin_cos();
     for (i, (c, l)) in p.contacts.iter().zip(p.limits).enumerate() {
         let ni = c.model.normal_index();
         let unit = |k: usize, s: f64| {
@@ -418,14 +419,16 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
             h
         };
         if pyramids && c.model != ContactModel::P {
+            // (cos θ_k, sin θ_k) by rotation, θ_k = k Δ.
+            let (mut ck, mut sk) = (1.0, 0.0);
             for k in 0..facets {
-                let th = 2.0 * std::f64::consts::PI * k as f64 / facets as f64;
                 rows.push(Row {
                     contact: i,
                     kind: ConstraintKind::FrictionFace(k),
-                    h: [-th.cos(), -th.sin(), c.mu * mu_scale, 0.0],
+                    h: [-ck, -sk, c.mu * mu_scale, 0.0],
                     g: 0.0,
                 });
+                (ck, sk) = (ck * step_c - sk * step_s, sk * step_c + ck * step_s);
             }
         }
         if c.model == ContactModel::SF {
@@ -485,8 +488,10 @@ pub(crate) fn lambda_rows(
     a: &mut [f64],
     c: &mut [f64],
 ) {
-    let null = &p.grip.null;
-    let l = null.ncols();
+    let l = p.grip.null.ncols();
+    let n = p.grip.null.nrows();
+    // Column-major: N[(r, q)] = null[q n + r].
+    let null = p.grip.null.as_slice();
     for (k, r) in rows.iter().enumerate() {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
@@ -497,7 +502,7 @@ pub(crate) fn lambda_rows(
             if hj != 0.0 {
                 ck += hj * f0[off + j];
                 for (q, akq) in ak.iter_mut().enumerate() {
-                    *akq += hj * null[(off + j, q)];
+                    *akq += hj * null[q * n + off + j];
                 }
             }
         }

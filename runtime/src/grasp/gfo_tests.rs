@@ -347,3 +347,82 @@ proptest! {
         check(&g)?;
     }
 }
+
+#[test]
+fn zz_stats() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    for m in [3] {
+        let mut runner = TestRunner::new(config(7));
+        let (mut feas, mut short, mut nonpos, mut steps, mut fallback) = (0, 0, 0, 0, 0);
+        let mut maxrel: f64 = 0.0;
+        for _ in 0..200 {
+            let g = random_grasp(m).new_tree(&mut runner).unwrap().current();
+            let grip = GripMatrix::new(&g.contacts);
+            let p = GfoProblem { contacts: &g.contacts, grip: &grip, limits: &g.limits, wrench: g.wrench };
+            let mut mm = MaxMarginSolver::new(8);
+            if let Ok(s) = mm.solve(&p) { if s.objective > 1e-6 {
+                feas += 1;
+                let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
+                let a = f.solve(&p).unwrap();
+                steps += f.barrier().newton_steps;
+                let b = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
+                maxrel = maxrel.max((a.objective-b.objective).abs()/b.objective);
+                let hj = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()).unwrap();
+                if hj.stopped_short { short += 1; }
+                if hj.solution.objective <= 0.0 { nonpos += 1; }
+            }} else {
+                if MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).is_ok() { fallback += 1; }
+            }
+        }
+        eprintln!("m={m} feasible {feas}/200 hj short {short} nonpos {nonpos} newton/solve {} maxrel {maxrel:e} cone-only-feasible {fallback}", steps as f64 / feas as f64);
+    }
+}
+#[test]
+fn zz_one() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::new(config(7));
+    let g = random_grasp(3).new_tree(&mut runner).unwrap().current();
+    let grip = GripMatrix::new(&g.contacts);
+    let p = GfoProblem { contacts: &g.contacts, grip: &grip, limits: &g.limits, wrench: g.wrench };
+    std::env::set_var("BARRIER_DEBUG", "1");
+    let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
+    let a = f.solve(&p).unwrap();
+    eprintln!("{}", a.objective);
+}
+#[test]
+fn zz_bench_fixture() {
+    let angles = [0.1f64, 2.2, 4.3];
+    let contacts: Vec<Contact> = angles
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| {
+            let p = Vector3::new(a.cos(), a.sin(), 0.2 * (i as f64 - 1.0)) * 0.03;
+            let n = (-p.normalize() + Vector3::new(0.05, -0.03, 0.1)).normalize();
+            Contact::new(format!("f{i}"), p, n, ContactModel::PF, 0.6)
+        })
+        .collect();
+    let limits: Vec<ContactLimits> = (0..3)
+        .map(|i| ContactLimits {
+            f_min: 0.1,
+            f_max: 20.0,
+            torque: Some(TorqueLimit {
+                jt: DMatrix::from_fn(3, 3, |r, c| {
+                    0.05 * ((r * 3 + c + i) as f64 * 1.3).sin() + if r == c { 0.03 } else { 0.0 }
+                }),
+                tau_max: DVector::from_element(3, 1.2),
+            }),
+        })
+        .collect();
+    let w = Wrench::new(Vector3::new(0.3, -0.2, -1.5), Vector3::new(0.004, 0.01, -0.002));
+    let grip = GripMatrix::new(&contacts);
+    let p = GfoProblem { contacts: &contacts, grip: &grip, limits: &limits, wrench: w };
+    let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
+    let a = f.solve(&p).unwrap();
+    let b = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
+    let mut mm = MaxMarginSolver::new(8);
+    let d = mm.solve_lambda(&p, None).unwrap();
+    eprintln!("steps {} obj {} {} d {d} pivots {} rows {}", f.barrier().newton_steps, a.objective, b.objective, 0, mm.rows.len());
+    for c in &a.contacts { eprintln!("{c:?}"); }
+}

@@ -1,0 +1,76 @@
+//! Grasp force optimisation benchmarks (DESIGN §7): `min_normal` with exact cones
+//! (λ-space barrier fast path, and clarabel kept and updated), the max-margin
+//! Chebyshev LP by the dense simplex (8-facet pyramids + joint torque limits),
+//! on three PF contacts.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dexl_runtime::contact::{Contact, ContactModel};
+use dexl_runtime::grasp::{
+    BarrierMinNormal, ContactLimits, GfoProblem, GripMatrix, MaxMarginSolver, MinNormalMethod,
+    MinNormalSolver, TorqueLimit,
+};
+use dexl_runtime::math::Wrench;
+use nalgebra::{DMatrix, DVector, Vector3};
+use std::hint::black_box;
+
+/// Three PF fingers on a 30 mm sphere, unevenly spaced, tilted normals, each
+/// finger with a 3-joint torque limit of 0.08 N·m (about 60 % used at the optimum).
+fn fixture() -> (Vec<Contact>, Vec<ContactLimits>, Wrench) {
+    let angles = [0.1f64, 2.2, 4.3];
+    let contacts: Vec<Contact> = angles
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| {
+            let p = Vector3::new(a.cos(), a.sin(), 0.2 * (i as f64 - 1.0)) * 0.03;
+            let n = (-p.normalize() + Vector3::new(0.05, -0.03, 0.1)).normalize();
+            Contact::new(format!("f{i}"), p, n, ContactModel::PF, 0.6)
+        })
+        .collect();
+    let limits = (0..3)
+        .map(|i| ContactLimits {
+            f_min: 0.1,
+            f_max: 20.0,
+            torque: Some(TorqueLimit {
+                jt: DMatrix::from_fn(3, 3, |r, c| {
+                    0.05 * ((r * 3 + c + i) as f64 * 1.3).sin() + if r == c { 0.03 } else { 0.0 }
+                }),
+                tau_max: DVector::from_element(3, 0.08),
+            }),
+        })
+        .collect();
+    let w = Wrench::new(Vector3::new(0.3, -0.2, -1.5), Vector3::new(0.004, 0.01, -0.002));
+    (contacts, limits, w)
+}
+
+fn bench(c: &mut Criterion) {
+    let (contacts, limits, w) = fixture();
+    let grip = GripMatrix::new(&contacts);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &limits,
+        wrench: w,
+    };
+    let mut fast = BarrierMinNormal::new();
+    c.bench_function("min_normal barrier, 3 PF, exact cones + torque limits", |b| {
+        b.iter(|| black_box(fast.solve(black_box(&p)).unwrap()))
+    });
+    let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
+    c.bench_function("min_normal barrier with ForceSolution report", |b| {
+        b.iter(|| black_box(full.solve(black_box(&p)).unwrap()))
+    });
+    let mut mm = MaxMarginSolver::new(8);
+    c.bench_function("max_margin LP dense simplex, 3 PF, 8 facets + torque limits", |b| {
+        b.iter(|| black_box(mm.solve_lambda(black_box(&p), None).unwrap()))
+    });
+    let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    c.bench_function("min_normal clarabel kept and updated (reference)", |b| {
+        b.iter(|| black_box(clar.solve(black_box(&p)).unwrap()))
+    });
+    c.bench_function("GripMatrix::new, 3 PF (reference)", |b| {
+        b.iter(|| black_box(GripMatrix::new(black_box(&contacts))))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
