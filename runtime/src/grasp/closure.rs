@@ -381,3 +381,190 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
         internal_force,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    /// The Styx grasp of seed 001 App. A.1 (Fig. A.2): two PF fingers at
+    /// ±r (cos φ, sin φ) on a box turned by φ, pushing along the line between them.
+    fn styx(r: f64, phi: f64, mu: f64) -> PlanarGrasp {
+        let u = Vector2::new(phi.cos(), phi.sin());
+        PlanarGrasp::new(&[
+            PlanarContact {
+                name: "finger1".into(),
+                point: u * r,
+                normal: -u,
+                model: ContactModel::PF,
+                mu,
+            },
+            PlanarContact {
+                name: "finger2".into(),
+                point: -u * r,
+                normal: u,
+                model: ContactModel::PF,
+                mu,
+            },
+        ])
+        .unwrap()
+    }
+
+    /// Orthonormal basis of ker M.
+    fn kernel(m: &DMatrix<f64>) -> DMatrix<f64> {
+        let eig = nalgebra::SymmetricEigen::new(m.transpose() * m);
+        let cols: Vec<usize> = (0..m.ncols())
+            .filter(|&i| eig.eigenvalues[i].abs() < 1e-12)
+            .collect();
+        DMatrix::from_fn(m.ncols(), cols.len(), |i, j| eig.eigenvectors[(i, cols[j])])
+    }
+
+    /// Seed 001 eq. (A.1): G = [G₁ G₂], G₁ = [1 0; 0 1; −r sin φ  r cos φ],
+    /// G₂ = [1 0; 0 1; r sin φ  −r cos φ]; eq. (A.2): N(G) is spanned by
+    /// [cos φ, sin φ, −cos φ, −sin φ]ᵀ. Tolerance 1e-12 (exact arithmetic up to
+    /// rounding). r = 40 mm, several φ.
+    #[test]
+    fn styx_grasp_map_and_null_space() {
+        let r = 0.04;
+        for phi in [0.0, 0.3, -0.7, 1.2] {
+            let (s, c) = (f64::sin(phi), f64::cos(phi));
+            let g = styx(r, phi, 0.5).object_grasp_map();
+            #[rustfmt::skip]
+            let expected = DMatrix::from_row_slice(3, 4, &[
+                1.0, 0.0, 1.0, 0.0,
+                0.0, 1.0, 0.0, 1.0,
+                -r * s, r * c, r * s, -r * c,
+            ]);
+            assert!((&g - &expected).norm() < 1e-12, "φ = {phi}");
+            let k = kernel(&g);
+            assert_eq!(k.ncols(), 1);
+            let v = DVector::from_vec(vec![c, s, -c, -s]) / 2f64.sqrt();
+            let dotv = (k.column(0).transpose() * &v)[(0, 0)];
+            assert!((dotv.abs() - 1.0).abs() < 1e-12, "φ = {phi}: {k}");
+        }
+    }
+
+    /// Seed 001 §2.2: the Styx grasp is force closure and prehensile for μ > 0.
+    /// The best internal force is the pure squeeze along the line of the
+    /// fingertips, f_n = ½ each (Σ f_n = 1), f_t = 0, so ρ = μ/2; in object
+    /// coordinates it is −½ [cos φ, sin φ, −cos φ, −sin φ] (eq. A.2, pushing
+    /// inwards). Tolerance 1e-6 (interior-point accuracy).
+    #[test]
+    fn styx_grasp_is_force_closure_and_prehensile() {
+        let (r, phi, mu) = (0.04, 0.3, 0.6);
+        let grasp = styx(r, phi, mu);
+        let rep = force_closure_planar(&grasp).unwrap();
+        assert_eq!((rep.wrench_dim, rep.rank), (3, 3));
+        assert!(rep.force_closure && rep.prehensile);
+        let rho = rep.margin.unwrap();
+        assert!((rho - mu / 2.0).abs() < 1e-6, "ρ = {rho}");
+        let f = rep.internal_force.unwrap();
+        let (f1, f2) = (grasp.force_xy(0, f.as_slice()), grasp.force_xy(1, f.as_slice()));
+        let u = Vector2::new(phi.cos(), phi.sin());
+        assert!((f1 + u * 0.5).norm() < 1e-6 && (f2 - u * 0.5).norm() < 1e-6);
+        // Without friction the same two fingers are prehensile (they can squeeze)
+        // but not force closure: both normals lie on one line through the
+        // centre, so rank G = 1 < 3.
+        let frictionless = PlanarGrasp::new(
+            &grasp
+                .contacts
+                .iter()
+                .map(|c| PlanarContact {
+                    model: ContactModel::P,
+                    ..c.clone()
+                })
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let rep = force_closure_planar(&frictionless).unwrap();
+        assert_eq!(rep.rank, 1);
+        assert!(!rep.force_closure && rep.prehensile);
+        assert!((rep.margin.unwrap() - 0.5).abs() < 1e-6);
+    }
+
+    /// Nguyen's two-finger condition: if the line between the contacts leaves a
+    /// friction cone the grasp is not prehensile. Normals tilted by 40° with
+    /// μ = 0.5 (cone half-angle 26.6°): no squeeze fits; ρ < 0.
+    #[test]
+    fn tilted_styx_fingers_outside_the_cone_are_not_prehensile() {
+        let tilt = 40f64.to_radians();
+        let n1 = Vector2::new(-tilt.cos(), tilt.sin());
+        let grasp = PlanarGrasp::new(&[
+            PlanarContact {
+                name: "finger1".into(),
+                point: Vector2::new(0.04, 0.0),
+                normal: n1,
+                model: ContactModel::PF,
+                mu: 0.5,
+            },
+            PlanarContact {
+                name: "finger2".into(),
+                point: Vector2::new(-0.04, 0.0),
+                normal: -n1,
+                model: ContactModel::PF,
+                mu: 0.5,
+            },
+        ])
+        .unwrap();
+        let rep = force_closure_planar(&grasp).unwrap();
+        assert_eq!(rep.rank, 3);
+        assert!(!rep.prehensile && !rep.force_closure);
+        // The only internal force is the squeeze along the x axis, with
+        // f_t/f_n = tan 40° per finger; with Σ f_n = 1 the reserve is
+        // ½ (μ − tan 40°) = −0.16955 < 0.
+        let expected = 0.5 * (0.5 - tilt.tan());
+        assert!((rep.margin.unwrap() - expected).abs() < 1e-6, "{rep:?}");
+    }
+
+    /// A frictionless two-point grasp is not force closure (seed 001 §2.1: each P
+    /// contact removes one freedom; rank G = 1 < 6), though it can squeeze.
+    #[test]
+    fn frictionless_two_point_grasp_is_not_force_closure() {
+        let c = [
+            Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), ContactModel::P, 0.0),
+            Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), ContactModel::P, 0.0),
+        ];
+        let rep = force_closure(&c).unwrap();
+        assert_eq!((rep.wrench_dim, rep.rank), (6, 1));
+        assert!(!rep.force_closure);
+        assert!(rep.prehensile);
+        assert!((rep.margin.unwrap() - 0.5).abs() < 1e-6);
+    }
+
+    /// Spatial cases: two PF fingers leave the rotation about their axis free
+    /// (rank 5, not force closure); two soft fingers (γ > 0) close it (rank 6,
+    /// force closure); three PF fingers 120° apart are force closure.
+    #[test]
+    fn spatial_two_and_three_finger_grasps() {
+        let pf = |model| {
+            let mut a = Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), model, 0.5);
+            let mut b = Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), model, 0.5);
+            a.mu_torsion = 0.005;
+            b.mu_torsion = 0.005;
+            [a, b]
+        };
+        let rep = force_closure(&pf(ContactModel::PF)).unwrap();
+        assert_eq!(rep.rank, 5);
+        assert!(!rep.force_closure && rep.prehensile);
+        let rep = force_closure(&pf(ContactModel::SF)).unwrap();
+        assert_eq!(rep.rank, 6);
+        assert!(rep.force_closure && rep.prehensile);
+        // ρ = min(μ/2, γ/2): the torsion reserve 0.0025 binds.
+        assert!((rep.margin.unwrap() - 0.0025).abs() < 1e-6, "{rep:?}");
+        let tripod: Vec<Contact> = (0..3)
+            .map(|i| {
+                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
+                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
+                Contact::new(format!("f{i}"), p, -p, ContactModel::PF, 0.5)
+            })
+            .collect();
+        let rep = force_closure(&tripod).unwrap();
+        assert!(rep.force_closure && rep.rank == 6);
+        // Radial squeeze, f_n = ⅓ each, no tangential force: ρ = μ/3.
+        assert!((rep.margin.unwrap() - 0.5 / 3.0).abs() < 1e-6, "{rep:?}");
+        assert!(matches!(
+            force_closure(&[Contact::new("x", Vector3::x(), -Vector3::x(), ContactModel::PF, -1.0)]),
+            Err(GfoError::BadInput { .. })
+        ));
+    }
+}
