@@ -38,7 +38,10 @@ fn fixture() -> (Vec<Contact>, Vec<ContactLimits>, Wrench) {
             }),
         })
         .collect();
-    let w = Wrench::new(Vector3::new(0.3, -0.2, -1.5), Vector3::new(0.004, 0.01, -0.002));
+    let w = Wrench::new(
+        Vector3::new(0.3, -0.2, -1.5),
+        Vector3::new(0.004, 0.01, -0.002),
+    );
     (contacts, limits, w)
 }
 
@@ -52,17 +55,19 @@ fn bench(c: &mut Criterion) {
         wrench: w,
     };
     let mut fast = BarrierMinNormal::new();
-    c.bench_function("min_normal barrier, 3 PF, exact cones + torque limits", |b| {
-        b.iter(|| black_box(fast.solve(black_box(&p)).unwrap()))
-    });
+    c.bench_function(
+        "min_normal barrier, 3 PF, exact cones + torque limits",
+        |b| b.iter(|| black_box(fast.solve(black_box(&p)).unwrap())),
+    );
     let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
     c.bench_function("min_normal barrier with ForceSolution report", |b| {
         b.iter(|| black_box(full.solve(black_box(&p)).unwrap()))
     });
     let mut mm = MaxMarginSolver::new(8);
-    c.bench_function("max_margin LP dense simplex, 3 PF, 8 facets + torque limits", |b| {
-        b.iter(|| black_box(mm.solve_lambda(black_box(&p), None).unwrap()))
-    });
+    c.bench_function(
+        "max_margin LP dense simplex, 3 PF, 8 facets + torque limits",
+        |b| b.iter(|| black_box(mm.solve_lambda(black_box(&p), None).unwrap())),
+    );
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
     c.bench_function("min_normal clarabel kept and updated (reference)", |b| {
         b.iter(|| black_box(clar.solve(black_box(&p)).unwrap()))

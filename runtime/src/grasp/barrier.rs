@@ -148,7 +148,8 @@ impl BarrierMinNormal {
             let keep = match r.kind {
                 ConstraintKind::FrictionFace(_) => false,
                 ConstraintKind::MinNormal => {
-                    p.contacts[r.contact].model == ContactModel::P || p.limits[r.contact].f_min > 0.0
+                    p.contacts[r.contact].model == ContactModel::P
+                        || p.limits[r.contact].f_min > 0.0
                 }
                 _ => true,
             };
@@ -183,12 +184,7 @@ impl BarrierMinNormal {
         self.lambda.clear();
         self.lambda.extend_from_slice(self.warm.lambda());
         let start_gap = self.pyramid_start(l);
-        for v in [
-            &mut self.trial,
-            &mut self.grad,
-            &mut self.dir,
-            &mut self.gq,
-        ] {
+        for v in [&mut self.trial, &mut self.grad, &mut self.dir, &mut self.gq] {
             v.resize(l, 0.0);
         }
         self.hess.resize(l * l, 0.0);
@@ -254,7 +250,8 @@ impl BarrierMinNormal {
         for k in 0..w.rows.len() {
             let norm = w.norms[k];
             if norm > 0.0 {
-                self.lp_a.extend(w.a[k * l..(k + 1) * l].iter().map(|v| -v / norm));
+                self.lp_a
+                    .extend(w.a[k * l..(k + 1) * l].iter().map(|v| -v / norm));
                 self.lp_b.push(w.c[k] / norm);
             }
         }
@@ -281,7 +278,6 @@ impl BarrierMinNormal {
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
-
 
 /// The data of one path-following run, borrowed from the workspace; the λ-sized
 /// vectors and the Hessian are fixed-size arrays of the const dimension L.
@@ -332,7 +328,13 @@ impl Path<'_> {
         loop {
             let objv = self.obj0 + dotl(&obj, &lam);
             let last = nu / t <= GAP_REL * objv.abs() + abs_tol;
-            self.centre::<L>(&mut lam, &obj, &mut hess, t, if last { FINAL_TOL } else { INNER_TOL })?;
+            self.centre::<L>(
+                &mut lam,
+                &obj,
+                &mut hess,
+                t,
+                if last { FINAL_TOL } else { INNER_TOL },
+            )?;
             if last {
                 break;
             }
@@ -363,7 +365,7 @@ impl Path<'_> {
         }
         for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
             let s = dotl(arr::<L>(ak), x) + ck;
-            if !(s > 0.0) {
+            if s.is_nan() || s <= 0.0 {
                 return false;
             }
             self.trial_slack[k] = s;
@@ -460,11 +462,15 @@ impl Path<'_> {
             let g_h = chol_apply::<L>(hess, &grad);
             let dec2 = dotl(&grad, &g_h);
             self.steps += 1;
-            if !(dec2 >= 0.0) {
+            if dec2.is_nan() || dec2 < 0.0 {
                 return Err(BarrierFailure::Numerical);
             }
             let delta = dec2.sqrt();
-            let mut alpha = if delta < 0.25 { 1.0 } else { 1.0 / (1.0 + delta) };
+            let mut alpha = if delta < 0.25 {
+                1.0
+            } else {
+                1.0 / (1.0 + delta)
+            };
             let mut accepted = None;
             for _ in 0..40 {
                 let mut trial = *lam;
@@ -496,13 +502,14 @@ impl Path<'_> {
 }
 
 /// In-place Cholesky factor of the SPD matrix given by its lower triangle.
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
 fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
     for j in 0..L {
         let mut d = h[j][j];
         for k in 0..j {
             d -= h[j][k] * h[j][k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
@@ -519,6 +526,7 @@ fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
 }
 
 /// H⁻¹ g from the factor of [`chol_factor`].
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
 fn chol_apply<const L: usize>(h: &[[f64; L]; L], g: &[f64; L]) -> [f64; L] {
     let mut x = [0.0; L];
     for i in 0..L {

@@ -100,7 +100,7 @@ impl PlanarGrasp {
         let mut col = 0;
         for c in contacts {
             let len = c.normal.norm();
-            if !(len > 0.0 && len.is_finite()) || !(c.mu >= 0.0 && c.mu.is_finite()) {
+            if !(len > 0.0 && len.is_finite() && c.mu >= 0.0 && c.mu.is_finite()) {
                 return Err(GfoError::BadInput {
                     contact: c.name.clone(),
                     reason: format!("normal {:?}, μ = {}", c.normal, c.mu),
@@ -181,8 +181,7 @@ enum Cone {
 /// Force closure and prehensility of a spatial grasp.
 pub fn force_closure(contacts: &[Contact]) -> Result<ClosureReport, GfoError> {
     for c in contacts {
-        if !(c.mu >= 0.0 && c.mu.is_finite()) || !(c.mu_torsion >= 0.0 && c.mu_torsion.is_finite())
-        {
+        if !(c.mu >= 0.0 && c.mu.is_finite() && c.mu_torsion >= 0.0 && c.mu_torsion.is_finite()) {
             return Err(GfoError::BadInput {
                 contact: c.name.clone(),
                 reason: format!("μ = {}, γ = {}", c.mu, c.mu_torsion),
@@ -255,7 +254,7 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
     let n = g.ncols();
     let (rank, ur) = rank_and_range(g);
     let eq = ur.transpose() * g; // rank × n, rows independent
-    // Variables x = (f, s); minimise −s.
+                                 // Variables x = (f, s); minimise −s.
     let nv = n + 1;
     let sv = n;
     // Rows as (coefficients, b, cone).
@@ -283,18 +282,17 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
                 nonneg.push(vec![(n, mu), (t, -1.0), (sv, -1.0)]);
                 nonneg.push(vec![(n, mu), (t, 1.0), (sv, -1.0)]);
             }
-            Cone::Friction2 {
-                x,
-                n,
-                mu,
-                torsion,
-            } => {
+            Cone::Friction2 { x, n, mu, torsion } => {
                 nonneg.push(vec![(n, 1.0)]);
                 if let Some((m, gamma)) = torsion {
                     nonneg.push(vec![(n, gamma), (m, -1.0), (sv, -1.0)]);
                     nonneg.push(vec![(n, gamma), (m, 1.0), (sv, -1.0)]);
                 }
-                socs.push([vec![(n, mu), (sv, -1.0)], vec![(x, 1.0)], vec![(x + 1, 1.0)]]);
+                socs.push([
+                    vec![(n, mu), (sv, -1.0)],
+                    vec![(x, 1.0)],
+                    vec![(x + 1, 1.0)],
+                ]);
             }
         }
     }
@@ -352,12 +350,11 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
         .map_err(|e| GfoError::Solver {
             status: format!("{e:?}"),
         })?;
-    let mut solver =
-        DefaultSolver::new(&pm, &q, &a, &b, &cone_list, settings).map_err(|e| {
-            GfoError::Solver {
-                status: format!("clarabel setup: {e:?}"),
-            }
-        })?;
+    let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cone_list, settings).map_err(|e| {
+        GfoError::Solver {
+            status: format!("clarabel setup: {e:?}"),
+        }
+    })?;
     solver.solve();
     let (margin, internal_force) = match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
@@ -459,7 +456,10 @@ mod tests {
         let rho = rep.margin.unwrap();
         assert!((rho - mu / 2.0).abs() < 1e-6, "ρ = {rho}");
         let f = rep.internal_force.unwrap();
-        let (f1, f2) = (grasp.force_xy(0, f.as_slice()), grasp.force_xy(1, f.as_slice()));
+        let (f1, f2) = (
+            grasp.force_xy(0, f.as_slice()),
+            grasp.force_xy(1, f.as_slice()),
+        );
         let u = Vector2::new(phi.cos(), phi.sin());
         assert!((f1 + u * 0.5).norm() < 1e-6 && (f2 - u * 0.5).norm() < 1e-6);
         // Without friction the same two fingers are prehensile (they can squeeze)
@@ -521,8 +521,20 @@ mod tests {
     #[test]
     fn frictionless_two_point_grasp_is_not_force_closure() {
         let c = [
-            Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), ContactModel::P, 0.0),
-            Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), ContactModel::P, 0.0),
+            Contact::new(
+                "a",
+                Vector3::x() * 0.03,
+                -Vector3::x(),
+                ContactModel::P,
+                0.0,
+            ),
+            Contact::new(
+                "b",
+                -Vector3::x() * 0.03,
+                Vector3::x(),
+                ContactModel::P,
+                0.0,
+            ),
         ];
         let rep = force_closure(&c).unwrap();
         assert_eq!((rep.wrench_dim, rep.rank), (6, 1));
@@ -563,7 +575,13 @@ mod tests {
         // Radial squeeze, f_n = ⅓ each, no tangential force: ρ = μ/3.
         assert!((rep.margin.unwrap() - 0.5 / 3.0).abs() < 1e-6, "{rep:?}");
         assert!(matches!(
-            force_closure(&[Contact::new("x", Vector3::x(), -Vector3::x(), ContactModel::PF, -1.0)]),
+            force_closure(&[Contact::new(
+                "x",
+                Vector3::x(),
+                -Vector3::x(),
+                ContactModel::PF,
+                -1.0
+            )]),
             Err(GfoError::BadInput { .. })
         ));
     }

@@ -316,10 +316,7 @@ pub(crate) fn validate(p: &GfoProblem<'_>) -> Result<(), GfoError> {
         ));
     }
     if p.grip.offsets.len() != p.contacts.len() {
-        return Err(bad(
-            "",
-            "grip matrix built for other contacts".to_string(),
-        ));
+        return Err(bad("", "grip matrix built for other contacts".to_string()));
     }
     if !p.wrench.to_vector().iter().all(|v| v.is_finite()) {
         return Err(bad("", "external wrench is not finite".to_string()));
@@ -329,7 +326,10 @@ pub(crate) fn validate(p: &GfoProblem<'_>) -> Result<(), GfoError> {
             return Err(bad(&c.name, format!("friction coefficient μ = {}", c.mu)));
         }
         if c.model == ContactModel::SF && !(c.mu_torsion >= 0.0 && c.mu_torsion.is_finite()) {
-            return Err(bad(&c.name, format!("torsional coefficient γ = {}", c.mu_torsion)));
+            return Err(bad(
+                &c.name,
+                format!("torsional coefficient γ = {}", c.mu_torsion),
+            ));
         }
         if !(l.f_min >= 0.0 && l.f_min.is_finite()) || l.f_max.is_nan() || l.f_max < l.f_min {
             return Err(bad(
@@ -350,7 +350,7 @@ pub(crate) fn validate(p: &GfoProblem<'_>) -> Result<(), GfoError> {
                     ),
                 ));
             }
-            if let Some(j) = t.tau_max.iter().position(|v| !(*v > 0.0)) {
+            if let Some(j) = t.tau_max.iter().position(|v| v.is_nan() || *v <= 0.0) {
                 return Err(bad(
                     &c.name,
                     format!("τ_max of joint {j} is {}", t.tau_max[j]),

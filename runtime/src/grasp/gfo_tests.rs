@@ -54,7 +54,11 @@ fn tripod_holding_a_weight_needs_w_over_mu() {
     };
     for method in [MinNormalMethod::Barrier, MinNormalMethod::Clarabel] {
         let s = MinNormalSolver::new(method).solve(&p).unwrap();
-        assert!((s.objective - 2.0).abs() < 2e-6, "{method:?}: {}", s.objective);
+        assert!(
+            (s.objective - 2.0).abs() < 2e-6,
+            "{method:?}: {}",
+            s.objective
+        );
         for c in &s.contacts {
             assert!((c.normal - 2.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
             assert!((c.tangential - 1.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
@@ -112,8 +116,20 @@ fn infeasible_grasp_names_the_violated_constraint() {
 #[test]
 fn wrench_outside_the_range_of_g_is_not_force_closure() {
     let contacts = vec![
-        Contact::new("a", Vector3::x() * 0.03, -Vector3::x(), ContactModel::P, 0.0),
-        Contact::new("b", -Vector3::x() * 0.03, Vector3::x(), ContactModel::P, 0.0),
+        Contact::new(
+            "a",
+            Vector3::x() * 0.03,
+            -Vector3::x(),
+            ContactModel::P,
+            0.0,
+        ),
+        Contact::new(
+            "b",
+            -Vector3::x() * 0.03,
+            Vector3::x(),
+            ContactModel::P,
+            0.0,
+        ),
     ];
     let grip = GripMatrix::new(&contacts);
     let lim = limits(2, 10.0);
@@ -253,7 +269,13 @@ fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
                 let radial = -p.normalize();
                 let tilt = Vector3::new(tx, ty, 0.0);
                 let normal = (radial + tilt - radial * radial.dot(&tilt)).normalize();
-                contacts.push(Contact::new(format!("c{i}"), p, normal, ContactModel::PF, mu));
+                contacts.push(Contact::new(
+                    format!("c{i}"),
+                    p,
+                    normal,
+                    ContactModel::PF,
+                    mu,
+                ));
                 limits.push(ContactLimits {
                     f_min: fmin,
                     f_max: 25.0,
@@ -279,11 +301,18 @@ fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
 /// bound and torque bound (tolerance 1e-7 N, the interior-point accuracy).
 fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
     let res = p.grip.residual(&s.f, &p.wrench).norm();
-    assert!(res <= 1e-9 * (1.0 + p.wrench.norm()), "{:?} residual {res}", s.method);
+    assert!(
+        res <= 1e-9 * (1.0 + p.wrench.norm()),
+        "{:?} residual {res}",
+        s.method
+    );
     let tol = 1e-7;
     for (c, l) in s.contacts.iter().zip(p.limits) {
         assert!(c.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
-        assert!(c.normal >= l.f_min - tol && c.normal <= l.f_max + tol, "{c:?}");
+        assert!(
+            c.normal >= l.f_min - tol && c.normal <= l.f_max + tol,
+            "{c:?}"
+        );
         assert!(c.torque_use <= 1.0 + tol, "{:?} torque {c:?}", s.method);
     }
 }
@@ -301,8 +330,12 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     prop_assume!(lp.as_ref().is_ok_and(|s| s.objective > 1e-6));
     let lp = lp.unwrap();
     assert_admissible(&p, &lp);
-    let fast = MinNormalSolver::new(MinNormalMethod::Barrier).solve(&p).unwrap();
-    let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
+    let fast = MinNormalSolver::new(MinNormalMethod::Barrier)
+        .solve(&p)
+        .unwrap();
+    let clar = MinNormalSolver::new(MinNormalMethod::Clarabel)
+        .solve(&p)
+        .unwrap();
     assert_eq!(fast.method, GfoMethod::MinNormalBarrier);
     assert_admissible(&p, &fast);
     assert_admissible(&p, &clar);
@@ -312,7 +345,12 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     prop_assert!(clar.objective <= lp_sum + 1e-7 * lp_sum);
     // Fast path agrees with clarabel on the objective (≤ 1e-6 relative).
     let rel = (fast.objective - clar.objective).abs() / clar.objective.max(1e-9);
-    prop_assert!(rel <= 1e-6, "fast {} clarabel {} rel {rel}", fast.objective, clar.objective);
+    prop_assert!(
+        rel <= 1e-6,
+        "fast {} clarabel {} rel {rel}",
+        fast.objective,
+        clar.objective
+    );
     // The dense simplex agrees with clarabel on the LP optimum.
     let (d_cl, _) = max_margin_clarabel(&p, 8).unwrap();
     prop_assert!((lp.objective - d_cl).abs() <= 1e-6 * (1.0 + d_cl.abs()));
@@ -348,81 +386,82 @@ proptest! {
     }
 }
 
+/// Soft fingers (seed 003 §4.1 SF): two opposed SF fingers hold a weight W = 1 N
+/// along z and a torque M = 2 mN·m about their common axis x. The weight needs
+/// Σ f_n ≥ W/μ from friction alone; the torque is carried by torsion
+/// |m_n| ≤ γ f_n (M/2 per finger, f_n ≥ M/(2γ) = 0.2 N < W/(2μ) = 1 N, so the
+/// friction bound binds): Σ f_n = W/μ = 2 N. Barrier and clarabel agree to 1e-6.
 #[test]
-fn zz_stats() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
-    for m in [3] {
-        let mut runner = TestRunner::new(config(7));
-        let (mut feas, mut short, mut nonpos, mut steps, mut fallback) = (0, 0, 0, 0, 0);
-        let mut maxrel: f64 = 0.0;
-        for _ in 0..200 {
-            let g = random_grasp(m).new_tree(&mut runner).unwrap().current();
-            let grip = GripMatrix::new(&g.contacts);
-            let p = GfoProblem { contacts: &g.contacts, grip: &grip, limits: &g.limits, wrench: g.wrench };
-            let mut mm = MaxMarginSolver::new(8);
-            if let Ok(s) = mm.solve(&p) { if s.objective > 1e-6 {
-                feas += 1;
-                let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
-                let a = f.solve(&p).unwrap();
-                steps += f.barrier().newton_steps;
-                let b = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
-                maxrel = maxrel.max((a.objective-b.objective).abs()/b.objective);
-                let hj = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()).unwrap();
-                if hj.stopped_short { short += 1; }
-                if hj.solution.objective <= 0.0 { nonpos += 1; }
-            }} else {
-                if MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).is_ok() { fallback += 1; }
-            }
-        }
-        eprintln!("m={m} feasible {feas}/200 hj short {short} nonpos {nonpos} newton/solve {} maxrel {maxrel:e} cone-only-feasible {fallback}", steps as f64 / feas as f64);
+fn two_soft_fingers_carry_weight_and_torsion() {
+    let mut contacts = vec![
+        Contact::new(
+            "left",
+            Vector3::x() * 0.03,
+            -Vector3::x(),
+            ContactModel::SF,
+            0.5,
+        ),
+        Contact::new(
+            "right",
+            -Vector3::x() * 0.03,
+            Vector3::x(),
+            ContactModel::SF,
+            0.5,
+        ),
+    ];
+    for c in &mut contacts {
+        c.mu_torsion = 0.005;
+    }
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(2, 20.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::new(0.002, 0.0, 0.0)),
+    };
+    let fast = MinNormalSolver::new(MinNormalMethod::Barrier)
+        .solve(&p)
+        .unwrap();
+    let clar = MinNormalSolver::new(MinNormalMethod::Clarabel)
+        .solve(&p)
+        .unwrap();
+    assert!((fast.objective - 2.0).abs() < 2e-6, "{}", fast.objective);
+    assert!((clar.objective - 2.0).abs() < 2e-6, "{}", clar.objective);
+    for c in &fast.contacts {
+        assert!((c.torsion.abs() - 0.001).abs() < 1e-6, "{c:?}");
     }
 }
+
+/// Hooke–Jeeves from λ = 0 (seed 003 §6.3) on the seeded random 3-finger grasps:
+/// it never beats the LP, and whenever it stops short the report says so with
+/// the gap. DESIGN §4 records that it stops short in practice (35 of 1000 grasps
+/// ended with a non-positive margin in a Python cross-check); here at least one
+/// of 40 grasps must stop short, so the report path is exercised.
 #[test]
-fn zz_one() {
+fn hooke_jeeves_reports_when_it_stops_short() {
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
-    let mut runner = TestRunner::new(config(7));
-    let g = random_grasp(3).new_tree(&mut runner).unwrap().current();
-    let grip = GripMatrix::new(&g.contacts);
-    let p = GfoProblem { contacts: &g.contacts, grip: &grip, limits: &g.limits, wrench: g.wrench };
-    std::env::set_var("BARRIER_DEBUG", "1");
-    let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
-    let a = f.solve(&p).unwrap();
-    eprintln!("{}", a.objective);
-}
-#[test]
-fn zz_bench_fixture() {
-    let angles = [0.1f64, 2.2, 4.3];
-    let contacts: Vec<Contact> = angles
-        .iter()
-        .enumerate()
-        .map(|(i, &a)| {
-            let p = Vector3::new(a.cos(), a.sin(), 0.2 * (i as f64 - 1.0)) * 0.03;
-            let n = (-p.normalize() + Vector3::new(0.05, -0.03, 0.1)).normalize();
-            Contact::new(format!("f{i}"), p, n, ContactModel::PF, 0.6)
-        })
-        .collect();
-    let limits: Vec<ContactLimits> = (0..3)
-        .map(|i| ContactLimits {
-            f_min: 0.1,
-            f_max: 20.0,
-            torque: Some(TorqueLimit {
-                jt: DMatrix::from_fn(3, 3, |r, c| {
-                    0.05 * ((r * 3 + c + i) as f64 * 1.3).sin() + if r == c { 0.03 } else { 0.0 }
-                }),
-                tau_max: DVector::from_element(3, 1.2),
-            }),
-        })
-        .collect();
-    let w = Wrench::new(Vector3::new(0.3, -0.2, -1.5), Vector3::new(0.004, 0.01, -0.002));
-    let grip = GripMatrix::new(&contacts);
-    let p = GfoProblem { contacts: &contacts, grip: &grip, limits: &limits, wrench: w };
-    let mut f = MinNormalSolver::new(MinNormalMethod::Barrier);
-    let a = f.solve(&p).unwrap();
-    let b = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p).unwrap();
-    let mut mm = MaxMarginSolver::new(8);
-    let d = mm.solve_lambda(&p, None).unwrap();
-    eprintln!("steps {} obj {} {} d {d} pivots {} rows {}", f.barrier().newton_steps, a.objective, b.objective, 0, mm.rows.len());
-    for c in &a.contacts { eprintln!("{c:?}"); }
+    let mut runner = TestRunner::new(config(0x4a));
+    let mut short = 0;
+    for _ in 0..40 {
+        let g = random_grasp(3).new_tree(&mut runner).unwrap().current();
+        let grip = GripMatrix::new(&g.contacts);
+        let p = GfoProblem {
+            contacts: &g.contacts,
+            grip: &grip,
+            limits: &g.limits,
+            wrench: g.wrench,
+        };
+        let Ok(hj) = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()) else {
+            continue;
+        };
+        assert!(hj.solution.objective <= hj.lp_margin + 1e-12);
+        if hj.stopped_short {
+            short += 1;
+            assert!(hj.gap > 1e-6 * (1.0 + hj.lp_margin.abs()));
+            assert_eq!(hj.solution.status, crate::grasp::SolveStatus::StoppedShort);
+        }
+    }
+    assert!(short > 0);
 }

@@ -64,7 +64,13 @@ pub fn hooke_jeeves(
         + mm.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()))
         + p.limits
             .iter()
-            .map(|l| if l.f_max.is_finite() { l.f_max } else { l.f_min })
+            .map(|l| {
+                if l.f_max.is_finite() {
+                    l.f_max
+                } else {
+                    l.f_min
+                }
+            })
             .fold(0.0, f64::max);
     let s0 = settings.step.unwrap_or(0.25 * scale);
     let s_min = s0 * settings.shrink_to;
@@ -79,7 +85,11 @@ pub fn hooke_jeeves(
     let mut trial = vec![0.0; l];
     let mut s = s0;
     // Exploratory moves around `x` (value fx), in place; returns the new value.
-    let explore = |x: &mut [f64], mut fx: f64, s: f64, evals: &mut usize, eval: &mut dyn FnMut(&[f64], &mut usize) -> f64| {
+    let explore = |x: &mut [f64],
+                   mut fx: f64,
+                   s: f64,
+                   evals: &mut usize,
+                   eval: &mut dyn FnMut(&[f64], &mut usize) -> f64| {
         for i in 0..x.len() {
             let xi = x[i];
             x[i] = xi + s;

@@ -421,7 +421,10 @@ mod tests {
         ));
         assert!(matches!(
             lp.solve(&[f64::NAN; 4], &[1.0; 2], &[1.0; 2]),
-            Err(LpError::NotFinite { what: "a", index: 0 })
+            Err(LpError::NotFinite {
+                what: "a",
+                index: 0
+            })
         ));
     }
 }

@@ -109,8 +109,11 @@ impl MaxMarginSolver {
             let hn = self.rows[k].h.iter().map(|v| v * v).sum::<f64>().sqrt();
             let norm = ak.iter().map(|v| v * v).sum::<f64>().sqrt();
             // A row that does not depend on λ holds or fails for every λ: norm 0.
-            self.norms
-                .push(if norm <= CONST_ROW_TOL * hn.max(1e-300) { 0.0 } else { norm });
+            self.norms.push(if norm <= CONST_ROW_TOL * hn.max(1e-300) {
+                0.0
+            } else {
+                norm
+            });
         }
         Ok(())
     }
@@ -231,7 +234,10 @@ pub fn max_margin_clarabel(
         let ak = &s.a[k * l..(k + 1) * l];
         let norm = s.norms[k];
         if norm > 0.0 {
-            rows.push((ak.iter().map(|v| -v / norm).collect::<Vec<_>>(), s.c[k] / norm));
+            rows.push((
+                ak.iter().map(|v| -v / norm).collect::<Vec<_>>(),
+                s.c[k] / norm,
+            ));
         }
     }
     let m = rows.len();

@@ -15,14 +15,13 @@
 use crate::contact::ContactModel;
 use crate::grasp::barrier::{BarrierFailure, BarrierMinNormal};
 use crate::grasp::gfo::{
-    build_rows, particular_checked, validate, ConstraintKind, ForceSolution, GfoError,
-    GfoMethod, GfoProblem, Row, SolveStatus,
+    build_rows, particular_checked, validate, ConstraintKind, ForceSolution, GfoError, GfoMethod,
+    GfoProblem, Row, SolveStatus,
 };
 use crate::grasp::max_margin::MaxMarginSolver;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use nalgebra::DVector;
 
@@ -189,7 +188,8 @@ impl MinNormalSolver {
         self.b.clear();
         self.b.extend(weq.iter().map(|v| -v));
         self.b.extend(self.rows.iter().map(|r| -r.g));
-        self.b.extend(std::iter::repeat_n(0.0, 3 * cone_contacts.len()));
+        self.b
+            .extend(std::iter::repeat_n(0.0, 3 * cone_contacts.len()));
 
         // The pattern depends on the structure only (explicit zeros are kept).
         let reuse = matches!(&self.socp, Some(s) if s.structure == structure);
@@ -220,11 +220,12 @@ impl MinNormalSolver {
             for _ in &cone_contacts {
                 cones.push(SupportedConeT::SecondOrderConeT(3));
             }
-            let solver = DefaultSolver::new(&pm, &q, &a, &self.b, &cones, settings()?).map_err(
-                |e| GfoError::Solver {
-                    status: format!("clarabel setup: {e:?}"),
-                },
-            )?;
+            let solver =
+                DefaultSolver::new(&pm, &q, &a, &self.b, &cones, settings()?).map_err(|e| {
+                    GfoError::Solver {
+                        status: format!("clarabel setup: {e:?}"),
+                    }
+                })?;
             self.socp = Some(Socp { structure, solver });
             self.rebuilds += 1;
         }
@@ -299,9 +300,7 @@ fn diagnose(p: &GfoProblem<'_>) -> GfoError {
     match mm.solve_lambda(p, Some(1.0)) {
         Err(e) => e,
         Ok(d) => GfoError::Solver {
-            status: format!(
-                "clarabel reports infeasible but the pyramid LP has margin {d:.3e}"
-            ),
+            status: format!("clarabel reports infeasible but the pyramid LP has margin {d:.3e}"),
         },
     }
 }
