@@ -7,22 +7,41 @@ mod interval_search;
 mod stability;
 mod task_polytope;
 
-pub use grip::{squeeze_basis, GripMatrix};
+pub mod barkat;
+pub mod barrier;
+pub mod closure;
+pub mod gfo;
+pub mod hooke_jeeves;
+pub mod lp;
+pub mod max_margin;
+pub mod min_normal;
 pub mod montana;
 
+#[cfg(test)]
+mod gfo_tests;
+
+pub use barkat::{
+    evaluate as evaluate_barkat, solve as solve_barkat, solve_from as solve_barkat_from,
+    BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel, BarkatProblem,
+    BarkatSolution, Compliance, FingerBeam, FingerSolution, ObjectDisplacement,
+};
+pub use barrier::BarrierMinNormal;
+pub use closure::{force_closure, force_closure_planar, ClosureReport, PlanarContact, PlanarGrasp};
+pub use gfo::{
+    ConstraintKind, ContactForce, ContactLimits, ForceSolution, GfoError, GfoMethod, GfoProblem,
+    SolveStatus, TorqueLimit,
+};
+pub use grip::{squeeze_basis, GripMatrix};
+pub use hooke_jeeves::{hooke_jeeves, HookeJeevesReport, HookeJeevesSettings};
 pub use interval_search::{
     interval_search, AreaGraspForce, BisectionOracle, FirstRun, IntervalSearchParams,
 };
+pub use lp::{DenseLp, LpError, LpStatus};
+pub use max_margin::{max_margin_clarabel, MaxMarginSolver};
+pub use min_normal::{MinNormalMethod, MinNormalSolver};
 pub use montana::{MontanaContact, MontanaError, MontanaGrasp, MontanaReport};
 pub use stability::{
     pair_squeezes, security_search, stability_search, ConeShape, GraspCones, GraspForce,
     PairSqueeze, Stability, StabilityError, TruncatedCone,
 };
 pub use task_polytope::{ForceArea, GraspForceArea, TaskAreaError, TaskPolytope, WrenchComponent};
-pub mod barkat;
-pub use barkat::{
-    evaluate as evaluate_barkat, solve as solve_barkat, solve_from as solve_barkat_from,
-    BarkatContact, BarkatError, BarkatFinger, BarkatJoint, BarkatModel, BarkatProblem,
-    BarkatSolution, Compliance, ContactForce, FingerBeam, FingerSolution, JointKind,
-    ObjectDisplacement,
-};
