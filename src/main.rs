@@ -4,7 +4,9 @@
 //! error), `--json` prints the checked program; `dexl fmt FILE [--check]` formats
 //! in place or reports whether formatting would change the file.
 
-use clap::{Parser, Subcommand};
+mod run;
+
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -30,6 +32,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Check a script, then run it and print what every move did.
+    Run {
+        /// Script to run.
+        file: PathBuf,
+        /// World to run on (overrides `use backend`).
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Print the run as one JSON document.
+        #[arg(long)]
+        json: bool,
+        /// Stream every step to FILE (.jsonl or .csv).
+        #[arg(long, value_name = "FILE")]
+        trace: Option<PathBuf>,
+    },
     /// Format a script in place.
     Fmt {
         /// Script to format.
@@ -38,6 +54,17 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+}
+
+/// The backends of `--backend`.
+#[derive(Clone, Copy, ValueEnum)]
+enum BackendArg {
+    /// Exact kinematics with a stiffness model of the fixtures.
+    Kinematic,
+    /// rapier3d physics.
+    Rapier,
+    /// The planar two-finger Styx hand.
+    Styx,
 }
 
 fn main() -> ExitCode {
@@ -52,6 +79,21 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, json } => check(&files, json),
         Command::Fmt { file, check } => fmt(&file, check),
+        Command::Run {
+            file,
+            backend,
+            json,
+            trace,
+        } => run::run(&run::RunConfig {
+            file: &file,
+            backend: backend.map(|b| match b {
+                BackendArg::Kinematic => dexl_runtime::program::Backend::Kinematic,
+                BackendArg::Rapier => dexl_runtime::program::Backend::Rapier,
+                BackendArg::Styx => dexl_runtime::program::Backend::Styx,
+            }),
+            json,
+            trace: trace.as_deref(),
+        }),
     }
 }
 

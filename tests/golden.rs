@@ -169,26 +169,39 @@ fn main() {
     let r = root();
     let mut trials = Vec::new();
     for p in dex_files(&r.join("tests/scripts/ok")) {
-        let n = format!("ok::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        let n = format!(
+            "ok::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
         trials.push(Trial::test(n, move || ok_script(p)));
     }
     for p in dex_files(&r.join("tests/scripts/err")) {
-        let n = format!("err::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        let n = format!(
+            "err::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
         trials.push(Trial::test(n, move || err_script(p)));
     }
     for dir in ["examples", "stdlib/hands", "stdlib/shapes"] {
         for p in dex_files(&r.join(dir)) {
-            let n = format!("{}::{}", dir.replace('/', "::"), p.file_stem().unwrap_or_default().to_string_lossy());
+            let n = format!(
+                "{}::{}",
+                dir.replace('/', "::"),
+                p.file_stem().unwrap_or_default().to_string_lossy()
+            );
             trials.push(Trial::test(n, move || clean_script(p)));
         }
     }
     for (line, block) in doc_blocks() {
-        trials.push(Trial::test(format!("docs::language_md_line_{line}"), move || {
-            let name = format!("docs/language.md:{line}");
-            dexl_lang::check_source(&name, &block)
-                .map(|_| ())
-                .map_err(|d| Failed::from(d.render()))
-        }));
+        trials.push(Trial::test(
+            format!("docs::language_md_line_{line}"),
+            move || {
+                let name = format!("docs/language.md:{line}");
+                dexl_lang::check_source(&name, &block)
+                    .map(|_| ())
+                    .map_err(|d| Failed::from(d.render()))
+            },
+        ));
     }
     trials.push(Trial::test("err::every_code_has_a_script", codes_covered));
     libtest_mimic::run(&args, trials).exit();

@@ -688,7 +688,11 @@ impl Checker {
                 ),
                 self.sp(iv.span),
             )
-            .label(format!("empty interval ({} > {} in SI)", show(lo), show(hi)))
+            .label(format!(
+                "empty interval ({} > {} in SI)",
+                show(lo),
+                show(hi)
+            ))
             .help("write the smaller value first");
             self.err(d);
             return None;

@@ -177,7 +177,11 @@ impl ForcePlan {
             }
             ForceSpec::Stable { min_security } => Ok(ForcePlan::Stable(*min_security)),
             ForceSpec::Secure { min_stability } => Ok(ForcePlan::Secure(*min_stability)),
-            ForceSpec::OptimalOver { area, max_stability, accuracy } => {
+            ForceSpec::OptimalOver {
+                area,
+                max_stability,
+                accuracy,
+            } => {
                 let Some(a) = areas.iter().find(|a| &a.name == area) else {
                     return Err(RunError::new(
                         "dexl::name::unknown",
@@ -187,8 +191,9 @@ impl ForcePlan {
                     .at(span));
                 };
                 let grip = GripMatrix::new(contacts);
-                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
-                    .map_err(|e| stability_error(e, span))?;
+                let cones =
+                    GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                        .map_err(|e| stability_error(e, span))?;
                 let polytope = TaskPolytope::from_area(&force_area(a)?).with_load(w);
                 let params = IntervalSearchParams {
                     psi_max: *max_stability,
@@ -203,7 +208,10 @@ impl ForcePlan {
             }
             other => Err(RunError::new(
                 "dexl::run::not_supported",
-                format!("the force spec `{}` is not supported by the interpreter yet", spec_name(other)),
+                format!(
+                    "the force spec `{}` is not supported by the interpreter yet",
+                    spec_name(other)
+                ),
                 "use `internal (…)`, `stable(…)`, `secure(…)` or `optimal over AREA`",
             )
             .at(span)),
@@ -225,15 +233,17 @@ impl ForcePlan {
                 grip.particular(w) + e * DVector::from_column_slice(s)
             }
             ForcePlan::Stable(frac) => {
-                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
-                    .map_err(|e| stability_error(e, span))?;
+                let cones =
+                    GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                        .map_err(|e| stability_error(e, span))?;
                 stability_search(&grip, &cones, w, frac * cones.omega_max())
                     .map_err(|e| stability_error(e, span))?
                     .f
             }
             ForcePlan::Secure(frac) => {
-                let cones = GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
-                    .map_err(|e| stability_error(e, span))?;
+                let cones =
+                    GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
+                        .map_err(|e| stability_error(e, span))?;
                 let psi_max = cones
                     .cones
                     .iter()

@@ -56,11 +56,10 @@ fn unit(v: [f64; 3], what: &str, span: Span) -> Result<Unit<Vector3<f64>>, RunEr
 /// and a straight translation of the origin.
 fn screw_between(from: &Pose, to: &Pose, duration: f64, profile: Profile) -> ScrewMotion {
     let dq = to.rotation * from.rotation.inverse();
-    let (axis, angle) = dq
-        .axis_angle()
-        .unwrap_or((Vector3::z_axis(), 0.0));
+    let (axis, angle) = dq.axis_angle().unwrap_or((Vector3::z_axis(), 0.0));
     let d = to.translation.vector - from.translation.vector;
-    let (direction, distance) = Unit::try_new_and_get(d, 1e-300).unwrap_or((Vector3::z_axis(), 0.0));
+    let (direction, distance) =
+        Unit::try_new_and_get(d, 1e-300).unwrap_or((Vector3::z_axis(), 0.0));
     ScrewMotion {
         axis_point: Point3::from(from.translation.vector),
         axis,
@@ -86,7 +85,11 @@ impl PlannedMotion {
         // Path length of the origin and rotation angle, for `at speed`.
         let (length, angle) = match motion {
             Motion::Translate { displacement_m } => (Vector3::from(*displacement_m).norm(), 0.0),
-            Motion::Rotate { angle_rad, axis, about_m } => {
+            Motion::Rotate {
+                angle_rad,
+                axis,
+                about_m,
+            } => {
                 let r = about_m.map_or(0.0, |p| {
                     let a = Vector3::from(*axis).normalize();
                     let d = origin - Vector3::from(p);
@@ -94,7 +97,11 @@ impl PlannedMotion {
                 });
                 (r * angle_rad.abs(), angle_rad.abs())
             }
-            Motion::Screw { distance_m, angle_rad, .. } => (distance_m.abs(), angle_rad.abs()),
+            Motion::Screw {
+                distance_m,
+                angle_rad,
+                ..
+            } => (distance_m.abs(), angle_rad.abs()),
             Motion::To { pose } => {
                 let t = pose.to_pose();
                 (
@@ -129,80 +136,91 @@ impl PlannedMotion {
             )
             .at(span));
         }
-        let kind = match motion {
-            Motion::Translate { displacement_m } => MotionKind::Screw(ScrewMotion::translation(
-                Vector3::from(*displacement_m),
-                duration,
-                profile,
-            )),
-            Motion::Rotate { axis, angle_rad, about_m } => MotionKind::Screw(ScrewMotion::rotation(
-                Point3::from(about_m.map_or(origin, Vector3::from)),
-                unit(*axis, "rotation axis", span)?,
-                *angle_rad,
-                duration,
-                profile,
-            )),
-            Motion::Screw { axis, point_m, angle_rad, distance_m } => {
-                MotionKind::Screw(ScrewMotion::screw(
+        let kind =
+            match motion {
+                Motion::Translate { displacement_m } => MotionKind::Screw(
+                    ScrewMotion::translation(Vector3::from(*displacement_m), duration, profile),
+                ),
+                Motion::Rotate {
+                    axis,
+                    angle_rad,
+                    about_m,
+                } => MotionKind::Screw(ScrewMotion::rotation(
+                    Point3::from(about_m.map_or(origin, Vector3::from)),
+                    unit(*axis, "rotation axis", span)?,
+                    *angle_rad,
+                    duration,
+                    profile,
+                )),
+                Motion::Screw {
+                    axis,
+                    point_m,
+                    angle_rad,
+                    distance_m,
+                } => MotionKind::Screw(ScrewMotion::screw(
                     Point3::from(point_m.map_or(origin, Vector3::from)),
                     unit(*axis, "screw axis", span)?,
                     *angle_rad,
                     *distance_m,
                     duration,
                     profile,
-                ))
-            }
-            Motion::To { pose } => {
-                MotionKind::Screw(screw_between(start, &pose.to_pose(), duration, profile))
-            }
-            Motion::Circle { center_m, radius_m, normal, frequency_hz } => {
-                let n = unit(*normal, "circle normal", span)?.into_inner();
-                let c = Vector3::from(*center_m);
-                let r0 = origin - c;
-                let in_plane = r0 - n * n.dot(&r0);
-                let off = (in_plane.norm() - radius_m).abs() + n.dot(&r0).abs();
-                if off > 1e-6 {
+                )),
+                Motion::To { pose } => {
+                    MotionKind::Screw(screw_between(start, &pose.to_pose(), duration, profile))
+                }
+                Motion::Circle {
+                    center_m,
+                    radius_m,
+                    normal,
+                    frequency_hz,
+                } => {
+                    let n = unit(*normal, "circle normal", span)?.into_inner();
+                    let c = Vector3::from(*center_m);
+                    let r0 = origin - c;
+                    let in_plane = r0 - n * n.dot(&r0);
+                    let off = (in_plane.norm() - radius_m).abs() + n.dot(&r0).abs();
+                    if off > 1e-6 {
+                        return Err(RunError::new(
+                            "dexl::run::motion",
+                            format!(
+                                "the object is {:.3} mm off the circle it should follow",
+                                off * 1e3
+                            ),
+                            "put the circle's centre one radius away from the object, in its plane",
+                        )
+                        .at(span));
+                    }
+                    let e1 = in_plane.normalize();
+                    MotionKind::Circle {
+                        center: c,
+                        e1,
+                        e2: n.cross(&e1),
+                        radius: *radius_m,
+                        omega: 2.0 * std::f64::consts::PI * frequency_hz,
+                    }
+                }
+                Motion::Path { poses } if poses.is_empty() => {
                     return Err(RunError::new(
                         "dexl::run::motion",
-                        format!(
-                            "the object is {:.3} mm off the circle it should follow",
-                            off * 1e3
-                        ),
-                        "put the circle's centre one radius away from the object, in its plane",
+                        "this path has no poses",
+                        "list at least one pose: `path [to (…) mm]`",
                     )
                     .at(span));
                 }
-                let e1 = in_plane.normalize();
-                MotionKind::Circle {
-                    center: c,
-                    e1,
-                    e2: n.cross(&e1),
-                    radius: *radius_m,
-                    omega: 2.0 * std::f64::consts::PI * frequency_hz,
+                Motion::Path { poses } => {
+                    let n = poses.len() as f64;
+                    let mut prev = *start;
+                    let mut segs = Vec::with_capacity(poses.len());
+                    let mut t0 = 0.0;
+                    for p in poses {
+                        let p = p.to_pose();
+                        segs.push((prev, screw_between(&prev, &p, duration / n, profile), t0));
+                        t0 += duration / n;
+                        prev = p;
+                    }
+                    MotionKind::Path(segs)
                 }
-            }
-            Motion::Path { poses } if poses.is_empty() => {
-                return Err(RunError::new(
-                    "dexl::run::motion",
-                    "this path has no poses",
-                    "list at least one pose: `path [to (…) mm]`",
-                )
-                .at(span));
-            }
-            Motion::Path { poses } => {
-                let n = poses.len() as f64;
-                let mut prev = *start;
-                let mut segs = Vec::with_capacity(poses.len());
-                let mut t0 = 0.0;
-                for p in poses {
-                    let p = p.to_pose();
-                    segs.push((prev, screw_between(&prev, &p, duration / n, profile), t0));
-                    t0 += duration / n;
-                    prev = p;
-                }
-                MotionKind::Path(segs)
-            }
-        };
+            };
         Ok(Self {
             start: *start,
             kind,
@@ -225,26 +243,32 @@ impl Trajectory for PlannedMotion {
     fn at(&self, t: f64) -> (Pose, Twist) {
         match &self.kind {
             MotionKind::Screw(m) => (m.pose_at(&self.start, t), m.velocity_at(&self.start, t)),
-            MotionKind::Circle { center, e1, e2, radius, omega } => {
+            MotionKind::Circle {
+                center,
+                e1,
+                e2,
+                radius,
+                omega,
+            } => {
                 let th = omega * t.clamp(0.0, self.duration);
                 let (s, c) = th.sin_cos();
                 let p = center + (e1 * c + e2 * s) * *radius;
                 let v = (e2 * c - e1 * s) * (radius * omega);
-                let v = if (0.0..=self.duration).contains(&t) { v } else { Vector3::zeros() };
+                let v = if (0.0..=self.duration).contains(&t) {
+                    v
+                } else {
+                    Vector3::zeros()
+                };
                 (
                     Pose::from_parts(Translation3::from(p), self.start.rotation),
                     Twist::new(v, Vector3::zeros()),
                 )
             }
             MotionKind::Path(segs) => {
-                let k = segs
-                    .iter()
-                    .rposition(|(_, _, t0)| *t0 <= t)
-                    .unwrap_or(0);
+                let k = segs.iter().rposition(|(_, _, t0)| *t0 <= t).unwrap_or(0);
                 let (from, m, t0) = &segs[k];
                 (m.pose_at(from, t - t0), m.velocity_at(from, t - t0))
             }
         }
     }
 }
-

@@ -51,7 +51,9 @@ pub fn solid_of(shape: &program::Shape) -> (Solid, Pose) {
             },
             id,
         ),
-        S::Ellipsoid { semi_axes_m: [a, b, c] } => (Solid::Ellipsoid { a, b, c }, id),
+        S::Ellipsoid {
+            semi_axes_m: [a, b, c],
+        } => (Solid::Ellipsoid { a, b, c }, id),
         S::Box { size_m } => (
             Solid::Cuboid {
                 half: Vector3::from(size_m) / 2.0,
@@ -65,16 +67,25 @@ pub fn solid_of(shape: &program::Shape) -> (Solid, Pose) {
                 radius: radius_m,
                 height: height_m,
             },
-            Pose::from_parts(Translation3::new(0.0, 0.0, height_m / 2.0), Default::default()),
+            Pose::from_parts(
+                Translation3::new(0.0, 0.0, height_m / 2.0),
+                Default::default(),
+            ),
         ),
-        S::Torus { major_radius_m, minor_radius_m } => (
+        S::Torus {
+            major_radius_m,
+            minor_radius_m,
+        } => (
             Solid::Torus {
                 major: major_radius_m,
                 minor: minor_radius_m,
             },
             id,
         ),
-        S::PlateWithHole { size_m, hole_radius_m } => (
+        S::PlateWithHole {
+            size_m,
+            hole_radius_m,
+        } => (
             Solid::PlateWithHole {
                 half_x: size_m[0] / 2.0,
                 half_y: size_m[1] / 2.0,
@@ -181,14 +192,22 @@ impl Environment for Fixtures {
 
 /// Smallest distance between two posed bodies (m), 0 when they touch or overlap.
 pub fn distance(a: &Body, pose_a: &Pose, b: &Body, pose_b: &Pose) -> Result<f64, RunError> {
-    crate::geometry::distance(&a.shape, &a.solid_pose(pose_a), &b.shape, &b.solid_pose(pose_b))
-        .map_err(|e| {
-            RunError::new(
-                "dexl::run::geometry",
-                format!("cannot measure the distance of `{}` and `{}`: {e}", a.name, b.name),
-                "use distance and contact conditions between solids dexl can measure",
-            )
-        })
+    crate::geometry::distance(
+        &a.shape,
+        &a.solid_pose(pose_a),
+        &b.shape,
+        &b.solid_pose(pose_b),
+    )
+    .map_err(|e| {
+        RunError::new(
+            "dexl::run::geometry",
+            format!(
+                "cannot measure the distance of `{}` and `{}`: {e}",
+                a.name, b.name
+            ),
+            "use distance and contact conditions between solids dexl can measure",
+        )
+    })
 }
 
 /// Insertion depth of `a` into `b` (m): how far the lowest point of `a` lies below
@@ -218,16 +237,20 @@ pub fn hand_model(hand: &program::Hand) -> Result<HandModel, RunError> {
                 let offset = j.offset.to_pose();
                 fm = fm.joint(match j.kind {
                     program::JointKind::Revolute => Joint::revolute(axis, offset, limits, effort),
-                    program::JointKind::Prismatic => {
-                        Joint::prismatic(axis, offset, limits, effort)
-                    }
+                    program::JointKind::Prismatic => Joint::prismatic(axis, offset, limits, effort),
                 });
             }
             let (radius, offset) = match f.tip {
                 program::Tip::Point { offset_m } => (0.0, offset_m),
                 program::Tip::Hemisphere { offset_m, radius_m } => (radius_m, offset_m),
             };
-            Ok(fm.tip(radius, Pose::from_parts(Translation3::from(Vector3::from(offset)), Default::default())))
+            Ok(fm.tip(
+                radius,
+                Pose::from_parts(
+                    Translation3::from(Vector3::from(offset)),
+                    Default::default(),
+                ),
+            ))
         })
         .collect::<Result<Vec<_>, RunError>>()?;
     HandModel::new(hand.name.clone(), fingers).map_err(|e| {

@@ -1,0 +1,767 @@
+//! What a run tells its user: the per-move summary, `report grasp` (rank of G, force
+//! closure and prehensility, seed 001 §2; Montana's stability and manipulability for
+//! two-finger grasps, seed 004), `report forces` by any method (seed 002, seed 003
+//! §5–6), expectations, and the text and JSON forms of all of it. JSON keys are SI
+//! with the unit in the name.
+
+use super::error::RunError;
+use super::forces::{spec_name, ForcePlan};
+use crate::contact::{Contact, ContactModel};
+use crate::geometry::Surface;
+use crate::grasp::barkat::{self, lms, BarkatContact, BarkatProblem};
+use crate::grasp::montana::{self, MontanaContact, MontanaGrasp};
+use crate::grasp::{
+    force_closure, hooke_jeeves, ContactLimits, GfoProblem, GripMatrix, HookeJeevesSettings,
+    MaxMarginSolver, MinNormalMethod, MinNormalSolver,
+};
+use crate::math::{Pose, Wrench};
+use crate::program::{
+    self, ExpectCheck, ForceSpec, MarginMethod, Measured, MoveKind, Program, ReportKind, Span,
+};
+use nalgebra::{Matrix2, Matrix3, Point3, Vector3};
+use serde::Serialize;
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+
+/// A body's pose at the end of a run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BodyPose {
+    /// Body name.
+    pub name: String,
+    /// Position (m).
+    pub position_m: [f64; 3],
+    /// Orientation (w, x, y, z).
+    pub quaternion_wxyz: [f64; 4],
+}
+
+impl BodyPose {
+    /// The pose of `name`.
+    pub fn new(name: &str, p: &Pose) -> Self {
+        let q = p.rotation.quaternion();
+        Self {
+            name: name.to_string(),
+            position_m: p.translation.vector.into(),
+            quaternion_wxyz: [q.w, q.i, q.j, q.k],
+        }
+    }
+}
+
+/// One move as it ran.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MoveSummary {
+    /// Index in execution order.
+    pub index: usize,
+    /// `FREE_MOVE`, `GUARDED_MOVE` or `COMPLIANT_MOVE`.
+    pub kind: &'static str,
+    /// The moved object.
+    pub object: String,
+    /// Task calls that led here, outermost first.
+    pub tasks: Vec<String>,
+    /// Start time (s).
+    pub start_s: f64,
+    /// End time (s).
+    pub end_s: f64,
+    /// Planned duration of the motion (s).
+    pub planned_s: f64,
+    /// Why it stopped: `completed`, the condition that held, `timeout …`, `slip(f2)`.
+    pub stop: String,
+    /// Object position at the end (m).
+    pub final_position_m: [f64; 3],
+    /// Smallest friction-cone margin over the move (N) and its contact.
+    pub worst_margin_n: Option<f64>,
+    /// The contact with the smallest margin.
+    pub worst_margin_contact: Option<String>,
+    /// Largest environment force on the object (N).
+    pub max_env_force_n: f64,
+    /// Simulation steps.
+    pub steps: usize,
+    /// Span of the move in the script.
+    #[serde(skip)]
+    pub span: Span,
+}
+
+impl MoveSummary {
+    /// An empty summary of move `m` starting at `t`.
+    pub fn new(index: usize, m: &program::Move, t: f64, planned: f64) -> Self {
+        Self {
+            index,
+            kind: match m.kind {
+                MoveKind::Free => "FREE_MOVE",
+                MoveKind::Guarded => "GUARDED_MOVE",
+                MoveKind::Compliant => "COMPLIANT_MOVE",
+            },
+            object: m.object.clone(),
+            tasks: m.call_stack.iter().map(|c| c.task.clone()).collect(),
+            start_s: t,
+            end_s: t,
+            planned_s: planned,
+            stop: String::new(),
+            final_position_m: [0.0; 3],
+            worst_margin_n: None,
+            worst_margin_contact: None,
+            max_env_force_n: 0.0,
+            steps: 0,
+            span: m.span,
+        }
+    }
+}
+
+/// An `expect` that was evaluated.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ExpectOutcome {
+    /// Whether it held.
+    pub passed: bool,
+    /// What was checked, in words.
+    pub check: String,
+    /// The measured value (SI), for quantity checks.
+    pub measured: Option<f64>,
+    /// Span.
+    #[serde(skip)]
+    pub span: Span,
+}
+
+/// Everything a run did.
+#[derive(Debug, Clone, Default)]
+pub struct RunReport {
+    /// Backend name.
+    pub backend: String,
+    /// The moves, in order.
+    pub moves: Vec<MoveSummary>,
+    /// `report` statements' results, in order.
+    pub reports: Vec<Value>,
+    /// Evaluated expectations.
+    pub expects: Vec<ExpectOutcome>,
+    /// Object poses at the end.
+    pub final_poses: Vec<BodyPose>,
+    /// Simulated time at the end (s).
+    pub t_end_s: f64,
+    /// Steps simulated.
+    pub steps: usize,
+    /// The error that stopped the run, if any.
+    pub error: Option<RunError>,
+}
+
+impl RunReport {
+    /// Whether every move and expectation succeeded.
+    pub fn ok(&self) -> bool {
+        self.error.is_none() && self.expects.iter().all(|e| e.passed)
+    }
+
+    /// The run as one JSON document.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "status": if self.ok() { "ok" } else { "failed" },
+            "backend": self.backend,
+            "t_end_s": self.t_end_s,
+            "steps": self.steps,
+            "moves": self.moves,
+            "reports": self.reports,
+            "expects": self.expects,
+            "final_poses": self.final_poses,
+            "error": self.error.as_ref().map(|e| json!({
+                "code": e.code,
+                "message": e.message,
+                "help": e.help,
+                "t_s": e.t,
+                "span": e.span.map(|s| json!({"file": s.file, "start": s.start, "end": s.end})),
+            })),
+        })
+    }
+
+    /// The human summary: one line per move, the reports, the final poses.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        for m in &self.moves {
+            let margin = match (&m.worst_margin_n, &m.worst_margin_contact) {
+                (Some(v), Some(c)) => format!(", worst margin {v:.3} N ({c})"),
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                s,
+                "move {:>2} {:<14} {:>7.3} s → {:>7.3} s  {}{}",
+                m.index + 1,
+                m.kind,
+                m.start_s,
+                m.end_s,
+                m.stop,
+                margin
+            );
+        }
+        for r in &self.reports {
+            s.push_str(&render_report(r));
+        }
+        for p in &self.final_poses {
+            let [x, y, z] = p.position_m;
+            let _ = writeln!(
+                s,
+                "final pose of {}: ({:.3}, {:.3}, {:.3}) mm",
+                p.name,
+                x * 1e3,
+                y * 1e3,
+                z * 1e3
+            );
+        }
+        for e in &self.expects {
+            let _ = writeln!(
+                s,
+                "expect {}: {}",
+                e.check,
+                if e.passed { "ok" } else { "FAILED" }
+            );
+        }
+        let _ = writeln!(
+            s,
+            "{} after {:.3} s ({} steps, {} backend)",
+            if self.ok() { "ok" } else { "failed" },
+            self.t_end_s,
+            self.steps,
+            self.backend
+        );
+        s
+    }
+}
+
+fn render_report(r: &Value) -> String {
+    let mut s = String::new();
+    match r["kind"].as_str() {
+        Some("grasp") => {
+            let _ =
+                writeln!(
+                s,
+                "grasp of {}: rank G = {}, {} internal forces, force closure {}{}, prehensile {}",
+                r["object"].as_str().unwrap_or("?"),
+                r["rank"],
+                r["internal_dim"],
+                if r["force_closure"].as_bool() == Some(true) { "yes" } else { "no" },
+                r["closure_margin"]
+                    .as_f64()
+                    .map(|m| format!(" (margin {m:.4})"))
+                    .unwrap_or_default(),
+                if r["prehensile"].as_bool() == Some(true) { "yes" } else { "no" },
+            );
+            if let Some(st) = r.get("stability") {
+                let _ = writeln!(
+                    s,
+                    "  Montana: {} (max Re λ = {:.4e}), manipulability {:.4} 1/m",
+                    st["class"].as_str().unwrap_or("?"),
+                    st["measure"].as_f64().unwrap_or(f64::NAN),
+                    r["manipulability"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+        }
+        Some("forces") => {
+            let _ = writeln!(
+                s,
+                "forces by {}: {}{}",
+                r["method"].as_str().unwrap_or("?"),
+                r["status"].as_str().unwrap_or("?"),
+                r["objective_N"]
+                    .as_f64()
+                    .map(|o| format!(", objective {o:.4} N"))
+                    .unwrap_or_default()
+            );
+            if let Some(why) = r["reason"].as_str() {
+                let _ = writeln!(s, "  {why}");
+            }
+            for c in r["contacts"].as_array().into_iter().flatten() {
+                let _ = writeln!(
+                    s,
+                    "  {:<4} normal {:>8.4} N  tangential {:>8.4} N  margin {:>8.4} N",
+                    c["name"].as_str().unwrap_or("?"),
+                    c["normal_N"].as_f64().unwrap_or(f64::NAN),
+                    c["tangential_N"].as_f64().unwrap_or(f64::NAN),
+                    c["margin_N"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+            if let Some(sq) = r["squeeze_N"].as_array() {
+                let v: Vec<String> = sq
+                    .iter()
+                    .map(|x| format!("{:.1}", x.as_f64().unwrap_or(f64::NAN) * 1e3))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "  internal (pairwise squeeze) forces: ({}) mN",
+                    v.join(", ")
+                );
+            }
+            if let Some(b) = r.get("barkat") {
+                let _ = writeln!(s, "  securing efforts S: {}", b["securing"]);
+                let _ = writeln!(s, "  joint variations δq: {}", b["delta_q"]);
+            }
+        }
+        Some("pose") => {
+            let p = &r["position_m"];
+            let _ = writeln!(
+                s,
+                "pose of {}: ({:.3}, {:.3}, {:.3}) mm",
+                r["body"].as_str().unwrap_or("?"),
+                p[0].as_f64().unwrap_or(f64::NAN) * 1e3,
+                p[1].as_f64().unwrap_or(f64::NAN) * 1e3,
+                p[2].as_f64().unwrap_or(f64::NAN) * 1e3
+            );
+        }
+        Some("joints") => {
+            for f in r["fingers"].as_array().into_iter().flatten() {
+                let q: Vec<String> = f["q"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .map(|x| format!("{:.2}", x.as_f64().unwrap_or(f64::NAN).to_degrees()))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "joints of {}: ({}) deg",
+                    f["name"].as_str().unwrap_or("?"),
+                    q.join(", ")
+                );
+            }
+        }
+        _ => {}
+    }
+    s
+}
+
+/// How a measured quantity reads in a message.
+pub fn measured_name(q: &Measured) -> String {
+    use program::{Axis, FingerForcePart, WrenchComponent as C};
+    match q {
+        Measured::ObjectWrench { component } => match component {
+            C::Fx => "fx",
+            C::Fy => "fy",
+            C::Fz => "fz",
+            C::Mx => "mx",
+            C::My => "my",
+            C::Mz => "mz",
+        }
+        .to_string(),
+        Measured::FingerForce { finger, part } => format!(
+            "{finger}.{}",
+            match part {
+                FingerForcePart::Normal => "normal",
+                FingerForcePart::Tangential => "tangential",
+                FingerForcePart::Magnitude => "force",
+            }
+        ),
+        Measured::JointValue { finger, joint } => format!("joint({finger}.{joint})"),
+        Measured::Distance { a, b } => format!("distance({a}, {b})"),
+        Measured::Depth { a, b } => format!("depth({a}, {b})"),
+        Measured::Position { body, axis } => format!(
+            "pose({body}).{}",
+            match axis {
+                Axis::X => "x",
+                Axis::Y => "y",
+                Axis::Z => "z",
+            }
+        ),
+    }
+}
+
+/// An SI value of the quantity `q` in the unit a user reads best.
+pub fn si(v: f64, q: &Measured) -> String {
+    use program::WrenchComponent as C;
+    match q {
+        Measured::ObjectWrench {
+            component: C::Fx | C::Fy | C::Fz,
+        }
+        | Measured::FingerForce { .. } => {
+            format!("{:.1} mN", v * 1e3)
+        }
+        Measured::ObjectWrench { .. } => format!("{:.1} mN*mm", v * 1e6),
+        Measured::JointValue { .. } => format!("{:.3} deg", v.to_degrees()),
+        Measured::Distance { .. } | Measured::Depth { .. } | Measured::Position { .. } => {
+            format!("{:.3} mm", v * 1e3)
+        }
+    }
+}
+
+fn limits_of(program: &Program, contacts: &[Contact], grasp: Option<usize>) -> Vec<ContactLimits> {
+    let b = grasp
+        .map(|g| program.grasps[g].normal_force_n)
+        .unwrap_or_default();
+    contacts
+        .iter()
+        .enumerate()
+        .map(|(i, _)| {
+            let own = grasp
+                .and_then(|g| program.grasps[g].contacts.get(i))
+                .and_then(|c| c.normal_force_n)
+                .unwrap_or(b);
+            ContactLimits {
+                f_min: own.min,
+                f_max: own.max,
+                torque: None,
+            }
+        })
+        .collect()
+}
+
+fn forces_json(method: &str, sol: &crate::grasp::ForceSolution) -> Value {
+    json!({
+        "kind": "forces",
+        "method": method,
+        "status": "optimal",
+        "objective_N": sol.objective,
+        "contacts": sol.contacts.iter().map(|c| json!({
+            "name": c.name,
+            "normal_N": c.normal,
+            "tangential_N": c.tangential,
+            "force_N": [c.force.x, c.force.y, c.force.z],
+            "margin_N": c.cone_margin,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn infeasible_json(method: &str, why: String) -> Value {
+    json!({"kind": "forces", "method": method, "status": "infeasible", "reason": why, "contacts": []})
+}
+
+/// Inertia of an object about its centre of mass (object axes): the script's, or the
+/// solid's closed form for a uniform density.
+fn inertia_of(o: &program::Object) -> Matrix3<f64> {
+    if let Some(i) = o.inertia_kg_m2 {
+        return Matrix3::from_fn(|r, c| i[r][c]);
+    }
+    let m = o.mass_kg;
+    use program::Shape as S;
+    let d = match o.shape {
+        S::Sphere { radius_m: r } => Vector3::repeat(0.4 * m * r * r),
+        S::Cylinder {
+            radius_m: r,
+            height_m: h,
+        } => {
+            let a = m * (3.0 * r * r + h * h) / 12.0;
+            Vector3::new(a, a, 0.5 * m * r * r)
+        }
+        S::Ellipsoid {
+            semi_axes_m: [a, b, c],
+        } => Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b) * (m / 5.0),
+        S::Box { size_m: [x, y, z] }
+        | S::PlateWithHole {
+            size_m: [x, y, z], ..
+        } => Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y) * (m / 12.0),
+        S::Cone {
+            radius_m: r,
+            height_m: h,
+        } => {
+            let a = m * (3.0 * r * r / 20.0 + 3.0 * h * h / 80.0);
+            Vector3::new(a, a, 0.3 * m * r * r)
+        }
+        S::Torus {
+            major_radius_m: rr,
+            minor_radius_m: r,
+        } => {
+            let a = m * (5.0 * r * r / 8.0 + rr * rr / 2.0);
+            Vector3::new(a, a, m * (3.0 * r * r / 4.0 + rr * rr))
+        }
+        S::Plane => Vector3::repeat(m * 1e-4),
+    };
+    Matrix3::from_diagonal(&d)
+}
+
+/// Montana's analysis of a two-contact grasp (seed 004): curvature of the object at
+/// each contact from its surface patch, fingertip curvature from the hand (flat
+/// pads for analysis grasps), the normal forces of the min-normal solution (a unit
+/// squeeze when the load needs none).
+fn montana_json(
+    program: &Program,
+    grasp: usize,
+    contacts: &[Contact],
+    w: &Wrench,
+) -> Option<Value> {
+    if contacts.len() != 2 {
+        return None;
+    }
+    let g = &program.grasps[grasp];
+    let obj = program.object(&g.object)?;
+    let (solid, offset) = super::world::solid_of(&obj.shape);
+    let shape = crate::geometry::Shape::new(solid).ok()?;
+    let tip_radius = |name: &str| -> f64 {
+        g.hand
+            .as_ref()
+            .and_then(|h| program.hand(h))
+            .and_then(|h| {
+                let c = g.contacts.iter().find(|c| c.name == name)?;
+                h.finger(c.finger.as_deref()?)
+            })
+            .map_or(0.0, |f| match f.tip {
+                program::Tip::Hemisphere { radius_m, .. } => radius_m,
+                program::Tip::Point { .. } => 0.0,
+            })
+    };
+    let grip = GripMatrix::new(contacts);
+    let limits = limits_of(program, contacts, Some(grasp));
+    let fns: Vec<f64> = MinNormalSolver::new(MinNormalMethod::Auto)
+        .solve(&GfoProblem {
+            contacts,
+            grip: &grip,
+            limits: &limits,
+            wrench: *w,
+        })
+        .map(|s| s.contacts.iter().map(|c| c.normal).collect())
+        .unwrap_or_default();
+    let mut mc = Vec::with_capacity(2);
+    for (i, c) in contacts.iter().enumerate() {
+        let p = offset
+            .inverse_transform_point(&Point3::from(c.point()))
+            .coords;
+        let (pi, eta, _) = shape.closest_patch(&p, 1e-9)?;
+        let geo = shape.patches()[pi].surface.geometry(&eta).ok()?;
+        // Contact frame (x, −y, −n) from the Gauss frame (x, y, n): z inward.
+        let x = offset.rotation * geo.x();
+        let y = -(offset.rotation * geo.y());
+        let z = -(offset.rotation * geo.normal());
+        let r = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
+        let frame = Pose::from_parts(
+            nalgebra::Translation3::from(c.point()),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+        );
+        let flip = Matrix2::new(1.0, 0.0, 0.0, -1.0);
+        let k_o = flip * geo.curvature * flip;
+        let rt = tip_radius(&c.name);
+        let k_f = if rt > 0.0 {
+            Matrix2::identity() / rt
+        } else {
+            Matrix2::zeros()
+        };
+        let f_n = fns.get(i).copied().filter(|f| *f > 1e-9).unwrap_or(1.0);
+        mc.push(MontanaContact::normal(frame, k_o, k_f, f_n, 0.0));
+    }
+    let grasp = MontanaGrasp {
+        contacts: [mc[0].clone(), mc[1].clone()],
+        center_of_mass: Point3::from(Vector3::from(obj.center_of_mass_m)),
+        inertia: inertia_of(obj),
+    };
+    let rep = montana::analyze(&grasp).ok()?;
+    Some(json!({
+        "class": format!("{:?}", rep.stability).to_lowercase(),
+        "measure": rep.measure,
+        "reduced": format!("{:?}", rep.reduced).to_lowercase(),
+        "reduced_measure": rep.reduced_measure,
+        "manipulability": rep.manipulability,
+    }))
+}
+
+/// Runs a `report` statement.
+pub fn report(
+    program: &Program,
+    r: &program::Report,
+    contacts: &[Contact],
+    w: &Wrench,
+    poses: &[Pose],
+    hands: Vec<(String, Vec<(String, Vec<f64>)>)>,
+) -> Result<Value, RunError> {
+    let need_grasp = || {
+        RunError::new(
+            "dexl::run::no_grasp",
+            "this report needs a grasp",
+            "write a `grasp` before it",
+        )
+    };
+    match &r.kind {
+        ReportKind::Grasp => {
+            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let grip = GripMatrix::new(contacts);
+            let closure = force_closure(contacts).map_err(|e| {
+                RunError::new("dexl::grasp::closure", e.to_string(), "check the contacts")
+            })?;
+            let mut v = json!({
+                "kind": "grasp",
+                "object": program.grasps[gi].object,
+                "contacts": contacts.len(),
+                "rank": grip.rank,
+                "internal_dim": grip.internal_dim(),
+                "force_closure": closure.force_closure,
+                "closure_margin": closure.margin,
+                "prehensile": closure.prehensile,
+            });
+            if let Some(m) = montana_json(program, gi, contacts, w) {
+                v["manipulability"] = m["manipulability"].clone();
+                v["stability"] = m;
+            }
+            Ok(v)
+        }
+        ReportKind::Forces { method } => {
+            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let spec = method.clone().unwrap_or(ForceSpec::MinNormal);
+            Ok(forces_report(program, gi, &spec, contacts, w, r.span))
+        }
+        ReportKind::Pose { body } => {
+            let p = program
+                .objects
+                .iter()
+                .position(|o| &o.name == body)
+                .map(|i| poses[i])
+                .or_else(|| program.fixture(body).map(|f| f.pose.to_pose()))
+                .ok_or_else(|| {
+                    RunError::new(
+                        "dexl::name::unknown",
+                        format!("`{body}` is not defined"),
+                        "check the name",
+                    )
+                })?;
+            let b = BodyPose::new(body, &p);
+            Ok(
+                json!({"kind": "pose", "body": body, "position_m": b.position_m, "quaternion_wxyz": b.quaternion_wxyz}),
+            )
+        }
+        ReportKind::Joints => Ok(json!({
+            "kind": "joints",
+            "fingers": hands.iter().flat_map(|(h, fs)| fs.iter().map(move |(f, q)| json!({"hand": h, "name": f, "q": q}))).collect::<Vec<_>>(),
+        })),
+    }
+}
+
+/// `report forces with METHOD`: infeasibility is a report, not a failure.
+fn forces_report(
+    program: &Program,
+    gi: usize,
+    spec: &ForceSpec,
+    contacts: &[Contact],
+    w: &Wrench,
+    span: Span,
+) -> Value {
+    let name = spec_name(spec);
+    let grip = GripMatrix::new(contacts);
+    let limits = limits_of(program, contacts, Some(gi));
+    let problem = GfoProblem {
+        contacts,
+        grip: &grip,
+        limits: &limits,
+        wrench: *w,
+    };
+    match spec {
+        ForceSpec::MinNormal => match MinNormalSolver::new(MinNormalMethod::Auto).solve(&problem) {
+            Ok(s) => forces_json(name, &s),
+            Err(e) => infeasible_json(name, e.to_string()),
+        },
+        ForceSpec::MaxMargin { method, facets } => {
+            let mut solver = MaxMarginSolver::new(*facets as usize);
+            match method {
+                MarginMethod::Lp => match solver.solve(&problem) {
+                    Ok(s) => forces_json(name, &s),
+                    Err(e) => infeasible_json(name, e.to_string()),
+                },
+                MarginMethod::HookeJeeves => {
+                    match hooke_jeeves(&problem, *facets as usize, &HookeJeevesSettings::default())
+                    {
+                        Ok(r) => {
+                            let mut v = forces_json("hooke_jeeves", &r.solution);
+                            v["lp_gap_N"] = json!(r.gap);
+                            v
+                        }
+                        Err(e) => infeasible_json(name, e.to_string()),
+                    }
+                }
+            }
+        }
+        ForceSpec::Barkat { s_max, .. } => barkat_report(program, gi, contacts, *s_max),
+        other => {
+            let b = program.grasps[gi].normal_force_n;
+            let r = ForcePlan::new(other, contacts, w, &b, &program.force_areas, span)
+                .and_then(|p| p.solve(contacts, w, &b, span));
+            match r {
+                Ok(s) => json!({
+                    "kind": "forces",
+                    "method": name,
+                    "status": if s.margin.iter().all(|m| *m >= -1e-9) { "optimal" } else { "infeasible" },
+                    "contacts": contacts.iter().enumerate().map(|(i, c)| json!({
+                        "name": c.name,
+                        "normal_N": s.normal[i],
+                        "tangential_N": s.tangential[i],
+                        "force_N": [s.forces[i].x, s.forces[i].y, s.forces[i].z],
+                        "margin_N": s.margin[i],
+                    })).collect::<Vec<_>>(),
+                    "squeeze_N": s.squeeze,
+                }),
+                Err(e) => infeasible_json(name, e.message),
+            }
+        }
+    }
+}
+
+/// Barkat & Lallemand's hyperstatic grasp (seed 002) with the paper's gripper
+/// (finger 1 prismatic, fingers 2–3 revolute, compliance of Fig. 11).
+fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Option<f64>) -> Value {
+    let g = &program.grasps[gi];
+    let Some(obj) = program.object(&g.object) else {
+        return infeasible_json("barkat", format!("no object `{}`", g.object));
+    };
+    if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
+        return infeasible_json(
+            "barkat",
+            "Barkat's model is for three PF fingertip contacts (seed 002)".to_string(),
+        );
+    }
+    let bc: Vec<BarkatContact> = contacts
+        .iter()
+        .map(|c| BarkatContact {
+            point: c.point(),
+            normal: c.normal(),
+            mu: c.mu,
+        })
+        .collect();
+    let arr = [bc[0].clone(), bc[1].clone(), bc[2].clone()];
+    let smax = s_max.unwrap_or(f64::INFINITY);
+    let model = lms::gripper(&arr, [smax, smax, smax]);
+    let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;
+    let problem = BarkatProblem::new(bc, Vector3::from(obj.center_of_mass_m), grav, model);
+    match barkat::solve(&problem) {
+        Ok(s) => json!({
+            "kind": "forces",
+            "method": "barkat",
+            "status": "optimal",
+            "objective_N": s.objective,
+            "contacts": s.fingers.iter().map(|f| json!({
+                "name": f.name,
+                "normal_N": f.force.normal,
+                "tangential_N": f.force.tangential_norm,
+                "force_N": [f.force.vector.x, f.force.vector.y, f.force.vector.z],
+                "margin_N": f.force.friction_angle - f.force.cone_angle,
+            })).collect::<Vec<_>>(),
+            "barkat": {
+                "securing": s.securing(),
+                "delta_q": s.delta_q(),
+                "displacement_m": [s.displacement.translation.x, s.displacement.translation.y, s.displacement.translation.z],
+                "rotation_rad": [s.displacement.rotation.x, s.displacement.rotation.y, s.displacement.rotation.z],
+            },
+        }),
+        Err(e) => infeasible_json("barkat", e.to_string()),
+    }
+}
+
+/// `expect force_closure | prehensile | feasible` on the active grasp.
+pub fn grasp_property(
+    program: &Program,
+    contacts: &[Contact],
+    check: &ExpectCheck,
+    w: &Wrench,
+) -> Result<(bool, String), RunError> {
+    if contacts.is_empty() {
+        return Err(RunError::new(
+            "dexl::run::no_grasp",
+            "this expectation needs a grasp",
+            "write a `grasp` before it",
+        ));
+    }
+    let closure = || {
+        force_closure(contacts)
+            .map_err(|e| RunError::new("dexl::grasp::closure", e.to_string(), "check the contacts"))
+    };
+    Ok(match check {
+        ExpectCheck::ForceClosure => (closure()?.force_closure, "force closure".to_string()),
+        ExpectCheck::Prehensile => (closure()?.prehensile, "prehensile".to_string()),
+        _ => {
+            let grip = GripMatrix::new(contacts);
+            let limits = limits_of(program, contacts, None);
+            let ok = MinNormalSolver::new(MinNormalMethod::Auto)
+                .solve(&GfoProblem {
+                    contacts,
+                    grip: &grip,
+                    limits: &limits,
+                    wrench: *w,
+                })
+                .is_ok();
+            (ok, "feasible".to_string())
+        }
+    })
+}

@@ -1,0 +1,1232 @@
+//! The interpreter loop (DESIGN.md §1): executes a checked program statement by
+//! statement. Per move and per step: the planned object motion (seed 003 §3.1) →
+//! rolling contacts (Montana's equations, seed 003 §3.3) → the backend → projection
+//! of every contact back onto the constraint through the fingers' inverse kinematics
+//! → grasp forces (seed 003 §4–6) and their checks → stop conditions → one trace
+//! record. Everything the run computed is streamed to the trace before an error is
+//! returned.
+
+use super::error::RunError;
+use super::forces::{ForcePlan, ForceSolution};
+use super::motion::PlannedMotion;
+use super::report::{self, ExpectOutcome, MoveSummary, RunReport};
+use super::trace::{FingerRecord, TraceRecord, TraceSink};
+use super::world::{self, Body, Fixtures, CONTACT_DISTANCE};
+use crate::backend::kinematic::KinematicBackend;
+use crate::backend::{Backend, FingerCommand, StepCommand};
+use crate::contact::{
+    contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
+    FingerStep, TipConstraint, Trajectory,
+};
+use crate::geometry::{Hemisphere, Placed, Surface, SurfaceKind};
+use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
+use crate::hand::{forward_kinematics, solve_ik, HandModel, IkError, IkOptions, IkTarget};
+use crate::math::{Pose, Twist, Wrench};
+use crate::program::{
+    self, CompareOp, Condition, ContactMode, ExpectCheck, ForceSpec, Measured, MoveKind, Program,
+    SensorTest, Span, Statement,
+};
+use nalgebra::{DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
+
+/// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
+/// and the tip point error is at most the tip-centre error.
+const IK_TOL: f64 = 1e-10;
+
+/// Relative slack on cone, bound and torque checks (rounding of the solvers).
+const CHECK_TOL: f64 = 1e-7;
+
+/// How a run is configured beyond the script.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunOptions {
+    /// Backend chosen on the command line; overrides `use backend`.
+    pub backend: Option<program::Backend>,
+}
+
+/// One contact of the active grasp and its state.
+struct GraspContact {
+    name: String,
+    finger: Option<usize>,
+    /// Object patch index, when the contact lies on one.
+    patch: Option<usize>,
+    /// Fingertip surface in tip-frame coordinates (hemisphere with its pole on +x).
+    tip: Option<Placed<SurfaceKind>>,
+    tip_radius: f64,
+    state: ContactState,
+    mode: ContactMode,
+    model: ContactModel,
+    mu: f64,
+    mu_torsion: f64,
+    /// Contact point and inward normal in the object's script frame (fixed contacts).
+    point: Vector3<f64>,
+    normal_in: Vector3<f64>,
+    /// World contact point on the object surface and on the fingertip (FK), outward normal.
+    world_point: Vector3<f64>,
+    tip_point: Vector3<f64>,
+    world_normal: Vector3<f64>,
+    tip_normal: Vector3<f64>,
+    bounds: program::Bounds,
+}
+
+struct ActiveGrasp {
+    index: usize,
+    object: usize,
+    body: Body,
+    fixtures: Fixtures,
+    contacts: Vec<GraspContact>,
+    /// The last forces (object frame per contact) and their solution.
+    forces: Option<ForceSolution>,
+}
+
+struct HandRuntime {
+    model: HandModel,
+    name: String,
+    q: Vec<DVector<f64>>,
+    qdot: Vec<DVector<f64>>,
+}
+
+/// Executes checked programs.
+pub struct Interpreter<'p> {
+    program: &'p Program,
+    options: RunOptions,
+    t: f64,
+    poses: Vec<Pose>,
+    loads: Vec<Wrench>,
+    hands: Vec<Option<HandRuntime>>,
+    grasp: Option<ActiveGrasp>,
+    env_wrench: Wrench,
+    moves_done: usize,
+    steps: usize,
+}
+
+fn ik_error(e: IkError, span: Span) -> RunError {
+    let (msg, help) = match &e {
+        IkError::Unreachable { finger, distance_m } => (
+            format!(
+                "finger `{finger}` cannot reach its contact: the closest it gets is {:.3} mm away",
+                distance_m * 1e3
+            ),
+            "move the object or the contact point into the finger's workspace",
+        ),
+        IkError::JointLimit { .. } => (
+            e.to_string(),
+            "the contact is reachable only past a joint limit: move the object or widen the limit",
+        ),
+        _ => (e.to_string(), "check the finger's kinematic chain"),
+    };
+    RunError::new("dexl::run::unreachable", msg, help).at(span)
+}
+
+/// World-frame gravity wrench of an object about its origin, in object coordinates.
+fn gravity_wrench(obj: &program::Object, pose: &Pose, g: &Vector3<f64>) -> Wrench {
+    let f = pose.rotation.inverse() * (g * obj.mass_kg);
+    Wrench::force_at(f, &Vector3::from(obj.center_of_mass_m))
+}
+
+impl<'p> Interpreter<'p> {
+    /// An interpreter for `program` with every body at its initial pose.
+    pub fn new(program: &'p Program, options: RunOptions) -> Self {
+        Self {
+            program,
+            options,
+            t: 0.0,
+            poses: program.objects.iter().map(|o| o.pose.to_pose()).collect(),
+            loads: vec![Wrench::zero(); program.objects.len()],
+            hands: program.hands.iter().map(|_| None).collect(),
+            grasp: None,
+            env_wrench: Wrench::zero(),
+            moves_done: 0,
+            steps: 0,
+        }
+    }
+
+    /// The backend the run uses.
+    pub fn backend(&self) -> program::Backend {
+        self.options
+            .backend
+            .unwrap_or(self.program.settings.backend)
+    }
+
+    /// Runs every statement, streaming steps to `sink`. The report lists what was
+    /// done; on failure it holds the error and everything before it.
+    pub fn run(&mut self, sink: &mut dyn TraceSink) -> RunReport {
+        let mut rep = RunReport {
+            backend: match self.backend() {
+                program::Backend::Kinematic => "kinematic",
+                program::Backend::Rapier => "rapier",
+                program::Backend::Styx => "styx",
+            }
+            .to_string(),
+            ..Default::default()
+        };
+        if self.backend() != program::Backend::Kinematic {
+            rep.error = Some(RunError::new(
+                "dexl::run::backend",
+                format!("the {} backend is not available in this build", rep.backend),
+                "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
+            ));
+            return rep;
+        }
+        let mut deferred = Vec::new();
+        for st in &self.program.statements {
+            let r = match st {
+                Statement::Grasp { grasp, span } => self.establish(*grasp, *span),
+                Statement::Move(m) => self.run_move(m, sink).map(|s| rep.moves.push(s)),
+                Statement::Report(r) => self.report(r).map(|v| rep.reports.push(v)),
+                Statement::Expect(e) if e.at_end => {
+                    deferred.push(e);
+                    Ok(())
+                }
+                Statement::Expect(e) => self.expect(e).map(|o| rep.expects.push(o)),
+                Statement::Load(l) => self.load(l),
+            };
+            let flushed = sink.flush();
+            if let Err(e) = r {
+                rep.error = Some(e.when(self.t));
+                break;
+            }
+            if let Err(e) = flushed {
+                rep.error = Some(RunError::new(
+                    "dexl::run::trace",
+                    format!("cannot write the trace: {e}"),
+                    "check the trace file's folder and free space",
+                ));
+                break;
+            }
+        }
+        if rep.error.is_none() {
+            for e in deferred {
+                match self.expect(e) {
+                    Ok(o) => rep.expects.push(o),
+                    Err(err) => {
+                        rep.error = Some(err);
+                        break;
+                    }
+                }
+            }
+        }
+        rep.t_end_s = self.t;
+        rep.steps = self.steps;
+        rep.final_poses = self
+            .program
+            .objects
+            .iter()
+            .zip(&self.poses)
+            .map(|(o, p)| report::BodyPose::new(&o.name, p))
+            .collect();
+        rep
+    }
+
+    fn object_index(&self, name: &str) -> Option<usize> {
+        self.program.objects.iter().position(|o| o.name == name)
+    }
+
+    fn load(&mut self, l: &program::Load) -> Result<(), RunError> {
+        let i = self
+            .object_index(&l.object)
+            .ok_or_else(|| unknown(&l.object, l.span))?;
+        self.loads[i] = Wrench::new(
+            Vector3::from(l.wrench.force_n),
+            Vector3::from(l.wrench.moment_n_m),
+        );
+        Ok(())
+    }
+
+    fn hand_runtime(&mut self, name: &str, span: Span) -> Result<usize, RunError> {
+        let hi = self
+            .program
+            .hands
+            .iter()
+            .position(|h| h.name == name)
+            .ok_or_else(|| unknown(name, span))?;
+        if self.hands[hi].is_none() {
+            let ph = &self.program.hands[hi];
+            let model = world::hand_model(ph)?;
+            let q: Vec<DVector<f64>> = ph
+                .fingers
+                .iter()
+                .map(|f| DVector::from_iterator(f.joints.len(), f.joints.iter().map(|j| j.home)))
+                .collect();
+            let qdot = q.iter().map(|q| DVector::zeros(q.len())).collect();
+            self.hands[hi] = Some(HandRuntime {
+                model,
+                name: name.to_string(),
+                q,
+                qdot,
+            });
+        }
+        Ok(hi)
+    }
+
+    /// Puts the fingers of a grasp on the object: contact coordinates on the object
+    /// patch, inverse kinematics for each fingertip, contact coordinates on the tip.
+    fn establish(&mut self, gi: usize, span: Span) -> Result<(), RunError> {
+        let g = &self.program.grasps[gi];
+        let oi = self
+            .object_index(&g.object)
+            .ok_or_else(|| unknown(&g.object, span))?;
+        let obj = &self.program.objects[oi];
+        let body = world::body(&obj.name, &obj.shape, obj.span)?;
+        let fixtures = Fixtures::new(self.program, body.clone())?;
+        let hi = match &g.hand {
+            Some(h) => Some(self.hand_runtime(h, g.span)?),
+            None => None,
+        };
+        let pose = self.poses[oi];
+        let mut contacts = Vec::with_capacity(g.contacts.len());
+        for c in &g.contacts {
+            let point = Vector3::from(c.point_m);
+            let normal_in = Vector3::from(c.normal).normalize();
+            let p_solid = body.offset.inverse_transform_point(&point.into()).coords;
+            let patch = body
+                .shape
+                .closest_patch(&p_solid, 1e-9)
+                .and_then(|(i, eta, d)| (d < 1e-7).then_some((i, eta)));
+            let finger = match (&c.finger, hi) {
+                (Some(f), Some(hi)) => {
+                    let hr = self.hands[hi].as_ref().expect("hand runtime built above");
+                    Some(hr.model.finger_index(f).map_err(|e| {
+                        RunError::new(
+                            "dexl::name::unknown",
+                            e.to_string(),
+                            "name a finger of the hand",
+                        )
+                        .at(c.span)
+                    })?)
+                }
+                _ => None,
+            };
+            let tip_radius = match (finger, hi) {
+                (Some(fi), Some(hi)) => {
+                    self.hands[hi].as_ref().expect("built").model.fingers()[fi]
+                        .tip
+                        .radius
+                }
+                _ => 0.0,
+            };
+            let tip = (tip_radius > 0.0)
+                .then(|| {
+                    Hemisphere::new(tip_radius).map(|h| Placed {
+                        // The geometry module's hemisphere has its pole on +z; the
+                        // hand's tip frame has it on +x.
+                        pose: Pose::from_parts(
+                            Default::default(),
+                            UnitQuaternion::from_axis_angle(
+                                &Vector3::y_axis(),
+                                std::f64::consts::FRAC_PI_2,
+                            ),
+                        ),
+                        surface: SurfaceKind::Hemisphere(h),
+                    })
+                })
+                .transpose()
+                .map_err(|e| {
+                    RunError::new(
+                        "dexl::run::geometry",
+                        e.to_string(),
+                        "give the fingertip a positive radius",
+                    )
+                    .at(c.span)
+                })?;
+            let mode = if patch.is_none() || tip.is_none() || finger.is_none() {
+                // Without a surface chart on both sides the contact cannot roll.
+                if c.mode == ContactMode::Rolls {
+                    ContactMode::Fixed
+                } else {
+                    c.mode
+                }
+            } else {
+                c.mode
+            };
+            contacts.push(GraspContact {
+                name: c.name.clone(),
+                finger,
+                patch: patch.map(|p| p.0),
+                tip,
+                tip_radius,
+                state: ContactState {
+                    eta_f: Default::default(),
+                    eta_o: patch.map(|p| p.1).unwrap_or_default(),
+                    psi: 0.0,
+                },
+                mode,
+                model: match c.model {
+                    program::ContactModelKind::P => ContactModel::P,
+                    program::ContactModelKind::PF => ContactModel::PF,
+                    program::ContactModelKind::SF => ContactModel::SF,
+                },
+                mu: c.mu,
+                mu_torsion: c.mu_torsion_m,
+                point,
+                normal_in,
+                world_point: pose.transform_point(&point.into()).coords,
+                tip_point: pose.transform_point(&point.into()).coords,
+                world_normal: pose.rotation * -normal_in,
+                tip_normal: pose.rotation * normal_in,
+                bounds: c.normal_force_n.unwrap_or(g.normal_force_n),
+            });
+        }
+        let mut ag = ActiveGrasp {
+            index: gi,
+            object: oi,
+            body,
+            fixtures,
+            contacts,
+            forces: None,
+        };
+        if let Some(hi) = hi {
+            let hr = self.hands[hi].as_mut().expect("built");
+            project_fingers(&mut ag, hr, &pose, span, None)?;
+        }
+        self.grasp = Some(ag);
+        Ok(())
+    }
+
+    fn active_hand(&mut self) -> Option<&mut HandRuntime> {
+        let g = self.grasp.as_ref()?;
+        let name = self.program.grasps[g.index].hand.as_ref()?;
+        self.hands.iter_mut().flatten().find(|h| &h.name == name)
+    }
+
+    /// Contacts of the active grasp in the object frame, for the grip matrix.
+    fn contacts_obj(&self) -> Vec<Contact> {
+        let Some(g) = &self.grasp else {
+            return Vec::new();
+        };
+        g.contacts
+            .iter()
+            .map(|c| {
+                let (p, n_in) = contact_in_object(g, c);
+                let mut k = Contact::new(c.name.clone(), p, n_in, c.model, c.mu);
+                k.mu_torsion = c.mu_torsion;
+                k
+            })
+            .collect()
+    }
+
+    /// External wrench on the grasped object (object frame, about its origin):
+    /// gravity, the persistent load, the move's load and the environment.
+    fn external_wrench(&self, extra: Option<&program::WrenchSi>) -> Wrench {
+        let Some(g) = &self.grasp else {
+            return Wrench::zero();
+        };
+        let obj = &self.program.objects[g.object];
+        let pose = &self.poses[g.object];
+        let grav = Vector3::from(self.program.settings.gravity_m_s2);
+        let mut w = gravity_wrench(obj, pose, &grav) + self.loads[g.object];
+        if let Some(l) = extra {
+            w = w + Wrench::new(Vector3::from(l.force_n), Vector3::from(l.moment_n_m));
+        }
+        let rinv = pose.rotation.inverse();
+        w + Wrench::new(rinv * self.env_wrench.force, rinv * self.env_wrench.moment)
+    }
+
+    fn run_move(
+        &mut self,
+        m: &program::Move,
+        sink: &mut dyn TraceSink,
+    ) -> Result<MoveSummary, RunError> {
+        if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp) {
+            self.establish(m.grasp, m.span)?;
+        }
+        let oi = self.grasp.as_ref().expect("established above").object;
+        let start = self.poses[oi];
+        let motion = PlannedMotion::new(&m.motion, &m.timing, m.profile, &start, m.span)?;
+        let dt = self.program.settings.timestep_s;
+        let stiffness = m.stiffness.as_ref().map(|s| {
+            // Rows/columns (x, y, z, rx, ry, rz) in world axes about the object origin.
+            Matrix6::from_fn(|i, j| s.matrix[i][j])
+        });
+        let spec = m.force.clone().unwrap_or(ForceSpec::MinNormal);
+        let contacts = self.contacts_obj();
+        let bounds = self.program.grasps[m.grasp].normal_force_n;
+        let w0 = self.external_wrench(m.load.as_ref());
+        let plan = ForcePlan::new(
+            &spec,
+            &contacts,
+            &w0,
+            &bounds,
+            &self.program.force_areas,
+            m.span,
+        )?;
+        let env = self.grasp.as_ref().expect("established").fixtures.clone();
+        let mut backend = KinematicBackend::new(env);
+        let has_timeout = m.until.as_ref().and_then(timeout_of);
+        let watches_slip = m.until.as_ref().is_some_and(has_slip);
+        let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
+        let t0 = self.t;
+        let n_steps = (motion.duration() / dt).ceil().max(1.0) as usize;
+        let mut t_prev = 0.0;
+        let mut stop: Option<String> = None;
+        let mut steps_out =
+            vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
+        for k in 1..=n_steps {
+            let tl = (k as f64 * dt).min(motion.duration());
+            let h = tl - t_prev;
+            self.roll_contacts(&motion, t_prev, h, &mut steps_out, m.span)?;
+            let (planned, twist) = motion.at(tl);
+            let cmds = self.finger_commands();
+            let meas = backend
+                .step(&StepCommand {
+                    t: t0 + tl,
+                    dt: h,
+                    object_pose: planned,
+                    object_twist: twist,
+                    stiffness: stiffness.as_ref(),
+                    fingers: &cmds,
+                })
+                .map_err(|e| {
+                    RunError::new("dexl::run::backend", e.to_string(), "reduce the timestep")
+                        .at(m.span)
+                })?;
+            self.poses[oi] = meas.object_pose;
+            self.env_wrench = meas.env_wrench;
+            self.t = t0 + tl;
+            self.steps += 1;
+            summary.steps += 1;
+            summary.max_env_force_n = summary.max_env_force_n.max(meas.env_wrench.force.norm());
+            // Fingers follow the object as it is, not as planned.
+            {
+                let pose = self.poses[oi];
+                let hi = self.program.grasps[m.grasp]
+                    .hand
+                    .as_ref()
+                    .and_then(|h| self.program.hands.iter().position(|x| &x.name == h));
+                let g = self.grasp.as_mut().expect("established");
+                match hi.and_then(|hi| self.hands[hi].as_mut()) {
+                    Some(hr) => project_fingers(g, hr, &pose, m.span, Some(h))?,
+                    None => update_fixed(g, &pose),
+                }
+            }
+            // Forces for the load as measured.
+            let contacts = self.contacts_obj();
+            let w = self.external_wrench(m.load.as_ref());
+            let sol = plan
+                .solve(&contacts, &w, &bounds, m.span)
+                .map_err(|e| e.when(self.t))?;
+            let slip = self.check_forces(&sol, m.span, watches_slip)?;
+            if let Some((name, margin)) = sol
+                .margin
+                .iter()
+                .enumerate()
+                .map(|(i, mg)| (contacts[i].name.clone(), *mg))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+            {
+                if summary.worst_margin_n.is_none_or(|w| margin < w) {
+                    summary.worst_margin_n = Some(margin);
+                    summary.worst_margin_contact = Some(name);
+                }
+            }
+            self.grasp.as_mut().expect("established").forces = Some(sol);
+            let record = self.trace_record(self.moves_done);
+            sink.record(&record).map_err(|e| {
+                RunError::new(
+                    "dexl::run::trace",
+                    format!("cannot write the trace: {e}"),
+                    "check the trace file",
+                )
+            })?;
+            if let Some(s) = slip {
+                stop = Some(s);
+                break;
+            }
+            if let Some(c) = &m.until {
+                if let Some(why) = self.condition(c, self.t - t0)? {
+                    stop = Some(why);
+                    break;
+                }
+            }
+            t_prev = tl;
+        }
+        summary.end_s = self.t;
+        self.moves_done += 1;
+        let reason = match (stop, m.kind, has_timeout) {
+            (Some(s), _, _) => s,
+            (None, MoveKind::Guarded, Some(to)) => {
+                format!("timeout {to:.3} s: the motion ended without the condition")
+            }
+            (None, MoveKind::Guarded, None) => {
+                return Err(RunError::new(
+                    "dexl::run::guard_not_met",
+                    format!(
+                        "the guarded move ended after {:.3} s without its condition holding",
+                        motion.duration()
+                    ),
+                    "lengthen the motion, check the condition, or add `or timeout T` to accept it",
+                )
+                .at(m.span)
+                .when(self.t));
+            }
+            (None, _, _) => "completed".to_string(),
+        };
+        summary.stop = reason;
+        summary.final_position_m = self.poses[oi].translation.vector.into();
+        Ok(summary)
+    }
+
+    /// Advances the rolling contacts of the active grasp by Montana's equations.
+    fn roll_contacts(
+        &mut self,
+        motion: &PlannedMotion,
+        t: f64,
+        h: f64,
+        out: &mut [FingerStep],
+        span: Span,
+    ) -> Result<(), RunError> {
+        let Some(hand_name) = self
+            .grasp
+            .as_ref()
+            .and_then(|g| self.program.grasps[g.index].hand.clone())
+        else {
+            return Ok(());
+        };
+        let hi = self
+            .program
+            .hands
+            .iter()
+            .position(|x| x.name == hand_name)
+            .ok_or_else(|| unknown(&hand_name, span))?;
+        let hr = self.hands[hi]
+            .as_ref()
+            .expect("hand runtime of the active grasp");
+        let g = self.grasp.as_mut().expect("checked above");
+        let offset = g.body.offset;
+        let traj = |t: f64| {
+            let (p, tw) = motion.at(t);
+            let ps = p * offset;
+            let r = ps.translation.vector - p.translation.vector;
+            (ps, Twist::new(tw.linear + tw.angular.cross(&r), tw.angular))
+        };
+        let mut idx = Vec::new();
+        let mut fingers = Vec::new();
+        let mut states = Vec::new();
+        for (i, c) in g.contacts.iter().enumerate() {
+            if c.mode != ContactMode::Rolls {
+                continue;
+            }
+            let (Some(fi), Some(pi), Some(tip)) = (c.finger, c.patch, c.tip.as_ref()) else {
+                continue;
+            };
+            let fm = &hr.model.fingers()[fi];
+            let q = &hr.q[fi];
+            let kin = forward_kinematics(fm, q).map_err(|e| {
+                RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+            })?;
+            let js = spatial_jacobian_of(fm, &kin);
+            let jv = point_jacobian_of(fm, &kin, &Vector3::zeros());
+            let jw = js.rows(3, 3).into_owned();
+            let w_tip = jw.clone() * &hr.qdot[fi];
+            let w_tip = Vector3::new(w_tip[0], w_tip[1], w_tip[2]);
+            let constraint = if fm.dof() == 3 {
+                let jv3 = Matrix3::from_iterator(jv.iter().copied());
+                let jw3 = Matrix3::from_iterator(jw.iter().copied());
+                match jv3.try_inverse() {
+                    Some(inv) => TipConstraint::Coupled(jw3 * inv),
+                    None => TipConstraint::Angular(w_tip),
+                }
+            } else {
+                TipConstraint::Angular(w_tip)
+            };
+            idx.push(i);
+            fingers.push(Finger {
+                tip: tip as &dyn Surface,
+                object: &g.body.shape.patches()[pi].surface as &dyn Surface,
+                motion: FingerMotion::rolling(constraint),
+            });
+            states.push(c.state);
+        }
+        if fingers.is_empty() {
+            return Ok(());
+        }
+        let out = &mut out[..fingers.len()];
+        rk4_rolling_step(&fingers, &mut states, &traj, t, h, out).map_err(|e| {
+            RunError::new(
+                "dexl::contact::rolling",
+                format!("rolling contact: {e}"),
+                "the contact rolled off its surface patch: shorten the motion or move the contact",
+            )
+            .at(span)
+        })?;
+        drop(fingers);
+        for (k, i) in idx.into_iter().enumerate() {
+            g.contacts[i].state = states[k];
+        }
+        Ok(())
+    }
+
+    fn finger_commands(&self) -> Vec<FingerCommand> {
+        let Some(g) = &self.grasp else {
+            return Vec::new();
+        };
+        g.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| FingerCommand {
+                force: g
+                    .forces
+                    .as_ref()
+                    .map(|f| self.poses[g.object].rotation * f.forces[i])
+                    .unwrap_or_default(),
+                point: c.world_point,
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    /// Cone, normal-bound and torque checks of a solution. Returns the stop reason
+    /// when a contact slips and the move watches for slip.
+    fn check_forces(
+        &mut self,
+        sol: &ForceSolution,
+        span: Span,
+        watches_slip: bool,
+    ) -> Result<Option<String>, RunError> {
+        let g = self.grasp.as_ref().expect("active grasp");
+        let scale = sol.normal.iter().fold(1e-3_f64, |a, b| a.max(b.abs()));
+        for (i, c) in g.contacts.iter().enumerate() {
+            let m = sol.margin[i];
+            if m < -CHECK_TOL * scale {
+                if watches_slip {
+                    return Ok(Some(format!("slip({})", c.name)));
+                }
+                return Err(RunError::new(
+                    "dexl::grasp::cone",
+                    format!(
+                        "`{}`'s force is {:.4} N outside its friction cone (tangential {:.4} N, μ·normal {:.4} N)",
+                        c.name,
+                        -m,
+                        sol.tangential[i],
+                        c.mu * sol.normal[i]
+                    ),
+                    "raise the internal forces, add friction, or choose `min_normal` / `max_margin`",
+                )
+                .at(span));
+            }
+            let n = sol.normal[i];
+            let b = c.bounds;
+            if n > b.max * (1.0 + CHECK_TOL) || n < b.min - CHECK_TOL * scale {
+                let (by, which) = if n > b.max {
+                    (n - b.max, "above its upper")
+                } else {
+                    (b.min - n, "below its lower")
+                };
+                return Err(RunError::new(
+                    "dexl::grasp::normal_bound",
+                    format!(
+                        "`{}`'s normal force {n:.4} N is {by:.4} N {which} bound",
+                        c.name
+                    ),
+                    "change the normal force bounds of the grasp or the internal forces",
+                )
+                .at(span));
+            }
+        }
+        // Joint torques τ = Jᵀ f at each finger's contact point.
+        let pose = self.poses[g.object];
+        let fingers: Vec<(usize, Vector3<f64>, Vector3<f64>, String)> = g
+            .contacts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| {
+                c.finger.map(|fi| {
+                    (
+                        fi,
+                        c.tip_point,
+                        pose.rotation * sol.forces[i],
+                        c.name.clone(),
+                    )
+                })
+            })
+            .collect();
+        if let Some(hr) = self.active_hand() {
+            for (fi, p, f, name) in fingers {
+                let fm = &hr.model.fingers()[fi];
+                let kin = forward_kinematics(fm, &hr.q[fi]).map_err(|e| {
+                    RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+                })?;
+                let p_tip = kin.tip.inverse_transform_point(&p.into()).coords;
+                let tau = point_jacobian_of(fm, &kin, &p_tip).transpose() * f;
+                let lim = fm.effort_limits();
+                for (j, (t, l)) in tau.iter().zip(lim.iter()).enumerate() {
+                    if t.abs() > l * (1.0 + CHECK_TOL) {
+                        return Err(RunError::new(
+                            "dexl::grasp::torque_limit",
+                            format!(
+                                "finger `{name}` joint {} needs {:.4} N·m, {:.0}% over its limit of {l:.4} N·m",
+                                j + 1,
+                                t.abs(),
+                                (t.abs() / l - 1.0) * 100.0
+                            ),
+                            "lower the internal forces or move the contacts so the fingers work with better leverage",
+                        )
+                        .at(span));
+                    }
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    fn trace_record(&self, step_move: usize) -> TraceRecord {
+        let g = self.grasp.as_ref();
+        let pose = g
+            .map(|g| self.poses[g.object])
+            .unwrap_or_else(Pose::identity);
+        let q = pose.rotation.quaternion();
+        let hand = g
+            .and_then(|g| self.program.grasps[g.index].hand.as_ref())
+            .and_then(|h| self.hands.iter().flatten().find(|x| &x.name == h));
+        let fingers = g
+            .map(|g| {
+                g.contacts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| FingerRecord {
+                        name: c.name.clone(),
+                        q: match (hand, c.finger) {
+                            (Some(h), Some(fi)) => h.q[fi].iter().copied().collect(),
+                            _ => Vec::new(),
+                        },
+                        tip_point: c.tip_point.into(),
+                        object_point: c.world_point.into(),
+                        normal: c.world_normal.into(),
+                        force: g
+                            .forces
+                            .as_ref()
+                            .map(|f| (pose.rotation * f.forces[i]).into())
+                            .unwrap_or([0.0; 3]),
+                        mu: c.mu,
+                        eta_finger: [c.state.eta_f.x, c.state.eta_f.y],
+                        eta_object: [c.state.eta_o.x, c.state.eta_o.y],
+                        psi: c.state.psi,
+                        mode: match c.mode {
+                            ContactMode::Rolls => "rolling",
+                            ContactMode::Slips => "slipping",
+                            ContactMode::Fixed => "fixed",
+                        },
+                        margin: g.forces.as_ref().map_or(0.0, |f| f.margin[i]),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        TraceRecord {
+            t: self.t,
+            step_move,
+            position: pose.translation.vector.into(),
+            quaternion: [q.w, q.i, q.j, q.k],
+            env_force: self.env_wrench.force.into(),
+            fingers,
+        }
+    }
+
+    /// The body (object or fixture) with this name and its pose.
+    fn body_of(&self, name: &str, span: Span) -> Result<(Body, Pose), RunError> {
+        if let Some(i) = self.object_index(name) {
+            if let Some(g) = self.grasp.as_ref().filter(|g| g.object == i) {
+                return Ok((g.body.clone(), self.poses[i]));
+            }
+            let o = &self.program.objects[i];
+            return Ok((world::body(&o.name, &o.shape, o.span)?, self.poses[i]));
+        }
+        if let Some(f) = self.program.fixtures.iter().find(|f| f.name == name) {
+            return Ok((world::body(&f.name, &f.shape, f.span)?, f.pose.to_pose()));
+        }
+        Err(unknown(name, span))
+    }
+
+    /// The value of a measured quantity now (SI).
+    fn measure(&mut self, q: &Measured, span: Span) -> Result<f64, RunError> {
+        use program::{Axis, FingerForcePart, WrenchComponent as C};
+        Ok(match q {
+            Measured::ObjectWrench { component } => {
+                let w = self.env_wrench;
+                match component {
+                    C::Fx => w.force.x,
+                    C::Fy => w.force.y,
+                    C::Fz => w.force.z,
+                    C::Mx => w.moment.x,
+                    C::My => w.moment.y,
+                    C::Mz => w.moment.z,
+                }
+            }
+            Measured::FingerForce { finger, part } => {
+                let g = self.grasp.as_ref().ok_or_else(|| no_grasp(span))?;
+                let i = g
+                    .contacts
+                    .iter()
+                    .position(|c| {
+                        &c.name == finger
+                            || c.finger.is_some()
+                                && self.program.grasps[g.index].contacts.iter().any(|pc| {
+                                    pc.finger.as_deref() == Some(finger) && pc.name == c.name
+                                })
+                    })
+                    .ok_or_else(|| unknown(finger, span))?;
+                let Some(f) = &g.forces else { return Ok(0.0) };
+                match part {
+                    FingerForcePart::Normal => f.normal[i],
+                    FingerForcePart::Tangential => f.tangential[i],
+                    FingerForcePart::Magnitude => f.forces[i].norm(),
+                }
+            }
+            Measured::JointValue { finger, joint } => {
+                let ph = self
+                    .program
+                    .hands
+                    .iter()
+                    .find(|h| h.finger(finger).is_some())
+                    .ok_or_else(|| unknown(finger, span))?;
+                let fi = ph
+                    .fingers
+                    .iter()
+                    .position(|f| &f.name == finger)
+                    .expect("found above");
+                let ji = ph.fingers[fi]
+                    .joints
+                    .iter()
+                    .position(|j| &j.name == joint)
+                    .ok_or_else(|| unknown(joint, span))?;
+                let name = ph.name.clone();
+                let hi = self.hand_runtime(&name, span)?;
+                self.hands[hi].as_ref().expect("built").q[fi][ji]
+            }
+            Measured::Distance { a, b } => {
+                let (ba, pa) = self.body_of(a, span)?;
+                let (bb, pb) = self.body_of(b, span)?;
+                world::distance(&ba, &pa, &bb, &pb).map_err(|e| e.at(span))?
+            }
+            Measured::Depth { a, b } => {
+                let (ba, pa) = self.body_of(a, span)?;
+                let (bb, pb) = self.body_of(b, span)?;
+                world::depth(&ba, &pa, &bb, &pb)
+            }
+            Measured::Position { body, axis } => {
+                let (_, p) = self.body_of(body, span)?;
+                let v = p.translation.vector;
+                match axis {
+                    Axis::X => v.x,
+                    Axis::Y => v.y,
+                    Axis::Z => v.z,
+                }
+            }
+        })
+    }
+
+    /// Evaluates a stop condition; `Some(reason)` when it holds.
+    fn condition(&mut self, c: &Condition, elapsed: f64) -> Result<Option<String>, RunError> {
+        Ok(match c {
+            Condition::Or { terms, .. } => {
+                for t in terms {
+                    if let Some(r) = self.condition(t, elapsed)? {
+                        return Ok(Some(r));
+                    }
+                }
+                None
+            }
+            Condition::And { terms, .. } => {
+                let mut rs = Vec::new();
+                for t in terms {
+                    match self.condition(t, elapsed)? {
+                        Some(r) => rs.push(r),
+                        None => return Ok(None),
+                    }
+                }
+                Some(rs.join(" and "))
+            }
+            Condition::Atom(a) => match &a.test {
+                SensorTest::Contact { a: x, b: y } => {
+                    let fingers_touch = self.grasp.as_ref().is_some_and(|g| {
+                        let obj = &self.program.objects[g.object].name;
+                        g.contacts
+                            .iter()
+                            .any(|c| (&c.name == x && obj == y) || (&c.name == y && obj == x))
+                    });
+                    if fingers_touch {
+                        Some(format!("contact({x}, {y})"))
+                    } else {
+                        let d = self.measure(
+                            &Measured::Distance {
+                                a: x.clone(),
+                                b: y.clone(),
+                            },
+                            a.span,
+                        )?;
+                        (d <= CONTACT_DISTANCE).then(|| format!("contact({x}, {y})"))
+                    }
+                }
+                SensorTest::Compare {
+                    quantity,
+                    op,
+                    value_si,
+                } => {
+                    let v = self.measure(quantity, a.span)?;
+                    op.holds(v, *value_si).then(|| {
+                        format!(
+                            "{} {} {}",
+                            report::measured_name(quantity),
+                            op_str(*op),
+                            report::si(*value_si, quantity)
+                        )
+                    })
+                }
+                SensorTest::Slip { .. } => None,
+                SensorTest::Timeout { duration_s } => {
+                    (elapsed >= *duration_s - 1e-12).then(|| format!("timeout {duration_s:.3} s"))
+                }
+            },
+        })
+    }
+
+    fn expect(&mut self, e: &program::Expect) -> Result<ExpectOutcome, RunError> {
+        let (passed, measured, text) = match &e.check {
+            ExpectCheck::Within {
+                quantity,
+                target_si,
+                tolerance_si,
+            } => {
+                let v = self.measure(quantity, e.span)?;
+                (
+                    (v - target_si).abs() <= *tolerance_si,
+                    Some(v),
+                    format!(
+                        "{} within {} of {}",
+                        report::measured_name(quantity),
+                        report::si(*tolerance_si, quantity),
+                        report::si(*target_si, quantity)
+                    ),
+                )
+            }
+            ExpectCheck::Compare {
+                quantity,
+                op,
+                value_si,
+            } => {
+                let v = self.measure(quantity, e.span)?;
+                (
+                    op.holds(v, *value_si),
+                    Some(v),
+                    format!(
+                        "{} {} {}",
+                        report::measured_name(quantity),
+                        op_str(*op),
+                        report::si(*value_si, quantity)
+                    ),
+                )
+            }
+            other => {
+                let r = report::grasp_property(
+                    self.program,
+                    &self.contacts_obj(),
+                    other,
+                    &self.external_wrench(None),
+                )
+                .map_err(|err| err.at(e.span))?;
+                (r.0, None, r.1)
+            }
+        };
+        let outcome = ExpectOutcome {
+            passed,
+            check: text,
+            measured,
+            span: e.span,
+        };
+        if passed {
+            Ok(outcome)
+        } else {
+            Err(RunError::new(
+                "dexl::run::expect",
+                format!(
+                    "expectation failed: {}{}",
+                    outcome.check,
+                    measured
+                        .map(|v| format!(" (measured {v:.6})"))
+                        .unwrap_or_default()
+                ),
+                "the run did not reach the state the script expects",
+            )
+            .at(e.span))
+        }
+    }
+
+    fn report(&mut self, r: &program::Report) -> Result<serde_json::Value, RunError> {
+        let contacts = self.contacts_obj();
+        let w = self.external_wrench(None);
+        report::report(self.program, r, &contacts, &w, &self.poses, self.hands_q())
+            .map_err(|e| e.at(r.span))
+    }
+
+    fn hands_q(&self) -> Vec<(String, Vec<(String, Vec<f64>)>)> {
+        self.hands
+            .iter()
+            .flatten()
+            .map(|h| {
+                (
+                    h.name.clone(),
+                    h.model
+                        .fingers()
+                        .iter()
+                        .zip(&h.q)
+                        .map(|(f, q)| (f.name.clone(), q.iter().copied().collect()))
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// Contact point and inward normal of a contact in the object's script frame.
+fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f64>, Vector3<f64>) {
+    match c.patch {
+        Some(pi) if c.mode == ContactMode::Rolls => {
+            let s = &g.body.shape.patches()[pi].surface;
+            match s.geometry(&c.state.eta_o) {
+                Ok(geo) => (
+                    (g.body.offset * nalgebra::Point3::from(geo.point)).coords,
+                    -(g.body.offset.rotation * geo.normal()),
+                ),
+                Err(_) => (c.point, c.normal_in),
+            }
+        }
+        _ => (c.point, c.normal_in),
+    }
+}
+
+/// World points of contacts without fingers (analysis grasps).
+fn update_fixed(g: &mut ActiveGrasp, pose: &Pose) {
+    for c in &mut g.contacts {
+        c.world_point = pose.transform_point(&c.point.into()).coords;
+        c.tip_point = c.world_point;
+        c.world_normal = pose.rotation * -c.normal_in;
+        c.tip_normal = -c.world_normal;
+    }
+}
+
+/// Places every fingertip on its object contact for the object at `pose`: the tip
+/// centre one radius out along the outward normal (inverse kinematics), then the
+/// contact coordinates on the tip and the contact angle from the finger's frames.
+/// This is the projection onto the contact constraint after each rolling step;
+/// `step` is the step length (None when the grasp is first established), from which
+/// the joint velocities are updated.
+fn project_fingers(
+    g: &mut ActiveGrasp,
+    hr: &mut HandRuntime,
+    pose: &Pose,
+    span: Span,
+    step: Option<f64>,
+) -> Result<(), RunError> {
+    let opts = IkOptions {
+        tolerance_m: IK_TOL,
+        restarts: if step.is_none() { 8 } else { 2 },
+        ..Default::default()
+    };
+    let solid_pose = pose * g.body.offset;
+    for ci in 0..g.contacts.len() {
+        let (p_obj, n_in) = contact_in_object(g, &g.contacts[ci]);
+        let c = &mut g.contacts[ci];
+        let p_w = pose.transform_point(&p_obj.into()).coords;
+        let n_out = pose.rotation * -n_in;
+        c.world_point = p_w;
+        c.world_normal = n_out;
+        let Some(fi) = c.finger else {
+            c.tip_point = p_w;
+            c.tip_normal = -n_out;
+            continue;
+        };
+        let fm = &hr.model.fingers()[fi];
+        let target = p_w + n_out * c.tip_radius;
+        let sol = solve_ik(
+            fm,
+            &IkTarget::Position(target.into()),
+            &Vector3::zeros(),
+            &hr.q[fi],
+            &opts,
+        )
+        .map_err(|e| ik_error(e, span))?;
+        hr.qdot[fi] = match step {
+            Some(h) if h > 0.0 => (&sol.q - &hr.q[fi]) / h,
+            _ => DVector::zeros(sol.q.len()),
+        };
+        hr.q[fi] = sol.q;
+        let kin = forward_kinematics(fm, &hr.q[fi]).map_err(|e| {
+            RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+        })?;
+        let centre = kin.tip.translation.vector;
+        let d = p_w - centre;
+        let dir = if d.norm() > 0.0 { d / d.norm() } else { -n_out };
+        c.tip_point = centre + dir * c.tip_radius;
+        c.tip_normal = -dir;
+        if let (Some(tip), Some(pi)) = (c.tip.as_ref(), c.patch) {
+            let local = kin.tip.inverse_transform_vector(&(dir * c.tip_radius));
+            let eta_f = tip.coordinates(&local).map_err(|e| {
+                RunError::new(
+                    "dexl::contact::fingertip",
+                    format!("`{}`'s contact left its fingertip: {e}", c.name),
+                    "the finger turned too far relative to the object: shorten the motion or move the contact",
+                )
+                .at(span)
+            })?;
+            tip.check(&eta_f, 1e-9).map_err(|e| {
+                RunError::new(
+                    "dexl::contact::fingertip",
+                    format!("`{}`'s contact left its fingertip hemisphere: {e}", c.name),
+                    "the finger turned too far relative to the object: shorten the motion or move the contact",
+                )
+                .at(span)
+            })?;
+            c.state.eta_f = eta_f;
+            let gf = tip.geometry(&eta_f);
+            let go = g.body.shape.patches()[pi].surface.geometry(&c.state.eta_o);
+            if let (Ok(gf), Ok(go)) = (gf, go) {
+                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * gf.frame;
+                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * go.frame;
+                c.state.psi = contact_angle(&rf, &ro);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn unknown(name: &str, span: Span) -> RunError {
+    RunError::new(
+        "dexl::name::unknown",
+        format!("`{name}` is not defined"),
+        "check the name",
+    )
+    .at(span)
+}
+
+fn no_grasp(span: Span) -> RunError {
+    RunError::new(
+        "dexl::run::no_grasp",
+        "no grasp is active here",
+        "write a `grasp` before reading finger forces",
+    )
+    .at(span)
+}
+
+fn op_str(op: CompareOp) -> &'static str {
+    match op {
+        CompareOp::Lt => "<",
+        CompareOp::Le => "<=",
+        CompareOp::Gt => ">",
+        CompareOp::Ge => ">=",
+    }
+}
+
+fn timeout_of(c: &Condition) -> Option<f64> {
+    match c {
+        Condition::Or { terms, .. } | Condition::And { terms, .. } => {
+            terms.iter().find_map(timeout_of)
+        }
+        Condition::Atom(a) => match a.test {
+            SensorTest::Timeout { duration_s } => Some(duration_s),
+            _ => None,
+        },
+    }
+}
+
+fn has_slip(c: &Condition) -> bool {
+    match c {
+        Condition::Or { terms, .. } | Condition::And { terms, .. } => terms.iter().any(has_slip),
+        Condition::Atom(a) => matches!(a.test, SensorTest::Slip { .. }),
+    }
+}

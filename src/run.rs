@@ -1,0 +1,124 @@
+//! `dexl run FILE`: checks the script, runs it on a backend, prints the summary (or
+//! `--json`), streams `--trace`, and renders a failed move as a diagnostic at the
+//! statement that failed.
+
+use dexl_lang::{Diagnostic, Diagnostics, Program};
+use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
+use dexl_runtime::interp::{Interpreter, RunError, RunOptions};
+use dexl_runtime::program::Backend;
+use std::path::Path;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+/// The resolved settings of one `dexl run`.
+pub struct RunConfig<'a> {
+    /// Script path.
+    pub file: &'a Path,
+    /// `--backend`.
+    pub backend: Option<Backend>,
+    /// `--json`.
+    pub json: bool,
+    /// `--trace FILE`.
+    pub trace: Option<&'a Path>,
+}
+
+/// The sources a program's spans refer to: the script, then the stdlib files it used.
+fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<str>)> {
+    program
+        .files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let body: Arc<str> = if i == 0 {
+                Arc::from(text)
+            } else {
+                let rel = f.trim_start_matches("<stdlib>/").trim_end_matches(".dex");
+                let (dir, file) = rel.split_once('/').unwrap_or(("", rel));
+                Arc::from(dexl_lang::stdlib::file(dir, file).unwrap_or(""))
+            };
+            (if i == 0 { name.to_string() } else { f.clone() }, body)
+        })
+        .collect()
+}
+
+/// A run error as a rendered diagnostic.
+pub fn render_error(program: &Program, name: &str, text: &str, e: &RunError) -> String {
+    let msg = e.to_string();
+    let d = match e.span {
+        Some(span) => Diagnostic::new(e.code, msg, span)
+            .label("here")
+            .help(e.help.clone()),
+        None => Diagnostic::global(e.code, msg).help(e.help.clone()),
+    };
+    Diagnostics::new(&sources(program, name, text), vec![d]).render()
+}
+
+/// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
+/// script is invalid or the run failed, 2 on usage or I/O errors.
+pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
+    let bytes = match std::fs::read(cfg.file) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("dexl: cannot read {}: {e}", cfg.file.display());
+            return ExitCode::from(2);
+        }
+    };
+    let name = cfg.file.display().to_string();
+    let program = match dexl_lang::check_bytes(&name, &bytes) {
+        Ok(p) => p,
+        Err(d) => {
+            eprint!("{}", d.render());
+            eprintln!("{name}: {} error(s)", d.len());
+            return ExitCode::from(1);
+        }
+    };
+    let text = String::from_utf8_lossy(&bytes);
+    let mut sink: Box<dyn TraceSink> = match cfg.trace {
+        None => Box::new(NullSink),
+        Some(path) => {
+            let Some(format) = TraceFormat::from_path(path) else {
+                eprintln!(
+                    "dexl: cannot tell the trace format of {}: name it .jsonl or .csv",
+                    path.display()
+                );
+                return ExitCode::from(2);
+            };
+            match StreamSink::create(path, format) {
+                Ok(s) => Box::new(s),
+                Err(e) => {
+                    eprintln!("dexl: cannot create {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+            }
+        }
+    };
+    let mut interp = Interpreter::new(
+        &program,
+        RunOptions {
+            backend: cfg.backend,
+        },
+    );
+    let report = interp.run(sink.as_mut());
+    if let Err(e) = sink.flush() {
+        eprintln!("dexl: cannot write the trace: {e}");
+    }
+    if cfg.json {
+        match serde_json::to_string_pretty(&report.to_json()) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("dexl: cannot serialise the report: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        print!("{}", report.to_text());
+    }
+    if let Some(e) = &report.error {
+        eprint!("{}", render_error(&program, &name, &text, e));
+    }
+    if report.ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
