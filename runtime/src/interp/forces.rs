@@ -11,9 +11,10 @@
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::{
-    interval_search, pair_squeezes, security_search, squeeze_basis, stability_search, ConeShape,
-    ForceArea, GraspCones, GripMatrix, IntervalSearchParams, StabilityError, TaskPolytope,
-    WrenchComponent,
+    hooke_jeeves, interval_search, pair_squeezes, security_search, squeeze_basis, stability_search,
+    ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones, GripMatrix, HookeJeevesSettings,
+    IntervalSearchParams, MaxMarginSolver, MinNormalMethod, MinNormalSolver, StabilityError,
+    TaskPolytope, WrenchComponent,
 };
 use crate::math::Wrench;
 use crate::program::{self, Bounds, ForceSpec, Span};
@@ -114,10 +115,23 @@ fn stability_error(e: StabilityError, span: Span) -> RunError {
 
 /// How one move chooses its forces; state that lasts the move (the λ of an
 /// interval search) lives here.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// The stability and security searches and the interval search plan the internal
+/// forces once, at the start of the move, as the paper's planner does (seed 003 §7:
+/// the force parameters are determined for the task, then executed); equilibrium
+/// is kept exactly at every step by the G⁺(−w) part. The interpreter re-plans when
+/// a contact would leave its friction cone.
+#[derive(Debug)]
 pub enum ForcePlan {
     /// f = G⁺(−w) + E s with fixed squeezes s.
     Squeeze(Vec<f64>),
+    /// Least total normal force over exact cones, re-solved every step (seed 003 §6);
+    /// the solver is kept between steps.
+    MinNormal(Box<MinNormalSolver>),
+    /// Largest distance to the friction-pyramid faces, every step (seed 003 §6).
+    MaxMargin(Box<MaxMarginSolver>),
+    /// The paper's Hooke–Jeeves search for the same margin, every step.
+    HookeJeeves(usize),
     /// Stability search with minimum security Ω ≥ fraction · Ω_max.
     Stable(f64),
     /// Security search with minimum stability Ψ ≥ fraction · Ψ_max.
@@ -175,8 +189,14 @@ impl ForcePlan {
                 }
                 Ok(ForcePlan::Squeeze(lambda_n.clone()))
             }
-            ForceSpec::Stable { min_security } => Ok(ForcePlan::Stable(*min_security)),
-            ForceSpec::Secure { min_stability } => Ok(ForcePlan::Secure(*min_stability)),
+            ForceSpec::Stable { min_security } => {
+                let mut plan = ForcePlan::Stable(*min_security);
+                Ok(ForcePlan::Squeeze(plan.solve(contacts, w, bounds, &[], span)?.squeeze))
+            }
+            ForceSpec::Secure { min_stability } => {
+                let mut plan = ForcePlan::Secure(*min_stability);
+                Ok(ForcePlan::Squeeze(plan.solve(contacts, w, bounds, &[], span)?.squeeze))
+            }
             ForceSpec::OptimalOver {
                 area,
                 max_stability,
@@ -206,28 +226,59 @@ impl ForcePlan {
                     .map_err(|e| stability_error(e, span))?;
                 Ok(ForcePlan::Squeeze(s.iter().map(|p| p.force).collect()))
             }
-            other => Err(RunError::new(
+            ForceSpec::MinNormal => Ok(ForcePlan::MinNormal(Box::new(MinNormalSolver::new(
+                MinNormalMethod::Auto,
+            )))),
+            ForceSpec::MaxMargin { method, facets } => Ok(match method {
+                program::MarginMethod::Lp => {
+                    ForcePlan::MaxMargin(Box::new(MaxMarginSolver::new(*facets as usize)))
+                }
+                program::MarginMethod::HookeJeeves => ForcePlan::HookeJeeves(*facets as usize),
+            }),
+            ForceSpec::Barkat { .. } => Err(RunError::new(
                 "dexl::run::not_supported",
-                format!(
-                    "the force spec `{}` is not supported by the interpreter yet",
-                    spec_name(other)
-                ),
-                "use `internal (…)`, `stable(…)`, `secure(…)` or `optimal over AREA`",
+                "Barkat's hyperstatic model analyses one grasp of the paper's gripper; it is not a force plan for moves",
+                "use it in `report forces with barkat(…)`; choose `min_normal` or `max_margin` for the move",
             )
             .at(span)),
         }
     }
 
-    /// The contact forces for contacts `contacts` under external wrench `w`.
+    /// The contact forces for contacts `contacts` under external wrench `w`, with
+    /// per-contact normal bounds and joint torque limits `limits` (the optimisers
+    /// respect them; the interpreter checks every method's result against them).
     pub fn solve(
-        &self,
+        &mut self,
         contacts: &[Contact],
         w: &Wrench,
         bounds: &Bounds,
+        limits: &[ContactLimits],
         span: Span,
     ) -> Result<ForceSolution, RunError> {
         let grip = GripMatrix::new(contacts);
+        let gfo = |e: crate::grasp::GfoError| {
+            RunError::new(
+                "dexl::grasp::infeasible",
+                e.to_string(),
+                "no contact forces hold the object within the cones, bounds and torque limits: raise the normal force bound, add friction, or move the contacts",
+            )
+            .at(span)
+        };
+        let problem = GfoProblem {
+            contacts,
+            grip: &grip,
+            limits,
+            wrench: *w,
+        };
         let f = match self {
+            ForcePlan::MinNormal(s) => s.solve(&problem).map_err(gfo)?.f,
+            ForcePlan::MaxMargin(s) => s.solve(&problem).map_err(gfo)?.f,
+            ForcePlan::HookeJeeves(facets) => {
+                hooke_jeeves(&problem, *facets, &HookeJeevesSettings::default())
+                    .map_err(gfo)?
+                    .solution
+                    .f
+            }
             ForcePlan::Squeeze(s) => {
                 let (_, e) = squeeze_basis(contacts);
                 grip.particular(w) + e * DVector::from_column_slice(s)
@@ -236,7 +287,7 @@ impl ForcePlan {
                 let cones =
                     GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
                         .map_err(|e| stability_error(e, span))?;
-                stability_search(&grip, &cones, w, frac * cones.omega_max())
+                stability_search(&grip, &cones, w, *frac * cones.omega_max())
                     .map_err(|e| stability_error(e, span))?
                     .f
             }
@@ -249,7 +300,7 @@ impl ForcePlan {
                     .iter()
                     .map(|c| c.max_stability())
                     .fold(f64::INFINITY, f64::min);
-                security_search(&grip, &cones, w, frac * psi_max)
+                security_search(&grip, &cones, w, *frac * psi_max)
                     .map_err(|e| stability_error(e, span))?
                     .f
             }

@@ -658,7 +658,7 @@ fn forces_report(
         other => {
             let b = program.grasps[gi].normal_force_n;
             let r = ForcePlan::new(other, contacts, w, &b, &program.force_areas, span)
-                .and_then(|p| p.solve(contacts, w, &b, span));
+                .and_then(|mut p| p.solve(contacts, w, &b, &limits, span));
             match r {
                 Ok(s) => json!({
                     "kind": "forces",

@@ -12,13 +12,15 @@ use super::motion::PlannedMotion;
 use super::report::{self, ExpectOutcome, MoveSummary, RunReport};
 use super::trace::{FingerRecord, TraceRecord, TraceSink};
 use super::world::{self, Body, Fixtures, CONTACT_DISTANCE};
-use crate::backend::kinematic::KinematicBackend;
+use crate::backend::kinematic::{Environment, KinematicBackend};
 use crate::backend::{Backend, FingerCommand, StepCommand};
 use crate::contact::{
     contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
     FingerStep, TipConstraint, Trajectory,
 };
+use crate::control::stiffness::{env_wrench, EnvContact};
 use crate::geometry::{Hemisphere, Placed, Surface, SurfaceKind};
+use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use crate::hand::{forward_kinematics, solve_ik, HandModel, IkError, IkOptions, IkTarget};
 use crate::math::{Pose, Twist, Wrench};
@@ -26,7 +28,7 @@ use crate::program::{
     self, CompareOp, Condition, ContactMode, ExpectCheck, ForceSpec, Measured, MoveKind, Program,
     SensorTest, Span, Statement,
 };
-use nalgebra::{DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
 /// and the tip point error is at most the tip-centre error.
@@ -440,7 +442,7 @@ impl<'p> Interpreter<'p> {
         let contacts = self.contacts_obj();
         let bounds = self.program.grasps[m.grasp].normal_force_n;
         let w0 = self.external_wrench(m.load.as_ref());
-        let plan = ForcePlan::new(
+        let mut plan = ForcePlan::new(
             &spec,
             &contacts,
             &w0,
@@ -460,7 +462,23 @@ impl<'p> Interpreter<'p> {
         let mut steps_out =
             vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
         for k in 1..=n_steps {
-            let tl = (k as f64 * dt).min(motion.duration());
+            let mut tl = (k as f64 * dt).min(motion.duration());
+            if let (Some(c), None) = (&m.until, &stiffness) {
+                // A rigid guarded move stops where its condition first holds, not at
+                // the end of the step that crossed it: bisect the step on the plan.
+                if self.probe(&motion, t0, tl, c)? {
+                    let (mut lo, mut hi) = (t_prev, tl);
+                    for _ in 0..40 {
+                        let mid = 0.5 * (lo + hi);
+                        if self.probe(&motion, t0, mid, c)? {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    tl = hi;
+                }
+            }
             let h = tl - t_prev;
             self.roll_contacts(&motion, t_prev, h, &mut steps_out, m.span)?;
             let (planned, twist) = motion.at(tl);
@@ -500,9 +518,29 @@ impl<'p> Interpreter<'p> {
             // Forces for the load as measured.
             let contacts = self.contacts_obj();
             let w = self.external_wrench(m.load.as_ref());
-            let sol = plan
-                .solve(&contacts, &w, &bounds, m.span)
+            let limits = self.contact_limits(&contacts, m.span)?;
+            let mut sol = plan
+                .solve(&contacts, &w, &bounds, &limits, m.span)
                 .map_err(|e| e.when(self.t))?;
+            let planned_once = matches!(
+                spec,
+                ForceSpec::Stable { .. } | ForceSpec::Secure { .. } | ForceSpec::OptimalOver { .. }
+            );
+            if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
+                // The planned internal forces no longer hold the object here: re-plan.
+                plan = ForcePlan::new(
+                    &spec,
+                    &contacts,
+                    &w,
+                    &bounds,
+                    &self.program.force_areas,
+                    m.span,
+                )
+                .map_err(|e| e.when(self.t))?;
+                sol = plan
+                    .solve(&contacts, &w, &bounds, &limits, m.span)
+                    .map_err(|e| e.when(self.t))?;
+            }
             let slip = self.check_forces(&sol, m.span, watches_slip)?;
             if let Some((name, margin)) = sol
                 .margin
@@ -561,6 +599,36 @@ impl<'p> Interpreter<'p> {
         summary.stop = reason;
         summary.final_position_m = self.poses[oi].translation.vector.into();
         Ok(summary)
+    }
+
+    /// Whether condition `c` would hold with the object at its planned pose at move
+    /// time `tl` (the environment measured there, the forces of the last step).
+    fn probe(
+        &mut self,
+        motion: &PlannedMotion,
+        t0: f64,
+        tl: f64,
+        c: &Condition,
+    ) -> Result<bool, RunError> {
+        let Some(g) = &self.grasp else {
+            return Ok(false);
+        };
+        let oi = g.object;
+        let pose = motion.pose(tl);
+        let plain: Vec<EnvContact> = g
+            .fixtures
+            .contacts(&pose)
+            .into_iter()
+            .map(|(_, c)| c)
+            .collect();
+        let env = env_wrench(&plain, &pose.translation.vector);
+        let saved = (self.poses[oi], self.env_wrench, self.t);
+        self.poses[oi] = pose;
+        self.env_wrench = env;
+        self.t = t0 + tl;
+        let r = self.condition(c, tl);
+        (self.poses[oi], self.env_wrench, self.t) = saved;
+        Ok(r?.is_some())
     }
 
     /// Advances the rolling contacts of the active grasp by Montana's equations.
@@ -651,6 +719,60 @@ impl<'p> Interpreter<'p> {
             g.contacts[i].state = states[k];
         }
         Ok(())
+    }
+
+    /// Normal bounds and joint torque limits of each contact of the active grasp:
+    /// `τ = J_pᵀ R f` maps a contact's force components (contact frame) to its
+    /// finger's joint torques, J_p the point Jacobian at the contact.
+    fn contact_limits(
+        &self,
+        contacts: &[Contact],
+        span: Span,
+    ) -> Result<Vec<ContactLimits>, RunError> {
+        let g = self.grasp.as_ref().expect("active grasp");
+        let pose = self.poses[g.object];
+        let hand = self.program.grasps[g.index]
+            .hand
+            .as_ref()
+            .and_then(|h| self.hands.iter().flatten().find(|x| &x.name == h));
+        g.contacts
+            .iter()
+            .zip(contacts)
+            .map(|(c, k)| {
+                let mut l = ContactLimits {
+                    f_min: c.bounds.min,
+                    f_max: c.bounds.max,
+                    torque: None,
+                };
+                if let (Some(hr), Some(fi)) = (hand, c.finger) {
+                    let fm = &hr.model.fingers()[fi];
+                    let lim = fm.effort_limits();
+                    if lim.iter().any(|x| x.is_finite()) {
+                        let kin = forward_kinematics(fm, &hr.q[fi]).map_err(|e| {
+                            RunError::new("dexl::run::hand", e.to_string(), "check the hand")
+                                .at(span)
+                        })?;
+                        let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+                        let jp = point_jacobian_of(fm, &kin, &p_tip);
+                        let r = (pose.rotation * k.frame.rotation)
+                            .to_rotation_matrix()
+                            .into_inner();
+                        let jr = jp.transpose() * r;
+                        let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
+                        match k.model {
+                            ContactModel::P => jt.set_column(0, &jr.column(2)),
+                            _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
+                        }
+                        let tau_max = DVector::from_iterator(
+                            lim.len(),
+                            lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
+                        );
+                        l.torque = Some(TorqueLimit { jt, tau_max });
+                    }
+                }
+                Ok(l)
+            })
+            .collect()
     }
 
     fn finger_commands(&self) -> Vec<FingerCommand> {
@@ -818,12 +940,18 @@ impl<'p> Interpreter<'p> {
         }
     }
 
-    /// The body (object or fixture) with this name and its pose.
+    /// The body (object or fixture) with this name and its pose. Bodies of the active
+    /// grasp's world are reused (building a plate's collider takes milliseconds).
     fn body_of(&self, name: &str, span: Span) -> Result<(Body, Pose), RunError> {
-        if let Some(i) = self.object_index(name) {
-            if let Some(g) = self.grasp.as_ref().filter(|g| g.object == i) {
-                return Ok((g.body.clone(), self.poses[i]));
+        if let Some(g) = &self.grasp {
+            if self.program.objects[g.object].name == name {
+                return Ok((g.body.clone(), self.poses[g.object]));
             }
+            if let Some(f) = g.fixtures.fixture(name) {
+                return Ok((f.body.clone(), f.pose));
+            }
+        }
+        if let Some(i) = self.object_index(name) {
             let o = &self.program.objects[i];
             return Ok((world::body(&o.name, &o.shape, o.span)?, self.poses[i]));
         }
@@ -940,8 +1068,23 @@ impl<'p> Interpreter<'p> {
                             .iter()
                             .any(|c| (&c.name == x && obj == y) || (&c.name == y && obj == x))
                     });
+                    let fixture_touch = self.grasp.as_ref().and_then(|g| {
+                        let obj = &self.program.objects[g.object].name;
+                        let other = if obj == x {
+                            y
+                        } else if obj == y {
+                            x
+                        } else {
+                            return None;
+                        };
+                        let i = g.fixtures.index(other)?;
+                        Some(g.fixtures.touches(i, &self.poses[g.object]))
+                    });
                     if fingers_touch {
                         Some(format!("contact({x}, {y})"))
+                    } else if let Some(t) = fixture_touch {
+                        t.map_err(|e| e.at(a.span))?
+                            .then(|| format!("contact({x}, {y})"))
                     } else {
                         let d = self.measure(
                             &Measured::Distance {
