@@ -169,27 +169,53 @@ fn main() {
     let r = root();
     let mut trials = Vec::new();
     for p in dex_files(&r.join("tests/scripts/ok")) {
-        let n = format!("ok::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        let n = format!(
+            "ok::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
         trials.push(Trial::test(n, move || ok_script(p)));
     }
     for p in dex_files(&r.join("tests/scripts/err")) {
-        let n = format!("err::{}", p.file_stem().unwrap_or_default().to_string_lossy());
+        let n = format!(
+            "err::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
         trials.push(Trial::test(n, move || err_script(p)));
     }
     for dir in ["examples", "stdlib/hands", "stdlib/shapes"] {
         for p in dex_files(&r.join(dir)) {
-            let n = format!("{}::{}", dir.replace('/', "::"), p.file_stem().unwrap_or_default().to_string_lossy());
+            let n = format!(
+                "{}::{}",
+                dir.replace('/', "::"),
+                p.file_stem().unwrap_or_default().to_string_lossy()
+            );
             trials.push(Trial::test(n, move || clean_script(p)));
         }
     }
     for (line, block) in doc_blocks() {
-        trials.push(Trial::test(format!("docs::language_md_line_{line}"), move || {
-            let name = format!("docs/language.md:{line}");
-            dexl_lang::check_source(&name, &block)
-                .map(|_| ())
-                .map_err(|d| Failed::from(d.render()))
-        }));
+        trials.push(Trial::test(
+            format!("docs::language_md_line_{line}"),
+            move || {
+                let name = format!("docs/language.md:{line}");
+                dexl_lang::check_source(&name, &block)
+                    .map(|_| ())
+                    .map_err(|d| Failed::from(d.render()))
+            },
+        ));
     }
     trials.push(Trial::test("err::every_code_has_a_script", codes_covered));
+    trials.push(Trial::test("docs::every_code_is_documented", || {
+        let doc = fs::read_to_string(root().join("docs/language.md")).map_err(|e| e.to_string())?;
+        let missing: Vec<&str> = dexl_lang::diag::CODES
+            .iter()
+            .map(|(c, _)| *c)
+            .filter(|c| !doc.contains(&format!("`{c}`")))
+            .collect();
+        if missing.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("docs/language.md does not list {}", missing.join(", ")).into())
+        }
+    }));
     libtest_mimic::run(&args, trials).exit();
 }

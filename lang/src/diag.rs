@@ -94,6 +94,10 @@ pub const CODES: &[(&str, &str)] = &[
         "surface coordinates outside the shape",
     ),
     (
+        "dexl::range::overflow",
+        "arithmetic that overflows a 64-bit float",
+    ),
+    (
         "dexl::range::limit",
         "the expanded program exceeds the statement limit",
     ),

@@ -143,7 +143,9 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnosti
         if let Some(att) = e2.parse_attempts() {
             for t in att.expected_tokens() {
                 let token = t.to_string();
-                if token.trim_matches(|c: char| c.is_whitespace() || c == '\u{FEFF}').is_empty()
+                if token
+                    .trim_matches(|c: char| c.is_whitespace() || c == '\u{FEFF}')
+                    .is_empty()
                     || token == "."
                     || token == "//"
                     || token == "BUILTIN_RULE"
@@ -242,10 +244,35 @@ fn found_at(text: &str, pos: usize) -> (String, usize) {
 
 /// Keywords offered as "did you mean" for a misspelt word.
 const KEYWORDS: &[&str] = &[
-    "FREE_MOVE", "GUARDED_MOVE", "COMPLIANT_MOVE", "object", "fixture", "hand", "grasp",
-    "forces", "task", "repeat", "report", "expect", "load", "translate", "rotate", "screw",
-    "circle", "path", "until", "stiffness", "damping", "profile", "finger", "joint", "link",
-    "surface", "point", "normal", "timeout",
+    "FREE_MOVE",
+    "GUARDED_MOVE",
+    "COMPLIANT_MOVE",
+    "object",
+    "fixture",
+    "hand",
+    "grasp",
+    "forces",
+    "task",
+    "repeat",
+    "report",
+    "expect",
+    "load",
+    "translate",
+    "rotate",
+    "screw",
+    "circle",
+    "path",
+    "until",
+    "stiffness",
+    "damping",
+    "profile",
+    "finger",
+    "joint",
+    "link",
+    "surface",
+    "point",
+    "normal",
+    "timeout",
 ];
 
 fn word_before(text: &str, pos: usize) -> Option<(usize, &str)> {

@@ -474,7 +474,12 @@ impl Checker {
     pub fn stmt(&mut self, s: &Stmt) -> Vec<Statement> {
         match s {
             Stmt::Let { name, value, .. } => {
-                let v = self.eval(value);
+                let mut v = self.eval(value);
+                if let Value::Word(w) = &v {
+                    let w = w.clone();
+                    self.unknown_word(&w, value.span);
+                    v = Value::Unknown;
+                }
                 if let Some(scope) = self.scopes.last_mut() {
                     scope.insert(name.text.clone(), v);
                 }

@@ -64,7 +64,7 @@ impl Checker {
                 match unit {
                     None => Value::Num(*value, Dimension::DIMENSIONLESS),
                     Some(u) => match self.unit_of(u) {
-                        Some((s, d)) => finite(Value::Num(value * s, d)),
+                        Some((s, d)) => self.finite(Value::Num(value * s, d), e.span),
                         None => Value::Unknown,
                     },
                 }
@@ -101,7 +101,7 @@ impl Checker {
                         end: rhs.span.end,
                     };
                 }
-                finite(acc)
+                self.finite(acc, e.span)
             }
             ExprKind::Tuple(elems, unit) => {
                 let scale = match unit {
@@ -174,9 +174,9 @@ impl Checker {
                 }
                 let dim = dim.unwrap_or(Dimension::DIMENSIONLESS);
                 if vals.len() == 1 {
-                    finite(Value::Num(vals[0], dim))
+                    self.finite(Value::Num(vals[0], dim), e.span)
                 } else {
-                    finite(Value::Vector(vals, dim))
+                    self.finite(Value::Vector(vals, dim), e.span)
                 }
             }
             ExprKind::Pose(pos, orients) => {
@@ -688,7 +688,11 @@ impl Checker {
                 ),
                 self.sp(iv.span),
             )
-            .label(format!("empty interval ({} > {} in SI)", show(lo), show(hi)))
+            .label(format!(
+                "empty interval ({} > {} in SI)",
+                show(lo),
+                show(hi)
+            ))
             .help("write the smaller value first");
             self.err(d);
             return None;
@@ -788,11 +792,26 @@ impl Checker {
     }
 }
 
-fn finite(v: Value) -> Value {
-    match &v {
-        Value::Num(x, _) if !x.is_finite() => Value::Unknown,
-        Value::Vector(x, _) if x.iter().any(|c| !c.is_finite()) => Value::Unknown,
-        _ => v,
+impl Checker {
+    /// A value that overflowed f64 becomes a diagnostic (never a silent Unknown).
+    fn finite(&mut self, v: Value, sp: Sp) -> Value {
+        let bad = match &v {
+            Value::Num(x, _) => !x.is_finite(),
+            Value::Vector(x, _) => x.iter().any(|c| !c.is_finite()),
+            _ => false,
+        };
+        if !bad {
+            return v;
+        }
+        let d = Diagnostic::new(
+            "dexl::range::overflow",
+            "this value is too large for a 64-bit float",
+            self.sp(sp),
+        )
+        .label("overflows to infinity")
+        .help("use smaller numbers or a larger unit");
+        self.err(d);
+        Value::Unknown
     }
 }
 
