@@ -31,5 +31,12 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+fn bench_parse(c: &mut Criterion) {
+    let src = generated_script(10_000);
+    c.bench_function("parse_only_10k_lines", |b| {
+        b.iter(|| dexl_lang::parse::parse(black_box(&src), 0))
+    });
+}
+
+criterion_group!(benches, bench, bench_parse);
 criterion_main!(benches);

@@ -33,6 +33,7 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
         Ok(p) => p,
         Err(e) => return Err(vec![syntax_error(text, file, e)]),
     };
+    IGNORABLE.with(|m| *m.borrow_mut() = ignorable_mask(text));
     let mut b = Builder {
         file,
         errors: Vec::new(),
@@ -47,6 +48,7 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
             }
         }
     }
+    IGNORABLE.with(|m| m.borrow_mut().clear());
     if b.errors.is_empty() {
         Ok(Script { items })
     } else {
@@ -100,7 +102,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::field | Rule::arg_name => "a name",
         Rule::number | Rule::quantity => "a number",
         Rule::unit | Rule::unit_factor | Rule::unit_sym => "a unit",
-        Rule::expr | Rule::term | Rule::unary | Rule::tuple => "a value",
+        Rule::expr | Rule::tuple => "a value",
         Rule::pose_lit => "a pose (`at (x, y, z) mm`)",
         Rule::interval => "an interval `[lo, hi]`",
         Rule::args => "an argument list `(…)`",
@@ -341,23 +343,55 @@ struct Builder {
     errors: Vec<Diagnostic>,
 }
 
+thread_local! {
+    /// Per byte of the text being built: whitespace or inside a `//` comment.
+    static IGNORABLE: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn ignorable_mask(text: &str) -> Vec<bool> {
+    let b = text.as_bytes();
+    let mut m = vec![false; b.len()];
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                m[i] = true;
+                i += 1;
+            }
+            continue;
+        }
+        m[i] = b[i].is_ascii_whitespace();
+        i += 1;
+    }
+    m
+}
+
 /// The span of a pair without the whitespace and comments pest's implicit
 /// skipping may leave at its end.
 fn sp(p: &Pair<Rule>) -> Sp {
     let s = p.as_span();
-    let mut t = p.as_str();
-    loop {
-        t = t.trim_end();
-        let line_start = t.rfind('\n').map(|i| i + 1).unwrap_or(0);
-        match t[line_start..].find("//") {
-            Some(i) => t = &t[..line_start + i],
-            None => break,
+    let start = s.start();
+    let mut end = s.end();
+    IGNORABLE.with(|m| {
+        let m = m.borrow();
+        while end > start && m.get(end - 1).copied().unwrap_or(false) {
+            end -= 1;
         }
-    }
-    Sp {
-        start: s.start(),
-        end: s.start() + t.len(),
-    }
+    });
+    Sp { start, end }
+}
+
+/// The operator characters (not whitespace, not comments) in `input[from..to]`.
+fn ops_between(input: &str, from: usize, to: usize) -> Vec<u8> {
+    IGNORABLE.with(|m| {
+        let m = m.borrow();
+        input.as_bytes()[from..to]
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !m.get(from + i).copied().unwrap_or(false))
+            .map(|(_, b)| *b)
+            .collect()
+    })
 }
 
 fn name(p: Pair<Rule>) -> Name {
@@ -956,12 +990,18 @@ impl Builder {
     fn unit(&mut self, p: Pair<Rule>) -> UnitExpr {
         let span = sp(&p);
         let mut factors = Vec::new();
-        let mut op = UnitOp::Mul;
+        let input = p.get_input();
+        let mut prev_end: Option<usize> = None;
         for q in p.into_inner() {
-            match q.as_rule() {
-                Rule::unit_mul => op = UnitOp::Mul,
-                Rule::unit_div => op = UnitOp::Div,
-                _ => {
+            let op = match prev_end {
+                Some(e) if ops_between(input, e, q.as_span().start()).contains(&b'/') => {
+                    UnitOp::Div
+                }
+                _ => UnitOp::Mul,
+            };
+            prev_end = Some(q.as_span().end());
+            {
+                {
                     let qs = sp(&q);
                     let mut it = q.into_inner();
                     let sym = it
@@ -996,40 +1036,91 @@ impl Builder {
     fn expr(&mut self, p: Pair<Rule>) -> Expr {
         let span = sp(&p);
         match p.as_rule() {
-            Rule::expr | Rule::term => {
-                let mut it = p.into_inner();
-                let first = self.expr(it.next().expect("grammar: operand"));
-                let mut rest = Vec::new();
-                while let Some(op) = it.next() {
-                    let o = match op.as_rule() {
-                        Rule::op_add => BinOp::Add,
-                        Rule::op_sub => BinOp::Sub,
-                        Rule::op_mul => BinOp::Mul,
-                        _ => BinOp::Div,
+            Rule::expr => {
+                let input = p.get_input();
+                let mut prev_end = p.as_span().start();
+                // terms: (additive op, [(multiplicative op, operand)])
+                let mut terms: Vec<(BinOp, Vec<(BinOp, Expr)>)> = Vec::new();
+                for (i, q) in p.into_inner().enumerate() {
+                    let start = q.as_span().start();
+                    let gap = ops_between(input, prev_end, start);
+                    prev_end = q.as_span().end();
+                    let (op, negs) = if i == 0 {
+                        (BinOp::Add, gap.iter().filter(|c| **c == b'-').count())
+                    } else {
+                        let op = match gap.first() {
+                            Some(b'+') => BinOp::Add,
+                            Some(b'-') => BinOp::Sub,
+                            Some(b'*') => BinOp::Mul,
+                            _ => BinOp::Div,
+                        };
+                        (op, gap.iter().skip(1).filter(|c| **c == b'-').count())
                     };
-                    let e = self.expr(it.next().expect("grammar: operand"));
-                    rest.push((o, e));
+                    let mut e = self.expr(q);
+                    if negs % 2 == 1 {
+                        let s = Sp {
+                            start: e.span.start.saturating_sub(1),
+                            end: e.span.end,
+                        };
+                        e = Expr {
+                            kind: ExprKind::Neg(Box::new(e)),
+                            span: s,
+                        };
+                    }
+                    match op {
+                        BinOp::Mul | BinOp::Div if !terms.is_empty() => {
+                            if let Some(t) = terms.last_mut() {
+                                t.1.push((op, e));
+                            }
+                        }
+                        _ => terms.push((op, vec![(BinOp::Mul, e)])),
+                    }
                 }
-                if rest.is_empty() {
-                    first
+                let mut built: Vec<(BinOp, Expr)> = terms
+                    .into_iter()
+                    .map(|(op, mut factors)| {
+                        let e = if factors.len() == 1 {
+                            factors.pop().map(|f| f.1).expect("one factor")
+                        } else {
+                            let mut it = factors.into_iter();
+                            let first = it.next().map(|f| f.1).expect("first factor");
+                            let rest: Vec<(BinOp, Expr)> = it.collect();
+                            let s = Sp {
+                                start: first.span.start,
+                                end: rest.last().map(|r| r.1.span.end).unwrap_or(first.span.end),
+                            };
+                            Expr {
+                                kind: ExprKind::Chain(Box::new(first), rest),
+                                span: s,
+                            }
+                        };
+                        (op, e)
+                    })
+                    .collect();
+                if built.len() == 1 {
+                    let mut e = built.pop().map(|b| b.1).expect("one term");
+                    if matches!(e.kind, ExprKind::Neg(_)) || e.span.start > span.start {
+                        e.span = span;
+                    }
+                    e
                 } else {
+                    let mut it = built.into_iter();
+                    let first = it.next().map(|b| b.1).expect("first term");
                     Expr {
-                        kind: ExprKind::Chain(Box::new(first), rest),
+                        kind: ExprKind::Chain(Box::new(first), it.collect()),
                         span,
                     }
                 }
             }
-            Rule::unary | Rule::pose_ang => {
-                let mut negs = 0usize;
-                let mut inner = None;
-                for q in p.into_inner() {
-                    if q.as_rule() == Rule::op_neg {
-                        negs += 1;
-                    } else {
-                        inner = Some(self.expr(q));
-                    }
-                }
-                let e = inner.expect("grammar: unary operand");
+            Rule::pose_ang => {
+                let input = p.get_input();
+                let start = p.as_span().start();
+                let q = p.into_inner().next().expect("grammar: unary operand");
+                let negs = ops_between(input, start, q.as_span().start())
+                    .iter()
+                    .filter(|c| **c == b'-')
+                    .count();
+                let e = self.expr(q);
                 if negs % 2 == 1 {
                     Expr {
                         kind: ExprKind::Neg(Box::new(e)),

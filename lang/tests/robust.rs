@@ -255,3 +255,22 @@ fn all_errors_are_collected() {
         ]
     );
 }
+
+#[test]
+fn precedence_minus_then_times_then_plus() {
+    // μ = 1 - 0.25 * 2 = 0.5; -2 * -0.25 = 0.5; 0.1 + 0.2 * 2 = 0.5
+    for expr in [
+        "1 - 0.25 * 2",
+        "-2 * -0.25",
+        "0.1 + 0.2 * 2",
+        "(1 - 0.5) / 1",
+        "3 / 2 / 3",
+    ] {
+        let src = format!(
+            "object b = sphere(radius = 1 mm) {{ mass = 1 g }}\ngrasp b {{ c: PF at point (1, 0, 0) mm normal (-1, 0, 0) mu = {expr} }}\n"
+        );
+        let p = dexl_lang::check_source("prec.dex", &src).expect("valid");
+        let mu = p.grasps[0].contacts[0].mu;
+        assert!((mu - 0.5).abs() < 1e-12, "{expr} gave {mu}");
+    }
+}
