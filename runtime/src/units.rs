@@ -174,7 +174,7 @@ impl fmt::Display for Dimension {
                 .chars()
                 .map(|c| D[c.to_digit(10).unwrap_or(0) as usize])
                 .collect();
-            if n == 1 {
+            if n.unsigned_abs() == 1 {
                 String::new()
             } else {
                 s
