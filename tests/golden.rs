@@ -69,6 +69,13 @@ fn ok_script(path: PathBuf) -> Result<(), Failed> {
     let program = dexl_lang::check_source(&name, &text).map_err(|d| d.render())?;
     let json = serde_json::to_string_pretty(&program).map_err(|e| e.to_string())? + "\n";
     expect_file(&path.with_extension("json"), &json)?;
+    // The dump reads back (the runtime may load programs from JSON).
+    let back: dexl_lang::Program =
+        serde_json::from_str(&json).map_err(|e| format!("{name}: JSON does not read back: {e}"))?;
+    if back.statements.len() != program.statements.len() || back.hands.len() != program.hands.len()
+    {
+        return Err(format!("{name}: JSON round trip lost statements or hands").into());
+    }
     let formatted = dexl_lang::format_source(&text).map_err(|d| d.render())?;
     expect_file(&path.with_extension("fmt"), &formatted)?;
     let again = dexl_lang::format_source(&formatted).map_err(|d| d.render())?;

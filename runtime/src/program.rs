@@ -300,7 +300,9 @@ pub struct Joint {
     /// Fixed transform from the previous joint frame (or the finger base) to this
     /// joint's frame: the link(s) written before the joint.
     pub offset: Placement,
-    /// Joint limits [lower, upper] (rad or m), lower ≤ upper; ±∞ when not given.
+    /// Joint limits [lower, upper] (rad or m), lower ≤ upper; ±∞ when not given
+    /// (serialised as null).
+    #[serde(with = "inf_pair_as_null")]
     pub limits: [f64; 2],
     /// Actuator limit: |τ| ≤ N·m (revolute) or |F| ≤ N (prismatic).
     pub effort_limit: Option<f64>,
@@ -1025,6 +1027,21 @@ mod inf_as_null {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
+}
+
+/// Serialise a `[lower, upper]` pair with ±∞ as JSON null (−∞ below, +∞ above).
+mod inf_pair_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64; 2], s: S) -> Result<S::Ok, S::Error> {
+        let f = |x: f64| x.is_finite().then_some(x);
+        [f(v[0]), f(v[1])].serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        let [lo, hi] = <[Option<f64>; 2]>::deserialize(d)?;
+        Ok([lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY)])
     }
 }
 
