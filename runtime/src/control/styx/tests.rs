@@ -1,0 +1,381 @@
+//! Tests of the Styx model, plant and controllers against seed 001 (§2, §4,
+//! App. A.1–A.3) and against the hand module.
+
+use super::model::{grasp_map_offsets, hand_jacobian, pseudo_inverse};
+use super::plant::NQ;
+use super::*;
+use crate::hand::{crba, rnea, tip_pose, HandModel};
+use nalgebra::{DVector, Matrix4, SVD};
+
+fn fingers() -> [StyxFinger; 2] {
+    [StyxFinger::seed001(0), StyxFinger::seed001(1)]
+}
+
+const QS: [[f64; 2]; 4] = [[-0.3, 1.7], [0.2, 1.2], [-0.6, 2.3], [0.5, -1.4]];
+
+#[test]
+fn closed_form_kinematics_equal_hand_module_and_finite_differences() {
+    // App. A.1: x = l1 s1 + l2 s12 ∓ b/2, y = l1 c1 + l2 c12 against
+    // HandModel::styx() FK (1e-12 m); J against central differences (h = 1e-6,
+    // 1e-8 m/rad); J̇θ̇ against differences of J θ̇ along θ̇ (1e-6).
+    let hand = HandModel::styx();
+    for (i, f) in fingers().iter().enumerate() {
+        for q in QS {
+            let p = f.tip(q);
+            let pose = tip_pose(&hand.fingers()[i], &DVector::from_row_slice(&q)).unwrap();
+            let t = pose.translation.vector;
+            assert!((p[0] - t.x).abs() < 1e-12 && (p[1] - t.y).abs() < 1e-12 && t.z.abs() < 1e-12);
+            let j = f.jacobian(q);
+            let h = 1e-6;
+            for c in 0..2 {
+                let (mut qp, mut qm) = (q, q);
+                qp[c] += h;
+                qm[c] -= h;
+                let (a, b) = (f.tip(qp), f.tip(qm));
+                for r in 0..2 {
+                    assert!((j[r][c] - (a[r] - b[r]) / (2.0 * h)).abs() < 1e-8);
+                }
+            }
+            let qd = [0.7, -1.3];
+            let jd = f.jdot_qdot(q, qd);
+            let (qp, qm) = (
+                [q[0] + h * qd[0], q[1] + h * qd[1]],
+                [q[0] - h * qd[0], q[1] - h * qd[1]],
+            );
+            let (jp, jm) = (f.jacobian(qp), f.jacobian(qm));
+            let jdm = f.jacobian_dot(q, qd);
+            for r in 0..2 {
+                let fd: f64 = (0..2)
+                    .map(|c| (jp[r][c] - jm[r][c]) / (2.0 * h) * qd[c])
+                    .sum();
+                assert!((jd[r] - fd).abs() < 1e-6, "{} vs {fd}", jd[r]);
+                let jdq = jdm[r][0] * qd[0] + jdm[r][1] * qd[1];
+                assert!((jd[r] - jdq).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn closed_form_dynamics_equal_crba_and_rnea() {
+    // App. A.2's M(θ) and C(θ, θ̇)θ̇ (A1, A2, B1, B2 from App. A.3) against the
+    // hand module's CRBA and RNEA on HandModel::styx(), gravity off; 1e-12.
+    let hand = HandModel::styx();
+    let zero = nalgebra::Vector3::zeros();
+    for (i, f) in fingers().iter().enumerate() {
+        for q in QS {
+            let qd = [1.1, -0.4];
+            let qv = DVector::from_row_slice(&q);
+            let m = crba(&hand.fingers()[i], &qv).unwrap();
+            let mc = f.mass(q);
+            for r in 0..2 {
+                for c in 0..2 {
+                    assert!((m[(r, c)] - mc[r][c]).abs() < 1e-12);
+                }
+            }
+            let c = rnea(
+                &hand.fingers()[i],
+                &qv,
+                &DVector::from_row_slice(&qd),
+                &DVector::zeros(2),
+                &zero,
+            )
+            .unwrap();
+            let cc = f.coriolis(q, qd);
+            let cm = f.coriolis_matrix(q, qd);
+            for r in 0..2 {
+                assert!((c[r] - cc[r]).abs() < 1e-12);
+                assert!((cm[r][0] * qd[0] + cm[r][1] * qd[1] - cc[r]).abs() < 1e-12);
+            }
+            // Ṁ − 2C is skew-symmetric (§2.4): Ṁ by central differences along θ̇.
+            let h = 1e-6;
+            let mp = f.mass([q[0] + h * qd[0], q[1] + h * qd[1]]);
+            let mm = f.mass([q[0] - h * qd[0], q[1] - h * qd[1]]);
+            let s = |r: usize, c: usize| (mp[r][c] - mm[r][c]) / (2.0 * h) - 2.0 * cm[r][c];
+            assert!(s(0, 0).abs() < 1e-9 && s(1, 1).abs() < 1e-9);
+            assert!((s(0, 1) + s(1, 0)).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn grasp_map_is_eq_a1_and_its_null_space_is_eq_a2() {
+    // Seed 001 eq. A.1/A.2: G = [[1,0,1,0],[0,1,0,1],[±r sin φ, ∓r cos φ, …]] has
+    // rank 3 and null space [cos φ, sin φ, −cos φ, −sin φ]ᵀ; r = 2.5 cm. The SVD
+    // null vector is parallel to it (|cos| = 1 within 1e-12) and G n = 0 (1e-15).
+    let r = 0.025;
+    for phi in [0.0, 0.3, -1.2, 2.5] {
+        let g = grasp_map(r, phi);
+        // Against the offsets form: left contact at −r(cos φ, sin φ).
+        let (s, c) = f64::sin_cos(phi);
+        let g2 = grasp_map_offsets([-r * c, -r * s], [r * c, r * s]);
+        assert!((g - g2).abs().max() < 1e-15);
+        assert_eq!((g[(2, 0)], g[(2, 1)]), (r * s, -r * c));
+        let n = null_vector(phi);
+        assert!((g * n).norm() < 1e-15);
+        let svd = SVD::new(g.transpose() * g, true, true);
+        let v = svd.v_t.unwrap();
+        let (k, _) = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap();
+        let nullv = v.row(k).transpose();
+        assert!((nullv.dot(&n).abs() / n.norm() - 1.0).abs() < 1e-12);
+        assert_eq!(
+            svd.singular_values.iter().filter(|s| **s > 1e-12).count(),
+            3
+        );
+        // Prehensile (eq. 2.11): the squeeze n is along both inward normals, so it is
+        // in the interior of any friction cone μ > 0; G has full row rank.
+        let normals = [[c, s], [-c, -s]];
+        for (i, nn) in normals.iter().enumerate() {
+            let f = [n[2 * i], n[2 * i + 1]];
+            assert!(f[0] * nn[0] + f[1] * nn[1] > 0.99);
+            assert!((f[0] * -nn[1] + f[1] * nn[0]).abs() < 1e-15);
+        }
+        let gp = pseudo_inverse(&g).unwrap();
+        assert!((g * gp - nalgebra::Matrix3::identity()).abs().max() < 1e-12);
+    }
+}
+
+#[test]
+fn inverse_kinematics_round_trip_and_unreachable_target() {
+    for (i, f) in fingers().iter().enumerate() {
+        for target in [[-0.044, 0.18], [0.044, 0.2], [0.0, 0.15]] {
+            let q = f.inverse(i, target).unwrap();
+            let p = f.tip(q);
+            assert!((p[0] - target[0]).abs() < 1e-12 && (p[1] - target[1]).abs() < 1e-12);
+            // Working configuration: elbow out (θ_12 > 0 left, θ_22 < 0 right).
+            assert!(q[1] * f.elbow > 0.0);
+        }
+        match f.inverse(i, [0.0, 0.5]) {
+            Err(StyxError::Unreachable { finger, distance }) => {
+                assert_eq!(finger, i);
+                assert!(distance > 0.2);
+            }
+            other => panic!("expected Unreachable, got {other:?}"),
+        }
+    }
+}
+
+fn grasp_plant() -> Plant {
+    let pose = PlanarPose {
+        x: 0.0,
+        y: 0.18,
+        phi: 0.0,
+    };
+    Plant::new(fingers(), Disc::experiment(), model::TIP_RADIUS_M, pose).unwrap()
+}
+
+#[test]
+fn grasped_object_at_rest_stays_at_rest() {
+    // Gravity off (horizontal plane), zero torques: nothing moves (1e-12 m over
+    // 1 s at 1/1200 s RK4 steps). With a pure squeeze τ = J_hᵀ f_N, f_N = 0.3 N
+    // along the line: still at rest, and each normal force is 0.3 N, tangential 0
+    // (1e-9 N).
+    for s in [0.0, 0.3] {
+        let mut p = grasp_plant();
+        let q0 = p.state.q;
+        let jh = hand_jacobian(&p.fingers, &p.joints());
+        let tau_v = jh.transpose() * internal::squeeze(s, [1.0, 0.0]);
+        let tau = [tau_v[0], tau_v[1], tau_v[2], tau_v[3]];
+        for _ in 0..1200 {
+            p.step(&tau, 1.0 / 1200.0).unwrap();
+        }
+        for m in 0..NQ {
+            assert!((p.state.q[m] - q0[m]).abs() < 1e-12, "s = {s}, q[{m}]");
+        }
+        let f = p.contact_forces(&tau).unwrap();
+        for c in f {
+            assert!((c.normal - s).abs() < 1e-9 && c.tangential.abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn passive_motion_conserves_energy_and_keeps_contact() {
+    // Zero torques, an initial velocity projected onto the rolling constraints:
+    // rolling contacts do no work, so ½ q̇ᵀ M q̇ is constant (relative 1e-8 over
+    // 0.5 s); the fingertips stay on the disc (1e-12 m).
+    let mut p = grasp_plant();
+    p.set_velocity([0.3, -0.5, 0.2, 0.4, 0.0, 0.0, 0.0])
+        .unwrap();
+    let e0 = p.kinetic_energy();
+    assert!(e0 > 1e-5);
+    for _ in 0..600 {
+        p.step(&[0.0; 4], 1.0 / 1200.0).unwrap();
+    }
+    assert!((p.kinetic_energy() - e0).abs() <= 1e-8 * e0);
+    assert!(p.constraint_error() < 1e-12);
+    assert!(p.constraint_velocity_error() < 1e-12);
+}
+
+#[test]
+fn contact_forces_are_the_object_newton_euler_forces() {
+    // Σ F_i = m_o c̈ and Σ (p_i − c) × F_i = I_o φ̈ (eq. 2.35), with c̈, φ̈ from a
+    // short step (central differences of the velocity, h = 1e-5): 1e-5 relative.
+    let mut p = grasp_plant();
+    p.set_velocity([0.2, -0.3, 0.1, 0.2, 0.0, 0.0, 0.0])
+        .unwrap();
+    let tau = [0.05, -0.01, 0.02, 0.015];
+    let f = p.contact_forces(&tau).unwrap();
+    let c = p.object_pose();
+    let h = 1e-5;
+    let (mut a, mut b) = (p.clone(), p.clone());
+    a.step(&tau, h).unwrap();
+    // Backwards: a negative step of the same ODE.
+    b.step(&tau, -h).unwrap();
+    let acc: Vec<f64> = (4..7)
+        .map(|m| (a.state.v[m] - b.state.v[m]) / (2.0 * h))
+        .collect();
+    let fx = f[0].force[0] + f[1].force[0];
+    let fy = f[0].force[1] + f[1].force[1];
+    let mz: f64 = f
+        .iter()
+        .map(|k| (k.point[0] - c.x) * k.force[1] - (k.point[1] - c.y) * k.force[0])
+        .sum();
+    let d = Disc::experiment();
+    let scale = fx.abs() + fy.abs() + 1e-3;
+    assert!(
+        (fx - d.mass * acc[0]).abs() < 1e-5 * scale,
+        "{fx} {}",
+        d.mass * acc[0]
+    );
+    assert!((fy - d.mass * acc[1]).abs() < 1e-5 * scale);
+    assert!((mz - d.inertia * acc[2]).abs() < 1e-5 * (mz.abs() + 1e-6));
+}
+
+#[test]
+fn hand_in_object_coordinates_maps_object_forces_to_joint_torques() {
+    // Eq. 2.34: G J_h⁻ᵀ (J_hᵀ G⁺ F) = F, θ̇ = W Ẋ puts the fingertips at the
+    // rigid-body velocities Gᵀ Ẋ, and M_h = Wᵀ M W + M_o is symmetric positive
+    // definite (1e-12).
+    let p = grasp_plant();
+    let q = p.joints();
+    let h = HandInObject::new(&fingers(), &Disc::experiment(), &q, &[0.0; 4]).unwrap();
+    let f = nalgebra::Vector3::new(0.3, -0.2, 0.01);
+    let back = h.g * h.jh_inv.transpose() * (h.torque_map * f);
+    assert!((back - f).norm() < 1e-12);
+    let xd = nalgebra::Vector3::new(0.02, -0.01, 0.3);
+    let tipv = h.jh * (h.w * xd);
+    assert!((tipv - h.g.transpose() * xd).norm() < 1e-12);
+    assert!((h.mh - h.mh.transpose()).abs().max() < 1e-12);
+    assert!(h.mh.cholesky().is_some());
+    let eye: Matrix4<f64> = h.jh * h.jh_inv;
+    assert!((eye - Matrix4::identity()).abs().max() < 1e-12);
+}
+
+fn run(cfg: &StyxConfig) -> ExperimentResult {
+    // 3 s: a 1 s ramp-in, then one full period of the 0.5 Hz circle measured.
+    circle_experiment(cfg, &CircleTrajectory::experiment(), 3.0, 1.0).unwrap()
+}
+
+#[test]
+fn circle_experiment_reproduces_the_paper_ranking() {
+    // Seed 001 §4: 5 cm circle at 0.5 Hz, ω_n = 2.5 Hz, ζ = 0.5, 25 Hz update /
+    // 120 Hz control, 2000-count encoders. Paper (§4.1, §4.4): computed torque and
+    // joint control best, force transformation poor, computed torque's
+    // orientation error "much lower" than joint control's. Asserted: FT's RMS
+    // position error ≥ 2× CT's and ≥ 1.5× joint's; CT's orientation error below
+    // joint's, FT's the largest; contacts held and no slip under CT.
+    let r: Vec<ExperimentResult> = ControllerKind::ALL
+        .iter()
+        .map(|&k| {
+            run(&StyxConfig {
+                controller: k,
+                ..StyxConfig::default()
+            })
+        })
+        .collect();
+    let [joint, ft, ct, nat, stiff] = [&r[0], &r[1], &r[2], &r[3], &r[4]];
+    assert!(
+        ft.rms_position_m >= 2.0 * ct.rms_position_m,
+        "{ft:?} {ct:?}"
+    );
+    assert!(
+        ft.rms_position_m >= 1.5 * joint.rms_position_m,
+        "{ft:?} {joint:?}"
+    );
+    assert!(ct.rms_orientation_rad < joint.rms_orientation_rad);
+    for x in [joint, ct, nat, stiff] {
+        assert!(ft.rms_orientation_rad > x.rms_orientation_rad);
+    }
+    assert_eq!(ct.slip_ticks, 0);
+    assert!(ct.max_constraint_error_m < 1e-12);
+    // The tracking errors are physical: CT's true centre stays within 1 cm.
+    assert!(ct.max_position_m < 0.01);
+}
+
+#[test]
+fn joint_control_is_sensitive_to_the_object_radius() {
+    // §4.1.1: a wrong radius in the inverse kinematics moves the joint setpoints.
+    // With r̂ = r ± 5 mm the RMS position error grows by ≥ 1.4× over r̂ = r.
+    let nominal = run(&StyxConfig {
+        controller: ControllerKind::Joint,
+        ..StyxConfig::default()
+    });
+    for dr in [-0.005, 0.005] {
+        let wrong = run(&StyxConfig {
+            controller: ControllerKind::Joint,
+            model_radius: Disc::experiment().radius + dr,
+            ..StyxConfig::default()
+        });
+        assert!(
+            wrong.rms_position_m >= 1.4 * nominal.rms_position_m,
+            "dr = {dr}: {wrong:?} vs {nominal:?}"
+        );
+    }
+}
+
+#[test]
+fn natural_control_needs_equivalent_gains() {
+    // §4.1.4/§4.2: with K_p = ω_n² I, K_v = 2ζω_n I taken as forces per metre the
+    // natural law does not track (here its orientation loop is too stiff for the
+    // 120 Hz loop and the run saturates); scaled by diag(M_h) it tracks — the
+    // position error is ≥ 10× smaller.
+    let mut fixed = StyxConfig {
+        controller: ControllerKind::Natural,
+        ..StyxConfig::default()
+    };
+    fixed.gains.scaling = GainScaling::Fixed;
+    let equivalent = StyxConfig {
+        controller: ControllerKind::Natural,
+        ..StyxConfig::default()
+    };
+    let (f, e) = (run(&fixed), run(&equivalent));
+    assert!(f.rms_position_m >= 10.0 * e.rms_position_m, "{f:?} {e:?}");
+}
+
+#[test]
+fn bad_parameters_are_errors() {
+    let cfg = StyxConfig {
+        model_radius: -0.01,
+        ..StyxConfig::default()
+    };
+    assert!(matches!(
+        StyxSim::new(cfg),
+        Err(StyxError::BadParameter {
+            what: "model object radius",
+            ..
+        })
+    ));
+    let cfg = StyxConfig {
+        initial: PlanarPose {
+            x: 0.0,
+            y: 0.6,
+            phi: 0.0,
+        },
+        ..StyxConfig::default()
+    };
+    assert!(matches!(
+        StyxSim::new(cfg),
+        Err(StyxError::Unreachable { .. })
+    ));
+    assert_eq!(
+        ControllerKind::parse("computed_torque"),
+        Some(ControllerKind::ComputedTorque)
+    );
+    assert_eq!(ControllerKind::parse("pid"), None);
+}
