@@ -7,6 +7,7 @@
 //! and slip flag.
 
 pub mod kinematic;
+pub mod styx;
 
 use crate::control::stiffness::EnvContact;
 use crate::math::{Pose, Twist, Wrench};
@@ -80,12 +81,25 @@ pub enum BackendError {
         /// Simulated time (s).
         t: f64,
     },
+    /// The backend's model rejected a command or its state (e.g. an unreachable
+    /// or singular grasp on the Styx hand).
+    Model {
+        /// The backend's name.
+        backend: &'static str,
+        /// Simulated time (s).
+        t: f64,
+        /// What failed.
+        reason: String,
+    },
 }
 
 impl std::fmt::Display for BackendError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             BackendError::Diverged { t } => write!(f, "the simulation diverged at t = {t} s"),
+            BackendError::Model { backend, t, reason } => {
+                write!(f, "the {backend} backend failed at t = {t} s: {reason}")
+            }
         }
     }
 }

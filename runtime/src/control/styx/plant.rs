@@ -14,6 +14,9 @@
 //! onto the constraints (positions and velocities, in the M⁻¹ metric) after every
 //! step keeps the fingertips on the disc to round-off.
 
+// Small dense matrix arithmetic on fixed arrays reads best with index loops.
+#![allow(clippy::needless_range_loop)]
+
 use super::model::{Disc, PlanarPose, PlanarTwist, StyxFinger};
 use super::StyxError;
 
@@ -88,7 +91,7 @@ fn chol4(s: &[[f64; 4]; 4], b: &[f64; 4]) -> Option<[f64; 4]> {
                 sum -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(sum > 0.0) {
+                if sum.is_nan() || sum <= 0.0 {
                     return None;
                 }
                 l[i][i] = sum.sqrt();

@@ -446,6 +446,11 @@ impl StyxSim {
         1.0 / self.config.control_hz
     }
 
+    /// The joint angles the encoders read now (rad).
+    pub fn encoder_joints(&self) -> [f64; 4] {
+        self.quantise(self.plant.joints())
+    }
+
     /// The torques applied over the last control period.
     pub fn applied_torques(&self) -> [f64; 4] {
         self.tau

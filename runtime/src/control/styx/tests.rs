@@ -2,7 +2,6 @@
 //! App. A.1–A.3) and against the hand module.
 
 use super::model::{grasp_map_offsets, hand_jacobian, pseudo_inverse};
-use super::plant::NQ;
 use super::*;
 use crate::hand::{crba, rnea, tip_pose, HandModel};
 use nalgebra::{DVector, Matrix4, SVD};
@@ -184,8 +183,8 @@ fn grasped_object_at_rest_stays_at_rest() {
         for _ in 0..1200 {
             p.step(&tau, 1.0 / 1200.0).unwrap();
         }
-        for m in 0..NQ {
-            assert!((p.state.q[m] - q0[m]).abs() < 1e-12, "s = {s}, q[{m}]");
+        for (m, (a, b)) in p.state.q.iter().zip(&q0).enumerate() {
+            assert!((a - b).abs() < 1e-12, "s = {s}, q[{m}]");
         }
         let f = p.contact_forces(&tau).unwrap();
         for c in f {
