@@ -71,14 +71,8 @@ struct Rows {
     a: [[f64; NQ]; 4],
     h: [f64; 4],
     bias: [f64; 4],
-}
-
-fn inv2(m: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    [
-        [m[1][1] / det, -m[0][1] / det],
-        [-m[1][0] / det, m[0][0] / det],
-    ]
+    minv: [[[f64; 2]; 2]; 2],
+    coriolis: [f64; 4],
 }
 
 /// Solves S x = b for a symmetric positive definite 4×4 S (Cholesky).
@@ -194,36 +188,57 @@ impl Plant {
         }
     }
 
-    fn rows(&self, q: &[f64; NQ], v: &[f64; NQ]) -> Rows {
+    /// Constraint rows, their velocity-product terms, M⁻¹ blocks and C θ̇ at (q, q̇),
+    /// with every sine and cosine evaluated once; `with_h` also evaluates h(q).
+    fn rows(&self, q: &[f64; NQ], v: &[f64; NQ], with_h: bool) -> Rows {
         let (r, rf) = (self.disc.radius, self.tip_radius);
         let big_r = r + rf;
         let mut out = Rows {
             a: [[0.0; NQ]; 4],
             h: [0.0; 4],
             bias: [0.0; 4],
+            minv: [[[0.0; 2]; 2]; 2],
+            coriolis: [0.0; 4],
         };
         for i in 0..2 {
             let f = &self.fingers[i];
-            let (qi, vi) = ([q[2 * i], q[2 * i + 1]], [v[2 * i], v[2 * i + 1]]);
-            let p = f.tip(qi);
-            let j = f.jacobian(qi);
-            let jd = f.jdot_qdot(qi, vi);
+            let (q1, q2) = (q[2 * i], q[2 * i + 1]);
+            let (v1, v2) = (v[2 * i], v[2 * i + 1]);
+            let (s1, c1) = q1.sin_cos();
+            let (s12, c12) = (q1 + q2).sin_cos();
+            let (s2, c2) = q2.sin_cos();
+            let p = [f.base_x + f.l1 * s1 + f.l2 * s12, f.l1 * c1 + f.l2 * c12];
+            let j = [
+                [f.l1 * c1 + f.l2 * c12, f.l2 * c12],
+                [-f.l1 * s1 - f.l2 * s12, -f.l2 * s12],
+            ];
+            let w12 = v1 + v2;
+            let jd = [
+                -f.l1 * s1 * v1 * v1 - f.l2 * s12 * w12 * w12,
+                -f.l1 * c1 * v1 * v1 - f.l2 * c12 * w12 * w12,
+            ];
+            // App. A.2: M and C θ̇.
+            let m12 = f.b1 + 0.5 * f.b2 * c2;
+            let (m11, m22) = (f.a1 + f.b1 + f.b2 * c2, f.a2 + f.b1);
+            let det = m11 * m22 - m12 * m12;
+            out.minv[i] = [[m22 / det, -m12 / det], [-m12 / det, m11 / det]];
+            out.coriolis[2 * i] = f.b2 * s2 * (-0.5 * v2 * v2 - v1 * v2);
+            out.coriolis[2 * i + 1] = 0.5 * f.b2 * s2 * v1 * v1;
             let (dx, dy) = (p[0] - q[4], p[1] - q[5]);
             let rho = dx.hypot(dy);
             let n = [dx / rho, dy / rho];
             let t = [-n[1], n[0]];
-            let pv = [
-                j[0][0] * vi[0] + j[0][1] * vi[1],
-                j[1][0] * vi[0] + j[1][1] * vi[1],
-            ];
+            let pv = [j[0][0] * v1 + j[0][1] * v2, j[1][0] * v1 + j[1][1] * v2];
             let u = [pv[0] - v[4], pv[1] - v[5]];
             let (un, ut) = (n[0] * u[0] + n[1] * u[1], t[0] * u[0] + t[1] * u[1]);
-            let (k, n0, beta0) = self.roll[i];
-            let beta = beta0 + (n0[0] * dy - n0[1] * dx).atan2(n0[0] * dx + n0[1] * dy);
-            let psi = -(qi[0] + qi[1]);
             let (rn, rr) = (2 * i, 2 * i + 1);
-            out.h[rn] = rho - big_r;
-            out.h[rr] = r * (beta - q[6]) + rf * (beta - psi) - k;
+            if with_h {
+                let (k, n0, beta0) = self.roll[i];
+                let beta = beta0 + (n0[0] * dy - n0[1] * dx).atan2(n0[0] * dx + n0[1] * dy);
+                let psi = -(q1 + q2);
+                out.h[rn] = rho - big_r;
+                out.h[rr] = r * (beta - q[6]) + rf * (beta - psi) - k;
+            }
             let s = big_r / rho;
             for c in 0..2 {
                 out.a[rn][2 * i + c] = n[0] * j[0][c] + n[1] * j[1][c];
@@ -240,11 +255,10 @@ impl Plant {
         out
     }
 
-    /// M⁻¹ applied to a generalised vector.
-    fn minv(&self, q: &[f64; NQ], x: &[f64; NQ]) -> [f64; NQ] {
+    /// M⁻¹ applied to a generalised vector, with the finger blocks of `rows`.
+    fn minv(&self, rows: &Rows, x: &[f64; NQ]) -> [f64; NQ] {
         let mut y = [0.0; NQ];
-        for i in 0..2 {
-            let mi = inv2(self.fingers[i].mass([q[2 * i], q[2 * i + 1]]));
+        for (i, mi) in rows.minv.iter().enumerate() {
             y[2 * i] = mi[0][0] * x[2 * i] + mi[0][1] * x[2 * i + 1];
             y[2 * i + 1] = mi[1][0] * x[2 * i] + mi[1][1] * x[2 * i + 1];
         }
@@ -255,15 +269,18 @@ impl Plant {
     }
 
     /// Y = M⁻¹ Aᵀ (columns) and S = A M⁻¹ Aᵀ.
-    fn schur(&self, q: &[f64; NQ], a: &[[f64; NQ]; 4]) -> ([[f64; NQ]; 4], [[f64; 4]; 4]) {
+    fn schur(&self, rows: &Rows) -> ([[f64; NQ]; 4], [[f64; 4]; 4]) {
+        let a = &rows.a;
         let mut y = [[0.0; NQ]; 4];
         for k in 0..4 {
-            y[k] = self.minv(q, &a[k]);
+            y[k] = self.minv(rows, &a[k]);
         }
         let mut s = [[0.0; 4]; 4];
         for r in 0..4 {
-            for c in 0..4 {
-                s[r][c] = (0..NQ).map(|m| a[r][m] * y[c][m]).sum();
+            for c in r..4 {
+                let v: f64 = (0..NQ).map(|m| a[r][m] * y[c][m]).sum();
+                s[r][c] = v;
+                s[c][r] = v;
             }
         }
         (y, s)
@@ -271,15 +288,13 @@ impl Plant {
 
     /// Accelerations and multipliers under joint torques τ.
     fn accel(&self, q: &[f64; NQ], v: &[f64; NQ], tau: &[f64; 4]) -> Option<([f64; NQ], [f64; 4])> {
-        let rows = self.rows(q, v);
+        let rows = self.rows(q, v, false);
         let mut force = [0.0; NQ];
-        for i in 0..2 {
-            let c = self.fingers[i].coriolis([q[2 * i], q[2 * i + 1]], [v[2 * i], v[2 * i + 1]]);
-            force[2 * i] = tau[2 * i] - c[0];
-            force[2 * i + 1] = tau[2 * i + 1] - c[1];
+        for k in 0..4 {
+            force[k] = tau[k] - rows.coriolis[k];
         }
-        let free = self.minv(q, &force);
-        let (y, s) = self.schur(q, &rows.a);
+        let free = self.minv(&rows, &force);
+        let (y, s) = self.schur(&rows);
         let mut rhs = [0.0; 4];
         for k in 0..4 {
             rhs[k] = -rows.bias[k] - (0..NQ).map(|m| rows.a[k][m] * free[m]).sum::<f64>();
@@ -338,13 +353,13 @@ impl Plant {
 
     /// The largest constraint violation: (contact distance, rolling arc) in m.
     pub fn constraint_error(&self) -> f64 {
-        let rows = self.rows(&self.state.q, &self.state.v);
+        let rows = self.rows(&self.state.q, &self.state.v, true);
         rows.h.iter().fold(0.0f64, |m, h| m.max(h.abs()))
     }
 
     /// The constraint velocity A q̇ (m/s), largest magnitude.
     pub fn constraint_velocity_error(&self) -> f64 {
-        let rows = self.rows(&self.state.q, &self.state.v);
+        let rows = self.rows(&self.state.q, &self.state.v, false);
         rows.a
             .iter()
             .map(|row| {
@@ -396,20 +411,19 @@ impl Plant {
         self.project().ok_or(fail)
     }
 
-    /// Projects the state onto h = 0 and A q̇ = 0 (minimum M-norm corrections).
+    /// Projects the state onto h = 0 and A q̇ = 0 (minimum M-norm corrections; one
+    /// Gauss–Newton step for the positions, whose drift per step is tiny).
     fn project(&mut self) -> Option<()> {
-        for _ in 0..2 {
-            let rows = self.rows(&self.state.q, &self.state.v);
-            let (y, s) = self.schur(&self.state.q, &rows.a);
-            let mu = chol4(&s, &rows.h)?;
-            for k in 0..4 {
-                for m in 0..NQ {
-                    self.state.q[m] -= y[k][m] * mu[k];
-                }
+        let rows = self.rows(&self.state.q, &self.state.v, true);
+        let (y, s) = self.schur(&rows);
+        let mu = chol4(&s, &rows.h)?;
+        for k in 0..4 {
+            for m in 0..NQ {
+                self.state.q[m] -= y[k][m] * mu[k];
             }
         }
-        let rows = self.rows(&self.state.q, &self.state.v);
-        let (y, s) = self.schur(&self.state.q, &rows.a);
+        let rows = self.rows(&self.state.q, &self.state.v, false);
+        let (y, s) = self.schur(&rows);
         let mut av = [0.0; 4];
         for k in 0..4 {
             av[k] = (0..NQ).map(|m| rows.a[k][m] * self.state.v[m]).sum();

@@ -151,7 +151,8 @@ pub struct StyxConfig {
 impl Default for StyxConfig {
     /// The §4 set-up as reconstructed (docs/math/styx.md): computed torque, the
     /// 2.5 cm, 50 g disc at (2.5, 18) cm, 120 Hz / 25 Hz, 2000 counts/rev, 100 PWM
-    /// levels, μ = 0.8, 0.3 N squeeze, 10 RK4 steps per control period.
+    /// levels, μ = 0.8, 0.3 N squeeze, 4 RK4 steps per control period (converged:
+    /// 4 and 10 steps agree to 1e-6 m on the §4 errors).
     fn default() -> Self {
         let object = Disc::experiment();
         StyxConfig {
@@ -164,7 +165,7 @@ impl Default for StyxConfig {
             initial: CircleTrajectory::experiment().start(),
             control_hz: 120.0,
             update_hz: 25.0,
-            substeps: 10,
+            substeps: 4,
             encoder_counts: 2000,
             pwm_levels: 100,
         }

@@ -309,23 +309,34 @@ fn circle_experiment_reproduces_the_paper_ranking() {
 
 #[test]
 fn joint_control_is_sensitive_to_the_object_radius() {
-    // §4.1.1: a wrong radius in the inverse kinematics moves the joint setpoints.
-    // With r̂ = r ± 5 mm the RMS position error grows by ≥ 1.4× over r̂ = r.
-    let nominal = run(&StyxConfig {
-        controller: ControllerKind::Joint,
+    // §4.1.1: a wrong radius r̂ in the inverse kinematics moves the joint
+    // setpoints; too small squeezes harder, too large pulls the fingertips off
+    // their setpoints. 2000-count encoders, continuous PWM (the 1 % PWM steps
+    // make the joint-controlled grasp chaotic at the ±30 % level, which would
+    // hide the smooth dependence on r̂; docs/math/styx.md), 5 s (two periods
+    // measured). With r̂ = r ± 5 mm (±20 %) the RMS position error at least
+    // doubles and the RMS internal-force error grows by ≥ 1.3×; computed torque
+    // does not use r̂ and is unaffected.
+    let circle = CircleTrajectory::experiment();
+    let cfg = |kind, dr: f64| StyxConfig {
+        controller: kind,
+        model_radius: Disc::experiment().radius + dr,
+        pwm_levels: 0,
         ..StyxConfig::default()
-    });
+    };
+    let go = |c: &StyxConfig| circle_experiment(c, &circle, 5.0, 1.0).unwrap();
+    let nominal = go(&cfg(ControllerKind::Joint, 0.0));
     for dr in [-0.005, 0.005] {
-        let wrong = run(&StyxConfig {
-            controller: ControllerKind::Joint,
-            model_radius: Disc::experiment().radius + dr,
-            ..StyxConfig::default()
-        });
+        let wrong = go(&cfg(ControllerKind::Joint, dr));
         assert!(
-            wrong.rms_position_m >= 1.4 * nominal.rms_position_m,
+            wrong.rms_position_m >= 2.0 * nominal.rms_position_m,
             "dr = {dr}: {wrong:?} vs {nominal:?}"
         );
+        assert!(wrong.rms_internal_n >= 1.3 * nominal.rms_internal_n);
     }
+    let ct = go(&cfg(ControllerKind::ComputedTorque, 0.0));
+    let ct_wrong = go(&cfg(ControllerKind::ComputedTorque, 0.005));
+    assert_eq!(ct.rms_position_m, ct_wrong.rms_position_m);
 }
 
 #[test]
