@@ -4,10 +4,12 @@
 //! contacts, `f_N = s [e; −e]` (e = unit vector from the left to the right
 //! fingertip; eq. A.2 is this vector for e = (cos φ, sin φ)). Two choices of the
 //! magnitude s: the paper's constant f_N ("the simplest f_N"), and the "more
-//! robust" one that looks at the finger forces of the tracking law,
-//! `f_c = J_h⁻ᵀ τ`, and takes the smallest s ≥ s_min that puts every
-//! `f_c,i + s n_i` (n_i = ±e, the inward normals) inside a design friction cone
-//! μ_d < μ: `s ≥ |f_c,i · t_i| / μ_d − f_c,i · n_i`.
+//! robust" one that looks at the finger forces and takes the smallest s ≥ s_min
+//! that puts every `f_c,i + s n_i` (n_i = ±e, the inward normals) inside a design
+//! friction cone μ_d < μ: `s ≥ |f_c,i · t_i| / μ_d − f_c,i · n_i`. The finger
+//! forces are those the motion needs, eq. 2.30 `f_c = G⁺ M_o Ẍ_d`, not §3.6's
+//! `J_h⁻ᵀ τ`: on Styx most of τ accelerates the fingers themselves, and reading
+//! it as contact force made joint control unstable (docs/math/styx.md).
 
 use nalgebra::Vector4;
 

@@ -14,13 +14,13 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Matrix3, Vector3, Vector4};
 
 use super::computed_torque::ComputedTorque;
 use super::force_transform::ForceTransform;
 use super::internal::{squeeze, InternalForce};
 use super::joint::JointControl;
-use super::model::{Disc, PlanarPose, PlanarTwist, StyxFinger, TIP_RADIUS_M};
+use super::model::{object_mass, Disc, PlanarPose, PlanarTwist, StyxFinger, TIP_RADIUS_M};
 use super::natural::Natural;
 use super::object::{grasp_pose, HandInObject};
 use super::plant::{initial_joints, ContactForce, Plant};
@@ -146,6 +146,9 @@ pub struct StyxConfig {
     pub encoder_counts: u32,
     /// PWM duty-cycle levels per direction (0 = continuous).
     pub pwm_levels: u32,
+    /// Whether the laws cancel the velocity terms C θ̇, C_h (§4.3.3 drops them to
+    /// run computed torque faster).
+    pub nonlinear_terms: bool,
 }
 
 impl Default for StyxConfig {
@@ -168,6 +171,7 @@ impl Default for StyxConfig {
             substeps: 4,
             encoder_counts: 2000,
             pwm_levels: 100,
+            nonlinear_terms: true,
         }
     }
 }
@@ -509,12 +513,12 @@ impl StyxSim {
         let est = self.estimate();
         let period = self.control_period();
         if self.held.is_none() || self.t >= self.next_update - 1e-9 {
-            self.held = Some(HandInObject::new(
-                &self.fingers,
-                &self.model_object,
-                &est.q,
-                &est.qd,
-            )?);
+            let mut held = HandInObject::new(&self.fingers, &self.model_object, &est.q, &est.qd)?;
+            if !self.config.nonlinear_terms {
+                held.ch = Matrix3::zeros();
+                held.c_qdot = Vector4::zeros();
+            }
+            self.held = Some(held);
             self.next_update += 1.0 / self.config.update_hz;
         }
         // Set just above (or on the first tick).
@@ -528,7 +532,8 @@ impl StyxSim {
             Law::Natural(l) => l.torque(held, &est, desired),
             Law::Stiffness(l) => l.torque(held, &est, desired),
         };
-        let fc = held.jh_inv.transpose() * tau_track;
+        // The contact forces the motion needs (eq. 2.30 with f_N = 0): G⁺ M_o Ẍ_d.
+        let fc = held.g_pinv * (object_mass(&self.model_object) * desired.accel.vector());
         let s = self.config.internal.magnitude(&fc, held.line);
         let tau_total = tau_track + held.jh.transpose() * squeeze(s, held.line);
         let (tau, saturated) = self.pwm(&tau_total);

@@ -266,6 +266,41 @@ fn hand_in_object_coordinates_maps_object_forces_to_joint_torques() {
     assert!((eye - Matrix4::identity()).abs().max() < 1e-12);
 }
 
+#[test]
+fn hand_dynamics_in_object_coordinates_are_skew_symmetric() {
+    // §2.4: Ṁ_h − 2C_h is skew-symmetric. Along a rigid point-contact motion
+    // X(t) (θ = IK(X), θ̇ = W Ẋ), Ṁ_h by central differences (h = 1e-6);
+    // tolerance 1e-7 relative to |C_h|.
+    let f = fingers();
+    let rho = Disc::experiment().radius + model::TIP_RADIUS_M;
+    let x = nalgebra::Vector3::new(0.01, 0.18, 0.1);
+    let xd = nalgebra::Vector3::new(0.03, -0.02, 0.4);
+    let pose = |v: nalgebra::Vector3<f64>| PlanarPose {
+        x: v[0],
+        y: v[1],
+        phi: v[2],
+    };
+    let mh_at = |v: nalgebra::Vector3<f64>| {
+        let q = plant::initial_joints(&f, rho, &pose(v)).unwrap();
+        HandInObject::new(&f, &Disc::experiment(), &q, &[0.0; 4]).unwrap()
+    };
+    let h0 = mh_at(x);
+    let qd_v = h0.w * xd;
+    let qd = [qd_v[0], qd_v[1], qd_v[2], qd_v[3]];
+    let q = plant::initial_joints(&f, rho, &pose(x)).unwrap();
+    let hv = HandInObject::new(&f, &Disc::experiment(), &q, &qd).unwrap();
+    let step = 1e-6;
+    let mdot = (mh_at(x + xd * step).mh - mh_at(x - xd * step).mh) / (2.0 * step);
+    let n = mdot - hv.ch * 2.0;
+    let skew = (n + n.transpose()).abs().max();
+    assert!(
+        skew <= 1e-7 * hv.ch.abs().max().max(1e-9),
+        "{skew} {}",
+        hv.ch
+    );
+    assert!(hv.ch.abs().max() > 1e-6);
+}
+
 fn run(cfg: &StyxConfig) -> ExperimentResult {
     // 3 s: a 1 s ramp-in, then one full period of the 0.5 Hz circle measured.
     circle_experiment(cfg, &CircleTrajectory::experiment(), 3.0, 1.0).unwrap()
@@ -303,6 +338,22 @@ fn circle_experiment_reproduces_the_paper_ranking() {
     }
     assert_eq!(ct.slip_ticks, 0);
     assert!(ct.max_constraint_error_m < 1e-12);
+    // §4.3.1 "fixed hardware": joint control at a 100 Hz update and ω_n = 5 Hz
+    // overcomes its model errors and tracks as well as computed torque (within
+    // 1.5× of CT at 25 Hz).
+    let joint_fast = run(&StyxConfig {
+        controller: ControllerKind::Joint,
+        update_hz: 100.0,
+        gains: StyxGains {
+            omega_n_hz: 5.0,
+            ..StyxGains::default()
+        },
+        ..StyxConfig::default()
+    });
+    assert!(
+        joint_fast.rms_position_m <= 1.5 * ct.rms_position_m,
+        "{joint_fast:?}"
+    );
     // The tracking errors are physical: CT's true centre stays within 1 cm.
     assert!(ct.max_position_m < 0.01);
 }
@@ -388,4 +439,31 @@ fn bad_parameters_are_errors() {
         Some(ControllerKind::ComputedTorque)
     );
     assert_eq!(ControllerKind::parse("pid"), None);
+}
+
+#[test]
+fn adaptive_internal_force_puts_both_contacts_in_the_cone() {
+    // §3.6: the smallest s ≥ s_min with f_c,i + s n_i inside |f_t| ≤ μ_d f_n; the
+    // binding contact ends on the cone boundary (1e-12), the other inside.
+    let line = [0.8f64.cos(), 0.8f64.sin()];
+    let rule = InternalForce::Adaptive { min: 0.05, mu: 0.4 };
+    let fc = nalgebra::Vector4::new(0.1, -0.3, -0.05, 0.2);
+    let s = rule.magnitude(&fc, line);
+    let f = fc + internal::squeeze(s, line);
+    let mut ratios = Vec::new();
+    for (i, sign) in [(0usize, 1.0), (1, -1.0)] {
+        let n = [sign * line[0], sign * line[1]];
+        let fi = [f[2 * i], f[2 * i + 1]];
+        let fn_ = fi[0] * n[0] + fi[1] * n[1];
+        let ft = -fi[0] * n[1] + fi[1] * n[0];
+        assert!(fn_ > 0.0);
+        ratios.push(ft.abs() / fn_);
+    }
+    let worst = ratios.iter().cloned().fold(0.0, f64::max);
+    assert!((worst - 0.4).abs() < 1e-12 && s > 0.05, "{ratios:?} {s}");
+    assert_eq!(
+        InternalForce::Constant { force: 0.3 }.magnitude(&fc, line),
+        0.3
+    );
+    assert!(InternalForce::Constant { force: -1.0 }.check().is_err());
 }
