@@ -77,7 +77,7 @@ pub struct StyxFinger {
 }
 
 impl StyxFinger {
-    /// Finger `i` (0 = left, 1 = right) with the App. A.3 parameters: l_i1 = 15.24 cm,
+    /// Finger `i` (0 = left; any other index the right finger) with the App. A.3 parameters: l_i1 = 15.24 cm,
     /// l_12 = 12.16 cm, l_22 = 12.55 cm, m_i1 = 53 g, m_12 = 20 g, m_22 = 17 g, motor
     /// M = 328 g, fingertip M_f = 3 g, J_i1 = 18.0 g cm², J_i2 = 1.74 g cm²; b = 10 cm
     /// and τ_max = 1 N m as `HandModel::styx()` assumes.

@@ -624,6 +624,27 @@ pub fn circle_experiment(
     duration: f64,
     measure_from: f64,
 ) -> Result<ExperimentResult, StyxError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(StyxError::BadParameter {
+            what: "experiment duration",
+            value: duration,
+        });
+    }
+    if !(measure_from.is_finite() && measure_from >= 0.0 && measure_from < duration) {
+        return Err(StyxError::BadParameter {
+            what: "start of the measured window",
+            value: measure_from,
+        });
+    }
+    for (what, value) in [
+        ("circle radius", circle.radius),
+        ("circle frequency", circle.freq_hz),
+        ("circle ramp time", circle.ramp_s),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(StyxError::BadParameter { what, value });
+        }
+    }
     let mut cfg = config.clone();
     cfg.initial = circle.start();
     let mut sim = StyxSim::new(cfg)?;

@@ -467,3 +467,29 @@ fn adaptive_internal_force_puts_both_contacts_in_the_cone() {
     );
     assert!(InternalForce::Constant { force: -1.0 }.check().is_err());
 }
+
+#[test]
+fn slip_is_reported_when_the_squeeze_is_too_small() {
+    // The disc needs ≈ m_o R ω² = 12 mN of tangential force on the circle; a
+    // 5 mN squeeze with μ = 0.8 cannot hold it: slip is flagged on many ticks,
+    // while the default 0.3 N squeeze holds (computed torque, 3 s).
+    let weak = run(&StyxConfig {
+        internal: InternalForce::Constant { force: 0.005 },
+        ..StyxConfig::default()
+    });
+    let firm = run(&StyxConfig::default());
+    assert!(weak.slip_ticks >= 20, "{weak:?}");
+    assert_eq!(firm.slip_ticks, 0);
+    assert!(matches!(
+        circle_experiment(
+            &StyxConfig::default(),
+            &CircleTrajectory::experiment(),
+            1.0,
+            2.0
+        ),
+        Err(StyxError::BadParameter {
+            what: "start of the measured window",
+            ..
+        })
+    ));
+}
