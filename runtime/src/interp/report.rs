@@ -23,6 +23,17 @@ use serde::Serialize;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 
+/// The joint values of one finger, for `report joints`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FingerJoints {
+    /// Hand name.
+    pub hand: String,
+    /// Finger name.
+    pub name: String,
+    /// Joint values (rad or m).
+    pub q: Vec<f64>,
+}
+
 /// A body's pose at the end of a run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct BodyPose {
@@ -548,7 +559,7 @@ pub fn report(
     contacts: &[Contact],
     w: &Wrench,
     poses: &[Pose],
-    hands: Vec<(String, Vec<(String, Vec<f64>)>)>,
+    joints: Vec<FingerJoints>,
 ) -> Result<Value, RunError> {
     let need_grasp = || {
         RunError::new(
@@ -606,7 +617,7 @@ pub fn report(
         }
         ReportKind::Joints => Ok(json!({
             "kind": "joints",
-            "fingers": hands.iter().flat_map(|(h, fs)| fs.iter().map(move |(f, q)| json!({"hand": h, "name": f, "q": q}))).collect::<Vec<_>>(),
+            "fingers": joints,
         })),
     }
 }
@@ -700,7 +711,7 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
             mu: c.mu,
         })
         .collect();
-    let arr = [bc[0].clone(), bc[1].clone(), bc[2].clone()];
+    let arr = [bc[0], bc[1], bc[2]];
     let smax = s_max.unwrap_or(f64::INFINITY);
     let model = lms::gripper(&arr, [smax, smax, smax]);
     let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;

@@ -1197,20 +1197,16 @@ impl<'p> Interpreter<'p> {
             .map_err(|e| e.at(r.span))
     }
 
-    fn hands_q(&self) -> Vec<(String, Vec<(String, Vec<f64>)>)> {
+    fn hands_q(&self) -> Vec<report::FingerJoints> {
         self.hands
             .iter()
             .flatten()
-            .map(|h| {
-                (
-                    h.name.clone(),
-                    h.model
-                        .fingers()
-                        .iter()
-                        .zip(&h.q)
-                        .map(|(f, q)| (f.name.clone(), q.iter().copied().collect()))
-                        .collect(),
-                )
+            .flat_map(|h| {
+                h.model.fingers().iter().zip(&h.q).map(|(f, q)| report::FingerJoints {
+                    hand: h.name.clone(),
+                    name: f.name.clone(),
+                    q: q.iter().copied().collect(),
+                })
             })
             .collect()
     }
