@@ -54,7 +54,23 @@ fn bench(c: &mut Criterion) {
         limits: &limits,
         wrench: w,
     };
+    // DESIGN §7 target case: 3 PF contacts, exact cones (normal bounds, no
+    // joint torque limits).
+    let plain: Vec<ContactLimits> = limits
+        .iter()
+        .map(|l| ContactLimits {
+            torque: None,
+            ..l.clone()
+        })
+        .collect();
+    let p_plain = GfoProblem {
+        limits: &plain,
+        ..p
+    };
     let mut fast = BarrierMinNormal::new();
+    c.bench_function("min_normal barrier, 3 PF, exact cones", |b| {
+        b.iter(|| black_box(fast.solve(black_box(&p_plain)).unwrap()))
+    });
     c.bench_function(
         "min_normal barrier, 3 PF, exact cones + torque limits",
         |b| b.iter(|| black_box(fast.solve(black_box(&p)).unwrap())),

@@ -24,7 +24,7 @@ const GAP_REL: f64 = 1e-8;
 /// Newton-decrement² / 2 at which an intermediate centring stops.
 const INNER_TOL: f64 = 1.0;
 /// Newton-decrement² / 2 at which the final centring stops.
-const FINAL_TOL: f64 = 1e-11;
+const FINAL_TOL: f64 = 1e-3;
 /// Fraction of the way from the pyramid-optimal vertex to the Chebyshev centre
 /// at which the barrier starts.
 const START_THETA: f64 = 0.02;
@@ -65,6 +65,7 @@ pub struct BarrierMinNormal {
     dir: Vec<f64>,
     gq: Vec<f64>,
     f: Vec<f64>,
+    df: Vec<f64>,
     slack: Vec<f64>,
     trial_slack: Vec<f64>,
     lp: DenseLp,
@@ -102,6 +103,7 @@ impl BarrierMinNormal {
             dir: Vec::new(),
             gq: Vec::new(),
             f: Vec::new(),
+            df: Vec::new(),
             slack: Vec::new(),
             trial_slack: Vec::new(),
             lp: DenseLp::new(0, 0),
@@ -189,6 +191,7 @@ impl BarrierMinNormal {
         }
         self.hess.resize(l * l, 0.0);
         self.f.resize(n, 0.0);
+        self.df.resize(n, 0.0);
         self.slack.resize(m, 0.0);
         self.trial_slack.resize(m, 0.0);
         self.newton_steps = 0;
@@ -207,6 +210,7 @@ impl BarrierMinNormal {
                 obj: &self.obj,
                 obj0: self.obj0,
                 f: &mut self.f,
+                df: &mut self.df,
                 slack: &mut self.slack,
                 trial_slack: &mut self.trial_slack,
                 steps: 0,
@@ -293,6 +297,8 @@ struct Path<'a> {
     obj: &'a [f64],
     obj0: f64,
     f: &'a mut [f64],
+    /// Scratch: N d (n).
+    df: &'a mut [f64],
     slack: &'a mut [f64],
     trial_slack: &'a mut [f64],
     steps: usize,
@@ -353,24 +359,51 @@ impl Path<'_> {
         }
     }
 
-    /// Strict feasibility of f(x) (already in `f`) and of x for the rows; writes
-    /// the row slacks into `trial_slack`.
-    fn feasible<const L: usize>(&mut self, x: &[f64; L]) -> bool {
-        for &(off, mu) in self.cones {
-            let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
-            let u = mu * fnn;
-            if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
-                return false;
-            }
+    /// Moves λ by α d with the largest α = α₀, α₀/2, … (at most `tries`) that keeps
+    /// every cone and row strictly feasible, updating f and the row slacks
+    /// incrementally (f += α N d, s += α A d). Returns false if none does.
+    fn line_step<const L: usize>(
+        &mut self,
+        lam: &mut [f64; L],
+        d: &[f64; L],
+        mut alpha: f64,
+        tries: usize,
+    ) -> bool {
+        for (i, dfi) in self.df.iter_mut().enumerate() {
+            *dfi = dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), d);
         }
-        for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
-            let s = dotl(arr::<L>(ak), x) + ck;
-            if s.is_nan() || s <= 0.0 {
-                return false;
-            }
-            self.trial_slack[k] = s;
+        for (dsk, ak) in self.trial_slack.iter_mut().zip(self.a.chunks_exact(L)) {
+            *dsk = dotl(arr::<L>(ak), d);
         }
-        true
+        'tries: for _ in 0..tries {
+            for &(off, mu) in self.cones {
+                let fx = self.f[off] + alpha * self.df[off];
+                let fy = self.f[off + 1] + alpha * self.df[off + 1];
+                let u = mu * (self.f[off + 2] + alpha * self.df[off + 2]);
+                if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
+                    alpha *= 0.5;
+                    continue 'tries;
+                }
+            }
+            for (&sk, &dsk) in self.slack.iter().zip(self.trial_slack.iter()) {
+                let st = sk + alpha * dsk;
+                if st.is_nan() || st <= 0.0 {
+                    alpha *= 0.5;
+                    continue 'tries;
+                }
+            }
+            for (fi, dfi) in self.f.iter_mut().zip(self.df.iter()) {
+                *fi += alpha * dfi;
+            }
+            for (sk, dsk) in self.slack.iter_mut().zip(self.trial_slack.iter()) {
+                *sk += alpha * dsk;
+            }
+            for q in 0..L {
+                lam[q] += alpha * d[q];
+            }
+            return true;
+        }
+        false
     }
 
     /// Predictor along the central path from a centred λ(t) to t' = grow · t,
@@ -386,20 +419,11 @@ impl Path<'_> {
         t: f64,
         grow: f64,
     ) {
-        let dir = chol_apply::<L>(chol, obj);
-        let mut alpha = t * (1.0 - 1.0 / grow);
-        for _ in 0..12 {
-            let mut trial = *lam;
-            for q in 0..L {
-                trial[q] -= alpha * dir[q];
-            }
-            self.eval_force::<L>(&trial);
-            if self.feasible::<L>(&trial) {
-                *lam = trial;
-                return;
-            }
-            alpha *= 0.5;
+        let mut dir = chol_apply::<L>(chol, obj);
+        for v in dir.iter_mut() {
+            *v = -*v;
         }
+        self.line_step::<L>(lam, &dir, t * (1.0 - 1.0 / grow), 12);
     }
 
     /// Damped Newton centring of F_t from λ; leaves the Cholesky factor of the
@@ -447,11 +471,15 @@ impl Path<'_> {
             }
             for (ak, &s) in self.a.chunks_exact(L).zip(self.slack.iter()) {
                 let ak = arr::<L>(ak);
-                let (is, is2) = (1.0 / s, 1.0 / (s * s));
+                let is = 1.0 / s;
+                let mut b = [0.0; L];
                 for r in 0..L {
-                    grad[r] -= ak[r] * is;
+                    b[r] = ak[r] * is;
+                }
+                for r in 0..L {
+                    grad[r] -= b[r];
                     for q in 0..=r {
-                        hess[r][q] += ak[r] * ak[q] * is2;
+                        hess[r][q] += b[r] * b[q];
                     }
                 }
             }
@@ -466,29 +494,18 @@ impl Path<'_> {
                 return Err(BarrierFailure::Numerical);
             }
             let delta = dec2.sqrt();
-            let mut alpha = if delta < 0.25 {
+            let alpha = if delta < 0.25 {
                 1.0
             } else {
                 1.0 / (1.0 + delta)
             };
-            let mut accepted = None;
-            for _ in 0..40 {
-                let mut trial = *lam;
-                for q in 0..L {
-                    trial[q] -= alpha * g_h[q];
-                }
-                self.eval_force::<L>(&trial);
-                if self.feasible::<L>(&trial) {
-                    accepted = Some(trial);
-                    break;
-                }
-                alpha *= 0.5;
+            let mut step = g_h;
+            for v in step.iter_mut() {
+                *v = -*v;
             }
-            let Some(trial) = accepted else {
+            if !self.line_step::<L>(lam, &step, alpha, 40) {
                 return Err(BarrierFailure::Numerical);
-            };
-            *lam = trial;
-            self.slack.copy_from_slice(self.trial_slack);
+            }
             if dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev) {
                 // Converged, or no longer quadratically convergent: the rounding
                 // floor of the gradient near the boundary has been reached.

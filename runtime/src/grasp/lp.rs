@@ -33,8 +33,7 @@ pub enum LpStatus {
     /// An optimal vertex; [`DenseLp::x`], [`DenseLp::duals`] and
     /// [`DenseLp::objective`] hold it.
     Optimal,
-    /// `A x ≤ b` has no solution (the dual is unbounded; [`DenseLp::duals`] holds
-    /// the Farkas ray `y ≥ 0`, `Aᵀy = 0`, `bᵀy < 0` direction of the last phase).
+    /// `A x ≤ b` has no solution (the dual is unbounded below).
     Infeasible,
     /// The dual is infeasible: the objective is unbounded above on a non-empty
     /// feasible set (or, degenerate case, the primal is also infeasible).
@@ -115,6 +114,8 @@ pub struct DenseLp {
     y: Vec<f64>,
     m: usize,
     n: usize,
+    /// Tableau rows kept up to date: n + 2 in phase 1, n + 1 in phase 2.
+    active_rows: usize,
     objective: f64,
     pivots: usize,
 }
@@ -133,6 +134,7 @@ impl DenseLp {
             y: vec![0.0; max_rows],
             m: 0,
             n: 0,
+            active_rows: 0,
             objective: f64::NAN,
             pivots: 0,
         }
@@ -203,6 +205,7 @@ impl DenseLp {
         let cost_scale = 1.0 + b.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
 
         // Phase 1: minimise the artificials over all columns.
+        self.active_rows = n + 2;
         match self.run(n + 1, m + n, 1.0) {
             Phase::Optimal => {}
             Phase::Unbounded => return Ok(LpStatus::IterationLimit),
@@ -212,6 +215,8 @@ impl DenseLp {
         if -self.tab[p1 + rhs] > 1e-9 * c_scale {
             return Ok(LpStatus::Unbounded);
         }
+        // The phase-1 cost row is not needed any more.
+        self.active_rows = n + 1;
         // Drive basic artificials (at zero) out of the basis where possible.
         for i in 0..n {
             if self.basis[i] >= m {
@@ -304,23 +309,25 @@ impl DenseLp {
     /// Gauss–Jordan pivot on (row, col) over all n + 2 rows.
     fn pivot(&mut self, row: usize, col: usize) {
         let cols = self.m + self.n + 1;
-        let rows = self.n + 2;
-        let p = self.tab[row * cols + col];
-        let inv = 1.0 / p;
-        for k in 0..cols {
-            self.tab[row * cols + k] *= inv;
+        let rows = self.active_rows;
+        let tab = &mut self.tab[..rows * cols];
+        let (before, rest) = tab.split_at_mut(row * cols);
+        let (prow, after) = rest.split_at_mut(cols);
+        let inv = 1.0 / prow[col];
+        for v in prow.iter_mut() {
+            *v *= inv;
         }
-        self.tab[row * cols + col] = 1.0;
-        for i in 0..rows {
-            if i == row {
-                continue;
-            }
-            let f = self.tab[i * cols + col];
+        prow[col] = 1.0;
+        for other in before
+            .chunks_exact_mut(cols)
+            .chain(after.chunks_exact_mut(cols))
+        {
+            let f = other[col];
             if f != 0.0 {
-                for k in 0..cols {
-                    self.tab[i * cols + k] -= f * self.tab[row * cols + k];
+                for (o, p) in other.iter_mut().zip(prow.iter()) {
+                    *o -= f * p;
                 }
-                self.tab[i * cols + col] = 0.0;
+                other[col] = 0.0;
             }
         }
         self.basis[row] = col;

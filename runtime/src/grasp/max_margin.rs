@@ -88,6 +88,11 @@ impl MaxMarginSolver {
         &self.lambda
     }
 
+    /// Simplex pivots of the last LP solve.
+    pub fn lp_pivots(&self) -> usize {
+        self.lp.pivots()
+    }
+
     /// d(λ*) of the last solve (N).
     pub fn margin(&self) -> f64 {
         self.margin
@@ -106,14 +111,12 @@ impl MaxMarginSolver {
         self.norms.clear();
         for k in 0..m {
             let ak = &self.a[k * l..(k + 1) * l];
-            let hn = self.rows[k].h.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let norm = ak.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let hn2: f64 = self.rows[k].h.iter().map(|v| v * v).sum();
+            let norm2: f64 = ak.iter().map(|v| v * v).sum();
             // A row that does not depend on λ holds or fails for every λ: norm 0.
-            self.norms.push(if norm <= CONST_ROW_TOL * hn.max(1e-300) {
-                0.0
-            } else {
-                norm
-            });
+            let tol2 = CONST_ROW_TOL * CONST_ROW_TOL * hn2.max(1e-300);
+            self.norms
+                .push(if norm2 <= tol2 { 0.0 } else { norm2.sqrt() });
         }
         Ok(())
     }
@@ -146,11 +149,10 @@ impl MaxMarginSolver {
                 }
                 continue;
             }
-            for v in ak {
-                self.lp_a.push(-v / norm);
-            }
+            let inv = 1.0 / norm;
+            self.lp_a.extend(ak.iter().map(|v| -v * inv));
             self.lp_a.push(1.0);
-            self.lp_b.push(self.c[k] / norm);
+            self.lp_b.push(self.c[k] * inv);
             self.lp_row.push(k);
         }
         if let Some(cap) = d_cap {
