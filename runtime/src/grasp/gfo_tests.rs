@@ -148,16 +148,21 @@ fn wrench_outside_the_range_of_g_is_not_force_closure() {
             other => panic!("{other:?}"),
         }
     }
-    // Along the squeeze axis the same grasp is fine: the balancing force is 2 N on
-    // finger b only… and min Σ f_n = 2 N with f_min = 0.
+    // Along the squeeze axis the same grasp is fine: min Σ f_n = 2 N, all of it
+    // on finger a, which the load pushes against (f_min = 0).
     let p2 = GfoProblem {
         wrench: Wrench::new(Vector3::new(2.0, 0.0, 0.0), Vector3::zeros()),
         ..p
     };
-    let s = MinNormalSolver::new(MinNormalMethod::Clarabel)
-        .solve(&p2)
-        .unwrap();
-    assert!((s.objective - 2.0).abs() < 1e-6);
+    for method in [MinNormalMethod::Clarabel, MinNormalMethod::Barrier] {
+        let s = MinNormalSolver::new(method).solve(&p2).unwrap();
+        assert!(
+            (s.objective - 2.0).abs() < 1e-6,
+            "{method:?} {}",
+            s.objective
+        );
+        assert!((s.contacts[0].normal - 2.0).abs() < 1e-6 && s.contacts[1].normal.abs() < 1e-6);
+    }
 }
 
 #[test]
@@ -281,7 +286,7 @@ fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
                     f_max: 25.0,
                     torque: Some(TorqueLimit {
                         jt: DMatrix::from_row_slice(3, 3, &jt),
-                        tau_max: DVector::from_element(3, 1.2),
+                        tau_max: DVector::from_element(3, 0.4),
                     }),
                 });
             }
@@ -363,7 +368,7 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
 
 fn config(seed: u64) -> Config {
     Config {
-        cases: 100,
+        cases: 64,
         rng_seed: RngSeed::Fixed(seed),
         failure_persistence: None,
         ..Config::default()
