@@ -7,10 +7,15 @@
 //! Barrier: `F_t(λ) = t Σ f_n − Σ_cones log(μ² f_n² − f_x² − f_y²) − Σ_rows log(h·f − g)`,
 //! self-concordant with parameter ν = 2·#cones + #rows, so the damped step
 //! `1/(1 + δ)` (δ the Newton decrement) stays inside the domain and no line search
-//! with logarithms is needed; the duality gap of a centred point is ν/t. The start
-//! is the Chebyshev centre of the 8-facet pyramid LP ([`MaxMarginSolver`]), strictly
-//! inside every inscribed pyramid and hence strictly inside every cone. Buffers are
-//! sized on the first solve; afterwards a solve does not allocate.
+//! with logarithms is needed; the duality gap of a centred point is ν/t. The warm
+//! start is the Chebyshev centre λ_c of the 8-facet pyramid LP ([`MaxMarginSolver`]),
+//! strictly inside every inscribed pyramid and hence strictly inside every cone,
+//! moved 98 % of the way to the vertex λ_v that minimises Σ f_n over the same
+//! pyramids (a second dense LP): still strictly interior, and within a few percent
+//! of the optimum. t grows ×30 per stage with a predictor step along the central
+//! path; λ, the Hessian and its Cholesky factor are fixed-size arrays of the const
+//! dimension L ≤ 12 (up to six PF contacts). Buffers are sized on the first solve;
+//! afterwards a solve does not allocate. See `docs/math/grasp_forces.md`.
 
 use crate::contact::ContactModel;
 use crate::grasp::gfo::{ConstraintKind, GfoError, GfoProblem, Row};
