@@ -238,6 +238,84 @@ fn clarabel_solver_is_updated_not_rebuilt() {
     assert_eq!(kept.updates, 2);
 }
 
+/// One PF and three P contacts in general position: n = 6 = rank G, N(G) = {0},
+/// so the force is unique. With w = −G f_true for an admissible f_true every
+/// method returns f_true (1e-6), Σ f_n = 4 N, and the margin is the smallest
+/// distance of f_true to a face: min over the P normals (0.8 N) and the PF
+/// pyramid faces (μ cos(π/8) f_n − cos θ f_x − sin θ f_y)/√(1 + μ² cos²(π/8)),
+/// 1e-9 (G⁺ of `GripMatrix` comes from the eigenvalues of GᵀG).
+#[test]
+fn grasp_without_internal_forces_has_a_unique_force() {
+    let contacts = vec![
+        Contact::new(
+            "pf",
+            Vector3::new(0.03, 0.0, 0.0),
+            -Vector3::x(),
+            ContactModel::PF,
+            0.8,
+        ),
+        Contact::new(
+            "p1",
+            Vector3::new(-0.03, 0.01, 0.0),
+            Vector3::x(),
+            ContactModel::P,
+            0.0,
+        ),
+        Contact::new(
+            "p2",
+            Vector3::new(0.0, -0.03, 0.01),
+            Vector3::y(),
+            ContactModel::P,
+            0.0,
+        ),
+        Contact::new(
+            "p3",
+            Vector3::new(0.01, 0.0, -0.03),
+            Vector3::z(),
+            ContactModel::P,
+            0.0,
+        ),
+    ];
+    let grip = GripMatrix::new(&contacts);
+    assert_eq!(grip.internal_dim(), 0);
+    let f_true = DVector::from_vec(vec![0.1, 0.2, 1.0, 1.0, 0.8, 1.2]);
+    let gf = &grip.g * &f_true;
+    let w = Wrench::new(
+        -Vector3::new(gf[0], gf[1], gf[2]),
+        -Vector3::new(gf[3], gf[4], gf[5]),
+    );
+    let lim = limits(4, 20.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: w,
+    };
+    for method in [MinNormalMethod::Barrier, MinNormalMethod::Clarabel] {
+        let s = MinNormalSolver::new(method).solve(&p).unwrap();
+        assert!((&s.f - &f_true).norm() < 1e-6, "{method:?} {}", s.f);
+        assert!(
+            (s.objective - 4.0).abs() < 1e-6,
+            "{method:?} {}",
+            s.objective
+        );
+    }
+    let mm = MaxMarginSolver::new(8).solve(&p).unwrap();
+    assert!((&mm.f - &f_true).norm() < 1e-9);
+    let k = 0.8 * (std::f64::consts::PI / 8.0).cos();
+    let face = (0..8)
+        .map(|i| {
+            let th = i as f64 * std::f64::consts::PI / 4.0;
+            (k * 1.0 - th.cos() * 0.1 - th.sin() * 0.2) / (1.0 + k * k).sqrt()
+        })
+        .fold(0.8, f64::min);
+    assert!(
+        (mm.objective - face).abs() < 1e-9,
+        "{} vs {face}",
+        mm.objective
+    );
+}
+
 // ---------------------------------------------------------------------------
 // Property tests on random PF grasps.
 

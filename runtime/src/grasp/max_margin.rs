@@ -155,6 +155,19 @@ impl MaxMarginSolver {
             self.lp_b.push(self.c[k] * inv);
             self.lp_row.push(k);
         }
+        if l == 0 {
+            // No internal force: f = f₀ is the only equilibrium force; its margin
+            // is its smallest distance to a face in force space.
+            self.lambda.clear();
+            let d = self
+                .rows
+                .iter()
+                .zip(&self.c)
+                .map(|(r, c)| c / r.h.iter().map(|v| v * v).sum::<f64>().sqrt())
+                .fold(f64::INFINITY, f64::min);
+            self.margin = d.min(d_cap.unwrap_or(f64::INFINITY));
+            return Ok(self.margin);
+        }
         if let Some(cap) = d_cap {
             self.lp_a.extend(std::iter::repeat_n(0.0, l));
             self.lp_a.push(1.0);
