@@ -492,20 +492,14 @@ pub(crate) fn lambda_rows(
     let n = p.grip.null.nrows();
     // Column-major: N[(r, q)] = null[q n + r].
     let null = p.grip.null.as_slice();
-    for (k, r) in rows.iter().enumerate() {
+    for (k, (r, ck)) in rows.iter().zip(c.iter_mut()).enumerate() {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
-        let ak = &mut a[k * l..(k + 1) * l];
-        ak.fill(0.0);
-        let mut ck = -r.g;
-        for (j, &hj) in r.h.iter().enumerate().take(dof) {
-            if hj != 0.0 {
-                ck += hj * f0[off + j];
-                for (q, akq) in ak.iter_mut().enumerate() {
-                    *akq += hj * null[q * n + off + j];
-                }
-            }
+        let h = &r.h[..dof];
+        for (q, akq) in a[k * l..(k + 1) * l].iter_mut().enumerate() {
+            let col = &null[q * n + off..q * n + off + dof];
+            *akq = h.iter().zip(col).map(|(x, y)| x * y).sum();
         }
-        c[k] = ck;
+        *ck = h.iter().zip(&f0[off..off + dof]).map(|(x, y)| x * y).sum::<f64>() - r.g;
     }
 }
