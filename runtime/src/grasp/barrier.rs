@@ -59,8 +59,6 @@ pub struct BarrierMinNormal {
     c: Vec<f64>,
     /// (offset of the contact block, μ) of each cone.
     cones: Vec<(usize, f64)>,
-    /// N row-major (n × L).
-    null: Vec<f64>,
     obj: Vec<f64>,
     obj0: f64,
     lambda: Vec<f64>,
@@ -98,7 +96,6 @@ impl BarrierMinNormal {
             a: Vec::new(),
             c: Vec::new(),
             cones: Vec::new(),
-            null: Vec::new(),
             obj: Vec::new(),
             obj0: 0.0,
             lambda: Vec::new(),
@@ -182,12 +179,6 @@ impl BarrierMinNormal {
                 self.obj[q] += p.grip.null[(ni, q)];
             }
         }
-        self.null.resize(n * l, 0.0);
-        for i in 0..n {
-            for q in 0..l {
-                self.null[i * l + q] = p.grip.null[(i, q)];
-            }
-        }
         self.lambda.clear();
         self.lambda.extend_from_slice(self.warm.lambda());
         let start_gap = self.pyramid_start(l);
@@ -208,7 +199,7 @@ impl BarrierMinNormal {
             let t0 = nu / start_gap.unwrap_or(obj.abs()).max(abs_tol);
             let mut path = Path {
                 f0: &self.warm.f0,
-                null: &self.null,
+                null: &self.warm.null_rm,
                 a: &self.a,
                 c: &self.c,
                 cones: &self.cones,

@@ -480,26 +480,52 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
 
 /// The λ-space form of the rows: `a_k · λ + c_k ≥ 0` with
 /// `a_k = h_k N_i` and `c_k = h_k f₀,i − g_k` (row k of `H N λ ≥ g − H f₀`).
-/// Writes `a` row-major (rows × L) and `c`.
+/// `null_rm` is N row-major (n × L, see [`null_row_major`]). Writes `a`
+/// row-major (rows × L) and `c`.
 pub(crate) fn lambda_rows(
     p: &GfoProblem<'_>,
     rows: &[Row],
     f0: &[f64],
+    null_rm: &[f64],
     a: &mut [f64],
     c: &mut [f64],
 ) {
     let l = p.grip.null.ncols();
-    let n = p.grip.null.nrows();
-    // Column-major: N[(r, q)] = null[q n + r].
-    let null = p.grip.null.as_slice();
     for (k, (r, ck)) in rows.iter().zip(c.iter_mut()).enumerate() {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
-        let h = &r.h[..dof];
-        for (q, akq) in a[k * l..(k + 1) * l].iter_mut().enumerate() {
-            let col = &null[q * n + off..q * n + off + dof];
-            *akq = h.iter().zip(col).map(|(x, y)| x * y).sum();
+        let ak = &mut a[k * l..(k + 1) * l];
+        let mut cv = -r.g;
+        for (j, &hj) in r.h[..dof].iter().enumerate() {
+            if hj != 0.0 {
+                cv += hj * f0[off + j];
+                let nrow = &null_rm[(off + j) * l..(off + j + 1) * l];
+                if j == 0 {
+                    for (x, y) in ak.iter_mut().zip(nrow) {
+                        *x = hj * y;
+                    }
+                } else {
+                    for (x, y) in ak.iter_mut().zip(nrow) {
+                        *x += hj * y;
+                    }
+                }
+            } else if j == 0 {
+                ak.fill(0.0);
+            }
         }
-        *ck = h.iter().zip(&f0[off..off + dof]).map(|(x, y)| x * y).sum::<f64>() - r.g;
+        *ck = cv;
+    }
+}
+
+/// N (column-major in `GripMatrix`) copied row-major into `out` (n × L).
+pub(crate) fn null_row_major(p: &GfoProblem<'_>, out: &mut Vec<f64>) {
+    let (n, l) = p.grip.null.shape();
+    let col = p.grip.null.as_slice();
+    out.clear();
+    out.resize(n * l, 0.0);
+    for q in 0..l {
+        for i in 0..n {
+            out[i * l + q] = col[q * n + i];
+        }
     }
 }

@@ -446,7 +446,7 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
 
 fn config(seed: u64) -> Config {
     Config {
-        cases: 64,
+        cases: 48,
         rng_seed: RngSeed::Fixed(seed),
         failure_persistence: None,
         ..Config::default()

@@ -15,8 +15,8 @@
 //! satisfies every constraint. Symbols: G, N, λ, H, g, d.
 
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, particular_checked, validate, ForceSolution, GfoError, GfoMethod,
-    GfoProblem, Row, SolveStatus,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, ForceSolution, GfoError,
+    GfoMethod, GfoProblem, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
 use clarabel::algebra::CscMatrix;
@@ -43,6 +43,8 @@ pub struct MaxMarginSolver {
     lp_row: Vec<usize>,
     pub(crate) f0: Vec<f64>,
     pub(crate) norms: Vec<f64>,
+    /// N row-major (n × L).
+    pub(crate) null_rm: Vec<f64>,
     lambda: Vec<f64>,
     margin: f64,
     lp: DenseLp,
@@ -62,6 +64,7 @@ impl MaxMarginSolver {
             lp_row: Vec::new(),
             f0: Vec::new(),
             norms: Vec::new(),
+            null_rm: Vec::new(),
             lambda: Vec::new(),
             margin: f64::NAN,
             lp: DenseLp::new(0, 0),
@@ -107,7 +110,15 @@ impl MaxMarginSolver {
         let m = self.rows.len();
         self.a.resize(m * l, 0.0);
         self.c.resize(m, 0.0);
-        lambda_rows(p, &self.rows, &self.f0, &mut self.a, &mut self.c);
+        null_row_major(p, &mut self.null_rm);
+        lambda_rows(
+            p,
+            &self.rows,
+            &self.f0,
+            &self.null_rm,
+            &mut self.a,
+            &mut self.c,
+        );
         self.norms.clear();
         for k in 0..m {
             let ak = &self.a[k * l..(k + 1) * l];
