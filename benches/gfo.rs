@@ -6,8 +6,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::grasp::{
-    BarrierMinNormal, ContactLimits, GfoProblem, GripMatrix, MaxMarginSolver, MinNormalMethod,
-    MinNormalSolver, TorqueLimit,
+    BarrierMinNormal, ContactLimits, ForceSolution, GfoProblem, GripMatrix, MaxMarginSolver,
+    MinNormalMethod, MinNormalSolver, TorqueLimit,
 };
 use dexl_runtime::math::Wrench;
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -108,13 +108,23 @@ fn bench(c: &mut Criterion) {
             black_box(fast.solve(black_box(&p_plain)).unwrap());
         }
     });
+    let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
+    let mut out = ForceSolution::empty();
+    full.solve_into(&p_plain, &mut out).unwrap();
+    let n_full = allocations(|| {
+        for _ in 0..100 {
+            full.solve_into(black_box(&p_plain), &mut out).unwrap();
+        }
+    });
     let n_lp = allocations(|| {
         for _ in 0..100 {
             black_box(mm.solve_lambda(black_box(&p), None).unwrap());
         }
     });
-    assert_eq!((n_fast, n_lp), (0, 0), "fast paths allocated");
-    eprintln!("allocations per solve after warm-up: barrier 0, dense-simplex LP 0");
+    assert_eq!((n_fast, n_full, n_lp), (0, 0, 0), "fast paths allocated");
+    eprintln!(
+        "allocations per solve after warm-up: barrier 0, MinNormalSolver::solve_into 0, dense-simplex LP 0"
+    );
     c.bench_function("min_normal barrier, 3 PF, exact cones", |b| {
         b.iter(|| black_box(fast.solve(black_box(&p_plain)).unwrap()))
     });
@@ -122,19 +132,24 @@ fn bench(c: &mut Criterion) {
         "min_normal barrier, 3 PF, exact cones + torque limits",
         |b| b.iter(|| black_box(fast.solve(black_box(&p)).unwrap())),
     );
-    let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
-    c.bench_function("min_normal barrier with ForceSolution report", |b| {
-        b.iter(|| black_box(full.solve(black_box(&p)).unwrap()))
-    });
-    let mut mm = MaxMarginSolver::new(8);
+    c.bench_function(
+        "min_normal MinNormalSolver::solve_into (barrier + ForceSolution), exact cones",
+        |b| b.iter(|| full.solve_into(black_box(&p_plain), &mut out).unwrap()),
+    );
     c.bench_function(
         "max_margin LP dense simplex, 3 PF, 8 facets + torque limits",
         |b| b.iter(|| black_box(mm.solve_lambda(black_box(&p), None).unwrap())),
     );
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
-    c.bench_function("min_normal clarabel kept and updated (reference)", |b| {
-        b.iter(|| black_box(clar.solve(black_box(&p)).unwrap()))
-    });
+    c.bench_function(
+        "min_normal clarabel kept and updated, exact cones (reference)",
+        |b| b.iter(|| black_box(clar.solve(black_box(&p_plain)).unwrap())),
+    );
+    let mut clar_t = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    c.bench_function(
+        "min_normal clarabel kept and updated, + torque limits (reference)",
+        |b| b.iter(|| black_box(clar_t.solve(black_box(&p)).unwrap())),
+    );
     c.bench_function("GripMatrix::new, 3 PF (reference)", |b| {
         b.iter(|| black_box(GripMatrix::new(black_box(&contacts))))
     });

@@ -236,7 +236,20 @@ pub struct ForceSolution {
 }
 
 impl ForceSolution {
-    /// Assembles the per-contact report of `f`.
+    /// An empty solution, to be filled by the `solve_into` methods.
+    pub fn empty() -> Self {
+        Self {
+            f: DVector::zeros(0),
+            contacts: Vec::new(),
+            lambda: DVector::zeros(0),
+            objective: f64::NAN,
+            cone_margin: f64::NAN,
+            method: GfoMethod::MinNormalBarrier,
+            status: SolveStatus::Optimal,
+        }
+    }
+
+    /// Assembles the per-contact report of `f` (λ = Nᵀ(f − G⁺(−w))).
     pub fn from_force(
         p: &GfoProblem<'_>,
         f: DVector<f64>,
@@ -246,30 +259,83 @@ impl ForceSolution {
     ) -> Self {
         let particular = p.grip.particular(&p.wrench);
         let lambda = p.grip.null.transpose() * (&f - particular);
-        let mut contacts = Vec::with_capacity(p.contacts.len());
-        for (i, c) in p.contacts.iter().enumerate() {
-            let off = p.grip.offsets[i];
-            let fi = &f.as_slice()[off..off + c.model.dof()];
-            contacts.push(contact_force(c, &p.limits[i], fi));
-        }
-        let cone_margin = contacts
-            .iter()
-            .map(|c| c.cone_margin)
-            .fold(f64::INFINITY, f64::min);
-        Self {
-            f,
-            contacts,
-            lambda,
+        let mut out = Self::empty();
+        out.fill(
+            p,
+            f.as_slice(),
+            lambda.as_slice(),
             objective,
-            cone_margin,
             method,
             status,
+        );
+        out
+    }
+
+    /// Overwrites `self` with the report of `f` and `λ`, reusing its buffers:
+    /// no allocation when the sizes and contact names fit the previous ones.
+    pub(crate) fn fill(
+        &mut self,
+        p: &GfoProblem<'_>,
+        f: &[f64],
+        lambda: &[f64],
+        objective: f64,
+        method: GfoMethod,
+        status: SolveStatus,
+    ) {
+        if self.f.len() != f.len() {
+            self.f = DVector::zeros(f.len());
         }
+        self.f.copy_from_slice(f);
+        if self.lambda.len() != lambda.len() {
+            self.lambda = DVector::zeros(lambda.len());
+        }
+        self.lambda.copy_from_slice(lambda);
+        self.contacts.truncate(p.contacts.len());
+        let mut cone_margin = f64::INFINITY;
+        for (i, c) in p.contacts.iter().enumerate() {
+            let off = p.grip.offsets[i];
+            let cf = contact_force(c, &p.limits[i], &f[off..off + c.model.dof()]);
+            cone_margin = cone_margin.min(cf.cone_margin);
+            match self.contacts.get_mut(i) {
+                Some(slot) => {
+                    slot.name.clone_from(&c.name);
+                    slot.normal = cf.normal;
+                    slot.tangential = cf.tangential;
+                    slot.torsion = cf.torsion;
+                    slot.force = cf.force;
+                    slot.cone_margin = cf.cone_margin;
+                    slot.torque_use = cf.torque_use;
+                }
+                None => self.contacts.push(ContactForce {
+                    name: c.name.clone(),
+                    normal: cf.normal,
+                    tangential: cf.tangential,
+                    torsion: cf.torsion,
+                    force: cf.force,
+                    cone_margin: cf.cone_margin,
+                    torque_use: cf.torque_use,
+                }),
+            }
+        }
+        self.objective = objective;
+        self.cone_margin = cone_margin;
+        self.method = method;
+        self.status = status;
     }
 }
 
+/// The numbers of one contact's force (name left empty).
+struct ContactNumbers {
+    normal: f64,
+    tangential: f64,
+    torsion: f64,
+    force: Vector3<f64>,
+    cone_margin: f64,
+    torque_use: f64,
+}
+
 /// Per-contact detail of the components `fi` of contact `c`.
-pub(crate) fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactForce {
+fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactNumbers {
     let (normal, tangential, torsion) = match c.model {
         ContactModel::P => (fi[0], 0.0, 0.0),
         ContactModel::PF => (fi[2], fi[0].hypot(fi[1]), 0.0),
@@ -288,8 +354,7 @@ pub(crate) fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> Con
             })
             .fold(0.0, f64::max)
     });
-    ContactForce {
-        name: c.name.clone(),
+    ContactNumbers {
         normal,
         tangential,
         torsion,

@@ -100,18 +100,31 @@ impl MinNormalSolver {
 
     /// Minimises Σ f_n for `p`.
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+        let mut out = ForceSolution::empty();
+        self.solve_into(p, &mut out)?;
+        Ok(out)
+    }
+
+    /// Minimises Σ f_n for `p` into `out`, reusing its buffers: on the fast path
+    /// nothing is allocated once `out` and the workspace have the problem's size.
+    pub fn solve_into(
+        &mut self,
+        p: &GfoProblem<'_>,
+        out: &mut ForceSolution,
+    ) -> Result<(), GfoError> {
         validate(p)?;
         if self.method != MinNormalMethod::Clarabel {
             match self.fast.solve(p) {
                 Ok(obj) => {
-                    let f = DVector::from_column_slice(self.fast.force());
-                    return Ok(ForceSolution::from_force(
+                    out.fill(
                         p,
-                        f,
+                        self.fast.force(),
+                        self.fast.lambda(),
                         obj,
                         GfoMethod::MinNormalBarrier,
                         SolveStatus::Optimal,
-                    ));
+                    );
+                    return Ok(());
                 }
                 Err(BarrierFailure::Problem(e)) => return Err(e),
                 Err(e) if self.method == MinNormalMethod::Barrier => {
@@ -125,7 +138,8 @@ impl MinNormalSolver {
                 Err(_) => {}
             }
         }
-        self.solve_clarabel(p)
+        *out = self.solve_clarabel(p)?;
+        Ok(())
     }
 
     /// The clarabel SOCP (general contact models), kept and updated in place.
