@@ -328,13 +328,16 @@ struct RandomGrasp {
     wrench: Wrench,
 }
 
-fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
+/// `harsh` widens μ to [0.15, 1) and triples the load, so that many grasps are
+/// infeasible and some are feasible only with the exact cones.
+fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
+    let (mu_lo, load) = if harsh { (0.15, 3.0) } else { (0.4, 1.0) };
     let contact = (
         -0.5..0.5f64,
         -0.5..0.5f64,
         -0.25..0.25f64,
         -0.25..0.25f64,
-        0.4..1.0f64,
+        mu_lo..1.0f64,
         prop::collection::vec(-0.08..0.08f64, 9),
         0.0..0.3f64,
     );
@@ -369,8 +372,8 @@ fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
                 });
             }
             let wrench = Wrench::new(
-                Vector3::new(w[0], w[1], w[2]) * 2.0,
-                Vector3::new(w[3], w[4], w[5]) * 0.02,
+                Vector3::new(w[0], w[1], w[2]) * 2.0 * load,
+                Vector3::new(w[3], w[4], w[5]) * 0.02 * load,
             );
             RandomGrasp {
                 contacts,
@@ -456,7 +459,7 @@ fn config(seed: u64) -> Config {
 proptest! {
     #![proptest_config(config(0x6f0_0003))]
     #[test]
-    fn random_three_contact_pf_grasps(g in random_grasp(3)) {
+    fn random_three_contact_pf_grasps(g in random_grasp(3, false)) {
         check(&g)?;
     }
 }
@@ -464,7 +467,7 @@ proptest! {
 proptest! {
     #![proptest_config(config(0x6f0_0004))]
     #[test]
-    fn random_four_contact_pf_grasps(g in random_grasp(4)) {
+    fn random_four_contact_pf_grasps(g in random_grasp(4, false)) {
         check(&g)?;
     }
 }
@@ -528,7 +531,10 @@ fn hooke_jeeves_reports_when_it_stops_short() {
     let mut runner = TestRunner::new(config(0x4a));
     let mut short = 0;
     for _ in 0..40 {
-        let g = random_grasp(3).new_tree(&mut runner).unwrap().current();
+        let g = random_grasp(3, false)
+            .new_tree(&mut runner)
+            .unwrap()
+            .current();
         let grip = GripMatrix::new(&g.contacts);
         let p = GfoProblem {
             contacts: &g.contacts,
@@ -547,4 +553,52 @@ fn hooke_jeeves_reports_when_it_stops_short() {
         }
     }
     assert!(short > 0);
+}
+
+/// On harsh random grasps (many infeasible), `Auto` and clarabel agree: both
+/// solve with the same Σ f_n (1e-6 relative) — `Auto` falling back to clarabel
+/// where the 8-facet pyramids are infeasible but the exact cones are not — or
+/// both report `Infeasible` naming a contact. At least one grasp of each kind.
+#[test]
+fn auto_and_clarabel_agree_on_feasibility() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::new(config(99));
+    let (mut both_ok, mut both_infeasible) = (0, 0);
+    for _ in 0..60 {
+        let g = random_grasp(3, true)
+            .new_tree(&mut runner)
+            .unwrap()
+            .current();
+        let grip = GripMatrix::new(&g.contacts);
+        let p = GfoProblem {
+            contacts: &g.contacts,
+            grip: &grip,
+            limits: &g.limits,
+            wrench: g.wrench,
+        };
+        let auto = MinNormalSolver::new(MinNormalMethod::Auto).solve(&p);
+        let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p);
+        match (&auto, &clar) {
+            (Ok(a), Ok(c)) => {
+                both_ok += 1;
+                assert!((a.objective - c.objective).abs() <= 1e-6 * c.objective);
+                assert_admissible(&p, a);
+            }
+            (
+                Err(GfoError::Infeasible {
+                    contact, violation, ..
+                }),
+                Err(GfoError::Infeasible { .. }),
+            ) => {
+                both_infeasible += 1;
+                assert!(contact.starts_with('c') && *violation > 0.0);
+            }
+            _ => panic!("disagree: {auto:?} / {clar:?}"),
+        }
+    }
+    assert!(
+        both_ok > 0 && both_infeasible > 0,
+        "{both_ok} {both_infeasible}"
+    );
 }
