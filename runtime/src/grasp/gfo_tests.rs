@@ -556,9 +556,10 @@ fn hooke_jeeves_reports_when_it_stops_short() {
 }
 
 /// On harsh random grasps (many infeasible), `Auto` and clarabel agree: both
-/// solve with the same Σ f_n (1e-6 relative) — `Auto` falling back to clarabel
-/// where the 8-facet pyramids are infeasible but the exact cones are not — or
-/// both report `Infeasible` naming a contact. At least one grasp of each kind.
+/// solve with the same Σ f_n (1e-6 relative) — `Auto` falls back to clarabel
+/// where the 8-facet pyramids are infeasible but the exact cones are not (about
+/// 1 % of such grasps in a 400-grasp run) — or both report `Infeasible` naming a
+/// contact. At least one grasp of each outcome.
 #[test]
 fn auto_and_clarabel_agree_on_feasibility() {
     use proptest::strategy::ValueTree;
