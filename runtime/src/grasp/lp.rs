@@ -14,8 +14,12 @@
 //! of the dual; `y` are the multipliers (shadow prices) of the rows of `A x ≤ b`, and
 //! the rows with `y_j > 0` are the active constraints.
 //!
-//! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`) and
-//! never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
+//! Other forms map onto it directly: an equality `aᵀx = β` is the two rows
+//! `aᵀx ≤ β`, `−aᵀx ≤ −β`; a sign constraint `x_i ≥ 0` is the row `−x_i ≤ 0`;
+//! minimising cᵀx is maximising (−c)ᵀx.
+//!
+//! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`, or
+//! grown by [`DenseLp::reserve`]) and never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
 //! Bland's rule (which cannot cycle) after `BLAND_AFTER` pivots.
 
 /// Pivots with Dantzig's rule before switching to Bland's anti-cycling rule.
@@ -137,6 +141,13 @@ impl DenseLp {
             active_rows: 0,
             objective: f64::NAN,
             pivots: 0,
+        }
+    }
+
+    /// Grows the workspace (allocating) to hold at least `rows × vars`.
+    pub fn reserve(&mut self, rows: usize, vars: usize) {
+        if rows > self.max_rows || vars > self.max_vars {
+            *self = Self::new(rows.max(self.max_rows), vars.max(self.max_vars));
         }
     }
 
