@@ -397,6 +397,32 @@ mod tests {
         assert!(y[0].abs() < 1e-12 && (y[1] - 1.5).abs() < 1e-12 && (y[2] - 1.0).abs() < 1e-12);
     }
 
+    /// The degenerate LP on which Dantzig's rule with smallest-index ties cycles
+    /// (Chvátal, Linear Programming, 1983, ch. 3): max 10x₁ − 57x₂ − 9x₃ − 24x₄
+    /// s.t. ½x₁ − 5½x₂ − 2½x₃ + 9x₄ ≤ 0, ½x₁ − 1½x₂ − ½x₃ + x₄ ≤ 0, x₁ ≤ 1,
+    /// x ≥ 0. Optimum 1 at x = (1, 0, 1, 0).
+    #[test]
+    fn chvatal_cycling_lp() {
+        #[rustfmt::skip]
+        let a = [
+            0.5, -5.5, -2.5, 9.0,
+            0.5, -1.5, -0.5, 1.0,
+            1.0, 0.0, 0.0, 0.0,
+            -1.0, 0.0, 0.0, 0.0,
+            0.0, -1.0, 0.0, 0.0,
+            0.0, 0.0, -1.0, 0.0,
+            0.0, 0.0, 0.0, -1.0,
+        ];
+        let b = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+        let c = [10.0, -57.0, -9.0, -24.0];
+        let mut lp = DenseLp::new(7, 4);
+        assert_eq!(lp.solve(&a, &b, &c), Ok(LpStatus::Optimal));
+        assert!((lp.objective() - 1.0).abs() < 1e-12, "{}", lp.objective());
+        let x = lp.x();
+        assert!((x[0] - 1.0).abs() < 1e-12 && x[1].abs() < 1e-12);
+        assert!((x[2] - 1.0).abs() < 1e-12 && x[3].abs() < 1e-12, "{x:?}");
+    }
+
     #[test]
     fn chebyshev_centre_of_a_triangle() {
         // Triangle x ≥ 0, y ≥ 0, x + y ≤ 1: incircle radius 1/(2 + √2) at (r, r).
@@ -444,5 +470,105 @@ mod tests {
                 index: 0
             })
         ));
+    }
+
+    /// max cᵀx, A x ≤ b by clarabel (reference); None if not solved.
+    fn clarabel_lp(
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+    ) -> Option<(clarabel::solver::SolverStatus, f64)> {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+        let (m, n) = (b.len(), c.len());
+        let mut colptr = vec![0];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in 0..m {
+                rowval.push(i);
+                nzval.push(a[i * n + j]);
+            }
+            colptr.push(rowval.len());
+        }
+        let am = CscMatrix::new(m, n, colptr, rowval, nzval);
+        let q: Vec<f64> = c.iter().map(|v| -v).collect();
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .ok()?;
+        let mut s = DefaultSolver::new(
+            &CscMatrix::zeros((n, n)),
+            &q,
+            &am,
+            b,
+            &[SupportedConeT::NonnegativeConeT(m)],
+            settings,
+        )
+        .ok()?;
+        s.solve();
+        Some((s.solution.status, -s.solution.obj_val))
+    }
+
+    /// The dense simplex against clarabel on random LPs: max cᵀx over random
+    /// half-spaces plus the box |x_i| ≤ 5 (bounded; feasible or not by the random
+    /// offsets). Same status, optimum to 1e-6 (1 + |opt|), x feasible to 1e-9.
+    #[test]
+    fn agrees_with_clarabel_on_random_lps() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, RngSeed, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 150,
+            rng_seed: RngSeed::Fixed(0x1b),
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let strategy = (1usize..5, 1usize..12).prop_flat_map(|(n, m)| {
+            (
+                prop::collection::vec(-1.0..1.0f64, m * n),
+                prop::collection::vec(-0.6..1.0f64, m),
+                prop::collection::vec(-1.0..1.0f64, n),
+                Just(n),
+            )
+        });
+        runner
+            .run(&strategy, |(a0, b0, c, n)| {
+                let m0 = b0.len();
+                let mut a = a0.clone();
+                let mut b = b0.clone();
+                for i in 0..n {
+                    for s in [1.0, -1.0] {
+                        let mut row = vec![0.0; n];
+                        row[i] = s;
+                        a.extend(row);
+                        b.push(5.0);
+                    }
+                }
+                let mut lp = DenseLp::new(m0 + 2 * n, n);
+                let status = lp.solve(&a, &b, &c).unwrap();
+                let Some((cs, copt)) = clarabel_lp(&a, &b, &c) else {
+                    return Ok(());
+                };
+                use clarabel::solver::SolverStatus as S;
+                match status {
+                    LpStatus::Optimal => {
+                        prop_assert!(matches!(cs, S::Solved | S::AlmostSolved), "{cs:?}");
+                        prop_assert!((lp.objective() - copt).abs() <= 1e-6 * (1.0 + copt.abs()));
+                        let x = lp.x();
+                        for (row, bi) in a.chunks(n).zip(&b) {
+                            let ax: f64 = row.iter().zip(x).map(|(r, x)| r * x).sum();
+                            prop_assert!(ax <= bi + 1e-9);
+                        }
+                    }
+                    LpStatus::Infeasible => {
+                        prop_assert!(
+                            matches!(cs, S::PrimalInfeasible | S::AlmostPrimalInfeasible),
+                            "{cs:?}"
+                        )
+                    }
+                    other => prop_assert!(false, "{other:?} (clarabel {cs:?})"),
+                }
+                Ok(())
+            })
+            .unwrap();
     }
 }
