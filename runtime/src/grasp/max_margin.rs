@@ -209,11 +209,17 @@ impl MaxMarginSolver {
         self.margin = d;
         if d < -1e-12 * scale {
             // Name the active constraint violated most, in its own units.
+            // (All rows if rounding left no active row with a positive multiplier.)
             let mut worst = (0, 0.0);
-            for (j, &k) in self.lp_row.iter().enumerate() {
-                let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
-                if self.lp.duals()[j] > 0.0 && viol > worst.1 {
-                    worst = (k, viol);
+            for active_only in [true, false] {
+                for (j, &k) in self.lp_row.iter().enumerate() {
+                    let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
+                    if (!active_only || self.lp.duals()[j] > 0.0) && viol > worst.1 {
+                        worst = (k, viol);
+                    }
+                }
+                if worst.1 > 0.0 {
+                    break;
                 }
             }
             return Err(infeasible(p, &self.rows[worst.0], worst.1));
