@@ -6,12 +6,42 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::grasp::{
-    BarrierMinNormal, ContactLimits, GfoProblem, GripMatrix, MaxMarginSolver, MinNormalMethod,
-    MinNormalSolver, TorqueLimit,
+    BarrierMinNormal, ContactLimits, ForceSolution, GfoProblem, GripMatrix, MaxMarginSolver,
+    MinNormalMethod, MinNormalSolver, TorqueLimit,
 };
 use dexl_runtime::math::Wrench;
 use nalgebra::{DMatrix, DVector, Vector3};
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Counts heap allocations, to check that the fast paths do not allocate once
+/// their buffers are sized.
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwards to the system allocator with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` was allocated by `System` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations made by `f`.
+fn allocations(mut f: impl FnMut()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    f();
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
 
 /// Three PF fingers on a 30 mm sphere, unevenly spaced, tilted normals, each
 /// finger with a 3-joint torque limit of 0.08 N·m (about 60 % used at the optimum).
@@ -54,24 +84,72 @@ fn bench(c: &mut Criterion) {
         limits: &limits,
         wrench: w,
     };
+    // DESIGN §7 target case: 3 PF contacts, exact cones (normal bounds, no
+    // joint torque limits).
+    let plain: Vec<ContactLimits> = limits
+        .iter()
+        .map(|l| ContactLimits {
+            torque: None,
+            ..l.clone()
+        })
+        .collect();
+    let p_plain = GfoProblem {
+        limits: &plain,
+        ..p
+    };
     let mut fast = BarrierMinNormal::new();
+    let mut mm = MaxMarginSolver::new(8);
+    // Size the buffers, then check that further solves do not allocate.
+    fast.solve(&p).unwrap();
+    mm.solve_lambda(&p, None).unwrap();
+    let n_fast = allocations(|| {
+        for _ in 0..100 {
+            black_box(fast.solve(black_box(&p)).unwrap());
+            black_box(fast.solve(black_box(&p_plain)).unwrap());
+        }
+    });
+    let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
+    let mut out = ForceSolution::empty();
+    full.solve_into(&p_plain, &mut out).unwrap();
+    let n_full = allocations(|| {
+        for _ in 0..100 {
+            full.solve_into(black_box(&p_plain), &mut out).unwrap();
+        }
+    });
+    let n_lp = allocations(|| {
+        for _ in 0..100 {
+            black_box(mm.solve_lambda(black_box(&p), None).unwrap());
+        }
+    });
+    assert_eq!((n_fast, n_full, n_lp), (0, 0, 0), "fast paths allocated");
+    eprintln!(
+        "allocations per solve after warm-up: barrier 0, MinNormalSolver::solve_into 0, dense-simplex LP 0"
+    );
+    c.bench_function("min_normal barrier, 3 PF, exact cones", |b| {
+        b.iter(|| black_box(fast.solve(black_box(&p_plain)).unwrap()))
+    });
     c.bench_function(
         "min_normal barrier, 3 PF, exact cones + torque limits",
         |b| b.iter(|| black_box(fast.solve(black_box(&p)).unwrap())),
     );
-    let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
-    c.bench_function("min_normal barrier with ForceSolution report", |b| {
-        b.iter(|| black_box(full.solve(black_box(&p)).unwrap()))
-    });
-    let mut mm = MaxMarginSolver::new(8);
+    c.bench_function(
+        "min_normal MinNormalSolver::solve_into (barrier + ForceSolution), exact cones",
+        |b| b.iter(|| full.solve_into(black_box(&p_plain), &mut out).unwrap()),
+    );
     c.bench_function(
         "max_margin LP dense simplex, 3 PF, 8 facets + torque limits",
         |b| b.iter(|| black_box(mm.solve_lambda(black_box(&p), None).unwrap())),
     );
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
-    c.bench_function("min_normal clarabel kept and updated (reference)", |b| {
-        b.iter(|| black_box(clar.solve(black_box(&p)).unwrap()))
-    });
+    c.bench_function(
+        "min_normal clarabel kept and updated, exact cones (reference)",
+        |b| b.iter(|| black_box(clar.solve(black_box(&p_plain)).unwrap())),
+    );
+    let mut clar_t = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    c.bench_function(
+        "min_normal clarabel kept and updated, + torque limits (reference)",
+        |b| b.iter(|| black_box(clar_t.solve(black_box(&p)).unwrap())),
+    );
     c.bench_function("GripMatrix::new, 3 PF (reference)", |b| {
         b.iter(|| black_box(GripMatrix::new(black_box(&contacts))))
     });

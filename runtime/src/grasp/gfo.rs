@@ -236,7 +236,20 @@ pub struct ForceSolution {
 }
 
 impl ForceSolution {
-    /// Assembles the per-contact report of `f`.
+    /// An empty solution, to be filled by the `solve_into` methods.
+    pub fn empty() -> Self {
+        Self {
+            f: DVector::zeros(0),
+            contacts: Vec::new(),
+            lambda: DVector::zeros(0),
+            objective: f64::NAN,
+            cone_margin: f64::NAN,
+            method: GfoMethod::MinNormalBarrier,
+            status: SolveStatus::Optimal,
+        }
+    }
+
+    /// Assembles the per-contact report of `f` (λ = Nᵀ(f − G⁺(−w))).
     pub fn from_force(
         p: &GfoProblem<'_>,
         f: DVector<f64>,
@@ -246,30 +259,83 @@ impl ForceSolution {
     ) -> Self {
         let particular = p.grip.particular(&p.wrench);
         let lambda = p.grip.null.transpose() * (&f - particular);
-        let mut contacts = Vec::with_capacity(p.contacts.len());
-        for (i, c) in p.contacts.iter().enumerate() {
-            let off = p.grip.offsets[i];
-            let fi = &f.as_slice()[off..off + c.model.dof()];
-            contacts.push(contact_force(c, &p.limits[i], fi));
-        }
-        let cone_margin = contacts
-            .iter()
-            .map(|c| c.cone_margin)
-            .fold(f64::INFINITY, f64::min);
-        Self {
-            f,
-            contacts,
-            lambda,
+        let mut out = Self::empty();
+        out.fill(
+            p,
+            f.as_slice(),
+            lambda.as_slice(),
             objective,
-            cone_margin,
             method,
             status,
+        );
+        out
+    }
+
+    /// Overwrites `self` with the report of `f` and `λ`, reusing its buffers:
+    /// no allocation when the sizes and contact names fit the previous ones.
+    pub(crate) fn fill(
+        &mut self,
+        p: &GfoProblem<'_>,
+        f: &[f64],
+        lambda: &[f64],
+        objective: f64,
+        method: GfoMethod,
+        status: SolveStatus,
+    ) {
+        if self.f.len() != f.len() {
+            self.f = DVector::zeros(f.len());
         }
+        self.f.copy_from_slice(f);
+        if self.lambda.len() != lambda.len() {
+            self.lambda = DVector::zeros(lambda.len());
+        }
+        self.lambda.copy_from_slice(lambda);
+        self.contacts.truncate(p.contacts.len());
+        let mut cone_margin = f64::INFINITY;
+        for (i, c) in p.contacts.iter().enumerate() {
+            let off = p.grip.offsets[i];
+            let cf = contact_force(c, &p.limits[i], &f[off..off + c.model.dof()]);
+            cone_margin = cone_margin.min(cf.cone_margin);
+            match self.contacts.get_mut(i) {
+                Some(slot) => {
+                    slot.name.clone_from(&c.name);
+                    slot.normal = cf.normal;
+                    slot.tangential = cf.tangential;
+                    slot.torsion = cf.torsion;
+                    slot.force = cf.force;
+                    slot.cone_margin = cf.cone_margin;
+                    slot.torque_use = cf.torque_use;
+                }
+                None => self.contacts.push(ContactForce {
+                    name: c.name.clone(),
+                    normal: cf.normal,
+                    tangential: cf.tangential,
+                    torsion: cf.torsion,
+                    force: cf.force,
+                    cone_margin: cf.cone_margin,
+                    torque_use: cf.torque_use,
+                }),
+            }
+        }
+        self.objective = objective;
+        self.cone_margin = cone_margin;
+        self.method = method;
+        self.status = status;
     }
 }
 
+/// The numbers of one contact's force (name left empty).
+struct ContactNumbers {
+    normal: f64,
+    tangential: f64,
+    torsion: f64,
+    force: Vector3<f64>,
+    cone_margin: f64,
+    torque_use: f64,
+}
+
 /// Per-contact detail of the components `fi` of contact `c`.
-pub(crate) fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactForce {
+fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactNumbers {
     let (normal, tangential, torsion) = match c.model {
         ContactModel::P => (fi[0], 0.0, 0.0),
         ContactModel::PF => (fi[2], fi[0].hypot(fi[1]), 0.0),
@@ -288,8 +354,7 @@ pub(crate) fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> Con
             })
             .fold(0.0, f64::max)
     });
-    ContactForce {
-        name: c.name.clone(),
+    ContactNumbers {
         normal,
         tangential,
         torsion,
@@ -480,32 +545,52 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
 
 /// The λ-space form of the rows: `a_k · λ + c_k ≥ 0` with
 /// `a_k = h_k N_i` and `c_k = h_k f₀,i − g_k` (row k of `H N λ ≥ g − H f₀`).
-/// Writes `a` row-major (rows × L) and `c`.
+/// `null_rm` is N row-major (n × L, see [`null_row_major`]). Writes `a`
+/// row-major (rows × L) and `c`.
 pub(crate) fn lambda_rows(
     p: &GfoProblem<'_>,
     rows: &[Row],
     f0: &[f64],
+    null_rm: &[f64],
     a: &mut [f64],
     c: &mut [f64],
 ) {
     let l = p.grip.null.ncols();
-    let n = p.grip.null.nrows();
-    // Column-major: N[(r, q)] = null[q n + r].
-    let null = p.grip.null.as_slice();
-    for (k, r) in rows.iter().enumerate() {
+    for (k, (r, ck)) in rows.iter().zip(c.iter_mut()).enumerate() {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
         let ak = &mut a[k * l..(k + 1) * l];
-        ak.fill(0.0);
-        let mut ck = -r.g;
-        for (j, &hj) in r.h.iter().enumerate().take(dof) {
+        let mut cv = -r.g;
+        for (j, &hj) in r.h[..dof].iter().enumerate() {
             if hj != 0.0 {
-                ck += hj * f0[off + j];
-                for (q, akq) in ak.iter_mut().enumerate() {
-                    *akq += hj * null[q * n + off + j];
+                cv += hj * f0[off + j];
+                let nrow = &null_rm[(off + j) * l..(off + j + 1) * l];
+                if j == 0 {
+                    for (x, y) in ak.iter_mut().zip(nrow) {
+                        *x = hj * y;
+                    }
+                } else {
+                    for (x, y) in ak.iter_mut().zip(nrow) {
+                        *x += hj * y;
+                    }
                 }
+            } else if j == 0 {
+                ak.fill(0.0);
             }
         }
-        c[k] = ck;
+        *ck = cv;
+    }
+}
+
+/// N (column-major in `GripMatrix`) copied row-major into `out` (n × L).
+pub(crate) fn null_row_major(p: &GfoProblem<'_>, out: &mut Vec<f64>) {
+    let (n, l) = p.grip.null.shape();
+    let col = p.grip.null.as_slice();
+    out.clear();
+    out.resize(n * l, 0.0);
+    for q in 0..l {
+        for i in 0..n {
+            out[i * l + q] = col[q * n + i];
+        }
     }
 }

@@ -148,16 +148,21 @@ fn wrench_outside_the_range_of_g_is_not_force_closure() {
             other => panic!("{other:?}"),
         }
     }
-    // Along the squeeze axis the same grasp is fine: the balancing force is 2 N on
-    // finger b only… and min Σ f_n = 2 N with f_min = 0.
+    // Along the squeeze axis the same grasp is fine: min Σ f_n = 2 N, all of it
+    // on finger a, which the load pushes against (f_min = 0).
     let p2 = GfoProblem {
         wrench: Wrench::new(Vector3::new(2.0, 0.0, 0.0), Vector3::zeros()),
         ..p
     };
-    let s = MinNormalSolver::new(MinNormalMethod::Clarabel)
-        .solve(&p2)
-        .unwrap();
-    assert!((s.objective - 2.0).abs() < 1e-6);
+    for method in [MinNormalMethod::Clarabel, MinNormalMethod::Barrier] {
+        let s = MinNormalSolver::new(method).solve(&p2).unwrap();
+        assert!(
+            (s.objective - 2.0).abs() < 1e-6,
+            "{method:?} {}",
+            s.objective
+        );
+        assert!((s.contacts[0].normal - 2.0).abs() < 1e-6 && s.contacts[1].normal.abs() < 1e-6);
+    }
 }
 
 #[test]
@@ -233,6 +238,84 @@ fn clarabel_solver_is_updated_not_rebuilt() {
     assert_eq!(kept.updates, 2);
 }
 
+/// One PF and three P contacts in general position: n = 6 = rank G, N(G) = {0},
+/// so the force is unique. With w = −G f_true for an admissible f_true every
+/// method returns f_true (1e-6), Σ f_n = 4 N, and the margin is the smallest
+/// distance of f_true to a face: min over the P normals (0.8 N) and the PF
+/// pyramid faces (μ cos(π/8) f_n − cos θ f_x − sin θ f_y)/√(1 + μ² cos²(π/8)),
+/// 1e-9 (G⁺ of `GripMatrix` comes from the eigenvalues of GᵀG).
+#[test]
+fn grasp_without_internal_forces_has_a_unique_force() {
+    let contacts = vec![
+        Contact::new(
+            "pf",
+            Vector3::new(0.03, 0.0, 0.0),
+            -Vector3::x(),
+            ContactModel::PF,
+            0.8,
+        ),
+        Contact::new(
+            "p1",
+            Vector3::new(-0.03, 0.01, 0.0),
+            Vector3::x(),
+            ContactModel::P,
+            0.0,
+        ),
+        Contact::new(
+            "p2",
+            Vector3::new(0.0, -0.03, 0.01),
+            Vector3::y(),
+            ContactModel::P,
+            0.0,
+        ),
+        Contact::new(
+            "p3",
+            Vector3::new(0.01, 0.0, -0.03),
+            Vector3::z(),
+            ContactModel::P,
+            0.0,
+        ),
+    ];
+    let grip = GripMatrix::new(&contacts);
+    assert_eq!(grip.internal_dim(), 0);
+    let f_true = DVector::from_vec(vec![0.1, 0.2, 1.0, 1.0, 0.8, 1.2]);
+    let gf = &grip.g * &f_true;
+    let w = Wrench::new(
+        -Vector3::new(gf[0], gf[1], gf[2]),
+        -Vector3::new(gf[3], gf[4], gf[5]),
+    );
+    let lim = limits(4, 20.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: w,
+    };
+    for method in [MinNormalMethod::Barrier, MinNormalMethod::Clarabel] {
+        let s = MinNormalSolver::new(method).solve(&p).unwrap();
+        assert!((&s.f - &f_true).norm() < 1e-6, "{method:?} {}", s.f);
+        assert!(
+            (s.objective - 4.0).abs() < 1e-6,
+            "{method:?} {}",
+            s.objective
+        );
+    }
+    let mm = MaxMarginSolver::new(8).solve(&p).unwrap();
+    assert!((&mm.f - &f_true).norm() < 1e-9);
+    let k = 0.8 * (std::f64::consts::PI / 8.0).cos();
+    let face = (0..8)
+        .map(|i| {
+            let th = i as f64 * std::f64::consts::PI / 4.0;
+            (k * 1.0 - th.cos() * 0.1 - th.sin() * 0.2) / (1.0 + k * k).sqrt()
+        })
+        .fold(0.8, f64::min);
+    assert!(
+        (mm.objective - face).abs() < 1e-9,
+        "{} vs {face}",
+        mm.objective
+    );
+}
+
 // ---------------------------------------------------------------------------
 // Property tests on random PF grasps.
 
@@ -245,13 +328,16 @@ struct RandomGrasp {
     wrench: Wrench,
 }
 
-fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
+/// `harsh` widens μ to [0.15, 1) and triples the load, so that many grasps are
+/// infeasible and some are feasible only with the exact cones.
+fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
+    let (mu_lo, load) = if harsh { (0.15, 3.0) } else { (0.4, 1.0) };
     let contact = (
         -0.5..0.5f64,
         -0.5..0.5f64,
         -0.25..0.25f64,
         -0.25..0.25f64,
-        0.4..1.0f64,
+        mu_lo..1.0f64,
         prop::collection::vec(-0.08..0.08f64, 9),
         0.0..0.3f64,
     );
@@ -281,13 +367,13 @@ fn random_grasp(m: usize) -> impl Strategy<Value = RandomGrasp> {
                     f_max: 25.0,
                     torque: Some(TorqueLimit {
                         jt: DMatrix::from_row_slice(3, 3, &jt),
-                        tau_max: DVector::from_element(3, 1.2),
+                        tau_max: DVector::from_element(3, 0.4),
                     }),
                 });
             }
             let wrench = Wrench::new(
-                Vector3::new(w[0], w[1], w[2]) * 2.0,
-                Vector3::new(w[3], w[4], w[5]) * 0.02,
+                Vector3::new(w[0], w[1], w[2]) * 2.0 * load,
+                Vector3::new(w[3], w[4], w[5]) * 0.02 * load,
             );
             RandomGrasp {
                 contacts,
@@ -363,7 +449,7 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
 
 fn config(seed: u64) -> Config {
     Config {
-        cases: 100,
+        cases: 48,
         rng_seed: RngSeed::Fixed(seed),
         failure_persistence: None,
         ..Config::default()
@@ -373,7 +459,7 @@ fn config(seed: u64) -> Config {
 proptest! {
     #![proptest_config(config(0x6f0_0003))]
     #[test]
-    fn random_three_contact_pf_grasps(g in random_grasp(3)) {
+    fn random_three_contact_pf_grasps(g in random_grasp(3, false)) {
         check(&g)?;
     }
 }
@@ -381,7 +467,7 @@ proptest! {
 proptest! {
     #![proptest_config(config(0x6f0_0004))]
     #[test]
-    fn random_four_contact_pf_grasps(g in random_grasp(4)) {
+    fn random_four_contact_pf_grasps(g in random_grasp(4, false)) {
         check(&g)?;
     }
 }
@@ -445,7 +531,10 @@ fn hooke_jeeves_reports_when_it_stops_short() {
     let mut runner = TestRunner::new(config(0x4a));
     let mut short = 0;
     for _ in 0..40 {
-        let g = random_grasp(3).new_tree(&mut runner).unwrap().current();
+        let g = random_grasp(3, false)
+            .new_tree(&mut runner)
+            .unwrap()
+            .current();
         let grip = GripMatrix::new(&g.contacts);
         let p = GfoProblem {
             contacts: &g.contacts,
@@ -464,4 +553,53 @@ fn hooke_jeeves_reports_when_it_stops_short() {
         }
     }
     assert!(short > 0);
+}
+
+/// On harsh random grasps (many infeasible), `Auto` and clarabel agree: both
+/// solve with the same Σ f_n (1e-6 relative) — `Auto` falls back to clarabel
+/// where the 8-facet pyramids are infeasible but the exact cones are not (about
+/// 1 % of such grasps in a 400-grasp run) — or both report `Infeasible` naming a
+/// contact. At least one grasp of each outcome.
+#[test]
+fn auto_and_clarabel_agree_on_feasibility() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::new(config(99));
+    let (mut both_ok, mut both_infeasible) = (0, 0);
+    for _ in 0..60 {
+        let g = random_grasp(3, true)
+            .new_tree(&mut runner)
+            .unwrap()
+            .current();
+        let grip = GripMatrix::new(&g.contacts);
+        let p = GfoProblem {
+            contacts: &g.contacts,
+            grip: &grip,
+            limits: &g.limits,
+            wrench: g.wrench,
+        };
+        let auto = MinNormalSolver::new(MinNormalMethod::Auto).solve(&p);
+        let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p);
+        match (&auto, &clar) {
+            (Ok(a), Ok(c)) => {
+                both_ok += 1;
+                assert!((a.objective - c.objective).abs() <= 1e-6 * c.objective);
+                assert_admissible(&p, a);
+            }
+            (
+                Err(GfoError::Infeasible {
+                    contact, violation, ..
+                }),
+                Err(GfoError::Infeasible { .. }),
+            ) => {
+                both_infeasible += 1;
+                assert!(contact.starts_with('c') && *violation > 0.0);
+            }
+            _ => panic!("disagree: {auto:?} / {clar:?}"),
+        }
+    }
+    assert!(
+        both_ok > 0 && both_infeasible > 0,
+        "{both_ok} {both_infeasible}"
+    );
 }

@@ -14,8 +14,12 @@
 //! of the dual; `y` are the multipliers (shadow prices) of the rows of `A x ≤ b`, and
 //! the rows with `y_j > 0` are the active constraints.
 //!
-//! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`) and
-//! never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
+//! Other forms map onto it directly: an equality `aᵀx = β` is the two rows
+//! `aᵀx ≤ β`, `−aᵀx ≤ −β`; a sign constraint `x_i ≥ 0` is the row `−x_i ≤ 0`;
+//! minimising cᵀx is maximising (−c)ᵀx.
+//!
+//! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`, or
+//! grown by [`DenseLp::reserve`]) and never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
 //! Bland's rule (which cannot cycle) after `BLAND_AFTER` pivots.
 
 /// Pivots with Dantzig's rule before switching to Bland's anti-cycling rule.
@@ -33,8 +37,7 @@ pub enum LpStatus {
     /// An optimal vertex; [`DenseLp::x`], [`DenseLp::duals`] and
     /// [`DenseLp::objective`] hold it.
     Optimal,
-    /// `A x ≤ b` has no solution (the dual is unbounded; [`DenseLp::duals`] holds
-    /// the Farkas ray `y ≥ 0`, `Aᵀy = 0`, `bᵀy < 0` direction of the last phase).
+    /// `A x ≤ b` has no solution (the dual is unbounded below).
     Infeasible,
     /// The dual is infeasible: the objective is unbounded above on a non-empty
     /// feasible set (or, degenerate case, the primal is also infeasible).
@@ -115,6 +118,8 @@ pub struct DenseLp {
     y: Vec<f64>,
     m: usize,
     n: usize,
+    /// Tableau rows kept up to date: n + 2 in phase 1, n + 1 in phase 2.
+    active_rows: usize,
     objective: f64,
     pivots: usize,
 }
@@ -133,8 +138,16 @@ impl DenseLp {
             y: vec![0.0; max_rows],
             m: 0,
             n: 0,
+            active_rows: 0,
             objective: f64::NAN,
             pivots: 0,
+        }
+    }
+
+    /// Grows the workspace (allocating) to hold at least `rows × vars`.
+    pub fn reserve(&mut self, rows: usize, vars: usize) {
+        if rows > self.max_rows || vars > self.max_vars {
+            *self = Self::new(rows.max(self.max_rows), vars.max(self.max_vars));
         }
     }
 
@@ -203,6 +216,7 @@ impl DenseLp {
         let cost_scale = 1.0 + b.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
 
         // Phase 1: minimise the artificials over all columns.
+        self.active_rows = n + 2;
         match self.run(n + 1, m + n, 1.0) {
             Phase::Optimal => {}
             Phase::Unbounded => return Ok(LpStatus::IterationLimit),
@@ -212,6 +226,8 @@ impl DenseLp {
         if -self.tab[p1 + rhs] > 1e-9 * c_scale {
             return Ok(LpStatus::Unbounded);
         }
+        // The phase-1 cost row is not needed any more.
+        self.active_rows = n + 1;
         // Drive basic artificials (at zero) out of the basis where possible.
         for i in 0..n {
             if self.basis[i] >= m {
@@ -304,23 +320,25 @@ impl DenseLp {
     /// Gauss–Jordan pivot on (row, col) over all n + 2 rows.
     fn pivot(&mut self, row: usize, col: usize) {
         let cols = self.m + self.n + 1;
-        let rows = self.n + 2;
-        let p = self.tab[row * cols + col];
-        let inv = 1.0 / p;
-        for k in 0..cols {
-            self.tab[row * cols + k] *= inv;
+        let rows = self.active_rows;
+        let tab = &mut self.tab[..rows * cols];
+        let (before, rest) = tab.split_at_mut(row * cols);
+        let (prow, after) = rest.split_at_mut(cols);
+        let inv = 1.0 / prow[col];
+        for v in prow.iter_mut() {
+            *v *= inv;
         }
-        self.tab[row * cols + col] = 1.0;
-        for i in 0..rows {
-            if i == row {
-                continue;
-            }
-            let f = self.tab[i * cols + col];
+        prow[col] = 1.0;
+        for other in before
+            .chunks_exact_mut(cols)
+            .chain(after.chunks_exact_mut(cols))
+        {
+            let f = other[col];
             if f != 0.0 {
-                for k in 0..cols {
-                    self.tab[i * cols + k] -= f * self.tab[row * cols + k];
+                for (o, p) in other.iter_mut().zip(prow.iter()) {
+                    *o -= f * p;
                 }
-                self.tab[i * cols + col] = 0.0;
+                other[col] = 0.0;
             }
         }
         self.basis[row] = col;
@@ -379,6 +397,32 @@ mod tests {
         assert!(y[0].abs() < 1e-12 && (y[1] - 1.5).abs() < 1e-12 && (y[2] - 1.0).abs() < 1e-12);
     }
 
+    /// The degenerate LP on which Dantzig's rule with smallest-index ties cycles
+    /// (Chvátal, Linear Programming, 1983, ch. 3): max 10x₁ − 57x₂ − 9x₃ − 24x₄
+    /// s.t. ½x₁ − 5½x₂ − 2½x₃ + 9x₄ ≤ 0, ½x₁ − 1½x₂ − ½x₃ + x₄ ≤ 0, x₁ ≤ 1,
+    /// x ≥ 0. Optimum 1 at x = (1, 0, 1, 0).
+    #[test]
+    fn chvatal_cycling_lp() {
+        #[rustfmt::skip]
+        let a = [
+            0.5, -5.5, -2.5, 9.0,
+            0.5, -1.5, -0.5, 1.0,
+            1.0, 0.0, 0.0, 0.0,
+            -1.0, 0.0, 0.0, 0.0,
+            0.0, -1.0, 0.0, 0.0,
+            0.0, 0.0, -1.0, 0.0,
+            0.0, 0.0, 0.0, -1.0,
+        ];
+        let b = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+        let c = [10.0, -57.0, -9.0, -24.0];
+        let mut lp = DenseLp::new(7, 4);
+        assert_eq!(lp.solve(&a, &b, &c), Ok(LpStatus::Optimal));
+        assert!((lp.objective() - 1.0).abs() < 1e-12, "{}", lp.objective());
+        let x = lp.x();
+        assert!((x[0] - 1.0).abs() < 1e-12 && x[1].abs() < 1e-12);
+        assert!((x[2] - 1.0).abs() < 1e-12 && x[3].abs() < 1e-12, "{x:?}");
+    }
+
     #[test]
     fn chebyshev_centre_of_a_triangle() {
         // Triangle x ≥ 0, y ≥ 0, x + y ≤ 1: incircle radius 1/(2 + √2) at (r, r).
@@ -426,5 +470,105 @@ mod tests {
                 index: 0
             })
         ));
+    }
+
+    /// max cᵀx, A x ≤ b by clarabel (reference); None if not solved.
+    fn clarabel_lp(
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+    ) -> Option<(clarabel::solver::SolverStatus, f64)> {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+        let (m, n) = (b.len(), c.len());
+        let mut colptr = vec![0];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in 0..m {
+                rowval.push(i);
+                nzval.push(a[i * n + j]);
+            }
+            colptr.push(rowval.len());
+        }
+        let am = CscMatrix::new(m, n, colptr, rowval, nzval);
+        let q: Vec<f64> = c.iter().map(|v| -v).collect();
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .ok()?;
+        let mut s = DefaultSolver::new(
+            &CscMatrix::zeros((n, n)),
+            &q,
+            &am,
+            b,
+            &[SupportedConeT::NonnegativeConeT(m)],
+            settings,
+        )
+        .ok()?;
+        s.solve();
+        Some((s.solution.status, -s.solution.obj_val))
+    }
+
+    /// The dense simplex against clarabel on random LPs: max cᵀx over random
+    /// half-spaces plus the box |x_i| ≤ 5 (bounded; feasible or not by the random
+    /// offsets). Same status, optimum to 1e-6 (1 + |opt|), x feasible to 1e-9.
+    #[test]
+    fn agrees_with_clarabel_on_random_lps() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, RngSeed, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 150,
+            rng_seed: RngSeed::Fixed(0x1b),
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let strategy = (1usize..5, 1usize..12).prop_flat_map(|(n, m)| {
+            (
+                prop::collection::vec(-1.0..1.0f64, m * n),
+                prop::collection::vec(-0.6..1.0f64, m),
+                prop::collection::vec(-1.0..1.0f64, n),
+                Just(n),
+            )
+        });
+        runner
+            .run(&strategy, |(a0, b0, c, n)| {
+                let m0 = b0.len();
+                let mut a = a0.clone();
+                let mut b = b0.clone();
+                for i in 0..n {
+                    for s in [1.0, -1.0] {
+                        let mut row = vec![0.0; n];
+                        row[i] = s;
+                        a.extend(row);
+                        b.push(5.0);
+                    }
+                }
+                let mut lp = DenseLp::new(m0 + 2 * n, n);
+                let status = lp.solve(&a, &b, &c).unwrap();
+                let Some((cs, copt)) = clarabel_lp(&a, &b, &c) else {
+                    return Ok(());
+                };
+                use clarabel::solver::SolverStatus as S;
+                match status {
+                    LpStatus::Optimal => {
+                        prop_assert!(matches!(cs, S::Solved | S::AlmostSolved), "{cs:?}");
+                        prop_assert!((lp.objective() - copt).abs() <= 1e-6 * (1.0 + copt.abs()));
+                        let x = lp.x();
+                        for (row, bi) in a.chunks(n).zip(&b) {
+                            let ax: f64 = row.iter().zip(x).map(|(r, x)| r * x).sum();
+                            prop_assert!(ax <= bi + 1e-9);
+                        }
+                    }
+                    LpStatus::Infeasible => {
+                        prop_assert!(
+                            matches!(cs, S::PrimalInfeasible | S::AlmostPrimalInfeasible),
+                            "{cs:?}"
+                        )
+                    }
+                    other => prop_assert!(false, "{other:?} (clarabel {cs:?})"),
+                }
+                Ok(())
+            })
+            .unwrap();
     }
 }

@@ -15,8 +15,8 @@
 //! satisfies every constraint. Symbols: G, N, λ, H, g, d.
 
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, particular_checked, validate, ForceSolution, GfoError, GfoMethod,
-    GfoProblem, Row, SolveStatus,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, ForceSolution, GfoError,
+    GfoMethod, GfoProblem, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
 use clarabel::algebra::CscMatrix;
@@ -43,6 +43,8 @@ pub struct MaxMarginSolver {
     lp_row: Vec<usize>,
     pub(crate) f0: Vec<f64>,
     pub(crate) norms: Vec<f64>,
+    /// N row-major (n × L).
+    pub(crate) null_rm: Vec<f64>,
     lambda: Vec<f64>,
     margin: f64,
     lp: DenseLp,
@@ -62,6 +64,7 @@ impl MaxMarginSolver {
             lp_row: Vec::new(),
             f0: Vec::new(),
             norms: Vec::new(),
+            null_rm: Vec::new(),
             lambda: Vec::new(),
             margin: f64::NAN,
             lp: DenseLp::new(0, 0),
@@ -88,6 +91,11 @@ impl MaxMarginSolver {
         &self.lambda
     }
 
+    /// Simplex pivots of the last LP solve.
+    pub fn lp_pivots(&self) -> usize {
+        self.lp.pivots()
+    }
+
     /// d(λ*) of the last solve (N).
     pub fn margin(&self) -> f64 {
         self.margin
@@ -102,18 +110,24 @@ impl MaxMarginSolver {
         let m = self.rows.len();
         self.a.resize(m * l, 0.0);
         self.c.resize(m, 0.0);
-        lambda_rows(p, &self.rows, &self.f0, &mut self.a, &mut self.c);
+        null_row_major(p, &mut self.null_rm);
+        lambda_rows(
+            p,
+            &self.rows,
+            &self.f0,
+            &self.null_rm,
+            &mut self.a,
+            &mut self.c,
+        );
         self.norms.clear();
         for k in 0..m {
             let ak = &self.a[k * l..(k + 1) * l];
-            let hn = self.rows[k].h.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let norm = ak.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let hn2: f64 = self.rows[k].h.iter().map(|v| v * v).sum();
+            let norm2: f64 = ak.iter().map(|v| v * v).sum();
             // A row that does not depend on λ holds or fails for every λ: norm 0.
-            self.norms.push(if norm <= CONST_ROW_TOL * hn.max(1e-300) {
-                0.0
-            } else {
-                norm
-            });
+            let tol2 = CONST_ROW_TOL * CONST_ROW_TOL * hn2.max(1e-300);
+            self.norms
+                .push(if norm2 <= tol2 { 0.0 } else { norm2.sqrt() });
         }
         Ok(())
     }
@@ -146,12 +160,24 @@ impl MaxMarginSolver {
                 }
                 continue;
             }
-            for v in ak {
-                self.lp_a.push(-v / norm);
-            }
+            let inv = 1.0 / norm;
+            self.lp_a.extend(ak.iter().map(|v| -v * inv));
             self.lp_a.push(1.0);
-            self.lp_b.push(self.c[k] / norm);
+            self.lp_b.push(self.c[k] * inv);
             self.lp_row.push(k);
+        }
+        if l == 0 {
+            // No internal force: f = f₀ is the only equilibrium force; its margin
+            // is its smallest distance to a face in force space.
+            self.lambda.clear();
+            let d = self
+                .rows
+                .iter()
+                .zip(&self.c)
+                .map(|(r, c)| c / r.h.iter().map(|v| v * v).sum::<f64>().sqrt())
+                .fold(f64::INFINITY, f64::min);
+            self.margin = d.min(d_cap.unwrap_or(f64::INFINITY));
+            return Ok(self.margin);
         }
         if let Some(cap) = d_cap {
             self.lp_a.extend(std::iter::repeat_n(0.0, l));
@@ -183,11 +209,17 @@ impl MaxMarginSolver {
         self.margin = d;
         if d < -1e-12 * scale {
             // Name the active constraint violated most, in its own units.
+            // (All rows if rounding left no active row with a positive multiplier.)
             let mut worst = (0, 0.0);
-            for (j, &k) in self.lp_row.iter().enumerate() {
-                let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
-                if self.lp.duals()[j] > 0.0 && viol > worst.1 {
-                    worst = (k, viol);
+            for active_only in [true, false] {
+                for (j, &k) in self.lp_row.iter().enumerate() {
+                    let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
+                    if (!active_only || self.lp.duals()[j] > 0.0) && viol > worst.1 {
+                        worst = (k, viol);
+                    }
+                }
+                if worst.1 > 0.0 {
+                    break;
                 }
             }
             return Err(infeasible(p, &self.rows[worst.0], worst.1));
