@@ -722,12 +722,13 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
             "method": "barkat",
             "status": "optimal",
             "objective_N": s.objective,
-            "contacts": s.fingers.iter().map(|f| json!({
+            "contacts": s.fingers.iter().zip(contacts).map(|(f, c)| json!({
                 "name": f.name,
                 "normal_N": f.force.normal,
                 "tangential_N": f.force.tangential_norm,
                 "force_N": [f.force.vector.x, f.force.vector.y, f.force.vector.z],
-                "margin_N": f.force.friction_angle - f.force.cone_angle,
+                "margin_N": c.mu * f.force.normal - f.force.tangential_norm,
+                "cone_angle_rad": f.force.cone_angle,
             })).collect::<Vec<_>>(),
             "barkat": {
                 "securing": s.securing(),

@@ -555,7 +555,7 @@ impl<'p> Interpreter<'p> {
                 }
             }
             self.grasp.as_mut().expect("established").forces = Some(sol);
-            let record = self.trace_record(self.moves_done);
+            let record = self.trace_record(self.moves_done, m.load.as_ref());
             sink.record(&record).map_err(|e| {
                 RunError::new(
                     "dexl::run::trace",
@@ -888,11 +888,14 @@ impl<'p> Interpreter<'p> {
         Ok(None)
     }
 
-    fn trace_record(&self, step_move: usize) -> TraceRecord {
+    fn trace_record(&self, step_move: usize, load: Option<&program::WrenchSi>) -> TraceRecord {
         let g = self.grasp.as_ref();
         let pose = g
             .map(|g| self.poses[g.object])
             .unwrap_or_else(Pose::identity);
+        // The external wrench in world axes about the object origin.
+        let w = self.external_wrench(load);
+        let ext = Wrench::new(pose.rotation * w.force, pose.rotation * w.moment);
         let q = pose.rotation.quaternion();
         let hand = g
             .and_then(|g| self.program.grasps[g.index].hand.as_ref())
@@ -911,6 +914,7 @@ impl<'p> Interpreter<'p> {
                         tip_point: c.tip_point.into(),
                         object_point: c.world_point.into(),
                         normal: c.world_normal.into(),
+                        tip_normal: c.tip_normal.into(),
                         force: g
                             .forces
                             .as_ref()
@@ -936,6 +940,8 @@ impl<'p> Interpreter<'p> {
             position: pose.translation.vector.into(),
             quaternion: [q.w, q.i, q.j, q.k],
             env_force: self.env_wrench.force.into(),
+            external_force: ext.force.into(),
+            external_moment: ext.moment.into(),
             fingers,
         }
     }
@@ -1202,11 +1208,15 @@ impl<'p> Interpreter<'p> {
             .iter()
             .flatten()
             .flat_map(|h| {
-                h.model.fingers().iter().zip(&h.q).map(|(f, q)| report::FingerJoints {
-                    hand: h.name.clone(),
-                    name: f.name.clone(),
-                    q: q.iter().copied().collect(),
-                })
+                h.model
+                    .fingers()
+                    .iter()
+                    .zip(&h.q)
+                    .map(|(f, q)| report::FingerJoints {
+                        hand: h.name.clone(),
+                        name: f.name.clone(),
+                        q: q.iter().copied().collect(),
+                    })
             })
             .collect()
     }
@@ -1289,10 +1299,12 @@ fn project_fingers(
             RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
         })?;
         let centre = kin.tip.translation.vector;
-        let d = p_w - centre;
-        let dir = if d.norm() > 0.0 { d / d.norm() } else { -n_out };
+        // The contact point of a spherical tip is one radius from its centre against
+        // the object's normal: the normals are opposite by construction and the
+        // points coincide to the inverse kinematics' tolerance.
+        let dir = -n_out;
         c.tip_point = centre + dir * c.tip_radius;
-        c.tip_normal = -dir;
+        c.tip_normal = dir;
         if let (Some(tip), Some(pi)) = (c.tip.as_ref(), c.patch) {
             let local = kin.tip.inverse_transform_vector(&(dir * c.tip_radius));
             let eta_f = tip.coordinates(&local).map_err(|e| {

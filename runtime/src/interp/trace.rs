@@ -20,6 +20,8 @@ pub struct FingerRecord {
     pub object_point: [f64; 3],
     /// Outward object normal at the contact.
     pub normal: [f64; 3],
+    /// Outward fingertip normal at the contact (opposite to `normal`).
+    pub tip_normal: [f64; 3],
     /// Force the finger applies to the object (N).
     pub force: [f64; 3],
     /// Coulomb friction coefficient of the contact.
@@ -49,6 +51,11 @@ pub struct TraceRecord {
     pub quaternion: [f64; 4],
     /// Environment wrench on the object, force part (N).
     pub env_force: [f64; 3],
+    /// Every external force on the object but the fingers' — gravity, load and
+    /// environment (N); the finger forces balance it.
+    pub external_force: [f64; 3],
+    /// Their moment about the object origin, world axes (N·m).
+    pub external_moment: [f64; 3],
     /// Per-finger states.
     pub fingers: Vec<FingerRecord>,
 }
@@ -132,13 +139,19 @@ impl<W: Write> StreamSink<W> {
             "env_fx".into(),
             "env_fy".into(),
             "env_fz".into(),
+            "ext_fx".into(),
+            "ext_fy".into(),
+            "ext_fz".into(),
+            "ext_mx".into(),
+            "ext_my".into(),
+            "ext_mz".into(),
         ];
         for f in &r.fingers {
             let n = &f.name;
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
             }
-            for key in ["tip", "obj", "normal", "force"] {
+            for key in ["tip", "obj", "normal", "tip_normal", "force"] {
                 for c in ["x", "y", "z"] {
                     h.push(format!("{n}.{key}_{c}"));
                 }
@@ -157,9 +170,11 @@ impl<W: Write> StreamSink<W> {
         v.extend(r.position.iter().map(|x| fmt_f(*x)));
         v.extend(r.quaternion.iter().map(|x| fmt_f(*x)));
         v.extend(r.env_force.iter().map(|x| fmt_f(*x)));
+        v.extend(r.external_force.iter().map(|x| fmt_f(*x)));
+        v.extend(r.external_moment.iter().map(|x| fmt_f(*x)));
         for f in &r.fingers {
             v.extend(f.q.iter().map(|x| fmt_f(*x)));
-            for a in [f.tip_point, f.object_point, f.normal, f.force] {
+            for a in [f.tip_point, f.object_point, f.normal, f.tip_normal, f.force] {
                 v.extend(a.iter().map(|x| fmt_f(*x)));
             }
             v.push(fmt_f(f.mu));
@@ -218,12 +233,15 @@ mod tests {
             position: [0.0, 0.0, -0.15],
             quaternion: [1.0, 0.0, 0.0, 0.0],
             env_force: [0.0; 3],
+            external_force: [0.0, 0.0, -0.39],
+            external_moment: [0.0; 3],
             fingers: vec![FingerRecord {
                 name: "f1".into(),
                 q: vec![0.1, 0.2, 0.3],
                 tip_point: [0.006, 0.0, -0.14],
                 object_point: [0.006, 0.0, -0.14],
                 normal: [1.0, 0.0, 0.0],
+                tip_normal: [-1.0, 0.0, 0.0],
                 force: [-5.4, 0.0, 0.13],
                 mu: 0.5,
                 eta_finger: [0.0, 0.0],
@@ -257,7 +275,7 @@ mod tests {
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         let width = lines[0].split(',').count();
-        assert_eq!(width, 12 + 3 + 12 + 8);
+        assert_eq!(width, 18 + 3 + 15 + 8);
         assert!(lines.iter().all(|l| l.split(',').count() == width));
         let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
         assert_eq!(x, -0.15);
