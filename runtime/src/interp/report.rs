@@ -253,9 +253,10 @@ fn render_report(r: &Value) -> String {
             if let Some(st) = r.get("stability") {
                 let _ = writeln!(
                     s,
-                    "  Montana: {} (max Re λ = {:.4e}), manipulability {:.4} 1/m",
+                    "  Montana: {} (max Re λ = {:.4e}), rigid-body modes {}, manipulability {:.4} 1/m",
                     st["class"].as_str().unwrap_or("?"),
                     st["measure"].as_f64().unwrap_or(f64::NAN),
+                    st["reduced"].as_str().unwrap_or("?"),
                     r["manipulability"].as_f64().unwrap_or(f64::NAN)
                 );
             }
@@ -469,6 +470,10 @@ fn inertia_of(o: &program::Object) -> Matrix3<f64> {
     Matrix3::from_diagonal(&d)
 }
 
+/// Rolling resistance κ_f of the fingertips in Montana's model (m·s): without it the
+/// rigid-body modes are undamped and never better than borderline.
+const ROLLING_RESISTANCE: f64 = 0.002;
+
 /// Montana's analysis of a two-contact grasp (seed 004): curvature of the object at
 /// each contact from its surface patch, fingertip curvature from the hand (flat
 /// pads for analysis grasps), the normal forces of the min-normal solution (a unit
@@ -535,7 +540,7 @@ fn montana_json(
             Matrix2::zeros()
         };
         let f_n = fns.get(i).copied().filter(|f| *f > 1e-9).unwrap_or(1.0);
-        mc.push(MontanaContact::normal(frame, k_o, k_f, f_n, 0.0));
+        mc.push(MontanaContact::normal(frame, k_o, k_f, f_n, ROLLING_RESISTANCE));
     }
     let grasp = MontanaGrasp {
         contacts: [mc[0].clone(), mc[1].clone()],
