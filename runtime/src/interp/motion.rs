@@ -20,13 +20,15 @@ pub struct PlannedMotion {
 enum MotionKind {
     /// One screw motion (translations and rotations included).
     Screw(ScrewMotion),
-    /// The origin runs around a circle, orientation fixed.
+    /// The origin runs around a circle, orientation fixed; the angle swept,
+    /// 2π·freq·T, follows the move's profile like every other motion.
     Circle {
         center: Vector3<f64>,
         e1: Vector3<f64>,
         e2: Vector3<f64>,
         radius: f64,
-        omega: f64,
+        sweep: f64,
+        profile: Profile,
     },
     /// Screw segments one after the other, each from the previous end pose.
     Path(Vec<(Pose, ScrewMotion, f64)>),
@@ -196,7 +198,8 @@ impl PlannedMotion {
                         e1,
                         e2: n.cross(&e1),
                         radius: *radius_m,
-                        omega: 2.0 * std::f64::consts::PI * frequency_hz,
+                        sweep: 2.0 * std::f64::consts::PI * frequency_hz * duration,
+                        profile,
                     }
                 }
                 Motion::Path { poses } if poses.is_empty() => {
@@ -248,17 +251,15 @@ impl Trajectory for PlannedMotion {
                 e1,
                 e2,
                 radius,
-                omega,
+                sweep,
+                profile,
             } => {
-                let th = omega * t.clamp(0.0, self.duration);
+                let tau = t / self.duration;
+                let th = sweep * profile.position(tau);
+                let omega = sweep * profile.velocity(tau) / self.duration;
                 let (s, c) = th.sin_cos();
                 let p = center + (e1 * c + e2 * s) * *radius;
                 let v = (e2 * c - e1 * s) * (radius * omega);
-                let v = if (0.0..=self.duration).contains(&t) {
-                    v
-                } else {
-                    Vector3::zeros()
-                };
                 (
                     Pose::from_parts(Translation3::from(p), self.start.rotation),
                     Twist::new(v, Vector3::zeros()),

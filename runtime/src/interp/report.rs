@@ -540,7 +540,13 @@ fn montana_json(
             Matrix2::zeros()
         };
         let f_n = fns.get(i).copied().filter(|f| *f > 1e-9).unwrap_or(1.0);
-        mc.push(MontanaContact::normal(frame, k_o, k_f, f_n, ROLLING_RESISTANCE));
+        mc.push(MontanaContact::normal(
+            frame,
+            k_o,
+            k_f,
+            f_n,
+            ROLLING_RESISTANCE,
+        ));
     }
     let grasp = MontanaGrasp {
         contacts: [mc[0].clone(), mc[1].clone()],

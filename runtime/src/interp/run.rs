@@ -13,13 +13,14 @@ use super::report::{self, ExpectOutcome, MoveSummary, RunReport};
 use super::trace::{FingerRecord, TraceRecord, TraceSink};
 use super::world::{self, Body, Fixtures, CONTACT_DISTANCE};
 use crate::backend::kinematic::{Environment, KinematicBackend};
+use crate::backend::styx::{planar_pose, Disc, InternalForce, StyxBackend, StyxConfig};
 use crate::backend::{Backend, FingerCommand, StepCommand};
 use crate::contact::{
     contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
     FingerStep, TipConstraint, Trajectory,
 };
 use crate::control::stiffness::{env_wrench, EnvContact};
-use crate::geometry::{Hemisphere, Placed, Surface, SurfaceKind};
+use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use crate::hand::{forward_kinematics, solve_ik, HandModel, IkError, IkOptions, IkTarget};
@@ -28,7 +29,7 @@ use crate::program::{
     self, CompareOp, Condition, ContactMode, ExpectCheck, ForceSpec, Measured, MoveKind, Program,
     SensorTest, Span, Statement,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
 /// and the tip point error is at most the tip-centre error.
@@ -160,7 +161,7 @@ impl<'p> Interpreter<'p> {
             .to_string(),
             ..Default::default()
         };
-        if self.backend() != program::Backend::Kinematic {
+        if self.backend() == program::Backend::Rapier {
             rep.error = Some(RunError::new(
                 "dexl::run::backend",
                 format!("the {} backend is not available in this build", rep.backend),
@@ -305,19 +306,15 @@ impl<'p> Interpreter<'p> {
                 }
                 _ => 0.0,
             };
+            // The fingertip as a ball in the contact kinematics: the latitude–longitude
+            // chart of `geometry::Sphere` with its poles on the tip frame's z axis, the
+            // last joint's axis, where a finger never touches (contacts lie in the
+            // plane the finger bends in). The hemisphere's pole is +x, along the link.
             let tip = (tip_radius > 0.0)
                 .then(|| {
-                    Hemisphere::new(tip_radius).map(|h| Placed {
-                        // The geometry module's hemisphere has its pole on +z; the
-                        // hand's tip frame has it on +x.
-                        pose: Pose::from_parts(
-                            Default::default(),
-                            UnitQuaternion::from_axis_angle(
-                                &Vector3::y_axis(),
-                                std::f64::consts::FRAC_PI_2,
-                            ),
-                        ),
-                        surface: SurfaceKind::Hemisphere(h),
+                    Sphere::new(tip_radius).map(|h| Placed {
+                        pose: Pose::identity(),
+                        surface: SurfaceKind::Sphere(h),
                     })
                 })
                 .transpose()
@@ -451,7 +448,11 @@ impl<'p> Interpreter<'p> {
             m.span,
         )?;
         let env = self.grasp.as_ref().expect("established").fixtures.clone();
-        let mut backend = KinematicBackend::new(env);
+        let mut backend: Box<dyn Backend> = match self.backend() {
+            program::Backend::Styx => Box::new(self.styx_backend(m, &start)?),
+            _ => Box::new(KinematicBackend::new(env)),
+        };
+        let dynamic = backend.name() == "styx";
         let has_timeout = m.until.as_ref().and_then(timeout_of);
         let watches_slip = m.until.as_ref().is_some_and(has_slip);
         let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
@@ -463,7 +464,7 @@ impl<'p> Interpreter<'p> {
             vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
         for k in 1..=n_steps {
             let mut tl = (k as f64 * dt).min(motion.duration());
-            if let (Some(c), None) = (&m.until, &stiffness) {
+            if let (Some(c), None, false) = (&m.until, &stiffness, dynamic) {
                 // A rigid guarded move stops where its condition first holds, not at
                 // the end of the step that crossed it: bisect the step on the plan.
                 if self.probe(&motion, t0, tl, c)? {
@@ -498,6 +499,12 @@ impl<'p> Interpreter<'p> {
                 })?;
             self.poses[oi] = meas.object_pose;
             self.env_wrench = meas.env_wrench;
+            let measured_slip = meas
+                .fingers
+                .iter()
+                .zip(&self.grasp.as_ref().expect("established").contacts)
+                .find(|(f, _)| f.slipping)
+                .map(|(_, c)| c.name.clone());
             self.t = t0 + tl;
             self.steps += 1;
             summary.steps += 1;
@@ -567,6 +574,10 @@ impl<'p> Interpreter<'p> {
                 stop = Some(s);
                 break;
             }
+            if let Some(name) = measured_slip.filter(|_| watches_slip) {
+                stop = Some(format!("slip({name})"));
+                break;
+            }
             if let Some(c) = &m.until {
                 if let Some(why) = self.condition(c, self.t - t0)? {
                     stop = Some(why);
@@ -599,6 +610,53 @@ impl<'p> Interpreter<'p> {
         summary.stop = reason;
         summary.final_position_m = self.poses[oi].translation.vector.into();
         Ok(summary)
+    }
+
+    /// The Styx backend for move `m` (seed 001 §4): the grasped object as a disc of its
+    /// radius and mass, the contacts' friction, the move's internal force as the
+    /// squeeze (or the adaptive choice of §3.6), Murray's computed-torque controller.
+    fn styx_backend(&self, m: &program::Move, start: &Pose) -> Result<StyxBackend, RunError> {
+        let g = self.grasp.as_ref().expect("established");
+        let obj = &self.program.objects[g.object];
+        let radius =
+            match obj.shape {
+                program::Shape::Cylinder { radius_m, .. } | program::Shape::Sphere { radius_m } => {
+                    radius_m
+                }
+                _ => return Err(RunError::new(
+                    "dexl::run::backend",
+                    format!(
+                        "the Styx backend holds discs; `{}` is not a cylinder or sphere",
+                        obj.name
+                    ),
+                    "grasp a cylinder (a disc in the Styx plane) or run on the kinematic backend",
+                )
+                .at(m.span)),
+            };
+        let mut cfg = StyxConfig {
+            object: Disc::uniform(radius, obj.mass_kg),
+            model_radius: radius,
+            mu: g
+                .contacts
+                .iter()
+                .map(|c| c.mu)
+                .fold(f64::INFINITY, f64::min),
+            initial: planar_pose(start),
+            ..StyxConfig::default()
+        };
+        if let Some(ForceSpec::Internal { lambda_n }) = &m.force {
+            if let Some(&s) = lambda_n.first() {
+                cfg.internal = InternalForce::Constant { force: s };
+            }
+        }
+        StyxBackend::new(cfg).map_err(|e| {
+            RunError::new(
+                "dexl::run::backend",
+                format!("Styx: {e}"),
+                "check the object and the grasp",
+            )
+            .at(m.span)
+        })
     }
 
     /// Whether condition `c` would hold with the object at its planned pose at move
