@@ -1,7 +1,9 @@
 //! The `dexl` command line: wires the language front end and the runtime together.
 //!
-//! `dexl check FILE…` parses and checks (exit 0 valid, 1 invalid, 2 usage or I/O
-//! error), `--json` prints the checked program; `dexl fmt FILE [--check]` formats
+//! `dexl check FILE…` parses and checks, then runs every move on the exact
+//! kinematic world to prove it physically feasible (exit 0 valid, 1 invalid or
+//! infeasible, 2 usage or I/O error), `--json` prints the checked program;
+//! `dexl run FILE` executes it; `dexl fmt FILE [--check]` formats
 //! in place or reports whether formatting would change the file.
 
 mod run;
@@ -61,9 +63,7 @@ enum Command {
 enum BackendArg {
     /// Exact kinematics with a stiffness model of the fixtures.
     Kinematic,
-    /// rapier3d physics.
-    Rapier,
-    /// The planar two-finger Styx hand.
+    /// The planar two-finger Styx hand under Murray's computed-torque control.
     Styx,
 }
 
@@ -88,7 +88,6 @@ fn main() -> ExitCode {
             file: &file,
             backend: backend.map(|b| match b {
                 BackendArg::Kinematic => dexl_runtime::program::Backend::Kinematic,
-                BackendArg::Rapier => dexl_runtime::program::Backend::Rapier,
                 BackendArg::Styx => dexl_runtime::program::Backend::Styx,
             }),
             json,
@@ -112,7 +111,12 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
         let name = f.display().to_string();
         match dexl_lang::check_bytes(&name, &bytes) {
             Ok(p) => {
-                if json {
+                let text = String::from_utf8_lossy(&bytes);
+                if let Some(d) = run::feasibility(&p, &name, &text) {
+                    eprint!("{d}");
+                    eprintln!("{name}: physically infeasible");
+                    status = status.max(1);
+                } else if json {
                     programs.push(p);
                 } else {
                     eprintln!("{name}: ok");
@@ -132,7 +136,10 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
             serde_json::to_string_pretty(&programs)
         };
         match out {
-            Ok(s) => println!("{s}"),
+            Ok(s) => {
+                let _ =
+                    std::io::Write::write_all(&mut std::io::stdout().lock(), (s + "\n").as_bytes());
+            }
             Err(e) => {
                 eprintln!("dexl: cannot serialise the program: {e}");
                 return ExitCode::from(2);

@@ -53,6 +53,22 @@ pub fn render_error(program: &Program, name: &str, text: &str, e: &RunError) -> 
     Diagnostics::new(&sources(program, name, text), vec![d]).render()
 }
 
+/// `dexl check`'s physical pass: runs every move of a checked program on the exact
+/// kinematic world (reports and expectations skipped) and returns the rendered
+/// diagnostic of the first infeasibility — an unreachable contact, a force outside
+/// its cone, a torque or normal-force limit — or `None` when the task is feasible.
+pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> {
+    let mut interp = Interpreter::new(
+        program,
+        RunOptions {
+            backend: Some(Backend::Kinematic),
+            feasibility_only: true,
+        },
+    );
+    let report = interp.run(&mut NullSink);
+    report.error.map(|e| render_error(program, name, text, &e))
+}
+
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
 /// script is invalid or the run failed, 2 on usage or I/O errors.
 pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
@@ -96,29 +112,30 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         &program,
         RunOptions {
             backend: cfg.backend,
+            feasibility_only: false,
         },
     );
     let report = interp.run(sink.as_mut());
+    let mut status = if report.ok() { 0 } else { 1 };
     if let Err(e) = sink.flush() {
         eprintln!("dexl: cannot write the trace: {e}");
+        status = 2;
     }
-    if cfg.json {
+    let out = if cfg.json {
         match serde_json::to_string_pretty(&report.to_json()) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => s + "\n",
             Err(e) => {
                 eprintln!("dexl: cannot serialise the report: {e}");
                 return ExitCode::from(2);
             }
         }
     } else {
-        print!("{}", report.to_text());
-    }
+        report.to_text()
+    };
+    // A closed pipe (`dexl run … | head`) is not an error of the run.
+    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
     if let Some(e) = &report.error {
         eprint!("{}", render_error(&program, &name, &text, e));
     }
-    if report.ok() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    }
+    ExitCode::from(status)
 }

@@ -724,9 +724,9 @@ pub enum ForceSpec {
     OptimalOver {
         /// Name of the [`ForceArea`].
         area: String,
-        /// Ψ_max of the interval search, if given.
+        /// Ψ_max of the interval search (N), if given.
         max_stability: Option<f64>,
-        /// Accuracy ε of the interval search, if given.
+        /// Accuracy ε of the interval search (N), if given.
         accuracy: Option<f64>,
     },
     /// Barkat & Lallemand hyperstatic grasp (seed 002).

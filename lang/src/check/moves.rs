@@ -518,9 +518,19 @@ impl Checker {
     }
 
     fn dimless_arg(&mut self, e: Option<&&Expr>, what: &str) -> Option<Option<f64>> {
+        self.quantity_arg(e, Dimension::DIMENSIONLESS, what)
+    }
+
+    /// An optional non-negative argument of dimension `dim`, in SI.
+    fn quantity_arg(
+        &mut self,
+        e: Option<&&Expr>,
+        dim: Dimension,
+        what: &str,
+    ) -> Option<Option<f64>> {
         match e {
             Some(e) => {
-                let v = self.num(e, Dimension::DIMENSIONLESS, what)?;
+                let v = self.num(e, dim, what)?;
                 self.non_negative(v, e.span, what).then_some(Some(v))
             }
             None => Some(None),
@@ -616,9 +626,15 @@ impl Checker {
                     .resolve(area, &[Kind::Forces], "a force area")
                     .is_some();
                 let a = self.bind_args(args, &["max_stability", "accuracy"], "optimal over");
-                let max_stability =
-                    self.dimless_arg(a.get("max_stability"), "the maximum stability")?;
-                let accuracy = self.dimless_arg(a.get("accuracy"), "the accuracy")?;
+                // Stability Ψ is a distance to the cone faces in force units (seed 003
+                // §5: the paper's 1100 and 0.01 are mN).
+                let max_stability = self.quantity_arg(
+                    a.get("max_stability"),
+                    Dimension::FORCE,
+                    "the maximum stability",
+                )?;
+                let accuracy =
+                    self.quantity_arg(a.get("accuracy"), Dimension::FORCE, "the accuracy")?;
                 if let (Some(acc), Some(e)) = (accuracy, a.get("accuracy")) {
                     if !self.positive(acc, e.span, "the accuracy") {
                         return None;

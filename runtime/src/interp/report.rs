@@ -239,16 +239,16 @@ fn render_report(r: &Value) -> String {
             let _ =
                 writeln!(
                 s,
-                "grasp of {}: rank G = {}, {} internal forces, force closure {}{}, prehensile {}",
+                "grasp of {}: rank G = {}, {} internal forces, force closure {}, prehensile {}{}",
                 r["object"].as_str().unwrap_or("?"),
                 r["rank"],
                 r["internal_dim"],
                 if r["force_closure"].as_bool() == Some(true) { "yes" } else { "no" },
+                if r["prehensile"].as_bool() == Some(true) { "yes" } else { "no" },
                 r["closure_margin"]
                     .as_f64()
                     .map(|m| format!(" (margin {m:.4})"))
                     .unwrap_or_default(),
-                if r["prehensile"].as_bool() == Some(true) { "yes" } else { "no" },
             );
             if let Some(st) = r.get("stability") {
                 let _ = writeln!(
@@ -262,15 +262,17 @@ fn render_report(r: &Value) -> String {
             }
         }
         Some("forces") => {
+            let objective = match (r["objective_N"].as_f64(), r["objective_rad2"].as_f64()) {
+                (Some(o), _) => format!(", objective {o:.4} N"),
+                (None, Some(o)) => format!(", objective {o:.4e} rad²"),
+                _ => String::new(),
+            };
             let _ = writeln!(
                 s,
                 "forces by {}: {}{}",
                 r["method"].as_str().unwrap_or("?"),
                 r["status"].as_str().unwrap_or("?"),
-                r["objective_N"]
-                    .as_f64()
-                    .map(|o| format!(", objective {o:.4} N"))
-                    .unwrap_or_default()
+                objective
             );
             if let Some(why) = r["reason"].as_str() {
                 let _ = writeln!(s, "  {why}");
@@ -420,6 +422,24 @@ fn forces_json(method: &str, sol: &crate::grasp::ForceSolution) -> Value {
             "force_N": [c.force.x, c.force.y, c.force.z],
             "margin_N": c.cone_margin,
         })).collect::<Vec<_>>(),
+    })
+}
+
+/// The forces the last step of a move applied, as a `forces` report.
+pub fn applied_forces_json(contacts: &[Contact], s: &super::forces::ForceSolution) -> Value {
+    json!({
+        "kind": "forces",
+        "method": "applied",
+        "status": if s.margin.iter().all(|m| *m >= -1e-9) { "optimal" } else { "infeasible" },
+        "objective_N": s.normal.iter().sum::<f64>(),
+        "contacts": contacts.iter().enumerate().map(|(i, c)| json!({
+            "name": c.name,
+            "normal_N": s.normal[i],
+            "tangential_N": s.tangential[i],
+            "force_N": [s.forces[i].x, s.forces[i].y, s.forces[i].z],
+            "margin_N": s.margin[i],
+        })).collect::<Vec<_>>(),
+        "squeeze_N": s.squeeze,
     })
 }
 
@@ -732,7 +752,7 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
             "kind": "forces",
             "method": "barkat",
             "status": "optimal",
-            "objective_N": s.objective,
+            "objective_rad2": s.objective,
             "contacts": s.fingers.iter().zip(contacts).map(|(f, c)| json!({
                 "name": f.name,
                 "normal_N": f.force.normal,

@@ -35,6 +35,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 /// and the tip point error is at most the tip-centre error.
 const IK_TOL: f64 = 1e-10;
 
+/// The most steps one move may take (a 10⁷-step move is about 3 hours at 1 ms).
+const MAX_STEPS_PER_MOVE: usize = 10_000_000;
+
 /// Relative slack on cone, bound and torque checks (rounding of the solvers).
 const CHECK_TOL: f64 = 1e-7;
 
@@ -43,6 +46,10 @@ const CHECK_TOL: f64 = 1e-7;
 pub struct RunOptions {
     /// Backend chosen on the command line; overrides `use backend`.
     pub backend: Option<program::Backend>,
+    /// Only establish grasps and execute moves, skipping reports and expectations:
+    /// `dexl check`'s physical feasibility pass (reach, cones, bounds, torques over
+    /// every step of every move).
+    pub feasibility_only: bool,
 }
 
 /// One contact of the active grasp and its state.
@@ -174,6 +181,9 @@ impl<'p> Interpreter<'p> {
             let r = match st {
                 Statement::Grasp { grasp, span } => self.establish(*grasp, *span),
                 Statement::Move(m) => self.run_move(m, sink).map(|s| rep.moves.push(s)),
+                Statement::Report(_) | Statement::Expect(_) if self.options.feasibility_only => {
+                    Ok(())
+                }
                 Statement::Report(r) => self.report(r).map(|v| rep.reports.push(v)),
                 Statement::Expect(e) if e.at_end => {
                     deferred.push(e);
@@ -457,7 +467,21 @@ impl<'p> Interpreter<'p> {
         let watches_slip = m.until.as_ref().is_some_and(has_slip);
         let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
         let t0 = self.t;
-        let n_steps = (motion.duration() / dt).ceil().max(1.0) as usize;
+        let steps_f = (motion.duration() / dt).ceil().max(1.0);
+        if steps_f > MAX_STEPS_PER_MOVE as f64 {
+            return Err(RunError::new(
+                "dexl::run::too_long",
+                format!(
+                    "this move would take {:.3e} steps of {} s ({:.3e} s)",
+                    steps_f,
+                    dt,
+                    motion.duration()
+                ),
+                format!("a move may take at most {MAX_STEPS_PER_MOVE} steps: shorten it or raise the timestep"),
+            )
+            .at(m.span));
+        }
+        let n_steps = steps_f as usize;
         let mut t_prev = 0.0;
         let mut stop: Option<String> = None;
         let mut steps_out =
@@ -1257,6 +1281,12 @@ impl<'p> Interpreter<'p> {
     fn report(&mut self, r: &program::Report) -> Result<serde_json::Value, RunError> {
         let contacts = self.contacts_obj();
         let w = self.external_wrench(None);
+        // `report forces` after a move: the forces that move applied at its last step.
+        if let (program::ReportKind::Forces { method: None }, Some(g)) = (&r.kind, &self.grasp) {
+            if let Some(f) = &g.forces {
+                return Ok(report::applied_forces_json(&contacts, f));
+            }
+        }
         report::report(self.program, r, &contacts, &w, &self.poses, self.hands_q())
             .map_err(|e| e.at(r.span))
     }
