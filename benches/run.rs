@@ -1,0 +1,38 @@
+//! End-to-end runs (DESIGN.md §7): `examples/peg_in_hole.dex` on the kinematic
+//! backend (target ≤ 100 ms) and the Styx circle of seed 001 §4 on the Styx backend,
+//! each from source text to the run report, without process start or trace I/O.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dexl_runtime::interp::trace::NullSink;
+use dexl_runtime::interp::{Interpreter, RunOptions};
+use std::hint::black_box;
+
+fn run_example(c: &mut Criterion, name: &str, file: &str) {
+    let path = format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("the example exists");
+    // The bench measures a successful run.
+    let program = dexl_lang::check_source(&path, &text).expect("the example checks");
+    let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+    assert!(report.ok(), "{file} must run: {:?}", report.error);
+    let mut g = c.benchmark_group("run");
+    g.sample_size(10);
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let program = dexl_lang::check_source(&path, black_box(&text)).expect("checks");
+            let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+            black_box(report.steps)
+        })
+    });
+    g.finish();
+}
+
+fn peg_in_hole(c: &mut Criterion) {
+    run_example(c, "peg_in_hole_kinematic", "peg_in_hole.dex");
+}
+
+fn styx_circle(c: &mut Criterion) {
+    run_example(c, "styx_circle_10s", "styx_circle.dex");
+}
+
+criterion_group!(benches, peg_in_hole, styx_circle);
+criterion_main!(benches);
