@@ -14,6 +14,12 @@ pub trait Environment {
     fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)>;
 }
 
+impl<E: Environment + ?Sized> Environment for std::rc::Rc<E> {
+    fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
+        (**self).contacts(object_pose)
+    }
+}
+
 /// An environment without fixtures.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct FreeSpace;

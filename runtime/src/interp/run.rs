@@ -30,6 +30,7 @@ use crate::program::{
     SensorTest, Span, Statement,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
+use std::rc::Rc;
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
 /// and the tip point error is at most the tip-centre error.
@@ -81,7 +82,8 @@ struct ActiveGrasp {
     index: usize,
     object: usize,
     body: Body,
-    fixtures: Fixtures,
+    /// Shared with the kinematic backend, so both use one query cache.
+    fixtures: Rc<Fixtures>,
     contacts: Vec<GraspContact>,
     /// The last forces (object frame per contact) and their solution.
     forces: Option<ForceSolution>,
@@ -279,7 +281,7 @@ impl<'p> Interpreter<'p> {
             .ok_or_else(|| unknown(&g.object, span))?;
         let obj = &self.program.objects[oi];
         let body = world::body(&obj.name, &obj.shape, obj.span)?;
-        let fixtures = Fixtures::new(self.program, body.clone())?;
+        let fixtures = Rc::new(Fixtures::new(self.program, body.clone())?);
         let hi = match &g.hand {
             Some(h) => Some(self.hand_runtime(h, g.span)?),
             None => None,
@@ -457,7 +459,7 @@ impl<'p> Interpreter<'p> {
             &self.program.force_areas,
             m.span,
         )?;
-        let env = self.grasp.as_ref().expect("established").fixtures.clone();
+        let env = Rc::clone(&self.grasp.as_ref().expect("established").fixtures);
         let mut backend: Box<dyn Backend> = match self.backend() {
             program::Backend::Styx => Box::new(self.styx_backend(m, &start)?),
             _ => Box::new(KinematicBackend::new(env)),
