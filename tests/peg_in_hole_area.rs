@@ -41,7 +41,10 @@ fn peg_in_hole_area_gives_internal_forces_of_the_papers_order() {
         })
         .expect("the example has an `optimal over` move");
     let peg = &program.objects[0];
-    let weight = Wrench::new(Vector3::new(0.0, 0.0, -9.81 * peg.mass_kg), Vector3::zeros());
+    let weight = Wrench::new(
+        Vector3::new(0.0, 0.0, -9.81 * peg.mass_kg),
+        Vector3::zeros(),
+    );
     let plan = ForcePlan::new(
         &spec,
         &contacts,

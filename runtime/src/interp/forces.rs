@@ -30,6 +30,9 @@ pub struct ForceSolution {
     pub f: DVector<f64>,
     /// Force of each contact on the object, object frame (N).
     pub forces: Vec<Vector3<f64>>,
+    /// Torsional moment of each soft-finger contact about its normal, object frame
+    /// (N·m); zero for P and PF contacts.
+    pub moments: Vec<Vector3<f64>>,
     /// Normal component of each contact (N).
     pub normal: Vec<f64>,
     /// Tangential magnitude of each contact (N).
@@ -47,6 +50,7 @@ impl ForceSolution {
         let mut normal = Vec::with_capacity(contacts.len());
         let mut tangential = Vec::with_capacity(contacts.len());
         let mut margin = Vec::with_capacity(contacts.len());
+        let mut moments = Vec::with_capacity(contacts.len());
         let mut k = 0;
         for c in contacts {
             let fi = &f.as_slice()[k..k + c.model.dof()];
@@ -56,6 +60,10 @@ impl ForceSolution {
                 _ => fi[0].hypot(fi[1]),
             };
             forces.push(c.force_vector(fi));
+            moments.push(match c.model {
+                ContactModel::SF => c.frame.rotation * Vector3::new(0.0, 0.0, fi[3]),
+                _ => Vector3::zeros(),
+            });
             normal.push(fn_);
             tangential.push(ft);
             margin.push(match c.model {
@@ -73,6 +81,7 @@ impl ForceSolution {
         Self {
             f,
             forces,
+            moments,
             normal,
             tangential,
             margin,
