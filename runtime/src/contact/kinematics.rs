@@ -116,6 +116,17 @@ pub enum ContactError {
 }
 
 impl ContactError {
+    /// The index of the finger the error is about, if any.
+    pub fn finger(&self) -> Option<usize> {
+        match self {
+            Self::Geometry { finger, .. }
+            | Self::RelativeCurvatureSingular { finger, .. }
+            | Self::ProjectionFailed { finger, .. }
+            | Self::CouplingSingular { finger, .. } => Some(*finger),
+            Self::LengthMismatch { .. } => None,
+        }
+    }
+
     /// The same error attributed to finger `i`.
     pub fn at_finger(self, i: usize) -> Self {
         match self {

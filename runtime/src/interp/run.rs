@@ -791,9 +791,13 @@ impl<'p> Interpreter<'p> {
         }
         let out = &mut out[..fingers.len()];
         rk4_rolling_step(&fingers, &mut states, &traj, t, h, out).map_err(|e| {
+            let who = e
+                .finger()
+                .and_then(|k| idx.get(k))
+                .map_or("a", |&i| g.contacts[i].name.as_str());
             RunError::new(
                 "dexl::contact::rolling",
-                format!("rolling contact: {e}"),
+                format!("rolling contact `{who}`: {e}"),
                 "the contact rolled off its surface patch: shorten the motion or move the contact",
             )
             .at(span)
