@@ -520,22 +520,7 @@ mod tests {
     /// contact removes one freedom; rank G = 1 < 6), though it can squeeze.
     #[test]
     fn frictionless_two_point_grasp_is_not_force_closure() {
-        let c = [
-            Contact::new(
-                "a",
-                Vector3::x() * 0.03,
-                -Vector3::x(),
-                ContactModel::P,
-                0.0,
-            ),
-            Contact::new(
-                "b",
-                -Vector3::x() * 0.03,
-                Vector3::x(),
-                ContactModel::P,
-                0.0,
-            ),
-        ];
+        let c = crate::grasp::testutil::frictionless_pair();
         let rep = force_closure(&c).unwrap();
         assert_eq!((rep.wrench_dim, rep.rank), (6, 1));
         assert!(!rep.force_closure);

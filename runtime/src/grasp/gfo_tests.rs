@@ -115,22 +115,7 @@ fn infeasible_grasp_names_the_violated_constraint() {
 /// wrench is outside the range of G (rank 1), |residual| = 1 N.
 #[test]
 fn wrench_outside_the_range_of_g_is_not_force_closure() {
-    let contacts = vec![
-        Contact::new(
-            "a",
-            Vector3::x() * 0.03,
-            -Vector3::x(),
-            ContactModel::P,
-            0.0,
-        ),
-        Contact::new(
-            "b",
-            -Vector3::x() * 0.03,
-            Vector3::x(),
-            ContactModel::P,
-            0.0,
-        ),
-    ];
+    let contacts = super::testutil::frictionless_pair();
     let grip = GripMatrix::new(&contacts);
     let lim = limits(2, 10.0);
     let p = GfoProblem {

@@ -155,19 +155,9 @@ fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::ContactModel;
     use nalgebra::Vector3;
 
-    /// Three PF contacts on a sphere of radius 30 mm, 120° apart in the equator.
-    fn tripod() -> Vec<Contact> {
-        (0..3)
-            .map(|i| {
-                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
-                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
-                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
-            })
-            .collect()
-    }
+    use crate::grasp::testutil::{frictionless_pair, tripod};
 
     #[test]
     fn tripod_has_full_rank_and_three_internal_forces() {
@@ -190,22 +180,7 @@ mod tests {
 
     #[test]
     fn two_frictionless_points_leave_g_rank_deficient() {
-        let c = vec![
-            Contact::new(
-                "a",
-                Vector3::x() * 0.03,
-                -Vector3::x(),
-                ContactModel::P,
-                0.0,
-            ),
-            Contact::new(
-                "b",
-                -Vector3::x() * 0.03,
-                Vector3::x(),
-                ContactModel::P,
-                0.0,
-            ),
-        ];
+        let c = frictionless_pair();
         let gm = GripMatrix::new(&c);
         assert_eq!(gm.rank, 1);
         assert_eq!(gm.internal_dim(), 1);

@@ -19,6 +19,8 @@ pub mod montana;
 
 #[cfg(test)]
 mod gfo_tests;
+#[cfg(test)]
+mod testutil;
 
 pub use barkat::{
     evaluate as evaluate_barkat, solve as solve_barkat, solve_from as solve_barkat_from,

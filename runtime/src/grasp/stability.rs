@@ -999,15 +999,7 @@ mod tests {
         assert!(c.stability(&f) <= cone(0.5, 10.0).stability(&f));
     }
 
-    fn tripod() -> Vec<Contact> {
-        (0..3)
-            .map(|i| {
-                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
-                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
-                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
-            })
-            .collect()
-    }
+    use crate::grasp::testutil::tripod;
 
     /// Ω_max and Ω of a hand-made grasp force: three contacts, f_max = 10 N, μ = 0.5.
     #[test]
