@@ -2,13 +2,12 @@
 //! `--json`), streams `--trace`, and renders a failed move as a diagnostic at the
 //! statement that failed.
 
-use dexl_lang::{Diagnostic, Diagnostics, Program};
+use dexl_lang::run_error::render_run_error;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
-use dexl_runtime::interp::{Interpreter, RunError, RunOptions};
+use dexl_runtime::interp::{Interpreter, RunOptions};
 use dexl_runtime::program::Backend;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::Arc;
 
 /// The resolved settings of one `dexl run`.
 pub struct RunConfig<'a> {
@@ -20,37 +19,6 @@ pub struct RunConfig<'a> {
     pub json: bool,
     /// `--trace FILE`.
     pub trace: Option<&'a Path>,
-}
-
-/// The sources a program's spans refer to: the script, then the stdlib files it used.
-fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<str>)> {
-    program
-        .files
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            let body: Arc<str> = if i == 0 {
-                Arc::from(text)
-            } else {
-                let rel = f.trim_start_matches("<stdlib>/").trim_end_matches(".dex");
-                let (dir, file) = rel.split_once('/').unwrap_or(("", rel));
-                Arc::from(dexl_lang::stdlib::file(dir, file).unwrap_or(""))
-            };
-            (if i == 0 { name.to_string() } else { f.clone() }, body)
-        })
-        .collect()
-}
-
-/// A run error as a rendered diagnostic.
-pub fn render_error(program: &Program, name: &str, text: &str, e: &RunError) -> String {
-    let msg = e.to_string();
-    let d = match e.span {
-        Some(span) => Diagnostic::new(e.code, msg, span)
-            .label("here")
-            .help(e.help.clone()),
-        None => Diagnostic::global(e.code, msg).help(e.help.clone()),
-    };
-    Diagnostics::new(&sources(program, name, text), vec![d]).render()
 }
 
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
@@ -114,7 +82,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         print!("{}", report.to_text());
     }
     if let Some(e) = &report.error {
-        eprint!("{}", render_error(&program, &name, &text, e));
+        eprint!("{}", render_run_error(&program, &name, &text, e));
     }
     if report.ok() {
         ExitCode::SUCCESS

@@ -7,6 +7,10 @@
 //! - `examples/*.dex`, `stdlib/**/*.dex` and every ```dex block of
 //!   `docs/language.md` must check clean and be formatted.
 //! - every diagnostic code of `dexl_lang::diag::CODES` appears in some `.err` file.
+//! - `tests/scripts/run/*.dex` and every `examples/*.dex` are run on the backend
+//!   they name; `NAME.out` (for examples `tests/scripts/run/examples/NAME.out`)
+//!   holds the run summary (`RunReport::to_text`) followed, when the run failed,
+//!   by the rendered run error.
 //!
 //! `DEXL_BLESS=1 cargo test --test golden` rewrites the expectations.
 
@@ -116,6 +120,28 @@ fn err_script(path: PathBuf) -> Result<(), Failed> {
     }
 }
 
+/// The text `dexl run` prints for a script: the summary, then the rendered error.
+fn run_output(path: &Path) -> Result<String, Failed> {
+    use dexl_runtime::interp::trace::NullSink;
+    use dexl_runtime::interp::{Interpreter, RunOptions};
+    let name = rel(path);
+    let bytes = fs::read(path).map_err(|e| e.to_string())?;
+    let program = dexl_lang::check_bytes(&name, &bytes).map_err(|d| d.render())?;
+    let text = String::from_utf8_lossy(&bytes);
+    let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+    let mut out = report.to_text();
+    if let Some(e) = &report.error {
+        out.push_str(&dexl_lang::run_error::render_run_error(
+            &program, &name, &text, e,
+        ));
+    }
+    Ok(out)
+}
+
+fn run_script(path: PathBuf, expected: PathBuf) -> Result<(), Failed> {
+    expect_file(&expected, &run_output(&path)?)
+}
+
 fn clean_script(path: PathBuf) -> Result<(), Failed> {
     let name = rel(&path);
     let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
@@ -188,6 +214,21 @@ fn main() {
             p.file_stem().unwrap_or_default().to_string_lossy()
         );
         trials.push(Trial::test(n, move || err_script(p)));
+    }
+    for p in dex_files(&r.join("tests/scripts/run")) {
+        let n = format!(
+            "run::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
+        let out = p.with_extension("out");
+        trials.push(Trial::test(n, move || run_script(p, out)));
+    }
+    for p in dex_files(&r.join("examples")) {
+        let stem = p.file_stem().unwrap_or_default().to_string_lossy().to_string();
+        let out = r.join(format!("tests/scripts/run/examples/{stem}.out"));
+        trials.push(Trial::test(format!("run::examples::{stem}"), move || {
+            run_script(p, out)
+        }));
     }
     for dir in ["examples", "stdlib/hands", "stdlib/shapes"] {
         for p in dex_files(&r.join(dir)) {

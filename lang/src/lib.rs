@@ -11,6 +11,7 @@ mod check;
 pub mod diag;
 pub mod fmt;
 pub mod parse;
+pub mod run_error;
 pub mod stdlib;
 
 pub use dexl_runtime::program::Program;
