@@ -1,0 +1,234 @@
+//! Trace invariants: every example and every run script (`tests/scripts/run/*.dex`)
+//! runs with an in-memory trace sink, and every record of every step must satisfy
+//! the contact constraint and the grasp's physics (DESIGN.md §1, docs/trace.md):
+//!
+//! | invariant | tolerance |
+//! | --- | --- |
+//! | fingertip point on the object point: \|tip_point − object_point\| | ≤ 1e-9 m |
+//! | fingertip normal opposite the object normal: \|tip_normal + normal\| | ≤ 1e-9 |
+//! | object normal of unit length | 1e-9 |
+//! | every joint within its limits of the checked program | 1e-12 (rad or m) |
+//! | force equilibrium Σ fᵢ + external_force = 0 | 1e-9 · (1 + \|external wrench\|) N |
+//! | moment equilibrium Σ (object_pointᵢ − position) × fᵢ + external_moment = 0 | 1e-9 · (1 + \|external wrench\|) N·m |
+//! | friction cone μ f_n ≥ \|f_t\| − 1e-9, f_n = −f·n (f on the object, n outward) | 1e-9 N |
+//! | `margin` is μ f_n − \|f_t\| | 1e-9 N |
+//! | time non-decreasing, one record per step of the report (a failed run: the step that failed may have none) | exact |
+//!
+//! The moment check holds for P and PF contacts, whose contacts transmit forces only
+//! (the trace carries no torsional moment of SF contacts); no run script moves with
+//! an SF grasp.
+
+use dexl_runtime::interp::trace::{TraceRecord, TraceSink};
+use dexl_runtime::interp::{Interpreter, RunOptions};
+use dexl_runtime::program::Program;
+use libtest_mimic::{Arguments, Failed, Trial};
+use nalgebra::Vector3;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Keeps every record in memory.
+#[derive(Default)]
+struct MemorySink {
+    records: Vec<TraceRecord>,
+    flushes: usize,
+}
+
+impl TraceSink for MemorySink {
+    fn record(&mut self, r: &TraceRecord) -> io::Result<()> {
+        self.records.push(r.clone());
+        Ok(())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.flushes += 1;
+        Ok(())
+    }
+}
+
+const POINT_TOL_M: f64 = 1e-9;
+const NORMAL_TOL: f64 = 1e-9;
+const JOINT_TOL: f64 = 1e-12;
+const EQUILIBRIUM_TOL: f64 = 1e-9;
+const CONE_TOL_N: f64 = 1e-9;
+
+fn v(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::from(a)
+}
+
+/// The joint limits of the finger a record names: fingers of the program's hands
+/// with this name and as many joints as the record has values.
+fn limits_of<'p>(program: &'p Program, finger: &str, n: usize) -> Vec<Vec<[f64; 2]>> {
+    program
+        .hands
+        .iter()
+        .flat_map(|h| h.fingers.iter())
+        .filter(|f| f.name == finger && f.joints.len() == n)
+        .map(|f| f.joints.iter().map(|j| j.limits).collect())
+        .collect()
+}
+
+/// Every violated invariant of one record, as a readable line.
+fn check_record(program: &Program, r: &TraceRecord) -> Vec<String> {
+    let mut bad = Vec::new();
+    let at = format!("t = {:.6} s, move {}", r.t, r.step_move + 1);
+    let ext_f = v(r.external_force);
+    let ext_m = v(r.external_moment);
+    let scale = 1.0 + (ext_f.norm_squared() + ext_m.norm_squared()).sqrt();
+    let position = v(r.position);
+    let mut sum_f = ext_f;
+    let mut sum_m = ext_m;
+    for f in &r.fingers {
+        let n = v(f.normal);
+        let force = v(f.force);
+        let d = (v(f.tip_point) - v(f.object_point)).norm();
+        if d > POINT_TOL_M {
+            bad.push(format!(
+                "{at}: `{}` tip point {d:.3e} m from the object point",
+                f.name
+            ));
+        }
+        let dn = (v(f.tip_normal) + n).norm();
+        if dn > NORMAL_TOL {
+            bad.push(format!(
+                "{at}: `{}` tip normal not opposite the object normal by {dn:.3e}",
+                f.name
+            ));
+        }
+        if (n.norm() - 1.0).abs() > NORMAL_TOL {
+            bad.push(format!(
+                "{at}: `{}` object normal has length {}",
+                f.name,
+                n.norm()
+            ));
+        }
+        if !f.q.is_empty() {
+            let cands = limits_of(program, &f.name, f.q.len());
+            let within = |lim: &Vec<[f64; 2]>| {
+                f.q.iter()
+                    .zip(lim)
+                    .all(|(q, [lo, hi])| *q >= lo - JOINT_TOL && *q <= hi + JOINT_TOL)
+            };
+            if cands.is_empty() {
+                bad.push(format!(
+                    "{at}: `{}` has {} joint values but no finger of the program matches",
+                    f.name,
+                    f.q.len()
+                ));
+            } else if !cands.iter().any(within) {
+                bad.push(format!(
+                    "{at}: `{}` joints {:?} outside their limits {:?}",
+                    f.name, f.q, cands[0]
+                ));
+            }
+        }
+        let f_n = -force.dot(&n);
+        let f_t = (force + n * f_n).norm();
+        if f.mu * f_n < f_t - CONE_TOL_N {
+            bad.push(format!(
+                "{at}: `{}` force outside its cone: μ f_n = {:.6e} N < |f_t| = {:.6e} N",
+                f.name,
+                f.mu * f_n,
+                f_t
+            ));
+        }
+        let margin = f.mu * f_n - f_t;
+        if (margin - f.margin).abs() > CONE_TOL_N * (1.0 + force.norm()) {
+            bad.push(format!(
+                "{at}: `{}` margin {:.9e} N, but μ f_n − |f_t| = {margin:.9e} N",
+                f.name, f.margin
+            ));
+        }
+        sum_f += force;
+        sum_m += (v(f.object_point) - position).cross(&force);
+    }
+    if !r.fingers.is_empty() {
+        if sum_f.norm() > EQUILIBRIUM_TOL * scale {
+            bad.push(format!(
+                "{at}: forces unbalanced by {:.3e} N (external wrench {scale:.3e} − 1)",
+                sum_f.norm()
+            ));
+        }
+        if sum_m.norm() > EQUILIBRIUM_TOL * scale {
+            bad.push(format!(
+                "{at}: moments unbalanced by {:.3e} N·m (external wrench {scale:.3e} − 1)",
+                sum_m.norm()
+            ));
+        }
+    }
+    bad
+}
+
+fn check_script(path: PathBuf) -> Result<(), Failed> {
+    let name = path.display().to_string();
+    let bytes = fs::read(&path).map_err(|e| e.to_string())?;
+    let program = dexl_lang::check_bytes(&name, &bytes).map_err(|d| d.render())?;
+    let mut sink = MemorySink::default();
+    let report = Interpreter::new(&program, RunOptions::default()).run(&mut sink);
+    let mut bad = Vec::new();
+    // A step whose forces fail their checks counts in the report (its pose was
+    // computed) but writes no record: the run fails there.
+    let failed_step = usize::from(report.error.is_some() && report.steps > 0);
+    if sink.records.len() + failed_step != report.steps
+        && !(report.error.is_some() && sink.records.len() == report.steps)
+    {
+        bad.push(format!(
+            "{} records for {} steps",
+            sink.records.len(),
+            report.steps
+        ));
+    }
+    if report.steps > 0 && sink.flushes == 0 {
+        bad.push("the trace was never flushed".to_string());
+    }
+    let mut prev: Option<&TraceRecord> = None;
+    for r in &sink.records {
+        if let Some(p) = prev {
+            if r.t < p.t || r.step_move < p.step_move {
+                bad.push(format!(
+                    "record at t = {} (move {}) after t = {} (move {})",
+                    r.t, r.step_move, p.t, p.step_move
+                ));
+            }
+        }
+        bad.extend(check_record(&program, r));
+        prev = Some(r);
+    }
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        let n = bad.len();
+        bad.truncate(20);
+        Err(format!(
+            "{name}: {n} violation(s) in {} records; the first:\n{}",
+            sink.records.len(),
+            bad.join("\n")
+        )
+        .into())
+    }
+}
+
+fn dex_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "dex"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn main() {
+    let args = Arguments::from_args();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut trials = Vec::new();
+    for (dir, prefix) in [("examples", "examples"), ("tests/scripts/run", "run")] {
+        for p in dex_files(&root.join(dir)) {
+            let stem = p.file_stem().unwrap_or_default().to_string_lossy();
+            let n = format!("{prefix}::{stem}");
+            trials.push(Trial::test(n, move || check_script(p)));
+        }
+    }
+    libtest_mimic::run(&args, trials).exit();
+}
