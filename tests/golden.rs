@@ -224,7 +224,11 @@ fn main() {
         trials.push(Trial::test(n, move || run_script(p, out)));
     }
     for p in dex_files(&r.join("examples")) {
-        let stem = p.file_stem().unwrap_or_default().to_string_lossy().to_string();
+        let stem = p
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
         let out = r.join(format!("tests/scripts/run/examples/{stem}.out"));
         trials.push(Trial::test(format!("run::examples::{stem}"), move || {
             run_script(p, out)

@@ -9,14 +9,13 @@
 //! | object normal of unit length | 1e-9 |
 //! | every joint within its limits of the checked program | 1e-12 (rad or m) |
 //! | force equilibrium Σ fᵢ + external_force = 0 | 1e-9 · (1 + \|external wrench\|) N |
-//! | moment equilibrium Σ (object_pointᵢ − position) × fᵢ + external_moment = 0 | 1e-9 · (1 + \|external wrench\|) N·m |
-//! | friction cone μ f_n ≥ \|f_t\| − 1e-9, f_n = −f·n (f on the object, n outward) | 1e-9 N |
+//! | moment equilibrium Σ (object_pointᵢ − position) × fᵢ + mᵢ + external_moment = 0 (mᵢ the SF torsional moment) | 1e-9 · (1 + \|external wrench\|) N·m |
+//! | friction cone μ f_n ≥ \|f_t\| − 1e-9, f_n = −f·n (f on the object, n outward); in the last record of a move stopped by `slip(c)`, c is outside it and the others are not checked | 1e-9 N |
 //! | `margin` is μ f_n − \|f_t\| | 1e-9 N |
 //! | time non-decreasing, one record per step of the report (a failed run: the step that failed may have none) | exact |
 //!
-//! The moment check holds for P and PF contacts, whose contacts transmit forces only
-//! (the trace carries no torsional moment of SF contacts); no run script moves with
-//! an SF grasp.
+//! Soft-finger contacts also transmit a torsional moment about their normal: the
+//! record's `moment` (`tests/scripts/run/soft_finger_torsion.dex` needs it).
 
 use dexl_runtime::interp::trace::{TraceRecord, TraceSink};
 use dexl_runtime::interp::{Interpreter, RunOptions};
@@ -57,7 +56,7 @@ fn v(a: [f64; 3]) -> Vector3<f64> {
 
 /// The joint limits of the finger a record names: fingers of the program's hands
 /// with this name and as many joints as the record has values.
-fn limits_of<'p>(program: &'p Program, finger: &str, n: usize) -> Vec<Vec<[f64; 2]>> {
+fn limits_of(program: &Program, finger: &str, n: usize) -> Vec<Vec<[f64; 2]>> {
     program
         .hands
         .iter()
@@ -67,8 +66,11 @@ fn limits_of<'p>(program: &'p Program, finger: &str, n: usize) -> Vec<Vec<[f64; 
         .collect()
 }
 
-/// Every violated invariant of one record, as a readable line.
-fn check_record(program: &Program, r: &TraceRecord) -> Vec<String> {
+/// Every violated invariant of one record, as a readable line. `slipping` names
+/// the contacts this record stopped its move on (`until slip(…)`): their forces
+/// are the ones that left the cone, so they must be outside it instead, and the
+/// other contacts of that record may have left it too (the stop names the first).
+fn check_record(program: &Program, r: &TraceRecord, slipping: &[String]) -> Vec<String> {
     let mut bad = Vec::new();
     let at = format!("t = {:.6} s, move {}", r.t, r.step_move + 1);
     let ext_f = v(r.external_force);
@@ -123,7 +125,14 @@ fn check_record(program: &Program, r: &TraceRecord) -> Vec<String> {
         }
         let f_n = -force.dot(&n);
         let f_t = (force + n * f_n).norm();
-        if f.mu * f_n < f_t - CONE_TOL_N {
+        if slipping.contains(&f.name) {
+            if f.mu * f_n >= f_t {
+                bad.push(format!(
+                    "{at}: the move stopped on slip({}), but its force is inside the cone",
+                    f.name
+                ));
+            }
+        } else if slipping.is_empty() && f.mu * f_n < f_t - CONE_TOL_N {
             bad.push(format!(
                 "{at}: `{}` force outside its cone: μ f_n = {:.6e} N < |f_t| = {:.6e} N",
                 f.name,
@@ -139,7 +148,7 @@ fn check_record(program: &Program, r: &TraceRecord) -> Vec<String> {
             ));
         }
         sum_f += force;
-        sum_m += (v(f.object_point) - position).cross(&force);
+        sum_m += (v(f.object_point) - position).cross(&force) + v(f.moment);
     }
     if !r.fingers.is_empty() {
         if sum_f.norm() > EQUILIBRIUM_TOL * scale {
@@ -180,8 +189,29 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     if report.steps > 0 && sink.flushes == 0 {
         bad.push("the trace was never flushed".to_string());
     }
+    // The last record of a move that stopped on slip shows the slipping forces.
+    let mut slip_at: Vec<(usize, Vec<String>)> = Vec::new();
+    for (i, m) in report.moves.iter().enumerate() {
+        let names: Vec<String> = m
+            .stop
+            .split(" and ")
+            .filter_map(|s| s.strip_prefix("slip(")?.strip_suffix(')'))
+            .map(str::to_string)
+            .collect();
+        if !names.is_empty() {
+            let last = sink.records.iter().rposition(|r| r.step_move == i);
+            match last {
+                Some(k) => slip_at.push((k, names)),
+                None => bad.push(format!("move {} stopped on slip without a record", i + 1)),
+            }
+        }
+    }
     let mut prev: Option<&TraceRecord> = None;
-    for r in &sink.records {
+    for (k, r) in sink.records.iter().enumerate() {
+        let slipping = slip_at
+            .iter()
+            .find(|(i, _)| *i == k)
+            .map_or(&[][..], |(_, n)| &n[..]);
         if let Some(p) = prev {
             if r.t < p.t || r.step_move < p.step_move {
                 bad.push(format!(
@@ -190,7 +220,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
                 ));
             }
         }
-        bad.extend(check_record(&program, r));
+        bad.extend(check_record(&program, r, slipping));
         prev = Some(r);
     }
     if bad.is_empty() {

@@ -30,6 +30,9 @@ pub struct ForceSolution {
     pub f: DVector<f64>,
     /// Force of each contact on the object, object frame (N).
     pub forces: Vec<Vector3<f64>>,
+    /// Moment of each contact on the object about its contact point, object frame
+    /// (N·m): the torsional moment about the normal of SF contacts, zero otherwise.
+    pub moments: Vec<Vector3<f64>>,
     /// Normal component of each contact (N).
     pub normal: Vec<f64>,
     /// Tangential magnitude of each contact (N).
@@ -44,6 +47,7 @@ impl ForceSolution {
     /// Splits `f` per contact and measures it against each contact's cone.
     pub fn new(contacts: &[Contact], f: DVector<f64>) -> Self {
         let mut forces = Vec::with_capacity(contacts.len());
+        let mut moments = Vec::with_capacity(contacts.len());
         let mut normal = Vec::with_capacity(contacts.len());
         let mut tangential = Vec::with_capacity(contacts.len());
         let mut margin = Vec::with_capacity(contacts.len());
@@ -56,6 +60,10 @@ impl ForceSolution {
                 _ => fi[0].hypot(fi[1]),
             };
             forces.push(c.force_vector(fi));
+            moments.push(match c.model {
+                ContactModel::SF => c.frame.rotation * Vector3::new(0.0, 0.0, fi[3]),
+                _ => Vector3::zeros(),
+            });
             normal.push(fn_);
             tangential.push(ft);
             margin.push(match c.model {
@@ -73,6 +81,7 @@ impl ForceSolution {
         Self {
             f,
             forces,
+            moments,
             normal,
             tangential,
             margin,

@@ -920,6 +920,11 @@ impl<'p> Interpreter<'p> {
                             .as_ref()
                             .map(|f| (pose.rotation * f.forces[i]).into())
                             .unwrap_or([0.0; 3]),
+                        moment: g
+                            .forces
+                            .as_ref()
+                            .map(|f| (pose.rotation * f.moments[i]).into())
+                            .unwrap_or([0.0; 3]),
                         mu: c.mu,
                         eta_finger: [c.state.eta_f.x, c.state.eta_f.y],
                         eta_object: [c.state.eta_o.x, c.state.eta_o.y],

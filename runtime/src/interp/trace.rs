@@ -24,6 +24,10 @@ pub struct FingerRecord {
     pub tip_normal: [f64; 3],
     /// Force the finger applies to the object (N).
     pub force: [f64; 3],
+    /// Moment the finger applies to the object about the contact point (N·m): the
+    /// torsional moment about the normal of a soft-finger (SF) contact, zero for P
+    /// and PF contacts.
+    pub moment: [f64; 3],
     /// Coulomb friction coefficient of the contact.
     pub mu: f64,
     /// Contact coordinates η_f on the fingertip surface.
@@ -151,7 +155,7 @@ impl<W: Write> StreamSink<W> {
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
             }
-            for key in ["tip", "obj", "normal", "tip_normal", "force"] {
+            for key in ["tip", "obj", "normal", "tip_normal", "force", "moment"] {
                 for c in ["x", "y", "z"] {
                     h.push(format!("{n}.{key}_{c}"));
                 }
@@ -174,7 +178,14 @@ impl<W: Write> StreamSink<W> {
         v.extend(r.external_moment.iter().map(|x| fmt_f(*x)));
         for f in &r.fingers {
             v.extend(f.q.iter().map(|x| fmt_f(*x)));
-            for a in [f.tip_point, f.object_point, f.normal, f.tip_normal, f.force] {
+            for a in [
+                f.tip_point,
+                f.object_point,
+                f.normal,
+                f.tip_normal,
+                f.force,
+                f.moment,
+            ] {
                 v.extend(a.iter().map(|x| fmt_f(*x)));
             }
             v.push(fmt_f(f.mu));
@@ -243,6 +254,7 @@ mod tests {
                 normal: [1.0, 0.0, 0.0],
                 tip_normal: [-1.0, 0.0, 0.0],
                 force: [-5.4, 0.0, 0.13],
+                moment: [0.0; 3],
                 mu: 0.5,
                 eta_finger: [0.0, 0.0],
                 eta_object: [0.0, 0.01],
@@ -275,7 +287,7 @@ mod tests {
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         let width = lines[0].split(',').count();
-        assert_eq!(width, 18 + 3 + 15 + 8);
+        assert_eq!(width, 18 + 3 + 18 + 8);
         assert!(lines.iter().all(|l| l.split(',').count() == width));
         let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
         assert_eq!(x, -0.15);
