@@ -723,7 +723,7 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
             "status": "optimal",
             "objective_N": s.objective,
             "contacts": s.fingers.iter().zip(contacts).map(|(f, c)| json!({
-                "name": f.name,
+                "name": c.name,
                 "normal_N": f.force.normal,
                 "tangential_N": f.force.tangential_norm,
                 "force_N": [f.force.vector.x, f.force.vector.y, f.force.vector.z],

@@ -1131,7 +1131,7 @@ impl<'p> Interpreter<'p> {
     }
 
     fn expect(&mut self, e: &program::Expect) -> Result<ExpectOutcome, RunError> {
-        let (passed, measured, text) = match &e.check {
+        let (passed, measured, text, shown) = match &e.check {
             ExpectCheck::Within {
                 quantity,
                 target_si,
@@ -1147,6 +1147,7 @@ impl<'p> Interpreter<'p> {
                         report::si(*tolerance_si, quantity),
                         report::si(*target_si, quantity)
                     ),
+                    Some(report::si(v, quantity)),
                 )
             }
             ExpectCheck::Compare {
@@ -1164,6 +1165,7 @@ impl<'p> Interpreter<'p> {
                         op_str(*op),
                         report::si(*value_si, quantity)
                     ),
+                    Some(report::si(v, quantity)),
                 )
             }
             other => {
@@ -1174,7 +1176,7 @@ impl<'p> Interpreter<'p> {
                     &self.external_wrench(None),
                 )
                 .map_err(|err| err.at(e.span))?;
-                (r.0, None, r.1)
+                (r.0, None, r.1, None)
             }
         };
         let outcome = ExpectOutcome {
@@ -1191,8 +1193,8 @@ impl<'p> Interpreter<'p> {
                 format!(
                     "expectation failed: {}{}",
                     outcome.check,
-                    measured
-                        .map(|v| format!(" (measured {v:.6})"))
+                    shown
+                        .map(|v| format!(" (measured {v})"))
                         .unwrap_or_default()
                 ),
                 "the run did not reach the state the script expects",
