@@ -12,16 +12,19 @@
 //! | moment equilibrium Σ (object_pointᵢ − position) × fᵢ + mᵢ + external_moment = 0 (mᵢ the SF torsional moment) | 1e-9 · (1 + \|external wrench\|) N·m |
 //! | friction cone μ f_n ≥ \|f_t\| − 1e-9, f_n = −f·n (f on the object, n outward); in the last record of a move stopped by `slip(c)`, c is outside it and the others are not checked | 1e-9 N |
 //! | `margin` is μ f_n − \|f_t\| | 1e-9 N |
+//! | the joint values put the fingertip there: forward kinematics' tip centre at tip_point − r · tip_normal | 1e-9 m |
+//! | the contact on the fingertip's hemisphere: tip_normal · pole ≥ 0 | 1e-9 |
 //! | time non-decreasing, one record per step of the report (a failed run: the step that failed may have none) | exact |
 //!
 //! Soft-finger contacts also transmit a torsional moment about their normal: the
 //! record's `moment` (`tests/scripts/run/soft_finger_torsion.dex` needs it).
 
 use dexl_runtime::interp::trace::{TraceRecord, TraceSink};
-use dexl_runtime::interp::{Interpreter, RunOptions};
+use dexl_runtime::hand::{forward_kinematics, HandModel};
+use dexl_runtime::interp::{world, Interpreter, RunOptions};
 use dexl_runtime::program::Program;
 use libtest_mimic::{Arguments, Failed, Trial};
-use nalgebra::Vector3;
+use nalgebra::{DVector, Vector3};
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -66,11 +69,64 @@ fn limits_of(program: &Program, finger: &str, n: usize) -> Vec<Vec<[f64; 2]>> {
         .collect()
 }
 
+/// The runtime models of the program's hands (for forward kinematics).
+fn hand_models(program: &Program) -> Result<Vec<HandModel>, Failed> {
+    program
+        .hands
+        .iter()
+        .map(|h| world::hand_model(h).map_err(|e| Failed::from(e.to_string())))
+        .collect()
+}
+
+/// Where forward kinematics puts the fingertip of finger `name` at `q`, compared
+/// with the record: the centre one radius behind the tip point along the tip
+/// normal, and the contact on the hemisphere's side of the tip (pole = tip +x).
+fn check_fk(hands: &[HandModel], f: &dexl_runtime::interp::trace::FingerRecord) -> Vec<String> {
+    let mut bad = Vec::new();
+    let q = DVector::from_column_slice(&f.q);
+    for fm in hands
+        .iter()
+        .flat_map(|h| h.fingers().iter())
+        .filter(|fm| fm.name == f.name && fm.dof() == f.q.len())
+    {
+        let kin = match forward_kinematics(fm, &q) {
+            Ok(k) => k,
+            Err(e) => {
+                bad.push(format!("`{}`: forward kinematics fails: {e}", f.name));
+                continue;
+            }
+        };
+        let r = fm.tip.radius;
+        let centre = v(f.tip_point) - v(f.tip_normal) * r;
+        let d = (kin.tip.translation.vector - centre).norm();
+        if d > POINT_TOL_M {
+            bad.push(format!(
+                "`{}`: the joints put the fingertip centre {d:.3e} m from the recorded contact's",
+                f.name
+            ));
+        }
+        let pole = kin.tip.rotation * Vector3::x();
+        if r > 0.0 && v(f.tip_normal).dot(&pole) < -NORMAL_TOL {
+            bad.push(format!(
+                "`{}`: the contact is behind the fingertip hemisphere (normal · pole = {:.3e})",
+                f.name,
+                v(f.tip_normal).dot(&pole)
+            ));
+        }
+    }
+    bad
+}
+
 /// Every violated invariant of one record, as a readable line. `slipping` names
 /// the contacts this record stopped its move on (`until slip(…)`): their forces
 /// are the ones that left the cone, so they must be outside it instead, and the
 /// other contacts of that record may have left it too (the stop names the first).
-fn check_record(program: &Program, r: &TraceRecord, slipping: &[String]) -> Vec<String> {
+fn check_record(
+    program: &Program,
+    hands: &[HandModel],
+    r: &TraceRecord,
+    slipping: &[String],
+) -> Vec<String> {
     let mut bad = Vec::new();
     let at = format!("t = {:.6} s, move {}", r.t, r.step_move + 1);
     let ext_f = v(r.external_force);
@@ -104,6 +160,7 @@ fn check_record(program: &Program, r: &TraceRecord, slipping: &[String]) -> Vec<
             ));
         }
         if !f.q.is_empty() {
+            bad.extend(check_fk(hands, f).into_iter().map(|m| format!("{at}: {m}")));
             let cands = limits_of(program, &f.name, f.q.len());
             let within = |lim: &Vec<[f64; 2]>| {
                 f.q.iter()
@@ -171,6 +228,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     let name = path.display().to_string();
     let bytes = fs::read(&path).map_err(|e| e.to_string())?;
     let program = dexl_lang::check_bytes(&name, &bytes).map_err(|d| d.render())?;
+    let hands = hand_models(&program)?;
     let mut sink = MemorySink::default();
     let report = Interpreter::new(&program, RunOptions::default()).run(&mut sink);
     let mut bad = Vec::new();
@@ -220,7 +278,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
                 ));
             }
         }
-        bad.extend(check_record(&program, r, slipping));
+        bad.extend(check_record(&program, &hands, r, slipping));
         prev = Some(r);
     }
     if bad.is_empty() {
