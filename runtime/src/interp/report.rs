@@ -32,6 +32,8 @@ pub struct FingerJoints {
     pub name: String,
     /// Joint values (rad or m).
     pub q: Vec<f64>,
+    /// Which joints are prismatic (their values in m).
+    pub prismatic: Vec<bool>,
 }
 
 /// A body's pose at the end of a run.
@@ -313,23 +315,49 @@ fn render_report(r: &Value) -> String {
         }
         Some("joints") => {
             for f in r["fingers"].as_array().into_iter().flatten() {
-                let q: Vec<String> = f["q"]
-                    .as_array()
-                    .into_iter()
-                    .flatten()
-                    .map(|x| format!("{:.2}", x.as_f64().unwrap_or(f64::NAN).to_degrees()))
+                let prismatic = |i: usize| f["prismatic"][i].as_bool().unwrap_or(false);
+                let values = f["q"].as_array().cloned().unwrap_or_default();
+                let any_prismatic = (0..values.len()).any(prismatic);
+                let q: Vec<String> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| {
+                        let x = x.as_f64().unwrap_or(f64::NAN);
+                        match (any_prismatic, prismatic(i)) {
+                            (false, _) => format!("{:.2}", x.to_degrees()),
+                            (true, false) => format!("{:.2} deg", x.to_degrees()),
+                            (true, true) => format!("{:.3} mm", x * 1e3),
+                        }
+                    })
                     .collect();
                 let _ = writeln!(
                     s,
-                    "joints of {}: ({}) deg",
+                    "joints of {}: ({}){}",
                     f["name"].as_str().unwrap_or("?"),
-                    q.join(", ")
+                    q.join(", "),
+                    if any_prismatic { "" } else { " deg" }
                 );
             }
         }
         _ => {}
     }
     s
+}
+
+/// [`si`] for a quantity of `program`: a prismatic joint's value reads in mm.
+pub fn si_in(program: &Program, v: f64, q: &Measured) -> String {
+    if let Measured::JointValue { finger, joint } = q {
+        let prismatic = program
+            .hands
+            .iter()
+            .filter_map(|h| h.finger(finger))
+            .flat_map(|f| f.joints.iter())
+            .any(|j| &j.name == joint && j.kind == program::JointKind::Prismatic);
+        if prismatic {
+            return format!("{:.3} mm", v * 1e3);
+        }
+    }
+    si(v, q)
 }
 
 /// How a measured quantity reads in a message.

@@ -1118,7 +1118,7 @@ impl<'p> Interpreter<'p> {
                             "{} {} {}",
                             report::measured_name(quantity),
                             op_str(*op),
-                            report::si(*value_si, quantity)
+                            report::si_in(self.program, *value_si, quantity)
                         )
                     })
                 }
@@ -1144,10 +1144,10 @@ impl<'p> Interpreter<'p> {
                     format!(
                         "{} within {} of {}",
                         report::measured_name(quantity),
-                        report::si(*tolerance_si, quantity),
-                        report::si(*target_si, quantity)
+                        report::si_in(self.program, *tolerance_si, quantity),
+                        report::si_in(self.program, *target_si, quantity)
                     ),
-                    Some(report::si(v, quantity)),
+                    Some(report::si_in(self.program, v, quantity)),
                 )
             }
             ExpectCheck::Compare {
@@ -1163,9 +1163,9 @@ impl<'p> Interpreter<'p> {
                         "{} {} {}",
                         report::measured_name(quantity),
                         op_str(*op),
-                        report::si(*value_si, quantity)
+                        report::si_in(self.program, *value_si, quantity)
                     ),
-                    Some(report::si(v, quantity)),
+                    Some(report::si_in(self.program, v, quantity)),
                 )
             }
             other => {
@@ -1223,6 +1223,11 @@ impl<'p> Interpreter<'p> {
                         hand: h.name.clone(),
                         name: f.name.clone(),
                         q: q.iter().copied().collect(),
+                        prismatic: f
+                            .joints
+                            .iter()
+                            .map(|j| j.kind == crate::hand::JointKind::Prismatic)
+                            .collect(),
                     })
             })
             .collect()
