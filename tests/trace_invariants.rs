@@ -14,6 +14,7 @@
 //! | `margin` is μ f_n − \|f_t\| | 1e-9 N |
 //! | the joint values put the fingertip there: forward kinematics' tip centre at tip_point − r · tip_normal | 1e-9 m |
 //! | the contact on the fingertip's hemisphere: tip_normal · pole ≥ 0 | 1e-9 |
+//! | each move's records: as many as its steps, after its start, the last at its end | 1e-12 s |
 //! | time non-decreasing, one record per step of the report (a failed run: the step that failed may have none) | exact |
 //!
 //! Soft-finger contacts also transmit a torsional moment about their normal: the
@@ -246,6 +247,30 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     }
     if report.steps > 0 && sink.flushes == 0 {
         bad.push("the trace was never flushed".to_string());
+    }
+    // Each completed move's records span its time and its steps.
+    for (i, m) in report.moves.iter().enumerate() {
+        let mine: Vec<&TraceRecord> = sink.records.iter().filter(|r| r.step_move == i).collect();
+        if mine.len() != m.steps {
+            bad.push(format!(
+                "move {}: {} records for {} steps",
+                i + 1,
+                mine.len(),
+                m.steps
+            ));
+        }
+        if let (Some(first), Some(last)) = (mine.first(), mine.last()) {
+            if first.t <= m.start_s || (last.t - m.end_s).abs() > 1e-12 {
+                bad.push(format!(
+                    "move {}: records from t = {} to {}, but the move ran from {} to {} s",
+                    i + 1,
+                    first.t,
+                    last.t,
+                    m.start_s,
+                    m.end_s
+                ));
+            }
+        }
     }
     // The last record of a move that stopped on slip shows the slipping forces.
     let mut slip_at: Vec<(usize, Vec<String>)> = Vec::new();
