@@ -142,6 +142,17 @@ fn run_script(path: PathBuf, expected: PathBuf) -> Result<(), Failed> {
     expect_file(&expected, &run_output(&path)?)
 }
 
+/// A run script of the suite is also formatted.
+fn own_run_script(path: PathBuf, expected: PathBuf) -> Result<(), Failed> {
+    let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    let f = dexl_lang::format_source(&text).map_err(|d| d.render())?;
+    if f != text {
+        let name = rel(&path);
+        return Err(format!("{name} is not formatted; run `dexl fmt {name}`").into());
+    }
+    run_script(path, expected)
+}
+
 fn clean_script(path: PathBuf) -> Result<(), Failed> {
     let name = rel(&path);
     let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
@@ -221,7 +232,7 @@ fn main() {
             p.file_stem().unwrap_or_default().to_string_lossy()
         );
         let out = p.with_extension("out");
-        trials.push(Trial::test(n, move || run_script(p, out)));
+        trials.push(Trial::test(n, move || own_run_script(p, out)));
     }
     for p in dex_files(&r.join("examples")) {
         let stem = p
