@@ -823,6 +823,28 @@ impl<'p> Interpreter<'p> {
                 )
                 .at(span));
             }
+            if c.model == ContactModel::SF {
+                // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
+                let m_n = sol.moments[i].norm();
+                let limit = c.mu_torsion * sol.normal[i];
+                if m_n > limit.max(0.0) * (1.0 + CHECK_TOL) + CHECK_TOL * scale * c.mu_torsion {
+                    if watches_slip {
+                        return Ok(Some(format!("slip({})", c.name)));
+                    }
+                    return Err(RunError::new(
+                        "dexl::grasp::cone",
+                        format!(
+                            "`{}`'s torsional moment {:.4} N·mm is {:.4} N·mm over its torsional friction limit (μ_torsion·normal {:.4} N·mm)",
+                            c.name,
+                            m_n * 1e3,
+                            (m_n - limit) * 1e3,
+                            limit * 1e3
+                        ),
+                        "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
+                    )
+                    .at(span));
+                }
+            }
             let n = sol.normal[i];
             let b = c.bounds;
             if n > b.max * (1.0 + CHECK_TOL) || n < b.min - CHECK_TOL * scale {
