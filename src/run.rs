@@ -2,13 +2,13 @@
 //! `--json`), streams `--trace`, and renders a failed move as a diagnostic at the
 //! statement that failed.
 
-use dexl_lang::{Diagnostic, Diagnostics, Program};
+use dexl_lang::run_error::render_run_error;
+use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
-use dexl_runtime::interp::{Interpreter, RunError, RunOptions};
+use dexl_runtime::interp::{Interpreter, RunOptions};
 use dexl_runtime::program::Backend;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::Arc;
 
 /// The resolved settings of one `dexl run`.
 pub struct RunConfig<'a> {
@@ -20,37 +20,6 @@ pub struct RunConfig<'a> {
     pub json: bool,
     /// `--trace FILE`.
     pub trace: Option<&'a Path>,
-}
-
-/// The sources a program's spans refer to: the script, then the stdlib files it used.
-fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<str>)> {
-    program
-        .files
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            let body: Arc<str> = if i == 0 {
-                Arc::from(text)
-            } else {
-                let rel = f.trim_start_matches("<stdlib>/").trim_end_matches(".dex");
-                let (dir, file) = rel.split_once('/').unwrap_or(("", rel));
-                Arc::from(dexl_lang::stdlib::file(dir, file).unwrap_or(""))
-            };
-            (if i == 0 { name.to_string() } else { f.clone() }, body)
-        })
-        .collect()
-}
-
-/// A run error as a rendered diagnostic.
-pub fn render_error(program: &Program, name: &str, text: &str, e: &RunError) -> String {
-    let msg = e.to_string();
-    let d = match e.span {
-        Some(span) => Diagnostic::new(e.code, msg, span)
-            .label("here")
-            .help(e.help.clone()),
-        None => Diagnostic::global(e.code, msg).help(e.help.clone()),
-    };
-    Diagnostics::new(&sources(program, name, text), vec![d]).render()
 }
 
 /// `dexl check`'s physical pass: runs every move of a checked program on the exact
@@ -66,7 +35,9 @@ pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> 
         },
     );
     let report = interp.run(&mut NullSink);
-    report.error.map(|e| render_error(program, name, text, &e))
+    report
+        .error
+        .map(|e| render_run_error(program, name, text, &e))
 }
 
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
@@ -135,7 +106,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     // A closed pipe (`dexl run … | head`) is not an error of the run.
     let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
     if let Some(e) = &report.error {
-        eprint!("{}", render_error(&program, &name, &text, e));
+        eprint!("{}", render_run_error(&program, &name, &text, e));
     }
     ExitCode::from(status)
 }

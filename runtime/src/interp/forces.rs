@@ -30,8 +30,8 @@ pub struct ForceSolution {
     pub f: DVector<f64>,
     /// Force of each contact on the object, object frame (N).
     pub forces: Vec<Vector3<f64>>,
-    /// Torsional moment of each soft-finger contact about its normal, object frame
-    /// (N·m); zero for P and PF contacts.
+    /// Moment of each contact on the object about its contact point, object frame
+    /// (N·m): the torsional moment about the normal of SF contacts, zero otherwise.
     pub moments: Vec<Vector3<f64>>,
     /// Normal component of each contact (N).
     pub normal: Vec<f64>,
@@ -47,10 +47,10 @@ impl ForceSolution {
     /// Splits `f` per contact and measures it against each contact's cone.
     pub fn new(contacts: &[Contact], f: DVector<f64>) -> Self {
         let mut forces = Vec::with_capacity(contacts.len());
+        let mut moments = Vec::with_capacity(contacts.len());
         let mut normal = Vec::with_capacity(contacts.len());
         let mut tangential = Vec::with_capacity(contacts.len());
         let mut margin = Vec::with_capacity(contacts.len());
-        let mut moments = Vec::with_capacity(contacts.len());
         let mut k = 0;
         for c in contacts {
             let fi = &f.as_slice()[k..k + c.model.dof()];

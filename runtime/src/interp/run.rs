@@ -911,6 +911,28 @@ impl<'p> Interpreter<'p> {
                 )
                 .at(span));
             }
+            if c.model == ContactModel::SF {
+                // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
+                let m_n = sol.moments[i].norm();
+                let limit = c.mu_torsion * sol.normal[i];
+                if m_n > limit.max(0.0) * (1.0 + CHECK_TOL) + CHECK_TOL * scale * c.mu_torsion {
+                    if watches_slip {
+                        return Ok(Some(format!("slip({})", c.name)));
+                    }
+                    return Err(RunError::new(
+                        "dexl::grasp::cone",
+                        format!(
+                            "`{}`'s torsional moment {:.4} N·mm is {:.4} N·mm over its torsional friction limit (μ_torsion·normal {:.4} N·mm)",
+                            c.name,
+                            m_n * 1e3,
+                            (m_n - limit) * 1e3,
+                            limit * 1e3
+                        ),
+                        "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
+                    )
+                    .at(span));
+                }
+            }
             let n = sol.normal[i];
             let b = c.bounds;
             if n > b.max * (1.0 + CHECK_TOL) || n < b.min - CHECK_TOL * scale {
@@ -1206,7 +1228,7 @@ impl<'p> Interpreter<'p> {
                             "{} {} {}",
                             report::measured_name(quantity),
                             op_str(*op),
-                            report::si(*value_si, quantity)
+                            report::si_in(self.program, *value_si, quantity)
                         )
                     })
                 }
@@ -1219,7 +1241,7 @@ impl<'p> Interpreter<'p> {
     }
 
     fn expect(&mut self, e: &program::Expect) -> Result<ExpectOutcome, RunError> {
-        let (passed, measured, text) = match &e.check {
+        let (passed, measured, text, shown) = match &e.check {
             ExpectCheck::Within {
                 quantity,
                 target_si,
@@ -1232,9 +1254,10 @@ impl<'p> Interpreter<'p> {
                     format!(
                         "{} within {} of {}",
                         report::measured_name(quantity),
-                        report::si(*tolerance_si, quantity),
-                        report::si(*target_si, quantity)
+                        report::si_in(self.program, *tolerance_si, quantity),
+                        report::si_in(self.program, *target_si, quantity)
                     ),
+                    Some(report::si_in(self.program, v, quantity)),
                 )
             }
             ExpectCheck::Compare {
@@ -1250,8 +1273,9 @@ impl<'p> Interpreter<'p> {
                         "{} {} {}",
                         report::measured_name(quantity),
                         op_str(*op),
-                        report::si(*value_si, quantity)
+                        report::si_in(self.program, *value_si, quantity)
                     ),
+                    Some(report::si_in(self.program, v, quantity)),
                 )
             }
             other => {
@@ -1262,7 +1286,7 @@ impl<'p> Interpreter<'p> {
                     &self.external_wrench(None),
                 )
                 .map_err(|err| err.at(e.span))?;
-                (r.0, None, r.1)
+                (r.0, None, r.1, None)
             }
         };
         let outcome = ExpectOutcome {
@@ -1279,8 +1303,8 @@ impl<'p> Interpreter<'p> {
                 format!(
                     "expectation failed: {}{}",
                     outcome.check,
-                    measured
-                        .map(|v| format!(" (measured {v:.6})"))
+                    shown
+                        .map(|v| format!(" (measured {v})"))
                         .unwrap_or_default()
                 ),
                 "the run did not reach the state the script expects",
@@ -1315,6 +1339,11 @@ impl<'p> Interpreter<'p> {
                         hand: h.name.clone(),
                         name: f.name.clone(),
                         q: q.iter().copied().collect(),
+                        prismatic: f
+                            .joints
+                            .iter()
+                            .map(|j| j.kind == crate::hand::JointKind::Prismatic)
+                            .collect(),
                     })
             })
             .collect()

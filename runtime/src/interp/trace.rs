@@ -24,7 +24,9 @@ pub struct FingerRecord {
     pub tip_normal: [f64; 3],
     /// Force the finger applies to the object (N).
     pub force: [f64; 3],
-    /// Torsional moment a soft finger applies about the normal (N·m); zero otherwise.
+    /// Moment the finger applies to the object about the contact point (N·m): the
+    /// torsional moment about the normal of a soft-finger (SF) contact, zero for P
+    /// and PF contacts.
     pub moment: [f64; 3],
     /// Coulomb friction coefficient of the contact.
     pub mu: f64,
