@@ -495,7 +495,8 @@ impl<'p> Interpreter<'p> {
                 // the end of the step that crossed it: bisect the step on the plan.
                 if self.probe(&motion, t0, tl, c)? {
                     let (mut lo, mut hi) = (t_prev, tl);
-                    for _ in 0..40 {
+                    // 24 halvings resolve the stop time to dt·6e-8 (60 ps at 1 ms).
+                    for _ in 0..24 {
                         let mid = 0.5 * (lo + hi);
                         if self.probe(&motion, t0, mid, c)? {
                             hi = mid;
