@@ -133,9 +133,23 @@ pub struct ExpectOutcome {
     pub span: Span,
 }
 
+/// One line of the run's story, in execution order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Entry {
+    /// `moves[i]`.
+    Move(usize),
+    /// `reports[i]`.
+    Report(usize),
+    /// `expects[i]`.
+    Expect(usize),
+}
+
 /// Everything a run did.
 #[derive(Debug, Clone, Default)]
 pub struct RunReport {
+    /// Moves, reports and expectations in the order they ran (deferred `final`
+    /// expectations are not listed: they come last).
+    pub order: Vec<Entry>,
     /// Backend name.
     pub backend: String,
     /// The moves, in order.
@@ -184,24 +198,36 @@ impl RunReport {
     /// The human summary: one line per move, the reports, the final poses.
     pub fn to_text(&self) -> String {
         let mut s = String::new();
-        for m in &self.moves {
-            let margin = match (&m.worst_margin_n, &m.worst_margin_contact) {
-                (Some(v), Some(c)) => format!(", worst margin {v:.3} N ({c})"),
-                _ => String::new(),
-            };
+        let expect_line = |s: &mut String, e: &ExpectOutcome| {
             let _ = writeln!(
                 s,
-                "move {:>2} {:<14} {:>7.3} s → {:>7.3} s  {}{}",
-                m.index + 1,
-                m.kind,
-                m.start_s,
-                m.end_s,
-                m.stop,
-                margin
+                "expect {}: {}",
+                e.check,
+                if e.passed { "ok" } else { "FAILED" }
             );
-        }
-        for r in &self.reports {
-            s.push_str(&render_report(r));
+        };
+        for entry in &self.order {
+            match *entry {
+                Entry::Move(i) => {
+                    let m = &self.moves[i];
+                    let margin = match (&m.worst_margin_n, &m.worst_margin_contact) {
+                        (Some(v), Some(c)) => format!(", worst margin {v:.3} N ({c})"),
+                        _ => String::new(),
+                    };
+                    let _ = writeln!(
+                        s,
+                        "move {:>2} {:<14} {:>7.3} s → {:>7.3} s  {}{}",
+                        m.index + 1,
+                        m.kind,
+                        m.start_s,
+                        m.end_s,
+                        m.stop,
+                        margin
+                    );
+                }
+                Entry::Report(i) => s.push_str(&render_report(&self.reports[i])),
+                Entry::Expect(i) => expect_line(&mut s, &self.expects[i]),
+            }
         }
         for p in &self.final_poses {
             let [x, y, z] = p.position_m;
@@ -214,13 +240,14 @@ impl RunReport {
                 z * 1e3
             );
         }
-        for e in &self.expects {
-            let _ = writeln!(
-                s,
-                "expect {}: {}",
-                e.check,
-                if e.passed { "ok" } else { "FAILED" }
-            );
+        // `expect final …`, evaluated after the last statement.
+        let listed = self
+            .order
+            .iter()
+            .filter(|e| matches!(e, Entry::Expect(_)))
+            .count();
+        for e in self.expects.iter().skip(listed) {
+            expect_line(&mut s, e);
         }
         let _ = writeln!(
             s,

@@ -182,16 +182,25 @@ impl<'p> Interpreter<'p> {
         for st in &self.program.statements {
             let r = match st {
                 Statement::Grasp { grasp, span } => self.establish(*grasp, *span),
-                Statement::Move(m) => self.run_move(m, sink).map(|s| rep.moves.push(s)),
+                Statement::Move(m) => self.run_move(m, sink).map(|s| {
+                    rep.order.push(report::Entry::Move(rep.moves.len()));
+                    rep.moves.push(s)
+                }),
                 Statement::Report(_) | Statement::Expect(_) if self.options.feasibility_only => {
                     Ok(())
                 }
-                Statement::Report(r) => self.report(r).map(|v| rep.reports.push(v)),
+                Statement::Report(r) => self.report(r).map(|v| {
+                    rep.order.push(report::Entry::Report(rep.reports.len()));
+                    rep.reports.push(v)
+                }),
                 Statement::Expect(e) if e.at_end => {
                     deferred.push(e);
                     Ok(())
                 }
-                Statement::Expect(e) => self.expect(e).map(|o| rep.expects.push(o)),
+                Statement::Expect(e) => self.expect(e).map(|o| {
+                    rep.order.push(report::Entry::Expect(rep.expects.len()));
+                    rep.expects.push(o)
+                }),
                 Statement::Load(l) => self.load(l),
             };
             let flushed = sink.flush();
