@@ -81,14 +81,15 @@ fn hand_models(program: &Program) -> Result<Vec<HandModel>, Failed> {
 
 /// Where forward kinematics puts the fingertip of finger `name` at `q`, compared
 /// with the record: the centre one radius behind the tip point along the tip
-/// normal, and the contact on the hemisphere's side of the tip (pole = tip +x).
+/// normal, and the contact on the hemisphere's side of the tip (its pole along the
+/// last link).
 fn check_fk(hands: &[HandModel], f: &dexl_runtime::interp::trace::FingerRecord) -> Vec<String> {
     let mut bad = Vec::new();
     let q = DVector::from_column_slice(&f.q);
-    for fm in hands
+    for (hand, fm) in hands
         .iter()
-        .flat_map(|h| h.fingers().iter())
-        .filter(|fm| fm.name == f.name && fm.dof() == f.q.len())
+        .flat_map(|h| h.fingers().iter().map(move |fm| (h.name.as_str(), fm)))
+        .filter(|(_, fm)| fm.name == f.name && fm.dof() == f.q.len())
     {
         let kin = match forward_kinematics(fm, &q) {
             Ok(k) => k,
@@ -106,8 +107,18 @@ fn check_fk(hands: &[HandModel], f: &dexl_runtime::interp::trace::FingerRecord) 
                 f.name
             ));
         }
-        let pole = kin.tip.rotation * Vector3::x();
-        if r > 0.0 && v(f.tip_normal).dot(&pole) < -NORMAL_TOL {
+        // The hemisphere sits on the end of the last link: its pole points along
+        // the link, from the last joint to the tip centre.
+        let last_joint = kin.origins.last().copied().unwrap_or_default();
+        let along = kin.tip.translation.vector - last_joint;
+        let pole = if along.norm() > 1e-12 {
+            along.normalize()
+        } else {
+            kin.tip.rotation * Vector3::x()
+        };
+        // Styx's fingertips are full discs (seed 001 App. A.3: round tips of radius
+        // r_f), which the stdlib writes as hemispheres: any side of them may touch.
+        if r > 0.0 && hand != "styx" && v(f.tip_normal).dot(&pole) < -NORMAL_TOL {
             bad.push(format!(
                 "`{}`: the contact is behind the fingertip hemisphere (normal · pole = {:.3e})",
                 f.name,
