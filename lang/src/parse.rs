@@ -16,22 +16,46 @@ use pest::Parser as _;
 pub const MAX_NESTING: usize = 32;
 
 mod grammar {
-    //! The pest parser generated from `dexl.pest`.
+    //! The pest parser generated from `dexl.pest`: the reference grammar, used for
+    //! syntax errors (their wording comes from its rules and tokens).
     #![allow(missing_docs)]
     #[derive(pest_derive::Parser)]
     #[grammar = "dexl.pest"]
     pub struct DexlParser;
 }
-use grammar::{DexlParser, Rule};
+mod fast {
+    //! The pest parser generated from `dexl_fast.pest`: the same language and
+    //! visible pairs as `dexl.pest`, fewer attempts; the AST is built from it.
+    #![allow(missing_docs)]
+    #[derive(pest_derive::Parser)]
+    #[grammar = "dexl_fast.pest"]
+    pub struct FastParser;
+}
+use fast::{FastParser, Rule};
+use grammar::DexlParser;
 
 /// Parses a script. `file` is the file id the diagnostics' spans carry.
 pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
     if let Some(d) = check_nesting(text, file) {
         return Err(vec![d]);
     }
-    let pairs = match DexlParser::parse(Rule::file, text) {
+    let pairs = match FastParser::parse(Rule::file, text) {
         Ok(p) => p,
-        Err(e) => return Err(vec![syntax_error(text, file, e)]),
+        Err(_) => {
+            // The reference grammar words the error (same language, see `fast`).
+            return Err(vec![match DexlParser::parse(grammar::Rule::file, text) {
+                Err(e) => syntax_error(text, file, e),
+                Ok(_) => Diagnostic::new(
+                    "dexl::syntax",
+                    "the parser's two grammars disagree on this script (a bug)",
+                    Span {
+                        file,
+                        start: 0,
+                        end: 0,
+                    },
+                ),
+            }]);
+        }
     };
     IGNORABLE.with(|m| *m.borrow_mut() = ignorable_mask(text));
     let mut b = Builder {
@@ -95,7 +119,8 @@ fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
 }
 
 /// What a grammar rule means to a user (None: not worth mentioning).
-fn rule_words(r: Rule) -> Option<&'static str> {
+fn rule_words(r: grammar::Rule) -> Option<&'static str> {
+    use grammar::Rule;
     Some(match r {
         Rule::EOI => "end of file",
         Rule::ident | Rule::word_ref => "a name",
@@ -124,7 +149,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
     })
 }
 
-fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnostic {
+fn syntax_error(text: &str, file: u32, e: pest::error::Error<grammar::Rule>) -> Diagnostic {
     let pos = match e.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((s, _)) => s,
@@ -141,7 +166,7 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnosti
     }
     // Literal tokens (`=`, `{`, keywords) need pest's detailed attempts.
     pest::set_error_detail(true);
-    if let Err(e2) = DexlParser::parse(Rule::file, text) {
+    if let Err(e2) = DexlParser::parse(grammar::Rule::file, text) {
         if let Some(att) = e2.parse_attempts() {
             for t in att.expected_tokens() {
                 let token = t.to_string();
@@ -289,7 +314,7 @@ fn word_before(text: &str, pos: usize) -> Option<(usize, &str)> {
 }
 
 fn is_keyword(w: &str) -> bool {
-    DexlParser::parse(Rule::keyword, w)
+    DexlParser::parse(grammar::Rule::keyword, w)
         .map(|p| p.as_str().len() == w.len())
         .unwrap_or(false)
 }
@@ -1240,6 +1265,256 @@ mod tests {
         let e = parse("set timestep 1 ms", 0).expect_err("syntax");
         assert_eq!(e[0].code, "dexl::syntax");
         assert!(e[0].message.contains("`=`"), "{}", e[0].message);
+    }
+
+    /// Every visible pair of a parse, as (rule name, start, end): the shape the
+    /// builder reads. `None` when the text does not parse.
+    fn shape<R: pest::RuleType>(
+        r: Result<pest::iterators::Pairs<'_, R>, pest::error::Error<R>>,
+    ) -> Option<Vec<(String, usize, usize)>> {
+        r.ok().map(|pairs| {
+            pairs
+                .flatten()
+                .map(|p| {
+                    (
+                        format!("{:?}", p.as_rule()),
+                        p.as_span().start(),
+                        p.as_span().end(),
+                    )
+                })
+                .collect()
+        })
+    }
+
+    /// The fast grammar and the reference grammar agree on `text`: both reject it,
+    /// or both accept it with the same pairs.
+    fn agree(text: &str) -> Result<(), String> {
+        let a = shape(FastParser::parse(Rule::file, text));
+        let b = shape(DexlParser::parse(grammar::Rule::file, text));
+        if a == b {
+            Ok(())
+        } else {
+            Err(format!(
+                "grammars disagree on {text:?}: fast {:?}, reference {:?}",
+                a.is_some(),
+                b.is_some()
+            ))
+        }
+    }
+
+    /// All `.dex` files of the repository's examples, golden scripts and stdlib.
+    fn corpus() -> Vec<String> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut out = Vec::new();
+        let mut dirs = vec![
+            root.join("examples"),
+            root.join("tests/scripts"),
+            root.join("stdlib"),
+        ];
+        while let Some(d) = dirs.pop() {
+            let Ok(rd) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                let path = e.path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|x| x == "dex") {
+                    if let Ok(t) = std::fs::read_to_string(&path) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_grammar_agrees_on_the_corpus() {
+        let c = corpus();
+        assert!(c.len() > 20, "corpus has {} scripts", c.len());
+        for t in &c {
+            agree(t).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    /// Words and symbols of the grammar, near misses of keywords and units,
+    /// whitespace, comments and signs.
+    const PIECES: &[&str] = &[
+        " ",
+        "\n",
+        "\t",
+        "\r",
+        "\u{FEFF}",
+        "// c\n",
+        "//",
+        "/",
+        "-",
+        "+",
+        "*",
+        "^",
+        "(",
+        ")",
+        "[",
+        "]",
+        "{",
+        "}",
+        ",",
+        ".",
+        "=",
+        ":",
+        "<",
+        "<=",
+        ">",
+        ">=",
+        "0",
+        "1.5",
+        ".5",
+        "2e3",
+        "1e",
+        "mm",
+        "m",
+        "ms",
+        "mN",
+        "s",
+        "N",
+        "deg",
+        "rad",
+        "g",
+        "kg",
+        "cm",
+        "um",
+        "Hz",
+        "GPa",
+        "Pa",
+        "inch",
+        "x",
+        "y",
+        "z",
+        "a",
+        "an",
+        "and",
+        "at",
+        "att",
+        "in",
+        "ins",
+        "into",
+        "or",
+        "of",
+        "over",
+        "set",
+        "settle",
+        "let",
+        "letx",
+        "use",
+        "task",
+        "taskx",
+        "repeat",
+        "report",
+        "expect",
+        "final",
+        "load",
+        "object",
+        "fixture",
+        "hand",
+        "finger",
+        "joint",
+        "link",
+        "tip",
+        "grasp",
+        "with",
+        "within",
+        "forces",
+        "force",
+        "fx",
+        "fz",
+        "mz",
+        "moment",
+        "normal",
+        "normal_force",
+        "point",
+        "surface",
+        "P",
+        "PF",
+        "SF",
+        "mu",
+        "mu_torsion",
+        "rolls",
+        "slips",
+        "fixed",
+        "FREE_MOVE",
+        "GUARDED_MOVE",
+        "COMPLIANT_MOVE",
+        "FREE_MOVEX",
+        "translate",
+        "rotate",
+        "screw",
+        "to",
+        "circle",
+        "path",
+        "profile",
+        "until",
+        "contact",
+        "slip",
+        "timeout",
+        "distance",
+        "depth",
+        "pose",
+        "stiffness",
+        "linear",
+        "angular",
+        "full",
+        "damping",
+        "ratio",
+        "rot",
+        "rpy",
+        "internal",
+        "min_normal",
+        "max_margin",
+        "stable",
+        "secure",
+        "optimal",
+        "barkat",
+        "revolute",
+        "prismatic",
+        "axis",
+        "limits",
+        "home",
+        "torque",
+        "effort",
+        "joints",
+        "feasible",
+        "force_closure",
+        "prehensile",
+        "peg",
+        "f2",
+        "_q",
+        "step1",
+        "shapes",
+        "backend",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 400, .. proptest::prelude::ProptestConfig::default() })]
+
+        #[test]
+        fn fast_grammar_agrees_on_token_soup(idx in proptest::collection::vec(0..PIECES.len(), 0..60), sep in 0usize..3) {
+            let glue = [" ", "", "\n"][sep];
+            let s: Vec<&str> = idx.iter().map(|i| PIECES[*i]).collect();
+            agree(&s.join(glue)).map_err(proptest::test_runner::TestCaseError::fail)?;
+        }
+
+        #[test]
+        fn fast_grammar_agrees_on_mutated_scripts(which in 0usize..1000, cut in 0usize..100_000, len in 0usize..12, ins in proptest::option::of(0..PIECES.len())) {
+            let c = corpus();
+            let t = &c[which % c.len()];
+            let cut = cut % (t.len() + 1);
+            let cut = (0..=cut).rev().find(|i| t.is_char_boundary(*i)).unwrap_or(0);
+            let end = (cut + len).min(t.len());
+            let end = (end..=t.len()).find(|i| t.is_char_boundary(*i)).unwrap_or(t.len());
+            let s = format!("{}{}{}", &t[..cut], ins.map(|i| PIECES[i]).unwrap_or(""), &t[end..]);
+            agree(&s).map_err(proptest::test_runner::TestCaseError::fail)?;
+        }
     }
 
     #[test]
