@@ -71,8 +71,8 @@ pub enum Item {
     Grasp(GraspDef),
     /// `forces` area.
     Forces(ForcesDef),
-    /// `task` definition.
-    Task(TaskDef),
+    /// `task` definition (shared: the checker keeps it for calls without a copy).
+    Task(std::sync::Arc<TaskDef>),
     /// A statement.
     Stmt(Stmt),
 }

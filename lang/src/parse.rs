@@ -39,7 +39,10 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
     if let Some(d) = check_nesting(text, file) {
         return Err(vec![d]);
     }
-    let pairs = match FastParser::parse(Rule::file, text) {
+    // The fast grammar reads the text with whitespace and comments blanked
+    // (see `ignorable_mask`); the builder reads span text from `text` itself.
+    let (mask, blanked) = ignorable_mask(text);
+    let pairs = match FastParser::parse(Rule::file, &blanked) {
         Ok(p) => p,
         Err(_) => {
             // The reference grammar words the error (same language, see `fast`).
@@ -57,9 +60,10 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
             }]);
         }
     };
-    IGNORABLE.with(|m| *m.borrow_mut() = ignorable_mask(text));
+    IGNORABLE.with(|m| *m.borrow_mut() = mask);
     let mut b = Builder {
         file,
+        text,
         errors: Vec::new(),
     };
     let mut items = Vec::new();
@@ -363,8 +367,10 @@ fn looks_like_unit(w: &str) -> bool {
     COMMON.contains(&w)
 }
 
-struct Builder {
+struct Builder<'t> {
     file: u32,
+    /// The source text (the pairs' input is its blanked copy).
+    text: &'t str,
     errors: Vec<Diagnostic>,
 }
 
@@ -373,22 +379,49 @@ thread_local! {
     static IGNORABLE: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-fn ignorable_mask(text: &str) -> Vec<bool> {
+/// The ignorable mask of `text` (per byte: ASCII whitespace or inside a `//`
+/// comment), and `text` blanked for the fast grammar.
+///
+/// Blanking, the lexing step in front of `dexl_fast.pest`: every byte that
+/// `dexl.pest` skips as WHITESPACE (space, `\n`, `\t`, `\r`, U+FEFF) or as a
+/// COMMENT (the first `//` of a line to the end of the line) becomes a space, so
+/// the fast grammar's whitespace is one character and it has no comments. Byte
+/// offsets do not move. The two readings agree because no token contains those
+/// bytes and a `//` is always a comment where the grammar meets it (no token has
+/// a `/` but the operator, and whitespace is skipped before every operator); the
+/// `fast_grammar_*` tests check it.
+fn ignorable_mask(text: &str) -> (Vec<bool>, String) {
     let b = text.as_bytes();
     let mut m = vec![false; b.len()];
+    let mut out = b.to_vec();
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
             while i < b.len() && b[i] != b'\n' {
                 m[i] = true;
+                out[i] = b' ';
                 i += 1;
             }
             continue;
         }
         m[i] = b[i].is_ascii_whitespace();
+        match b[i] {
+            b'\n' | b'\t' | b'\r' => out[i] = b' ',
+            0xEF if b[i + 1..].starts_with(&[0xBB, 0xBF]) => {
+                // U+FEFF: three bytes, three spaces (the mask stays false, as before).
+                out[i..i + 3].copy_from_slice(b"   ");
+                i += 3;
+                continue;
+            }
+            _ => {}
+        }
         i += 1;
     }
-    m
+    // Only whole characters (ASCII ones, U+FEFF, comment bodies, which end at a
+    // newline or the end of the text) were replaced, by ASCII spaces: the bytes
+    // are still UTF-8.
+    let blanked = String::from_utf8(out).expect("blanking keeps UTF-8");
+    (m, blanked)
 }
 
 /// The span of a pair without the whitespace and comments pest's implicit
@@ -406,17 +439,46 @@ fn sp(p: &Pair<Rule>) -> Sp {
     Sp { start, end }
 }
 
-/// The operator characters (not whitespace, not comments) in `input[from..to]`.
-fn ops_between(input: &str, from: usize, to: usize) -> Vec<u8> {
+/// The operator characters (not whitespace, not comments) in `input[from..to]`,
+/// summarised without allocating: the first one, and the `-` signs after it.
+#[derive(Default)]
+struct Gap {
+    /// The first operator character.
+    first: Option<u8>,
+    /// `-` characters after the first operator character.
+    minus_after_first: usize,
+    /// Any `/`.
+    slash: bool,
+}
+
+impl Gap {
+    /// All `-` characters, the first one included.
+    fn minus(&self) -> usize {
+        self.minus_after_first + usize::from(self.first == Some(b'-'))
+    }
+}
+
+fn ops_between(input: &str, from: usize, to: usize) -> Gap {
+    let bytes = &input.as_bytes()[from..to];
+    let mut g = Gap::default();
+    if bytes.is_empty() {
+        return g;
+    }
     IGNORABLE.with(|m| {
         let m = m.borrow();
-        input.as_bytes()[from..to]
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !m.get(from + i).copied().unwrap_or(false))
-            .map(|(_, b)| *b)
-            .collect()
-    })
+        for (i, b) in bytes.iter().enumerate() {
+            if m.get(from + i).copied().unwrap_or(false) {
+                continue;
+            }
+            if g.first.is_none() {
+                g.first = Some(*b);
+            } else if *b == b'-' {
+                g.minus_after_first += 1;
+            }
+            g.slash |= *b == b'/';
+        }
+    });
+    g
 }
 
 fn name(p: Pair<Rule>) -> Name {
@@ -435,7 +497,7 @@ fn cmp_op(p: &Pair<Rule>) -> CmpOp {
     }
 }
 
-impl Builder {
+impl Builder<'_> {
     fn span(&self, s: Sp) -> Span {
         Span {
             file: self.file,
@@ -522,12 +584,12 @@ impl Builder {
                     params.push((pn, default));
                 }
                 let body = self.block(it.next().expect("grammar: task body"));
-                Item::Task(TaskDef {
+                Item::Task(std::sync::Arc::new(TaskDef {
                     name: n,
                     params,
                     body,
                     span,
-                })
+                }))
             }
             _ => Item::Stmt(self.stmt(p)),
         }
@@ -986,13 +1048,12 @@ impl Builder {
         p.into_inner()
             .map(|a| {
                 let span = sp(&a);
-                let inner: Vec<Pair<Rule>> = a.into_inner().collect();
-                let (n, e) = if inner.len() == 2 {
-                    let mut it = inner.into_iter();
-                    let n = it.next().map(name);
-                    (n, it.next().expect("grammar: arg value"))
-                } else {
-                    (None, inner.into_iter().next().expect("grammar: arg value"))
+                let mut inner = a.into_inner();
+                let first = inner.next().expect("grammar: arg value");
+                // `arg = { (arg_name ~ "=")? ~ expr }`: a second pair means a name.
+                let (n, e) = match inner.next() {
+                    Some(value) => (Some(name(first)), value),
+                    None => (None, first),
                 };
                 Arg {
                     name: n,
@@ -1015,13 +1076,11 @@ impl Builder {
     fn unit(&mut self, p: Pair<Rule>) -> UnitExpr {
         let span = sp(&p);
         let mut factors = Vec::new();
-        let input = p.get_input();
+        let input = self.text;
         let mut prev_end: Option<usize> = None;
         for q in p.into_inner() {
             let op = match prev_end {
-                Some(e) if ops_between(input, e, q.as_span().start()).contains(&b'/') => {
-                    UnitOp::Div
-                }
+                Some(e) if ops_between(input, e, q.as_span().start()).slash => UnitOp::Div,
                 _ => UnitOp::Mul,
             };
             prev_end = Some(q.as_span().end());
@@ -1062,24 +1121,46 @@ impl Builder {
         let span = sp(&p);
         match p.as_rule() {
             Rule::expr => {
-                let input = p.get_input();
+                let input = self.text;
                 let mut prev_end = p.as_span().start();
+                let children = p.into_inner();
+                let mut probe = children.clone();
+                if let (Some(q), None) = (probe.next(), probe.next()) {
+                    // One operand (the usual case): what the chain building below
+                    // gives for a single term, without its vectors.
+                    let negs = ops_between(input, prev_end, q.as_span().start()).minus();
+                    let mut e = self.expr(q);
+                    if negs % 2 == 1 {
+                        let s = Sp {
+                            start: e.span.start.saturating_sub(1),
+                            end: e.span.end,
+                        };
+                        e = Expr {
+                            kind: ExprKind::Neg(Box::new(e)),
+                            span: s,
+                        };
+                    }
+                    if matches!(e.kind, ExprKind::Neg(_)) || e.span.start > span.start {
+                        e.span = span;
+                    }
+                    return e;
+                }
                 // terms: (additive op, [(multiplicative op, operand)])
                 let mut terms: Vec<(BinOp, Vec<(BinOp, Expr)>)> = Vec::new();
-                for (i, q) in p.into_inner().enumerate() {
+                for (i, q) in children.enumerate() {
                     let start = q.as_span().start();
                     let gap = ops_between(input, prev_end, start);
                     prev_end = q.as_span().end();
                     let (op, negs) = if i == 0 {
-                        (BinOp::Add, gap.iter().filter(|c| **c == b'-').count())
+                        (BinOp::Add, gap.minus())
                     } else {
-                        let op = match gap.first() {
+                        let op = match gap.first {
                             Some(b'+') => BinOp::Add,
                             Some(b'-') => BinOp::Sub,
                             Some(b'*') => BinOp::Mul,
                             _ => BinOp::Div,
                         };
-                        (op, gap.iter().skip(1).filter(|c| **c == b'-').count())
+                        (op, gap.minus_after_first)
                     };
                     let mut e = self.expr(q);
                     if negs % 2 == 1 {
@@ -1138,13 +1219,10 @@ impl Builder {
                 }
             }
             Rule::pose_ang => {
-                let input = p.get_input();
+                let input = self.text;
                 let start = p.as_span().start();
                 let q = p.into_inner().next().expect("grammar: unary operand");
-                let negs = ops_between(input, start, q.as_span().start())
-                    .iter()
-                    .filter(|c| **c == b'-')
-                    .count();
+                let negs = ops_between(input, start, q.as_span().start()).minus();
                 let e = self.expr(q);
                 if negs % 2 == 1 {
                     Expr {
@@ -1289,7 +1367,8 @@ mod tests {
     /// The fast grammar and the reference grammar agree on `text`: both reject it,
     /// or both accept it with the same pairs.
     fn agree(text: &str) -> Result<(), String> {
-        let a = shape(FastParser::parse(Rule::file, text));
+        let blanked = ignorable_mask(text).1;
+        let a = shape(FastParser::parse(Rule::file, &blanked));
         let b = shape(DexlParser::parse(grammar::Rule::file, text));
         if a == b {
             Ok(())

@@ -410,7 +410,7 @@ impl Checker {
         self.prog.force_areas.push(area);
     }
 
-    fn register_task(&mut self, t: &TaskDef) {
+    fn register_task(&mut self, t: &Arc<TaskDef>) {
         if self.define(&t.name, Kind::Task) {
             let mut seen: HashMap<&str, Sp> = HashMap::new();
             for (p, _) in &t.params {
@@ -426,7 +426,7 @@ impl Checker {
                 }
             }
             self.tasks
-                .insert(t.name.text.clone(), (Arc::new(t.clone()), self.file));
+                .insert(t.name.text.clone(), (Arc::clone(t), self.file));
         }
     }
 
