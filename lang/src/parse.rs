@@ -396,16 +396,24 @@ fn ignorable_mask(text: &str) -> (Vec<bool>, String) {
     let mut out = b.to_vec();
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
-            while i < b.len() && b[i] != b'\n' {
-                m[i] = true;
-                out[i] = b' ';
-                i += 1;
-            }
+        let c = b[i];
+        // Most bytes: printable ASCII other than `/`, or UTF-8 other than U+FEFF.
+        if c > b' ' && c != b'/' && c != 0xEF {
+            i += 1;
             continue;
         }
-        m[i] = b[i].is_ascii_whitespace();
-        match b[i] {
+        if c == b'/' && b.get(i + 1) == Some(&b'/') {
+            let end = b[i..]
+                .iter()
+                .position(|x| *x == b'\n')
+                .map_or(b.len(), |k| i + k);
+            m[i..end].fill(true);
+            out[i..end].fill(b' ');
+            i = end;
+            continue;
+        }
+        m[i] = c.is_ascii_whitespace();
+        match c {
             b'\n' | b'\t' | b'\r' => out[i] = b' ',
             0xEF if b[i + 1..].starts_with(&[0xBB, 0xBF]) => {
                 // U+FEFF: three bytes, three spaces (the mask stays false, as before).

@@ -679,6 +679,17 @@ impl Checker {
         let Some(g) = self.grasp.and_then(|g| self.prog.grasps.get(g)) else {
             return true; // reported as no_grasp elsewhere, or a dry check
         };
+        // The usual case first, without collecting names for the diagnostic.
+        let known = match &g.hand {
+            Some(h) => match self.prog.hand(h) {
+                Some(hand) => hand.fingers.iter().any(|f| f.name == n.text),
+                None => return true,
+            },
+            None => g.contacts.iter().any(|c| c.name == n.text),
+        };
+        if known {
+            return true;
+        }
         let (names, whose): (Vec<String>, String) = match &g.hand {
             Some(h) => match self.prog.hand(h) {
                 Some(hand) => (
