@@ -89,7 +89,13 @@ fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
     let mut depth = 0usize;
     let mut i = 0;
     while i < bytes.len() {
-        match bytes[i] {
+        let c = bytes[i];
+        // Letters, digits, `_` and spaces: the usual bytes, none of them a bracket.
+        if c.is_ascii_alphanumeric() || c == b' ' || c == b'_' {
+            i += 1;
+            continue;
+        }
+        match c {
             b'/' if bytes.get(i + 1) == Some(&b'/') => {
                 while i < bytes.len() && bytes[i] != b'\n' {
                     i += 1;
