@@ -4,6 +4,12 @@
 //! expected. Before pest runs, the bracket nesting is bounded
 //! ([`MAX_NESTING`]) so that deeply nested input gives a diagnostic instead of a
 //! stack overflow; the grammar has no other unbounded recursion.
+//!
+//! Two grammars, one language (DESIGN §7: parse + check of 10 000 lines ≤ 50 ms):
+//! the AST is built from `dexl_fast.pest`, run on the text with whitespace and
+//! comments blanked to spaces (`ignorable_mask`); when it fails, the script is
+//! parsed again with the reference grammar `dexl.pest`, whose rules and tokens
+//! word the error. The `fast_grammar_*` tests check that the two agree.
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
@@ -1428,6 +1434,53 @@ mod tests {
         assert!(c.len() > 20, "corpus has {} scripts", c.len());
         for t in &c {
             agree(t).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    /// One or more lines for every rule of the grammar, and the odd corners
+    /// (keyword prefixes, signs, comments and U+FEFF between tokens).
+    const SNIPPETS: &[&str] = &[
+        "use hand karlsruhe\nuse backend rapier\nuse shapes sphere",
+        "set timestep = 1 ms\nset gravity = (0, 0, -9.81) m/s^2",
+        "let a = 1 m*s^-2\nlet b = - - 3 mm + 2 * x / y - -z\nlet c = .5e-3 kg + 1.e2 g + 2E+1 g",
+        "let e = at (0, 0, 1) mm rot z 90 deg rpy (0, 0, 10) deg\nlet f = at p rot (0, 0, 1) -30 deg rot x -q",
+        "let g = attach\nlet h = (1, 2, 3,) N\nlet i = ((1)) mm\nlet j = (1, 2) / (3, 4) cm^2 * um^-1",
+        "object peg = cylinder(radius = 6 mm, height = 60 mm) { mass = 40 g pose = at (0, 0, 1) mm }",
+        "fixture block = box(size = (1, 2, 3) mm)\nobject o = sphere(r = 1 GPa * Pa / Hz * rad)",
+        "hand h { palm = 1 mm finger f1 { joint q1 revolute axis (0, 0, 1) limits [-90, 90] deg torque <= 1 N*m home = 0 deg link 40 mm tip point } }",
+        "hand h { finger f2 { joint q prismatic effort <= 2 N force <= 1 N tip sphere(radius = 10 mm) width = 2 mm } }",
+        "grasp peg with karlsruhe { f1: PF at surface(angle = 30 deg, z = 10 mm) mu = 0.5 mu_torsion = 0.1 rolls f2: P at point (0, 0, 1) mm normal (0, 0, -1) slips fixed normal_force in [0.1, 2] N normal_force <= 3 N f3: SF at surface() }",
+        "forces insertion { fx in [-1, 1] N mz in [0, 2] N*m fy in [0, 1] }",
+        "task t(a = 1 mm, b) { FREE_MOVE translate (0, 0, 1) * a in 1 s }\nt(a = 2 mm, b = 3)\nt(1, 2,)\nt()",
+        "GUARDED_MOVE to at (0, 0, 0) mm at 10 mm/s profile = trapezoid force internal 2 N load force (0, 0, -1) N moment (0, 0, 0) N*m until contact(a, b) and (fz > 1 N or slip(any)) or timeout 5 s",
+        "COMPLIANT_MOVE circle(center = (0, 0, 0) mm, angle = 90 deg) in 2 s stiffness full (1, 2, 3, 4, 5, 6,) damping ratio 0.7",
+        "FREE_MOVE path [(0, 0, 0) mm, (1, 1, 1) mm,] in 1 s stiffness angular (1, 1, 1) N*mm/rad damping linear (1, 1, 1) N*s/m angular (1, 1, 1) N*mm*s/rad",
+        "FREE_MOVE rotate(axis = (0, 0, 1), angle = 10 deg) at 30 deg/s force min_normal force stable(min_security = 0.3) load moment (0, 0, 1) N*m",
+        "FREE_MOVE screw(axis = (0, 0, 1), distance = 1 mm, angle = 1 deg) in 1 s force max_margin force max_margin(method = x) force secure(s = 0.1) force barkat force barkat(k = 1) force optimal over area(w = 1) force optimal over area",
+        "GUARDED_MOVE translate x in 1 s until distance(a, b) <= 1 mm or depth(a, b) >= 2 mm or joint(f1.q1) > 1 deg or pose(peg).z < 1 mm or f2.normal > 2 N or fx >= 1 N and mz < 0",
+        "repeat 3 { report grasp let k = 1 load peg force (0, 0, -1) N repeat 2 { } }\nreport forces with stable(min_security = 0.3)\nreport forces\nreport pose(peg)\nreport joints",
+        "expect final force_closure\nexpect feasible\nexpect prehensile\nexpect pose(peg).z within 50 mm of -200 mm\nexpect final fz <= 3 N",
+        "settle = 3\nletx = 3\ntaskfoo(a) { }\nsetup(1)\nrepeated(2)\nreporter(x)\nFREE_MOVEX(1)\nexpected(1)",
+        "x // comment\n(1)\n\u{FEFF}let a = 1\r\nlet b=1//c\nlet c = 2 //\n* 3\nlet d = 1 m//x\n/s\nlet e = 1 m\t/\u{FEFF}s // end",
+        "let a = 3 inch\nlet b = 1 mm^10\nlet c = 1e999\nlet d = 1 mm ^2\nlet e = 1 m^ 2\nlet f = at rot z 1 deg\nexpectpose(peg).z > 1 mm\nrepeatx (1) {}",
+    ];
+
+    #[test]
+    fn fast_grammar_agrees_on_snippets_and_their_variants() {
+        for (k, s) in SNIPPETS.iter().enumerate() {
+            // All but the last (syntax errors on purpose) are valid syntax.
+            let parses = DexlParser::parse(grammar::Rule::file, s).is_ok();
+            assert_eq!(parses, k + 1 < SNIPPETS.len(), "snippet {k}: {s:?}");
+            agree(s).unwrap_or_else(|e| panic!("{e}"));
+            for ws in ["\t", "\n", "  ", " // c\n", "\u{FEFF}", "\r\n", "", "//"] {
+                agree(&s.replace(' ', ws)).unwrap_or_else(|e| panic!("{e}"));
+            }
+            // Every prefix, and the text with any one character left out.
+            for (i, c) in s.char_indices() {
+                agree(&s[..i]).unwrap_or_else(|e| panic!("{e}"));
+                agree(&format!("{}{}", &s[..i], &s[i + c.len_utf8()..]))
+                    .unwrap_or_else(|e| panic!("{e}"));
+            }
         }
     }
 
