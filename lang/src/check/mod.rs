@@ -17,8 +17,35 @@ use crate::diag::{did_you_mean, Diagnostic};
 use crate::stdlib;
 use dexl_runtime::program::*;
 use dexl_runtime::units::Dimension;
-use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
+
+/// The checker's name tables (scopes, definitions, tasks) hash with FNV-1a:
+/// the keys are short names from the script being checked, where SipHash's
+/// resistance to chosen keys buys nothing and costs a good share of the check.
+type HashMap<K, V> = std::collections::HashMap<K, V, std::hash::BuildHasherDefault<NameHasher>>;
+/// See [`HashMap`].
+type HashSet<K> = std::collections::HashSet<K, std::hash::BuildHasherDefault<NameHasher>>;
+
+/// FNV-1a, 64 bit.
+pub(crate) struct NameHasher(u64);
+
+impl Default for NameHasher {
+    fn default() -> Self {
+        NameHasher(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl std::hash::Hasher for NameHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
 pub(crate) use value::Value;
 
 /// Largest number of statements an expanded program may have.
@@ -91,16 +118,16 @@ pub(crate) fn check_script(
         sources,
         file: 0,
         diags: Vec::new(),
-        names: HashMap::new(),
-        scopes: vec![HashMap::new()],
-        tasks: HashMap::new(),
-        called: HashSet::new(),
-        used: HashSet::new(),
+        names: HashMap::default(),
+        scopes: vec![HashMap::default()],
+        tasks: HashMap::default(),
+        called: HashSet::default(),
+        used: HashSet::default(),
         grasp: None,
         call_stack: Vec::new(),
         statement_limit_hit: false,
         dry: false,
-        settings_seen: HashMap::new(),
+        settings_seen: HashMap::default(),
     };
     c.items(&script.items);
     c.check_uncalled_tasks();
@@ -373,7 +400,7 @@ impl Checker {
             moment_n_m: [[0.0; 2]; 3],
             span: self.sp(f.span),
         };
-        let mut seen: HashMap<String, Sp> = HashMap::new();
+        let mut seen: HashMap<String, Sp> = HashMap::default();
         for (c, iv) in &f.ranges {
             if let Some(prev) = seen.insert(c.text.clone(), c.span) {
                 let d = Diagnostic::new(
@@ -412,7 +439,7 @@ impl Checker {
 
     fn register_task(&mut self, t: &Arc<TaskDef>) {
         if self.define(&t.name, Kind::Task) {
-            let mut seen: HashMap<&str, Sp> = HashMap::new();
+            let mut seen: HashMap<&str, Sp> = HashMap::default();
             for (p, _) in &t.params {
                 if let Some(prev) = seen.insert(&p.text, p.span) {
                     let d = Diagnostic::new(
@@ -447,7 +474,7 @@ impl Checker {
             if self.grasp.is_none() && !self.prog.grasps.is_empty() {
                 self.grasp = Some(self.prog.grasps.len() - 1);
             }
-            let mut scope = HashMap::new();
+            let mut scope = HashMap::default();
             for (p, default) in &t.params {
                 let v = match default {
                     Some(e) => self.eval(e),
@@ -493,7 +520,7 @@ impl Checker {
             Stmt::Call { name, args, span } => self.call(name, args, *span),
             Stmt::Repeat { count, body, span } => {
                 let n = self.count(count);
-                self.scopes.push(HashMap::new());
+                self.scopes.push(HashMap::default());
                 let mut once = Vec::new();
                 for st in body {
                     once.extend(self.stmt(st));
@@ -583,7 +610,7 @@ impl Checker {
             self.called.insert(name.text.clone());
         }
         // Bind arguments in the caller's scope.
-        let mut bound: HashMap<String, Value> = HashMap::new();
+        let mut bound: HashMap<String, Value> = HashMap::default();
         let mut positional = 0usize;
         for a in args {
             let v = self.eval(&a.value);
@@ -636,7 +663,7 @@ impl Checker {
         }
         let saved_file = self.file;
         self.file = file;
-        let mut scope = HashMap::new();
+        let mut scope = HashMap::default();
         let mut missing = Vec::new();
         for (p, default) in &task.params {
             let v = match bound.remove(&p.text) {
