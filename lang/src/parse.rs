@@ -1009,18 +1009,17 @@ impl Builder<'_> {
     fn cond(&mut self, p: Pair<Rule>) -> CondDef {
         let s = sp(&p);
         match p.as_rule() {
-            Rule::cond => {
-                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
-                if v.len() == 1 {
-                    v.pop().expect("one element")
-                } else {
-                    CondDef::Or(v, s)
+            Rule::cond | Rule::cond_and => {
+                let or = p.as_rule() == Rule::cond;
+                let children = p.into_inner();
+                let mut probe = children.clone();
+                if let (Some(q), None) = (probe.next(), probe.next()) {
+                    // A single operand is the condition itself (no vector).
+                    return self.cond(q);
                 }
-            }
-            Rule::cond_and => {
-                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
-                if v.len() == 1 {
-                    v.pop().expect("one element")
+                let v: Vec<CondDef> = children.map(|q| self.cond(q)).collect();
+                if or {
+                    CondDef::Or(v, s)
                 } else {
                     CondDef::And(v, s)
                 }
