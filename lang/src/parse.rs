@@ -4,6 +4,12 @@
 //! expected. Before pest runs, the bracket nesting is bounded
 //! ([`MAX_NESTING`]) so that deeply nested input gives a diagnostic instead of a
 //! stack overflow; the grammar has no other unbounded recursion.
+//!
+//! Two grammars, one language (DESIGN §7: parse + check of 10 000 lines ≤ 50 ms):
+//! the AST is built from `dexl_fast.pest`, run on the text with whitespace and
+//! comments blanked to spaces (`ignorable_mask`); when it fails, the script is
+//! parsed again with the reference grammar `dexl.pest`, whose rules and tokens
+//! word the error. The `fast_grammar_*` tests check that the two agree.
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
@@ -16,26 +22,54 @@ use pest::Parser as _;
 pub const MAX_NESTING: usize = 32;
 
 mod grammar {
-    //! The pest parser generated from `dexl.pest`.
+    //! The pest parser generated from `dexl.pest`: the reference grammar, used for
+    //! syntax errors (their wording comes from its rules and tokens).
     #![allow(missing_docs)]
     #[derive(pest_derive::Parser)]
     #[grammar = "dexl.pest"]
     pub struct DexlParser;
 }
-use grammar::{DexlParser, Rule};
+mod fast {
+    //! The pest parser generated from `dexl_fast.pest`: the same language and
+    //! visible pairs as `dexl.pest`, fewer attempts; the AST is built from it.
+    #![allow(missing_docs)]
+    #[derive(pest_derive::Parser)]
+    #[grammar = "dexl_fast.pest"]
+    pub struct FastParser;
+}
+use fast::{FastParser, Rule};
+use grammar::DexlParser;
 
 /// Parses a script. `file` is the file id the diagnostics' spans carry.
 pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
     if let Some(d) = check_nesting(text, file) {
         return Err(vec![d]);
     }
-    let pairs = match DexlParser::parse(Rule::file, text) {
+    // The fast grammar reads the text with whitespace and comments blanked
+    // (see `ignorable_mask`); the builder reads span text from `text` itself.
+    let (mask, blanked) = ignorable_mask(text);
+    let pairs = match FastParser::parse(Rule::file, &blanked) {
         Ok(p) => p,
-        Err(e) => return Err(vec![syntax_error(text, file, e)]),
+        Err(_) => {
+            // The reference grammar words the error (same language, see `fast`).
+            return Err(vec![match DexlParser::parse(grammar::Rule::file, text) {
+                Err(e) => syntax_error(text, file, e),
+                Ok(_) => Diagnostic::new(
+                    "dexl::syntax",
+                    "the parser's two grammars disagree on this script (a bug)",
+                    Span {
+                        file,
+                        start: 0,
+                        end: 0,
+                    },
+                ),
+            }]);
+        }
     };
-    IGNORABLE.with(|m| *m.borrow_mut() = ignorable_mask(text));
+    IGNORABLE.with(|m| *m.borrow_mut() = mask);
     let mut b = Builder {
         file,
+        text,
         errors: Vec::new(),
     };
     let mut items = Vec::new();
@@ -61,7 +95,13 @@ fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
     let mut depth = 0usize;
     let mut i = 0;
     while i < bytes.len() {
-        match bytes[i] {
+        let c = bytes[i];
+        // Letters, digits, `_` and spaces: the usual bytes, none of them a bracket.
+        if c.is_ascii_alphanumeric() || c == b' ' || c == b'_' {
+            i += 1;
+            continue;
+        }
+        match c {
             b'/' if bytes.get(i + 1) == Some(&b'/') => {
                 while i < bytes.len() && bytes[i] != b'\n' {
                     i += 1;
@@ -95,7 +135,8 @@ fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
 }
 
 /// What a grammar rule means to a user (None: not worth mentioning).
-fn rule_words(r: Rule) -> Option<&'static str> {
+fn rule_words(r: grammar::Rule) -> Option<&'static str> {
+    use grammar::Rule;
     Some(match r {
         Rule::EOI => "end of file",
         Rule::ident | Rule::word_ref => "a name",
@@ -124,7 +165,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
     })
 }
 
-fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnostic {
+fn syntax_error(text: &str, file: u32, e: pest::error::Error<grammar::Rule>) -> Diagnostic {
     let pos = match e.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((s, _)) => s,
@@ -141,7 +182,7 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<Rule>) -> Diagnosti
     }
     // Literal tokens (`=`, `{`, keywords) need pest's detailed attempts.
     pest::set_error_detail(true);
-    if let Err(e2) = DexlParser::parse(Rule::file, text) {
+    if let Err(e2) = DexlParser::parse(grammar::Rule::file, text) {
         if let Some(att) = e2.parse_attempts() {
             for t in att.expected_tokens() {
                 let token = t.to_string();
@@ -289,7 +330,7 @@ fn word_before(text: &str, pos: usize) -> Option<(usize, &str)> {
 }
 
 fn is_keyword(w: &str) -> bool {
-    DexlParser::parse(Rule::keyword, w)
+    DexlParser::parse(grammar::Rule::keyword, w)
         .map(|p| p.as_str().len() == w.len())
         .unwrap_or(false)
 }
@@ -338,8 +379,10 @@ fn looks_like_unit(w: &str) -> bool {
     COMMON.contains(&w)
 }
 
-struct Builder {
+struct Builder<'t> {
     file: u32,
+    /// The source text (the pairs' input is its blanked copy).
+    text: &'t str,
     errors: Vec<Diagnostic>,
 }
 
@@ -348,22 +391,57 @@ thread_local! {
     static IGNORABLE: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-fn ignorable_mask(text: &str) -> Vec<bool> {
+/// The ignorable mask of `text` (per byte: ASCII whitespace or inside a `//`
+/// comment), and `text` blanked for the fast grammar.
+///
+/// Blanking, the lexing step in front of `dexl_fast.pest`: every byte that
+/// `dexl.pest` skips as WHITESPACE (space, `\n`, `\t`, `\r`, U+FEFF) or as a
+/// COMMENT (the first `//` of a line to the end of the line) becomes a space, so
+/// the fast grammar's whitespace is one character and it has no comments. Byte
+/// offsets do not move. The two readings agree because no token contains those
+/// bytes and a `//` is always a comment where the grammar meets it (no token has
+/// a `/` but the operator, and whitespace is skipped before every operator); the
+/// `fast_grammar_*` tests check it.
+fn ignorable_mask(text: &str) -> (Vec<bool>, String) {
     let b = text.as_bytes();
     let mut m = vec![false; b.len()];
+    let mut out = b.to_vec();
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
-            while i < b.len() && b[i] != b'\n' {
-                m[i] = true;
-                i += 1;
-            }
+        let c = b[i];
+        // Most bytes: printable ASCII other than `/`, or UTF-8 other than U+FEFF.
+        if c > b' ' && c != b'/' && c != 0xEF {
+            i += 1;
             continue;
         }
-        m[i] = b[i].is_ascii_whitespace();
+        if c == b'/' && b.get(i + 1) == Some(&b'/') {
+            let end = b[i..]
+                .iter()
+                .position(|x| *x == b'\n')
+                .map_or(b.len(), |k| i + k);
+            m[i..end].fill(true);
+            out[i..end].fill(b' ');
+            i = end;
+            continue;
+        }
+        m[i] = c.is_ascii_whitespace();
+        match c {
+            b'\n' | b'\t' | b'\r' => out[i] = b' ',
+            0xEF if b[i + 1..].starts_with(&[0xBB, 0xBF]) => {
+                // U+FEFF: three bytes, three spaces (the mask stays false, as before).
+                out[i..i + 3].copy_from_slice(b"   ");
+                i += 3;
+                continue;
+            }
+            _ => {}
+        }
         i += 1;
     }
-    m
+    // Only whole characters (ASCII ones, U+FEFF, comment bodies, which end at a
+    // newline or the end of the text) were replaced, by ASCII spaces: the bytes
+    // are still UTF-8.
+    let blanked = String::from_utf8(out).expect("blanking keeps UTF-8");
+    (m, blanked)
 }
 
 /// The span of a pair without the whitespace and comments pest's implicit
@@ -381,17 +459,46 @@ fn sp(p: &Pair<Rule>) -> Sp {
     Sp { start, end }
 }
 
-/// The operator characters (not whitespace, not comments) in `input[from..to]`.
-fn ops_between(input: &str, from: usize, to: usize) -> Vec<u8> {
+/// The operator characters (not whitespace, not comments) in `input[from..to]`,
+/// summarised without allocating: the first one, and the `-` signs after it.
+#[derive(Default)]
+struct Gap {
+    /// The first operator character.
+    first: Option<u8>,
+    /// `-` characters after the first operator character.
+    minus_after_first: usize,
+    /// Any `/`.
+    slash: bool,
+}
+
+impl Gap {
+    /// All `-` characters, the first one included.
+    fn minus(&self) -> usize {
+        self.minus_after_first + usize::from(self.first == Some(b'-'))
+    }
+}
+
+fn ops_between(input: &str, from: usize, to: usize) -> Gap {
+    let bytes = &input.as_bytes()[from..to];
+    let mut g = Gap::default();
+    if bytes.is_empty() {
+        return g;
+    }
     IGNORABLE.with(|m| {
         let m = m.borrow();
-        input.as_bytes()[from..to]
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !m.get(from + i).copied().unwrap_or(false))
-            .map(|(_, b)| *b)
-            .collect()
-    })
+        for (i, b) in bytes.iter().enumerate() {
+            if m.get(from + i).copied().unwrap_or(false) {
+                continue;
+            }
+            if g.first.is_none() {
+                g.first = Some(*b);
+            } else if *b == b'-' {
+                g.minus_after_first += 1;
+            }
+            g.slash |= *b == b'/';
+        }
+    });
+    g
 }
 
 fn name(p: Pair<Rule>) -> Name {
@@ -410,7 +517,7 @@ fn cmp_op(p: &Pair<Rule>) -> CmpOp {
     }
 }
 
-impl Builder {
+impl Builder<'_> {
     fn span(&self, s: Sp) -> Span {
         Span {
             file: self.file,
@@ -497,12 +604,12 @@ impl Builder {
                     params.push((pn, default));
                 }
                 let body = self.block(it.next().expect("grammar: task body"));
-                Item::Task(TaskDef {
+                Item::Task(std::sync::Arc::new(TaskDef {
                     name: n,
                     params,
                     body,
                     span,
-                })
+                }))
             }
             _ => Item::Stmt(self.stmt(p)),
         }
@@ -902,18 +1009,17 @@ impl Builder {
     fn cond(&mut self, p: Pair<Rule>) -> CondDef {
         let s = sp(&p);
         match p.as_rule() {
-            Rule::cond => {
-                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
-                if v.len() == 1 {
-                    v.pop().expect("one element")
-                } else {
-                    CondDef::Or(v, s)
+            Rule::cond | Rule::cond_and => {
+                let or = p.as_rule() == Rule::cond;
+                let children = p.into_inner();
+                let mut probe = children.clone();
+                if let (Some(q), None) = (probe.next(), probe.next()) {
+                    // A single operand is the condition itself (no vector).
+                    return self.cond(q);
                 }
-            }
-            Rule::cond_and => {
-                let mut v: Vec<CondDef> = p.into_inner().map(|q| self.cond(q)).collect();
-                if v.len() == 1 {
-                    v.pop().expect("one element")
+                let v: Vec<CondDef> = children.map(|q| self.cond(q)).collect();
+                if or {
+                    CondDef::Or(v, s)
                 } else {
                     CondDef::And(v, s)
                 }
@@ -961,13 +1067,12 @@ impl Builder {
         p.into_inner()
             .map(|a| {
                 let span = sp(&a);
-                let inner: Vec<Pair<Rule>> = a.into_inner().collect();
-                let (n, e) = if inner.len() == 2 {
-                    let mut it = inner.into_iter();
-                    let n = it.next().map(name);
-                    (n, it.next().expect("grammar: arg value"))
-                } else {
-                    (None, inner.into_iter().next().expect("grammar: arg value"))
+                let mut inner = a.into_inner();
+                let first = inner.next().expect("grammar: arg value");
+                // `arg = { (arg_name ~ "=")? ~ expr }`: a second pair means a name.
+                let (n, e) = match inner.next() {
+                    Some(value) => (Some(name(first)), value),
+                    None => (None, first),
                 };
                 Arg {
                     name: n,
@@ -990,13 +1095,11 @@ impl Builder {
     fn unit(&mut self, p: Pair<Rule>) -> UnitExpr {
         let span = sp(&p);
         let mut factors = Vec::new();
-        let input = p.get_input();
+        let input = self.text;
         let mut prev_end: Option<usize> = None;
         for q in p.into_inner() {
             let op = match prev_end {
-                Some(e) if ops_between(input, e, q.as_span().start()).contains(&b'/') => {
-                    UnitOp::Div
-                }
+                Some(e) if ops_between(input, e, q.as_span().start()).slash => UnitOp::Div,
                 _ => UnitOp::Mul,
             };
             prev_end = Some(q.as_span().end());
@@ -1037,24 +1140,46 @@ impl Builder {
         let span = sp(&p);
         match p.as_rule() {
             Rule::expr => {
-                let input = p.get_input();
+                let input = self.text;
                 let mut prev_end = p.as_span().start();
+                let children = p.into_inner();
+                let mut probe = children.clone();
+                if let (Some(q), None) = (probe.next(), probe.next()) {
+                    // One operand (the usual case): what the chain building below
+                    // gives for a single term, without its vectors.
+                    let negs = ops_between(input, prev_end, q.as_span().start()).minus();
+                    let mut e = self.expr(q);
+                    if negs % 2 == 1 {
+                        let s = Sp {
+                            start: e.span.start.saturating_sub(1),
+                            end: e.span.end,
+                        };
+                        e = Expr {
+                            kind: ExprKind::Neg(Box::new(e)),
+                            span: s,
+                        };
+                    }
+                    if matches!(e.kind, ExprKind::Neg(_)) || e.span.start > span.start {
+                        e.span = span;
+                    }
+                    return e;
+                }
                 // terms: (additive op, [(multiplicative op, operand)])
                 let mut terms: Vec<(BinOp, Vec<(BinOp, Expr)>)> = Vec::new();
-                for (i, q) in p.into_inner().enumerate() {
+                for (i, q) in children.enumerate() {
                     let start = q.as_span().start();
                     let gap = ops_between(input, prev_end, start);
                     prev_end = q.as_span().end();
                     let (op, negs) = if i == 0 {
-                        (BinOp::Add, gap.iter().filter(|c| **c == b'-').count())
+                        (BinOp::Add, gap.minus())
                     } else {
-                        let op = match gap.first() {
+                        let op = match gap.first {
                             Some(b'+') => BinOp::Add,
                             Some(b'-') => BinOp::Sub,
                             Some(b'*') => BinOp::Mul,
                             _ => BinOp::Div,
                         };
-                        (op, gap.iter().skip(1).filter(|c| **c == b'-').count())
+                        (op, gap.minus_after_first)
                     };
                     let mut e = self.expr(q);
                     if negs % 2 == 1 {
@@ -1113,13 +1238,10 @@ impl Builder {
                 }
             }
             Rule::pose_ang => {
-                let input = p.get_input();
+                let input = self.text;
                 let start = p.as_span().start();
                 let q = p.into_inner().next().expect("grammar: unary operand");
-                let negs = ops_between(input, start, q.as_span().start())
-                    .iter()
-                    .filter(|c| **c == b'-')
-                    .count();
+                let negs = ops_between(input, start, q.as_span().start()).minus();
                 let e = self.expr(q);
                 if negs % 2 == 1 {
                     Expr {
@@ -1240,6 +1362,304 @@ mod tests {
         let e = parse("set timestep 1 ms", 0).expect_err("syntax");
         assert_eq!(e[0].code, "dexl::syntax");
         assert!(e[0].message.contains("`=`"), "{}", e[0].message);
+    }
+
+    /// Every visible pair of a parse, as (rule name, start, end): the shape the
+    /// builder reads. `None` when the text does not parse.
+    fn shape<R: pest::RuleType>(
+        r: Result<pest::iterators::Pairs<'_, R>, pest::error::Error<R>>,
+    ) -> Option<Vec<(String, usize, usize)>> {
+        r.ok().map(|pairs| {
+            pairs
+                .flatten()
+                .map(|p| {
+                    (
+                        format!("{:?}", p.as_rule()),
+                        p.as_span().start(),
+                        p.as_span().end(),
+                    )
+                })
+                .collect()
+        })
+    }
+
+    /// The fast grammar and the reference grammar agree on `text`: both reject it,
+    /// or both accept it with the same pairs.
+    fn agree(text: &str) -> Result<(), String> {
+        let blanked = ignorable_mask(text).1;
+        let a = shape(FastParser::parse(Rule::file, &blanked));
+        let b = shape(DexlParser::parse(grammar::Rule::file, text));
+        if a == b {
+            Ok(())
+        } else {
+            Err(format!(
+                "grammars disagree on {text:?}: fast {:?}, reference {:?}",
+                a.is_some(),
+                b.is_some()
+            ))
+        }
+    }
+
+    /// All `.dex` files of the repository's examples, golden scripts and stdlib.
+    fn corpus() -> Vec<String> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut out = Vec::new();
+        let mut dirs = vec![
+            root.join("examples"),
+            root.join("tests/scripts"),
+            root.join("stdlib"),
+        ];
+        while let Some(d) = dirs.pop() {
+            let Ok(rd) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                let path = e.path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|x| x == "dex") {
+                    if let Ok(t) = std::fs::read_to_string(&path) {
+                        out.push(t);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_grammar_agrees_on_the_corpus() {
+        let c = corpus();
+        assert!(c.len() > 20, "corpus has {} scripts", c.len());
+        for t in &c {
+            agree(t).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    /// One or more lines for every rule of the grammar, and the odd corners
+    /// (keyword prefixes, signs, comments and U+FEFF between tokens).
+    const SNIPPETS: &[&str] = &[
+        "use hand karlsruhe\nuse backend rapier\nuse shapes sphere",
+        "set timestep = 1 ms\nset gravity = (0, 0, -9.81) m/s^2",
+        "let a = 1 m*s^-2\nlet b = - - 3 mm + 2 * x / y - -z\nlet c = .5e-3 kg + 1.e2 g + 2E+1 g",
+        "let e = at (0, 0, 1) mm rot z 90 deg rpy (0, 0, 10) deg\nlet f = at p rot (0, 0, 1) -30 deg rot x -q",
+        "let g = attach\nlet h = (1, 2, 3,) N\nlet i = ((1)) mm\nlet j = (1, 2) / (3, 4) cm^2 * um^-1",
+        "object peg = cylinder(radius = 6 mm, height = 60 mm) { mass = 40 g pose = at (0, 0, 1) mm }",
+        "fixture block = box(size = (1, 2, 3) mm)\nobject o = sphere(r = 1 GPa * Pa / Hz * rad)",
+        "hand h { palm = 1 mm finger f1 { joint q1 revolute axis (0, 0, 1) limits [-90, 90] deg torque <= 1 N*m home = 0 deg link 40 mm tip point } }",
+        "hand h { finger f2 { joint q prismatic effort <= 2 N force <= 1 N tip sphere(radius = 10 mm) width = 2 mm } }",
+        "grasp peg with karlsruhe { f1: PF at surface(angle = 30 deg, z = 10 mm) mu = 0.5 mu_torsion = 0.1 rolls f2: P at point (0, 0, 1) mm normal (0, 0, -1) slips fixed normal_force in [0.1, 2] N normal_force <= 3 N f3: SF at surface() }",
+        "forces insertion { fx in [-1, 1] N mz in [0, 2] N*m fy in [0, 1] }",
+        "task t(a = 1 mm, b) { FREE_MOVE translate (0, 0, 1) * a in 1 s }\nt(a = 2 mm, b = 3)\nt(1, 2,)\nt()",
+        "GUARDED_MOVE to at (0, 0, 0) mm at 10 mm/s profile = trapezoid force internal 2 N load force (0, 0, -1) N moment (0, 0, 0) N*m until contact(a, b) and (fz > 1 N or slip(any)) or timeout 5 s",
+        "COMPLIANT_MOVE circle(center = (0, 0, 0) mm, angle = 90 deg) in 2 s stiffness full (1, 2, 3, 4, 5, 6,) damping ratio 0.7",
+        "FREE_MOVE path [(0, 0, 0) mm, (1, 1, 1) mm,] in 1 s stiffness angular (1, 1, 1) N*mm/rad damping linear (1, 1, 1) N*s/m angular (1, 1, 1) N*mm*s/rad",
+        "FREE_MOVE rotate(axis = (0, 0, 1), angle = 10 deg) at 30 deg/s force min_normal force stable(min_security = 0.3) load moment (0, 0, 1) N*m",
+        "FREE_MOVE screw(axis = (0, 0, 1), distance = 1 mm, angle = 1 deg) in 1 s force max_margin force max_margin(method = x) force secure(s = 0.1) force barkat force barkat(k = 1) force optimal over area(w = 1) force optimal over area",
+        "GUARDED_MOVE translate x in 1 s until distance(a, b) <= 1 mm or depth(a, b) >= 2 mm or joint(f1.q1) > 1 deg or pose(peg).z < 1 mm or f2.normal > 2 N or fx >= 1 N and mz < 0",
+        "repeat 3 { report grasp let k = 1 load peg force (0, 0, -1) N repeat 2 { } }\nreport forces with stable(min_security = 0.3)\nreport forces\nreport pose(peg)\nreport joints",
+        "expect final force_closure\nexpect feasible\nexpect prehensile\nexpect pose(peg).z within 50 mm of -200 mm\nexpect final fz <= 3 N",
+        "settle = 3\nletx = 3\ntaskfoo(a) { }\nsetup(1)\nrepeated(2)\nreporter(x)\nFREE_MOVEX(1)\nexpected(1)",
+        "x // comment\n(1)\n\u{FEFF}let a = 1\r\nlet b=1//c\nlet c = 2 //\n* 3\nlet d = 1 m//x\n/s\nlet e = 1 m\t/\u{FEFF}s // end",
+        "let a = 3 inch\nlet b = 1 mm^10\nlet c = 1e999\nlet d = 1 mm ^2\nlet e = 1 m^ 2\nlet f = at rot z 1 deg\nexpectpose(peg).z > 1 mm\nrepeatx (1) {}",
+    ];
+
+    #[test]
+    fn fast_grammar_agrees_on_snippets_and_their_variants() {
+        for (k, s) in SNIPPETS.iter().enumerate() {
+            // All but the last (syntax errors on purpose) are valid syntax.
+            let parses = DexlParser::parse(grammar::Rule::file, s).is_ok();
+            assert_eq!(parses, k + 1 < SNIPPETS.len(), "snippet {k}: {s:?}");
+            agree(s).unwrap_or_else(|e| panic!("{e}"));
+            for ws in ["\t", "\n", "  ", " // c\n", "\u{FEFF}", "\r\n", "", "//"] {
+                agree(&s.replace(' ', ws)).unwrap_or_else(|e| panic!("{e}"));
+            }
+            // Every prefix, and the text with any one character left out.
+            for (i, c) in s.char_indices() {
+                agree(&s[..i]).unwrap_or_else(|e| panic!("{e}"));
+                agree(&format!("{}{}", &s[..i], &s[i + c.len_utf8()..]))
+                    .unwrap_or_else(|e| panic!("{e}"));
+            }
+        }
+    }
+
+    /// Words and symbols of the grammar, near misses of keywords and units,
+    /// whitespace, comments and signs.
+    const PIECES: &[&str] = &[
+        " ",
+        "\n",
+        "\t",
+        "\r",
+        "\u{FEFF}",
+        "// c\n",
+        "//",
+        "/",
+        "-",
+        "+",
+        "*",
+        "^",
+        "(",
+        ")",
+        "[",
+        "]",
+        "{",
+        "}",
+        ",",
+        ".",
+        "=",
+        ":",
+        "<",
+        "<=",
+        ">",
+        ">=",
+        "0",
+        "1.5",
+        ".5",
+        "2e3",
+        "1e",
+        "mm",
+        "m",
+        "ms",
+        "mN",
+        "s",
+        "N",
+        "deg",
+        "rad",
+        "g",
+        "kg",
+        "cm",
+        "um",
+        "Hz",
+        "GPa",
+        "Pa",
+        "inch",
+        "x",
+        "y",
+        "z",
+        "a",
+        "an",
+        "and",
+        "at",
+        "att",
+        "in",
+        "ins",
+        "into",
+        "or",
+        "of",
+        "over",
+        "set",
+        "settle",
+        "let",
+        "letx",
+        "use",
+        "task",
+        "taskx",
+        "repeat",
+        "report",
+        "expect",
+        "final",
+        "load",
+        "object",
+        "fixture",
+        "hand",
+        "finger",
+        "joint",
+        "link",
+        "tip",
+        "grasp",
+        "with",
+        "within",
+        "forces",
+        "force",
+        "fx",
+        "fz",
+        "mz",
+        "moment",
+        "normal",
+        "normal_force",
+        "point",
+        "surface",
+        "P",
+        "PF",
+        "SF",
+        "mu",
+        "mu_torsion",
+        "rolls",
+        "slips",
+        "fixed",
+        "FREE_MOVE",
+        "GUARDED_MOVE",
+        "COMPLIANT_MOVE",
+        "FREE_MOVEX",
+        "translate",
+        "rotate",
+        "screw",
+        "to",
+        "circle",
+        "path",
+        "profile",
+        "until",
+        "contact",
+        "slip",
+        "timeout",
+        "distance",
+        "depth",
+        "pose",
+        "stiffness",
+        "linear",
+        "angular",
+        "full",
+        "damping",
+        "ratio",
+        "rot",
+        "rpy",
+        "internal",
+        "min_normal",
+        "max_margin",
+        "stable",
+        "secure",
+        "optimal",
+        "barkat",
+        "revolute",
+        "prismatic",
+        "axis",
+        "limits",
+        "home",
+        "torque",
+        "effort",
+        "joints",
+        "feasible",
+        "force_closure",
+        "prehensile",
+        "peg",
+        "f2",
+        "_q",
+        "step1",
+        "shapes",
+        "backend",
+    ];
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 400, .. proptest::prelude::ProptestConfig::default() })]
+
+        #[test]
+        fn fast_grammar_agrees_on_token_soup(idx in proptest::collection::vec(0..PIECES.len(), 0..60), sep in 0usize..3) {
+            let glue = [" ", "", "\n"][sep];
+            let s: Vec<&str> = idx.iter().map(|i| PIECES[*i]).collect();
+            agree(&s.join(glue)).map_err(proptest::test_runner::TestCaseError::fail)?;
+        }
+
+        #[test]
+        fn fast_grammar_agrees_on_mutated_scripts(which in 0usize..1000, cut in 0usize..100_000, len in 0usize..12, ins in proptest::option::of(0..PIECES.len())) {
+            let c = corpus();
+            let t = &c[which % c.len()];
+            let cut = cut % (t.len() + 1);
+            let cut = (0..=cut).rev().find(|i| t.is_char_boundary(*i)).unwrap_or(0);
+            let end = (cut + len).min(t.len());
+            let end = (end..=t.len()).find(|i| t.is_char_boundary(*i)).unwrap_or(t.len());
+            let s = format!("{}{}{}", &t[..cut], ins.map(|i| PIECES[i]).unwrap_or(""), &t[end..]);
+            agree(&s).map_err(proptest::test_runner::TestCaseError::fail)?;
+        }
     }
 
     #[test]
