@@ -32,17 +32,7 @@ pub struct GripMatrix {
 impl GripMatrix {
     /// Builds G, N and G⁺ for `contacts` (frames in object coordinates).
     pub fn new(contacts: &[Contact]) -> Self {
-        let mut offsets = Vec::with_capacity(contacts.len());
-        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
-        let mut g = DMatrix::zeros(6, n);
-        let mut col = 0;
-        for c in contacts {
-            offsets.push(col);
-            let block = nalgebra::DMatrix::from_fn(6, 6, |i, j| wrench_matrix(&c.frame)[(i, j)])
-                * c.model.wrench_basis();
-            g.view_mut((0, col), (6, c.model.dof())).copy_from(&block);
-            col += c.model.dof();
-        }
+        let (g, offsets) = grip_map(contacts);
         // Full SVD of Gᵀ (n × 6) gives V (n × n) whose trailing columns span ker G.
         let (null, pinv, rank) = null_and_pinv(&g);
         Self {
@@ -79,6 +69,38 @@ impl GripMatrix {
         let r = &self.g * f;
         Wrench::from_vector(&nalgebra::Vector6::from_column_slice(r.as_slice())) + *w
     }
+}
+
+/// The grip matrix G alone (6 × n) and the first column of each contact's block.
+pub fn grip_map(contacts: &[Contact]) -> (DMatrix<f64>, Vec<usize>) {
+    let mut offsets = Vec::with_capacity(contacts.len());
+    let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+    let mut g = DMatrix::zeros(6, n);
+    let mut col = 0;
+    for c in contacts {
+        offsets.push(col);
+        let w = wrench_matrix(&c.frame);
+        let w = DMatrix::from_fn(6, 6, |i, j| w[(i, j)]);
+        let block = w * c.model.wrench_basis();
+        g.view_mut((0, col), (6, c.model.dof())).copy_from(&block);
+        col += c.model.dof();
+    }
+    (g, offsets)
+}
+
+/// The minimum-norm equilibrium force `G⁺(−w) = Gᵀ (G Gᵀ)⁻¹ (−w)` when G has full
+/// row rank (a Cholesky factorisation of the 6 × 6 G Gᵀ); `None` when it has not,
+/// and [`GripMatrix::particular`] must be used.
+pub fn min_norm_force(g: &DMatrix<f64>, w: &Wrench) -> Option<DVector<f64>> {
+    let a = g * g.transpose();
+    let scale = a.diagonal().max().max(f64::MIN_POSITIVE);
+    let chol = nalgebra::Cholesky::new(a)?;
+    // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
+    if chol.l().diagonal().iter().any(|d| d * d < 1e-12 * scale) {
+        return None;
+    }
+    let y = chol.solve(&-DVector::from_column_slice(w.to_vector().as_slice()));
+    Some(g.transpose() * y)
 }
 
 /// The pairwise squeeze basis E (n × m(m−1)/2): column k holds unit forces along
@@ -186,5 +208,21 @@ mod tests {
         assert_eq!(gm.internal_dim(), 1);
         // The internal force squeezes: both components equal.
         assert!((gm.null[(0, 0)] - gm.null[(1, 0)]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn min_norm_force_equals_the_pseudo_inverse_solution() {
+        let w = Wrench::new(
+            Vector3::new(0.1, 0.0, -0.4),
+            Vector3::new(0.0, 0.002, 0.004),
+        );
+        let c = tripod();
+        let (g, _) = grip_map(&c);
+        let fast = min_norm_force(&g, &w).expect("a tripod has full rank");
+        let gm = GripMatrix::new(&c);
+        assert!((&fast - gm.particular(&w)).norm() < 1e-12 * (1.0 + fast.norm()));
+        // Rank-deficient grasps are left to the eigen-decomposition.
+        let (g2, _) = grip_map(&frictionless_pair());
+        assert!(min_norm_force(&g2, &w).is_none());
     }
 }

@@ -33,7 +33,7 @@ pub use gfo::{
     ConstraintKind, ContactForce, ContactLimits, ForceSolution, GfoError, GfoMethod, GfoProblem,
     SolveStatus, TorqueLimit,
 };
-pub use grip::{squeeze_basis, GripMatrix};
+pub use grip::{grip_map, min_norm_force, squeeze_basis, GripMatrix};
 pub use hooke_jeeves::{hooke_jeeves, HookeJeevesReport, HookeJeevesSettings};
 pub use interval_search::{
     interval_search, AreaGraspForce, BisectionOracle, FirstRun, IntervalSearchParams,

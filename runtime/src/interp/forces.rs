@@ -11,10 +11,10 @@
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::{
-    hooke_jeeves, interval_search, pair_squeezes, security_search, squeeze_basis, stability_search,
-    ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones, GripMatrix, HookeJeevesSettings,
-    IntervalSearchParams, MaxMarginSolver, MinNormalMethod, MinNormalSolver, StabilityError,
-    TaskPolytope, WrenchComponent,
+    grip_map, hooke_jeeves, interval_search, min_norm_force, pair_squeezes, security_search,
+    squeeze_basis, stability_search, ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones,
+    GripMatrix, HookeJeevesSettings, IntervalSearchParams, MaxMarginSolver, MinNormalMethod,
+    MinNormalSolver, StabilityError, TaskPolytope, WrenchComponent,
 };
 use crate::math::Wrench;
 use crate::program::{self, Bounds, ForceSpec, Span};
@@ -264,6 +264,16 @@ impl ForcePlan {
         limits: &[ContactLimits],
         span: Span,
     ) -> Result<ForceSolution, RunError> {
+        if let ForcePlan::Squeeze(sq) = self {
+            // The common case of a planned internal force: G⁺(−w) by a 6 × 6 solve.
+            let (g, _) = grip_map(contacts);
+            let (_, e) = squeeze_basis(contacts);
+            let particular =
+                min_norm_force(&g, w).unwrap_or_else(|| GripMatrix::new(contacts).particular(w));
+            let f = particular + e * DVector::from_column_slice(sq);
+            let r = (&g * &f + DVector::from_column_slice(w.to_vector().as_slice())).norm();
+            return equilibrium(contacts, f, r, w, span);
+        }
         let grip = GripMatrix::new(contacts);
         let gfo = |e: crate::grasp::GfoError| {
             RunError::new(
@@ -288,10 +298,7 @@ impl ForcePlan {
                     .solution
                     .f
             }
-            ForcePlan::Squeeze(s) => {
-                let (_, e) = squeeze_basis(contacts);
-                grip.particular(w) + e * DVector::from_column_slice(s)
-            }
+            ForcePlan::Squeeze(_) => unreachable!("solved above"),
             ForcePlan::Stable(frac) => {
                 let cones =
                     GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
@@ -315,20 +322,32 @@ impl ForcePlan {
             }
         };
         let r = grip.residual(&f, w).norm();
-        if r > EQUILIBRIUM_TOL * w.norm().max(1e-12) + 1e-12 {
-            return Err(RunError::new(
+        equilibrium(contacts, f, r, w, span)
+    }
+}
+
+/// Accepts `f` when its equilibrium residual `r` is within [`EQUILIBRIUM_TOL`] of |w|.
+fn equilibrium(
+    contacts: &[Contact],
+    f: DVector<f64>,
+    r: f64,
+    w: &Wrench,
+    span: Span,
+) -> Result<ForceSolution, RunError> {
+    if r > EQUILIBRIUM_TOL * w.norm().max(1e-12) + 1e-12 {
+        let rank = GripMatrix::new(contacts).rank;
+        return Err(RunError::new(
                 "dexl::grasp::equilibrium",
                 format!(
                     "the contacts cannot balance the object's load: {r:.3e} of {:.3e} N remains (G has rank {})",
                     w.norm(),
-                    grip.rank
+                    rank
                 ),
                 "the grasp cannot resist this wrench: add a contact or friction",
             )
             .at(span));
-        }
-        Ok(ForceSolution::new(contacts, f))
     }
+    Ok(ForceSolution::new(contacts, f))
 }
 
 /// The script name of a force spec, for messages.
