@@ -10,30 +10,11 @@ use dexl_runtime::contact::{
 use dexl_runtime::geometry::{CylinderSide, Hemisphere};
 use dexl_runtime::math::{Pose, Profile, ScrewMotion};
 use nalgebra::{Point3, Vector2, Vector3};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Counts heap allocations, to check that the step allocates nothing.
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
 
 fn rolling_step(c: &mut Criterion) {
     let tip = Hemisphere::new(0.01).expect("positive radius");
@@ -64,10 +45,10 @@ fn rolling_step(c: &mut Criterion) {
     let mut out = [FingerStep::default(); 3];
     // The hot path must not allocate.
     let mut s = start;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    rk4_rolling_step(&fingers, &mut s, &object, 0.7, 1e-3, &mut out)
-        .expect("contacts stay on their patches");
-    let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocated = allocations(|| {
+        rk4_rolling_step(&fingers, &mut s, &object, 0.7, 1e-3, &mut out)
+            .expect("contacts stay on their patches");
+    });
     assert_eq!(allocated, 0, "rolling step allocated {allocated} times");
     c.bench_function("rolling RK4 step, 3 fingers", |b| {
         let mut states = start;
