@@ -10,6 +10,7 @@
 
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
+use crate::grasp::barkat::{self, BarkatContact, BarkatProblem};
 use crate::grasp::{
     grip_map, hooke_jeeves, interval_search, min_norm_force, pair_squeezes, security_search,
     squeeze_basis, stability_search, ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones,
@@ -200,11 +201,15 @@ impl ForcePlan {
             }
             ForceSpec::Stable { min_security } => {
                 let mut plan = ForcePlan::Stable(*min_security);
-                Ok(ForcePlan::Squeeze(plan.solve(contacts, w, bounds, &[], span)?.squeeze))
+                Ok(ForcePlan::Squeeze(
+                    plan.solve(contacts, w, bounds, &[], span)?.squeeze,
+                ))
             }
             ForceSpec::Secure { min_stability } => {
                 let mut plan = ForcePlan::Secure(*min_stability);
-                Ok(ForcePlan::Squeeze(plan.solve(contacts, w, bounds, &[], span)?.squeeze))
+                Ok(ForcePlan::Squeeze(
+                    plan.solve(contacts, w, bounds, &[], span)?.squeeze,
+                ))
             }
             ForceSpec::OptimalOver {
                 area,
@@ -244,12 +249,45 @@ impl ForcePlan {
                 }
                 program::MarginMethod::HookeJeeves => ForcePlan::HookeJeeves(*facets as usize),
             }),
-            ForceSpec::Barkat { .. } => Err(RunError::new(
-                "dexl::run::not_supported",
-                "Barkat's hyperstatic model analyses one grasp of the paper's gripper; it is not a force plan for moves",
-                "use it in `report forces with barkat(…)`; choose `min_normal` or `max_margin` for the move",
-            )
-            .at(span)),
+            ForceSpec::Barkat { s_max, .. } => {
+                // Seed 002: the most secure forces of the hyperstatic grasp with the
+                // paper's gripper, planned once per move like the other searches.
+                if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
+                    return Err(RunError::new(
+                        "dexl::run::not_supported",
+                        "Barkat's hyperstatic model is for three PF fingertip contacts (seed 002)",
+                        "grasp with three PF contacts, or choose `min_normal` / `max_margin`",
+                    )
+                    .at(span));
+                }
+                let bc: Vec<BarkatContact> = contacts
+                    .iter()
+                    .map(|c| BarkatContact {
+                        point: c.point(),
+                        normal: c.normal(),
+                        mu: c.mu,
+                    })
+                    .collect();
+                let smax = s_max.unwrap_or(f64::INFINITY);
+                let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], [smax; 3]);
+                let mut problem = BarkatProblem::new(bc, Vector3::zeros(), Vector3::zeros(), model);
+                problem.load = *w;
+                problem.min_normal = (1e-3 * w.force.norm()).max(1e-9);
+                let sol = barkat::solve(&problem).map_err(|e| {
+                    RunError::new(
+                        e.code(),
+                        e.to_string(),
+                        "raise the securing limits or move the contacts",
+                    )
+                    .at(span)
+                })?;
+                let mut f = DVector::zeros(3 * contacts.len());
+                for (i, (fs, c)) in sol.fingers.iter().zip(contacts).enumerate() {
+                    let local = c.frame.rotation.inverse() * fs.force.vector;
+                    f.rows_mut(3 * i, 3).copy_from(&local);
+                }
+                Ok(ForcePlan::Squeeze(ForceSolution::new(contacts, f).squeeze))
+            }
         }
     }
 

@@ -567,7 +567,10 @@ impl<'p> Interpreter<'p> {
                 .map_err(|e| e.when(self.t))?;
             let planned_once = matches!(
                 spec,
-                ForceSpec::Stable { .. } | ForceSpec::Secure { .. } | ForceSpec::OptimalOver { .. }
+                ForceSpec::Stable { .. }
+                    | ForceSpec::Secure { .. }
+                    | ForceSpec::OptimalOver { .. }
+                    | ForceSpec::Barkat { .. }
             );
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
