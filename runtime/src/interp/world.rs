@@ -195,7 +195,10 @@ impl Fixtures {
     /// Exact distance from the object at `pose` to fixture `i` (m).
     pub fn distance(&self, i: usize, pose: &Pose) -> Result<f64, RunError> {
         let f = &self.fixtures[i];
-        let d = distance(&self.object, pose, &f.body, &f.pose)?;
+        let d = match peg_in_hole_distance(&self.object, pose, f) {
+            Some(d) => d,
+            None => distance(&self.object, pose, &f.body, &f.pose)?,
+        };
         self.cache.borrow_mut()[i] = Some((*pose, d));
         Ok(d)
     }
@@ -228,6 +231,10 @@ impl Environment for Fixtures {
             if self.lower_bound(i, object_pose) > 0.0 {
                 continue;
             }
+            if let Some(d) = peg_in_hole_distance(&self.object, object_pose, f) {
+                self.cache.borrow_mut()[i] = Some((*object_pose, d));
+                continue;
+            }
             let (fc, foff) = f.body.shape.collider();
             let pf = to_parry(&(f.body.solid_pose(&f.pose) * foff));
             let found = parry3d_f64::query::contact(&po, oc.as_ref(), &pf, fc.as_ref(), PREDICTION);
@@ -258,6 +265,49 @@ impl Environment for Fixtures {
         }
         out
     }
+}
+
+/// The exact distance of a cylinder standing in the hole of a plate, axis parallel
+/// to the hole's and its footprint inside the hole (the peg-in-hole of seed 003 §7):
+/// the radial clearance while the peg is level with the plate, else the distance
+/// from its end face's rim to the hole's rim. `None` in every other configuration,
+/// which the colliders answer. Exact for the true circular hole, where the collider's
+/// 128-gon is smaller by up to r (1 − cos(π/128)).
+fn peg_in_hole_distance(object: &Body, pose: &Pose, fixture: &FixtureBody) -> Option<f64> {
+    let Solid::Cylinder {
+        radius: rp,
+        half_height: hp,
+    } = *object.shape.solid()
+    else {
+        return None;
+    };
+    let Solid::PlateWithHole {
+        half_thickness: t,
+        hole_radius: rh,
+        ..
+    } = *fixture.body.shape.solid()
+    else {
+        return None;
+    };
+    let rel = fixture.body.solid_pose(&fixture.pose).inverse() * object.solid_pose(pose);
+    let axis = rel.rotation * Vector3::z();
+    if 1.0 - axis.z.abs() > 1e-12 {
+        return None;
+    }
+    let c = rel.translation.vector;
+    let clearance = rh - rp - c.x.hypot(c.y);
+    if clearance <= 0.0 {
+        return None;
+    }
+    let (lo, hi) = (c.z - hp, c.z + hp);
+    let gap = if lo > t {
+        lo - t
+    } else if hi < -t {
+        -t - hi
+    } else {
+        0.0
+    };
+    Some(gap.hypot(clearance))
 }
 
 /// Smallest distance between two posed bodies (m), 0 when they touch or overlap.
@@ -331,4 +381,65 @@ pub fn hand_model(hand: &program::Hand) -> Result<HandModel, RunError> {
         )
         .at(hand.span)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::program::Shape as S;
+
+    /// The analytic peg-in-hole distance agrees with the colliders' to the 128-gon's
+    /// inscription error plus GJK's tolerance, level with the plate and above it.
+    #[test]
+    fn peg_in_hole_distance_matches_the_colliders() {
+        let span = Span::default();
+        let peg = body(
+            "peg",
+            &S::Cylinder {
+                radius_m: 0.006,
+                height_m: 0.06,
+            },
+            span,
+        )
+        .unwrap();
+        let plate = FixtureBody {
+            body: body(
+                "block",
+                &S::PlateWithHole {
+                    size_m: [0.08, 0.08, 0.02],
+                    hole_radius_m: 0.0062,
+                },
+                span,
+            )
+            .unwrap(),
+            pose: Pose::translation(0.0, 0.0, -0.205),
+            stiffness: DEFAULT_FIXTURE_STIFFNESS,
+        };
+        let polygon = 0.0062 * (1.0 - (std::f64::consts::PI / 128.0).cos());
+        for (x, y, z) in [
+            (0.0, 0.0, -0.2),
+            (0.0001, -0.00005, -0.21),
+            (0.0, 0.0, -0.16),
+            (0.00012, 0.0, -0.17),
+        ] {
+            let pose = Pose::translation(x, y, z);
+            let exact =
+                peg_in_hole_distance(&peg, &pose, &plate).expect("the peg stands in the hole");
+            let parry = distance(&peg, &pose, &plate.body, &plate.pose).unwrap();
+            assert!(
+                parry <= exact + 1e-6,
+                "collider {parry} m beyond exact {exact} m"
+            );
+            assert!(
+                exact - parry <= polygon + 1e-6,
+                "collider {parry} m, exact {exact} m"
+            );
+        }
+        // A tilted peg is left to the colliders.
+        let tilted = Pose::from_parts(
+            nalgebra::Translation3::new(0.0, 0.0, -0.2),
+            nalgebra::UnitQuaternion::from_euler_angles(0.01, 0.0, 0.0),
+        );
+        assert!(peg_in_hole_distance(&peg, &tilted, &plate).is_none());
+    }
 }
