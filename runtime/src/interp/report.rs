@@ -482,11 +482,17 @@ fn forces_json(method: &str, sol: &crate::grasp::ForceSolution) -> Value {
 
 /// The forces the last step of a move applied, as a `forces` report.
 pub fn applied_forces_json(contacts: &[Contact], s: &super::forces::ForceSolution) -> Value {
+    let mut v = solution_json("applied", contacts, s);
+    v["objective_N"] = json!(s.normal.iter().sum::<f64>());
+    v
+}
+
+/// An interpreter force solution as a `forces` report of `method`.
+fn solution_json(method: &str, contacts: &[Contact], s: &super::forces::ForceSolution) -> Value {
     json!({
         "kind": "forces",
-        "method": "applied",
+        "method": method,
         "status": if s.margin.iter().all(|m| *m >= -1e-9) { "optimal" } else { "infeasible" },
-        "objective_N": s.normal.iter().sum::<f64>(),
         "contacts": contacts.iter().enumerate().map(|(i, c)| json!({
             "name": c.name,
             "normal_N": s.normal[i],
@@ -757,19 +763,7 @@ fn forces_report(
             let r = ForcePlan::new(other, contacts, w, &b, &program.force_areas, span)
                 .and_then(|mut p| p.solve(contacts, w, &b, &limits, span));
             match r {
-                Ok(s) => json!({
-                    "kind": "forces",
-                    "method": name,
-                    "status": if s.margin.iter().all(|m| *m >= -1e-9) { "optimal" } else { "infeasible" },
-                    "contacts": contacts.iter().enumerate().map(|(i, c)| json!({
-                        "name": c.name,
-                        "normal_N": s.normal[i],
-                        "tangential_N": s.tangential[i],
-                        "force_N": [s.forces[i].x, s.forces[i].y, s.forces[i].z],
-                        "margin_N": s.margin[i],
-                    })).collect::<Vec<_>>(),
-                    "squeeze_N": s.squeeze,
-                }),
+                Ok(s) => solution_json(name, contacts, &s),
                 Err(e) => infeasible_json(name, e.message),
             }
         }

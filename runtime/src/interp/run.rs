@@ -81,6 +81,8 @@ struct GraspContact {
 struct ActiveGrasp {
     index: usize,
     object: usize,
+    /// Index of the grasp's hand in `Interpreter::hands` (None for analysis grasps).
+    hand: Option<usize>,
     body: Body,
     /// Shared with the kinematic backend, so both use one query cache.
     fixtures: Rc<Fixtures>,
@@ -388,6 +390,7 @@ impl<'p> Interpreter<'p> {
         let mut ag = ActiveGrasp {
             index: gi,
             object: oi,
+            hand: hi,
             body,
             fixtures,
             contacts,
@@ -401,10 +404,9 @@ impl<'p> Interpreter<'p> {
         Ok(())
     }
 
-    fn active_hand(&mut self) -> Option<&mut HandRuntime> {
-        let g = self.grasp.as_ref()?;
-        let name = self.program.grasps[g.index].hand.as_ref()?;
-        self.hands.iter_mut().flatten().find(|h| &h.name == name)
+    /// The hand of the active grasp.
+    fn active_hand(&self) -> Option<&HandRuntime> {
+        self.hands[self.grasp.as_ref()?.hand?].as_ref()
     }
 
     /// Contacts of the active grasp in the object frame, for the grip matrix.
@@ -548,12 +550,8 @@ impl<'p> Interpreter<'p> {
             // Fingers follow the object as it is, not as planned.
             {
                 let pose = self.poses[oi];
-                let hi = self.program.grasps[m.grasp]
-                    .hand
-                    .as_ref()
-                    .and_then(|h| self.program.hands.iter().position(|x| &x.name == h));
                 let g = self.grasp.as_mut().expect("established");
-                match hi.and_then(|hi| self.hands[hi].as_mut()) {
+                match g.hand.and_then(|hi| self.hands[hi].as_mut()) {
                     Some(hr) => project_fingers(g, hr, &pose, m.span, Some(h))?,
                     None => update_fixed(g, &pose),
                 }
@@ -587,7 +585,7 @@ impl<'p> Interpreter<'p> {
                     .solve(&contacts, &w, &bounds, &limits, m.span)
                     .map_err(|e| e.when(self.t))?;
             }
-            let slip = self.check_forces(&sol, m.span, watches_slip)?;
+            let slip = self.check_forces(&sol, &limits, m.span, watches_slip)?;
             if let Some((name, margin)) = sol
                 .margin
                 .iter()
@@ -737,19 +735,9 @@ impl<'p> Interpreter<'p> {
         out: &mut [FingerStep],
         span: Span,
     ) -> Result<(), RunError> {
-        let Some(hand_name) = self
-            .grasp
-            .as_ref()
-            .and_then(|g| self.program.grasps[g.index].hand.clone())
-        else {
+        let Some(hi) = self.grasp.as_ref().and_then(|g| g.hand) else {
             return Ok(());
         };
-        let hi = self
-            .program
-            .hands
-            .iter()
-            .position(|x| x.name == hand_name)
-            .ok_or_else(|| unknown(&hand_name, span))?;
         let hr = self.hands[hi]
             .as_ref()
             .expect("hand runtime of the active grasp");
@@ -832,10 +820,7 @@ impl<'p> Interpreter<'p> {
     ) -> Result<Vec<ContactLimits>, RunError> {
         let g = self.grasp.as_ref().expect("active grasp");
         let pose = self.poses[g.object];
-        let hand = self.program.grasps[g.index]
-            .hand
-            .as_ref()
-            .and_then(|h| self.hands.iter().flatten().find(|x| &x.name == h));
+        let hand = self.active_hand();
         g.contacts
             .iter()
             .zip(contacts)
@@ -898,8 +883,9 @@ impl<'p> Interpreter<'p> {
     /// Cone, normal-bound and torque checks of a solution. Returns the stop reason
     /// when a contact slips and the move watches for slip.
     fn check_forces(
-        &mut self,
+        &self,
         sol: &ForceSolution,
+        limits: &[ContactLimits],
         span: Span,
         watches_slip: bool,
     ) -> Result<Option<String>, RunError> {
@@ -965,46 +951,28 @@ impl<'p> Interpreter<'p> {
                 .at(span));
             }
         }
-        // Joint torques τ = Jᵀ f at each finger's contact point.
-        let pose = self.poses[g.object];
-        let fingers: Vec<(usize, Vector3<f64>, Vector3<f64>, String)> = g
-            .contacts
-            .iter()
-            .enumerate()
-            .filter_map(|(i, c)| {
-                c.finger.map(|fi| {
-                    (
-                        fi,
-                        c.tip_point,
-                        pose.rotation * sol.forces[i],
-                        c.name.clone(),
+        // Joint torques τ = J_pᵀ R f_i with the maps `contact_limits` built this step.
+        let mut k = 0;
+        for (c, l) in g.contacts.iter().zip(limits) {
+            let dof = c.model.dof();
+            let fi = sol.f.rows(k, dof);
+            k += dof;
+            let Some(tl) = &l.torque else { continue };
+            let tau = &tl.jt * fi;
+            for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
+                if t.abs() > lim * (1.0 + CHECK_TOL) {
+                    return Err(RunError::new(
+                        "dexl::grasp::torque_limit",
+                        format!(
+                            "finger `{}` joint {} needs {:.4} N·m, {:.0}% over its limit of {lim:.4} N·m",
+                            c.name,
+                            j + 1,
+                            t.abs(),
+                            (t.abs() / lim - 1.0) * 100.0
+                        ),
+                        "lower the internal forces or move the contacts so the fingers work with better leverage",
                     )
-                })
-            })
-            .collect();
-        if let Some(hr) = self.active_hand() {
-            for (fi, p, f, name) in fingers {
-                let fm = &hr.model.fingers()[fi];
-                let kin = forward_kinematics(fm, &hr.q[fi]).map_err(|e| {
-                    RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
-                })?;
-                let p_tip = kin.tip.inverse_transform_point(&p.into()).coords;
-                let tau = point_jacobian_of(fm, &kin, &p_tip).transpose() * f;
-                let lim = fm.effort_limits();
-                for (j, (t, l)) in tau.iter().zip(lim.iter()).enumerate() {
-                    if t.abs() > l * (1.0 + CHECK_TOL) {
-                        return Err(RunError::new(
-                            "dexl::grasp::torque_limit",
-                            format!(
-                                "finger `{name}` joint {} needs {:.4} N·m, {:.0}% over its limit of {l:.4} N·m",
-                                j + 1,
-                                t.abs(),
-                                (t.abs() / l - 1.0) * 100.0
-                            ),
-                            "lower the internal forces or move the contacts so the fingers work with better leverage",
-                        )
-                        .at(span));
-                    }
+                    .at(span));
                 }
             }
         }
@@ -1020,9 +988,7 @@ impl<'p> Interpreter<'p> {
         let w = self.external_wrench(load);
         let ext = Wrench::new(pose.rotation * w.force, pose.rotation * w.moment);
         let q = pose.rotation.quaternion();
-        let hand = g
-            .and_then(|g| self.program.grasps[g.index].hand.as_ref())
-            .and_then(|h| self.hands.iter().flatten().find(|x| &x.name == h));
+        let hand = self.active_hand();
         let fingers = g
             .map(|g| {
                 g.contacts
@@ -1112,16 +1078,11 @@ impl<'p> Interpreter<'p> {
             }
             Measured::FingerForce { finger, part } => {
                 let g = self.grasp.as_ref().ok_or_else(|| no_grasp(span))?;
-                let i = g
+                // The active grasp's contacts are in the program grasp's order.
+                let i = self.program.grasps[g.index]
                     .contacts
                     .iter()
-                    .position(|c| {
-                        &c.name == finger
-                            || c.finger.is_some()
-                                && self.program.grasps[g.index].contacts.iter().any(|pc| {
-                                    pc.finger.as_deref() == Some(finger) && pc.name == c.name
-                                })
-                    })
+                    .position(|pc| &pc.name == finger || pc.finger.as_deref() == Some(finger))
                     .ok_or_else(|| unknown(finger, span))?;
                 let Some(f) = &g.forces else { return Ok(0.0) };
                 match part {
