@@ -87,8 +87,8 @@ fn main() -> ExitCode {
         } => run::run(&run::RunConfig {
             file: &file,
             backend: backend.map(|b| match b {
-                BackendArg::Kinematic => dexl_runtime::program::Backend::Kinematic,
-                BackendArg::Styx => dexl_runtime::program::Backend::Styx,
+                BackendArg::Kinematic => dexl_lang::program::Backend::Kinematic,
+                BackendArg::Styx => dexl_lang::program::Backend::Styx,
             }),
             json,
             trace: trace.as_deref(),

@@ -2,11 +2,11 @@
 //! `--json`), streams `--trace`, and renders a failed move as a diagnostic at the
 //! statement that failed.
 
+use dexl_lang::program::Backend;
 use dexl_lang::run_error::render_run_error;
 use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
 use dexl_runtime::interp::{Interpreter, RunOptions};
-use dexl_runtime::program::Backend;
 use std::path::Path;
 use std::process::ExitCode;
 

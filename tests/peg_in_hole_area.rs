@@ -4,10 +4,10 @@
 //! one internal force for the whole area, of the paper's order
 //! (λ1, λ2, λ3) = (5400, 6300, 5200) mN.
 
+use dexl_lang::program::{ForceSpec, Statement};
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::interp::forces::ForcePlan;
 use dexl_runtime::math::Wrench;
-use dexl_runtime::program::{ForceSpec, Statement};
 use nalgebra::Vector3;
 
 #[test]

@@ -1,5 +1,6 @@
-//! House rules checked on the source tree: every Rust module opens with a `//!`
-//! line saying its role (rust-analyzer's tidy test, STYLE.md).
+//! House rules checked on the source tree (rust-analyzer's tidy test): every Rust
+//! module opens with a `//!` line saying its role; imports follow the layers of
+//! ARCHITECTURE.md; every error code the runtime reports is in the registry.
 
 use std::path::{Path, PathBuf};
 
@@ -47,5 +48,156 @@ fn every_module_states_its_role() {
     assert!(
         missing.is_empty(),
         "modules without a `//!` role line: {missing:#?}"
+    );
+}
+
+/// The import rules of ARCHITECTURE.md as (files the rule covers, forbidden text, why).
+/// A file is covered when its path (relative to the workspace root) starts with
+/// one of the prefixes.
+const LAYERS: &[(&[&str], &str, &str)] = &[
+    (
+        &["lang/"],
+        "dexl_runtime",
+        "the language crate imports no runtime",
+    ),
+    (
+        &[
+            "runtime/src/math/",
+            "runtime/src/geometry/",
+            "runtime/src/hand/",
+            "runtime/src/contact/",
+            "runtime/src/grasp/",
+            "runtime/src/control/",
+        ],
+        "dexl_lang::program",
+        "only the interpreter and the backends know the program",
+    ),
+    (
+        &[
+            "runtime/src/math/",
+            "runtime/src/geometry/",
+            "runtime/src/hand/",
+            "runtime/src/contact/",
+            "runtime/src/grasp/",
+            "runtime/src/control/",
+        ],
+        "crate::interp",
+        "computation modules do not know the interpreter",
+    ),
+    (
+        &[
+            "runtime/src/math/",
+            "runtime/src/geometry/",
+            "runtime/src/hand/",
+            "runtime/src/contact/",
+            "runtime/src/grasp/",
+            "runtime/src/control/",
+        ],
+        "crate::backend",
+        "computation modules do not know the backends",
+    ),
+    (
+        &["runtime/src/backend/"],
+        "crate::interp",
+        "backends are built from the world, not from the interpreter",
+    ),
+];
+
+/// Every violation of [`LAYERS`] in `files` (path relative to the root, text), as
+/// `path:line: why (`text`)`. Comments are not imports and are skipped.
+fn layer_violations(files: &[(String, String)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (path, text) in files {
+        let path = path.replace('\\', "/");
+        for (prefixes, forbidden, why) in LAYERS {
+            if !prefixes.iter().any(|p| path.starts_with(p)) {
+                continue;
+            }
+            for (n, line) in text.lines().enumerate() {
+                let code = line.trim_start();
+                if code.starts_with("//") {
+                    continue;
+                }
+                if code.contains(forbidden) {
+                    out.push(format!("{path}:{}: {why} (`{}`)", n + 1, code.trim()));
+                }
+            }
+        }
+    }
+    out
+}
+
+fn tree(dirs: &[&str]) -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for d in dirs {
+        rust_files(&root.join(d), &mut files);
+    }
+    files
+        .into_iter()
+        .map(|f| {
+            let rel = f.strip_prefix(root).unwrap_or(&f).display().to_string();
+            (rel, std::fs::read_to_string(&f).unwrap_or_default())
+        })
+        .collect()
+}
+
+#[test]
+fn imports_follow_the_layers() {
+    let files = tree(&["lang", "runtime/src"]);
+    assert!(files.len() > 10, "found only {} files", files.len());
+    let v = layer_violations(&files);
+    assert!(
+        v.is_empty(),
+        "imports against ARCHITECTURE.md:\n{}",
+        v.join("\n")
+    );
+}
+
+#[test]
+fn the_layer_rules_catch_a_wrong_import() {
+    let files = vec![
+        (
+            "lang/src/check/mod.rs".to_string(),
+            "//! role\nuse dexl_runtime::interp::RunError;\n".to_string(),
+        ),
+        (
+            "runtime/src/grasp/gfo.rs".to_string(),
+            "//! role\n// dexl_lang::program in a comment is fine\nuse dexl_lang::program::Grasp;\n"
+                .to_string(),
+        ),
+        (
+            "runtime/src/interp/run.rs".to_string(),
+            "use dexl_lang::program::Program;\n".to_string(),
+        ),
+    ];
+    let v = layer_violations(&files);
+    assert_eq!(v.len(), 2, "{v:#?}");
+    assert!(v[0].starts_with("lang/src/check/mod.rs:2:"), "{}", v[0]);
+    assert!(v[1].starts_with("runtime/src/grasp/gfo.rs:3:"), "{}", v[1]);
+}
+
+#[test]
+fn every_run_error_code_is_registered() {
+    let mut unknown = Vec::new();
+    for (path, text) in tree(&["runtime/src"]) {
+        for (n, line) in text.lines().enumerate() {
+            let mut rest = line;
+            while let Some(i) = rest.find("\"dexl::") {
+                let tail = &rest[i + 1..];
+                let end = tail.find('"').unwrap_or(tail.len());
+                let code = &tail[..end];
+                // Codes end in a word; a prefix like `dexl::grasp::` in prose is not one.
+                if !code.ends_with(':') && !dexl_lang::diag::is_known(code) {
+                    unknown.push(format!("{path}:{}: {code}", n + 1));
+                }
+                rest = &tail[end..];
+            }
+        }
+    }
+    assert!(
+        unknown.is_empty(),
+        "codes missing from dexl_lang::diag::{{CODES, RUN_CODES}}:\n{}",
+        unknown.join("\n")
     );
 }

@@ -20,10 +20,10 @@
 //! Soft-finger contacts also transmit a torsional moment about their normal: the
 //! record's `moment` (`tests/scripts/run/soft_finger_torsion.dex` needs it).
 
+use dexl_lang::program::Program;
 use dexl_runtime::hand::{forward_kinematics, HandModel};
 use dexl_runtime::interp::trace::{TraceRecord, TraceSink};
 use dexl_runtime::interp::{world, Interpreter, RunOptions};
-use dexl_runtime::program::Program;
 use libtest_mimic::{Arguments, Failed, Trial};
 use nalgebra::{DVector, Vector3};
 use std::fs;

@@ -6,7 +6,7 @@
 //! bounded by the bracket nesting (which the parser limits), never by the
 //! length of a line.
 
-pub use dexl_runtime::units::UnitOp;
+pub use crate::units::UnitOp;
 
 /// A unit as written: factors joined by `*` and `/`, each with a power (`m/s^2`).
 #[derive(Debug, Clone, PartialEq)]

@@ -4,7 +4,7 @@
 //! The codes are listed in [`CODES`]; golden error scripts under `tests/scripts/err`
 //! cover each of them.
 
-use dexl_runtime::program::Span;
+use crate::program::Span;
 use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceCode};
 use std::fmt;
 use std::sync::Arc;
@@ -126,6 +126,145 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     ("dexl::task::recursion", "a task that calls itself"),
 ];
+
+/// Every run error code with a one-line meaning (the reference in `docs/running.md`):
+/// what the runtime reports when a checked script cannot be executed. Together with
+/// [`CODES`] the registry of every code a user can see; [`is_known`] looks one up.
+/// A run may also report a checker code (`dexl::name::unknown`) where it meets the
+/// same fault.
+pub const RUN_CODES: &[(&str, &str)] = &[
+    (
+        "dexl::run::unreachable",
+        "a finger cannot reach its contact",
+    ),
+    (
+        "dexl::run::guard_not_met",
+        "a guarded move ended without its condition and without `or timeout`",
+    ),
+    ("dexl::run::expect", "an `expect` did not hold"),
+    ("dexl::run::motion", "a motion that cannot be planned"),
+    ("dexl::run::too_long", "a move of more than 10⁷ steps"),
+    (
+        "dexl::run::backend",
+        "the backend cannot run this script, or diverged",
+    ),
+    (
+        "dexl::run::no_grasp",
+        "a report, condition or expectation needs a grasp",
+    ),
+    (
+        "dexl::run::not_supported",
+        "an analysis the grasp's contacts do not support",
+    ),
+    ("dexl::run::hand", "a hand the runtime cannot build"),
+    ("dexl::run::geometry", "a shape the runtime cannot build"),
+    ("dexl::run::trace", "the trace file cannot be written"),
+    (
+        "dexl::contact::rolling",
+        "a rolling contact left its surface patch or met a singular chart",
+    ),
+    (
+        "dexl::contact::fingertip",
+        "a contact left its fingertip chart",
+    ),
+    (
+        "dexl::grasp::cone",
+        "a contact force outside its friction cone",
+    ),
+    (
+        "dexl::grasp::normal_bound",
+        "a normal force outside the grasp's bounds",
+    ),
+    ("dexl::grasp::torque_limit", "a joint torque over its limit"),
+    (
+        "dexl::grasp::equilibrium",
+        "the contacts cannot balance the load",
+    ),
+    (
+        "dexl::grasp::infeasible",
+        "no forces satisfy cones, bounds and torque limits",
+    ),
+    (
+        "dexl::grasp::internal",
+        "internal forces of the wrong count, or on frictionless contacts",
+    ),
+    (
+        "dexl::grasp::unbounded",
+        "stability or security without a largest normal force",
+    ),
+    ("dexl::grasp::area", "a force area the grasp cannot use"),
+    (
+        "dexl::grasp::invalid_area",
+        "a force area with an empty interval",
+    ),
+    (
+        "dexl::grasp::hull",
+        "a task polytope whose hull cannot be built",
+    ),
+    (
+        "dexl::grasp::invalid",
+        "an invalid cone or search parameter",
+    ),
+    (
+        "dexl::grasp::dimension",
+        "matrices of mismatched dimensions",
+    ),
+    (
+        "dexl::grasp::unsupported_model",
+        "a contact model the analysis does not support",
+    ),
+    ("dexl::grasp::solver", "the convex solver failed"),
+    ("dexl::grasp::closure", "the force-closure test failed"),
+    (
+        "dexl::grasp::no_equilibrium",
+        "Barkat's hyperstatic grasp has no equilibrium",
+    ),
+    (
+        "dexl::grasp::barkat::mechanism",
+        "Barkat's grasp is a mechanism (fingers and object move without strain)",
+    ),
+    (
+        "dexl::grasp::barkat::input",
+        "invalid input to Barkat's model",
+    ),
+    (
+        "dexl::grasp::montana::non_finite",
+        "Montana's model met a non-finite value",
+    ),
+    (
+        "dexl::grasp::montana::asymmetric_curvature",
+        "a curvature form that is not symmetric",
+    ),
+    (
+        "dexl::grasp::montana::relative_curvature",
+        "a relative curvature that is singular",
+    ),
+    (
+        "dexl::grasp::montana::not_pushing",
+        "a finger that does not push on the object",
+    ),
+    (
+        "dexl::grasp::montana::rolling_resistance",
+        "an invalid rolling resistance",
+    ),
+    (
+        "dexl::grasp::montana::inertia",
+        "an invalid mass or inertia",
+    ),
+    (
+        "dexl::grasp::montana::coincident_contacts",
+        "two contacts at one point",
+    ),
+    (
+        "dexl::grasp::montana::eigen",
+        "the eigenvalues of the system matrix could not be computed",
+    ),
+];
+
+/// Whether `code` is in the registry ([`CODES`] or [`RUN_CODES`]).
+pub fn is_known(code: &str) -> bool {
+    CODES.iter().chain(RUN_CODES).any(|(c, _)| *c == code)
+}
 
 /// One diagnostic.
 #[derive(Debug, Clone)]

@@ -2,7 +2,7 @@
 //!
 //! DESIGN §1: `.dex` source → [`parse`] (pest, `dexl.pest`) → [`ast::Script`] with
 //! spans → [`check_source`] (names, dimensions, ranges, move rules of seed 003 §2)
-//! → [`dexl_runtime::program::Program`] in SI units. Errors are [`Diagnostics`]
+//! → [`crate::program::Program`] in SI units. Errors are [`Diagnostics`]
 //! with stable codes ([`diag::CODES`]), rendered by miette.
 #![warn(missing_docs)]
 
@@ -11,10 +11,12 @@ mod check;
 pub mod diag;
 pub mod fmt;
 pub mod parse;
+pub mod program;
 pub mod run_error;
 pub mod stdlib;
+pub mod units;
 
-pub use dexl_runtime::program::Program;
+pub use crate::program::Program;
 pub use diag::{Diagnostic, Diagnostics};
 
 use std::sync::Arc;

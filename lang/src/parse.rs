@@ -13,8 +13,8 @@
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
-use dexl_runtime::program::Span;
-use dexl_runtime::units::{lookup_unit, UnitOp, UNITS};
+use crate::program::Span;
+use crate::units::{lookup_unit, UnitOp, UNITS};
 use pest::iterators::Pair;
 use pest::Parser as _;
 

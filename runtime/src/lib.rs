@@ -2,8 +2,6 @@
 //! kinematics, finger joint trajectories and grasp forces, and runs it on a backend.
 //!
 //! Module map (one physical role per module, see `ARCHITECTURE.md`):
-//! - [`units`]: SI quantities and dimensions shared with the language front end.
-//! - [`program`]: the checked, typed program the interpreter consumes (SI units only).
 //! - [`math`]: SE(3) poses, twists, wrenches, adjoints, screw motions, time profiles.
 //! - [`geometry`]: analytic surfaces with Gauss frames, curvature, torsion and metric.
 //! - [`hand`]: kinematic chains of the fingers: FK, Jacobians, IK, dynamics.
@@ -22,5 +20,3 @@ pub mod grasp;
 pub mod hand;
 pub mod interp;
 pub mod math;
-pub mod program;
-pub mod units;

@@ -6,8 +6,8 @@
 use super::{Checker, Kind};
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
-use dexl_runtime::program::*;
-use dexl_runtime::units::Dimension;
+use crate::program::*;
+use crate::units::Dimension;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::f64::consts::FRAC_PI_2;

@@ -14,9 +14,9 @@ mod value;
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
+use crate::program::*;
 use crate::stdlib;
-use dexl_runtime::program::*;
-use dexl_runtime::units::Dimension;
+use crate::units::Dimension;
 use std::sync::Arc;
 
 /// The checker's name tables (scopes, definitions, tasks) hash with FNV-1a:

@@ -4,8 +4,8 @@
 use super::{Checker, Kind};
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
-use dexl_runtime::program::*;
-use dexl_runtime::units::Dimension;
+use crate::program::*;
+use crate::units::Dimension;
 use std::f64::consts::TAU;
 
 fn cmp(op: CmpOp) -> CompareOp {

@@ -6,8 +6,8 @@
 use super::Checker;
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic};
-use dexl_runtime::program::{Placement, WrenchSi};
-use dexl_runtime::units::{compound_unit, Dimension};
+use crate::program::{Placement, WrenchSi};
+use crate::units::{compound_unit, Dimension};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::collections::HashMap;
 

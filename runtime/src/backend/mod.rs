@@ -6,6 +6,7 @@
 //! pose, the environment wrench and contacts, and each finger's joints, contact force
 //! and slip flag.
 
+pub mod fixtures;
 pub mod kinematic;
 pub mod styx;
 

@@ -11,6 +11,7 @@
 //! - [`Shape`]: a [`Solid`]'s patches and collider; [`distance`] and
 //!   [`penetration_depth`] between two posed shapes.
 
+pub mod body;
 mod shape;
 mod surface;
 mod surfaces;

@@ -18,7 +18,7 @@ use crate::grasp::{
     MinNormalSolver, StabilityError, TaskPolytope, WrenchComponent,
 };
 use crate::math::Wrench;
-use crate::program::{self, Bounds, ForceSpec, Span};
+use dexl_lang::program::{self, Bounds, ForceSpec, Span};
 use nalgebra::{DVector, Vector3};
 
 /// Relative equilibrium residual |G f + w| / |w| every solution must reach.

@@ -5,7 +5,7 @@
 use super::error::RunError;
 use crate::contact::Trajectory;
 use crate::math::{Pose, Profile, ScrewMotion, Twist};
-use crate::program::{Motion, ProfileKind, Span, Timing};
+use dexl_lang::program::{Motion, ProfileKind, Span, Timing};
 use nalgebra::{Point3, Translation3, Unit, Vector3};
 
 /// The object's planned motion over one move, from its start pose.

@@ -15,10 +15,10 @@ use crate::grasp::{
     MaxMarginSolver, MinNormalMethod, MinNormalSolver,
 };
 use crate::math::{Pose, Wrench};
-use crate::program::{
+use dexl_lang::program::{
     self, ExpectCheck, ForceSpec, MarginMethod, Measured, MoveKind, Program, ReportKind, Span,
 };
-use nalgebra::{Matrix2, Matrix3, Point3, Vector3};
+use nalgebra::{Matrix2, Point3, Vector3};
 use serde::Serialize;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
@@ -508,49 +508,6 @@ fn infeasible_json(method: &str, why: String) -> Value {
     json!({"kind": "forces", "method": method, "status": "infeasible", "reason": why, "contacts": []})
 }
 
-/// Inertia of an object about its centre of mass (object axes): the script's, or the
-/// solid's closed form for a uniform density.
-fn inertia_of(o: &program::Object) -> Matrix3<f64> {
-    if let Some(i) = o.inertia_kg_m2 {
-        return Matrix3::from_fn(|r, c| i[r][c]);
-    }
-    let m = o.mass_kg;
-    use program::Shape as S;
-    let d = match o.shape {
-        S::Sphere { radius_m: r } => Vector3::repeat(0.4 * m * r * r),
-        S::Cylinder {
-            radius_m: r,
-            height_m: h,
-        } => {
-            let a = m * (3.0 * r * r + h * h) / 12.0;
-            Vector3::new(a, a, 0.5 * m * r * r)
-        }
-        S::Ellipsoid {
-            semi_axes_m: [a, b, c],
-        } => Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b) * (m / 5.0),
-        S::Box { size_m: [x, y, z] }
-        | S::PlateWithHole {
-            size_m: [x, y, z], ..
-        } => Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y) * (m / 12.0),
-        S::Cone {
-            radius_m: r,
-            height_m: h,
-        } => {
-            let a = m * (3.0 * r * r / 20.0 + 3.0 * h * h / 80.0);
-            Vector3::new(a, a, 0.3 * m * r * r)
-        }
-        S::Torus {
-            major_radius_m: rr,
-            minor_radius_m: r,
-        } => {
-            let a = m * (5.0 * r * r / 8.0 + rr * rr / 2.0);
-            Vector3::new(a, a, m * (3.0 * r * r / 4.0 + rr * rr))
-        }
-        S::Plane => Vector3::repeat(m * 1e-4),
-    };
-    Matrix3::from_diagonal(&d)
-}
-
 /// Rolling resistance κ_f of the fingertips in Montana's model (m·s): without it the
 /// rigid-body modes are undamped and never better than borderline.
 const ROLLING_RESISTANCE: f64 = 0.002;
@@ -632,7 +589,7 @@ fn montana_json(
     let grasp = MontanaGrasp {
         contacts: [mc[0].clone(), mc[1].clone()],
         center_of_mass: Point3::from(Vector3::from(obj.center_of_mass_m)),
-        inertia: inertia_of(obj),
+        inertia: super::world::inertia_of(obj),
     };
     let rep = montana::analyze(&grasp).ok()?;
     Some(json!({

@@ -11,7 +11,8 @@ use super::forces::{ForcePlan, ForceSolution};
 use super::motion::PlannedMotion;
 use super::report::{self, ExpectOutcome, MoveSummary, RunReport};
 use super::trace::{FingerRecord, TraceRecord, TraceSink};
-use super::world::{self, Body, Fixtures, CONTACT_DISTANCE};
+use super::world;
+use crate::backend::fixtures::Fixtures;
 use crate::backend::kinematic::{Environment, KinematicBackend};
 use crate::backend::styx::{planar_pose, Disc, InternalForce, StyxBackend, StyxConfig};
 use crate::backend::{Backend, FingerCommand, StepCommand};
@@ -20,12 +21,13 @@ use crate::contact::{
     FingerStep, TipConstraint, Trajectory,
 };
 use crate::control::stiffness::{env_wrench, EnvContact};
+use crate::geometry::body::{Body, CONTACT_DISTANCE};
 use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use crate::hand::{forward_kinematics, solve_ik, HandModel, IkError, IkOptions, IkTarget};
 use crate::math::{Pose, Twist, Wrench};
-use crate::program::{
+use dexl_lang::program::{
     self, CompareOp, Condition, ContactMode, ExpectCheck, ForceSpec, Measured, MoveKind, Program,
     SensorTest, Span, Statement,
 };
@@ -292,7 +294,7 @@ impl<'p> Interpreter<'p> {
             .ok_or_else(|| unknown(&g.object, span))?;
         let obj = &self.program.objects[oi];
         let body = world::body(&obj.name, &obj.shape, obj.span)?;
-        let fixtures = Rc::new(Fixtures::new(self.program, body.clone())?);
+        let fixtures = Rc::new(world::fixtures(self.program, body.clone())?);
         let hi = match &g.hand {
             Some(h) => Some(self.hand_runtime(h, g.span)?),
             None => None,
@@ -1115,12 +1117,13 @@ impl<'p> Interpreter<'p> {
             Measured::Distance { a, b } => {
                 let (ba, pa) = self.body_of(a, span)?;
                 let (bb, pb) = self.body_of(b, span)?;
-                world::distance(&ba, &pa, &bb, &pb).map_err(|e| e.at(span))?
+                crate::geometry::body::distance(&ba, &pa, &bb, &pb)
+                    .map_err(|e| world::distance_error(&ba, &bb, e).at(span))?
             }
             Measured::Depth { a, b } => {
                 let (ba, pa) = self.body_of(a, span)?;
                 let (bb, pb) = self.body_of(b, span)?;
-                world::depth(&ba, &pa, &bb, &pb)
+                crate::geometry::body::depth(&ba, &pa, &bb, &pb)
             }
             Measured::Position { body, axis } => {
                 let (_, p) = self.body_of(body, span)?;
@@ -1173,7 +1176,9 @@ impl<'p> Interpreter<'p> {
                             return None;
                         };
                         let i = g.fixtures.index(other)?;
-                        Some(g.fixtures.touches(i, &self.poses[g.object]))
+                        Some(g.fixtures.touches(i, &self.poses[g.object]).map_err(|e| {
+                            world::distance_error(&g.body, &g.fixtures.fixtures[i].body, e)
+                        }))
                     });
                     if fingers_touch {
                         Some(format!("contact({x}, {y})"))

@@ -13,9 +13,11 @@
 //! wrenches (fx … mz, seed 003 §5); FREE_MOVE / GUARDED_MOVE / COMPLIANT_MOVE are
 //! the three move types of seed 003 §2.
 
-use crate::math::Pose;
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
+
+/// A rigid pose, the runtime's `math::Pose`: a rotation and a translation (f64).
+pub type Pose = nalgebra::Isometry3<f64>;
 
 /// A byte range in a source file, for error reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
