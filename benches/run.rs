@@ -12,14 +12,15 @@ fn run_example(c: &mut Criterion, name: &str, file: &str) {
     let text = std::fs::read_to_string(&path).expect("the example exists");
     // The bench measures a successful run.
     let program = dexl_lang::check_source(&path, &text).expect("the example checks");
-    let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+    let report = Interpreter::new(program.clone(), RunOptions::default()).run(&mut NullSink);
     assert!(report.ok(), "{file} must run: {:?}", report.error);
     let mut g = c.benchmark_group("run");
     g.sample_size(10);
     g.bench_function(name, |b| {
         b.iter(|| {
             let program = dexl_lang::check_source(&path, black_box(&text)).expect("checks");
-            let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+            let report =
+                Interpreter::new(program.clone(), RunOptions::default()).run(&mut NullSink);
             black_box(report.steps)
         })
     });

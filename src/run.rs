@@ -6,7 +6,7 @@ use dexl_lang::program::Backend;
 use dexl_lang::run_error::render_run_error;
 use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
-use dexl_runtime::interp::{Interpreter, RunOptions};
+use dexl_runtime::interp::{Interpreter, RunOptions, Session};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -28,7 +28,7 @@ pub struct RunConfig<'a> {
 /// its cone, a torque or normal-force limit — or `None` when the task is feasible.
 pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> {
     let mut interp = Interpreter::new(
-        program,
+        program.clone(),
         RunOptions {
             backend: Some(Backend::Kinematic),
             feasibility_only: true,
@@ -51,15 +51,20 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
     };
     let name = cfg.file.display().to_string();
-    let program = match dexl_lang::check_bytes(&name, &bytes) {
-        Ok(p) => p,
-        Err(d) => {
-            eprint!("{}", d.render());
-            eprintln!("{name}: {} error(s)", d.len());
-            return ExitCode::from(1);
-        }
+    // `dexl run` is a session fed the whole file.
+    let mut session = Session::new(RunOptions {
+        backend: cfg.backend,
+        feasibility_only: false,
+    });
+    let checked = match std::str::from_utf8(&bytes) {
+        Ok(text) => session.check(&name, text).map(|_| ()),
+        Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
-    let text = String::from_utf8_lossy(&bytes);
+    if let Err(d) = checked {
+        eprint!("{}", d.render());
+        eprintln!("{name}: {} error(s)", d.len());
+        return ExitCode::from(1);
+    }
     let mut sink: Box<dyn TraceSink> = match cfg.trace {
         None => Box::new(NullSink),
         Some(path) => {
@@ -79,14 +84,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             }
         }
     };
-    let mut interp = Interpreter::new(
-        &program,
-        RunOptions {
-            backend: cfg.backend,
-            feasibility_only: false,
-        },
-    );
-    let report = interp.run(sink.as_mut());
+    let report = session.execute(sink.as_mut()).report;
     let mut status = if report.ok() { 0 } else { 1 };
     if let Err(e) = sink.flush() {
         eprintln!("dexl: cannot write the trace: {e}");
@@ -106,7 +104,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     // A closed pipe (`dexl run … | head`) is not an error of the run.
     let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
     if let Some(e) = &report.error {
-        eprint!("{}", render_run_error(&program, &name, &text, e));
+        eprint!("{}", session.render_run_error(e));
     }
     ExitCode::from(status)
 }

@@ -123,17 +123,18 @@ fn err_script(path: PathBuf) -> Result<(), Failed> {
 /// The text `dexl run` prints for a script: the summary, then the rendered error.
 fn run_output(path: &Path) -> Result<String, Failed> {
     use dexl_runtime::interp::trace::NullSink;
-    use dexl_runtime::interp::{Interpreter, RunOptions};
+    use dexl_runtime::interp::{RunOptions, Session};
     let name = rel(path);
-    let bytes = fs::read(path).map_err(|e| e.to_string())?;
-    let program = dexl_lang::check_bytes(&name, &bytes).map_err(|d| d.render())?;
-    let text = String::from_utf8_lossy(&bytes);
-    let report = Interpreter::new(&program, RunOptions::default()).run(&mut NullSink);
+    let text = fs::read_to_string(path).map_err(|e| e.to_string())?;
+    // As `dexl run` does: a session fed the whole file.
+    let mut session = Session::new(RunOptions::default());
+    let report = session
+        .eval(&name, &text, &mut NullSink)
+        .map_err(|d| d.render())?
+        .report;
     let mut out = report.to_text();
     if let Some(e) = &report.error {
-        out.push_str(&dexl_lang::run_error::render_run_error(
-            &program, &name, &text, e,
-        ));
+        out.push_str(&session.render_run_error(e));
     }
     Ok(out)
 }

@@ -242,7 +242,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     let program = dexl_lang::check_bytes(&name, &bytes).map_err(|d| d.render())?;
     let hands = hand_models(&program)?;
     let mut sink = MemorySink::default();
-    let report = Interpreter::new(&program, RunOptions::default()).run(&mut sink);
+    let report = Interpreter::new(program.clone(), RunOptions::default()).run(&mut sink);
     let mut bad = Vec::new();
     // A step whose forces fail their checks counts in the report (its pose was
     // computed) but writes no record: the run fails there.

@@ -68,3 +68,66 @@ pub fn format_source(text: &str) -> Result<String, Diagnostics> {
 pub fn render(d: &Diagnostics) -> String {
     d.render()
 }
+
+/// A script checked fragment by fragment, as a session reads it: every fragment
+/// (a statement or a block typed at a prompt, or a whole file) is a source file of
+/// its own, checked in the context of every fragment accepted before it, so its
+/// diagnostics point into it. A fragment that does not check is not accepted.
+#[derive(Debug, Clone, Default)]
+pub struct Fragments {
+    sources: Vec<(String, Arc<str>)>,
+    scripts: Vec<ast::Script>,
+}
+
+impl Fragments {
+    /// No fragments yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Checks `text` (shown as `name` in diagnostics) after the accepted fragments.
+    /// On success the fragment is accepted and the program of all of them returned;
+    /// its statements follow theirs, its definitions theirs.
+    pub fn check(&mut self, name: &str, text: &str) -> Result<Program, Diagnostics> {
+        let file = self.scripts.len() as u32;
+        let mut sources = self.sources.clone();
+        sources.push((name.to_string(), Arc::from(text)));
+        let script = match parse::parse(text, file) {
+            Ok(s) => s,
+            Err(e) => return Err(Diagnostics::new(&sources, e)),
+        };
+        self.scripts.push(script);
+        let (program, diags, all) = check::check_fragments(sources.clone(), &self.scripts);
+        if diags.is_empty() {
+            self.sources = sources;
+            Ok(program)
+        } else {
+            self.scripts.pop();
+            Err(Diagnostics::new(&all, diags))
+        }
+    }
+
+    /// How many fragments were accepted.
+    pub fn len(&self) -> usize {
+        self.scripts.len()
+    }
+
+    /// Whether none was.
+    pub fn is_empty(&self) -> bool {
+        self.scripts.is_empty()
+    }
+
+    /// The sources the spans of `program` (a program these fragments checked)
+    /// refer to: the fragments, then the stdlib files it used.
+    pub fn sources(&self, program: &Program) -> Vec<(String, Arc<str>)> {
+        program
+            .files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| match self.sources.get(i) {
+                Some(s) => s.clone(),
+                None => (f.clone(), run_error::stdlib_text(f)),
+            })
+            .collect()
+    }
+}

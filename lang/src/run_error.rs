@@ -62,6 +62,15 @@ impl fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
+/// The text of a stdlib file named as in `Program::files` (`<stdlib>/hands/karlsruhe.dex`).
+pub(crate) fn stdlib_text(file: &str) -> Arc<str> {
+    let rel = file
+        .trim_start_matches("<stdlib>/")
+        .trim_end_matches(".dex");
+    let (dir, name) = rel.split_once('/').unwrap_or(("", rel));
+    Arc::from(crate::stdlib::file(dir, name).unwrap_or(""))
+}
+
 /// The sources a program's spans refer to: the script (`name`, `text`), then the
 /// stdlib files it used.
 pub fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<str>)> {
@@ -70,14 +79,11 @@ pub fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<st
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            let body: Arc<str> = if i == 0 {
-                Arc::from(text)
+            if i == 0 {
+                (name.to_string(), Arc::from(text))
             } else {
-                let rel = f.trim_start_matches("<stdlib>/").trim_end_matches(".dex");
-                let (dir, file) = rel.split_once('/').unwrap_or(("", rel));
-                Arc::from(crate::stdlib::file(dir, file).unwrap_or(""))
-            };
-            (if i == 0 { name.to_string() } else { f.clone() }, body)
+                (f.clone(), stdlib_text(f))
+            }
         })
         .collect()
 }
@@ -85,6 +91,11 @@ pub fn sources(program: &Program, name: &str, text: &str) -> Vec<(String, Arc<st
 /// A run error as a rendered diagnostic (unicode, no colour, width 80): its code,
 /// message (with the simulated time), a `here` label on its span and its help line.
 pub fn render_run_error(program: &Program, name: &str, text: &str, e: &RunError) -> String {
+    render(&sources(program, name, text), e)
+}
+
+/// [`render_run_error`] against the given sources (e.g. [`crate::Fragments::sources`]).
+pub fn render(sources: &[(String, Arc<str>)], e: &RunError) -> String {
     let msg = e.to_string();
     let d = match e.span {
         Some(span) => Diagnostic::new(e.code, msg, span)
@@ -92,5 +103,5 @@ pub fn render_run_error(program: &Program, name: &str, text: &str, e: &RunError)
             .help(e.help.clone()),
         None => Diagnostic::global(e.code, msg).help(e.help.clone()),
     };
-    Diagnostics::new(&sources(program, name, text), vec![d]).render()
+    Diagnostics::new(sources, vec![d]).render()
 }

@@ -110,6 +110,15 @@ pub(crate) fn check_script(
     sources: Vec<(String, Arc<str>)>,
     script: &Script,
 ) -> (Program, Vec<Diagnostic>, Sources) {
+    check_fragments(sources, std::slice::from_ref(script))
+}
+
+/// Checks a script given as fragments, fragment `i` being file `i` of `sources`,
+/// each in the context of the ones before it (a session's input, line by line).
+pub(crate) fn check_fragments(
+    sources: Vec<(String, Arc<str>)>,
+    scripts: &[Script],
+) -> (Program, Vec<Diagnostic>, Sources) {
     let mut c = Checker {
         prog: Program {
             files: sources.iter().map(|(n, _)| n.clone()).collect(),
@@ -129,7 +138,11 @@ pub(crate) fn check_script(
         dry: false,
         settings_seen: HashMap::default(),
     };
-    c.items(&script.items);
+    for (i, script) in scripts.iter().enumerate() {
+        c.file = i as u32;
+        c.items(&script.items);
+    }
+    c.file = 0;
     c.check_uncalled_tasks();
     c.prog.files = c.sources.iter().map(|(n, _)| n.clone()).collect();
     (c.prog, c.diags, c.sources)

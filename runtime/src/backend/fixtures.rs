@@ -96,6 +96,10 @@ impl Fixtures {
 }
 
 impl Environment for Fixtures {
+    fn count(&self) -> usize {
+        self.fixtures.len()
+    }
+
     fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
         let (oc, ooff) = self.object.shape.collider();
         let po = to_parry(&(self.object.solid_pose(object_pose) * ooff));

@@ -1,22 +1,34 @@
 //! The kinematic backend (DESIGN.md §5): exact, no dynamics. The commanded motion
 //! happens; the fixtures push back through a stiffness model, so guarded moves see
 //! contact forces and compliant moves yield to the environment through the object
-//! stiffness (`control::stiffness::comply`). Measured finger forces are the
-//! commanded ones: the interpreter already balanced the environment wrench.
+//! stiffness (`control::stiffness::comply`). Sensed contact forces and joints are
+//! the commanded ones: the interpreter already balanced the environment wrench.
+//! A rigid step has no state, so the backend can [`Backend::preview`] any command.
 
-use super::{Backend, BackendError, FingerMeasurement, Measurement, StepCommand};
+use super::fixtures::Fixtures;
+use super::{
+    Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand, World,
+};
 use crate::control::stiffness::{comply, env_wrench, EnvContact};
 use crate::math::{Pose, Twist};
+use std::rc::Rc;
 
 /// Where the object touches the fixtures: penetrating contacts at an object pose.
 pub trait Environment {
     /// Penetrating contacts (fixture index, contact) of the object at `object_pose`.
     fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)>;
+
+    /// How many fixtures there are.
+    fn count(&self) -> usize;
 }
 
-impl<E: Environment + ?Sized> Environment for std::rc::Rc<E> {
+impl<E: Environment + ?Sized> Environment for Rc<E> {
     fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
         (**self).contacts(object_pose)
+    }
+
+    fn count(&self) -> usize {
+        (**self).count()
     }
 }
 
@@ -27,6 +39,10 @@ pub struct FreeSpace;
 impl Environment for FreeSpace {
     fn contacts(&self, _: &Pose) -> Vec<(usize, EnvContact)> {
         Vec::new()
+    }
+
+    fn count(&self) -> usize {
+        0
     }
 }
 
@@ -52,14 +68,12 @@ impl<E: Environment> KinematicBackend<E> {
     pub fn environment(&self) -> &E {
         &self.env
     }
-}
 
-impl<E: Environment> Backend for KinematicBackend<E> {
-    fn name(&self) -> &'static str {
-        "kinematic"
-    }
-
-    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Measurement, BackendError> {
+    /// Where the object is at the end of the step, and its penetrating contacts.
+    fn place(
+        &self,
+        cmd: &StepCommand<'_>,
+    ) -> Result<(Pose, Vec<(usize, EnvContact)>), BackendError> {
         let (pose, env_contacts) = match cmd.stiffness {
             Some(k) => {
                 let c = comply(&cmd.object_pose, k, COMPLIANCE_TOL, |p| {
@@ -75,8 +89,67 @@ impl<E: Environment> Backend for KinematicBackend<E> {
         {
             return Err(BackendError::Diverged { t: cmd.t });
         }
+        Ok((pose, env_contacts))
+    }
+
+    /// The snapshot at `pose`: the fixtures' wrench, and the commanded contacts.
+    fn sense(
+        &self,
+        cmd: &StepCommand<'_>,
+        pose: Pose,
+        twist: Twist,
+        env_contacts: Vec<(usize, EnvContact)>,
+    ) -> Sensors {
+        let t = pose.translation.vector;
         let plain: Vec<EnvContact> = env_contacts.iter().map(|(_, c)| *c).collect();
         let env = env_wrench(&plain, &t);
+        Sensors {
+            t: cmd.t,
+            object_pose: pose,
+            object_twist: twist,
+            env_wrench: env,
+            fixture_wrenches: Sensors::fixture_wrenches(self.env.count(), &env_contacts, &t),
+            env_contacts,
+            contacts: cmd
+                .contacts
+                .iter()
+                .map(|c| ContactSensor {
+                    force: c.force,
+                    ..Default::default()
+                })
+                .collect(),
+            joints: cmd
+                .joints
+                .iter()
+                .map(|j| JointSensor {
+                    q: j.q.clone(),
+                    qdot: j.qdot.clone(),
+                })
+                .collect(),
+            probes: Vec::new(),
+        }
+    }
+}
+
+impl KinematicBackend<Rc<Fixtures>> {
+    /// The kinematic world of `world`: its fixtures.
+    pub fn from_world(world: &World) -> Self {
+        Self::new(Rc::clone(&world.fixtures))
+    }
+}
+
+impl<E: Environment> Backend for KinematicBackend<E> {
+    fn name(&self) -> &'static str {
+        "kinematic"
+    }
+
+    fn kind(&self) -> BackendKind {
+        BackendKind::Kinematic
+    }
+
+    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Sensors, BackendError> {
+        let (pose, env_contacts) = self.place(cmd)?;
+        let t = pose.translation.vector;
         // Velocity: the plan's, or the finite difference when compliance moved the pose.
         let twist = match (&self.last_pose, cmd.stiffness) {
             (Some(prev), Some(_)) if cmd.dt > 0.0 => Twist::new(
@@ -86,21 +159,18 @@ impl<E: Environment> Backend for KinematicBackend<E> {
             _ => cmd.object_twist,
         };
         self.last_pose = Some(pose);
-        Ok(Measurement {
-            object_pose: pose,
-            object_twist: twist,
-            env_wrench: env,
-            env_contacts,
-            fingers: cmd
-                .fingers
-                .iter()
-                .map(|f| FingerMeasurement {
-                    q: f.q.clone(),
-                    force: f.force,
-                    slipping: false,
-                })
-                .collect(),
-        })
+        Ok(self.sense(cmd, pose, twist, env_contacts))
+    }
+
+    fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
+        // A compliant step depends on where the last one ended; a rigid one does not.
+        if cmd.stiffness.is_some() {
+            return None;
+        }
+        Some(
+            self.place(cmd)
+                .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env)),
+        )
     }
 }
 
@@ -126,6 +196,10 @@ mod tests {
                 },
             )]
         }
+
+        fn count(&self) -> usize {
+            1
+        }
     }
 
     fn cmd<'a>(z: f64, k: Option<&'a Matrix6<f64>>) -> StepCommand<'a> {
@@ -135,7 +209,8 @@ mod tests {
             object_pose: Pose::translation(0.0, 0.0, z),
             object_twist: Twist::zero(),
             stiffness: k,
-            fingers: &[],
+            contacts: &[],
+            joints: &[],
         }
     }
 
@@ -157,5 +232,19 @@ mod tests {
         let z = m.object_pose.translation.vector.z;
         assert!((z + 1e-3 * 1e3 / 1.01e5).abs() < 1e-12, "{z}");
         assert!((m.env_wrench.force.z - 1e3 * (z + 1e-3)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_rigid_preview_is_the_step_without_advancing() {
+        let mut b = KinematicBackend::new(Floor);
+        let seen = b.preview(&cmd(-2e-5, None)).unwrap().unwrap();
+        assert!((seen.env_wrench.force.z - 2.0).abs() < 1e-12);
+        assert_eq!(seen.fixture_wrenches.len(), 1);
+        assert_eq!(seen.fixture_wrenches[0], seen.env_wrench);
+        assert!(b.last_pose.is_none(), "a preview must not move the world");
+        assert_eq!(b.step(&cmd(-2e-5, None)).unwrap(), seen);
+        // A compliant step depends on the last pose: no preview.
+        let k = Matrix6::identity();
+        assert!(b.preview(&cmd(-2e-5, Some(&k))).is_none());
     }
 }

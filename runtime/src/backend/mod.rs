@@ -1,32 +1,122 @@
-//! Backends: the worlds a program runs on (kinematic, rapier, styx) behind one trait (DESIGN.md §5).
+//! Backends: the worlds a program runs on (kinematic, rapier, styx) behind one seam (DESIGN.md §5).
 //!
-//! Each step the interpreter sends the planned object pose and twist, the object
-//! stiffness of a compliant move, and the commanded finger joint positions, velocities,
-//! torques and contact forces; the backend returns what was measured: the object's
-//! pose, the environment wrench and contacts, and each finger's joints, contact force
-//! and slip flag.
+//! The interpreter describes the world as a move begins in a [`World`] (the grasped
+//! object with its mass properties, the fixtures, the hand and its joint state, the
+//! grasp's contacts, gravity, the timestep) and asks the chosen backend to build
+//! itself from it ([`build`]). Each step it sends a [`StepCommand`] (the planned
+//! object pose and twist, the object stiffness of a compliant move, and per contact
+//! the finger's joint positions, velocities and torques and the desired contact
+//! force) and the backend answers with what it sensed, a [`Sensors`] snapshot. Stop
+//! conditions are pure functions of that snapshot.
+//!
+//! A backend says what it is ([`BackendKind`]): a kinematic backend's contact forces
+//! are the plan's (the interpreter fills them in from the force solution), a dynamic
+//! backend's are its own. A backend that can say what it would sense at a command
+//! without advancing ([`Backend::preview`]) lets the interpreter find the exact time
+//! inside a step at which a guarded move's condition first holds.
 
 pub mod fixtures;
 pub mod kinematic;
 pub mod styx;
 
 use crate::control::stiffness::EnvContact;
+use crate::geometry::body::Body;
+use crate::hand::HandModel;
 use crate::math::{Pose, Twist, Wrench};
-use nalgebra::{Matrix6, Vector3};
+use fixtures::Fixtures;
+use nalgebra::{DVector, Matrix3, Matrix6, Vector3};
+use std::rc::Rc;
 
-/// What the interpreter commands for one finger in one step.
+/// What a backend is: whose forces it measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendKind {
+    /// The commanded motion happens exactly; the contact forces are the plan's.
+    Kinematic,
+    /// The world integrates its own dynamics; its contact forces are measured.
+    Dynamic,
+}
+
+/// The grasped object as a backend sees it.
+#[derive(Clone)]
+pub struct WorldObject {
+    /// The body (solid and script frame).
+    pub body: Body,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Centre of mass in the object's frame (m).
+    pub center_of_mass: Vector3<f64>,
+    /// Inertia about the centre of mass, object axes (kg·m²).
+    pub inertia: Matrix3<f64>,
+    /// Pose in the world as the move begins.
+    pub pose: Pose,
+}
+
+/// One contact of the grasp as a backend sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldContact {
+    /// The contact's name in the script (`f1`).
+    pub name: String,
+    /// Index of its finger in the hand, when a finger makes it.
+    pub finger: Option<usize>,
+    /// Coulomb friction coefficient μ.
+    pub mu: f64,
+    /// The contact point on the object (world, m).
+    pub point: Vector3<f64>,
+    /// The object's outward normal there (world).
+    pub normal: Vector3<f64>,
+}
+
+/// The hand of the grasp and its joint state.
+#[derive(Clone)]
+pub struct WorldHand {
+    /// The kinematic model.
+    pub model: HandModel,
+    /// Joint positions per finger.
+    pub q: Vec<DVector<f64>>,
+    /// Joint velocities per finger.
+    pub qdot: Vec<DVector<f64>>,
+}
+
+/// Everything a backend is built from: the world as a move begins.
+#[derive(Clone)]
+pub struct World {
+    /// Simulated time (s).
+    pub t: f64,
+    /// Timestep of the program (s).
+    pub dt: f64,
+    /// Gravity (m/s², world).
+    pub gravity: Vector3<f64>,
+    /// The grasped object.
+    pub object: WorldObject,
+    /// The fixtures around it (shared with the interpreter's distance queries).
+    pub fixtures: Rc<Fixtures>,
+    /// The hand holding it (none for analysis grasps).
+    pub hand: Option<WorldHand>,
+    /// The grasp's contacts, in the grasp's order.
+    pub contacts: Vec<WorldContact>,
+    /// The squeeze the move asks for (`internal (λ, …)`, its first entry, N), for
+    /// backends whose controllers choose their own internal forces.
+    pub squeeze_n: Option<f64>,
+}
+
+/// What the interpreter commands at one contact in one step.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct FingerCommand {
-    /// Joint positions (rad or m).
-    pub q: Vec<f64>,
-    /// Joint velocities.
-    pub qdot: Vec<f64>,
-    /// Joint torques τ = Jᵀ f (N·m or N).
-    pub tau: Vec<f64>,
+pub struct ContactCommand {
     /// Desired force on the object at the contact (world, N).
     pub force: Vector3<f64>,
     /// The contact point (world, m).
     pub point: Vector3<f64>,
+}
+
+/// What the interpreter commands for one finger's joints in one step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct JointCommand {
+    /// Joint positions (rad or m).
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qdot: Vec<f64>,
+    /// Joint torques τ = Jᵀ f (N·m or N); empty when the plan has none.
+    pub tau: Vec<f64>,
 }
 
 /// One step's command.
@@ -43,34 +133,79 @@ pub struct StepCommand<'a> {
     pub object_twist: Twist,
     /// Object stiffness about the centre of mass (world axes) in a compliant move.
     pub stiffness: Option<&'a Matrix6<f64>>,
-    /// Per-finger commands, in the hand's finger order.
-    pub fingers: &'a [FingerCommand],
+    /// Per-contact commands, in the grasp's contact order.
+    pub contacts: &'a [ContactCommand],
+    /// Per-finger joint commands, in the hand's finger order.
+    pub joints: &'a [JointCommand],
 }
 
-/// One finger's measurement.
+/// What was sensed at one contact.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct FingerMeasurement {
-    /// Joint positions.
-    pub q: Vec<f64>,
-    /// Force the finger applies to the object (world, N).
+pub struct ContactSensor {
+    /// Force on the object at the contact (world, N).
     pub force: Vector3<f64>,
-    /// Whether the contact slips.
+    /// Moment on the object about the contact point (world, N·m).
+    pub moment: Vector3<f64>,
+    /// Normal component of the force (N).
+    pub normal_n: f64,
+    /// Tangential magnitude of the force (N).
+    pub tangential_n: f64,
+    /// Sliding velocity of the fingertip over the object (world, m/s).
+    pub slip_velocity: Vector3<f64>,
+    /// Whether the contact slips (its force left the friction cone, or it slides).
     pub slipping: bool,
 }
 
-/// What a backend measured at the end of a step.
+/// What was sensed at one finger's joints.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct JointSensor {
+    /// Joint positions (rad or m).
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qdot: Vec<f64>,
+}
+
+/// What a backend sensed at the end of a step: the value stop conditions read.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Measurement {
+pub struct Sensors {
+    /// Simulated time (s).
+    pub t: f64,
     /// Object pose.
     pub object_pose: Pose,
     /// Object velocity (centre of mass, world axes).
     pub object_twist: Twist,
-    /// Wrench of the fixtures on the object, about its centre of mass, world axes.
+    /// Wrench of all fixtures on the object, about the object's origin, world axes.
     pub env_wrench: Wrench,
+    /// The same per fixture, in the fixtures' order.
+    pub fixture_wrenches: Vec<Wrench>,
     /// Penetrating contacts with fixtures, each with the fixture's index.
     pub env_contacts: Vec<(usize, EnvContact)>,
-    /// Per-finger measurements.
-    pub fingers: Vec<FingerMeasurement>,
+    /// Per grasp contact, in the grasp's order.
+    pub contacts: Vec<ContactSensor>,
+    /// Per finger of the hand, in the hand's order.
+    pub joints: Vec<JointSensor>,
+    /// Body–body distances and depths the interpreter asked for, in its order (m).
+    pub probes: Vec<f64>,
+}
+
+impl Sensors {
+    /// The wrench of each of `n` fixtures from the penetrating contacts, about `at`.
+    pub fn fixture_wrenches(
+        n: usize,
+        contacts: &[(usize, EnvContact)],
+        at: &Vector3<f64>,
+    ) -> Vec<Wrench> {
+        (0..n)
+            .map(|i| {
+                let of_i: Vec<EnvContact> = contacts
+                    .iter()
+                    .filter(|(j, _)| *j == i)
+                    .map(|(_, c)| *c)
+                    .collect();
+                crate::control::stiffness::env_wrench(&of_i, at)
+            })
+            .collect()
+    }
 }
 
 /// Failures of a backend.
@@ -92,6 +227,18 @@ pub enum BackendError {
         /// What failed.
         reason: String,
     },
+    /// The backend cannot hold this world (e.g. Styx and an object that is not a disc).
+    Unsupported {
+        /// What it cannot hold.
+        reason: String,
+        /// What to do instead.
+        help: String,
+    },
+    /// The backend is not part of this build.
+    Unavailable {
+        /// The backend's name.
+        backend: &'static str,
+    },
 }
 
 impl std::fmt::Display for BackendError {
@@ -100,6 +247,10 @@ impl std::fmt::Display for BackendError {
             BackendError::Diverged { t } => write!(f, "the simulation diverged at t = {t} s"),
             BackendError::Model { backend, t, reason } => {
                 write!(f, "the {backend} backend failed at t = {t} s: {reason}")
+            }
+            BackendError::Unsupported { reason, .. } => f.write_str(reason),
+            BackendError::Unavailable { backend } => {
+                write!(f, "the {backend} backend is not available in this build")
             }
         }
     }
@@ -112,6 +263,39 @@ pub trait Backend {
     /// The backend's name as written in scripts (`kinematic`, `rapier`, `styx`).
     fn name(&self) -> &'static str;
 
-    /// Advances the world to `cmd.t` and reports what was measured.
-    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Measurement, BackendError>;
+    /// Whether its measured forces are its own.
+    fn kind(&self) -> BackendKind;
+
+    /// Advances the world to `cmd.t` and reports what was sensed.
+    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Sensors, BackendError>;
+
+    /// What the world would sense if the current step ended at `cmd`, without
+    /// advancing it: `None` when the backend cannot know without simulating. A
+    /// guarded move on a backend that answers stops at the exact time its
+    /// condition first holds instead of at the end of the step that crossed it.
+    fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
+        let _ = cmd;
+        None
+    }
+}
+
+/// The backends a script may choose (`use backend …`, `--backend …`).
+pub use dexl_lang::program::Backend as Choice;
+
+/// Builds the chosen backend from the world as a move begins.
+pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendError> {
+    match choice {
+        Choice::Kinematic => Ok(Box::new(kinematic::KinematicBackend::from_world(world))),
+        Choice::Styx => Ok(Box::new(styx::StyxBackend::from_world(world)?)),
+        Choice::Rapier => Err(BackendError::Unavailable { backend: "rapier" }),
+    }
+}
+
+/// The name a choice is written with.
+pub fn choice_name(choice: Choice) -> &'static str {
+    match choice {
+        Choice::Kinematic => "kinematic",
+        Choice::Rapier => "rapier",
+        Choice::Styx => "styx",
+    }
 }

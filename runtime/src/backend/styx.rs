@@ -7,7 +7,7 @@
 //! hand's xy plane, so the backend takes x, y and the rotation φ about z, and
 //! estimates Ẍ_d by differencing successive planned twists. Between samples of
 //! the command the setpoint is extrapolated (second order). The commanded joint
-//! values and finger forces of [`StepCommand::fingers`] are not used: the
+//! values and contact forces of [`StepCommand::joints`] and [`StepCommand::contacts`] are not used: the
 //! controller computes its own torques (its internal force comes from
 //! [`StyxConfig::internal`]). It returns the true object pose and twist, the
 //! encoder joint angles, the contact force of each finger on the object and a
@@ -15,8 +15,11 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use super::{Backend, BackendError, FingerMeasurement, Measurement, StepCommand};
+use super::{
+    Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand, World,
+};
 use crate::control::styx::{Desired, PlanarPose, PlanarTwist, StyxError, StyxSim};
+use crate::geometry::Solid;
 use crate::math::{Pose, Twist, Wrench};
 
 pub use crate::control::styx::{
@@ -72,6 +75,43 @@ impl StyxBackend {
         })
     }
 
+    /// The Styx hand holding the grasped object of `world` (seed 001 §4): the object
+    /// as a disc of its radius and mass, the contacts' smallest friction coefficient,
+    /// the move's squeeze as the internal force (else the adaptive choice of §3.6),
+    /// Murray's computed-torque controller, started at the object's planar pose.
+    pub fn from_world(world: &World) -> Result<StyxBackend, BackendError> {
+        let body = &world.object.body;
+        let radius = match *body.shape.solid() {
+            Solid::Cylinder { radius, .. } | Solid::Sphere { radius } => radius,
+            _ => return Err(BackendError::Unsupported {
+                reason: format!(
+                    "the Styx backend holds discs; `{}` is not a cylinder or sphere",
+                    body.name
+                ),
+                help: "grasp a cylinder (a disc in the Styx plane) or run on the kinematic backend"
+                    .into(),
+            }),
+        };
+        let mut cfg = StyxConfig {
+            object: Disc::uniform(radius, world.object.mass_kg),
+            model_radius: radius,
+            mu: world
+                .contacts
+                .iter()
+                .map(|c| c.mu)
+                .fold(f64::INFINITY, f64::min),
+            initial: planar_pose(&world.object.pose),
+            ..StyxConfig::default()
+        };
+        if let Some(force) = world.squeeze_n {
+            cfg.internal = InternalForce::Constant { force };
+        }
+        StyxBackend::new(cfg).map_err(|e| BackendError::Unsupported {
+            reason: format!("Styx: {e}"),
+            help: "check the object and the grasp".into(),
+        })
+    }
+
     /// The simulation (true plant state, configuration, time).
     pub fn sim(&self) -> &StyxSim {
         &self.sim
@@ -83,7 +123,11 @@ impl Backend for StyxBackend {
         "styx"
     }
 
-    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Measurement, BackendError> {
+    fn kind(&self) -> BackendKind {
+        BackendKind::Dynamic
+    }
+
+    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Sensors, BackendError> {
         let pose = planar_pose(&cmd.object_pose);
         let twist = planar_twist(&cmd.object_twist);
         if let Some((t0, v0)) = self.last {
@@ -124,14 +168,23 @@ impl Backend for StyxBackend {
         let forces = self.sim.contact_forces().map_err(|e| model_error(t, e))?;
         let q = self.sim.encoder_joints();
         let mu = self.sim.config().mu;
-        let fingers = (0..2)
-            .map(|i| FingerMeasurement {
-                q: vec![q[2 * i], q[2 * i + 1]],
+        let contacts = (0..2)
+            .map(|i| ContactSensor {
                 force: Vector3::new(forces[i].force[0], forces[i].force[1], 0.0),
+                normal_n: forces[i].normal,
+                tangential_n: forces[i].tangential.abs(),
                 slipping: forces[i].slips(mu),
+                ..Default::default()
             })
             .collect();
-        Ok(Measurement {
+        let joints = (0..2)
+            .map(|i| JointSensor {
+                q: vec![q[2 * i], q[2 * i + 1]],
+                qdot: Vec::new(),
+            })
+            .collect();
+        Ok(Sensors {
+            t,
             object_pose: Pose::from_parts(
                 Translation3::new(obj.x, obj.y, cmd.object_pose.translation.vector.z),
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), obj.phi),
@@ -144,8 +197,11 @@ impl Backend for StyxBackend {
                 force: Vector3::zeros(),
                 moment: Vector3::zeros(),
             },
+            fixture_wrenches: Vec::new(),
             env_contacts: Vec::new(),
-            fingers,
+            contacts,
+            joints,
+            probes: Vec::new(),
         })
     }
 }
@@ -189,15 +245,17 @@ mod tests {
                 object_pose: pose,
                 object_twist: twist,
                 stiffness: None,
-                fingers: &[],
+                contacts: &[],
+                joints: &[],
             };
             let m = b.step(&cmd).unwrap();
             let d = circle.at(b.sim().time());
             let p = m.object_pose.translation.vector;
             worst = worst.max((p.x - d.pose.x).hypot(p.y - d.pose.y));
-            assert_eq!(m.fingers.len(), 2);
-            for f in &m.fingers {
-                assert!(!f.slipping);
+            assert_eq!(m.contacts.len(), 2);
+            assert_eq!(m.joints.len(), 2);
+            for (c, f) in m.contacts.iter().zip(&m.joints) {
+                assert!(!c.slipping);
                 let count = f.q[0] / (2.0 * std::f64::consts::PI / 2000.0);
                 assert!((count - count.round()).abs() < 1e-6);
             }

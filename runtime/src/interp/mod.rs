@@ -1,14 +1,21 @@
-//! The interpreter: executes a checked program move by move, evaluates stop
-//! conditions, checks the grasp forces of every step, streams traces, reports.
+//! The interpreter: executes a checked program move by move on a backend, evaluates
+//! stop conditions on what the backend sensed, checks the grasp forces of every
+//! step, streams traces, reports; and the session that feeds it fragment by fragment.
 
+mod checks;
 pub mod error;
 pub mod forces;
+mod grasp;
 pub mod motion;
 pub mod report;
 pub mod run;
+mod sense;
+pub mod session;
+mod step;
 pub mod trace;
 pub mod world;
 
 pub use error::RunError;
 pub use report::RunReport;
 pub use run::{Interpreter, RunOptions};
+pub use session::{Output, Session};

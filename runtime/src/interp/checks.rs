@@ -1,0 +1,145 @@
+//! The checks every step's grasp forces must pass (seed 003 §4–6): each contact
+//! inside its friction cone (and, for soft fingers, its torsional limit), normal
+//! forces within the grasp's bounds, joint torques τ = J_pᵀ R f within the hand's
+//! limits; each failure names the finger and says by how much. Which contacts slip
+//! is the same test, read by `slip(…)` conditions on the kinematic world.
+
+use super::error::RunError;
+use super::forces::ForceSolution;
+use super::run::Interpreter;
+use crate::contact::ContactModel;
+use crate::grasp::ContactLimits;
+use dexl_lang::program::Span;
+
+/// Relative slack on cone, bound and torque checks (rounding of the solvers).
+pub(super) const CHECK_TOL: f64 = 1e-7;
+
+/// The scale the slack of a solution's checks is relative to (N).
+fn scale_of(sol: &ForceSolution) -> f64 {
+    sol.normal.iter().fold(1e-3_f64, |a, b| a.max(b.abs()))
+}
+
+/// Whether a soft finger's torsional moment `m_n` is over its limit μ_torsion·f_n.
+fn torsion_slips(m_n: f64, limit: f64, scale: f64, mu_torsion: f64) -> bool {
+    m_n > limit.max(0.0) * (1.0 + CHECK_TOL) + CHECK_TOL * scale * mu_torsion
+}
+
+impl Interpreter {
+    /// Cone, normal-bound and torque checks of a solution. A contact the move's
+    /// condition watches for slip (`watched`) may leave its cone: that is sensed as
+    /// a slip, not an error.
+    pub(super) fn check_forces(
+        &self,
+        sol: &ForceSolution,
+        limits: &[ContactLimits],
+        span: Span,
+        watched: &[bool],
+    ) -> Result<(), RunError> {
+        let g = self.grasp.as_ref().expect("active grasp");
+        let scale = scale_of(sol);
+        for (i, c) in g.contacts.iter().enumerate() {
+            let m = sol.margin[i];
+            let watched = watched.get(i).copied().unwrap_or(false);
+            if m < -CHECK_TOL * scale && !watched {
+                return Err(RunError::new(
+                    "dexl::grasp::cone",
+                    format!(
+                        "`{}`'s force is {:.4} N outside its friction cone (tangential {:.4} N, μ·normal {:.4} N)",
+                        c.name,
+                        -m,
+                        sol.tangential[i],
+                        c.mu * sol.normal[i]
+                    ),
+                    "raise the internal forces, add friction, or choose `min_normal` / `max_margin`",
+                )
+                .at(span));
+            }
+            if c.model == ContactModel::SF {
+                // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
+                let m_n = sol.moments[i].norm();
+                let limit = c.mu_torsion * sol.normal[i];
+                if torsion_slips(m_n, limit, scale, c.mu_torsion) && !watched {
+                    return Err(RunError::new(
+                        "dexl::grasp::cone",
+                        format!(
+                            "`{}`'s torsional moment {:.4} N·mm is {:.4} N·mm over its torsional friction limit (μ_torsion·normal {:.4} N·mm)",
+                            c.name,
+                            m_n * 1e3,
+                            (m_n - limit) * 1e3,
+                            limit * 1e3
+                        ),
+                        "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
+                    )
+                    .at(span));
+                }
+            }
+            let n = sol.normal[i];
+            let b = c.bounds;
+            if n > b.max * (1.0 + CHECK_TOL) || n < b.min - CHECK_TOL * scale {
+                let (by, which) = if n > b.max {
+                    (n - b.max, "above its upper")
+                } else {
+                    (b.min - n, "below its lower")
+                };
+                return Err(RunError::new(
+                    "dexl::grasp::normal_bound",
+                    format!(
+                        "`{}`'s normal force {n:.4} N is {by:.4} N {which} bound",
+                        c.name
+                    ),
+                    "change the normal force bounds of the grasp or the internal forces",
+                )
+                .at(span));
+            }
+        }
+        // Joint torques τ = J_pᵀ R f_i with the maps `contact_limits` built this step.
+        let mut k = 0;
+        for (c, l) in g.contacts.iter().zip(limits) {
+            let dof = c.model.dof();
+            let fi = sol.f.rows(k, dof);
+            k += dof;
+            let Some(tl) = &l.torque else { continue };
+            let tau = &tl.jt * fi;
+            for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
+                if t.abs() > lim * (1.0 + CHECK_TOL) {
+                    return Err(RunError::new(
+                        "dexl::grasp::torque_limit",
+                        format!(
+                            "finger `{}` joint {} needs {:.4} N·m, {:.0}% over its limit of {lim:.4} N·m",
+                            c.name,
+                            j + 1,
+                            t.abs(),
+                            (t.abs() / lim - 1.0) * 100.0
+                        ),
+                        "lower the internal forces or move the contacts so the fingers work with better leverage",
+                    )
+                    .at(span));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Per contact of the active grasp: whether the planned force slips (leaves its
+    /// cone or, for soft fingers, its torsional limit).
+    pub(super) fn slipping(&self, sol: &ForceSolution) -> Vec<bool> {
+        let Some(g) = &self.grasp else {
+            return Vec::new();
+        };
+        let scale = scale_of(sol);
+        g.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                sol.margin[i] < -CHECK_TOL * scale
+                    || (c.model == ContactModel::SF
+                        && torsion_slips(
+                            sol.moments[i].norm(),
+                            c.mu_torsion * sol.normal[i],
+                            scale,
+                            c.mu_torsion,
+                        ))
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,593 @@
+//! The active grasp and its per-step contact state: puts the fingers on the object
+//! (inverse kinematics, contact coordinates on both surfaces), advances rolling
+//! contacts by Montana's equations (seed 003 §3.3, seed 004 §2) and projects them
+//! back onto the contact constraint, on top of `hand::HandState` with one forward
+//! kinematics pass per finger per step; the torque maps τ = J_pᵀ R f of each
+//! contact (seed 003 §6); the world a backend is built from.
+
+use super::error::RunError;
+use super::forces::ForceSolution;
+use super::motion::PlannedMotion;
+use super::run::{unknown, Interpreter};
+use super::world;
+use crate::backend::fixtures::Fixtures;
+use crate::backend::{ContactCommand, JointCommand, World, WorldContact, WorldHand, WorldObject};
+use crate::contact::{
+    contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
+    FingerStep, TipConstraint, Trajectory,
+};
+use crate::geometry::body::Body;
+use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
+use crate::grasp::{ContactLimits, TorqueLimit};
+use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
+use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions, IkTarget};
+use crate::math::{Pose, Twist};
+use dexl_lang::program::{self, ContactMode, ForceSpec, Span};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use std::rc::Rc;
+
+/// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
+/// and the tip point error is at most the tip-centre error.
+const IK_TOL: f64 = 1e-10;
+
+/// One contact of the active grasp and its state.
+pub(super) struct GraspContact {
+    pub(super) name: String,
+    pub(super) finger: Option<usize>,
+    /// Object patch index, when the contact lies on one.
+    pub(super) patch: Option<usize>,
+    /// Fingertip surface in tip-frame coordinates (hemisphere with its pole on +x).
+    pub(super) tip: Option<Placed<SurfaceKind>>,
+    pub(super) tip_radius: f64,
+    pub(super) state: ContactState,
+    pub(super) mode: ContactMode,
+    pub(super) model: ContactModel,
+    pub(super) mu: f64,
+    pub(super) mu_torsion: f64,
+    /// Contact point and inward normal in the object's script frame (fixed contacts).
+    pub(super) point: Vector3<f64>,
+    pub(super) normal_in: Vector3<f64>,
+    /// World contact point on the object surface and on the fingertip (FK), outward normal.
+    pub(super) world_point: Vector3<f64>,
+    pub(super) tip_point: Vector3<f64>,
+    pub(super) world_normal: Vector3<f64>,
+    pub(super) tip_normal: Vector3<f64>,
+    pub(super) bounds: program::Bounds,
+}
+
+pub(super) struct ActiveGrasp {
+    pub(super) index: usize,
+    pub(super) object: usize,
+    /// Index of the grasp's hand in `Interpreter::hands` (None for analysis grasps).
+    pub(super) hand: Option<usize>,
+    pub(super) body: Body,
+    /// Shared with the kinematic backend, so both use one query cache.
+    pub(super) fixtures: Rc<Fixtures>,
+    pub(super) contacts: Vec<GraspContact>,
+    /// The last forces (object frame per contact) and their solution.
+    pub(super) forces: Option<ForceSolution>,
+}
+
+/// A hand of the program with its model (constant) and its state (per step): the
+/// joints and, computed once per step, every finger's forward kinematics.
+pub(super) struct HandRuntime {
+    pub(super) model: HandModel,
+    pub(super) name: String,
+    pub(super) state: HandState,
+}
+
+pub(super) fn ik_error(e: IkError, span: Span) -> RunError {
+    let (msg, help) = match &e {
+        IkError::Unreachable { finger, distance_m } => (
+            format!(
+                "finger `{finger}` cannot reach its contact: the closest it gets is {:.3} mm away",
+                distance_m * 1e3
+            ),
+            "move the object or the contact point into the finger's workspace",
+        ),
+        IkError::JointLimit { .. } => (
+            e.to_string(),
+            "the contact is reachable only past a joint limit: move the object or widen the limit",
+        ),
+        _ => (e.to_string(), "check the finger's kinematic chain"),
+    };
+    RunError::new("dexl::run::unreachable", msg, help).at(span)
+}
+
+impl Interpreter {
+    pub(super) fn hand_runtime(&mut self, name: &str, span: Span) -> Result<usize, RunError> {
+        let hi = self
+            .program
+            .hands
+            .iter()
+            .position(|h| h.name == name)
+            .ok_or_else(|| unknown(name, span))?;
+        if self.hands[hi].is_none() {
+            let ph = &self.program.hands[hi];
+            let model = world::hand_model(ph)?;
+            let mut state = HandState::new(&model);
+            for (fi, f) in ph.fingers.iter().enumerate() {
+                let home = DVector::from_iterator(f.joints.len(), f.joints.iter().map(|j| j.home));
+                state
+                    .set_q(&model, fi, home)
+                    .map_err(|e| hand_error(e, ph.span))?;
+            }
+            self.hands[hi] = Some(HandRuntime {
+                model,
+                name: name.to_string(),
+                state,
+            });
+        }
+        Ok(hi)
+    }
+
+    /// Puts the fingers of a grasp on the object: contact coordinates on the object
+    /// patch, inverse kinematics for each fingertip, contact coordinates on the tip.
+    pub(super) fn establish(&mut self, gi: usize, span: Span) -> Result<(), RunError> {
+        let program = std::sync::Arc::clone(&self.program);
+        let g = &program.grasps[gi];
+        let oi = self
+            .object_index(&g.object)
+            .ok_or_else(|| unknown(&g.object, span))?;
+        let obj = &self.program.objects[oi];
+        let body = world::body(&obj.name, &obj.shape, obj.span)?;
+        let fixtures = Rc::new(world::fixtures(&self.program, body.clone())?);
+        let hi = match &g.hand {
+            Some(h) => Some(self.hand_runtime(h, g.span)?),
+            None => None,
+        };
+        let pose = self.poses[oi];
+        let mut contacts = Vec::with_capacity(g.contacts.len());
+        for c in &g.contacts {
+            let point = Vector3::from(c.point_m);
+            let normal_in = Vector3::from(c.normal).normalize();
+            let p_solid = body.offset.inverse_transform_point(&point.into()).coords;
+            let patch = body
+                .shape
+                .closest_patch(&p_solid, 1e-9)
+                .and_then(|(i, eta, d)| (d < 1e-7).then_some((i, eta)));
+            let finger = match (&c.finger, hi) {
+                (Some(f), Some(hi)) => {
+                    let hr = self.hands[hi].as_ref().expect("hand runtime built above");
+                    Some(hr.model.finger_index(f).map_err(|e| {
+                        RunError::new(
+                            "dexl::name::unknown",
+                            e.to_string(),
+                            "name a finger of the hand",
+                        )
+                        .at(c.span)
+                    })?)
+                }
+                _ => None,
+            };
+            let tip_radius = match (finger, hi) {
+                (Some(fi), Some(hi)) => {
+                    self.hands[hi].as_ref().expect("built").model.fingers()[fi]
+                        .tip
+                        .radius
+                }
+                _ => 0.0,
+            };
+            // The fingertip as a ball in the contact kinematics: the latitude–longitude
+            // chart of `geometry::Sphere` with its poles on the tip frame's z axis, the
+            // last joint's axis, where a finger never touches (contacts lie in the
+            // plane the finger bends in). The hemisphere's pole is +x, along the link.
+            let tip = (tip_radius > 0.0)
+                .then(|| {
+                    Sphere::new(tip_radius).map(|h| Placed {
+                        pose: Pose::identity(),
+                        surface: SurfaceKind::Sphere(h),
+                    })
+                })
+                .transpose()
+                .map_err(|e| {
+                    RunError::new(
+                        "dexl::run::geometry",
+                        e.to_string(),
+                        "give the fingertip a positive radius",
+                    )
+                    .at(c.span)
+                })?;
+            let mode = if patch.is_none() || tip.is_none() || finger.is_none() {
+                // Without a surface chart on both sides the contact cannot roll.
+                if c.mode == ContactMode::Rolls {
+                    ContactMode::Fixed
+                } else {
+                    c.mode
+                }
+            } else {
+                c.mode
+            };
+            contacts.push(GraspContact {
+                name: c.name.clone(),
+                finger,
+                patch: patch.map(|p| p.0),
+                tip,
+                tip_radius,
+                state: ContactState {
+                    eta_f: Default::default(),
+                    eta_o: patch.map(|p| p.1).unwrap_or_default(),
+                    psi: 0.0,
+                },
+                mode,
+                model: match c.model {
+                    program::ContactModelKind::P => ContactModel::P,
+                    program::ContactModelKind::PF => ContactModel::PF,
+                    program::ContactModelKind::SF => ContactModel::SF,
+                },
+                mu: c.mu,
+                mu_torsion: c.mu_torsion_m,
+                point,
+                normal_in,
+                world_point: pose.transform_point(&point.into()).coords,
+                tip_point: pose.transform_point(&point.into()).coords,
+                world_normal: pose.rotation * -normal_in,
+                tip_normal: pose.rotation * normal_in,
+                bounds: c.normal_force_n.unwrap_or(g.normal_force_n),
+            });
+        }
+        let mut ag = ActiveGrasp {
+            index: gi,
+            object: oi,
+            hand: hi,
+            body,
+            fixtures,
+            contacts,
+            forces: None,
+        };
+        if let Some(hi) = hi {
+            let hr = self.hands[hi].as_mut().expect("built");
+            project_fingers(&mut ag, hr, &pose, span, None)?;
+        }
+        self.grasp = Some(ag);
+        Ok(())
+    }
+
+    /// The hand of the active grasp.
+    pub(super) fn active_hand(&self) -> Option<&HandRuntime> {
+        self.hands[self.grasp.as_ref()?.hand?].as_ref()
+    }
+
+    /// Contacts of the active grasp in the object frame, for the grip matrix.
+    pub(super) fn contacts_obj(&self) -> Vec<Contact> {
+        let Some(g) = &self.grasp else {
+            return Vec::new();
+        };
+        g.contacts
+            .iter()
+            .map(|c| {
+                let (p, n_in) = contact_in_object(g, c);
+                let mut k = Contact::new(c.name.clone(), p, n_in, c.model, c.mu);
+                k.mu_torsion = c.mu_torsion;
+                k
+            })
+            .collect()
+    }
+
+    /// Advances the rolling contacts of the active grasp by Montana's equations.
+    pub(super) fn roll_contacts(
+        &mut self,
+        motion: &PlannedMotion,
+        t: f64,
+        h: f64,
+        out: &mut [FingerStep],
+        span: Span,
+    ) -> Result<(), RunError> {
+        let Some(hi) = self.grasp.as_ref().and_then(|g| g.hand) else {
+            return Ok(());
+        };
+        let hr = self.hands[hi]
+            .as_ref()
+            .expect("hand runtime of the active grasp");
+        let g = self.grasp.as_mut().expect("checked above");
+        let offset = g.body.offset;
+        let traj = |t: f64| {
+            let (p, tw) = motion.at(t);
+            let ps = p * offset;
+            let r = ps.translation.vector - p.translation.vector;
+            (ps, Twist::new(tw.linear + tw.angular.cross(&r), tw.angular))
+        };
+        let mut idx = Vec::new();
+        let mut fingers = Vec::new();
+        let mut states = Vec::new();
+        for (i, c) in g.contacts.iter().enumerate() {
+            if c.mode != ContactMode::Rolls {
+                continue;
+            }
+            let (Some(fi), Some(pi), Some(tip)) = (c.finger, c.patch, c.tip.as_ref()) else {
+                continue;
+            };
+            let fm = &hr.model.fingers()[fi];
+            let kin = &hr.state.kinematics[fi];
+            let js = spatial_jacobian_of(fm, kin);
+            let jv = point_jacobian_of(fm, kin, &Vector3::zeros());
+            let jw = js.rows(3, 3).into_owned();
+            let w_tip = jw.clone() * &hr.state.qd[fi];
+            let w_tip = Vector3::new(w_tip[0], w_tip[1], w_tip[2]);
+            let constraint = if fm.dof() == 3 {
+                let jv3 = Matrix3::from_iterator(jv.iter().copied());
+                let jw3 = Matrix3::from_iterator(jw.iter().copied());
+                match jv3.try_inverse() {
+                    Some(inv) => TipConstraint::Coupled(jw3 * inv),
+                    None => TipConstraint::Angular(w_tip),
+                }
+            } else {
+                TipConstraint::Angular(w_tip)
+            };
+            idx.push(i);
+            fingers.push(Finger {
+                tip: tip as &dyn Surface,
+                object: &g.body.shape.patches()[pi].surface as &dyn Surface,
+                motion: FingerMotion::rolling(constraint),
+            });
+            states.push(c.state);
+        }
+        if fingers.is_empty() {
+            return Ok(());
+        }
+        let out = &mut out[..fingers.len()];
+        rk4_rolling_step(&fingers, &mut states, &traj, t, h, out).map_err(|e| {
+            let who = e
+                .finger()
+                .and_then(|k| idx.get(k))
+                .map_or("a", |&i| g.contacts[i].name.as_str());
+            RunError::new(
+                "dexl::contact::rolling",
+                format!("rolling contact `{who}`: {e}"),
+                "the contact rolled off its surface patch: shorten the motion or move the contact",
+            )
+            .at(span)
+        })?;
+        drop(fingers);
+        for (k, i) in idx.into_iter().enumerate() {
+            g.contacts[i].state = states[k];
+        }
+        Ok(())
+    }
+
+    /// Normal bounds and joint torque limits of each contact of the active grasp:
+    /// `τ = J_pᵀ R f` maps a contact's force components (contact frame) to its
+    /// finger's joint torques, J_p the point Jacobian at the contact.
+    pub(super) fn contact_limits(
+        &self,
+        contacts: &[Contact],
+    ) -> Result<Vec<ContactLimits>, RunError> {
+        let g = self.grasp.as_ref().expect("active grasp");
+        let pose = self.poses[g.object];
+        let hand = self.active_hand();
+        g.contacts
+            .iter()
+            .zip(contacts)
+            .map(|(c, k)| {
+                let mut l = ContactLimits {
+                    f_min: c.bounds.min,
+                    f_max: c.bounds.max,
+                    torque: None,
+                };
+                if let (Some(hr), Some(fi)) = (hand, c.finger) {
+                    let fm = &hr.model.fingers()[fi];
+                    let lim = fm.effort_limits();
+                    if lim.iter().any(|x| x.is_finite()) {
+                        let kin = &hr.state.kinematics[fi];
+                        let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+                        let jp = point_jacobian_of(fm, kin, &p_tip);
+                        let r = (pose.rotation * k.frame.rotation)
+                            .to_rotation_matrix()
+                            .into_inner();
+                        let jr = jp.transpose() * r;
+                        let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
+                        match k.model {
+                            ContactModel::P => jt.set_column(0, &jr.column(2)),
+                            _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
+                        }
+                        let tau_max = DVector::from_iterator(
+                            lim.len(),
+                            lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
+                        );
+                        l.torque = Some(TorqueLimit { jt, tau_max });
+                    }
+                }
+                Ok(l)
+            })
+            .collect()
+    }
+
+    /// This step's commands: the desired force at each contact (world) and each
+    /// finger's joints.
+    pub(super) fn commands(&self) -> (Vec<ContactCommand>, Vec<JointCommand>) {
+        let Some(g) = &self.grasp else {
+            return (Vec::new(), Vec::new());
+        };
+        let contacts = g
+            .contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ContactCommand {
+                force: g
+                    .forces
+                    .as_ref()
+                    .map(|f| self.poses[g.object].rotation * f.forces[i])
+                    .unwrap_or_default(),
+                point: c.world_point,
+            })
+            .collect();
+        let joints = self.active_hand().map_or_else(Vec::new, |h| {
+            h.state
+                .q
+                .iter()
+                .zip(&h.state.qd)
+                .map(|(q, qd)| JointCommand {
+                    q: q.iter().copied().collect(),
+                    qdot: qd.iter().copied().collect(),
+                    tau: Vec::new(),
+                })
+                .collect()
+        });
+        (contacts, joints)
+    }
+
+    /// The world of the active grasp as move `m` begins, for its backend to build
+    /// itself from.
+    pub(super) fn world(&self, m: &program::Move) -> World {
+        let g = self
+            .grasp
+            .as_ref()
+            .expect("a move runs on an established grasp");
+        let obj = &self.program.objects[g.object];
+        let pose = self.poses[g.object];
+        World {
+            t: self.t,
+            dt: self.program.settings.timestep_s,
+            gravity: Vector3::from(self.program.settings.gravity_m_s2),
+            object: WorldObject {
+                body: g.body.clone(),
+                mass_kg: obj.mass_kg,
+                center_of_mass: Vector3::from(obj.center_of_mass_m),
+                inertia: world::inertia_of(obj),
+                pose,
+            },
+            fixtures: Rc::clone(&g.fixtures),
+            hand: self.active_hand().map(|h| WorldHand {
+                model: h.model.clone(),
+                q: h.state.q.clone(),
+                qdot: h.state.qd.clone(),
+            }),
+            contacts: g
+                .contacts
+                .iter()
+                .map(|c| WorldContact {
+                    name: c.name.clone(),
+                    finger: c.finger,
+                    mu: c.mu,
+                    point: c.world_point,
+                    normal: c.world_normal,
+                })
+                .collect(),
+            squeeze_n: match &m.force {
+                Some(ForceSpec::Internal { lambda_n }) => lambda_n.first().copied(),
+                _ => None,
+            },
+        }
+    }
+}
+
+/// Contact point and inward normal of a contact in the object's script frame.
+pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f64>, Vector3<f64>) {
+    match c.patch {
+        Some(pi) if c.mode == ContactMode::Rolls => {
+            let s = &g.body.shape.patches()[pi].surface;
+            match s.geometry(&c.state.eta_o) {
+                Ok(geo) => (
+                    (g.body.offset * nalgebra::Point3::from(geo.point)).coords,
+                    -(g.body.offset.rotation * geo.normal()),
+                ),
+                Err(_) => (c.point, c.normal_in),
+            }
+        }
+        _ => (c.point, c.normal_in),
+    }
+}
+
+/// World points of contacts without fingers (analysis grasps).
+pub(super) fn update_fixed(g: &mut ActiveGrasp, pose: &Pose) {
+    for c in &mut g.contacts {
+        c.world_point = pose.transform_point(&c.point.into()).coords;
+        c.tip_point = c.world_point;
+        c.world_normal = pose.rotation * -c.normal_in;
+        c.tip_normal = -c.world_normal;
+    }
+}
+
+/// Places every fingertip on its object contact for the object at `pose`: the tip
+/// centre one radius out along the outward normal (inverse kinematics), then the
+/// contact coordinates on the tip and the contact angle from the finger's frames.
+/// This is the projection onto the contact constraint after each rolling step;
+/// `step` is the step length (None when the grasp is first established), from which
+/// the joint velocities are updated.
+pub(super) fn project_fingers(
+    g: &mut ActiveGrasp,
+    hr: &mut HandRuntime,
+    pose: &Pose,
+    span: Span,
+    step: Option<f64>,
+) -> Result<(), RunError> {
+    let opts = IkOptions {
+        tolerance_m: IK_TOL,
+        restarts: if step.is_none() { 8 } else { 2 },
+        ..Default::default()
+    };
+    let solid_pose = pose * g.body.offset;
+    for ci in 0..g.contacts.len() {
+        let (p_obj, n_in) = contact_in_object(g, &g.contacts[ci]);
+        let c = &mut g.contacts[ci];
+        let p_w = pose.transform_point(&p_obj.into()).coords;
+        let n_out = pose.rotation * -n_in;
+        c.world_point = p_w;
+        c.world_normal = n_out;
+        let Some(fi) = c.finger else {
+            c.tip_point = p_w;
+            c.tip_normal = -n_out;
+            continue;
+        };
+        let fm = &hr.model.fingers()[fi];
+        let target = p_w + n_out * c.tip_radius;
+        let sol = solve_ik(
+            fm,
+            &IkTarget::Position(target.into()),
+            &Vector3::zeros(),
+            &hr.state.q[fi],
+            &opts,
+        )
+        .map_err(|e| ik_error(e, span))?;
+        hr.state.qd[fi] = match step {
+            Some(h) if h > 0.0 => (&sol.q - &hr.state.q[fi]) / h,
+            _ => DVector::zeros(sol.q.len()),
+        };
+        // The step's one forward-kinematics pass for this finger: the rolling
+        // contacts, the torque maps and the trace read it until the next projection.
+        hr.state
+            .set_q(&hr.model, fi, sol.q)
+            .map_err(|e| hand_error(e, span))?;
+        let kin = &hr.state.kinematics[fi];
+        let centre = kin.tip.translation.vector;
+        // The contact point of a spherical tip is one radius from its centre against
+        // the object's normal: the normals are opposite by construction and the
+        // points coincide to the inverse kinematics' tolerance.
+        let dir = -n_out;
+        c.tip_point = centre + dir * c.tip_radius;
+        c.tip_normal = dir;
+        if let (Some(tip), Some(pi)) = (c.tip.as_ref(), c.patch) {
+            let local = kin.tip.inverse_transform_vector(&(dir * c.tip_radius));
+            let eta_f = tip.coordinates(&local).map_err(|e| {
+                RunError::new(
+                    "dexl::contact::fingertip",
+                    format!("`{}`'s contact left its fingertip: {e}", c.name),
+                    "the finger turned too far relative to the object: shorten the motion or move the contact",
+                )
+                .at(span)
+            })?;
+            tip.check(&eta_f, 1e-9).map_err(|e| {
+                RunError::new(
+                    "dexl::contact::fingertip",
+                    format!("`{}`'s contact left its fingertip hemisphere: {e}", c.name),
+                    "the finger turned too far relative to the object: shorten the motion or move the contact",
+                )
+                .at(span)
+            })?;
+            c.state.eta_f = eta_f;
+            let gf = tip.geometry(&eta_f);
+            let go = g.body.shape.patches()[pi].surface.geometry(&c.state.eta_o);
+            if let (Ok(gf), Ok(go)) = (gf, go) {
+                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * gf.frame;
+                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * go.frame;
+                c.state.psi = contact_angle(&rf, &ro);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A hand failure as a run error at `span`.
+pub(super) fn hand_error(e: HandError, span: Span) -> RunError {
+    RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+}

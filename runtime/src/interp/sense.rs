@@ -1,0 +1,425 @@
+//! Sensing and stop conditions (DESIGN.md §5, seed 003 §2's sensor spec): a move's
+//! `until` condition and an `expect`'s quantity are compiled once against the
+//! program and the active grasp — names resolved to indices, the bodies a distance
+//! needs built — and then evaluated as pure functions of a [`Sensors`] snapshot.
+//! What a snapshot cannot hold by itself, distances and depths between bodies, the
+//! compiled condition asks for as probes, which the interpreter measures into
+//! [`Sensors::probes`] at the sensed object pose.
+
+use super::error::RunError;
+use super::report;
+use super::run::{no_grasp, op_str, unknown, Interpreter};
+use super::world;
+use crate::backend::Sensors;
+use crate::geometry::body::{self, Body, CONTACT_DISTANCE};
+use crate::math::Pose;
+use dexl_lang::program::{
+    Axis, CompareOp, Condition, FingerForcePart, Measured, SensorTest, Span, WrenchComponent,
+};
+
+/// Where a body's pose comes from during a move.
+#[derive(Clone, Copy)]
+pub(super) enum At {
+    /// The grasped object: the sensed pose.
+    Sensed,
+    /// Anything else: it does not move during the move.
+    Fixed(Pose),
+}
+
+impl At {
+    fn pose(&self, s: &Sensors) -> Pose {
+        match self {
+            At::Sensed => s.object_pose,
+            At::Fixed(p) => *p,
+        }
+    }
+}
+
+/// A body and where its pose comes from.
+#[derive(Clone)]
+pub(super) struct Located {
+    body: Body,
+    at: At,
+}
+
+/// A geometric measurement a condition asks for each step.
+#[derive(Clone)]
+pub(super) enum Probe {
+    /// Smallest distance between two bodies (m).
+    Distance(Located, Located, Span),
+    /// Insertion depth of the first body into the second (m).
+    Depth(Located, Located),
+    /// Whether the grasped object touches fixture `i` of the grasp's world: 0 when
+    /// it does, +∞ when it does not (the fixtures' conservative advancement skips
+    /// the query while the object cannot have reached it).
+    Touch(usize, Span),
+}
+
+/// A measured quantity, resolved.
+#[derive(Clone)]
+pub(super) enum Quantity {
+    /// A component of the fixtures' wrench on the grasped object.
+    EnvWrench(WrenchComponent),
+    /// A part of a grasp contact's force.
+    Contact(usize, FingerForcePart),
+    /// A joint of a finger of the active hand.
+    Joint(usize, usize),
+    /// A value that does not change during a move (a hand not holding the object).
+    Fixed(f64),
+    /// Probe `i`.
+    Probe(usize),
+    /// A coordinate of a body's position.
+    Position(At, Axis),
+}
+
+impl Quantity {
+    /// The value in a snapshot (SI).
+    pub(super) fn value(&self, s: &Sensors) -> f64 {
+        match self {
+            Quantity::EnvWrench(c) => {
+                let w = &s.env_wrench;
+                match c {
+                    WrenchComponent::Fx => w.force.x,
+                    WrenchComponent::Fy => w.force.y,
+                    WrenchComponent::Fz => w.force.z,
+                    WrenchComponent::Mx => w.moment.x,
+                    WrenchComponent::My => w.moment.y,
+                    WrenchComponent::Mz => w.moment.z,
+                }
+            }
+            Quantity::Contact(i, part) => s.contacts.get(*i).map_or(0.0, |c| match part {
+                FingerForcePart::Normal => c.normal_n,
+                FingerForcePart::Tangential => c.tangential_n,
+                FingerForcePart::Magnitude => c.force.norm(),
+            }),
+            Quantity::Joint(f, j) => s
+                .joints
+                .get(*f)
+                .and_then(|q| q.q.get(*j))
+                .copied()
+                .unwrap_or(0.0),
+            Quantity::Fixed(v) => *v,
+            Quantity::Probe(i) => s.probes[*i],
+            Quantity::Position(at, axis) => {
+                let v = at.pose(s).translation.vector;
+                match axis {
+                    Axis::X => v.x,
+                    Axis::Y => v.y,
+                    Axis::Z => v.z,
+                }
+            }
+        }
+    }
+}
+
+/// A stop condition, resolved: each atom carries the text it stops with.
+#[derive(Clone)]
+pub(super) enum Cond {
+    /// Any term holds (the first that does gives the reason).
+    Or(Vec<Cond>),
+    /// Every term holds.
+    And(Vec<Cond>),
+    /// Holds always: `contact(f1, peg)` for a contact of the grasp on its object.
+    Always(String),
+    /// `contact(a, b)` through a probe: holds when it is within [`CONTACT_DISTANCE`].
+    Touch(usize, String),
+    /// A comparison of a quantity with a threshold.
+    Compare(Quantity, CompareOp, f64, String),
+    /// A grasp contact slips, or (`None`) any contact does.
+    Slip(Option<usize>),
+    /// The move has lasted this long (s).
+    Timeout(f64, String),
+}
+
+/// A move's compiled `until`: the condition and the probes it reads.
+#[derive(Clone)]
+pub(super) struct Watch {
+    pub(super) cond: Cond,
+    pub(super) probes: Vec<Probe>,
+    /// Per grasp contact: whether the condition watches it for slip. A watched
+    /// contact whose force leaves its cone is a sensed slip, not an error.
+    pub(super) slip: Vec<bool>,
+    /// The contacts' names, for the slip reasons.
+    names: Vec<String>,
+}
+
+impl Watch {
+    /// The stop reason, when the condition holds in `s` after `elapsed` seconds of
+    /// the move.
+    pub(super) fn holds(&self, s: &Sensors, elapsed: f64) -> Option<String> {
+        self.eval(&self.cond, s, elapsed)
+    }
+
+    fn eval(&self, c: &Cond, s: &Sensors, elapsed: f64) -> Option<String> {
+        match c {
+            Cond::Or(terms) => terms.iter().find_map(|t| self.eval(t, s, elapsed)),
+            Cond::And(terms) => {
+                let mut rs = Vec::with_capacity(terms.len());
+                for t in terms {
+                    rs.push(self.eval(t, s, elapsed)?);
+                }
+                Some(rs.join(" and "))
+            }
+            Cond::Always(why) => Some(why.clone()),
+            Cond::Touch(i, why) => (s.probes[*i] <= CONTACT_DISTANCE).then(|| why.clone()),
+            Cond::Compare(q, op, v, why) => op.holds(q.value(s), *v).then(|| why.clone()),
+            Cond::Slip(which) => {
+                let slips = |i: &usize| s.contacts.get(*i).is_some_and(|c| c.slipping);
+                match which {
+                    Some(i) => slips(i).then(|| format!("slip({})", self.names[*i])),
+                    None => (0..s.contacts.len())
+                        .find(slips)
+                        .map(|i| format!("slip({})", self.names[i])),
+                }
+            }
+            Cond::Timeout(d, why) => (elapsed >= *d - 1e-12).then(|| why.clone()),
+        }
+    }
+
+    /// The timeout the condition accepts, if any.
+    pub(super) fn timeout(&self) -> Option<f64> {
+        fn find(c: &Cond) -> Option<f64> {
+            match c {
+                Cond::Or(t) | Cond::And(t) => t.iter().find_map(find),
+                Cond::Timeout(d, _) => Some(*d),
+                _ => None,
+            }
+        }
+        find(&self.cond)
+    }
+}
+
+/// Measures every probe at the sensed pose into `s.probes`.
+pub(super) fn measure_probes(
+    probes: &[Probe],
+    interp: &Interpreter,
+    s: &mut Sensors,
+) -> Result<(), RunError> {
+    s.probes.clear();
+    for p in probes {
+        let v = match p {
+            Probe::Distance(a, b, span) => {
+                body::distance(&a.body, &a.at.pose(s), &b.body, &b.at.pose(s))
+                    .map_err(|e| world::distance_error(&a.body, &b.body, e).at(*span))?
+            }
+            Probe::Depth(a, b) => body::depth(&a.body, &a.at.pose(s), &b.body, &b.at.pose(s)),
+            Probe::Touch(i, span) => {
+                let g = interp.grasp.as_ref().expect("touch probes need a grasp");
+                let touches = g.fixtures.touches(*i, &s.object_pose).map_err(|e| {
+                    world::distance_error(&g.body, &g.fixtures.fixtures[*i].body, e).at(*span)
+                })?;
+                if touches {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            }
+        };
+        s.probes.push(v);
+    }
+    Ok(())
+}
+
+impl Interpreter {
+    /// Compiles a move's `until` against the program and the active grasp.
+    pub(super) fn watch(&mut self, c: &Condition) -> Result<Watch, RunError> {
+        let n = self.grasp.as_ref().map_or(0, |g| g.contacts.len());
+        let mut w = Watch {
+            cond: Cond::Always(String::new()),
+            probes: Vec::new(),
+            slip: vec![false; n],
+            names: self
+                .grasp
+                .as_ref()
+                .map(|g| g.contacts.iter().map(|c| c.name.clone()).collect())
+                .unwrap_or_default(),
+        };
+        w.cond = self.compile(c, &mut w)?;
+        Ok(w)
+    }
+
+    fn compile(&mut self, c: &Condition, w: &mut Watch) -> Result<Cond, RunError> {
+        Ok(match c {
+            Condition::Or { terms, .. } => Cond::Or(
+                terms
+                    .iter()
+                    .map(|t| self.compile(t, w))
+                    .collect::<Result<_, _>>()?,
+            ),
+            Condition::And { terms, .. } => Cond::And(
+                terms
+                    .iter()
+                    .map(|t| self.compile(t, w))
+                    .collect::<Result<_, _>>()?,
+            ),
+            Condition::Atom(a) => match &a.test {
+                SensorTest::Contact { a: x, b: y } => self.contact(x, y, a.span, w)?,
+                SensorTest::Compare {
+                    quantity,
+                    op,
+                    value_si,
+                } => Cond::Compare(
+                    self.quantity(quantity, a.span, &mut w.probes)?,
+                    *op,
+                    *value_si,
+                    format!(
+                        "{} {} {}",
+                        report::measured_name(quantity),
+                        op_str(*op),
+                        report::si_in(&self.program, *value_si, quantity)
+                    ),
+                ),
+                SensorTest::Slip { finger: None } => {
+                    w.slip.iter_mut().for_each(|s| *s = true);
+                    Cond::Slip(None)
+                }
+                SensorTest::Slip { finger: Some(name) } => {
+                    let i = self.contact_index(name, a.span)?;
+                    w.slip[i] = true;
+                    Cond::Slip(Some(i))
+                }
+                SensorTest::Timeout { duration_s } => {
+                    Cond::Timeout(*duration_s, format!("timeout {duration_s:.3} s"))
+                }
+            },
+        })
+    }
+
+    /// `contact(x, y)`: a grasp contact on its object always touches; the grasped
+    /// object and a fixture of its world are asked through the fixtures; any other
+    /// pair through the distance of their bodies.
+    fn contact(&mut self, x: &str, y: &str, span: Span, w: &mut Watch) -> Result<Cond, RunError> {
+        let why = format!("contact({x}, {y})");
+        if let Some(g) = &self.grasp {
+            let obj = self.program.objects[g.object].name.as_str();
+            let finger = g
+                .contacts
+                .iter()
+                .any(|c| (c.name == x && obj == y) || (c.name == y && obj == x));
+            if finger {
+                return Ok(Cond::Always(why));
+            }
+            let other = if obj == x {
+                Some(y)
+            } else if obj == y {
+                Some(x)
+            } else {
+                None
+            };
+            if let Some(i) = other.and_then(|o| g.fixtures.index(o)) {
+                w.probes.push(Probe::Touch(i, span));
+                return Ok(Cond::Touch(w.probes.len() - 1, why));
+            }
+        }
+        let (a, b) = (self.locate(x, span)?, self.locate(y, span)?);
+        w.probes.push(Probe::Distance(a, b, span));
+        Ok(Cond::Touch(w.probes.len() - 1, why))
+    }
+
+    /// The index of a grasp contact named by its contact or finger name.
+    fn contact_index(&self, name: &str, span: Span) -> Result<usize, RunError> {
+        let g = self.grasp.as_ref().ok_or_else(|| no_grasp(span))?;
+        // The active grasp's contacts are in the program grasp's order.
+        self.program.grasps[g.index]
+            .contacts
+            .iter()
+            .position(|pc| pc.name == name || pc.finger.as_deref() == Some(name))
+            .ok_or_else(|| unknown(name, span))
+    }
+
+    /// Resolves a measured quantity; probes it needs are appended to `probes`.
+    pub(super) fn quantity(
+        &mut self,
+        q: &Measured,
+        span: Span,
+        probes: &mut Vec<Probe>,
+    ) -> Result<Quantity, RunError> {
+        Ok(match q {
+            Measured::ObjectWrench { component } => Quantity::EnvWrench(*component),
+            Measured::FingerForce { finger, part } => {
+                Quantity::Contact(self.contact_index(finger, span)?, *part)
+            }
+            Measured::JointValue { finger, joint } => {
+                let ph = self
+                    .program
+                    .hands
+                    .iter()
+                    .find(|h| h.finger(finger).is_some())
+                    .ok_or_else(|| unknown(finger, span))?;
+                let fi = ph
+                    .fingers
+                    .iter()
+                    .position(|f| &f.name == finger)
+                    .expect("found above");
+                let ji = ph.fingers[fi]
+                    .joints
+                    .iter()
+                    .position(|j| &j.name == joint)
+                    .ok_or_else(|| unknown(joint, span))?;
+                let name = ph.name.clone();
+                let hi = self.hand_runtime(&name, span)?;
+                if self.grasp.as_ref().and_then(|g| g.hand) == Some(hi) {
+                    Quantity::Joint(fi, ji)
+                } else {
+                    Quantity::Fixed(self.hands[hi].as_ref().expect("built").state.q[fi][ji])
+                }
+            }
+            Measured::Distance { a, b } => {
+                let (a, b) = (self.locate(a, span)?, self.locate(b, span)?);
+                probes.push(Probe::Distance(a, b, span));
+                Quantity::Probe(probes.len() - 1)
+            }
+            Measured::Depth { a, b } => {
+                let (a, b) = (self.locate(a, span)?, self.locate(b, span)?);
+                probes.push(Probe::Depth(a, b));
+                Quantity::Probe(probes.len() - 1)
+            }
+            Measured::Position { body, axis } => {
+                Quantity::Position(self.locate(body, span)?.at, *axis)
+            }
+        })
+    }
+
+    /// The body (object or fixture) with this name and where its pose comes from.
+    /// Bodies of the active grasp's world are reused (building a plate's collider
+    /// takes milliseconds).
+    fn locate(&self, name: &str, span: Span) -> Result<Located, RunError> {
+        if let Some(g) = &self.grasp {
+            if self.program.objects[g.object].name == name {
+                return Ok(Located {
+                    body: g.body.clone(),
+                    at: At::Sensed,
+                });
+            }
+            if let Some(f) = g.fixtures.fixture(name) {
+                return Ok(Located {
+                    body: f.body.clone(),
+                    at: At::Fixed(f.pose),
+                });
+            }
+        }
+        if let Some(i) = self.program.objects.iter().position(|o| o.name == name) {
+            let o = &self.program.objects[i];
+            return Ok(Located {
+                body: world::body(&o.name, &o.shape, o.span)?,
+                at: At::Fixed(self.poses[i]),
+            });
+        }
+        if let Some(f) = self.program.fixtures.iter().find(|f| f.name == name) {
+            return Ok(Located {
+                body: world::body(&f.name, &f.shape, f.span)?,
+                at: At::Fixed(f.pose.to_pose()),
+            });
+        }
+        Err(unknown(name, span))
+    }
+
+    /// The value of a measured quantity now (SI), for `expect`.
+    pub(super) fn measure(&mut self, q: &Measured, span: Span) -> Result<f64, RunError> {
+        let mut probes = Vec::new();
+        let quantity = self.quantity(q, span, &mut probes)?;
+        let mut s = self.snapshot();
+        measure_probes(&probes, self, &mut s)?;
+        Ok(quantity.value(&s))
+    }
+}

@@ -1,0 +1,413 @@
+//! The step loop of one move (DESIGN.md §1): per step the planned object motion
+//! (seed 003 §3.1) → rolling contacts (Montana's equations) → the backend, which
+//! answers with a `Sensors` snapshot → the fingers projected onto the object as it
+//! is → grasp forces for the load as sensed and their checks → one trace record →
+//! the stop condition, a pure function of the snapshot. On a backend that can
+//! preview a command, a guarded move stops at the time inside the step at which its
+//! condition first holds (bisection of the step on the plan).
+
+use super::error::RunError;
+use super::forces::ForcePlan;
+use super::motion::PlannedMotion;
+use super::report::MoveSummary;
+use super::run::Interpreter;
+use super::sense::{measure_probes, Watch};
+use super::trace::{FingerRecord, TraceRecord, TraceSink};
+use crate::backend::{
+    self, Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand,
+};
+use crate::contact::{FingerStep, Trajectory};
+use crate::math::{Pose, Twist, Wrench};
+use dexl_lang::program::{self, ContactMode, ForceSpec, MoveKind};
+use nalgebra::Matrix6;
+
+/// The most steps one move may take (a 10⁷-step move is about 3 hours at 1 ms).
+const MAX_STEPS_PER_MOVE: usize = 10_000_000;
+
+impl Interpreter {
+    pub(super) fn run_move(
+        &mut self,
+        m: &program::Move,
+        sink: &mut dyn TraceSink,
+    ) -> Result<MoveSummary, RunError> {
+        if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp) {
+            self.establish(m.grasp, m.span)?;
+        }
+        let oi = self.grasp.as_ref().expect("established above").object;
+        let start = self.poses[oi];
+        let motion = PlannedMotion::new(&m.motion, &m.timing, m.profile, &start, m.span)?;
+        let dt = self.program.settings.timestep_s;
+        let stiffness = m.stiffness.as_ref().map(|s| {
+            // Rows/columns (x, y, z, rx, ry, rz) in world axes about the object origin.
+            Matrix6::from_fn(|i, j| s.matrix[i][j])
+        });
+        let spec = m.force.clone().unwrap_or(ForceSpec::MinNormal);
+        let contacts = self.contacts_obj();
+        let bounds = self.program.grasps[m.grasp].normal_force_n;
+        let w0 = self.external_wrench(m.load.as_ref());
+        let mut plan = ForcePlan::new(
+            &spec,
+            &contacts,
+            &w0,
+            &bounds,
+            &self.program.force_areas,
+            m.span,
+        )?;
+        let mut backend =
+            backend::build(self.backend(), &self.world(m)).map_err(|e| backend_error(e, m.span))?;
+        let watch = match &m.until {
+            Some(c) => Some(self.watch(c)?),
+            None => None,
+        };
+        let no_slip = vec![false; contacts.len()];
+        let watched = watch.as_ref().map_or(&no_slip[..], |w| &w.slip[..]);
+        let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
+        let t0 = self.t;
+        let steps_f = (motion.duration() / dt).ceil().max(1.0);
+        if steps_f > MAX_STEPS_PER_MOVE as f64 {
+            return Err(RunError::new(
+                "dexl::run::too_long",
+                format!(
+                    "this move would take {:.3e} steps of {} s ({:.3e} s)",
+                    steps_f,
+                    dt,
+                    motion.duration()
+                ),
+                format!("a move may take at most {MAX_STEPS_PER_MOVE} steps: shorten it or raise the timestep"),
+            )
+            .at(m.span));
+        }
+        let n_steps = steps_f as usize;
+        let mut t_prev = 0.0;
+        let mut stop: Option<String> = None;
+        let mut steps_out =
+            vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
+        for k in 1..=n_steps {
+            let mut tl = (k as f64 * dt).min(motion.duration());
+            if let Some(w) = &watch {
+                // A guarded move stops where its condition first holds, not at the
+                // end of the step that crossed it: bisect the step on the plan.
+                if self.previewed(&*backend, &motion, (t0, tl), stiffness.as_ref(), w, m.span)?
+                    == Some(true)
+                {
+                    let (mut lo, mut hi) = (t_prev, tl);
+                    // 24 halvings resolve the stop time to dt·6e-8 (60 ps at 1 ms).
+                    for _ in 0..24 {
+                        let mid = 0.5 * (lo + hi);
+                        if self.previewed(
+                            &*backend,
+                            &motion,
+                            (t0, mid),
+                            stiffness.as_ref(),
+                            w,
+                            m.span,
+                        )? == Some(true)
+                        {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    tl = hi;
+                }
+            }
+            let h = tl - t_prev;
+            self.roll_contacts(&motion, t_prev, h, &mut steps_out, m.span)?;
+            let (planned, twist) = motion.at(tl);
+            let (contact_cmds, joint_cmds) = self.commands();
+            let mut sensed = backend
+                .step(&StepCommand {
+                    t: t0 + tl,
+                    dt: h,
+                    object_pose: planned,
+                    object_twist: twist,
+                    stiffness: stiffness.as_ref(),
+                    contacts: &contact_cmds,
+                    joints: &joint_cmds,
+                })
+                .map_err(|e| backend_error(e, m.span))?;
+            self.poses[oi] = sensed.object_pose;
+            self.env_wrench = sensed.env_wrench;
+            self.t = t0 + tl;
+            self.steps += 1;
+            summary.steps += 1;
+            summary.max_env_force_n = summary.max_env_force_n.max(sensed.env_wrench.force.norm());
+            // Fingers follow the object as it is, not as planned.
+            {
+                let pose = self.poses[oi];
+                let g = self.grasp.as_mut().expect("established");
+                match g.hand.and_then(|hi| self.hands[hi].as_mut()) {
+                    Some(hr) => super::grasp::project_fingers(g, hr, &pose, m.span, Some(h))?,
+                    None => super::grasp::update_fixed(g, &pose),
+                }
+            }
+            // Forces for the load as sensed.
+            let contacts = self.contacts_obj();
+            let w = self.external_wrench(m.load.as_ref());
+            let limits = self.contact_limits(&contacts)?;
+            let mut sol = plan
+                .solve(&contacts, &w, &bounds, &limits, m.span)
+                .map_err(|e| e.when(self.t))?;
+            let planned_once = matches!(
+                spec,
+                ForceSpec::Stable { .. }
+                    | ForceSpec::Secure { .. }
+                    | ForceSpec::OptimalOver { .. }
+                    | ForceSpec::Barkat { .. }
+            );
+            if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
+                // The planned internal forces no longer hold the object here: re-plan.
+                plan = ForcePlan::new(
+                    &spec,
+                    &contacts,
+                    &w,
+                    &bounds,
+                    &self.program.force_areas,
+                    m.span,
+                )
+                .map_err(|e| e.when(self.t))?;
+                sol = plan
+                    .solve(&contacts, &w, &bounds, &limits, m.span)
+                    .map_err(|e| e.when(self.t))?;
+            }
+            self.check_forces(&sol, &limits, m.span, watched)?;
+            if let Some((name, margin)) = sol
+                .margin
+                .iter()
+                .enumerate()
+                .map(|(i, mg)| (contacts[i].name.clone(), *mg))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+            {
+                if summary.worst_margin_n.is_none_or(|w| margin < w) {
+                    summary.worst_margin_n = Some(margin);
+                    summary.worst_margin_contact = Some(name);
+                }
+            }
+            self.grasp.as_mut().expect("established").forces = Some(sol);
+            if backend.kind() == BackendKind::Kinematic {
+                self.sense_plan(&mut sensed);
+            }
+            let record = self.trace_record(self.moves_done, m.load.as_ref());
+            sink.record(&record).map_err(|e| {
+                RunError::new(
+                    "dexl::run::trace",
+                    format!("cannot write the trace: {e}"),
+                    "check the trace file",
+                )
+            })?;
+            if let Some(w) = &watch {
+                measure_probes(&w.probes, self, &mut sensed)?;
+                if let Some(why) = w.holds(&sensed, self.t - t0) {
+                    stop = Some(why);
+                }
+            }
+            self.sensors = Some(sensed);
+            if stop.is_some() {
+                break;
+            }
+            t_prev = tl;
+        }
+        summary.end_s = self.t;
+        self.moves_done += 1;
+        let has_timeout = watch.as_ref().and_then(Watch::timeout);
+        let reason = match (stop, m.kind, has_timeout) {
+            (Some(s), _, _) => s,
+            (None, MoveKind::Guarded, Some(to)) => {
+                format!("timeout {to:.3} s: the motion ended without the condition")
+            }
+            (None, MoveKind::Guarded, None) => {
+                return Err(RunError::new(
+                    "dexl::run::guard_not_met",
+                    format!(
+                        "the guarded move ended after {:.3} s without its condition holding",
+                        motion.duration()
+                    ),
+                    "lengthen the motion, check the condition, or add `or timeout T` to accept it",
+                )
+                .at(m.span)
+                .when(self.t));
+            }
+            (None, _, _) => "completed".to_string(),
+        };
+        summary.stop = reason;
+        summary.final_position_m = self.poses[oi].translation.vector.into();
+        Ok(summary)
+    }
+
+    /// Whether the condition would hold if the step ended at move time `tl` with
+    /// the object at its planned pose (the forces and joints of the last step);
+    /// `None` when the backend cannot tell without advancing.
+    fn previewed(
+        &self,
+        backend: &dyn Backend,
+        motion: &PlannedMotion,
+        (t0, tl): (f64, f64),
+        stiffness: Option<&Matrix6<f64>>,
+        w: &Watch,
+        span: dexl_lang::program::Span,
+    ) -> Result<Option<bool>, RunError> {
+        let (pose, twist) = motion.at(tl);
+        let (contacts, joints) = self.commands();
+        let cmd = StepCommand {
+            t: t0 + tl,
+            dt: 0.0,
+            object_pose: pose,
+            object_twist: twist,
+            stiffness,
+            contacts: &contacts,
+            joints: &joints,
+        };
+        let Some(seen) = backend.preview(&cmd) else {
+            return Ok(None);
+        };
+        let mut seen = seen.map_err(|e| backend_error(e, span))?;
+        if backend.kind() == BackendKind::Kinematic {
+            self.sense_plan(&mut seen);
+        }
+        measure_probes(&w.probes, self, &mut seen)?;
+        Ok(Some(w.holds(&seen, tl).is_some()))
+    }
+
+    /// Completes a kinematic world's snapshot with the plan: its contact forces are
+    /// the planned ones (and slip where they leave their cones), its joints the
+    /// fingers' as projected onto the object.
+    pub(super) fn sense_plan(&self, s: &mut Sensors) {
+        let Some(g) = &self.grasp else { return };
+        let pose = self.poses[g.object];
+        s.contacts = match &g.forces {
+            Some(f) => {
+                let slips = self.slipping(f);
+                (0..g.contacts.len())
+                    .map(|i| ContactSensor {
+                        force: pose.rotation * f.forces[i],
+                        moment: pose.rotation * f.moments[i],
+                        normal_n: f.normal[i],
+                        tangential_n: f.tangential[i],
+                        slipping: slips[i],
+                        ..Default::default()
+                    })
+                    .collect()
+            }
+            None => vec![ContactSensor::default(); g.contacts.len()],
+        };
+        if let Some(h) = self.active_hand() {
+            s.joints = h
+                .state
+                .q
+                .iter()
+                .zip(&h.state.qd)
+                .map(|(q, qd)| JointSensor {
+                    q: q.iter().copied().collect(),
+                    qdot: qd.iter().copied().collect(),
+                })
+                .collect();
+        }
+    }
+
+    /// A snapshot of the world as the interpreter holds it now: the last one a
+    /// backend sensed, else the plan's.
+    pub(super) fn snapshot(&self) -> Sensors {
+        let pose = self
+            .grasp
+            .as_ref()
+            .map_or_else(Pose::identity, |g| self.poses[g.object]);
+        let mut s = Sensors {
+            t: self.t,
+            object_pose: pose,
+            object_twist: Twist::zero(),
+            env_wrench: self.env_wrench,
+            fixture_wrenches: Vec::new(),
+            env_contacts: Vec::new(),
+            contacts: Vec::new(),
+            joints: Vec::new(),
+            probes: Vec::new(),
+        };
+        if let Some(last) = &self.sensors {
+            s.object_twist = last.object_twist;
+            s.fixture_wrenches.clone_from(&last.fixture_wrenches);
+            s.env_contacts.clone_from(&last.env_contacts);
+        }
+        self.sense_plan(&mut s);
+        s
+    }
+
+    pub(super) fn trace_record(
+        &self,
+        step_move: usize,
+        load: Option<&program::WrenchSi>,
+    ) -> TraceRecord {
+        let g = self.grasp.as_ref();
+        let pose = g
+            .map(|g| self.poses[g.object])
+            .unwrap_or_else(Pose::identity);
+        // The external wrench in world axes about the object origin.
+        let w = self.external_wrench(load);
+        let ext = Wrench::new(pose.rotation * w.force, pose.rotation * w.moment);
+        let q = pose.rotation.quaternion();
+        let hand = self.active_hand();
+        let fingers = g
+            .map(|g| {
+                g.contacts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| FingerRecord {
+                        name: c.name.clone(),
+                        q: match (hand, c.finger) {
+                            (Some(h), Some(fi)) => h.state.q[fi].iter().copied().collect(),
+                            _ => Vec::new(),
+                        },
+                        tip_point: c.tip_point.into(),
+                        object_point: c.world_point.into(),
+                        normal: c.world_normal.into(),
+                        tip_normal: c.tip_normal.into(),
+                        force: g
+                            .forces
+                            .as_ref()
+                            .map(|f| (pose.rotation * f.forces[i]).into())
+                            .unwrap_or([0.0; 3]),
+                        moment: g
+                            .forces
+                            .as_ref()
+                            .map(|f| (pose.rotation * f.moments[i]).into())
+                            .unwrap_or([0.0; 3]),
+                        mu: c.mu,
+                        eta_finger: [c.state.eta_f.x, c.state.eta_f.y],
+                        eta_object: [c.state.eta_o.x, c.state.eta_o.y],
+                        psi: c.state.psi,
+                        mode: match c.mode {
+                            ContactMode::Rolls => "rolling",
+                            ContactMode::Slips => "slipping",
+                            ContactMode::Fixed => "fixed",
+                        },
+                        margin: g.forces.as_ref().map_or(0.0, |f| f.margin[i]),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        TraceRecord {
+            t: self.t,
+            step_move,
+            position: pose.translation.vector.into(),
+            quaternion: [q.w, q.i, q.j, q.k],
+            env_force: self.env_wrench.force.into(),
+            external_force: ext.force.into(),
+            external_moment: ext.moment.into(),
+            fingers,
+        }
+    }
+}
+
+/// A backend failure as a run error at the move.
+fn backend_error(e: BackendError, span: dexl_lang::program::Span) -> RunError {
+    match e {
+        BackendError::Unsupported { reason, help } => {
+            RunError::new("dexl::run::backend", reason, help).at(span)
+        }
+        BackendError::Unavailable { .. } => RunError::new(
+            "dexl::run::backend",
+            e.to_string(),
+            "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
+        ),
+        e => RunError::new("dexl::run::backend", e.to_string(), "reduce the timestep").at(span),
+    }
+}
