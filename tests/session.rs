@@ -1,0 +1,128 @@
+//! The session API: a script fed statement by statement ends where `dexl run` of
+//! the whole file ends, a fragment's diagnostics point into the fragment, and a
+//! fragment that does not check leaves the live world as it was.
+
+use dexl_runtime::interp::trace::NullSink;
+use dexl_runtime::interp::{RunOptions, RunReport, Session};
+
+/// The top-level items of a script: each starts at column 0 (a block's inner lines
+/// are indented and its closing brace stands alone); comments go with the next item.
+fn items(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for line in text.lines() {
+        let starts = line
+            .chars()
+            .next()
+            .is_some_and(|c| !c.is_whitespace() && c != '}')
+            && !line.starts_with("//");
+        if starts && !cur.trim().is_empty() && !only_comments(&cur) {
+            out.push(std::mem::take(&mut cur));
+        }
+        cur.push_str(line);
+        cur.push('\n');
+    }
+    if !cur.trim().is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+fn only_comments(s: &str) -> bool {
+    s.lines()
+        .all(|l| l.trim().is_empty() || l.trim_start().starts_with("//"))
+}
+
+fn whole(text: &str) -> RunReport {
+    let mut s = Session::new(RunOptions::default());
+    s.eval("peg_in_hole.dex", text, &mut NullSink)
+        .expect("the example checks")
+        .report
+}
+
+#[test]
+fn peg_in_hole_statement_by_statement_ends_as_the_whole_file() {
+    let text = include_str!("../examples/peg_in_hole.dex");
+    let all = whole(text);
+    assert!(all.ok(), "{:?}", all.error);
+
+    let mut s = Session::new(RunOptions::default());
+    let pieces = items(text);
+    assert!(pieces.len() >= 10, "split into {} items", pieces.len());
+    let mut reports = Vec::new();
+    let mut moves = 0;
+    let mut last = None;
+    for (i, piece) in pieces.iter().enumerate() {
+        let out = s
+            .eval(&format!("<input:{i}>"), piece, &mut NullSink)
+            .unwrap_or_else(|d| panic!("fragment {i} does not check:\n{piece}\n{}", d.render()));
+        assert!(out.ok(), "fragment {i} failed: {:?}", out.report.error);
+        moves += out.report.moves.len();
+        reports.extend(out.report.reports.clone());
+        last = Some(out.report);
+    }
+    let last = last.expect("fragments");
+    assert_eq!(moves, all.moves.len());
+    // The same arithmetic in the same order: equal to the last bit.
+    assert_eq!(last.final_poses, all.final_poses);
+    assert_eq!(last.t_end_s, all.t_end_s);
+    assert_eq!(reports, all.reports, "reports (grasp, forces) differ");
+    let forces = reports
+        .iter()
+        .find(|r| r["kind"] == "forces")
+        .expect("a forces report");
+    assert!(forces["contacts"].as_array().is_some_and(|c| c.len() == 3));
+
+    let seen = s.sensors().expect("a live world");
+    assert_eq!(seen.contacts.len(), 3);
+    assert!(seen
+        .contacts
+        .iter()
+        .all(|c| c.normal_n > 0.0 && !c.slipping));
+}
+
+#[test]
+fn a_bad_fragment_points_into_itself_and_changes_nothing() {
+    let text = include_str!("../examples/peg_in_hole.dex");
+    let mut s = Session::new(RunOptions::default());
+    let pieces = items(text);
+    // Everything up to and including the grasp.
+    let upto = pieces
+        .iter()
+        .position(|p| p.contains("grasp peg with"))
+        .expect("the example has a grasp");
+    for (i, piece) in pieces[..=upto].iter().enumerate() {
+        s.eval(&format!("<input:{i}>"), piece, &mut NullSink)
+            .expect("the example checks");
+    }
+    let before = s.program().expect("a program").clone();
+    let d = s
+        .eval(
+            "<typo>",
+            "FREE_MOVE translate (0, 0, -10) mmm in 1 s\n",
+            &mut NullSink,
+        )
+        .expect_err("`mmm` is no unit");
+    let shown = d.render();
+    assert!(shown.contains("dexl::unit::unknown"), "{shown}");
+    assert!(
+        shown.contains("<typo>:1:"),
+        "the diagnostic points into the fragment:\n{shown}"
+    );
+    assert_eq!(
+        s.program(),
+        Some(&before),
+        "a rejected fragment is not kept"
+    );
+    // The names defined before are still known, and the world still moves.
+    let out = s
+        .eval(
+            "<next>",
+            "FREE_MOVE translate (0, 0, -10) mm in 1 s\nexpect final pose(peg).z within 0.01 mm of -160 mm\n",
+            &mut NullSink,
+        )
+        .expect("checks in the context of the earlier fragments");
+    assert!(out.ok(), "{:?}", out.report.error);
+    s.reset();
+    assert!(s.program().is_none() && s.world().is_none());
+}
