@@ -10,7 +10,7 @@
 
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
-use crate::grasp::barkat::{self, BarkatContact, BarkatProblem};
+use crate::grasp::barkat::{self, BarkatContact, BarkatModel, BarkatProblem};
 use crate::grasp::{
     grip_map, hooke_jeeves, interval_search, min_norm_force, pair_squeezes, security_search,
     squeeze_basis, stability_search, ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones,
@@ -252,24 +252,14 @@ impl ForcePlan {
             ForceSpec::Barkat { s_max, .. } => {
                 // Seed 002: the most secure forces of the hyperstatic grasp with the
                 // paper's gripper, planned once per move like the other searches.
-                if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
+                let Some((bc, model)) = barkat_gripper(contacts, *s_max) else {
                     return Err(RunError::new(
                         "dexl::run::not_supported",
                         "Barkat's hyperstatic model is for three PF fingertip contacts (seed 002)",
                         "grasp with three PF contacts, or choose `min_normal` / `max_margin`",
                     )
                     .at(span));
-                }
-                let bc: Vec<BarkatContact> = contacts
-                    .iter()
-                    .map(|c| BarkatContact {
-                        point: c.point(),
-                        normal: c.normal(),
-                        mu: c.mu,
-                    })
-                    .collect();
-                let smax = s_max.unwrap_or(f64::INFINITY);
-                let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], [smax; 3]);
+                };
                 let mut problem = BarkatProblem::new(bc, Vector3::zeros(), Vector3::zeros(), model);
                 problem.load = *w;
                 problem.min_normal = (1e-3 * w.force.norm()).max(1e-9);
@@ -399,4 +389,27 @@ pub fn spec_name(spec: &ForceSpec) -> &'static str {
         ForceSpec::OptimalOver { .. } => "optimal over",
         ForceSpec::Barkat { .. } => "barkat",
     }
+}
+
+/// Barkat & Lallemand's gripper (seed 002) holding three PF contacts: the contacts
+/// as its model takes them, and the model with securing limit `s_max` on every
+/// finger (none when absent). `None` for any other grasp.
+pub fn barkat_gripper(
+    contacts: &[Contact],
+    s_max: Option<f64>,
+) -> Option<(Vec<BarkatContact>, BarkatModel)> {
+    if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
+        return None;
+    }
+    let bc: Vec<BarkatContact> = contacts
+        .iter()
+        .map(|c| BarkatContact {
+            point: c.point(),
+            normal: c.normal(),
+            mu: c.mu,
+        })
+        .collect();
+    let smax = s_max.unwrap_or(f64::INFINITY);
+    let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], [smax; 3]);
+    Some((bc, model))
 }

@@ -6,9 +6,9 @@
 
 use super::error::RunError;
 use super::forces::{spec_name, ForcePlan};
-use crate::contact::{Contact, ContactModel};
+use crate::contact::Contact;
 use crate::geometry::Surface;
-use crate::grasp::barkat::{self, lms, BarkatContact, BarkatProblem};
+use crate::grasp::barkat::{self, BarkatProblem};
 use crate::grasp::montana::{self, MontanaContact, MontanaGrasp};
 use crate::grasp::{
     force_closure, hooke_jeeves, ContactLimits, GfoProblem, GripMatrix, HookeJeevesSettings,
@@ -734,23 +734,12 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
     let Some(obj) = program.object(&g.object) else {
         return infeasible_json("barkat", format!("no object `{}`", g.object));
     };
-    if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
+    let Some((bc, model)) = super::forces::barkat_gripper(contacts, s_max) else {
         return infeasible_json(
             "barkat",
             "Barkat's model is for three PF fingertip contacts (seed 002)".to_string(),
         );
-    }
-    let bc: Vec<BarkatContact> = contacts
-        .iter()
-        .map(|c| BarkatContact {
-            point: c.point(),
-            normal: c.normal(),
-            mu: c.mu,
-        })
-        .collect();
-    let arr = [bc[0], bc[1], bc[2]];
-    let smax = s_max.unwrap_or(f64::INFINITY);
-    let model = lms::gripper(&arr, [smax, smax, smax]);
+    };
     let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;
     let problem = BarkatProblem::new(bc, Vector3::from(obj.center_of_mass_m), grav, model);
     match barkat::solve(&problem) {
