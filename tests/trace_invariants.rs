@@ -288,6 +288,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     for (i, m) in report.moves.iter().enumerate() {
         let names: Vec<String> = m
             .stop
+            .to_string()
             .split(" and ")
             .filter_map(|s| s.strip_prefix("slip(")?.strip_suffix(')'))
             .map(str::to_string)

@@ -27,21 +27,23 @@ fn torsion_slips(m_n: f64, limit: f64, scale: f64, mu_torsion: f64) -> bool {
 impl Interpreter {
     /// Cone, normal-bound and torque checks of a solution. A contact the move's
     /// condition watches for slip (`watched`) may leave its cone: that is sensed as
-    /// a slip, not an error.
+    /// a slip, and its error is returned as `Ok(Some(_))`, to be raised unless the
+    /// condition stops the move at this step.
     pub(super) fn check_forces(
         &self,
         sol: &ForceSolution,
         limits: &[ContactLimits],
         span: Span,
         watched: &[bool],
-    ) -> Result<(), RunError> {
+    ) -> Result<Option<RunError>, RunError> {
+        let mut slip = None;
         let g = self.grasp.as_ref().expect("active grasp");
         let scale = scale_of(sol);
         for (i, c) in g.contacts.iter().enumerate() {
             let m = sol.margin[i];
             let watched = watched.get(i).copied().unwrap_or(false);
-            if m < -CHECK_TOL * scale && !watched {
-                return Err(RunError::new(
+            if m < -CHECK_TOL * scale {
+                let e = RunError::new(
                     "dexl::grasp::cone",
                     format!(
                         "`{}`'s force is {:.4} N outside its friction cone (tangential {:.4} N, μ·normal {:.4} N)",
@@ -52,14 +54,18 @@ impl Interpreter {
                     ),
                     "raise the internal forces, add friction, or choose `min_normal` / `max_margin`",
                 )
-                .at(span));
+                .at(span);
+                if !watched {
+                    return Err(e);
+                }
+                slip.get_or_insert(e);
             }
             if c.model == ContactModel::SF {
                 // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
                 let m_n = sol.moments[i].norm();
                 let limit = c.mu_torsion * sol.normal[i];
-                if torsion_slips(m_n, limit, scale, c.mu_torsion) && !watched {
-                    return Err(RunError::new(
+                if torsion_slips(m_n, limit, scale, c.mu_torsion) {
+                    let e = RunError::new(
                         "dexl::grasp::cone",
                         format!(
                             "`{}`'s torsional moment {:.4} N·mm is {:.4} N·mm over its torsional friction limit (μ_torsion·normal {:.4} N·mm)",
@@ -70,7 +76,11 @@ impl Interpreter {
                         ),
                         "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
                     )
-                    .at(span));
+                    .at(span);
+                    if !watched {
+                        return Err(e);
+                    }
+                    slip.get_or_insert(e);
                 }
             }
             let n = sol.normal[i];
@@ -117,7 +127,7 @@ impl Interpreter {
                 }
             }
         }
-        Ok(())
+        Ok(slip)
     }
 
     /// Per contact of the active grasp: whether the planned force slips (leaves its

@@ -16,6 +16,6 @@ pub mod trace;
 pub mod world;
 
 pub use error::RunError;
-pub use report::RunReport;
+pub use report::{Held, RunReport, StopReason};
 pub use run::{Interpreter, RunOptions};
 pub use session::{Output, Session};

@@ -59,6 +59,92 @@ impl BodyPose {
     }
 }
 
+/// Why a move stopped. Renders (and serialises) as the text the summary shows.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// The motion ran to its end.
+    Completed,
+    /// The condition held; the atoms that made it hold, in the condition's order.
+    Held(Vec<Held>),
+    /// A guarded move's motion ended before its condition held, and `or timeout`
+    /// accepted that.
+    MotionEnded {
+        /// The accepted timeout (s).
+        timeout_s: f64,
+    },
+}
+
+/// An atom of a stop condition that held.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Held {
+    /// `slip(…)`: this contact slipped.
+    Slip {
+        /// The contact's name.
+        contact: String,
+    },
+    /// `timeout T`: the move lasted T.
+    Timeout {
+        /// T (s).
+        duration_s: f64,
+    },
+    /// Any other atom, as written with its threshold: `contact(peg, table)`,
+    /// `fz > 300 mN`.
+    Atom(String),
+}
+
+impl StopReason {
+    /// The contacts whose slip stopped the move.
+    pub fn slipped(&self) -> Vec<&str> {
+        match self {
+            StopReason::Held(atoms) => atoms
+                .iter()
+                .filter_map(|a| match a {
+                    Held::Slip { contact } => Some(contact.as_str()),
+                    _ => None,
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+impl std::fmt::Display for Held {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Held::Slip { contact } => write!(f, "slip({contact})"),
+            Held::Timeout { duration_s } => write!(f, "timeout {duration_s:.3} s"),
+            Held::Atom(s) => f.write_str(s),
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::Completed => f.write_str("completed"),
+            StopReason::Held(atoms) => {
+                for (i, a) in atoms.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(" and ")?;
+                    }
+                    write!(f, "{a}")?;
+                }
+                Ok(())
+            }
+            StopReason::MotionEnded { timeout_s } => write!(
+                f,
+                "timeout {timeout_s:.3} s: the motion ended without the condition"
+            ),
+        }
+    }
+}
+
+impl Serialize for StopReason {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
 /// One move as it ran.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct MoveSummary {
@@ -77,7 +163,7 @@ pub struct MoveSummary {
     /// Planned duration of the motion (s).
     pub planned_s: f64,
     /// Why it stopped: `completed`, the condition that held, `timeout …`, `slip(f2)`.
-    pub stop: String,
+    pub stop: StopReason,
     /// Object position at the end (m).
     pub final_position_m: [f64; 3],
     /// Smallest friction-cone margin over the move (N) and its contact.
@@ -108,7 +194,7 @@ impl MoveSummary {
             start_s: t,
             end_s: t,
             planned_s: planned,
-            stop: String::new(),
+            stop: StopReason::Completed,
             final_position_m: [0.0; 3],
             worst_margin_n: None,
             worst_margin_contact: None,

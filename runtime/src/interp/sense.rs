@@ -7,7 +7,7 @@
 //! [`Sensors::probes`] at the sensed object pose.
 
 use super::error::RunError;
-use super::report;
+use super::report::{self, Held};
 use super::run::{no_grasp, op_str, unknown, Interpreter};
 use super::world;
 use crate::backend::Sensors;
@@ -128,7 +128,7 @@ pub(super) enum Cond {
     /// A grasp contact slips, or (`None`) any contact does.
     Slip(Option<usize>),
     /// The move has lasted this long (s).
-    Timeout(f64, String),
+    Timeout(f64),
 }
 
 /// A move's compiled `until`: the condition and the probes it reads.
@@ -144,35 +144,60 @@ pub(super) struct Watch {
 }
 
 impl Watch {
-    /// The stop reason, when the condition holds in `s` after `elapsed` seconds of
-    /// the move.
-    pub(super) fn holds(&self, s: &Sensors, elapsed: f64) -> Option<String> {
-        self.eval(&self.cond, s, elapsed)
+    /// The atoms that make the condition hold in `s` after `elapsed` seconds of
+    /// the move; `None` while it does not.
+    pub(super) fn holds(&self, s: &Sensors, elapsed: f64) -> Option<Vec<Held>> {
+        let mut held = Vec::new();
+        self.eval(&self.cond, s, elapsed, &mut held).then_some(held)
     }
 
-    fn eval(&self, c: &Cond, s: &Sensors, elapsed: f64) -> Option<String> {
-        match c {
-            Cond::Or(terms) => terms.iter().find_map(|t| self.eval(t, s, elapsed)),
-            Cond::And(terms) => {
-                let mut rs = Vec::with_capacity(terms.len());
-                for t in terms {
-                    rs.push(self.eval(t, s, elapsed)?);
-                }
-                Some(rs.join(" and "))
+    fn eval(&self, c: &Cond, s: &Sensors, elapsed: f64, held: &mut Vec<Held>) -> bool {
+        let mut atom = |h: Option<Held>| match h {
+            Some(h) => {
+                held.push(h);
+                true
             }
-            Cond::Always(why) => Some(why.clone()),
-            Cond::Touch(i, why) => (s.probes[*i] <= CONTACT_DISTANCE).then(|| why.clone()),
-            Cond::Compare(q, op, v, why) => op.holds(q.value(s), *v).then(|| why.clone()),
+            None => false,
+        };
+        match c {
+            Cond::Or(terms) => {
+                let mark = held.len();
+                for t in terms {
+                    if self.eval(t, s, elapsed, held) {
+                        return true;
+                    }
+                    held.truncate(mark);
+                }
+                false
+            }
+            Cond::And(terms) => {
+                let mark = held.len();
+                let all = terms.iter().all(|t| self.eval(t, s, elapsed, held));
+                if !all {
+                    held.truncate(mark);
+                }
+                all
+            }
+            Cond::Always(why) => atom(Some(Held::Atom(why.clone()))),
+            Cond::Touch(i, why) => {
+                atom((s.probes[*i] <= CONTACT_DISTANCE).then(|| Held::Atom(why.clone())))
+            }
+            Cond::Compare(q, op, v, why) => {
+                atom(op.holds(q.value(s), *v).then(|| Held::Atom(why.clone())))
+            }
             Cond::Slip(which) => {
                 let slips = |i: &usize| s.contacts.get(*i).is_some_and(|c| c.slipping);
-                match which {
-                    Some(i) => slips(i).then(|| format!("slip({})", self.names[*i])),
-                    None => (0..s.contacts.len())
-                        .find(slips)
-                        .map(|i| format!("slip({})", self.names[i])),
-                }
+                let i = match which {
+                    Some(i) => slips(i).then_some(*i),
+                    None => (0..s.contacts.len()).find(slips),
+                };
+                atom(i.map(|i| Held::Slip {
+                    contact: self.names[i].clone(),
+                }))
             }
-            Cond::Timeout(d, why) => (elapsed >= *d - 1e-12).then(|| why.clone()),
+            Cond::Timeout(d) => {
+                atom((elapsed >= *d - 1e-12).then_some(Held::Timeout { duration_s: *d }))
+            }
         }
     }
 
@@ -181,7 +206,7 @@ impl Watch {
         fn find(c: &Cond) -> Option<f64> {
             match c {
                 Cond::Or(t) | Cond::And(t) => t.iter().find_map(find),
-                Cond::Timeout(d, _) => Some(*d),
+                Cond::Timeout(d) => Some(*d),
                 _ => None,
             }
         }
@@ -278,9 +303,7 @@ impl Interpreter {
                     w.slip[i] = true;
                     Cond::Slip(Some(i))
                 }
-                SensorTest::Timeout { duration_s } => {
-                    Cond::Timeout(*duration_s, format!("timeout {duration_s:.3} s"))
-                }
+                SensorTest::Timeout { duration_s } => Cond::Timeout(*duration_s),
             },
         })
     }

@@ -9,7 +9,7 @@
 use super::error::RunError;
 use super::forces::ForcePlan;
 use super::motion::PlannedMotion;
-use super::report::MoveSummary;
+use super::report::{MoveSummary, StopReason};
 use super::run::Interpreter;
 use super::sense::{measure_probes, Watch};
 use super::trace::{FingerRecord, TraceRecord, TraceSink};
@@ -79,7 +79,7 @@ impl Interpreter {
         }
         let n_steps = steps_f as usize;
         let mut t_prev = 0.0;
-        let mut stop: Option<String> = None;
+        let mut stop = None;
         let mut steps_out =
             vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
         for k in 1..=n_steps {
@@ -170,7 +170,7 @@ impl Interpreter {
                     .solve(&contacts, &w, &bounds, &limits, m.span)
                     .map_err(|e| e.when(self.t))?;
             }
-            self.check_forces(&sol, &limits, m.span, watched)?;
+            let slipped = self.check_forces(&sol, &limits, m.span, watched)?;
             if let Some((name, margin)) = sol
                 .margin
                 .iter()
@@ -187,6 +187,16 @@ impl Interpreter {
             if backend.kind() == BackendKind::Kinematic {
                 self.sense_plan(&mut sensed);
             }
+            if let Some(w) = &watch {
+                measure_probes(&w.probes, self, &mut sensed)?;
+                stop = w.holds(&sensed, self.t - t0);
+            }
+            self.sensors = Some(sensed);
+            if let (Some(e), None) = (slipped, &stop) {
+                // A watched contact left its cone but the condition does not stop
+                // the move here: the grasp cannot go on.
+                return Err(e);
+            }
             let record = self.trace_record(self.moves_done, m.load.as_ref());
             sink.record(&record).map_err(|e| {
                 RunError::new(
@@ -195,13 +205,6 @@ impl Interpreter {
                     "check the trace file",
                 )
             })?;
-            if let Some(w) = &watch {
-                measure_probes(&w.probes, self, &mut sensed)?;
-                if let Some(why) = w.holds(&sensed, self.t - t0) {
-                    stop = Some(why);
-                }
-            }
-            self.sensors = Some(sensed);
             if stop.is_some() {
                 break;
             }
@@ -211,10 +214,8 @@ impl Interpreter {
         self.moves_done += 1;
         let has_timeout = watch.as_ref().and_then(Watch::timeout);
         let reason = match (stop, m.kind, has_timeout) {
-            (Some(s), _, _) => s,
-            (None, MoveKind::Guarded, Some(to)) => {
-                format!("timeout {to:.3} s: the motion ended without the condition")
-            }
+            (Some(held), _, _) => StopReason::Held(held),
+            (None, MoveKind::Guarded, Some(to)) => StopReason::MotionEnded { timeout_s: to },
             (None, MoveKind::Guarded, None) => {
                 return Err(RunError::new(
                     "dexl::run::guard_not_met",
@@ -227,7 +228,7 @@ impl Interpreter {
                 .at(m.span)
                 .when(self.t));
             }
-            (None, _, _) => "completed".to_string(),
+            (None, _, _) => StopReason::Completed,
         };
         summary.stop = reason;
         summary.final_position_m = self.poses[oi].translation.vector.into();
