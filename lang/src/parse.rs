@@ -251,7 +251,93 @@ fn syntax_error(text: &str, file: u32, e: pest::error::Error<grammar::Rule>) -> 
             d = d.help(format!("`{w}` is a keyword; choose another name"));
         }
     }
+    // A keyword glued to the name after it (`letx = 1 mm`, `in2 s`).
+    let word_at = text.get(pos..).map(|rest| {
+        let n = rest
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(rest.len());
+        (pos, &rest[..n])
+    });
+    for (start, w) in [word_before(text, pos), word_at].into_iter().flatten() {
+        if let Some(h) = glued_keyword(text, start, w) {
+            return d.help(h);
+        }
+    }
     d
+}
+
+/// Words of the grammar that end at a word boundary, besides [`KEYWORDS`]: a
+/// name glued to one of them (`letx`, `in2`, `orfz`) is one word.
+const BOUNDED_WORDS: &[&str] = &[
+    "use",
+    "set",
+    "let",
+    "in",
+    "at",
+    "to",
+    "or",
+    "and",
+    "of",
+    "with",
+    "within",
+    "over",
+    "optimal",
+    "internal",
+    "max_margin",
+    "min_normal",
+    "barkat",
+    "force",
+    "moment",
+    "linear",
+    "angular",
+    "ratio",
+    "rot",
+    "rpy",
+    "axis",
+    "tip",
+    "normal_force",
+    "final",
+    "joints",
+    "rolls",
+    "slips",
+    "fixed",
+    "revolute",
+    "prismatic",
+    "backend",
+    "shapes",
+];
+
+/// The help for a word `w` at `start` that is a keyword glued to a name
+/// (`letx = 1 mm` for `let x = 1 mm`): the longest keyword it starts with after
+/// which a space makes the script read on past the line. None otherwise
+/// (`objective = 3` is not `object ive = 3`).
+fn glued_keyword(text: &str, start: usize, w: &str) -> Option<String> {
+    let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+    let mut words: Vec<&str> = KEYWORDS
+        .iter()
+        .chain(BOUNDED_WORDS)
+        .copied()
+        .filter(|k| w.len() > k.len() && w.starts_with(k))
+        .collect();
+    words.sort_by_key(|k| std::cmp::Reverse(k.len()));
+    words.into_iter().find_map(|k| {
+        let cut = start + k.len();
+        let spaced = format!("{} {}", &text[..cut], &text[cut..]);
+        let reads_on = match DexlParser::parse(grammar::Rule::file, &spaced) {
+            Ok(_) => true,
+            Err(e) => {
+                let p = match e.location {
+                    pest::error::InputLocation::Pos(p) => p,
+                    pest::error::InputLocation::Span((s, _)) => s,
+                };
+                p > line_end + 1
+            }
+        };
+        reads_on.then(|| {
+            let rest = &w[k.len()..];
+            format!("a keyword ends at a word boundary: `{w}` is one word; write `{k} {rest}`")
+        })
+    })
 }
 
 fn join_or(v: &[String]) -> String {
@@ -1459,10 +1545,111 @@ mod tests {
         "GUARDED_MOVE translate x in 1 s until distance(a, b) <= 1 mm or depth(a, b) >= 2 mm or joint(f1.q1) > 1 deg or pose(peg).z < 1 mm or f2.normal > 2 N or fx >= 1 N and mz < 0",
         "repeat 3 { report grasp let k = 1 load peg force (0, 0, -1) N repeat 2 { } }\nreport forces with stable(min_security = 0.3)\nreport forces\nreport pose(peg)\nreport joints",
         "expect final force_closure\nexpect feasible\nexpect prehensile\nexpect pose(peg).z within 50 mm of -200 mm\nexpect final fz <= 3 N",
-        "settle = 3\nletx = 3\ntaskfoo(a) { }\nsetup(1)\nrepeated(2)\nreporter(x)\nFREE_MOVEX(1)\nexpected(1)",
+        "settle(3)\nletx(3)\ntaskfoo(a)\nsetup(1)\nrepeated(2)\nreporter(x)\nFREE_MOVEX(1)\nexpected(1)",
+        "let objective = internal_x + atlas * order - android\nlet inside = attach + atx * rotor - rpyx\nobject objectxyz = sphere(r = tox)\nFREE_MOVE translate intox in inx at atx until orx.f > 1 N or andx.f < 1 and timeoutx.normal > 2 N",
         "x // comment\n(1)\n\u{FEFF}let a = 1\r\nlet b=1//c\nlet c = 2 //\n* 3\nlet d = 1 m//x\n/s\nlet e = 1 m\t/\u{FEFF}s // end",
         "let a = 3 inch\nlet b = 1 mm^10\nlet c = 1e999\nlet d = 1 mm ^2\nlet e = 1 m^ 2\nlet f = at rot z 1 deg\nexpectpose(peg).z > 1 mm\nrepeatx (1) {}",
     ];
+
+    /// Every word of the grammar that a name may follow, glued to that name at
+    /// `|`: with a space there the line parses, without it neither grammar
+    /// accepts it (`letx = 1` is not `let x = 1`).
+    const GLUED: &[&str] = &[
+        "use|hand karlsruhe",
+        "use hand|karlsruhe",
+        "set|x = 1",
+        "let|x = 1",
+        "object|o = sphere(r = 1)",
+        "fixture|o = sphere(r = 1)",
+        "hand|h { }",
+        "hand h { finger|f { } }",
+        "hand h { finger f { joint|q revolute } }",
+        "hand h { finger f { joint q revolute|axis (0, 0, 1) } }",
+        "hand h { finger f { joint q prismatic axis|x } }",
+        "hand h { finger f { link|x } }",
+        "hand h { finger f { tip|s(r = 1) } }",
+        "hand h { finger f { tip point|x = 1 } }",
+        "grasp|g { }",
+        "grasp g with|h { }",
+        "grasp g { c: PF at|surface() }",
+        "grasp g { c: PF at point|x normal y }",
+        "grasp g { c: PF at point x normal|y }",
+        "grasp g { c: PF at surface() fixed|mu = 1 }",
+        "grasp g { c: PF at surface() rolls|mu = 1 }",
+        "grasp g { normal_force|in [0, 1] N }",
+        "forces|a { }",
+        "task|t() { }",
+        "repeat|x { }",
+        "FREE_MOVE translate|x in 1 s",
+        "FREE_MOVE to|x in 1 s",
+        "FREE_MOVE translate x in|y",
+        "FREE_MOVE translate x at|y",
+        "FREE_MOVE translate x in 1 s force|min_normal",
+        "FREE_MOVE translate x in 1 s force internal|x",
+        "FREE_MOVE translate x in 1 s force max_margin|x(1)",
+        "FREE_MOVE translate x in 1 s force optimal|over a",
+        "FREE_MOVE translate x in 1 s force optimal over|a",
+        "FREE_MOVE translate x in 1 s force barkat|x(1)",
+        "FREE_MOVE translate x in 1 s force min_normal load|force x",
+        "load|p force (0, 0, 1) N",
+        "load p force|x",
+        "load p moment|x",
+        "GUARDED_MOVE translate x in 1 s until|a.b > 1",
+        "GUARDED_MOVE translate x in 1 s until a.b > 1 or|c.d > 1",
+        "GUARDED_MOVE translate x in 1 s until a.b > 1 and|c.d > 1",
+        "GUARDED_MOVE translate x in 1 s until timeout|x",
+        "COMPLIANT_MOVE translate x in 1 s stiffness|linear x",
+        "COMPLIANT_MOVE translate x in 1 s stiffness linear|x",
+        "COMPLIANT_MOVE translate x in 1 s stiffness angular|x",
+        "COMPLIANT_MOVE translate x in 1 s stiffness linear x damping|ratio x",
+        "COMPLIANT_MOVE translate x in 1 s stiffness linear x damping ratio|x",
+        "report|grasp",
+        "report grasp|x(1)",
+        "report forces|x(1)",
+        "report forces with|min_normal",
+        "report forces with min_normal|x(1)",
+        "report joints|x(1)",
+        "expect|feasible",
+        "expect final|fz > 1 N",
+        "expect fz within|x of y",
+        "expect fz within x of|y",
+        "let a = at|p rot z 1 deg",
+        "let a = at p rot|z 1 deg",
+        "let a = at p rpy|q",
+    ];
+
+    #[test]
+    fn keywords_end_at_a_word_boundary() {
+        for g in GLUED {
+            let spaced = g.replace('|', " ");
+            let glued = g.replace('|', "");
+            assert!(
+                DexlParser::parse(grammar::Rule::file, &spaced).is_ok(),
+                "{spaced:?} parses"
+            );
+            assert!(
+                DexlParser::parse(grammar::Rule::file, &glued).is_err(),
+                "{glued:?} is a syntax error"
+            );
+            for t in [&spaced, &glued] {
+                agree(t).unwrap_or_else(|e| panic!("{e}"));
+                for ws in ["\t", "\n", " // c\n", "\u{FEFF}", "("] {
+                    agree(&t.replace(' ', ws)).unwrap_or_else(|e| panic!("{e}"));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_glued_keyword_is_named_in_the_help() {
+        let e = parse("letx = 1 mm", 0).expect_err("syntax");
+        let help = e[0].help.as_deref().unwrap_or("");
+        assert!(help.contains("write `let x`"), "{help}");
+        // A name that only starts with a keyword is not split in the help.
+        let e = parse("objective = 3", 0).expect_err("syntax");
+        let help = e[0].help.as_deref().unwrap_or("");
+        assert!(!help.contains("write `object ive`"), "{help}");
+    }
 
     #[test]
     fn fast_grammar_agrees_on_snippets_and_their_variants() {
@@ -1637,6 +1824,21 @@ mod tests {
         "step1",
         "shapes",
         "backend",
+        "objective",
+        "internal_x",
+        "atlas",
+        "order",
+        "android",
+        "orx",
+        "inx",
+        "tox",
+        "rotz",
+        "rpyx",
+        "untilx",
+        "forcex",
+        "withx",
+        "pointy",
+        "graspx",
     ];
 
     proptest::proptest! {
