@@ -1,0 +1,550 @@
+//! Checking of grasps (contact model P / PF / SF, μ, surface coordinates or
+//! point + inward normal, seed 003 §4.1) and of the surface coordinates of each
+//! analytic shape: the grasp half of the declarations of `body`.
+
+use super::*;
+
+impl Checker {
+    /// `grasp OBJ with HAND { … }`: also a statement (it becomes the active grasp).
+    pub fn grasp_def(&mut self, g: &GraspDef) {
+        let obj_ok = self
+            .resolve(&g.object, &[Kind::Object], "an object")
+            .is_some();
+        let hand = match &g.hand {
+            Some(h) => match self.resolve(h, &[Kind::Hand], "a hand") {
+                Some(_) => self.prog.hand(&h.text).cloned(),
+                None => None,
+            },
+            None => None,
+        };
+        let hand_failed = g.hand.is_some() && hand.is_none();
+        let shape = self.prog.object(&g.object.text).map(|o| o.shape);
+        if g.contacts.is_empty() {
+            let d = Diagnostic::new(
+                "dexl::grasp::empty",
+                format!("the grasp of `{}` has no contacts", g.object.text),
+                self.sp(g.object.span),
+            )
+            .label("no contacts")
+            .help("add a contact line, e.g. `f1: PF at surface(angle = 0 deg, z = 0 mm) mu = 0.5`");
+            self.err(d);
+        }
+        let mut contacts = Vec::new();
+        let mut seen: HashMap<String, Sp> = HashMap::new();
+        let mut ok = obj_ok && !hand_failed;
+        for c in &g.contacts {
+            if let Some(prev) = seen.insert(c.name.text.clone(), c.name.span) {
+                let d = Diagnostic::new(
+                    "dexl::name::duplicate",
+                    format!("`{}` makes two contacts in this grasp", c.name.text),
+                    self.sp(c.name.span),
+                )
+                .label("second contact")
+                .note(self.sp(prev), "first contact")
+                .help("one finger, one contact: give each contact its own name");
+                self.err(d);
+                ok = false;
+                continue;
+            }
+            let finger = match &hand {
+                Some(h) => {
+                    if h.finger(&c.name.text).is_none() {
+                        let names: Vec<&str> = h.fingers.iter().map(|f| f.name.as_str()).collect();
+                        let d = Diagnostic::new(
+                            "dexl::grasp::finger",
+                            format!("hand `{}` has no finger `{}`", h.name, c.name.text),
+                            self.sp(c.name.span),
+                        )
+                        .label("not a finger of this hand")
+                        .help(
+                            did_you_mean(&c.name.text, names.iter().copied())
+                                .unwrap_or_else(|| format!("its fingers are {}", names.join(", "))),
+                        );
+                        self.err(d);
+                        ok = false;
+                    }
+                    Some(c.name.text.clone())
+                }
+                None => None,
+            };
+            match self.contact(c, shape, finger) {
+                Some(gc) => contacts.push(gc),
+                None => ok = false,
+            }
+        }
+        let mut bounds = Bounds::default();
+        let mut have: HashMap<&str, Sp> = HashMap::new();
+        for b in &g.bounds {
+            match b {
+                NormalBound::Cmp { op, value, span } => {
+                    let key = match op {
+                        CmpOp::Lt | CmpOp::Le => "max",
+                        _ => "min",
+                    };
+                    if let Some(prev) = have.insert(key, *span) {
+                        let d = Diagnostic::new(
+                            "dexl::arg::duplicate",
+                            "the normal force bound is given twice",
+                            self.sp(*span),
+                        )
+                        .label("second bound")
+                        .note(self.sp(prev), "first bound");
+                        self.err(d);
+                        continue;
+                    }
+                    if let Some(v) = self.num(value, Dimension::FORCE, "the normal force bound") {
+                        if key == "max" {
+                            if self.positive(v, value.span, "the largest normal force") {
+                                bounds.max = v;
+                            }
+                        } else if self.non_negative(v, value.span, "the smallest normal force") {
+                            bounds.min = v;
+                        }
+                    } else {
+                        ok = false;
+                    }
+                }
+                NormalBound::In(iv) => {
+                    if let Some(prev) = have.insert("max", iv.span).or(have.insert("min", iv.span))
+                    {
+                        let d = Diagnostic::new(
+                            "dexl::arg::duplicate",
+                            "the normal force bound is given twice",
+                            self.sp(iv.span),
+                        )
+                        .label("second bound")
+                        .note(self.sp(prev), "first bound");
+                        self.err(d);
+                        continue;
+                    }
+                    match self.interval(iv, Dimension::FORCE, "the normal force range") {
+                        Some([lo, hi]) => {
+                            if self.non_negative(lo, iv.lo.span, "the smallest normal force") {
+                                bounds = Bounds { min: lo, max: hi };
+                            }
+                        }
+                        None => ok = false,
+                    }
+                }
+            }
+        }
+        if bounds.min > bounds.max {
+            let d = Diagnostic::new(
+                "dexl::range::interval",
+                "the smallest normal force is above the largest",
+                self.sp(g.span),
+            )
+            .label("empty normal force range");
+            self.err(d);
+            ok = false;
+        }
+        if !ok || contacts.is_empty() {
+            return;
+        }
+        let idx = self.prog.grasps.len();
+        let span = self.sp(g.span);
+        self.prog.grasps.push(Grasp {
+            object: g.object.text.clone(),
+            hand: g.hand.as_ref().map(|h| h.text.clone()),
+            contacts,
+            normal_force_n: bounds,
+            span,
+        });
+        self.grasp = Some(idx);
+        self.push_statements(vec![Statement::Grasp { grasp: idx, span }], g.span);
+    }
+
+    fn contact(
+        &mut self,
+        c: &ContactDef,
+        shape: Option<Shape>,
+        finger: Option<String>,
+    ) -> Option<GraspContact> {
+        let model = match c.model.text.as_str() {
+            "P" => ContactModelKind::P,
+            "PF" => ContactModelKind::PF,
+            _ => ContactModelKind::SF,
+        };
+        let mut ok = true;
+        let mut mu = None;
+        let mut mu_t = None;
+        for (n, e) in &c.mus {
+            let slot = if n.text == "mu" { &mut mu } else { &mut mu_t };
+            if slot.is_some() {
+                let d = Diagnostic::new(
+                    "dexl::arg::duplicate",
+                    format!("`{}` is given twice for contact `{}`", n.text, c.name.text),
+                    self.sp(n.span),
+                )
+                .label("second value");
+                self.err(d);
+                ok = false;
+                continue;
+            }
+            let v = if n.text == "mu" {
+                self.num(e, Dimension::DIMENSIONLESS, "the friction coefficient μ")
+                    .filter(|v| self.non_negative(*v, e.span, "the friction coefficient μ"))
+            } else {
+                self.num(e, Dimension::LENGTH, "the torsional friction coefficient")
+                    .filter(|v| self.non_negative(*v, e.span, "the torsional friction coefficient"))
+            };
+            let slot = if n.text == "mu" { &mut mu } else { &mut mu_t };
+            match v {
+                Some(v) => *slot = Some(v),
+                None => {
+                    *slot = Some(0.0);
+                    ok = false;
+                }
+            }
+        }
+        if model != ContactModelKind::P && mu.is_none() {
+            let d = Diagnostic::new(
+                "dexl::arg::missing",
+                format!(
+                    "contact `{}` ({}) needs a friction coefficient",
+                    c.name.text, c.model.text
+                ),
+                self.sp(c.model.span),
+            )
+            .label("friction contact without `mu`")
+            .help("add `mu = 0.5` (or use the frictionless model `P`)");
+            self.err(d);
+            ok = false;
+        }
+        if mu_t.is_some() && model != ContactModelKind::SF {
+            let d = Diagnostic::new(
+                "dexl::arg::unknown",
+                "`mu_torsion` applies to soft-finger (SF) contacts only",
+                self.sp(c.model.span),
+            )
+            .label(format!("this contact is {}", c.model.text))
+            .help("write `SF` or drop `mu_torsion`");
+            self.err(d);
+            ok = false;
+        }
+        let mut mode = ContactMode::Rolls;
+        if c.modes.len() > 1 {
+            let d = Diagnostic::new(
+                "dexl::arg::duplicate",
+                format!(
+                    "contact `{}` has more than one of rolls / slips / fixed",
+                    c.name.text
+                ),
+                self.sp(c.modes[1].span),
+            )
+            .label("second mode");
+            self.err(d);
+            ok = false;
+        }
+        if let Some(m) = c.modes.first() {
+            mode = match m.text.as_str() {
+                "slips" => ContactMode::Slips,
+                "fixed" => ContactMode::Fixed,
+                _ => ContactMode::Rolls,
+            };
+        }
+        let (location, point, normal) = match &c.location {
+            LocationDef::PointNormal { point, normal } => {
+                let p = self.vec3(point, Dimension::LENGTH, "the contact point");
+                let n = self.direction(normal, "the contact normal");
+                let (p, n) = (p?, n?);
+                (
+                    ContactLocation::PointNormal {
+                        point_m: p,
+                        normal: n,
+                    },
+                    p,
+                    n,
+                )
+            }
+            LocationDef::Surface { args, span } => {
+                let Some(shape) = shape else {
+                    // The object failed to check: nothing to place the contact on.
+                    for a in args {
+                        self.eval(&a.value);
+                    }
+                    return None;
+                };
+                let (coords, p, n) = self.surface(shape, args, *span)?;
+                (ContactLocation::Surface(coords), p, n)
+            }
+        };
+        ok.then(|| GraspContact {
+            name: c.name.text.clone(),
+            finger,
+            location,
+            point_m: point,
+            normal,
+            model,
+            mu: mu.unwrap_or(0.0),
+            mu_torsion_m: mu_t.unwrap_or(0.0),
+            mode,
+            normal_force_n: None,
+            span: self.sp(c.span),
+        })
+    }
+
+    fn angle_arg(
+        &mut self,
+        a: &HashMap<&'static str, &Expr>,
+        k: &'static str,
+        sp: Sp,
+    ) -> Option<f64> {
+        match a.get(k) {
+            Some(e) => self.num(
+                e,
+                Dimension::ANGLE,
+                &format!("the surface coordinate `{k}`"),
+            ),
+            None => {
+                self.missing("these surface coordinates", k, "0 deg", sp);
+                None
+            }
+        }
+    }
+
+    fn coord_arg(
+        &mut self,
+        a: &HashMap<&'static str, &Expr>,
+        k: &'static str,
+        sp: Sp,
+    ) -> Option<f64> {
+        match a.get(k) {
+            Some(e) => self.num(
+                e,
+                Dimension::LENGTH,
+                &format!("the surface coordinate `{k}`"),
+            ),
+            None => {
+                self.missing("these surface coordinates", k, "0 mm", sp);
+                None
+            }
+        }
+    }
+
+    fn out_of_surface(&mut self, e: Option<&&Expr>, sp: Sp, msg: String, help: String) {
+        let span = e.map(|e| e.span).unwrap_or(sp);
+        let d = Diagnostic::new("dexl::range::surface", msg, self.sp(span))
+            .label("outside the surface")
+            .help(help);
+        self.err(d);
+    }
+
+    /// Surface coordinates on a shape → (coords, point, inward normal).
+    fn surface(
+        &mut self,
+        shape: Shape,
+        args: &[Arg],
+        sp: Sp,
+    ) -> Option<(SurfaceCoords, [f64; 3], [f64; 3])> {
+        let mm = |v: f64| format!("{} mm", crate::check::value::show(v * 1e3));
+        match shape {
+            Shape::Sphere { radius_m: r } => {
+                let a = self.bind_args(args, &["longitude", "latitude"], "sphere coordinates");
+                let lon = self.angle_arg(&a, "longitude", sp);
+                let lat = self.angle_arg(&a, "latitude", sp);
+                let (lon, lat) = (lon?, lat?);
+                if lat.abs() > FRAC_PI_2 + 1e-12 {
+                    self.out_of_surface(
+                        a.get("latitude"),
+                        sp,
+                        "the latitude must lie in [-90, 90] deg".into(),
+                        "latitude is measured from the equator".into(),
+                    );
+                    return None;
+                }
+                let n = [lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin()];
+                Some((
+                    SurfaceCoords::LongitudeLatitude {
+                        longitude_rad: lon,
+                        latitude_rad: lat,
+                    },
+                    [r * n[0], r * n[1], r * n[2]],
+                    [-n[0], -n[1], -n[2]],
+                ))
+            }
+            Shape::Ellipsoid {
+                semi_axes_m: [ea, eb, ec],
+            } => {
+                let a = self.bind_args(args, &["longitude", "latitude"], "ellipsoid coordinates");
+                let lon = self.angle_arg(&a, "longitude", sp);
+                let lat = self.angle_arg(&a, "latitude", sp);
+                let (lon, lat) = (lon?, lat?);
+                if lat.abs() > FRAC_PI_2 + 1e-12 {
+                    self.out_of_surface(
+                        a.get("latitude"),
+                        sp,
+                        "the latitude must lie in [-90, 90] deg".into(),
+                        "latitude is measured from the equator".into(),
+                    );
+                    return None;
+                }
+                let p = [
+                    ea * lat.cos() * lon.cos(),
+                    eb * lat.cos() * lon.sin(),
+                    ec * lat.sin(),
+                ];
+                let g =
+                    Vector3::new(p[0] / (ea * ea), p[1] / (eb * eb), p[2] / (ec * ec)).normalize();
+                Some((
+                    SurfaceCoords::LongitudeLatitude {
+                        longitude_rad: lon,
+                        latitude_rad: lat,
+                    },
+                    p,
+                    [-g.x, -g.y, -g.z],
+                ))
+            }
+            Shape::Cylinder {
+                radius_m: r,
+                height_m: h,
+            } => {
+                let a = self.bind_args(args, &["angle", "z"], "cylinder coordinates");
+                let ang = self.angle_arg(&a, "angle", sp);
+                let z = self.coord_arg(&a, "z", sp);
+                let (ang, z) = (ang?, z?);
+                if z.abs() > h / 2.0 + 1e-12 {
+                    self.out_of_surface(
+                        a.get("z"),
+                        sp,
+                        format!("z = {} is outside the cylinder (height {})", mm(z), mm(h)),
+                        format!(
+                            "z runs from {} to {} (the cylinder is centred on its origin)",
+                            mm(-h / 2.0),
+                            mm(h / 2.0)
+                        ),
+                    );
+                    return None;
+                }
+                Some((
+                    SurfaceCoords::AngleHeight {
+                        angle_rad: ang,
+                        z_m: z,
+                    },
+                    [r * ang.cos(), r * ang.sin(), z],
+                    [-ang.cos(), -ang.sin(), 0.0],
+                ))
+            }
+            Shape::Cone {
+                radius_m: r,
+                height_m: h,
+            } => {
+                let a = self.bind_args(args, &["angle", "z"], "cone coordinates");
+                let ang = self.angle_arg(&a, "angle", sp);
+                let z = self.coord_arg(&a, "z", sp);
+                let (ang, z) = (ang?, z?);
+                if !(0.0..h).contains(&z) {
+                    self.out_of_surface(
+                        a.get("z"),
+                        sp,
+                        format!("z = {} is outside the cone's mantle", mm(z)),
+                        format!("z runs from 0 mm (base) to below {} (apex)", mm(h)),
+                    );
+                    return None;
+                }
+                let rz = r * (1.0 - z / h);
+                let n = Vector3::new(ang.cos(), ang.sin(), r / h).normalize();
+                Some((
+                    SurfaceCoords::AngleHeight {
+                        angle_rad: ang,
+                        z_m: z,
+                    },
+                    [rz * ang.cos(), rz * ang.sin(), z],
+                    [-n.x, -n.y, -n.z],
+                ))
+            }
+            Shape::Torus {
+                major_radius_m: big,
+                minor_radius_m: small,
+            } => {
+                let a = self.bind_args(args, &["u", "v"], "torus coordinates");
+                let u = self.angle_arg(&a, "u", sp);
+                let v = self.angle_arg(&a, "v", sp);
+                let (u, v) = (u?, v?);
+                let n = [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()];
+                Some((
+                    SurfaceCoords::Torus { u_rad: u, v_rad: v },
+                    [
+                        (big + small * v.cos()) * u.cos(),
+                        (big + small * v.cos()) * u.sin(),
+                        small * v.sin(),
+                    ],
+                    [-n[0], -n[1], -n[2]],
+                ))
+            }
+            Shape::Plane => {
+                let a = self.bind_args(args, &["x", "y"], "plane coordinates");
+                let x = self.coord_arg(&a, "x", sp);
+                let y = self.coord_arg(&a, "y", sp);
+                let (x, y) = (x?, y?);
+                Some((
+                    SurfaceCoords::PlaneXY { x_m: x, y_m: y },
+                    [x, y, 0.0],
+                    [0.0, 0.0, -1.0],
+                ))
+            }
+            Shape::Box { size_m } | Shape::PlateWithHole { size_m, .. } => {
+                let a = self.bind_args(args, &["face", "u", "v"], "box coordinates");
+                let face = match a.get("face") {
+                    Some(e) => self.word(e, &["px", "nx", "py", "ny", "pz", "nz"], "box face"),
+                    None => {
+                        self.missing("these surface coordinates", "face", "px", sp);
+                        None
+                    }
+                };
+                let u = self.coord_arg(&a, "u", sp);
+                let v = self.coord_arg(&a, "v", sp);
+                let (face, u, v) = (face?, u?, v?);
+                let (f, axis, sign, iu, iv) = match face.as_str() {
+                    "px" => (BoxFace::PosX, 0, 1.0, 1, 2),
+                    "nx" => (BoxFace::NegX, 0, -1.0, 1, 2),
+                    "py" => (BoxFace::PosY, 1, 1.0, 0, 2),
+                    "ny" => (BoxFace::NegY, 1, -1.0, 0, 2),
+                    "pz" => (BoxFace::PosZ, 2, 1.0, 0, 1),
+                    _ => (BoxFace::NegZ, 2, -1.0, 0, 1),
+                };
+                for (val, i, k) in [(u, iu, "u"), (v, iv, "v")] {
+                    if val.abs() > size_m[i] / 2.0 + 1e-12 {
+                        self.out_of_surface(
+                            a.get(k),
+                            sp,
+                            format!("{k} = {} is off the {face} face", mm(val)),
+                            format!(
+                                "{k} runs from {} to {}",
+                                mm(-size_m[i] / 2.0),
+                                mm(size_m[i] / 2.0)
+                            ),
+                        );
+                        return None;
+                    }
+                }
+                if let Shape::PlateWithHole { hole_radius_m, .. } = shape {
+                    if axis == 2 && u.hypot(v) < hole_radius_m {
+                        self.out_of_surface(
+                            a.get("u"),
+                            sp,
+                            "this point is inside the hole".into(),
+                            format!("stay at least {} from the centre", mm(hole_radius_m)),
+                        );
+                        return None;
+                    }
+                }
+                let mut p = [0.0; 3];
+                p[axis] = sign * size_m[axis] / 2.0;
+                p[iu] = u;
+                p[iv] = v;
+                let mut n = [0.0; 3];
+                n[axis] = -sign;
+                Some((
+                    SurfaceCoords::Face {
+                        face: f,
+                        u_m: u,
+                        v_m: v,
+                    },
+                    p,
+                    n,
+                ))
+            }
+        }
+    }
+}
