@@ -284,42 +284,46 @@ impl Checker {
         })
     }
 
-    fn angle_arg(
+    /// The surface coordinate `k` of `a`: an angle or a length (`dim`); missing,
+    /// an error whose example is `0 deg` or `0 mm`.
+    fn surface_coord(
         &mut self,
+        dim: Dimension,
         a: &HashMap<&'static str, &Expr>,
         k: &'static str,
         sp: Sp,
     ) -> Option<f64> {
         match a.get(k) {
-            Some(e) => self.num(
-                e,
-                Dimension::ANGLE,
-                &format!("the surface coordinate `{k}`"),
-            ),
+            Some(e) => self.num(e, dim, &format!("the surface coordinate `{k}`")),
             None => {
-                self.missing("these surface coordinates", k, "0 deg", sp);
+                let example = if dim == Dimension::ANGLE {
+                    "0 deg"
+                } else {
+                    "0 mm"
+                };
+                self.missing("these surface coordinates", k, example, sp);
                 None
             }
         }
     }
 
-    fn coord_arg(
-        &mut self,
-        a: &HashMap<&'static str, &Expr>,
-        k: &'static str,
-        sp: Sp,
-    ) -> Option<f64> {
-        match a.get(k) {
-            Some(e) => self.num(
-                e,
-                Dimension::LENGTH,
-                &format!("the surface coordinate `{k}`"),
-            ),
-            None => {
-                self.missing("these surface coordinates", k, "0 mm", sp);
-                None
-            }
+    /// The `longitude` and `latitude` of a sphere or an ellipsoid, the latitude
+    /// in [-90, 90] deg.
+    fn lon_lat(&mut self, args: &[Arg], sp: Sp, what: &str) -> Option<(f64, f64)> {
+        let a = self.bind_args(args, &["longitude", "latitude"], what);
+        let lon = self.surface_coord(Dimension::ANGLE, &a, "longitude", sp);
+        let lat = self.surface_coord(Dimension::ANGLE, &a, "latitude", sp);
+        let (lon, lat) = (lon?, lat?);
+        if lat.abs() > FRAC_PI_2 + 1e-12 {
+            self.out_of_surface(
+                a.get("latitude"),
+                sp,
+                "the latitude must lie in [-90, 90] deg".into(),
+                "latitude is measured from the equator".into(),
+            );
+            return None;
         }
+        Some((lon, lat))
     }
 
     fn out_of_surface(&mut self, e: Option<&&Expr>, sp: Sp, msg: String, help: String) {
@@ -340,19 +344,7 @@ impl Checker {
         let mm = |v: f64| format!("{} mm", crate::check::value::show(v * 1e3));
         match shape {
             Shape::Sphere { radius_m: r } => {
-                let a = self.bind_args(args, &["longitude", "latitude"], "sphere coordinates");
-                let lon = self.angle_arg(&a, "longitude", sp);
-                let lat = self.angle_arg(&a, "latitude", sp);
-                let (lon, lat) = (lon?, lat?);
-                if lat.abs() > FRAC_PI_2 + 1e-12 {
-                    self.out_of_surface(
-                        a.get("latitude"),
-                        sp,
-                        "the latitude must lie in [-90, 90] deg".into(),
-                        "latitude is measured from the equator".into(),
-                    );
-                    return None;
-                }
+                let (lon, lat) = self.lon_lat(args, sp, "sphere coordinates")?;
                 let n = [lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin()];
                 Some((
                     SurfaceCoords::LongitudeLatitude {
@@ -366,19 +358,7 @@ impl Checker {
             Shape::Ellipsoid {
                 semi_axes_m: [ea, eb, ec],
             } => {
-                let a = self.bind_args(args, &["longitude", "latitude"], "ellipsoid coordinates");
-                let lon = self.angle_arg(&a, "longitude", sp);
-                let lat = self.angle_arg(&a, "latitude", sp);
-                let (lon, lat) = (lon?, lat?);
-                if lat.abs() > FRAC_PI_2 + 1e-12 {
-                    self.out_of_surface(
-                        a.get("latitude"),
-                        sp,
-                        "the latitude must lie in [-90, 90] deg".into(),
-                        "latitude is measured from the equator".into(),
-                    );
-                    return None;
-                }
+                let (lon, lat) = self.lon_lat(args, sp, "ellipsoid coordinates")?;
                 let p = [
                     ea * lat.cos() * lon.cos(),
                     eb * lat.cos() * lon.sin(),
@@ -400,8 +380,8 @@ impl Checker {
                 height_m: h,
             } => {
                 let a = self.bind_args(args, &["angle", "z"], "cylinder coordinates");
-                let ang = self.angle_arg(&a, "angle", sp);
-                let z = self.coord_arg(&a, "z", sp);
+                let ang = self.surface_coord(Dimension::ANGLE, &a, "angle", sp);
+                let z = self.surface_coord(Dimension::LENGTH, &a, "z", sp);
                 let (ang, z) = (ang?, z?);
                 if z.abs() > h / 2.0 + 1e-12 {
                     self.out_of_surface(
@@ -430,8 +410,8 @@ impl Checker {
                 height_m: h,
             } => {
                 let a = self.bind_args(args, &["angle", "z"], "cone coordinates");
-                let ang = self.angle_arg(&a, "angle", sp);
-                let z = self.coord_arg(&a, "z", sp);
+                let ang = self.surface_coord(Dimension::ANGLE, &a, "angle", sp);
+                let z = self.surface_coord(Dimension::LENGTH, &a, "z", sp);
                 let (ang, z) = (ang?, z?);
                 if !(0.0..h).contains(&z) {
                     self.out_of_surface(
@@ -458,8 +438,8 @@ impl Checker {
                 minor_radius_m: small,
             } => {
                 let a = self.bind_args(args, &["u", "v"], "torus coordinates");
-                let u = self.angle_arg(&a, "u", sp);
-                let v = self.angle_arg(&a, "v", sp);
+                let u = self.surface_coord(Dimension::ANGLE, &a, "u", sp);
+                let v = self.surface_coord(Dimension::ANGLE, &a, "v", sp);
                 let (u, v) = (u?, v?);
                 let n = [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()];
                 Some((
@@ -474,8 +454,8 @@ impl Checker {
             }
             Shape::Plane => {
                 let a = self.bind_args(args, &["x", "y"], "plane coordinates");
-                let x = self.coord_arg(&a, "x", sp);
-                let y = self.coord_arg(&a, "y", sp);
+                let x = self.surface_coord(Dimension::LENGTH, &a, "x", sp);
+                let y = self.surface_coord(Dimension::LENGTH, &a, "y", sp);
                 let (x, y) = (x?, y?);
                 Some((
                     SurfaceCoords::PlaneXY { x_m: x, y_m: y },
@@ -492,8 +472,8 @@ impl Checker {
                         None
                     }
                 };
-                let u = self.coord_arg(&a, "u", sp);
-                let v = self.coord_arg(&a, "v", sp);
+                let u = self.surface_coord(Dimension::LENGTH, &a, "u", sp);
+                let v = self.surface_coord(Dimension::LENGTH, &a, "v", sp);
                 let (face, u, v) = (face?, u?, v?);
                 let (f, axis, sign, iu, iv) = match face.as_str() {
                     "px" => (BoxFace::PosX, 0, 1.0, 1, 2),
