@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::grasp::{
-    BarrierMinNormal, ContactLimits, ForceSolution, GfoProblem, GripMatrix, MaxMarginSolver,
+    BarrierMinNormal, ContactLimits, GfoProblem, GfoSolution, GripMatrix, MaxMarginSolver,
     MinNormalMethod, MinNormalSolver, TorqueLimit,
 };
 use dexl_runtime::math::Wrench;
@@ -83,7 +83,7 @@ fn bench(c: &mut Criterion) {
         }
     });
     let mut full = MinNormalSolver::new(MinNormalMethod::Barrier);
-    let mut out = ForceSolution::empty();
+    let mut out = GfoSolution::empty();
     full.solve_into(&p_plain, &mut out).unwrap();
     let n_full = allocations(|| {
         for _ in 0..100 {
@@ -107,7 +107,7 @@ fn bench(c: &mut Criterion) {
         |b| b.iter(|| black_box(fast.solve(black_box(&p)).unwrap())),
     );
     c.bench_function(
-        "min_normal MinNormalSolver::solve_into (barrier + ForceSolution), exact cones",
+        "min_normal MinNormalSolver::solve_into (barrier + GfoSolution), exact cones",
         |b| b.iter(|| full.solve_into(black_box(&p_plain), &mut out).unwrap()),
     );
     c.bench_function(

@@ -59,6 +59,143 @@ impl ContactModel {
         }
         q
     }
+
+    /// The components `f` of one contact force split as its cone measures them:
+    /// `(f_n, |f_t|, m_n)`, with `|f_t| = 0` for P and `m_n = 0` unless SF.
+    pub fn split(self, f: &[f64]) -> (f64, f64, f64) {
+        match self {
+            ContactModel::P => (f[0], 0.0, 0.0),
+            ContactModel::PF => (f[2], f[0].hypot(f[1]), 0.0),
+            ContactModel::SF => (f[2], f[0].hypot(f[1]), f[3]),
+        }
+    }
+
+    /// Reserve to the Coulomb cone alone (seed 003 §4.1, seed 001 eq. 2.9):
+    /// `μ f_n − |f_t|` for PF and SF, `f_n` for P (N). Negative = outside. The
+    /// torsional friction of SF is left out (see [`ContactModel::cone_margin`]).
+    pub fn friction_margin(self, f: &[f64], mu: f64) -> f64 {
+        let (normal, tangential, _) = self.split(f);
+        match self {
+            ContactModel::P => normal,
+            ContactModel::PF | ContactModel::SF => mu * normal - tangential,
+        }
+    }
+
+    /// Reserve to the whole contact cone FC_i (seed 001 eq. 2.9): the friction
+    /// margin, and for SF `min(μ f_n − |f_t|, γ f_n − |m_n|)` (N). Negative = outside.
+    pub fn cone_margin(self, f: &[f64], mu: f64, mu_torsion: f64) -> f64 {
+        let friction = self.friction_margin(f, mu);
+        match self {
+            ContactModel::SF => {
+                let (normal, _, torsion) = self.split(f);
+                friction.min(mu_torsion * normal - torsion.abs())
+            }
+            ContactModel::P | ContactModel::PF => friction,
+        }
+    }
+
+    /// The torsional limit `γ f_n` on |m_n| (N·m) of an SF contact pressed with
+    /// `normal`; `None` for P and PF, which transmit no moment.
+    pub fn torsion_limit(self, normal: f64, mu_torsion: f64) -> Option<f64> {
+        (self == ContactModel::SF).then_some(mu_torsion * normal)
+    }
+
+    /// The exact Coulomb cone as a second-order cone on the contact's components:
+    /// rows `(r₀, r₁, r₂)` with `(r₀·f, r₁·f, r₂·f) = (μ f_n, f_x, f_y) ∈ SOC₃`;
+    /// `None` for P.
+    pub fn friction_cone_rows(self, mu: f64) -> Option<[ConeRow; 3]> {
+        match self {
+            ContactModel::P => None,
+            ContactModel::PF | ContactModel::SF => Some([
+                ConeRow::new(&[(2, mu)]),
+                ConeRow::new(&[(0, 1.0)]),
+                ConeRow::new(&[(1, 1.0)]),
+            ]),
+        }
+    }
+
+    /// The `facets`-sided friction pyramid inscribed in the Coulomb cone (seed 003
+    /// §6.1): rows `h_k` with `h_k · f ≥ 0`, i.e. `cos θ_k f_x + sin θ_k f_y ≤
+    /// μ cos(π/n) f_n`, θ_k = 2πk/n (n = 4 gives the paper's μ/√2). Empty for P.
+    pub fn friction_pyramid_rows(self, mu: f64, facets: usize) -> PyramidRows {
+        let n = if self == ContactModel::P { 0 } else { facets };
+        let (step_s, step_c) = (2.0 * std::f64::consts::PI / facets as f64).sin_cos();
+        PyramidRows {
+            mu_face: mu * (std::f64::consts::PI / facets as f64).cos(),
+            step: (step_c, step_s),
+            dir: (1.0, 0.0),
+            left: n,
+        }
+    }
+
+    /// The torsional friction rows of SF, `γ f_n − m_n ≥ 0` then `γ f_n + m_n ≥ 0`
+    /// (seed 003 §6.1); `None` for P and PF.
+    pub fn torsion_rows(self, mu_torsion: f64) -> Option<[ConeRow; 2]> {
+        (self == ContactModel::SF).then(|| {
+            [
+                ConeRow::new(&[(2, mu_torsion), (3, -1.0)]),
+                ConeRow::new(&[(2, mu_torsion), (3, 1.0)]),
+            ]
+        })
+    }
+}
+
+/// One linear form `Σ coef · f[index]` on a contact's force components, by its
+/// structural entries (an entry whose coefficient happens to be 0, μ = 0 say, is
+/// kept, so conic programs keep one sparsity pattern).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConeRow {
+    entries: [(usize, f64); 3],
+    len: usize,
+}
+
+impl ConeRow {
+    fn new(entries: &[(usize, f64)]) -> Self {
+        let mut e = [(0, 0.0); 3];
+        e[..entries.len()].copy_from_slice(entries);
+        Self {
+            entries: e,
+            len: entries.len(),
+        }
+    }
+
+    /// The entries `(component index, coefficient)`, in component order.
+    pub fn entries(&self) -> &[(usize, f64)] {
+        &self.entries[..self.len]
+    }
+
+    /// The row as a dense 4-vector over `(f_x, f_y, f_n, m_n)`-style components.
+    pub fn dense(&self) -> [f64; 4] {
+        let mut h = [0.0; 4];
+        for &(j, v) in self.entries() {
+            h[j] = v;
+        }
+        h
+    }
+}
+
+/// The rows of an inscribed friction pyramid, facet by facet (see
+/// [`ContactModel::friction_pyramid_rows`]); `(cos θ_k, sin θ_k)` by rotation.
+#[derive(Debug, Clone)]
+pub struct PyramidRows {
+    mu_face: f64,
+    step: (f64, f64),
+    dir: (f64, f64),
+    left: usize,
+}
+
+impl Iterator for PyramidRows {
+    type Item = ConeRow;
+
+    fn next(&mut self) -> Option<ConeRow> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let ((ck, sk), (sc, ss)) = (self.dir, self.step);
+        self.dir = (ck * sc - sk * ss, sk * sc + ck * ss);
+        Some(ConeRow::new(&[(0, -ck), (1, -sk), (2, self.mu_face)]))
+    }
 }
 
 /// One contact of a grasp, in the object frame.
@@ -103,6 +240,21 @@ impl Contact {
     /// Inward unit normal in object coordinates.
     pub fn normal(&self) -> Vector3<f64> {
         self.frame.rotation * Vector3::z()
+    }
+
+    /// [`ContactModel::friction_margin`] of the components `f` with this contact's μ.
+    pub fn friction_margin(&self, f: &[f64]) -> f64 {
+        self.model.friction_margin(f, self.mu)
+    }
+
+    /// [`ContactModel::cone_margin`] of the components `f` with this contact's μ, γ.
+    pub fn cone_margin(&self, f: &[f64]) -> f64 {
+        self.model.cone_margin(f, self.mu, self.mu_torsion)
+    }
+
+    /// [`ContactModel::torsion_limit`] at normal force `normal` with this contact's γ.
+    pub fn torsion_limit(&self, normal: f64) -> Option<f64> {
+        self.model.torsion_limit(normal, self.mu_torsion)
     }
 
     /// The contact force `f_i` (its components in the contact frame) as a force

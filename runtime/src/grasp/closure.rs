@@ -22,13 +22,10 @@
 //! pushes at all. An SF contact with γ = 0 has an empty cone interior, so it is
 //! never prehensile (eq. 2.11 taken literally). Symbols: G, N(G), FC, μ, γ, ρ.
 
-use crate::contact::{Contact, ContactModel};
+use crate::contact::{ConeRow, Contact, ContactModel};
+use crate::grasp::conic::{self, Profile, Status};
 use crate::grasp::gfo::GfoError;
 use crate::grasp::GripMatrix;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
 use nalgebra::{DMatrix, DVector, Vector2};
 
 /// Margin below which the cone interior counts as not reached.
@@ -169,12 +166,13 @@ enum Cone {
     Normal { n: usize },
     /// |f_t| ≤ μ f_n with one tangential column (planar).
     Friction1 { t: usize, n: usize, mu: f64 },
-    /// ‖(f_x, f_y)‖ ≤ μ f_n, optionally with |m_n| ≤ γ f_n at column `m`.
-    Friction2 {
-        x: usize,
-        n: usize,
+    /// The cone of a PF or SF contact whose components start at column `off`:
+    /// ‖(f_x, f_y)‖ ≤ μ f_n, and |m_n| ≤ γ f_n for SF ([`ContactModel`]'s rows).
+    Spatial {
+        off: usize,
+        model: ContactModel,
         mu: f64,
-        torsion: Option<(usize, f64)>,
+        gamma: f64,
     },
 }
 
@@ -194,17 +192,11 @@ pub fn force_closure(contacts: &[Contact]) -> Result<ClosureReport, GfoError> {
         .zip(&gm.offsets)
         .map(|(c, &off)| match c.model {
             ContactModel::P => Cone::Normal { n: off },
-            ContactModel::PF => Cone::Friction2 {
-                x: off,
-                n: off + 2,
+            model => Cone::Spatial {
+                off,
+                model,
                 mu: c.mu,
-                torsion: None,
-            },
-            ContactModel::SF => Cone::Friction2 {
-                x: off,
-                n: off + 2,
-                mu: c.mu,
-                torsion: Some((off + 3, c.mu_torsion)),
+                gamma: c.mu_torsion,
             },
         })
         .collect();
@@ -265,7 +257,8 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
     let normals: Vec<usize> = cones
         .iter()
         .map(|c| match *c {
-            Cone::Normal { n } | Cone::Friction1 { n, .. } | Cone::Friction2 { n, .. } => n,
+            Cone::Normal { n } | Cone::Friction1 { n, .. } => n,
+            Cone::Spatial { off, model, .. } => off + model.normal_index(),
         })
         .collect();
     zero.push((normals.iter().map(|&j| (j, 1.0)).collect(), 1.0));
@@ -282,17 +275,28 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
                 nonneg.push(vec![(n, mu), (t, -1.0), (sv, -1.0)]);
                 nonneg.push(vec![(n, mu), (t, 1.0), (sv, -1.0)]);
             }
-            Cone::Friction2 { x, n, mu, torsion } => {
-                nonneg.push(vec![(n, 1.0)]);
-                if let Some((m, gamma)) = torsion {
-                    nonneg.push(vec![(n, gamma), (m, -1.0), (sv, -1.0)]);
-                    nonneg.push(vec![(n, gamma), (m, 1.0), (sv, -1.0)]);
+            Cone::Spatial {
+                off,
+                model,
+                mu,
+                gamma,
+            } => {
+                // Row r · f_i on the contact's columns, minus the margin s when `less`.
+                let at = |r: &ConeRow, less: bool| {
+                    let mut e: Vec<(usize, f64)> =
+                        r.entries().iter().map(|&(j, v)| (off + j, v)).collect();
+                    if less {
+                        e.push((sv, -1.0));
+                    }
+                    e
+                };
+                nonneg.push(vec![(off + model.normal_index(), 1.0)]);
+                for r in model.torsion_rows(gamma).iter().flatten() {
+                    nonneg.push(at(r, true));
                 }
-                socs.push([
-                    vec![(n, mu), (sv, -1.0)],
-                    vec![(x, 1.0)],
-                    vec![(x + 1, 1.0)],
-                ]);
+                if let Some([r0, r1, r2]) = model.friction_cone_rows(mu) {
+                    socs.push([at(&r0, true), at(&r1, false), at(&r2, false)]);
+                }
             }
         }
     }
@@ -323,50 +327,30 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
             row += 1;
         }
     }
-    let m = row;
-    trip.sort_by_key(|&(r, c, _)| (c, r));
-    let mut colptr = vec![0usize; nv + 1];
-    for &(_, c, _) in &trip {
-        colptr[c + 1] += 1;
-    }
-    for j in 0..nv {
-        colptr[j + 1] += colptr[j];
-    }
-    let rowval: Vec<usize> = trip.iter().map(|t| t.0).collect();
-    let nzval: Vec<f64> = trip.iter().map(|t| t.2).collect();
-    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let a = conic::from_triplets(row, nv, &trip);
     let mut q = vec![0.0; nv];
     q[sv] = -1.0;
-    let pm = CscMatrix::zeros((nv, nv));
-    let mut cone_list = vec![SupportedConeT::ZeroConeT(zero.len())];
+    let mut cone_list = vec![conic::zero(zero.len())];
     if !nonneg.is_empty() {
-        cone_list.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
+        cone_list.push(conic::nonneg(nonneg.len()));
     }
-    cone_list.extend(socs.iter().map(|_| SupportedConeT::SecondOrderConeT(3)));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .build()
-        .map_err(|e| GfoError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cone_list, settings).map_err(|e| {
-        GfoError::Solver {
-            status: format!("clarabel setup: {e:?}"),
-        }
-    })?;
-    solver.solve();
-    let (margin, internal_force) = match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let x = &solver.solution.x;
-            (Some(x[sv]), Some(DVector::from_column_slice(&x[..n])))
-        }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => (None, None),
-        other => {
-            return Err(GfoError::Solver {
-                status: format!("clarabel: {other:?}"),
-            })
-        }
+    cone_list.extend(socs.iter().map(|_| conic::soc(3)));
+    let sol = conic::solve(
+        &conic::zeros(nv),
+        &q,
+        &a,
+        &b,
+        &cone_list,
+        Profile::NoPresolve,
+    )
+    .map_err(|status| GfoError::Solver { status })?;
+    let (margin, internal_force) = match sol.status {
+        Status::Solved => (
+            Some(sol.x[sv]),
+            Some(DVector::from_column_slice(&sol.x[..n])),
+        ),
+        Status::Infeasible => (None, None),
+        other => return Err(other.gfo_error()),
     };
     let prehensile = margin.is_some_and(|r| r > MARGIN_TOL);
     Ok(ClosureReport {

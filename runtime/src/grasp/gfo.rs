@@ -2,17 +2,17 @@
 //! every method (contacts, G, N, external wrench w, normal bounds, joint torque
 //! limits), the linear constraint system `H f ≥ g` of seed 003 §6.1–6.2 (friction
 //! pyramids, bounds, torque limits) and its λ-space form `H N λ ≥ g − H G⁺(−w)`,
-//! the result types ([`ForceSolution`], [`ContactForce`]) and the error enum.
+//! the result types ([`GfoSolution`], [`ContactSolution`]) and the error enum.
 //!
 //! Symbols kept from the papers: G (grip matrix), N (null matrix), λ (internal-force
 //! parameters), f = G⁺(−w) + Nλ, H, g, μ (Coulomb), γ (torsional, SF), τ = Jᵀf.
 //! Contact forces are in contact-frame components (`(f_x, f_y, f_n)`, SF adds m_n,
 //! P has only f_n), z = inward normal.
 
-use crate::contact::{Contact, ContactModel};
+use crate::contact::{Contact, ContactForce, ContactModel};
 use crate::grasp::GripMatrix;
 use crate::math::Wrench;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
 /// Joint-torque limit of the finger that makes one contact: `|J_iᵀ f_i| ≤ τ_max`
 /// componentwise (seed 003 §6.1).
@@ -174,7 +174,7 @@ impl std::fmt::Display for GfoError {
 
 impl std::error::Error for GfoError {}
 
-/// Which method produced a [`ForceSolution`].
+/// Which method produced a [`GfoSolution`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GfoMethod {
     /// min Σ f_n, exact cones, barrier method in λ-space (fast path).
@@ -196,33 +196,25 @@ pub enum SolveStatus {
     StoppedShort,
 }
 
-/// The force at one contact.
+/// The outcome at one contact: its force and how much of its finger's joint
+/// torque limits it uses.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ContactForce {
+pub struct ContactSolution {
     /// Contact (finger) name.
     pub name: String,
-    /// Normal component f_n (N), positive = pushing.
-    pub normal: f64,
-    /// Tangential magnitude |f_t| (N).
-    pub tangential: f64,
-    /// Torsional moment m_n (N·m, SF only, else 0).
-    pub torsion: f64,
-    /// The force as a vector in object coordinates (N).
-    pub force: Vector3<f64>,
-    /// Reserve to the exact cone: μ f_n − |f_t| for PF, min of that and γ f_n − |m_n|
-    /// for SF, f_n for P (N). Negative = outside.
-    pub cone_margin: f64,
+    /// The force, in the object frame, with its reserve to the exact cone.
+    pub force: ContactForce,
     /// max_j |τ_j| / τ_max,j over the finger's joints (0 without torque limits).
     pub torque_use: f64,
 }
 
 /// A grasp force: `f = G⁺(−w) + N λ` with per-contact detail.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ForceSolution {
+pub struct GfoSolution {
     /// Stacked contact-frame components, in contact order (n).
     pub f: DVector<f64>,
     /// Per contact.
-    pub contacts: Vec<ContactForce>,
+    pub contacts: Vec<ContactSolution>,
     /// Internal-force parameters λ (dim ker G).
     pub lambda: DVector<f64>,
     /// The method's objective: Σ f_n (min_normal) or the margin d (max_margin).
@@ -235,7 +227,7 @@ pub struct ForceSolution {
     pub status: SolveStatus,
 }
 
-impl ForceSolution {
+impl GfoSolution {
     /// An empty solution, to be filled by the `solve_into` methods.
     pub fn empty() -> Self {
         Self {
@@ -294,26 +286,20 @@ impl ForceSolution {
         let mut cone_margin = f64::INFINITY;
         for (i, c) in p.contacts.iter().enumerate() {
             let off = p.grip.offsets[i];
-            let cf = contact_force(c, &p.limits[i], &f[off..off + c.model.dof()]);
-            cone_margin = cone_margin.min(cf.cone_margin);
+            let fi = &f[off..off + c.model.dof()];
+            let force = ContactForce::new(c, fi);
+            let torque_use = torque_use(&p.limits[i], fi);
+            cone_margin = cone_margin.min(force.cone_margin);
             match self.contacts.get_mut(i) {
                 Some(slot) => {
                     slot.name.clone_from(&c.name);
-                    slot.normal = cf.normal;
-                    slot.tangential = cf.tangential;
-                    slot.torsion = cf.torsion;
-                    slot.force = cf.force;
-                    slot.cone_margin = cf.cone_margin;
-                    slot.torque_use = cf.torque_use;
+                    slot.force = force;
+                    slot.torque_use = torque_use;
                 }
-                None => self.contacts.push(ContactForce {
+                None => self.contacts.push(ContactSolution {
                     name: c.name.clone(),
-                    normal: cf.normal,
-                    tangential: cf.tangential,
-                    torsion: cf.torsion,
-                    force: cf.force,
-                    cone_margin: cf.cone_margin,
-                    torque_use: cf.torque_use,
+                    force,
+                    torque_use,
                 }),
             }
         }
@@ -324,44 +310,16 @@ impl ForceSolution {
     }
 }
 
-/// The numbers of one contact's force (name left empty).
-struct ContactNumbers {
-    normal: f64,
-    tangential: f64,
-    torsion: f64,
-    force: Vector3<f64>,
-    cone_margin: f64,
-    torque_use: f64,
-}
-
-/// Per-contact detail of the components `fi` of contact `c`.
-fn contact_force(c: &Contact, lim: &ContactLimits, fi: &[f64]) -> ContactNumbers {
-    let (normal, tangential, torsion) = match c.model {
-        ContactModel::P => (fi[0], 0.0, 0.0),
-        ContactModel::PF => (fi[2], fi[0].hypot(fi[1]), 0.0),
-        ContactModel::SF => (fi[2], fi[0].hypot(fi[1]), fi[3]),
-    };
-    let cone_margin = match c.model {
-        ContactModel::P => normal,
-        ContactModel::PF => c.mu * normal - tangential,
-        ContactModel::SF => (c.mu * normal - tangential).min(c.mu_torsion * normal - torsion.abs()),
-    };
-    let torque_use = lim.torque.as_ref().map_or(0.0, |t| {
+/// max_j |τ_j| / τ_max,j of the components `fi` under the finger's torque limit.
+fn torque_use(lim: &ContactLimits, fi: &[f64]) -> f64 {
+    lim.torque.as_ref().map_or(0.0, |t| {
         (0..t.jt.nrows())
             .map(|j| {
                 let tau: f64 = (0..t.jt.ncols()).map(|k| t.jt[(j, k)] * fi[k]).sum();
                 tau.abs() / t.tau_max[j]
             })
             .fold(0.0, f64::max)
-    });
-    ContactNumbers {
-        normal,
-        tangential,
-        torsion,
-        force: c.force_vector(fi),
-        cone_margin,
-        torque_use,
-    }
+    })
 }
 
 /// Checks the problem's dimensions and numbers.
@@ -474,8 +432,6 @@ pub(crate) struct Row {
 /// (the barrier method treats the exact cones itself).
 pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows: &mut Vec<Row>) {
     rows.clear();
-    let mu_scale = (std::f64::consts::PI / facets as f64).cos();
-    let (step_s, step_c) = (2.0 * std::f64::consts::PI / facets as f64).sin_cos();
     for (i, (c, l)) in p.contacts.iter().zip(p.limits).enumerate() {
         let ni = c.model.normal_index();
         let unit = |k: usize, s: f64| {
@@ -483,26 +439,22 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
             h[k] = s;
             h
         };
-        if pyramids && c.model != ContactModel::P {
-            // (cos θ_k, sin θ_k) by rotation, θ_k = k Δ.
-            let (mut ck, mut sk) = (1.0, 0.0);
-            for k in 0..facets {
+        if pyramids {
+            for (k, h) in c.model.friction_pyramid_rows(c.mu, facets).enumerate() {
                 rows.push(Row {
                     contact: i,
                     kind: ConstraintKind::FrictionFace(k),
-                    h: [-ck, -sk, c.mu * mu_scale, 0.0],
+                    h: h.dense(),
                     g: 0.0,
                 });
-                (ck, sk) = (ck * step_c - sk * step_s, sk * step_c + ck * step_s);
             }
         }
-        if c.model == ContactModel::SF {
-            for upper in [true, false] {
-                let s = if upper { -1.0 } else { 1.0 };
+        if let Some(torsion) = c.model.torsion_rows(c.mu_torsion) {
+            for (h, upper) in torsion.into_iter().zip([true, false]) {
                 rows.push(Row {
                     contact: i,
                     kind: ConstraintKind::Torsion { upper },
-                    h: [0.0, 0.0, c.mu_torsion, s],
+                    h: h.dense(),
                     g: 0.0,
                 });
             }

@@ -5,8 +5,8 @@
 
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::{
-    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, ForceSolution, GfoError,
-    GfoMethod, GfoProblem, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
+    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, GfoError, GfoMethod,
+    GfoProblem, GfoSolution, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
     MinNormalSolver, TorqueLimit,
 };
 use crate::math::Wrench;
@@ -60,8 +60,14 @@ fn tripod_holding_a_weight_needs_w_over_mu() {
             s.objective
         );
         for c in &s.contacts {
-            assert!((c.normal - 2.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
-            assert!((c.tangential - 1.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
+            assert!(
+                (c.force.normal - 2.0 / 3.0).abs() < 1e-4,
+                "{method:?} {c:?}"
+            );
+            assert!(
+                (c.force.tangential_norm - 1.0 / 3.0).abs() < 1e-4,
+                "{method:?} {c:?}"
+            );
         }
     }
 }
@@ -146,7 +152,10 @@ fn wrench_outside_the_range_of_g_is_not_force_closure() {
             "{method:?} {}",
             s.objective
         );
-        assert!((s.contacts[0].normal - 2.0).abs() < 1e-6 && s.contacts[1].normal.abs() < 1e-6);
+        assert!(
+            (s.contacts[0].force.normal - 2.0).abs() < 1e-6
+                && s.contacts[1].force.normal.abs() < 1e-6
+        );
     }
 }
 
@@ -370,7 +379,7 @@ fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
 
 /// Every solution: equilibrium |G f + w| ≤ 1e-9 (1 + |w|), every cone, normal
 /// bound and torque bound (tolerance 1e-7 N, the interior-point accuracy).
-fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
+fn assert_admissible(p: &GfoProblem<'_>, s: &GfoSolution) {
     let res = p.grip.residual(&s.f, &p.wrench).norm();
     assert!(
         res <= 1e-9 * (1.0 + p.wrench.norm()),
@@ -379,9 +388,9 @@ fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
     );
     let tol = 1e-7;
     for (c, l) in s.contacts.iter().zip(p.limits) {
-        assert!(c.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
+        assert!(c.force.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
         assert!(
-            c.normal >= l.f_min - tol && c.normal <= l.f_max + tol,
+            c.force.normal >= l.f_min - tol && c.force.normal <= l.f_max + tol,
             "{c:?}"
         );
         assert!(c.torque_use <= 1.0 + tol, "{:?} torque {c:?}", s.method);
@@ -411,7 +420,7 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     assert_admissible(&p, &fast);
     assert_admissible(&p, &clar);
     // Never worse than a feasible point of another method (the max-margin force).
-    let lp_sum: f64 = lp.contacts.iter().map(|c| c.normal).sum();
+    let lp_sum: f64 = lp.contacts.iter().map(|c| c.force.normal).sum();
     prop_assert!(fast.objective <= lp_sum + 1e-9 * lp_sum);
     prop_assert!(clar.objective <= lp_sum + 1e-7 * lp_sum);
     // Fast path agrees with clarabel on the objective (≤ 1e-6 relative).
@@ -500,7 +509,7 @@ fn two_soft_fingers_carry_weight_and_torsion() {
     assert!((fast.objective - 2.0).abs() < 2e-6, "{}", fast.objective);
     assert!((clar.objective - 2.0).abs() < 2e-6, "{}", clar.objective);
     for c in &fast.contacts {
-        assert!((c.torsion.abs() - 0.001).abs() < 1e-6, "{c:?}");
+        assert!((c.force.torsion.abs() - 0.001).abs() < 1e-6, "{c:?}");
     }
 }
 

@@ -9,7 +9,7 @@
 //! the exact LP optimum and says when and by how much it stopped short.
 //! Symbols: λ, d(λ), N, H, g.
 
-use crate::grasp::gfo::{ForceSolution, GfoError, GfoMethod, GfoProblem, SolveStatus};
+use crate::grasp::gfo::{GfoError, GfoMethod, GfoProblem, GfoSolution, SolveStatus};
 use crate::grasp::max_margin::MaxMarginSolver;
 use nalgebra::DVector;
 
@@ -38,7 +38,7 @@ impl Default for HookeJeevesSettings {
 #[derive(Debug, Clone, PartialEq)]
 pub struct HookeJeevesReport {
     /// The force at the end point (`objective` = its margin d, N).
-    pub solution: ForceSolution,
+    pub solution: GfoSolution,
     /// d* of the Chebyshev LP (the exact optimum).
     pub lp_margin: f64,
     /// d* − d(λ_HJ) ≥ 0.
@@ -143,7 +143,7 @@ pub fn hooke_jeeves(
         SolveStatus::Optimal
     };
     Ok(HookeJeevesReport {
-        solution: ForceSolution::from_force(p, f, fb, GfoMethod::HookeJeeves, status),
+        solution: GfoSolution::from_force(p, f, fb, GfoMethod::HookeJeeves, status),
         lp_margin,
         gap,
         stopped_short,

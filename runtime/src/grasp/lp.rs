@@ -374,6 +374,7 @@ enum Phase {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grasp::conic;
 
     /// A textbook LP: max 3x + 5y s.t. x ≤ 4, 2y ≤ 12, 3x + 2y ≤ 18, x, y ≥ 0
     /// (Hillier & Lieberman's Wyndor example): optimum (2, 6), value 36.
@@ -473,40 +474,20 @@ mod tests {
     }
 
     /// max cᵀx, A x ≤ b by clarabel (reference); None if not solved.
-    fn clarabel_lp(
-        a: &[f64],
-        b: &[f64],
-        c: &[f64],
-    ) -> Option<(clarabel::solver::SolverStatus, f64)> {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
+    fn clarabel_lp(a: &[f64], b: &[f64], c: &[f64]) -> Option<(conic::Status, f64)> {
         let (m, n) = (b.len(), c.len());
-        let mut colptr = vec![0];
-        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-        for j in 0..n {
-            for i in 0..m {
-                rowval.push(i);
-                nzval.push(a[i * n + j]);
-            }
-            colptr.push(rowval.len());
-        }
-        let am = CscMatrix::new(m, n, colptr, rowval, nzval);
+        let am = conic::dense(m, n, |i, j| a[i * n + j]);
         let q: Vec<f64> = c.iter().map(|v| -v).collect();
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .build()
-            .ok()?;
-        let mut s = DefaultSolver::new(
-            &CscMatrix::zeros((n, n)),
+        let s = conic::solve(
+            &conic::zeros(n),
             &q,
             &am,
             b,
-            &[SupportedConeT::NonnegativeConeT(m)],
-            settings,
+            &[conic::nonneg(m)],
+            conic::Profile::Default,
         )
         .ok()?;
-        s.solve();
-        Some((s.solution.status, -s.solution.obj_val))
+        Some((s.status, -s.objective))
     }
 
     /// The dense simplex against clarabel on random LPs: max cᵀx over random
@@ -548,10 +529,10 @@ mod tests {
                 let Some((cs, copt)) = clarabel_lp(&a, &b, &c) else {
                     return Ok(());
                 };
-                use clarabel::solver::SolverStatus as S;
+                use conic::Status as S;
                 match status {
                     LpStatus::Optimal => {
-                        prop_assert!(matches!(cs, S::Solved | S::AlmostSolved), "{cs:?}");
+                        prop_assert!(cs == S::Solved, "{cs:?}");
                         prop_assert!((lp.objective() - copt).abs() <= 1e-6 * (1.0 + copt.abs()));
                         let x = lp.x();
                         for (row, bi) in a.chunks(n).zip(&b) {
@@ -560,10 +541,7 @@ mod tests {
                         }
                     }
                     LpStatus::Infeasible => {
-                        prop_assert!(
-                            matches!(cs, S::PrimalInfeasible | S::AlmostPrimalInfeasible),
-                            "{cs:?}"
-                        )
+                        prop_assert!(cs == S::Infeasible, "{cs:?}")
                     }
                     other => prop_assert!(false, "{other:?} (clarabel {cs:?})"),
                 }

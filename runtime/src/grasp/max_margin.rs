@@ -14,15 +14,12 @@
 //! (N is orthonormal, so |Δλ| = |Δf|): every admissible force within d of f(λ*)
 //! satisfies every constraint. Symbols: G, N, λ, H, g, d.
 
+use crate::grasp::conic::{self, Profile, Status};
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, null_row_major, particular_checked, validate, ForceSolution, GfoError,
-    GfoMethod, GfoProblem, Row, SolveStatus,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoMethod,
+    GfoProblem, GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
 use nalgebra::DVector;
 
 /// Rows whose λ-coefficients are smaller than this (relative) do not depend on λ.
@@ -73,11 +70,11 @@ impl MaxMarginSolver {
 
     /// Maximises the margin and returns the force at the Chebyshev centre
     /// (`objective` = d, N).
-    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
         let d = self.solve_lambda(p, None)?;
         let lambda = DVector::from_column_slice(&self.lambda);
         let f = DVector::from_column_slice(&self.f0) + &p.grip.null * &lambda;
-        Ok(ForceSolution::from_force(
+        Ok(GfoSolution::from_force(
             p,
             f,
             d,
@@ -275,45 +272,24 @@ pub fn max_margin_clarabel(
     let m = rows.len();
     let nv = l + 1;
     // A x + s = b, s ≥ 0 with A row [−â_k, 1], b = ĉ_k; dense columns.
-    let mut colptr = vec![0];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..nv {
-        for (k, (a, _)) in rows.iter().enumerate() {
-            rowval.push(k);
-            nzval.push(if j < l { a[j] } else { 1.0 });
-        }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let a = conic::dense(m, nv, |k, j| if j < l { rows[k].0[j] } else { 1.0 });
     let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
     let mut q = vec![0.0; nv];
     q[l] = -1.0;
-    let pm = CscMatrix::zeros((nv, nv));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .build()
-        .map_err(|e| GfoError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    let cones = [SupportedConeT::NonnegativeConeT(m)];
-    let mut solver =
-        DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).map_err(|e| GfoError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-            return Err(GfoError::Unbounded)
-        }
-        other => {
-            return Err(GfoError::Solver {
-                status: format!("clarabel: {other:?}"),
-            })
-        }
+    let sol = conic::solve(
+        &conic::zeros(nv),
+        &q,
+        &a,
+        &b,
+        &[conic::nonneg(m)],
+        Profile::NoPresolve,
+    )
+    .map_err(|status| GfoError::Solver { status })?;
+    match sol.status {
+        Status::Solved => {}
+        Status::Unbounded => return Err(GfoError::Unbounded),
+        other => return Err(other.gfo_error()),
     }
-    let x = &solver.solution.x;
+    let x = &sol.x;
     Ok((x[l], DVector::from_column_slice(&x[..l])))
 }

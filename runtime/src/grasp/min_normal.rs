@@ -14,15 +14,13 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::barrier::{BarrierFailure, BarrierMinNormal};
+use crate::grasp::conic::{self, Conic, Profile, Status};
 use crate::grasp::gfo::{
-    build_rows, particular_checked, validate, ConstraintKind, ForceSolution, GfoError, GfoMethod,
-    GfoProblem, Row, SolveStatus,
+    build_rows, particular_checked, validate, ConstraintKind, GfoError, GfoMethod, GfoProblem,
+    GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::max_margin::MaxMarginSolver;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
 use nalgebra::DVector;
 
 /// Which solver [`MinNormalSolver`] uses.
@@ -47,7 +45,7 @@ struct Structure {
 
 struct Socp {
     structure: Structure,
-    solver: DefaultSolver<f64>,
+    solver: Conic,
 }
 
 /// `min_normal` solver keeping its clarabel solver and fast-path workspace
@@ -99,8 +97,8 @@ impl MinNormalSolver {
     }
 
     /// Minimises Σ f_n for `p`.
-    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
-        let mut out = ForceSolution::empty();
+    pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
+        let mut out = GfoSolution::empty();
         self.solve_into(p, &mut out)?;
         Ok(out)
     }
@@ -110,7 +108,7 @@ impl MinNormalSolver {
     pub fn solve_into(
         &mut self,
         p: &GfoProblem<'_>,
-        out: &mut ForceSolution,
+        out: &mut GfoSolution,
     ) -> Result<(), GfoError> {
         validate(p)?;
         if self.method != MinNormalMethod::Clarabel {
@@ -143,7 +141,7 @@ impl MinNormalSolver {
     }
 
     /// The clarabel SOCP (general contact models), kept and updated in place.
-    pub fn solve_clarabel(&mut self, p: &GfoProblem<'_>) -> Result<ForceSolution, GfoError> {
+    pub fn solve_clarabel(&mut self, p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
         validate(p)?;
         particular_checked(p, &mut self.f0)?;
         let n = p.grip.ncols();
@@ -160,9 +158,12 @@ impl MinNormalSolver {
         // Assemble A (column-major, fixed pattern) and b for A f + s = b, s ∈ K with
         // K = {0}^r × R₊^rows × SOC(3)^cones.
         let nrows_lin = self.rows.len();
-        let cone_contacts: Vec<usize> = (0..p.contacts.len())
-            .filter(|&i| p.contacts[i].model != ContactModel::P)
-            .collect();
+        let (cone_contacts, cone_rows): (Vec<usize>, Vec<_>) = p
+            .contacts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| Some((i, c.model.friction_cone_rows(c.mu)?)))
+            .unzip();
         let m = r + nrows_lin + 3 * cone_contacts.len();
         // Column j entries: (row, value), in row order.
         let mut colptr = Vec::with_capacity(n + 1);
@@ -182,19 +183,17 @@ impl MinNormalSolver {
                     self.nzval.push(-row.h[j - off]);
                 }
             }
-            for (q, &ci) in cone_contacts.iter().enumerate() {
+            for (q, (&ci, cone)) in cone_contacts.iter().zip(&cone_rows).enumerate() {
                 let off = p.grip.offsets[ci];
                 let base = r + nrows_lin + 3 * q;
                 // s = (μ f_n, f_x, f_y) = −A f.
-                if j == off + 2 {
-                    rowval.push(base);
-                    self.nzval.push(-p.contacts[ci].mu);
-                } else if j == off {
-                    rowval.push(base + 1);
-                    self.nzval.push(-1.0);
-                } else if j == off + 1 {
-                    rowval.push(base + 2);
-                    self.nzval.push(-1.0);
+                for (t, row) in cone.iter().enumerate() {
+                    for &(k, v) in row.entries() {
+                        if j == off + k {
+                            rowval.push(base + t);
+                            self.nzval.push(-v);
+                        }
+                    }
                 }
             }
             colptr.push(rowval.len());
@@ -211,11 +210,8 @@ impl MinNormalSolver {
             // Checked just above: `socp` is Some.
             let s = self.socp.as_mut().expect("socp present");
             s.solver
-                .update_A(&self.nzval)
-                .and_then(|_| s.solver.update_b(&self.b))
-                .map_err(|e| GfoError::Solver {
-                    status: format!("clarabel update: {e}"),
-                })?;
+                .update(&self.nzval, &self.b)
+                .map_err(|status| GfoError::Solver { status })?;
             self.updates += 1;
         } else {
             let a = CscMatrix::new(m, n, colptr, rowval, self.nzval.clone());
@@ -223,35 +219,37 @@ impl MinNormalSolver {
             for (i, c) in p.contacts.iter().enumerate() {
                 q[p.grip.offsets[i] + c.model.normal_index()] = 1.0;
             }
-            let pm = CscMatrix::zeros((n, n));
             let mut cones = Vec::new();
             if r > 0 {
-                cones.push(SupportedConeT::ZeroConeT(r));
+                cones.push(conic::zero(r));
             }
             if nrows_lin > 0 {
-                cones.push(SupportedConeT::NonnegativeConeT(nrows_lin));
+                cones.push(conic::nonneg(nrows_lin));
             }
             for _ in &cone_contacts {
-                cones.push(SupportedConeT::SecondOrderConeT(3));
+                cones.push(conic::soc(3));
             }
-            let solver =
-                DefaultSolver::new(&pm, &q, &a, &self.b, &cones, settings()?).map_err(|e| {
-                    GfoError::Solver {
-                        status: format!("clarabel setup: {e:?}"),
-                    }
-                })?;
+            let solver = Conic::new(
+                &conic::zeros(n),
+                &q,
+                &a,
+                &self.b,
+                &cones,
+                Profile::Updatable,
+            )
+            .map_err(|status| GfoError::Solver { status })?;
             self.socp = Some(Socp { structure, solver });
             self.rebuilds += 1;
         }
         // Set or updated just above.
         let s = self.socp.as_mut().expect("socp present");
-        s.solver.solve();
-        match s.solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+        let sol = s.solver.solve();
+        match sol.status {
+            Status::Solved => {
                 // Project onto the equilibrium manifold f = f₀ + N λ: clarabel meets
                 // G f = −w only to its feasibility tolerance (1e-8); the projection
                 // makes it exact and moves f by no more than that residual.
-                let raw = DVector::from_column_slice(&s.solver.solution.x);
+                let raw = DVector::from_column_slice(&sol.x);
                 let f0 = DVector::from_column_slice(&self.f0);
                 let lambda = p.grip.null.transpose() * (&raw - &f0);
                 let f = f0 + &p.grip.null * lambda;
@@ -261,7 +259,7 @@ impl MinNormalSolver {
                     .enumerate()
                     .map(|(i, c)| f[p.grip.offsets[i] + c.model.normal_index()])
                     .sum();
-                Ok(ForceSolution::from_force(
+                Ok(GfoSolution::from_force(
                     p,
                     f,
                     obj,
@@ -269,25 +267,10 @@ impl MinNormalSolver {
                     SolveStatus::Optimal,
                 ))
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Err(diagnose(p))
-            }
-            other => Err(GfoError::Solver {
-                status: format!("clarabel: {other:?}"),
-            }),
+            Status::Infeasible => Err(diagnose(p)),
+            other => Err(other.gfo_error()),
         }
     }
-}
-
-fn settings() -> Result<DefaultSettings<f64>, GfoError> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .build()
-        .map_err(|e| GfoError::Solver {
-            status: format!("clarabel settings: {e:?}"),
-        })
 }
 
 /// Equality rows E f = −w_E: G when it has full row rank, else U_rᵀ G.

@@ -2,6 +2,7 @@
 //! force closure and prehensility, grasp force optimisation (seed 003 §5–6),
 //! Barkat's hyperstatic grasp (seed 002) and Montana's contact stability (seed 004).
 
+mod conic;
 mod grip;
 mod interval_search;
 mod stability;
@@ -30,7 +31,7 @@ pub use barkat::{
 pub use barrier::BarrierMinNormal;
 pub use closure::{force_closure, force_closure_planar, ClosureReport, PlanarContact, PlanarGrasp};
 pub use gfo::{
-    ConstraintKind, ContactForce, ContactLimits, ForceSolution, GfoError, GfoMethod, GfoProblem,
+    ConstraintKind, ContactLimits, ContactSolution, GfoError, GfoMethod, GfoProblem, GfoSolution,
     SolveStatus, TorqueLimit,
 };
 pub use grip::{grip_map, min_norm_force, squeeze_basis, GripMatrix};

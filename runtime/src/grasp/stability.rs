@@ -15,6 +15,7 @@
 
 use super::GripMatrix;
 use crate::contact::{Contact, ContactModel};
+use crate::grasp::conic::{self, Profile, Status};
 use crate::math::Wrench;
 use nalgebra::{DVector, Vector3};
 use std::fmt;
@@ -78,14 +79,16 @@ impl TruncatedCone {
     /// the (infinite) side surface.
     pub fn side_distance(&self, f: &Vector3<f64>) -> f64 {
         match self.shape {
-            ConeShape::Circular => (self.mu * f.z - f.x.hypot(f.y)) / self.mu.hypot(1.0),
+            ConeShape::Circular => {
+                ContactModel::PF.friction_margin(f.as_slice(), self.mu) / self.mu.hypot(1.0)
+            }
             ConeShape::Pyramid { facets } => {
-                let mp = self.mu_face();
-                let c = mp.hypot(1.0);
-                (0..facets)
-                    .map(|j| {
-                        let (s, co) = facet_angle(j, facets).sin_cos();
-                        (mp * f.z - (co * f.x + s * f.y)) / c
+                let c = self.mu_face().hypot(1.0);
+                ContactModel::PF
+                    .friction_pyramid_rows(self.mu, facets)
+                    .map(|r| {
+                        let h = r.dense();
+                        (h[2] * f.z - (-h[0] * f.x + -h[1] * f.y)) / c
                     })
                     .fold(f64::INFINITY, f64::min)
             }
@@ -119,10 +122,6 @@ impl TruncatedCone {
     pub fn max_length(&self) -> f64 {
         self.f_max * self.mu.hypot(1.0)
     }
-}
-
-fn facet_angle(j: usize, facets: usize) -> f64 {
-    2.0 * std::f64::consts::PI * j as f64 / facets as f64
 }
 
 /// The truncated cones of all contacts of a grasp, in contact order (PF only).
@@ -601,36 +600,26 @@ impl Program {
                 a,
                 b: cone.f_max - fp[rn],
             });
-            let mp = cone.mu_face();
-            let c = mp.hypot(1.0);
+            let c = cone.mu_face().hypot(1.0);
             match cone.shape {
                 ConeShape::Circular => {
-                    // ‖f_t‖ ≤ μ f_n − √(1+μ²) ψ.
-                    let mut a0 = self.row();
-                    for (k, v) in nrow(rn).enumerate() {
-                        a0[k] = -mp * v;
+                    // ‖f_t‖ ≤ μ f_n − √(1+μ²) ψ: the PF cone rows, ψ on the first.
+                    if let Some(rows) = ContactModel::PF.friction_cone_rows(cone.mu) {
+                        let mut block: Vec<Row> = rows
+                            .iter()
+                            .map(|r| {
+                                let (a, b) = conic::lambda_row(null, rx, fp, r, self.nvar);
+                                Row { a, b }
+                            })
+                            .collect();
+                        block[0].a[l.psi()] = c;
+                        self.soc.push(block);
                     }
-                    a0[l.psi()] = c;
-                    let mut ax = self.row();
-                    for (k, v) in nrow(rx).enumerate() {
-                        ax[k] = -v;
-                    }
-                    let mut ay = self.row();
-                    for (k, v) in nrow(ry).enumerate() {
-                        ay[k] = -v;
-                    }
-                    self.soc.push(vec![
-                        Row {
-                            a: a0,
-                            b: mp * fp[rn],
-                        },
-                        Row { a: ax, b: fp[rx] },
-                        Row { a: ay, b: fp[ry] },
-                    ]);
                 }
                 ConeShape::Pyramid { facets } => {
-                    for j in 0..facets {
-                        let (s, co) = facet_angle(j, facets).sin_cos();
+                    for r in ContactModel::PF.friction_pyramid_rows(cone.mu, facets) {
+                        let [hx, hy, mp, _] = r.dense();
+                        let (co, s) = (-hx, -hy);
                         // μ' f_n − d·f_t − √(1+μ'²) ψ ≥ 0.
                         let mut a = self.row();
                         for k in 0..l.ndim {
@@ -677,58 +666,38 @@ impl Program {
     }
 }
 
-/// Solves a [`Program`] with clarabel. The one place the conic solver is called:
-/// replace its body to use another solver.
+/// Solves a [`Program`] with clarabel (through [`crate::grasp::conic`]): replace
+/// its body to use another solver.
 pub(super) fn solve(p: &Program) -> Outcome {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{
-        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-    };
     let rows = p.lin.iter().chain(p.soc.iter().flatten());
-    let (mut ii, mut jj, mut vv) = (Vec::new(), Vec::new(), Vec::new());
+    let mut trip = Vec::new();
     let mut b = Vec::new();
     for (r, row) in rows.enumerate() {
         for (j, &v) in row.a.iter().enumerate() {
             if v != 0.0 {
-                ii.push(r);
-                jj.push(j);
-                vv.push(v);
+                trip.push((r, j, v));
             }
         }
         b.push(row.b);
     }
-    let a = CscMatrix::new_from_triplets(b.len(), p.nvar, ii, jj, vv);
-    let pm = CscMatrix::zeros((p.nvar, p.nvar));
+    let a = conic::from_triplets(b.len(), p.nvar, &trip);
     let mut cones = Vec::with_capacity(1 + p.soc.len());
     if !p.lin.is_empty() {
-        cones.push(SupportedConeT::NonnegativeConeT(p.lin.len()));
+        cones.push(conic::nonneg(p.lin.len()));
     }
     for blk in &p.soc {
-        cones.push(SupportedConeT::SecondOrderConeT(blk.len()));
+        cones.push(conic::soc(blk.len()));
     }
-    let settings = DefaultSettings {
-        verbose: false,
-        presolve_enable: false,
-        // λ-space programs are small and well scaled (every row in N with O(1)
-        // coefficients μ, N_ij, √(1+μ²)): equilibration and iterative refinement cost
-        // ~20 % and ~30 % and change nothing at the 1e-8 tolerances.
-        iterative_refinement_enable: false,
-        equilibrate_enable: false,
-        ..DefaultSettings::default()
-    };
-    let mut solver = match DefaultSolver::new(&pm, &p.c, &a, &b, &cones, settings) {
-        Ok(s) => s,
-        Err(e) => return Outcome::Failed(e.to_string()),
-    };
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Outcome::Optimal(solver.solution.x.clone())
-        }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            Outcome::Infeasible
-        }
-        s => Outcome::Failed(format!("{s:?}")),
+    // λ-space programs are small and well scaled (every row in N with O(1)
+    // coefficients μ, N_ij, √(1+μ²)): equilibration and iterative refinement cost
+    // ~20 % and ~30 % and change nothing at the 1e-8 tolerances.
+    match conic::solve(&conic::zeros(p.nvar), &p.c, &a, &b, &cones, Profile::Lean) {
+        Err(e) => Outcome::Failed(e),
+        Ok(sol) => match sol.status {
+            Status::Solved => Outcome::Optimal(sol.x),
+            Status::Infeasible => Outcome::Infeasible,
+            s => Outcome::Failed(s.describe()),
+        },
     }
 }
 

@@ -38,7 +38,8 @@ pub struct ForceSolution {
     pub normal: Vec<f64>,
     /// Tangential magnitude of each contact (N).
     pub tangential: Vec<f64>,
-    /// Distance to the friction cone: μ f_n − |f_t| (N); negative outside.
+    /// Reserve to the Coulomb cone, [`Contact::friction_margin`]: μ f_n − |f_t| (N,
+    /// f_n for P); negative outside.
     pub margin: Vec<f64>,
     /// The internal part as pairwise squeezes (N), pairs (1,2), (1,3), …, (2,3), ….
     pub squeeze: Vec<f64>,
@@ -55,11 +56,7 @@ impl ForceSolution {
         let mut k = 0;
         for c in contacts {
             let fi = &f.as_slice()[k..k + c.model.dof()];
-            let fn_ = fi[c.model.normal_index()];
-            let ft = match c.model {
-                ContactModel::P => 0.0,
-                _ => fi[0].hypot(fi[1]),
-            };
+            let (fn_, ft, _) = c.model.split(fi);
             forces.push(c.force_vector(fi));
             moments.push(match c.model {
                 ContactModel::SF => c.frame.rotation * Vector3::new(0.0, 0.0, fi[3]),
@@ -67,10 +64,7 @@ impl ForceSolution {
             });
             normal.push(fn_);
             tangential.push(ft);
-            margin.push(match c.model {
-                ContactModel::P => fn_,
-                _ => c.mu * fn_ - ft,
-            });
+            margin.push(c.friction_margin(fi));
             k += c.model.dof();
         }
         let (_, e) = squeeze_basis(contacts);

@@ -464,7 +464,7 @@ fn limits_of(program: &Program, contacts: &[Contact], grasp: Option<usize>) -> V
         .collect()
 }
 
-fn forces_json(method: &str, sol: &crate::grasp::ForceSolution) -> Value {
+fn forces_json(method: &str, sol: &crate::grasp::GfoSolution) -> Value {
     json!({
         "kind": "forces",
         "method": method,
@@ -472,10 +472,10 @@ fn forces_json(method: &str, sol: &crate::grasp::ForceSolution) -> Value {
         "objective_N": sol.objective,
         "contacts": sol.contacts.iter().map(|c| json!({
             "name": c.name,
-            "normal_N": c.normal,
-            "tangential_N": c.tangential,
-            "force_N": [c.force.x, c.force.y, c.force.z],
-            "margin_N": c.cone_margin,
+            "normal_N": c.force.normal,
+            "tangential_N": c.force.tangential_norm,
+            "force_N": [c.force.vector.x, c.force.vector.y, c.force.vector.z],
+            "margin_N": c.force.cone_margin,
         })).collect::<Vec<_>>(),
     })
 }
@@ -594,7 +594,7 @@ fn montana_json(
             limits: &limits,
             wrench: *w,
         })
-        .map(|s| s.contacts.iter().map(|c| c.normal).collect())
+        .map(|s| s.contacts.iter().map(|c| c.force.normal).collect())
         .unwrap_or_default();
     let mut mc = Vec::with_capacity(2);
     for (i, c) in contacts.iter().enumerate() {
@@ -807,8 +807,8 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
                 "normal_N": f.force.normal,
                 "tangential_N": f.force.tangential_norm,
                 "force_N": [f.force.vector.x, f.force.vector.y, f.force.vector.z],
-                "margin_N": c.mu * f.force.normal - f.force.tangential_norm,
-                "cone_angle_rad": f.force.cone_angle,
+                "margin_N": f.force.cone_margin,
+                "cone_angle_rad": f.force.cone_angle(),
             })).collect::<Vec<_>>(),
             "barkat": {
                 "securing": s.securing(),

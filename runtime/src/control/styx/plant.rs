@@ -19,6 +19,7 @@
 
 use super::model::{Disc, PlanarPose, PlanarTwist, StyxFinger};
 use super::StyxError;
+use crate::contact::ContactModel;
 
 /// Number of generalised coordinates.
 pub const NQ: usize = 7;
@@ -46,9 +47,11 @@ pub struct ContactForce {
 }
 
 impl ContactForce {
-    /// Whether the force is outside the friction cone |f_t| ≤ μ f_n (or pulls).
+    /// Whether the force is outside the friction cone |f_t| ≤ μ f_n (or pulls): a
+    /// planar PF contact, its components `(f_t, 0, f_n)` in the contact frame.
     pub fn slips(&self, mu: f64) -> bool {
-        self.normal <= 0.0 || self.tangential.abs() > mu * self.normal
+        self.normal <= 0.0
+            || ContactModel::PF.friction_margin(&[self.tangential, 0.0, self.normal], mu) < 0.0
     }
 }
 

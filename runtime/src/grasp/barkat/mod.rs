@@ -24,13 +24,13 @@ pub mod lms;
 
 pub use beam::FingerBeam;
 
-use crate::contact::{frame_from_normal, Contact, ContactModel};
+use crate::contact::{frame_from_normal, Contact, ContactForce, ContactModel};
+use crate::grasp::conic::{self, Profile, Status};
 use crate::grasp::GripMatrix;
+pub use crate::hand::JointKind;
 use crate::math::{hat, Pose, Wrench};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::fmt;
 
@@ -43,19 +43,10 @@ const TAU_TOL: f64 = 1e-7;
 /// Maximum Levenberg–Marquardt / SQP iterations.
 const MAX_ITER: usize = 200;
 
-/// Kind of a finger joint.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JointKind {
-    /// Translation along the axis; `δq` in m, `S` in N.
-    Prismatic,
-    /// Rotation about the axis through `point`; `δq` in rad, `S` in N·m.
-    Revolute,
-}
-
 /// One joint of a finger (one mobility of the kinematic chain C_i).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BarkatJoint {
-    /// Prismatic or revolute.
+    /// Prismatic (`δq` in m, `S` in N) or revolute (`δq` in rad, `S` in N·m).
     pub kind: JointKind,
     /// Unit axis in the gripper frame (translation direction or rotation axis).
     pub axis: Vector3<f64>,
@@ -203,25 +194,6 @@ impl BarkatProblem {
     }
 }
 
-/// The grasping force of one finger on the object.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactForce {
-    /// Contact frame (origin A_i, z = inward normal, x/y tangent), gripper frame.
-    pub frame: Pose,
-    /// Normal component N (N), > 0 pushes the object.
-    pub normal: f64,
-    /// Tangential components along the frame's x and y axes (N).
-    pub tangential: [f64; 2],
-    /// Tangential magnitude T (N).
-    pub tangential_norm: f64,
-    /// The force as a vector in the gripper frame (N).
-    pub vector: Vector3<f64>,
-    /// Cone angle arctan(T/N) (rad).
-    pub cone_angle: f64,
-    /// Friction angle φ = arctan μ (rad).
-    pub friction_angle: f64,
-}
-
 /// Small rigid displacement of the object while securing: `d = (GG', θ)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObjectDisplacement {
@@ -243,8 +215,11 @@ impl ObjectDisplacement {
 pub struct FingerSolution {
     /// Finger name.
     pub name: String,
-    /// Its grasping force on the object.
+    /// Its grasping force on the object (gripper frame; its contact frame has
+    /// origin A_i, z = inward normal).
     pub force: ContactForce,
+    /// Friction angle φ = arctan μ (rad).
+    pub friction_angle: f64,
     /// Securing effort S of each joint (N or N·m), `S = Jᵀ P`.
     pub securing: Vec<f64>,
     /// Joint variation δq of each joint while securing (m or rad).
@@ -285,7 +260,7 @@ impl BarkatSolution {
 
     /// Cone angles arctan(T_i/N_i) (rad).
     pub fn cone_angles(&self) -> Vec<f64> {
-        self.fingers.iter().map(|f| f.force.cone_angle).collect()
+        self.fingers.iter().map(|f| f.force.cone_angle()).collect()
     }
 }
 
@@ -615,14 +590,6 @@ fn joint_bounds(model: &BarkatModel) -> Vec<(usize, usize, f64)> {
         .collect()
 }
 
-/// Dense rows (a constraint matrix, or the upper triangle of P) to CSC.
-fn csc(rows: &[Vec<f64>], ncols: usize) -> CscMatrix<f64> {
-    if rows.is_empty() {
-        return CscMatrix::zeros((0, ncols));
-    }
-    CscMatrix::from(rows.iter().map(|r| r.iter()))
-}
-
 /// Constraint rows `A δ + s = b` of the admissible set at `λ + δ` (exact: every
 /// constraint is affine or a second-order cone in λ). Extra trailing columns are
 /// zero-padded to `ncols`; `tau_col` (phase 1) adds `−S_max τ` to the bound rows.
@@ -663,7 +630,7 @@ fn constraints(
         b.push(-s[j]);
     }
     if !zero.is_empty() {
-        cones.push(SupportedConeT::ZeroConeT(zero.len()));
+        cones.push(conic::zero(zero.len()));
     }
     let mut nn = 0;
     for (j, &(_, _, smax)) in bounds.iter().enumerate() {
@@ -692,16 +659,18 @@ fn constraints(
         b.push(0.0);
         nn += 1;
     }
-    cones.push(SupportedConeT::NonnegativeConeT(nn));
+    cones.push(conic::nonneg(nn));
     for (i, c) in pb.contacts.iter().enumerate() {
-        // (μ n, t1, t2) ∈ SOC₃ at λ + δ.
-        a.push(row(&af.n, 3 * i + 2, -c.mu));
-        b.push(c.mu * p[3 * i + 2]);
-        a.push(row(&af.n, 3 * i, -1.0));
-        b.push(p[3 * i]);
-        a.push(row(&af.n, 3 * i + 1, -1.0));
-        b.push(p[3 * i + 1]);
-        cones.push(SupportedConeT::SecondOrderConeT(3));
+        // (μ n, t1, t2) ∈ SOC₃ at λ + δ, the rows of the PF cone on p = p₀ + N λ.
+        let Some(cone) = ContactModel::PF.friction_cone_rows(c.mu) else {
+            continue;
+        };
+        for r in &cone {
+            let (v, bi) = conic::lambda_row(&af.n, 3 * i, &p, r, ncols);
+            a.push(v);
+            b.push(bi);
+        }
+        cones.push(conic::soc(3));
     }
     Cons { a, b, cones }
 }
@@ -712,24 +681,11 @@ fn run_clarabel(
     q: &[f64],
     cons: &Cons,
     ncols: usize,
-) -> Result<(Vec<f64>, SolverStatus), BarkatError> {
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .build()
-        .map_err(|e| BarkatError::Solver {
-            stage,
-            status: e.to_string(),
-        })?;
-    let a = csc(&cons.a, ncols);
-    let mut solver =
-        DefaultSolver::new(&p, q, &a, &cons.b, &cons.cones, settings).map_err(|e| {
-            BarkatError::Solver {
-                stage,
-                status: e.to_string(),
-            }
-        })?;
-    solver.solve();
-    Ok((solver.solution.x.clone(), solver.solution.status))
+) -> Result<(Vec<f64>, Status), BarkatError> {
+    let a = conic::from_rows(&cons.a, ncols);
+    let sol = conic::solve(&p, q, &a, &cons.b, &cons.cones, Profile::Default)
+        .map_err(|status| BarkatError::Solver { stage, status })?;
+    Ok((sol.x, sol.status))
 }
 
 /// Residuals r_i = arctan(T_i/N_i) − φ_i and their Jacobian ∂r/∂λ.
@@ -777,22 +733,14 @@ fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), Bar
         }
     }
     q[k] = 1.0;
-    let (x, status) = run_clarabel(
-        "phase 1",
-        CscMatrix::zeros((ncols, ncols)),
-        &q,
-        &cons,
-        ncols,
-    )?;
+    let (x, status) = run_clarabel("phase 1", conic::zeros(ncols), &q, &cons, ncols)?;
     match status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(BarkatError::NoFrictionalEquilibrium)
-        }
+        Status::Solved => {}
+        Status::Infeasible => return Err(BarkatError::NoFrictionalEquilibrium),
         s => {
             return Err(BarkatError::Solver {
                 stage: "phase 1",
-                status: format!("{s:?}"),
+                status: s.describe(),
             })
         }
     }
@@ -910,9 +858,9 @@ fn nearest_admissible(
     let prow: Vec<Vec<f64>> = (0..k)
         .map(|a| (0..k).map(|b| if a == b { 2.0 } else { 0.0 }).collect())
         .collect();
-    let (x, status) = run_clarabel("start", csc(&prow, k), &vec![0.0; k], &cons, k)?;
+    let (x, status) = run_clarabel("start", conic::from_rows(&prow, k), &vec![0.0; k], &cons, k)?;
     Ok(match status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Some(ls + DVector::from_vec(x)),
+        Status::Solved => Some(ls + DVector::from_vec(x)),
         _ => None,
     })
 }
@@ -925,8 +873,9 @@ fn admissible(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> Result<
     }
     let p = &af.p0 + &af.n * lambda;
     for (i, c) in pb.contacts.iter().enumerate() {
-        let t = p[3 * i].hypot(p[3 * i + 1]);
-        if p[3 * i + 2] < pb.min_normal || t > c.mu * p[3 * i + 2] * (1.0 + 1e-9) {
+        let pi = &p.as_slice()[3 * i..3 * i + 3];
+        let n = pi[2];
+        if n < pb.min_normal || ContactModel::PF.friction_margin(pi, c.mu) < -1e-9 * c.mu * n {
             return Err(BarkatError::NoFrictionalEquilibrium);
         }
     }
@@ -962,8 +911,8 @@ fn optimise(
             .cloned()
             .collect();
         let cons = constraints(pb, af, &lambda, k, None);
-        let (x, status) = run_clarabel("step", csc(&prow, k), &q, &cons, k)?;
-        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        let (x, status) = run_clarabel("step", conic::from_rows(&prow, k), &q, &cons, k)?;
+        if status != Status::Solved {
             // The current point is admissible, so the step problem is feasible;
             // a failure here is numerical: stop at the current point.
             break;
@@ -1037,27 +986,23 @@ fn assemble(
     let mut col = 0;
     let mut fingers = Vec::with_capacity(pb.contacts.len());
     for (i, (c, f)) in pb.contacts.iter().zip(&pb.model.fingers).enumerate() {
-        let local = Vector3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-        let vector = af.frames[i].rotation * local;
-        let t = local.x.hypot(local.y);
-        let cone_angle = t.atan2(local.z);
+        let force = ContactForce::in_frame(
+            af.frames[i],
+            ContactModel::PF,
+            c.mu,
+            0.0,
+            &p.as_slice()[3 * i..3 * i + 3],
+        );
         let friction_angle = c.mu.atan();
-        objective += (cone_angle - friction_angle).powi(2);
+        objective += (force.cone_angle() - friction_angle).powi(2);
         let nj = f.joints.len();
         fingers.push(FingerSolution {
             name: f.name.clone(),
-            force: ContactForce {
-                frame: af.frames[i],
-                normal: local.z,
-                tangential: [local.x, local.y],
-                tangential_norm: t,
-                vector,
-                cone_angle,
-                friction_angle,
-            },
+            force,
+            friction_angle,
             securing: s.rows(col, nj).iter().cloned().collect(),
             joint_variations: y.rows(col, nj).iter().cloned().collect(),
-            deflection: -(cs[i] * vector),
+            deflection: -(cs[i] * force.vector),
         });
         col += nj;
     }

@@ -71,8 +71,8 @@ fn table2_symmetric_grasp_forces_and_securing() {
         // On the cone boundary: arctan(T/N) = φ.
         close(
             &format!("{} cone angle", f.name),
-            f.force.cone_angle,
-            f.force.friction_angle,
+            f.force.cone_angle(),
+            f.friction_angle,
             1e-6,
         );
     }
@@ -310,8 +310,8 @@ fn table1_published_forces_reproduce_securing_and_displacements() {
         // On the cone boundary to the paper's four digits.
         close(
             &format!("{} cone angle", f.name),
-            f.force.cone_angle,
-            f.force.friction_angle,
+            f.force.cone_angle(),
+            f.friction_angle,
             3e-4,
         );
     }
