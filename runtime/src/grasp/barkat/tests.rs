@@ -1,6 +1,8 @@
 //! Tests of the Barkat–Lallemand securing model against seed 002, Tables 1 and 2.
 
+use super::securing::{build, residuals, validate};
 use super::*;
+use nalgebra::DVector;
 
 const MM: f64 = 1e-3;
 
