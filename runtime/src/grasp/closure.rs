@@ -335,15 +335,9 @@ fn analyse(g: &DMatrix<f64>, cones: &[Cone]) -> Result<ClosureReport, GfoError> 
         cone_list.push(conic::nonneg(nonneg.len()));
     }
     cone_list.extend(socs.iter().map(|_| conic::soc(3)));
-    let sol = conic::solve(
-        &conic::zeros(nv),
-        &q,
-        &a,
-        &b,
-        &cone_list,
-        Profile::NoPresolve,
-    )
-    .map_err(|status| GfoError::Solver { status })?;
+    let sol = conic::Program::linear(&q, &a, &b, &cone_list)
+        .solve(Profile::NoPresolve)
+        .map_err(|status| GfoError::Solver { status })?;
     let (margin, internal_force) = match sol.status {
         Status::Solved => (
             Some(sol.x[sv]),

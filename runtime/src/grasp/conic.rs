@@ -125,6 +125,58 @@ pub(crate) struct Solution {
     pub objective: f64,
 }
 
+/// One program `min ½xᵀPx + qᵀx` s.t. `A x + s = b`, `s ∈ cones`, x ∈ R^len q.
+pub(crate) struct Program<'a> {
+    p: CscMatrix<f64>,
+    q: &'a [f64],
+    a: &'a CscMatrix<f64>,
+    b: &'a [f64],
+    cones: &'a [SupportedConeT<f64>],
+}
+
+impl<'a> Program<'a> {
+    /// A program with P = 0 (an LP or SOCP).
+    pub(crate) fn linear(
+        q: &'a [f64],
+        a: &'a CscMatrix<f64>,
+        b: &'a [f64],
+        cones: &'a [SupportedConeT<f64>],
+    ) -> Self {
+        Self::quadratic(zeros(q.len()), q, a, b, cones)
+    }
+
+    /// A program with the quadratic term P (upper triangle).
+    pub(crate) fn quadratic(
+        p: CscMatrix<f64>,
+        q: &'a [f64],
+        a: &'a CscMatrix<f64>,
+        b: &'a [f64],
+        cones: &'a [SupportedConeT<f64>],
+    ) -> Self {
+        Self { p, q, a, b, cones }
+    }
+
+    /// Sets the program up for solving (and updating); the error is clarabel's
+    /// set-up message.
+    pub(crate) fn setup(&self, profile: Profile) -> Result<Conic, String> {
+        DefaultSolver::new(
+            &self.p,
+            self.q,
+            self.a,
+            self.b,
+            self.cones,
+            profile.settings(),
+        )
+        .map(|solver| Conic { solver })
+        .map_err(|e| format!("clarabel setup: {e:?}"))
+    }
+
+    /// Sets up and solves the program once.
+    pub(crate) fn solve(&self, profile: Profile) -> Result<Solution, String> {
+        Ok(self.setup(profile)?.solve())
+    }
+}
+
 /// A clarabel solver kept between solves (its `A` and `b` can be updated in place
 /// when the pattern is unchanged, see [`Profile::Updatable`]).
 pub(crate) struct Conic {
@@ -132,21 +184,6 @@ pub(crate) struct Conic {
 }
 
 impl Conic {
-    /// Sets up `min ½xᵀPx + qᵀx, A x + s = b, s ∈ cones`; the error is clarabel's
-    /// set-up message.
-    pub(crate) fn new(
-        p: &CscMatrix<f64>,
-        q: &[f64],
-        a: &CscMatrix<f64>,
-        b: &[f64],
-        cones: &[SupportedConeT<f64>],
-        profile: Profile,
-    ) -> Result<Self, String> {
-        DefaultSolver::new(p, q, a, b, cones, profile.settings())
-            .map(|solver| Self { solver })
-            .map_err(|e| format!("clarabel setup: {e:?}"))
-    }
-
     /// Replaces the values of `A` (same pattern) and `b`.
     // clarabel's update traits take a sized container, so `&Vec` rather than a slice.
     #[allow(clippy::ptr_arg)]
@@ -168,18 +205,6 @@ impl Conic {
             objective: s.obj_val,
         }
     }
-}
-
-/// Sets up and solves one program (see [`Conic::new`]).
-pub(crate) fn solve(
-    p: &CscMatrix<f64>,
-    q: &[f64],
-    a: &CscMatrix<f64>,
-    b: &[f64],
-    cones: &[SupportedConeT<f64>],
-    profile: Profile,
-) -> Result<Solution, String> {
-    Ok(Conic::new(p, q, a, b, cones, profile)?.solve())
 }
 
 /// The `n × n` zero matrix (an LP's or SOCP's P).

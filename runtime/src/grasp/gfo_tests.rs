@@ -12,7 +12,8 @@ use crate::grasp::{
 use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngSeed, TestRunner};
 
 /// Three PF contacts in the equator of a sphere of radius r, 120° apart, normals
 /// pointing at the centre.
@@ -322,6 +323,23 @@ struct RandomGrasp {
     wrench: Wrench,
 }
 
+impl RandomGrasp {
+    /// One grasp of `random_grasp(3, harsh)` drawn by `runner`.
+    fn draw(runner: &mut TestRunner, harsh: bool) -> Self {
+        random_grasp(3, harsh).new_tree(runner).unwrap().current()
+    }
+
+    /// The grasp force problem of this grasp with its grip matrix `grip`.
+    fn problem<'a>(&'a self, grip: &'a GripMatrix) -> GfoProblem<'a> {
+        GfoProblem {
+            contacts: &self.contacts,
+            grip,
+            limits: &self.limits,
+            wrench: self.wrench,
+        }
+    }
+}
+
 /// `harsh` widens μ to [0.15, 1) and triples the load, so that many grasps are
 /// infeasible and some are feasible only with the exact cones.
 fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
@@ -399,12 +417,7 @@ fn assert_admissible(p: &GfoProblem<'_>, s: &GfoSolution) {
 
 fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     let grip = GripMatrix::new(&g.contacts);
-    let p = GfoProblem {
-        contacts: &g.contacts,
-        grip: &grip,
-        limits: &g.limits,
-        wrench: g.wrench,
-    };
+    let p = g.problem(&grip);
     let mut mm = MaxMarginSolver::new(8);
     let lp = mm.solve(&p);
     prop_assume!(lp.as_ref().is_ok_and(|s| s.objective > 1e-6));
@@ -473,22 +486,7 @@ proptest! {
 /// friction bound binds): Σ f_n = W/μ = 2 N. Barrier and clarabel agree to 1e-6.
 #[test]
 fn two_soft_fingers_carry_weight_and_torsion() {
-    let mut contacts = vec![
-        Contact::new(
-            "left",
-            Vector3::x() * 0.03,
-            -Vector3::x(),
-            ContactModel::SF,
-            0.5,
-        ),
-        Contact::new(
-            "right",
-            -Vector3::x() * 0.03,
-            Vector3::x(),
-            ContactModel::SF,
-            0.5,
-        ),
-    ];
+    let mut contacts = super::testutil::opposed_pair(ContactModel::SF, 0.5, ["left", "right"]);
     for c in &mut contacts {
         c.mu_torsion = 0.005;
     }
@@ -520,22 +518,12 @@ fn two_soft_fingers_carry_weight_and_torsion() {
 /// of 40 grasps must stop short, so the report path is exercised.
 #[test]
 fn hooke_jeeves_reports_when_it_stops_short() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::new(config(0x4a));
     let mut short = 0;
     for _ in 0..40 {
-        let g = random_grasp(3, false)
-            .new_tree(&mut runner)
-            .unwrap()
-            .current();
+        let g = RandomGrasp::draw(&mut runner, false);
         let grip = GripMatrix::new(&g.contacts);
-        let p = GfoProblem {
-            contacts: &g.contacts,
-            grip: &grip,
-            limits: &g.limits,
-            wrench: g.wrench,
-        };
+        let p = g.problem(&grip);
         let Ok(hj) = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()) else {
             continue;
         };
@@ -556,22 +544,12 @@ fn hooke_jeeves_reports_when_it_stops_short() {
 /// contact. At least one grasp of each outcome.
 #[test]
 fn auto_and_clarabel_agree_on_feasibility() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::new(config(99));
     let (mut both_ok, mut both_infeasible) = (0, 0);
     for _ in 0..60 {
-        let g = random_grasp(3, true)
-            .new_tree(&mut runner)
-            .unwrap()
-            .current();
+        let g = RandomGrasp::draw(&mut runner, true);
         let grip = GripMatrix::new(&g.contacts);
-        let p = GfoProblem {
-            contacts: &g.contacts,
-            grip: &grip,
-            limits: &g.limits,
-            wrench: g.wrench,
-        };
+        let p = g.problem(&grip);
         let auto = MinNormalSolver::new(MinNormalMethod::Auto).solve(&p);
         let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p);
         match (&auto, &clar) {

@@ -409,6 +409,7 @@ mod tests {
     use crate::contact::{Contact, ContactModel};
     use crate::grasp::stability::pair_squeezes;
     use crate::grasp::task_polytope::{ForceArea, WrenchComponent};
+    use crate::grasp::testutil::tripod;
     use crate::grasp::ConeShape;
 
     /// Seed 003 §7 grasp of the peg: a cylinder of radius 6 mm, axis z (the insertion
@@ -529,13 +530,7 @@ mod tests {
     /// Three contacts 120° apart on a sphere of radius 30 mm, μ = 0.5, f_max = 2 N;
     /// task area fx, fy ∈ [−F, F] N.
     fn planar_case(f: f64) -> (GripMatrix, GraspCones, TaskPolytope) {
-        let c: Vec<Contact> = (0..3)
-            .map(|i| {
-                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
-                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
-                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
-            })
-            .collect();
+        let c = tripod();
         let a = ForceArea::zero()
             .with(WrenchComponent::Fx, -f, f)
             .and_then(|a| a.with(WrenchComponent::Fy, -f, f))
@@ -662,13 +657,7 @@ mod tests {
         assert_eq!((r.iterations, r.psi), (0, 0.1));
         assert!(r.corner_psi.iter().all(|&p| p >= 0.1));
         let cone = interval_search(&gm, &cs, &poly, &Default::default()).unwrap();
-        let c: Vec<Contact> = (0..3)
-            .map(|i| {
-                let a = i as f64 * 2.0 * std::f64::consts::PI / 3.0;
-                let p = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
-                Contact::new(format!("c{}", i + 1), p, -p, ContactModel::PF, 0.5)
-            })
-            .collect();
+        let c = tripod();
         let pyr = GraspCones::uniform(&c, 2.0, ConeShape::Pyramid { facets: 4 }).unwrap();
         let p = interval_search(&gm, &pyr, &poly, &Default::default()).unwrap();
         assert!(p.psi <= cone.psi + 1e-5 && p.psi > 0.0);

@@ -478,15 +478,9 @@ mod tests {
         let (m, n) = (b.len(), c.len());
         let am = conic::dense(m, n, |i, j| a[i * n + j]);
         let q: Vec<f64> = c.iter().map(|v| -v).collect();
-        let s = conic::solve(
-            &conic::zeros(n),
-            &q,
-            &am,
-            b,
-            &[conic::nonneg(m)],
-            conic::Profile::Default,
-        )
-        .ok()?;
+        let s = conic::Program::linear(&q, &am, b, &[conic::nonneg(m)])
+            .solve(conic::Profile::Default)
+            .ok()?;
         Some((s.status, -s.objective))
     }
 

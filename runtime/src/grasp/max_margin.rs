@@ -276,15 +276,9 @@ pub fn max_margin_clarabel(
     let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
     let mut q = vec![0.0; nv];
     q[l] = -1.0;
-    let sol = conic::solve(
-        &conic::zeros(nv),
-        &q,
-        &a,
-        &b,
-        &[conic::nonneg(m)],
-        Profile::NoPresolve,
-    )
-    .map_err(|status| GfoError::Solver { status })?;
+    let sol = conic::Program::linear(&q, &a, &b, &[conic::nonneg(m)])
+        .solve(Profile::NoPresolve)
+        .map_err(|status| GfoError::Solver { status })?;
     match sol.status {
         Status::Solved => {}
         Status::Unbounded => return Err(GfoError::Unbounded),

@@ -229,15 +229,9 @@ impl MinNormalSolver {
             for _ in &cone_contacts {
                 cones.push(conic::soc(3));
             }
-            let solver = Conic::new(
-                &conic::zeros(n),
-                &q,
-                &a,
-                &self.b,
-                &cones,
-                Profile::Updatable,
-            )
-            .map_err(|status| GfoError::Solver { status })?;
+            let solver = conic::Program::linear(&q, &a, &self.b, &cones)
+                .setup(Profile::Updatable)
+                .map_err(|status| GfoError::Solver { status })?;
             self.socp = Some(Socp { structure, solver });
             self.rebuilds += 1;
         }

@@ -211,15 +211,20 @@ impl GraspCones {
         self.cones.iter().map(|c| c.f_max).fold(0.0, f64::max)
     }
 
-    fn check_len(&self, f: &DVector<f64>) -> Result<(), StabilityError> {
-        if f.len() != 3 * self.len() {
+    /// `got` must be 3 components per contact.
+    fn check_dim(&self, what: &'static str, got: usize) -> Result<(), StabilityError> {
+        if got != 3 * self.len() {
             return Err(StabilityError::DimensionMismatch {
-                what: "contact force vector",
+                what,
                 expected: 3 * self.len(),
-                got: f.len(),
+                got,
             });
         }
         Ok(())
+    }
+
+    fn check_len(&self, f: &DVector<f64>) -> Result<(), StabilityError> {
+        self.check_dim("contact force vector", f.len())
     }
 
     /// Ψ(f) = min_i Ψ(f_i) for a stacked contact force vector (3 components per contact).
@@ -262,14 +267,7 @@ impl GraspCones {
     }
 
     fn check_grip(&self, grip: &GripMatrix) -> Result<(), StabilityError> {
-        if grip.ncols() != 3 * self.len() {
-            return Err(StabilityError::DimensionMismatch {
-                what: "grip matrix columns (3 per PF contact)",
-                expected: 3 * self.len(),
-                got: grip.ncols(),
-            });
-        }
-        Ok(())
+        self.check_dim("grip matrix columns (3 per PF contact)", grip.ncols())
     }
 }
 
@@ -691,7 +689,7 @@ pub(super) fn solve(p: &Program) -> Outcome {
     // λ-space programs are small and well scaled (every row in N with O(1)
     // coefficients μ, N_ij, √(1+μ²)): equilibration and iterative refinement cost
     // ~20 % and ~30 % and change nothing at the 1e-8 tolerances.
-    match conic::solve(&conic::zeros(p.nvar), &p.c, &a, &b, &cones, Profile::Lean) {
+    match conic::Program::linear(&p.c, &a, &b, &cones).solve(Profile::Lean) {
         Err(e) => Outcome::Failed(e),
         Ok(sol) => match sol.status {
             Status::Solved => Outcome::Optimal(sol.x),

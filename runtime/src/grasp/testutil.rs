@@ -1,5 +1,5 @@
-//! Grasps the grasp module's tests share: a PF tripod on a sphere's equator and a
-//! frictionless pair of opposed fingers.
+//! Grasps the grasp module's tests share: a PF tripod on a sphere's equator and
+//! pairs of opposed fingers (frictionless, or of any contact model).
 
 use crate::contact::{Contact, ContactModel};
 use nalgebra::Vector3;
@@ -16,22 +16,16 @@ pub fn tripod() -> Vec<Contact> {
         .collect()
 }
 
+/// Two fingers of `model` with coefficient `mu` opposed on the x axis at ±30 mm,
+/// pushing towards each other, named `names`.
+pub fn opposed_pair(model: ContactModel, mu: f64, names: [&str; 2]) -> Vec<Contact> {
+    vec![
+        Contact::new(names[0], Vector3::x() * 0.03, -Vector3::x(), model, mu),
+        Contact::new(names[1], -Vector3::x() * 0.03, Vector3::x(), model, mu),
+    ]
+}
+
 /// Two frictionless (P) fingers opposed on the x axis at ±30 mm, named a and b.
 pub fn frictionless_pair() -> Vec<Contact> {
-    vec![
-        Contact::new(
-            "a",
-            Vector3::x() * 0.03,
-            -Vector3::x(),
-            ContactModel::P,
-            0.0,
-        ),
-        Contact::new(
-            "b",
-            -Vector3::x() * 0.03,
-            Vector3::x(),
-            ContactModel::P,
-            0.0,
-        ),
-    ]
+    opposed_pair(ContactModel::P, 0.0, ["a", "b"])
 }

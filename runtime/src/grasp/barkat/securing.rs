@@ -337,7 +337,8 @@ fn run_clarabel(
     ncols: usize,
 ) -> Result<(Vec<f64>, Status), BarkatError> {
     let a = conic::from_rows(&cons.a, ncols);
-    let sol = conic::solve(&p, q, &a, &cons.b, &cons.cones, Profile::Default)
+    let sol = conic::Program::quadratic(p, q, &a, &cons.b, &cons.cones)
+        .solve(Profile::Default)
         .map_err(|status| BarkatError::Solver { stage, status })?;
     Ok((sol.x, sol.status))
 }

@@ -43,6 +43,16 @@ fn close(what: &str, got: f64, want: f64, tol: f64) {
     );
 }
 
+/// The finger's cone angle arctan(T/N) equals its friction angle φ within `tol` (rad).
+fn on_cone_boundary(f: &FingerSolution, tol: f64) {
+    close(
+        &format!("{} cone angle", f.name),
+        f.force.cone_angle(),
+        f.friction_angle,
+        tol,
+    );
+}
+
 /// Seed 002, Table 2-b: every grasping force (3.178, ≈0, 2.667) N in its contact
 /// frame (normal, horizontal tangent, vertical tangent), on the cone boundary;
 /// S1 = 3.17790 N, S2 = −S3 = 0.081211 N·m. Tolerance 0.002 N / 0.001 N·m.
@@ -71,12 +81,7 @@ fn table2_symmetric_grasp_forces_and_securing() {
             0.002,
         );
         // On the cone boundary: arctan(T/N) = φ.
-        close(
-            &format!("{} cone angle", f.name),
-            f.force.cone_angle(),
-            f.friction_angle,
-            1e-6,
-        );
+        on_cone_boundary(f, 1e-6);
     }
     let s = sol.securing();
     close("S1 (N)", s[0], 3.1779, 0.002);
@@ -310,12 +315,7 @@ fn table1_published_forces_reproduce_securing_and_displacements() {
     close("S3 (N·m)", s[2], -0.268, 0.0005);
     for f in &sol.fingers {
         // On the cone boundary to the paper's four digits.
-        close(
-            &format!("{} cone angle", f.name),
-            f.force.cone_angle(),
-            f.friction_angle,
-            3e-4,
-        );
+        on_cone_boundary(f, 3e-4);
     }
     let dq = sol.delta_q();
     close("δq1 (mm)", dq[0] / MM, 0.2027, 0.005 * 0.2027);
