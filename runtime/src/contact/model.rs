@@ -121,11 +121,17 @@ impl ContactModel {
         let n = if self == ContactModel::P { 0 } else { facets };
         let (step_s, step_c) = (2.0 * std::f64::consts::PI / facets as f64).sin_cos();
         PyramidRows {
-            mu_face: mu * (std::f64::consts::PI / facets as f64).cos(),
+            mu_face: Self::pyramid_mu(mu, facets),
             step: (step_c, step_s),
             dir: (1.0, 0.0),
             left: n,
         }
+    }
+
+    /// The coefficient `μ cos(π/n)` of the side faces of the `facets`-sided pyramid
+    /// inscribed in the cone of coefficient μ (its edges lie on the cone).
+    pub fn pyramid_mu(mu: f64, facets: usize) -> f64 {
+        mu * (std::f64::consts::PI / facets as f64).cos()
     }
 
     /// The torsional friction rows of SF, `γ f_n − m_n ≥ 0` then `γ f_n + m_n ≥ 0`
@@ -285,4 +291,88 @@ pub fn frame_from_normal(point: Vector3<f64>, normal: Vector3<f64>) -> Pose {
         nalgebra::Translation3::from(point),
         nalgebra::UnitQuaternion::from_rotation_matrix(&r),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn margins_by_hand() {
+        // PF: μ f_n − |f_t| = 0.5·2 − 0.5 (f_t = (0.3, 0.4)).
+        let pf = [0.3, 0.4, 2.0];
+        assert_eq!(ContactModel::PF.friction_margin(&pf, 0.5), 0.5);
+        assert_eq!(ContactModel::PF.cone_margin(&pf, 0.5, 1.0), 0.5);
+        // P: f_n.
+        assert_eq!(ContactModel::P.cone_margin(&[1.5], 0.5, 0.0), 1.5);
+        // SF: the torsional reserve γ f_n − |m_n| = 0.01·2 − 0.015 binds.
+        let sf = [0.3, 0.4, 2.0, -0.015];
+        assert_eq!(ContactModel::SF.friction_margin(&sf, 0.5), 0.5);
+        let m = ContactModel::SF.cone_margin(&sf, 0.5, 0.01);
+        assert!((m - 0.005).abs() < 1e-15, "{m}");
+        assert_eq!(ContactModel::SF.torsion_limit(2.0, 0.01), Some(0.02));
+        assert_eq!(ContactModel::PF.torsion_limit(2.0, 0.01), None);
+    }
+
+    #[test]
+    fn cone_rows_by_hand() {
+        let f = [0.3, 0.4, 2.0, 0.1];
+        let rows = ContactModel::SF.friction_cone_rows(0.5).unwrap();
+        let s: Vec<f64> = rows
+            .iter()
+            .map(|r| r.dense().iter().zip(&f).map(|(h, x)| h * x).sum())
+            .collect();
+        assert_eq!(s, vec![1.0, 0.3, 0.4]);
+        assert!(ContactModel::P.friction_cone_rows(0.5).is_none());
+        let t = ContactModel::SF.torsion_rows(0.01).unwrap();
+        assert_eq!(t[0].dense(), [0.0, 0.0, 0.01, -1.0]);
+        assert_eq!(t[1].entries(), &[(2, 0.01), (3, 1.0)]);
+        assert!(ContactModel::PF.torsion_rows(0.01).is_none());
+    }
+
+    /// Four facets are the paper's μ/√2 pyramid (seed 003 §6.1); its edges lie on
+    /// the cone, so a force on an edge is on every adjacent face and on the cone.
+    #[test]
+    fn inscribed_pyramid() {
+        let rows: Vec<[f64; 4]> = ContactModel::PF
+            .friction_pyramid_rows(0.5, 4)
+            .map(|r| r.dense())
+            .collect();
+        assert_eq!(rows.len(), 4);
+        let k = 0.5 / 2f64.sqrt();
+        assert!((rows[0][0] + 1.0).abs() < 1e-15 && (rows[0][2] - k).abs() < 1e-15);
+        assert!((rows[1][1] + 1.0).abs() < 1e-15 && rows[1][0].abs() < 1e-15);
+        // The edge between faces 0 and 1, at 45°, on the cone of μ = 0.5.
+        let a = std::f64::consts::FRAC_PI_4;
+        let edge = [0.5 * a.cos(), 0.5 * a.sin(), 1.0];
+        for r in &rows[..2] {
+            let v: f64 = r.iter().zip(&edge).map(|(h, x)| h * x).sum();
+            assert!(v.abs() < 1e-15, "{v}");
+        }
+        assert!(ContactModel::PF.friction_margin(&edge, 0.5).abs() < 1e-15);
+        assert_eq!(ContactModel::P.friction_pyramid_rows(0.5, 4).count(), 0);
+        assert_eq!(ContactModel::pyramid_mu(0.5, 4), rows[0][2]);
+    }
+
+    #[test]
+    fn contact_force_reports_the_cone_margin() {
+        let mut c = Contact::new(
+            "tip",
+            Vector3::new(0.03, 0.0, 0.0),
+            -Vector3::x(),
+            ContactModel::SF,
+            0.5,
+        );
+        c.mu_torsion = 0.01;
+        let f = [0.3, 0.4, 2.0, -0.015];
+        let cf = crate::contact::ContactForce::new(&c, &f);
+        assert_eq!(cf.cone_margin, c.cone_margin(&f));
+        assert_eq!(
+            (cf.normal, cf.tangential_norm, cf.torsion),
+            (2.0, 0.5, -0.015)
+        );
+        assert_eq!(cf.tangential, [0.3, 0.4]);
+        assert!((cf.cone_angle() - 0.25f64.atan()).abs() < 1e-15);
+        assert!((cf.vector - c.force_vector(&f)).norm() < 1e-15);
+    }
 }

@@ -69,7 +69,7 @@ impl TruncatedCone {
     pub fn mu_face(&self) -> f64 {
         match self.shape {
             ConeShape::Circular => self.mu,
-            ConeShape::Pyramid { facets } => self.mu * (std::f64::consts::PI / facets as f64).cos(),
+            ConeShape::Pyramid { facets } => ContactModel::pyramid_mu(self.mu, facets),
         }
     }
 
