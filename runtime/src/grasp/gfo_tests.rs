@@ -5,14 +5,15 @@
 
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::{
-    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, ForceSolution, GfoError,
-    GfoMethod, GfoProblem, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
+    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, GfoError, GfoMethod,
+    GfoProblem, GfoSolution, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
     MinNormalSolver, TorqueLimit,
 };
 use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngSeed, TestRunner};
 
 /// Three PF contacts in the equator of a sphere of radius r, 120° apart, normals
 /// pointing at the centre.
@@ -60,8 +61,14 @@ fn tripod_holding_a_weight_needs_w_over_mu() {
             s.objective
         );
         for c in &s.contacts {
-            assert!((c.normal - 2.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
-            assert!((c.tangential - 1.0 / 3.0).abs() < 1e-4, "{method:?} {c:?}");
+            assert!(
+                (c.force.normal - 2.0 / 3.0).abs() < 1e-4,
+                "{method:?} {c:?}"
+            );
+            assert!(
+                (c.force.tangential_norm - 1.0 / 3.0).abs() < 1e-4,
+                "{method:?} {c:?}"
+            );
         }
     }
 }
@@ -146,7 +153,10 @@ fn wrench_outside_the_range_of_g_is_not_force_closure() {
             "{method:?} {}",
             s.objective
         );
-        assert!((s.contacts[0].normal - 2.0).abs() < 1e-6 && s.contacts[1].normal.abs() < 1e-6);
+        assert!(
+            (s.contacts[0].force.normal - 2.0).abs() < 1e-6
+                && s.contacts[1].force.normal.abs() < 1e-6
+        );
     }
 }
 
@@ -313,6 +323,23 @@ struct RandomGrasp {
     wrench: Wrench,
 }
 
+impl RandomGrasp {
+    /// One grasp of `random_grasp(3, harsh)` drawn by `runner`.
+    fn draw(runner: &mut TestRunner, harsh: bool) -> Self {
+        random_grasp(3, harsh).new_tree(runner).unwrap().current()
+    }
+
+    /// The grasp force problem of this grasp with its grip matrix `grip`.
+    fn problem<'a>(&'a self, grip: &'a GripMatrix) -> GfoProblem<'a> {
+        GfoProblem {
+            contacts: &self.contacts,
+            grip,
+            limits: &self.limits,
+            wrench: self.wrench,
+        }
+    }
+}
+
 /// `harsh` widens μ to [0.15, 1) and triples the load, so that many grasps are
 /// infeasible and some are feasible only with the exact cones.
 fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
@@ -370,7 +397,7 @@ fn random_grasp(m: usize, harsh: bool) -> impl Strategy<Value = RandomGrasp> {
 
 /// Every solution: equilibrium |G f + w| ≤ 1e-9 (1 + |w|), every cone, normal
 /// bound and torque bound (tolerance 1e-7 N, the interior-point accuracy).
-fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
+fn assert_admissible(p: &GfoProblem<'_>, s: &GfoSolution) {
     let res = p.grip.residual(&s.f, &p.wrench).norm();
     assert!(
         res <= 1e-9 * (1.0 + p.wrench.norm()),
@@ -379,9 +406,9 @@ fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
     );
     let tol = 1e-7;
     for (c, l) in s.contacts.iter().zip(p.limits) {
-        assert!(c.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
+        assert!(c.force.cone_margin >= -tol, "{:?} cone {c:?}", s.method);
         assert!(
-            c.normal >= l.f_min - tol && c.normal <= l.f_max + tol,
+            c.force.normal >= l.f_min - tol && c.force.normal <= l.f_max + tol,
             "{c:?}"
         );
         assert!(c.torque_use <= 1.0 + tol, "{:?} torque {c:?}", s.method);
@@ -390,12 +417,7 @@ fn assert_admissible(p: &GfoProblem<'_>, s: &ForceSolution) {
 
 fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     let grip = GripMatrix::new(&g.contacts);
-    let p = GfoProblem {
-        contacts: &g.contacts,
-        grip: &grip,
-        limits: &g.limits,
-        wrench: g.wrench,
-    };
+    let p = g.problem(&grip);
     let mut mm = MaxMarginSolver::new(8);
     let lp = mm.solve(&p);
     prop_assume!(lp.as_ref().is_ok_and(|s| s.objective > 1e-6));
@@ -411,7 +433,7 @@ fn check(g: &RandomGrasp) -> Result<(), TestCaseError> {
     assert_admissible(&p, &fast);
     assert_admissible(&p, &clar);
     // Never worse than a feasible point of another method (the max-margin force).
-    let lp_sum: f64 = lp.contacts.iter().map(|c| c.normal).sum();
+    let lp_sum: f64 = lp.contacts.iter().map(|c| c.force.normal).sum();
     prop_assert!(fast.objective <= lp_sum + 1e-9 * lp_sum);
     prop_assert!(clar.objective <= lp_sum + 1e-7 * lp_sum);
     // Fast path agrees with clarabel on the objective (≤ 1e-6 relative).
@@ -464,22 +486,7 @@ proptest! {
 /// friction bound binds): Σ f_n = W/μ = 2 N. Barrier and clarabel agree to 1e-6.
 #[test]
 fn two_soft_fingers_carry_weight_and_torsion() {
-    let mut contacts = vec![
-        Contact::new(
-            "left",
-            Vector3::x() * 0.03,
-            -Vector3::x(),
-            ContactModel::SF,
-            0.5,
-        ),
-        Contact::new(
-            "right",
-            -Vector3::x() * 0.03,
-            Vector3::x(),
-            ContactModel::SF,
-            0.5,
-        ),
-    ];
+    let mut contacts = super::testutil::opposed_pair(ContactModel::SF, 0.5, ["left", "right"]);
     for c in &mut contacts {
         c.mu_torsion = 0.005;
     }
@@ -500,7 +507,7 @@ fn two_soft_fingers_carry_weight_and_torsion() {
     assert!((fast.objective - 2.0).abs() < 2e-6, "{}", fast.objective);
     assert!((clar.objective - 2.0).abs() < 2e-6, "{}", clar.objective);
     for c in &fast.contacts {
-        assert!((c.torsion.abs() - 0.001).abs() < 1e-6, "{c:?}");
+        assert!((c.force.torsion.abs() - 0.001).abs() < 1e-6, "{c:?}");
     }
 }
 
@@ -511,22 +518,12 @@ fn two_soft_fingers_carry_weight_and_torsion() {
 /// of 40 grasps must stop short, so the report path is exercised.
 #[test]
 fn hooke_jeeves_reports_when_it_stops_short() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::new(config(0x4a));
     let mut short = 0;
     for _ in 0..40 {
-        let g = random_grasp(3, false)
-            .new_tree(&mut runner)
-            .unwrap()
-            .current();
+        let g = RandomGrasp::draw(&mut runner, false);
         let grip = GripMatrix::new(&g.contacts);
-        let p = GfoProblem {
-            contacts: &g.contacts,
-            grip: &grip,
-            limits: &g.limits,
-            wrench: g.wrench,
-        };
+        let p = g.problem(&grip);
         let Ok(hj) = hooke_jeeves(&p, 8, &HookeJeevesSettings::default()) else {
             continue;
         };
@@ -547,22 +544,12 @@ fn hooke_jeeves_reports_when_it_stops_short() {
 /// contact. At least one grasp of each outcome.
 #[test]
 fn auto_and_clarabel_agree_on_feasibility() {
-    use proptest::strategy::ValueTree;
-    use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::new(config(99));
     let (mut both_ok, mut both_infeasible) = (0, 0);
     for _ in 0..60 {
-        let g = random_grasp(3, true)
-            .new_tree(&mut runner)
-            .unwrap()
-            .current();
+        let g = RandomGrasp::draw(&mut runner, true);
         let grip = GripMatrix::new(&g.contacts);
-        let p = GfoProblem {
-            contacts: &g.contacts,
-            grip: &grip,
-            limits: &g.limits,
-            wrench: g.wrench,
-        };
+        let p = g.problem(&grip);
         let auto = MinNormalSolver::new(MinNormalMethod::Auto).solve(&p);
         let clar = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&p);
         match (&auto, &clar) {
