@@ -7,7 +7,6 @@
 use super::error::RunError;
 use super::forces::ForceSolution;
 use super::run::Interpreter;
-use crate::contact::ContactModel;
 use crate::grasp::ContactLimits;
 use dexl_lang::program::Span;
 
@@ -60,10 +59,9 @@ impl Interpreter {
                 }
                 slip.get_or_insert(e);
             }
-            if c.model == ContactModel::SF {
-                // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
+            // The soft finger's torsional friction: |m_n| ≤ μ_torsion · f_n.
+            if let Some(limit) = c.model.torsion_limit(sol.normal[i], c.mu_torsion) {
                 let m_n = sol.moments[i].norm();
-                let limit = c.mu_torsion * sol.normal[i];
                 if torsion_slips(m_n, limit, scale, c.mu_torsion) {
                     let e = RunError::new(
                         "dexl::grasp::cone",
@@ -142,13 +140,11 @@ impl Interpreter {
             .enumerate()
             .map(|(i, c)| {
                 sol.margin[i] < -CHECK_TOL * scale
-                    || (c.model == ContactModel::SF
-                        && torsion_slips(
-                            sol.moments[i].norm(),
-                            c.mu_torsion * sol.normal[i],
-                            scale,
-                            c.mu_torsion,
-                        ))
+                    || c.model
+                        .torsion_limit(sol.normal[i], c.mu_torsion)
+                        .is_some_and(|limit| {
+                            torsion_slips(sol.moments[i].norm(), limit, scale, c.mu_torsion)
+                        })
             })
             .collect()
     }
