@@ -1,4 +1,4 @@
-//! Benchmark of the Barkat–Lallemand securing solver (seed 002, Table 2 grasp).
+//! Benchmark of the Barkat–Lallemand securing solver (Barkat & Lallemand 1994, Table 2 grasp).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::grasp::barkat::{lms, solve, BarkatContact, BarkatProblem};

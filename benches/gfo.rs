@@ -1,4 +1,4 @@
-//! Grasp force optimisation benchmarks (DESIGN §7): `min_normal` with exact cones
+//! Grasp force optimisation benchmarks (docs/design.md §7): `min_normal` with exact cones
 //! (λ-space barrier fast path, and clarabel kept and updated), the max-margin
 //! Chebyshev LP by the dense simplex (8-facet pyramids + joint torque limits),
 //! on three PF contacts.
@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
         limits: &limits,
         wrench: w,
     };
-    // DESIGN §7 target case: 3 PF contacts, exact cones (normal bounds, no
+    // docs/design.md §7 target case: 3 PF contacts, exact cones (normal bounds, no
     // joint torque limits).
     let plain: Vec<ContactLimits> = limits
         .iter()

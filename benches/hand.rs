@@ -1,4 +1,4 @@
-//! Benchmarks of the hand algorithms (DESIGN §7): FK + tip Jacobians of the
+//! Benchmarks of the hand algorithms (docs/design.md §7): FK + tip Jacobians of the
 //! whole Karlsruhe hand, one IK solve, RNEA and CRBA of one finger.
 
 use std::hint::black_box;

@@ -1,6 +1,6 @@
-//! Benchmark: the interval search of seed 003 §5 over the 2³-corner peg-in-hole task
+//! Benchmark: the interval search of the Karlsruhe paper §5 over the 2³-corner peg-in-hole task
 //! polytope of §7 (three PF fingers on a 6 mm peg, μ = 0.5, f_max = 10 N, ε = 0.01 mN).
-//! Target (DESIGN §7): ≤ 5 ms median.
+//! Target (docs/design.md §7): ≤ 5 ms median.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};

@@ -1,4 +1,4 @@
-//! Criterion benchmark of Montana's contact stability analysis (seed 004): one
+//! Criterion benchmark of Montana's contact stability analysis (Montana §3–§6): one
 //! `analyze` of an antipodal ellipsoid grasp (modal path) and of a general grasp
 //! with tangential forces (circulatory path, Schur of the reduced 6×6).
 

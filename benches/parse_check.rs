@@ -1,4 +1,4 @@
-//! Parse + check of a generated 10 000-line script (DESIGN §7 target: ≤ 50 ms).
+//! Parse + check of a generated 10 000-line script (docs/design.md §7 target: ≤ 50 ms).
 //!
 //! `cargo bench --bench parse_check`
 
@@ -6,7 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
 /// A 10 000-line script: the Karlsruhe peg-in-hole header, then tasks, moves,
-/// reports and expectations cycling through the constructs of DESIGN §3.
+/// reports and expectations cycling through the constructs of docs/design.md §3.
 pub fn generated_script(lines: usize) -> String {
     let mut s = String::from(include_str!("../examples/peg_in_hole.dex"));
     let mut k = 0usize;

@@ -1,6 +1,6 @@
-//! Benchmark: one rolling-contact RK4 step for three fingers (DESIGN §7, target
+//! Benchmark: one rolling-contact RK4 step for three fingers (docs/design.md §7, target
 //! ≤ 5 µs): hemisphere tips (r = 10 mm) rolling without slipping on a cylinder
-//! (R = 20 mm) that screws about its axis (seed 003 §3.1 screw motion).
+//! (R = 20 mm) that screws about its axis (the Karlsruhe paper §3.1 screw motion).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{

@@ -1,5 +1,5 @@
-//! End-to-end runs (DESIGN.md §7): `examples/peg_in_hole.dex` on the kinematic
-//! backend (target ≤ 100 ms) and the Styx circle of seed 001 §4 on the Styx backend,
+//! End-to-end runs (docs/design.md §7): `examples/peg_in_hole.dex` on the kinematic
+//! backend (target ≤ 100 ms) and the Styx circle of Murray 1989 §4 on the Styx backend,
 //! each from source text to the run report, without process start or trace I/O.
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -1,5 +1,5 @@
-//! Benchmark of the Styx simulation (DESIGN §7: "Styx 10 s simulated, any
-//! controller ≤ 50 ms"): the §4 circle (seed 001) for 10 s at the 120 Hz / 25 Hz
+//! Benchmark of the Styx simulation (docs/design.md §7: "Styx 10 s simulated, any
+//! controller ≤ 50 ms"): the §4 circle (Murray 1989) for 10 s at the 120 Hz / 25 Hz
 //! loop rates with 4 RK4 steps per control period (4800 plant steps), for each
 //! of the five controllers.
 

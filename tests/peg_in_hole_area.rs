@@ -1,4 +1,4 @@
-//! Seed 003 §7 on the contacts `examples/peg_in_hole.dex` documents: the interval
+//! The Karlsruhe paper §7 on the contacts `examples/peg_in_hole.dex` documents: the interval
 //! search over the paper's task force area (fx ∈ [0, 550] mN, fz ∈ [0, 320] mN,
 //! my ∈ [−33000, 0] mN·mm, Ψ_max = 1100 mN, ε = 0.01 mN) with the peg's weight gives
 //! one internal force for the whole area, of the paper's order

@@ -1,5 +1,5 @@
 //! The stdlib hands (`stdlib/hands/*.dex`) describe exactly the runtime's presets
-//! (`HandModel::karlsruhe()`, seed 003 §7): forward kinematics of the checked
+//! (`HandModel::karlsruhe()`, the Karlsruhe paper §7): forward kinematics of the checked
 //! script's hand equals the preset's at random joint angles.
 
 use dexl_runtime::hand::{forward_kinematics, HandModel};

@@ -1,6 +1,6 @@
 //! Trace invariants: every example and every run script (`tests/scripts/run/*.dex`)
 //! runs with an in-memory trace sink, and every record of every step must satisfy
-//! the contact constraint and the grasp's physics (DESIGN.md §1, docs/trace.md):
+//! the contact constraint and the grasp's physics (docs/design.md §1, docs/trace.md):
 //!
 //! | invariant | tolerance |
 //! | --- | --- |
@@ -116,7 +116,7 @@ fn check_fk(hands: &[HandModel], f: &dexl_runtime::interp::trace::FingerRecord) 
         } else {
             kin.tip.rotation * Vector3::x()
         };
-        // Styx's fingertips are full discs (seed 001 App. A.3: round tips of radius
+        // Styx's fingertips are full discs (Murray 1989 App. A.3: round tips of radius
         // r_f), which the stdlib writes as hemispheres: any side of them may touch.
         if r > 0.0 && hand != "styx" && v(f.tip_normal).dot(&pole) < -NORMAL_TOL {
             bad.push(format!(

@@ -1,4 +1,4 @@
-//! The syntax tree of a dexl script (DESIGN §3), every node with its byte span.
+//! The syntax tree of a dexl script (docs/design.md §3), every node with its byte span.
 //!
 //! The tree is close to the text: names are strings, quantities are number +
 //! unit as written, nothing is resolved or converted (that is `check`'s job).

@@ -1,5 +1,5 @@
 //! Diagnostics: every error a user sees, with a stable code, a labelled span and a
-//! help line (DESIGN §1, §3), rendered by miette with a fixed theme for golden tests.
+//! help line (docs/design.md §1, §3), rendered by miette with a fixed theme for golden tests.
 //!
 //! The codes are listed in [`CODES`]; golden error scripts under `tests/scripts/err`
 //! cover each of them.

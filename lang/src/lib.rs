@@ -1,7 +1,7 @@
 //! dexl-lang: the dexl language front end: grammar, AST, parser, checker, diagnostics, formatter.
 //!
-//! DESIGN §1: `.dex` source → [`parse`] (pest, `dexl.pest`) → [`ast::Script`] with
-//! spans → [`check_source`] (names, dimensions, ranges, move rules of seed 003 §2)
+//! docs/design.md §1: `.dex` source → [`parse`] (pest, `dexl.pest`) → [`ast::Script`] with
+//! spans → [`check_source`] (names, dimensions, ranges, move rules of the Karlsruhe paper §2)
 //! → [`crate::program::Program`] in SI units. Errors are [`Diagnostics`]
 //! with stable codes ([`diag::CODES`]), rendered by miette.
 #![warn(missing_docs)]

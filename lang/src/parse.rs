@@ -5,7 +5,7 @@
 //! ([`MAX_NESTING`]) so that deeply nested input gives a diagnostic instead of a
 //! stack overflow; the grammar has no other unbounded recursion.
 //!
-//! Two grammars, one language (DESIGN §7: parse + check of 10 000 lines ≤ 50 ms):
+//! Two grammars, one language (docs/design.md §7: parse + check of 10 000 lines ≤ 50 ms):
 //! the AST is built from `dexl_fast.pest`, run on the text with whitespace and
 //! comments blanked to spaces (`ignorable_mask`); when it fails, the script is
 //! parsed again with the reference grammar `dexl.pest`, whose rules and tokens

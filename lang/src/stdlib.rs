@@ -1,5 +1,5 @@
 //! The stdlib shipped inside the binary (`include_str!`): hands of the papers
-//! (seed 003 §7 Karlsruhe, seed 001 App. A.3 Styx, seed 002 §4 Barkat) and
+//! (the Karlsruhe paper §7 Karlsruhe, Murray 1989 App. A.3 Styx, Barkat & Lallemand 1994 §4 Barkat) and
 //! example objects of every analytic shape, so `use hand karlsruhe` works from
 //! any directory.
 

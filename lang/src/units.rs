@@ -1,6 +1,6 @@
 //! SI quantities: physical dimensions and unit conversion shared by the checker and the runtime.
 //!
-//! DESIGN §3: every quantity of a script carries a unit; the checker converts it to
+//! docs/design.md §3: every quantity of a script carries a unit; the checker converts it to
 //! SI (m, kg, s, rad) and tracks its [`Dimension`] as integer exponents of length,
 //! mass, time and angle (force = kg·m/s², moment = kg·m²/s², angular stiffness =
 //! kg·m²/(s²·rad), …). The angle is kept as its own base dimension so that a torque
@@ -240,7 +240,7 @@ pub struct Unit {
     pub dim: Dimension,
 }
 
-/// The base unit symbols of DESIGN §3 (combine them with `*`, `/` and `^`).
+/// The base unit symbols of docs/design.md §3 (combine them with `*`, `/` and `^`).
 pub const UNITS: &[Unit] = &[
     Unit {
         symbol: "m",
@@ -382,7 +382,7 @@ mod tests {
     #[test]
     fn design_units_convert_to_si() {
         use UnitOp::*;
-        // DESIGN §3 unit list: value of one unit in SI, tolerance 1e-15 relative.
+        // docs/design.md §3 unit list: value of one unit in SI, tolerance 1e-15 relative.
         let cases: &[(Factors<'static>, f64, Dimension)] = &[
             (&[(Mul, "mm", 1)], 1e-3, Dimension::LENGTH),
             (&[(Mul, "um", 1)], 1e-6, Dimension::LENGTH),

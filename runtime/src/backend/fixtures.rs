@@ -1,5 +1,5 @@
 //! The fixtures around a grasped object as the kinematic backend's environment:
-//! penetrating contacts with their stiffness (DESIGN.md §5), and distance and
+//! penetrating contacts with their stiffness (docs/design.md §5), and distance and
 //! touch queries made exact but skipped while conservative advancement proves the
 //! object cannot have reached a fixture.
 

@@ -1,4 +1,4 @@
-//! The kinematic backend (DESIGN.md §5): exact, no dynamics. The commanded motion
+//! The kinematic backend (docs/design.md §5): exact, no dynamics. The commanded motion
 //! happens; the fixtures push back through a stiffness model, so guarded moves see
 //! contact forces and compliant moves yield to the environment through the object
 //! stiffness (`control::stiffness::comply`). Sensed contact forces and joints are

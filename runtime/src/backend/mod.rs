@@ -1,4 +1,4 @@
-//! Backends: the worlds a program runs on (kinematic, rapier, styx) behind one seam (DESIGN.md §5).
+//! Backends: the worlds a program runs on (kinematic, rapier, styx) behind one seam (docs/design.md §5).
 //!
 //! The interpreter describes the world as a move begins in a [`World`] (the grasped
 //! object with its mass properties, the fixtures, the hand and its joint state, the

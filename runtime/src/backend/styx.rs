@@ -1,6 +1,6 @@
-//! The styx backend (DESIGN.md §5): Murray's planar two-finger hand (seed 001)
+//! The styx backend (docs/design.md §5): Murray's planar two-finger hand (Murray 1989)
 //! integrated from its own Lagrangian dynamics with rolling fingertips, driven by
-//! one of the five controllers of seed 001 §3 through the sampled loop of §4
+//! one of the five controllers of Murray 1989 §3 through the sampled loop of §4
 //! (120 Hz control, 25 Hz update, encoders, PWM) — see `control::styx`.
 //!
 //! The interpreter sends the planned object pose and twist; the plane is the
@@ -75,7 +75,7 @@ impl StyxBackend {
         })
     }
 
-    /// The Styx hand holding the grasped object of `world` (seed 001 §4): the object
+    /// The Styx hand holding the grasped object of `world` (Murray 1989 §4): the object
     /// as a disc of its radius and mass, the contacts' smallest friction coefficient,
     /// the move's squeeze as the internal force (else the adaptive choice of §3.6),
     /// Murray's computed-torque controller, started at the object's planar pose.

@@ -1,4 +1,4 @@
-//! The force one contact transmits to the object (seed 003 §4.1, seed 002 §2):
+//! The force one contact transmits to the object (the Karlsruhe paper §4.1, Barkat & Lallemand 1994 §2):
 //! its contact-frame components, the force vector in the grasp's frame and its
 //! reserve to the contact's cone, as every grasp solver reports it.
 
@@ -52,7 +52,7 @@ impl ContactForce {
         }
     }
 
-    /// The cone angle arctan(|f_t| / f_n) (rad), seed 002 eq. 24.
+    /// The cone angle arctan(|f_t| / f_n) (rad), Barkat & Lallemand 1994 eq. 24.
     pub fn cone_angle(&self) -> f64 {
         self.tangential_norm.atan2(self.normal)
     }

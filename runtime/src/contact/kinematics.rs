@@ -1,5 +1,5 @@
-//! Montana's contact equations (seed 004 §3 eqs. (2)–(3) in their global form with
-//! metric and torsion, Montana 1988 [13]; seed 003 §3.3): how the contact
+//! Montana's contact equations (Montana §3 eqs. (2)–(3) in their global form with
+//! metric and torsion, Montana 1988 [13]; the Karlsruhe paper §3.3): how the contact
 //! coordinates (η_f, η_o, ψ) of a fingertip on an object move under a relative twist.
 //!
 //! Symbols kept from the paper: η_f, η_o the chart coordinates of the contact on the
@@ -8,7 +8,7 @@
 //! the relative curvature K_f + K̃_o, (v, ω) the relative twist in the contact frame.
 //!
 //! Frames. L_f is the fingertip's Gauss frame at η_f (z = outward normal of the
-//! fingertip = Montana's local reference frame, seed 004 Definition 1). The object's
+//! fingertip = Montana's local reference frame, Montana Definition 1). The object's
 //! Gauss frame at η_o has x_o = cos ψ x_f − sin ψ y_f, y_o = −sin ψ x_f − cos ψ y_f,
 //! n_o = −n_f, i.e. its axes in L_f are the columns of R_ψ (3×3: diag block R_ψ, −1).
 //!
@@ -21,7 +21,7 @@
 //! ψ̇      = ω_z + T_f M_f η̇_f + T_o M_o η̇_o
 //! ```
 //!
-//! DESIGN §4 states the same formula with (v, ω) = the *object's* twist relative to
+//! docs/design.md §4 states the same formula with (v, ω) = the *object's* twist relative to
 //! the fingertip; derived from the constraint (docs/math/contact_kinematics.md) that
 //! is the negative of Montana's twist, so [`contact_rates`] takes the object's
 //! relative twist (the quantity the interpreter has) and negates it before

@@ -1,5 +1,5 @@
-//! Contacts: contact models P / PF / SF with their wrench bases Q_i (seed 003 §4.1),
-//! and the rolling and slipping contact kinematics (seed 003 §3.2–3.3, seed 004 §2).
+//! Contacts: contact models P / PF / SF with their wrench bases Q_i (the Karlsruhe paper §4.1),
+//! and the rolling and slipping contact kinematics (the Karlsruhe paper §3.2–3.3, Montana §2).
 
 mod force;
 mod kinematics;

@@ -1,4 +1,4 @@
-//! Contact models of seed 003 §4.1: frictionless point (P), point with friction (PF)
+//! Contact models of the Karlsruhe paper §4.1: frictionless point (P), point with friction (PF)
 //! and soft finger (SF), each a wrench basis Q_i that maps the transmitted contact
 //! force components `f_i` (in the contact frame) to a wrench at the contact point.
 //!
@@ -10,7 +10,7 @@
 use crate::math::Pose;
 use nalgebra::{DMatrix, Vector3};
 
-/// Which wrenches a contact transmits (seed 003 §4.1).
+/// Which wrenches a contact transmits (the Karlsruhe paper §4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ContactModel {
     /// Frictionless point contact: the normal force only (1 component).
@@ -70,7 +70,7 @@ impl ContactModel {
         }
     }
 
-    /// Reserve to the Coulomb cone alone (seed 003 §4.1, seed 001 eq. 2.9):
+    /// Reserve to the Coulomb cone alone (the Karlsruhe paper §4.1, Murray 1989 eq. 2.9):
     /// `μ f_n − |f_t|` for PF and SF, `f_n` for P (N). Negative = outside. The
     /// torsional friction of SF is left out (see [`ContactModel::cone_margin`]).
     pub fn friction_margin(self, f: &[f64], mu: f64) -> f64 {
@@ -81,7 +81,7 @@ impl ContactModel {
         }
     }
 
-    /// Reserve to the whole contact cone FC_i (seed 001 eq. 2.9): the friction
+    /// Reserve to the whole contact cone FC_i (Murray 1989 eq. 2.9): the friction
     /// margin, and for SF `min(μ f_n − |f_t|, γ f_n − |m_n|)` (N). Negative = outside.
     pub fn cone_margin(self, f: &[f64], mu: f64, mu_torsion: f64) -> f64 {
         let friction = self.friction_margin(f, mu);
@@ -114,7 +114,7 @@ impl ContactModel {
         }
     }
 
-    /// The `facets`-sided friction pyramid inscribed in the Coulomb cone (seed 003
+    /// The `facets`-sided friction pyramid inscribed in the Coulomb cone (the Karlsruhe paper
     /// §6.1): rows `h_k` with `h_k · f ≥ 0`, i.e. `cos θ_k f_x + sin θ_k f_y ≤
     /// μ cos(π/n) f_n`, θ_k = 2πk/n (n = 4 gives the paper's μ/√2). Empty for P.
     pub fn friction_pyramid_rows(self, mu: f64, facets: usize) -> PyramidRows {
@@ -135,7 +135,7 @@ impl ContactModel {
     }
 
     /// The torsional friction rows of SF, `γ f_n − m_n ≥ 0` then `γ f_n + m_n ≥ 0`
-    /// (seed 003 §6.1); `None` for P and PF.
+    /// (the Karlsruhe paper §6.1); `None` for P and PF.
     pub fn torsion_rows(self, mu_torsion: f64) -> Option<[ConeRow; 2]> {
         (self == ContactModel::SF).then(|| {
             [
@@ -330,7 +330,7 @@ mod tests {
         assert!(ContactModel::PF.torsion_rows(0.01).is_none());
     }
 
-    /// Four facets are the paper's μ/√2 pyramid (seed 003 §6.1); its edges lie on
+    /// Four facets are the paper's μ/√2 pyramid (the Karlsruhe paper §6.1); its edges lie on
     /// the cone, so a force on an edge is on every adjacent face and on the cone.
     #[test]
     fn inscribed_pyramid() {

@@ -1,11 +1,11 @@
-//! Rolling and slipping fingertips (seed 003 §3.3–3.4): integrates Montana's contact
+//! Rolling and slipping fingertips (the Karlsruhe paper §3.3–3.4): integrates Montana's contact
 //! equations ([`super::kinematics`]) for several fingers at once with one RK4 step,
 //! then puts every contact back onto the constraint, and returns the new fingertip
 //! frames the hand's inverse kinematics must reach.
 //!
-//! Symbols kept from the papers: η_f, η_o, ψ (contact coordinates, seed 004 §3 /
-//! seed 003 §3.3 η_i, ξ_i, ϑ_i), (v, ω) the relative twist, v_x, v_y the sliding
-//! velocity of seed 003 §3.4.
+//! Symbols kept from the papers: η_f, η_o, ψ (contact coordinates, Montana §3 /
+//! the Karlsruhe paper §3.3 η_i, ξ_i, ϑ_i), (v, ω) the relative twist, v_x, v_y the sliding
+//! velocity of the Karlsruhe paper §3.4.
 //!
 //! # API for the interpreter, per step and per finger
 //!

@@ -1,4 +1,4 @@
-//! Tests of the contact kinematics (seed 004 §3, seed 003 §3.3–3.4): the rate function
+//! Tests of the contact kinematics (Montana §3, the Karlsruhe paper §3.3–3.4): the rate function
 //! against finite differences of the contact constraint, sphere on plane and sphere on
 //! sphere rolling (path length = rolled angle × radius, arc ratio R_o/R_f), three
 //! tips on a turning cylinder, and the constraint residual after many RK4 steps.
@@ -430,7 +430,7 @@ fn initial_contact_from_poses() {
 }
 
 /// Tips that do not roll (`Fixed`) on a cylinder screwing 40 mm down with a quintic
-/// profile (seed 003 §3.1): the contact coordinates stay put (1e-12) and each tip
+/// profile (the Karlsruhe paper §3.1): the contact coordinates stay put (1e-12) and each tip
 /// frame moves rigidly with the object, over the whole 500-step motion.
 #[test]
 fn fixed_tips_follow_a_screw_motion_rigidly() {

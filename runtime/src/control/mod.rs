@@ -1,4 +1,4 @@
-//! Control: object stiffness and admittance for compliant moves, and the Styx controllers (seed 001 §3).
+//! Control: object stiffness and admittance for compliant moves, and the Styx controllers (Murray 1989 §3).
 
 pub mod stiffness;
 pub mod styx;

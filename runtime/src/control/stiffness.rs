@@ -1,4 +1,4 @@
-//! Object stiffness for COMPLIANT_MOVE (seed 003 §2): the object yields to the
+//! Object stiffness for COMPLIANT_MOVE (the Karlsruhe paper §2): the object yields to the
 //! environment through a 6×6 stiffness K about its centre of mass, so the pose
 //! it reaches is the quasi-static equilibrium `K δ = w_env(planned ⊕ δ)`.
 //!

@@ -1,6 +1,6 @@
 //! Bodies in the world: a solid with the frame the script's pose refers to, and
 //! the queries stop conditions read between posed bodies: distance, contact,
-//! insertion depth (the peg-in-hole of seed 003 §7 in closed form), and the
+//! insertion depth (the peg-in-hole of the Karlsruhe paper §7 in closed form), and the
 //! uniform-density inertia of a solid about its centre of mass.
 
 use super::{to_parry, GeometryError, Shape, Solid};
@@ -41,7 +41,7 @@ pub struct FixtureBody {
 }
 
 /// The exact distance of a cylinder standing in the hole of a plate, axis parallel
-/// to the hole's and its footprint inside the hole (the peg-in-hole of seed 003 §7):
+/// to the hole's and its footprint inside the hole (the peg-in-hole of the Karlsruhe paper §7):
 /// the radial clearance while the peg is level with the plate, else the distance
 /// from its end face's rim to the hole's rim. `None` in every other configuration,
 /// which the colliders answer. Exact for the true circular hole, where the collider's

@@ -1,6 +1,6 @@
 //! Geometry: analytic surfaces with Gauss frames, curvature K, torsion T and metric M
-//! (seed 004 §3, Montana's contact geometry), grouped into solids with parry3d-f64
-//! colliders for distance queries (seed 003 §7).
+//! (Montana §3, Montana's contact geometry), grouped into solids with parry3d-f64
+//! colliders for distance queries (the Karlsruhe paper §7).
 //!
 //! - [`Surface`]: a chart c(η), η = (u, v), with point, Gauss frame (x, y, n),
 //!   metric M, curvature form K, torsion form T ([`LocalGeometry`]), domain and poles

@@ -1,6 +1,6 @@
-//! Solids as groups of analytic surface patches (for contact kinematics, seed 004 §3)
+//! Solids as groups of analytic surface patches (for contact kinematics, Montana §3)
 //! plus a parry3d-f64 collider of the same solid (for distance and penetration
-//! queries between solids, e.g. peg vs plate, seed 003 §7).
+//! queries between solids, e.g. peg vs plate, the Karlsruhe paper §7).
 //!
 //! Design: a solid is *piecewise*: each smooth face is its own patch with its own
 //! chart (a cylinder is its side plus two disc caps; a box is six rectangles; a plate

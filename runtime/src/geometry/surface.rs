@@ -1,6 +1,6 @@
 //! The `Surface` trait: a coordinate chart c(u, v) of a smooth surface patch with
 //! its Gauss frame (x, y, n), metric M, curvature form K and torsion form T
-//! (Montana's contact geometry, seed 004 §3 Definition 2, and Montana 1988 [13]).
+//! (Montana's contact geometry, Montana §3 Definition 2, and Montana 1988 [13]).
 //!
 //! Symbols kept from the paper: η = (u, v) the chart coordinates, c(η) the chart,
 //! x = c_u/|c_u|, y = n × x, n the outward unit normal, M the metric, K the

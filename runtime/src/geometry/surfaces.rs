@@ -1,4 +1,4 @@
-//! The analytic surface patches of dexl's solids (seed 004 §3, seed 003 §3.3): sphere,
+//! The analytic surface patches of dexl's solids (Montana §3, the Karlsruhe paper §3.3): sphere,
 //! fingertip hemisphere, cylinder side, flat patches (plane, box faces, caps, plate
 //! faces), ellipsoid, cone side and torus, each a chart c(η) with closed-form first
 //! and second derivatives; `SurfaceKind` holds any of them.

@@ -1,5 +1,5 @@
 //! Tests of the surface charts: Gauss frame, M, K, T against finite differences of
-//! the chart, Montana's closed forms (seed 004 §2 example 1 / DESIGN §4), inverse
+//! the chart, Montana's closed forms (Montana §2 example 1 / docs/design.md §4), inverse
 //! chart round trips, and distance queries between solids.
 
 use super::*;
@@ -86,7 +86,7 @@ fn fd2(
 }
 
 /// Frame, M, K, T of every patch against finite differences of its chart
-/// (source: Montana's definitions, seed 004 §3; tolerance 1e-6 relative).
+/// (source: Montana's definitions, Montana §3; tolerance 1e-6 relative).
 #[test]
 fn frame_metric_curvature_torsion_match_finite_differences() {
     for (s, scale, samples) in cases() {
@@ -150,7 +150,7 @@ fn frame_metric_curvature_torsion_match_finite_differences() {
 }
 
 /// Closed forms: sphere K = I/R, T = (tan v / R, 0); cylinder K = diag(1/R, 0);
-/// ellipsoid at (±a, 0, 0): K = diag(a/b², a/c²) (DESIGN §4; the scan of seed 004
+/// ellipsoid at (±a, 0, 0): K = diag(a/b², a/c²) (docs/design.md §4; the scan of Montana
 /// ex. 7 prints 1/b, 1/c); torus outer equator K = diag(1/(R + r), 1/r); cone
 /// K = diag(0, cos α / (s sin α)). Tolerance 1e-12 relative.
 #[test]

@@ -1,5 +1,5 @@
-//! The λ-space fast path of `min_normal` (DESIGN §4 and §7): minimise Σ f_n over
-//! `f = G⁺(−w) + N λ` (seed 003 §4.3) subject to the exact Coulomb cones
+//! The λ-space fast path of `min_normal` (docs/design.md §4 and §7): minimise Σ f_n over
+//! `f = G⁺(−w) + N λ` (the Karlsruhe paper §4.3) subject to the exact Coulomb cones
 //! `|f_t| ≤ μ f_n`, SF torsion, normal bounds and joint torque limits, by a
 //! log-barrier interior-point method with damped Newton steps on the L = dim ker G
 //! unknowns λ (3 for three PF contacts, 6 for four).

@@ -1,6 +1,6 @@
-//! Force closure and prehensility (seed 001 §2.2, eqs. 2.9–2.11; DESIGN §4), for
+//! Force closure and prehensility (Murray 1989 §2.2, eqs. 2.9–2.11; docs/design.md §4), for
 //! spatial grasps (G: 6 × n, [`Contact`]) and planar ones (G: 3 × n,
-//! [`PlanarContact`], the Styx hand of seed 001 App. A.1).
+//! [`PlanarContact`], the Styx hand of Murray 1989 App. A.1).
 //!
 //! FC is the product of the contact cones (eq. 2.9): `‖f_t‖ ≤ μ f_n` (PF),
 //! plus `|m_n| ≤ γ f_n` (SF), `f_n ≥ 0` (P). Definitions:
@@ -61,7 +61,7 @@ pub struct PlanarContact {
     /// Inward unit normal (normalised on construction of the grasp).
     pub normal: Vector2<f64>,
     /// `P` (normal force only) or `PF` (tangential and normal); `SF` acts as `PF`
-    /// in the plane (seed 001 §2.1).
+    /// in the plane (Murray 1989 §2.1).
     pub model: ContactModel,
     /// Coulomb friction coefficient.
     pub mu: f64,
@@ -131,7 +131,7 @@ impl PlanarGrasp {
         })
     }
 
-    /// The grasp map in Murray's form (seed 001 eq. 2.7 / A.1): forces measured in
+    /// The grasp map in Murray's form (Murray 1989 eq. 2.7 / A.1): forces measured in
     /// object x, y coordinates, block `[[1, 0], [0, 1], [−p_y, p_x]]` per contact
     /// (all contacts taken as PF).
     pub fn object_grasp_map(&self) -> DMatrix<f64> {
@@ -362,7 +362,7 @@ mod tests {
     use super::*;
     use nalgebra::Vector3;
 
-    /// The Styx grasp of seed 001 App. A.1 (Fig. A.2): two PF fingers at
+    /// The Styx grasp of Murray 1989 App. A.1 (Fig. A.2): two PF fingers at
     /// ±r (cos φ, sin φ) on a box turned by φ, pushing along the line between them.
     fn styx(r: f64, phi: f64, mu: f64) -> PlanarGrasp {
         let u = Vector2::new(phi.cos(), phi.sin());
@@ -394,7 +394,7 @@ mod tests {
         DMatrix::from_fn(m.ncols(), cols.len(), |i, j| eig.eigenvectors[(i, cols[j])])
     }
 
-    /// Seed 001 eq. (A.1): G = [G₁ G₂], G₁ = [1 0; 0 1; −r sin φ  r cos φ],
+    /// Murray 1989 eq. (A.1): G = [G₁ G₂], G₁ = [1 0; 0 1; −r sin φ  r cos φ],
     /// G₂ = [1 0; 0 1; r sin φ  −r cos φ]; eq. (A.2): N(G) is spanned by
     /// [cos φ, sin φ, −cos φ, −sin φ]ᵀ. Tolerance 1e-12 (exact arithmetic up to
     /// rounding). r = 40 mm, several φ.
@@ -419,7 +419,7 @@ mod tests {
         }
     }
 
-    /// Seed 001 §2.2: the Styx grasp is force closure and prehensile for μ > 0.
+    /// Murray 1989 §2.2: the Styx grasp is force closure and prehensile for μ > 0.
     /// The best internal force is the pure squeeze along the line of the
     /// fingertips, f_n = ½ each (Σ f_n = 1), f_t = 0, so ρ = μ/2; in object
     /// coordinates it is −½ [cos φ, sin φ, −cos φ, −sin φ] (eq. A.2, pushing
@@ -494,7 +494,7 @@ mod tests {
         assert!((rep.margin.unwrap() - expected).abs() < 1e-6, "{rep:?}");
     }
 
-    /// A frictionless two-point grasp is not force closure (seed 001 §2.1: each P
+    /// A frictionless two-point grasp is not force closure (Murray 1989 §2.1: each P
     /// contact removes one freedom; rank G = 1 < 6), though it can squeeze.
     #[test]
     fn frictionless_two_point_grasp_is_not_force_closure() {

@@ -1,5 +1,5 @@
-//! The one place grasp problems become clarabel conic programs (DESIGN §4: the exact
-//! SOCP/LP of seed 001 §2.2, seed 002 §3 and seed 003 §5–6): settings profiles,
+//! The one place grasp problems become clarabel conic programs (docs/design.md §4: the exact
+//! SOCP/LP of Murray 1989 §2.2, Barkat & Lallemand 1994 §3 and the Karlsruhe paper §5–6): settings profiles,
 //! CSC assembly, the λ-space form of a contact's cone rows, solver set-up, solve and
 //! the mapping of clarabel's status.
 //!

@@ -1,6 +1,6 @@
-//! Grasp force optimisation (seed 003 §6, DESIGN §4): the problem data shared by
+//! Grasp force optimisation (the Karlsruhe paper §6, docs/design.md §4): the problem data shared by
 //! every method (contacts, G, N, external wrench w, normal bounds, joint torque
-//! limits), the linear constraint system `H f ≥ g` of seed 003 §6.1–6.2 (friction
+//! limits), the linear constraint system `H f ≥ g` of the Karlsruhe paper §6.1–6.2 (friction
 //! pyramids, bounds, torque limits) and its λ-space form `H N λ ≥ g − H G⁺(−w)`,
 //! the result types ([`GfoSolution`], [`ContactSolution`]) and the error enum.
 //!
@@ -15,7 +15,7 @@ use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector};
 
 /// Joint-torque limit of the finger that makes one contact: `|J_iᵀ f_i| ≤ τ_max`
-/// componentwise (seed 003 §6.1).
+/// componentwise (the Karlsruhe paper §6.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TorqueLimit {
     /// `J_iᵀ` restricted to this contact: joints × dof_i, mapping the contact-frame
@@ -136,7 +136,7 @@ pub enum GfoError {
         residual: f64,
     },
     /// The margin is unbounded: without `f_max` or torque limits, squeezing harder
-    /// always increases it (seed 003 assumes `f_max`).
+    /// always increases it (the Karlsruhe paper assumes `f_max`).
     Unbounded,
     /// The numerical solver gave up.
     Solver {
@@ -425,7 +425,7 @@ pub(crate) struct Row {
     pub g: f64,
 }
 
-/// Appends the rows of `H f ≥ g` (seed 003 §6.1): `facets`-sided friction pyramids
+/// Appends the rows of `H f ≥ g` (the Karlsruhe paper §6.1): `facets`-sided friction pyramids
 /// inscribed in the Coulomb cones (faces `cos θ_k f_x + sin θ_k f_y ≤ μ cos(π/n) f_n`,
 /// θ_k = 2πk/n, so n = 4 gives the paper's μ/√2), SF torsion, normal bounds,
 /// joint torque limits. With `pyramids = false` the friction faces are left out

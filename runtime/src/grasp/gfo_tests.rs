@@ -1,4 +1,4 @@
-//! Tests of grasp force optimisation (seed 003 §6, DESIGN §4/§7): closed-form
+//! Tests of grasp force optimisation (the Karlsruhe paper §6, docs/design.md §4/§7): closed-form
 //! cases, error reporting, and seeded property tests on random 3- and 4-contact PF
 //! grasps comparing the barrier fast path, clarabel, the dense-simplex LP and
 //! Hooke–Jeeves.
@@ -38,10 +38,10 @@ fn limits(m: usize, f_max: f64) -> Vec<ContactLimits> {
     ]
 }
 
-/// Seed 003 §6 / DESIGN §4, closed form: a symmetric tripod holding a weight W
+/// The Karlsruhe paper §6 / docs/design.md §4, closed form: a symmetric tripod holding a weight W
 /// along its axis needs, per contact, |f_t| = W/3 and hence at least
 /// f_n = W/(3μ): Σ f_n = W/μ. W = 1 N, μ = 0.5 → 2 N. Tolerance 1e-6 relative
-/// (DESIGN §7: the solvers agree to ~1e-7).
+/// (docs/design.md §7: the solvers agree to ~1e-7).
 #[test]
 fn tripod_holding_a_weight_needs_w_over_mu() {
     let contacts = tripod(0.03, 0.5);
@@ -187,7 +187,7 @@ fn bad_input_is_an_error_not_a_panic() {
     ));
 }
 
-/// Without f_max or torque limits the max-margin LP is unbounded (seed 003 §6
+/// Without f_max or torque limits the max-margin LP is unbounded (the Karlsruhe paper §6
 /// always has f_max).
 #[test]
 fn margin_without_upper_bounds_is_unbounded() {
@@ -479,7 +479,7 @@ proptest! {
     }
 }
 
-/// Soft fingers (seed 003 §4.1 SF): two opposed SF fingers hold a weight W = 1 N
+/// Soft fingers (the Karlsruhe paper §4.1 SF): two opposed SF fingers hold a weight W = 1 N
 /// along z and a torque M = 2 mN·m about their common axis x. The weight needs
 /// Σ f_n ≥ W/μ from friction alone; the torque is carried by torsion
 /// |m_n| ≤ γ f_n (M/2 per finger, f_n ≥ M/(2γ) = 0.2 N < W/(2μ) = 1 N, so the
@@ -511,9 +511,9 @@ fn two_soft_fingers_carry_weight_and_torsion() {
     }
 }
 
-/// Hooke–Jeeves from λ = 0 (seed 003 §6.3) on the seeded random 3-finger grasps:
+/// Hooke–Jeeves from λ = 0 (the Karlsruhe paper §6.3) on the seeded random 3-finger grasps:
 /// it never beats the LP, and whenever it stops short the report says so with
-/// the gap. DESIGN §4 records that it stops short in practice (35 of 1000 grasps
+/// the gap. docs/design.md §4 records that it stops short in practice (35 of 1000 grasps
 /// ended with a non-positive margin in a Python cross-check); here at least one
 /// of 40 grasps must stop short, so the report path is exercised.
 #[test]

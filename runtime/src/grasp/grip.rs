@@ -1,5 +1,5 @@
-//! The grip matrix `G = [Ad*_1 Q_1 … Ad*_m Q_m]` (seed 003 §4.2; Murray's grasp map,
-//! seed 001 §2), its null matrix N spanning ker G (the internal forces), and the
+//! The grip matrix `G = [Ad*_1 Q_1 … Ad*_m Q_m]` (the Karlsruhe paper §4.2; Murray's grasp map,
+//! Murray 1989 §2), its null matrix N spanning ker G (the internal forces), and the
 //! decomposition `f = G⁺(−w) + N λ` of every equilibrium contact force.
 //!
 //! `w` is the external wrench on the object (gravity and load) about the object
@@ -107,7 +107,7 @@ pub fn min_norm_force(g: &DMatrix<f64>, w: &Wrench) -> Option<DVector<f64>> {
 /// the line between the contacts of pair k, each pushing towards the other, in
 /// contact-frame components (pairs (1,2), (1,3), …, (2,3), … in lexicographic
 /// order; the SF torsion component is zero). G E = 0 for PF and SF contacts: these
-/// are the "internal forces acting crosswise between the contact points" of seed 003
+/// are the "internal forces acting crosswise between the contact points" of the Karlsruhe paper
 /// §4.3, the basis in which §7 reports λ. Returns the pairs with the matrix.
 pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>) {
     let m = contacts.len();

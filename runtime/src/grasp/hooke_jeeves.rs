@@ -1,4 +1,4 @@
-//! The paper's search for the internal force (seed 003 §6.3): Hooke–Jeeves pattern
+//! The paper's search for the internal force (the Karlsruhe paper §6.3): Hooke–Jeeves pattern
 //! search maximising the non-smooth margin d(λ) = min_k d_k(λ) of
 //! [`crate::grasp::max_margin`], started at λ = 0 (`method = hooke_jeeves`).
 //!

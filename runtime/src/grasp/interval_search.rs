@@ -1,4 +1,4 @@
-//! The interval search of seed 003 §5 ("optimal grasp force with respect to MA" /
+//! The interval search of the Karlsruhe paper §5 ("optimal grasp force with respect to MA" /
 //! "optimal internal force with respect to EA"): one internal force λ that
 //! compensates every wrench of a task force area with stability Ψ ≥ Ψ_0, where Ψ_0
 //! is the largest value found by bisection on the stability interval
@@ -105,7 +105,7 @@ pub struct AreaGraspForce {
     pub first_run: FirstRun,
 }
 
-/// Seed 003 §5 interval search over the corners of `polytope` (external wrenches on
+/// The Karlsruhe paper §5 interval search over the corners of `polytope` (external wrenches on
 /// the object about its origin). Errors name the corner wrench that cannot be
 /// compensated and the contact that limits it.
 pub fn interval_search(
@@ -412,12 +412,12 @@ mod tests {
     use crate::grasp::testutil::tripod;
     use crate::grasp::ConeShape;
 
-    /// Seed 003 §7 grasp of the peg: a cylinder of radius 6 mm, axis z (the insertion
+    /// The Karlsruhe paper §7 grasp of the peg: a cylinder of radius 6 mm, axis z (the insertion
     /// direction), the object origin on the axis in the plane of the contacts. The
     /// three fingers touch the peg at the azimuths of their bases on the hand's 50 mm
     /// circle (§7: r_b1 = (0, 50) mm, r_b2,3 = (±50 cos 30°, −50 sin 30°) mm), i.e. at
     /// 90°, −30°, 210°: f1 = (0, 6, 0) mm, f2 = (5.196, −3, 0) mm, f3 = (−5.196, −3, 0)
-    /// mm, inward normals horizontal. μ = 0.5 and f_max = 10 N (DESIGN §3 example
+    /// mm, inward normals horizontal. μ = 0.5 and f_max = 10 N (docs/design.md §3 example
     /// script; the paper gives neither).
     fn peg_grasp() -> Vec<Contact> {
         (0..3)
@@ -430,7 +430,7 @@ mod tests {
             .collect()
     }
 
-    /// Seed 003 §7 task area in SI: fx ∈ [0, 0.55] N, fz ∈ [0, 0.32] N,
+    /// The Karlsruhe paper §7 task area in SI: fx ∈ [0, 0.55] N, fz ∈ [0, 0.32] N,
     /// my ∈ [−0.033, 0] N·m (= [−33000, 0] mN·mm).
     fn peg_area() -> TaskPolytope {
         let a = ForceArea::zero()
@@ -448,7 +448,7 @@ mod tests {
         (c, gm, cs, peg_area())
     }
 
-    /// Seed 003 §7: task area fx ∈ [0, 550] mN, fz ∈ [0, 320] mN, my ∈ [−33000, 0]
+    /// The Karlsruhe paper §7: task area fx ∈ [0, 550] mN, fz ∈ [0, 320] mN, my ∈ [−33000, 0]
     /// mN·mm, accuracy 0.01 mN → the paper reports a stability interval up to 1100 mN
     /// and internal forces (λ1, λ2, λ3) = (5400, 6300, 5200) mN. Our grasp (see
     /// `peg_grasp`) gives Ψ_max = 1061.7 mN (paper 1100: within 5 %), Ψ_0 = 1012.7 mN

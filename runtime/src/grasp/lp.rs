@@ -1,4 +1,4 @@
-//! A small dense linear-programming solver for the grasp-force LPs of seed 003 §6.3
+//! A small dense linear-programming solver for the grasp-force LPs of the Karlsruhe paper §6.3
 //! (the Chebyshev centre of `H N λ ≥ g − H G⁺(−w)`) and any other small LP.
 //!
 //! Problem form (inequality form, free variables):

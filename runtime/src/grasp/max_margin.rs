@@ -1,4 +1,4 @@
-//! Max-margin grasp forces, seed 003 §6.1–6.3: friction pyramids (inscribed, n
+//! Max-margin grasp forces, the Karlsruhe paper §6.1–6.3: friction pyramids (inscribed, n
 //! facets; n = 4 is the paper's μ/√2), SF torsion, normal bounds and joint torque
 //! limits as `H f ≥ g`; with `f = G⁺(−w) + N λ` each row k becomes
 //! `(H N)_k λ ≥ g_k − (H G⁺(−w))_k`, and its distance in λ-space is
@@ -25,7 +25,7 @@ use nalgebra::DVector;
 /// Rows whose λ-coefficients are smaller than this (relative) do not depend on λ.
 const CONST_ROW_TOL: f64 = 1e-12;
 
-/// The Chebyshev-centre LP of seed 003 §6.3, with reusable buffers: after the
+/// The Chebyshev-centre LP of the Karlsruhe paper §6.3, with reusable buffers: after the
 /// first solve of a given size, [`MaxMarginSolver::solve_lambda`] does not allocate.
 #[derive(Debug, Clone)]
 pub struct MaxMarginSolver {

@@ -1,8 +1,8 @@
-//! `min_normal` grasp force optimisation (DESIGN §4): minimise Σ f_n subject to
-//! equilibrium `G f = −w` (seed 003 §4.2), the exact Coulomb cones
-//! `‖(f_x, f_y)‖ ≤ μ f_n` (seed 001 eq. 2.9), SF torsion `|m_n| ≤ γ f_n`, normal
+//! `min_normal` grasp force optimisation (docs/design.md §4): minimise Σ f_n subject to
+//! equilibrium `G f = −w` (the Karlsruhe paper §4.2), the exact Coulomb cones
+//! `‖(f_x, f_y)‖ ≤ μ f_n` (Murray 1989 eq. 2.9), SF torsion `|m_n| ≤ γ f_n`, normal
 //! bounds `f_min ≤ f_n ≤ f_max` and joint torque limits `|J_iᵀ f_i| ≤ τ_max`
-//! (seed 003 §6.1).
+//! (the Karlsruhe paper §6.1).
 //!
 //! Two solvers: the general one is a clarabel SOCP in f whose solver object is kept
 //! between steps and updated in place (`update_A`, `update_b`) as long as the

@@ -1,6 +1,6 @@
-//! Grasp analysis: the grip matrix G and null matrix N (seed 003 §4, seed 001 §2),
-//! force closure and prehensility, grasp force optimisation (seed 003 §5–6),
-//! Barkat's hyperstatic grasp (seed 002) and Montana's contact stability (seed 004).
+//! Grasp analysis: the grip matrix G and null matrix N (the Karlsruhe paper §4, Murray 1989 §2),
+//! force closure and prehensility, grasp force optimisation (the Karlsruhe paper §5–6),
+//! Barkat's hyperstatic grasp (Barkat & Lallemand 1994) and Montana's contact stability (Montana §3–§6).
 
 mod conic;
 mod grip;

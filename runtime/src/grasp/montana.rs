@@ -1,4 +1,4 @@
-//! Contact stability of two-fingered grasps (seed 004, Montana, §3–§6): the linearised
+//! Contact stability of two-fingered grasps (Montana §3–§6): the linearised
 //! rolling dynamics `d/dt g = A g` of the two points of contact (eq. 12–14), the
 //! stability measure `max Re λ(A)` (eq. 15), the borderline condition (eq. 27) and the
 //! contact manipulability (§6.1, Definition 3).
@@ -60,7 +60,7 @@ pub struct MontanaContact {
     /// positive for convex fingertips (`I/R` for a ball tip, 0 for a flat pad), 1/m.
     pub k_finger: Matrix2<f64>,
     /// Force of the finger on the object in the contact frame `(f_x, f_y, f_n)`, N;
-    /// `f_n > 0` pushes. Constant relative to the fingertip (seed 004 §4.1 (5)).
+    /// `f_n > 0` pushes. Constant relative to the fingertip (Montana §4.1 (5)).
     pub force: Vector3<f64>,
     /// Coefficient of rolling resistance `κ_f` of the fingertip (its viscoelasticity,
     /// eq. 7: `τ_d = −κ_f F_n ω`), m·s; 0 for rigid or purely elastic tips.
@@ -614,7 +614,7 @@ fn modal_roots(sigma: f64, delta: f64) -> ([Complex<f64>; 2], Stability) {
     (roots, class)
 }
 
-/// Analyses the contact stability of a two-fingered grasp (seed 004 §4–§6).
+/// Analyses the contact stability of a two-fingered grasp (Montana §4–§6).
 pub fn analyze(grasp: &MontanaGrasp) -> Result<MontanaReport, MontanaError> {
     let model = Model::new(grasp)?;
     let r = model.e.ncols();

@@ -1,4 +1,4 @@
-//! Tests of Montana's contact stability (seed 004 §3–§6): the examples 7–14 and
+//! Tests of Montana's contact stability (Montana §3–§6): the examples 7–14 and
 //! their boundaries, eq. 13 and eq. 16–21 against the numerical A, the corrected
 //! closed-form eigenvalues, the structural zero modes and degenerate input.
 
@@ -22,7 +22,7 @@ fn diag(a: f64, b: f64) -> Matrix2<f64> {
 }
 
 /// Ellipsoid x²/a² + y²/b² + z²/c² = 1 of mass `m`, grasped at (±a, 0, 0) by flat
-/// fingertips (seed 004 example 7). Frame x axes along y; curvature a/b², a/c².
+/// fingertips (Montana example 7). Frame x axes along y; curvature a/b², a/c².
 fn ellipsoid(a: f64, b: f64, c: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGrasp {
     let k_o = diag(a / (b * b), a / (c * c));
     let c1 = MontanaContact::normal(
@@ -52,7 +52,7 @@ fn ellipsoid(a: f64, b: f64, c: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGra
 }
 
 /// Cube of side `l`, mass `m`, grasped at the centres of opposite faces by ball
-/// fingertips of radius `r_tip` (seed 004 example 8).
+/// fingertips of radius `r_tip` (Montana example 8).
 fn cube(l: f64, r_tip: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGrasp {
     let k_f = diag(1.0 / r_tip, 1.0 / r_tip);
     let c1 = MontanaContact::normal(
@@ -79,7 +79,7 @@ fn cube(l: f64, r_tip: f64, f_n: f64, kappa: f64, m: f64) -> MontanaGrasp {
 
 /// Right circular cone of height `h`, base radius `rho`, mass `m`, base centre at
 /// the origin, apex at (0, 0, h); ball tips of radius `r_base` on the base centre
-/// and `r_tip` on the apex (seed 004 examples 9 and 13). The apex is a vertex.
+/// and `r_tip` on the apex (Montana examples 9 and 13). The apex is a vertex.
 fn cone(h: f64, rho: f64, r_base: f64, r_tip: f64, f_n: f64, kappa: f64) -> MontanaGrasp {
     let m = 0.2;
     let c1 = MontanaContact::normal(
@@ -277,7 +277,7 @@ fn ellipsoid_curvature_is_a_over_b_squared() {
     );
 }
 
-// ---- Seed 004 §5, examples 7–9: stability boundaries by bisection, tol 1e-6 ----
+// ---- Montana §5, examples 7–9: stability boundaries by bisection, tol 1e-6 ----
 
 /// Example 7: ellipsoid, flat tips, contacts (±a, 0, 0): borderline iff b ≥ a and
 /// c ≥ a. Bisection on b (c = 2a) and on c (b = 2a) finds a within 1e-6.
@@ -534,7 +534,7 @@ fn non_antipodal_grasp_has_two_structural_zeros() {
     );
 }
 
-// ---- Spheres (seed 004 §5: d vs k_1⁻¹ + k_2⁻¹) ----
+// ---- Spheres (Montana §5: d vs k_1⁻¹ + k_2⁻¹) ----
 
 /// Sphere of radius ρ = 30 mm at antipodal points. Flat tips: k⁻¹ sums to 2ρ = d,
 /// exactly on the boundary (neutral rolling) → Borderline, measure 0, with or

@@ -1,5 +1,5 @@
 //! Stability Ψ and security Ω of grasp forces, and the two single-wrench searches of
-//! seed 003 §5: "stability search with minimum security" and "security search with
+//! the Karlsruhe paper §5: "stability search with minimum security" and "security search with
 //! minimum stability" (see `docs/math/stability_security.md`).
 //!
 //! Symbols kept from the paper: G (grip matrix), N (null matrix), λ (internal-force
@@ -9,7 +9,7 @@
 //! f_max), Ω = Ω_max − Σ|f_hi| (security; Ω_max = Σ √((μ_i f_imax)² + f_imax²)).
 //!
 //! Only PF contacts have a friction cone in the paper's sense; the cone may be the
-//! exact circular cone or an inscribed n-sided friction pyramid (seed 003 §6.1).
+//! exact circular cone or an inscribed n-sided friction pyramid (the Karlsruhe paper §6.1).
 //! The searches are conic programs in λ-space solved by clarabel behind the private
 //! [`solve`] function, so a dense solver can replace it later.
 
@@ -26,7 +26,7 @@ pub enum ConeShape {
     /// The exact Coulomb cone `|f_t| ≤ μ f_n`.
     Circular,
     /// The inscribed friction pyramid with `facets` side faces whose edges lie on the
-    /// cone (seed 003 §6.1, Fig. 7): each face satisfies `d_j·f_t ≤ μ cos(π/n) f_n`
+    /// cone (the Karlsruhe paper §6.1, Fig. 7): each face satisfies `d_j·f_t ≤ μ cos(π/n) f_n`
     /// with `d_j = (cos 2πj/n, sin 2πj/n)`; four facets give the paper's `μ/√2`.
     Pyramid {
         /// Number of side faces (≥ 3).
@@ -35,7 +35,7 @@ pub enum ConeShape {
 }
 
 /// One contact's friction cone truncated at the maximum normal force (its
-/// "bottom face", the outer circle of seed 003 Fig. 8). Forces are contact-frame
+/// "bottom face", the outer circle of the Karlsruhe paper Fig. 8). Forces are contact-frame
 /// components `(f_x, f_y, f_n)`, z along the inward normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TruncatedCone {
@@ -100,7 +100,7 @@ impl TruncatedCone {
         self.f_max - f.z
     }
 
-    /// Ψ(f_i) = min(side distance, bottom distance) (seed 003 §5). For a force in the
+    /// Ψ(f_i) = min(side distance, bottom distance) (the Karlsruhe paper §5). For a force in the
     /// truncated cone this is its distance to the cone's boundary (the radius of the
     /// largest ball about f_i inside the cone); outside it is negative, and −Ψ is how
     /// far the worst face is violated.
@@ -776,7 +776,7 @@ pub(super) fn most_stable(
     }
 }
 
-/// Seed 003 §5, "stability search with minimum security": the λ maximising Ψ(f_p + Nλ)
+/// The Karlsruhe paper §5, "stability search with minimum security": the λ maximising Ψ(f_p + Nλ)
 /// subject to Ω(Nλ) ≥ `min_security` (N), for the external wrench `w` (on the object,
 /// about its origin). Fails with [`StabilityError::OutsideCone`] when even the most
 /// stable force leaves a cone (Ψ < 0), naming the contact and the deficit.
@@ -805,7 +805,7 @@ pub fn stability_search(
     Ok(g)
 }
 
-/// Seed 003 §5, "security search with minimum stability": the λ maximising Ω(Nλ)
+/// The Karlsruhe paper §5, "security search with minimum stability": the λ maximising Ω(Nλ)
 /// (shortest grasp forces) subject to Ψ(f_p + Nλ) ≥ `min_stability` (N, ≥ 0).
 /// Fails with [`StabilityError::StabilityUnreachable`] (or `OutsideCone`) naming the
 /// contact that limits the most stable force.
@@ -876,9 +876,9 @@ pub struct PairSqueeze {
 
 /// Writes the grasp force `f_h = N λ` as pairwise squeezing forces between the
 /// contacts (pairs (1,2), (2,3), …, (1,m) in lexicographic order): the "internal
-/// forces acting crosswise between the contact points" of seed 003 §4.3. For three
+/// forces acting crosswise between the contact points" of the Karlsruhe paper §4.3. For three
 /// non-collinear PF contacts these pairs span ker G exactly; otherwise this is the
-/// least-squares fit. This is the basis in which seed 003 §7 reports λ.
+/// least-squares fit. This is the basis in which the Karlsruhe paper §7 reports λ.
 pub fn pair_squeezes(
     grip: &GripMatrix,
     contacts: &[Contact],

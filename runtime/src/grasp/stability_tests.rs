@@ -1,4 +1,4 @@
-//! Tests of stability Ψ and security Ω (seed 003 §5): single forces and pyramid
+//! Tests of stability Ψ and security Ω (the Karlsruhe paper §5): single forces and pyramid
 //! faces by hand, the stability search with minimum security and the security
 //! search with minimum stability, the pyramid against the cone, bad input and the
 //! pairwise squeezes.
@@ -37,7 +37,7 @@ fn stability_of_single_forces_by_hand() {
     assert!((c.bottom_distance(&centre) - c.max_stability()).abs() < 1e-12);
 }
 
-/// The four-sided pyramid has μ' = μ/√2 (seed 003 §6.1).
+/// The four-sided pyramid has μ' = μ/√2 (the Karlsruhe paper §6.1).
 #[test]
 fn pyramid_faces_by_hand() {
     let c = TruncatedCone::new(0.5, 10.0, ConeShape::Pyramid { facets: 4 }).unwrap();

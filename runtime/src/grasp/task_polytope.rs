@@ -1,4 +1,4 @@
-//! The task force area of seed 003 §5: a box of external wrenches (per-component
+//! The task force area of the Karlsruhe paper §5: a box of external wrenches (per-component
 //! intervals of fx fy fz mx my mz), its task polytope EA = CH(ES) spanned by the 2^k
 //! corner wrenches ES (k non-degenerate components; the paper's 2³ = 8 for the
 //! peg-in-hole area, 2⁶ = 64 at most), and the grasp-force area HA = CH(HS): the
@@ -232,7 +232,7 @@ impl TaskPolytope {
 }
 
 /// The grasp-force area HA = CH(HS) in the three-dimensional λ-space of a
-/// three-PF-contact grasp (seed 003 §5), built with parry3d's quickhull.
+/// three-PF-contact grasp (the Karlsruhe paper §5), built with parry3d's quickhull.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspForceArea {
     /// Hull vertices (a subset of the input points).
@@ -324,7 +324,7 @@ fn affine_rank(points: &[Vector3<f64>]) -> usize {
 mod tests {
     use super::*;
 
-    /// Seed 003 §7 peg-in-hole area: fx ∈ [0, 550] mN, fz ∈ [0, 320] mN,
+    /// The Karlsruhe paper §7 peg-in-hole area: fx ∈ [0, 550] mN, fz ∈ [0, 320] mN,
     /// my ∈ [−33000, 0] mN·mm → 2³ = 8 corners (SI).
     fn peg_area() -> ForceArea {
         ForceArea::zero()

@@ -1,7 +1,7 @@
 //! Rigid-body dynamics of one finger on a fixed hand: the recursive Newton–Euler
 //! algorithm (RNEA, inverse dynamics `τ = M(θ) θ̈ + C(θ, θ̇) θ̇ + g(θ)`) and the
 //! composite rigid body algorithm (CRBA, mass matrix `M(θ)`), for the dynamic
-//! backends. Generalises seed 001 App. A.2 (Styx's Lagrangian `M`, `C`), which the
+//! backends. Generalises Murray 1989 App. A.2 (Styx's Lagrangian `M`, `C`), which the
 //! tests reproduce.
 //!
 //! Formulation: all vectors in the hand frame; link i has mass m_i, centre of
@@ -348,7 +348,7 @@ mod tests {
 
     #[test]
     fn styx_dynamics_equal_seed001_a2() {
-        // Seed 001 App. A.2 with the App. A.3 parameters (left finger: l1 = 15.24 cm,
+        // Murray 1989 App. A.2 with the App. A.3 parameters (left finger: l1 = 15.24 cm,
         // l2 = 12.16 cm, m1 = 53 g, m2 = 20 g, motor M2 = 328 g, M_f = 3 g,
         // J1 = 18.0 g cm², J2 = 1.74 g cm²):
         // A1 = m1 (l1/2)² + M2 l1² + J1 + (m2 + M_f) l1², A2 = J2,

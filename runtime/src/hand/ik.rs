@@ -1,4 +1,4 @@
-//! Inverse kinematics of one finger (seed 003 §3.2: joint angles from fingertip
+//! Inverse kinematics of one finger (the Karlsruhe paper §3.2: joint angles from fingertip
 //! positions, and joint velocities from fingertip velocities through the finger
 //! Jacobian J): damped least squares (Levenberg–Marquardt) for the position of a
 //! point fixed in the last link (and its orientation when the finger has ≥ 6

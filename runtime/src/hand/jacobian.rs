@@ -1,4 +1,4 @@
-//! Finger Jacobians (seed 003 §3.2: `(hv_f, hω_f)ᵀ = hJ_f θ̇`; seed 001 App. A.1
+//! Finger Jacobians (the Karlsruhe paper §3.2: `(hv_f, hω_f)ᵀ = hJ_f θ̇`; Murray 1989 App. A.1
 //! hand Jacobian J_h): the spatial and body Jacobians of the fingertip frame
 //! (6×n, rows `[v; ω]`, Murray–Li–Sastry conventions) and the point Jacobian
 //! (3×n) of any point fixed in the last link, used for τ = Jᵀ f and for IK of a
@@ -107,7 +107,7 @@ pub fn wrench_torques(
     Ok(spatial_jacobian(finger, q)?.transpose() * wrench.to_vector())
 }
 
-/// The hand Jacobian J_h (seed 001 eq. 2.18, seed 003 §4.3): block diagonal,
+/// The hand Jacobian J_h (Murray 1989 eq. 2.18, the Karlsruhe paper §4.3): block diagonal,
 /// rows `3i..3i+3` the point Jacobian of `points[i]` (tip-frame coordinates) of
 /// finger i, columns the joints of all fingers in order (3·fingers × nq). With
 /// `f` the stacked contact forces the fingers apply (hand frame), `τ = J_hᵀ f`.
@@ -214,7 +214,7 @@ mod tests {
 
     #[test]
     fn styx_point_jacobian_equals_seed001_a1() {
-        // Seed 001 App. A.1: J = [[l1 c1 + l2 c12, l2 c12], [−l1 s1 − l2 s12, −l2 s12]]
+        // Murray 1989 App. A.1: J = [[l1 c1 + l2 c12, l2 c12], [−l1 s1 − l2 s12, −l2 s12]]
         // for the fingertip centre (x, y rows); tolerance 1e-12.
         let hand = HandModel::styx();
         let mut rng = Rng::new(5);
@@ -244,7 +244,7 @@ mod tests {
 
     #[test]
     fn styx_jacobian_determinant_and_inverse_equal_seed001_a1() {
-        // Seed 001 App. A.1: det(J_l) = −y_l l12 s112 + (x_l + b/2) l12 c112 and
+        // Murray 1989 App. A.1: det(J_l) = −y_l l12 s112 + (x_l + b/2) l12 c112 and
         // J_l⁻¹ = [[−l12 s112, −l12 c112], [x_l + b/2, y_l]] / det(J_l). For the
         // right finger the scan prints det(J_r) with (x_r + b/2); its own J_r⁻¹
         // and the derivation give (x_r − b/2), which is asserted here (see
@@ -275,7 +275,7 @@ mod tests {
 
     #[test]
     fn barkat_table2_securing_efforts_from_jt_f() {
-        // Seed 002 Table 2 (symmetric grasp): normal forces 3.178 N at
+        // Barkat & Lallemand 1994 Table 2 (symmetric grasp): normal forces 3.178 N at
         // A1 = (−55.88, 0, 0), A2 = (−31.88, 13.86, 0), A3 = (−31.88, −13.86, 0) mm
         // along the inward normals (1, 0, 0), (−0.5, −0.866, 0), (−0.5, 0.866, 0),
         // tangential 2.667 N along +z (carrying the 8 N weight). Expected S1 =

@@ -1,6 +1,6 @@
 //! Forward kinematics of a finger: every link frame and the fingertip frame in the
-//! hand frame C_h, `hA_f = hA_b · bA_f(θ)` (seed 003 §3.2 and §7 "direct
-//! kinematics"; seed 001 App. A.1 forward kinematic map).
+//! hand frame C_h, `hA_f = hA_b · bA_f(θ)` (the Karlsruhe paper §3.2 and §7 "direct
+//! kinematics"; Murray 1989 App. A.1 forward kinematic map).
 //!
 //! Symbols kept from the papers: θ (here `q`), `hA_b` (finger base in the hand
 //! frame, [`FingerModel::base`]), `bA_f` (fingertip frame in the base frame).
@@ -92,7 +92,7 @@ mod tests {
     use crate::hand::testutil::{random_q, Rng};
     use nalgebra::Matrix3;
 
-    /// Seed 003 §7, direct kinematics of one Karlsruhe finger in its base frame
+    /// The Karlsruhe paper §7, direct kinematics of one Karlsruhe finger in its base frame
     /// (the scan's formula, c_i = cos θ_i, s_i = sin θ_i, c_23 = cos(θ2 + θ3)):
     /// `br_f = (c1 (l3 c23 + l2 c2 + l1), s1 (l3 c23 + l2 c2 + l1), l3 s23 + l2 s2)`,
     /// `bA_f = [[c1 c23, −c1 s23, s1], [s1 c23, −s1 s23, −c1], [s23, c23, 0]]`.
@@ -119,7 +119,7 @@ mod tests {
 
     #[test]
     fn karlsruhe_fk_equals_seed003_closed_form() {
-        // Source: seed 003 §7. 200 random configurations per finger inside the
+        // Source: the Karlsruhe paper §7. 200 random configurations per finger inside the
         // limits; tolerance 1e-12 m on the position, 1e-12 on the rotation entries.
         let hand = HandModel::karlsruhe();
         let mut rng = Rng::new(3);
@@ -146,7 +146,7 @@ mod tests {
 
     #[test]
     fn karlsruhe_bases_on_50mm_circle_at_minus_80mm() {
-        // Seed 003 §7: bases on the edges of an equilateral triangle, 50 mm from
+        // The Karlsruhe paper §7: bases on the edges of an equilateral triangle, 50 mm from
         // the hand centre, z = −80 mm; 120° apart. Tolerance 1e-12 m.
         let hand = HandModel::karlsruhe();
         let p: Vec<_> = hand
@@ -166,7 +166,7 @@ mod tests {
 
     #[test]
     fn styx_fk_equals_seed001_a1() {
-        // Seed 001 App. A.1: x = l1 sin θ1 + l2 sin(θ1+θ2) ∓ b/2,
+        // Murray 1989 App. A.1: x = l1 sin θ1 + l2 sin(θ1+θ2) ∓ b/2,
         // y = l1 cos θ1 + l2 cos(θ1+θ2) (left −b/2, right +b/2);
         // l11 = 15.24 cm, l12 = 12.16 cm, l21 = 15.24 cm, l22 = 12.55 cm.
         // Tolerance 1e-12 m.
@@ -187,7 +187,7 @@ mod tests {
 
     #[test]
     fn barkat_fk_equals_seed002_fig3() {
-        // Seed 002 §4.1 (Fig. 3): X_A1 = q1, Y_A1 = 0; X_A2 = r cos q2,
+        // Barkat & Lallemand 1994 §4.1 (Fig. 3): X_A1 = q1, Y_A1 = 0; X_A2 = r cos q2,
         // Y_A2 = b + r sin q2; X_A3 = r cos q3, Y_A3 = −b + r sin q3; Z = 0.
         let hand = HandModel::barkat();
         let (b, r) = (

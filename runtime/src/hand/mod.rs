@@ -1,4 +1,4 @@
-//! Hands: kinematic chains of the fingers, forward kinematics, Jacobians, inverse kinematics, dynamics (seed 003 §7, seed 001 App. A, seed 002 §4.1).
+//! Hands: kinematic chains of the fingers, forward kinematics, Jacobians, inverse kinematics, dynamics (the Karlsruhe paper §7, Murray 1989 App. A, Barkat & Lallemand 1994 §4.1).
 //!
 //! Model/Data split after Pinocchio: [`HandModel`] is the constant description
 //! (fingers as serial chains of revolute/prismatic joints, base poses `hA_b`,

@@ -1,7 +1,7 @@
 //! Hand description (`HandModel`, constant) and per-step data (`HandState`), after
 //! Pinocchio's Model/Data split. Each finger is a serial chain of revolute or
 //! prismatic joints on a base pose `hA_b` in the hand frame C_h, ending in a
-//! hemispherical fingertip (seed 003 §3.2 and §7: `hA_b`, `bA_f`; seed 001 App. A.1).
+//! hemispherical fingertip (the Karlsruhe paper §3.2 and §7: `hA_b`, `bA_f`; Murray 1989 App. A.1).
 //!
 //! Frame convention. For joint `i` of a finger, the frame *before* the joint is
 //! `prev · offset_i` (`prev` = the finger base for `i = 0`, else link frame `i−1`);
@@ -340,7 +340,7 @@ pub struct Fingertip {
 pub struct FingerModel {
     /// Name used by scripts and errors (`f1`, `left`, ...).
     pub name: String,
-    /// Finger base frame in the hand frame (`hA_b`, `hr_b` of seed 003 §7).
+    /// Finger base frame in the hand frame (`hA_b`, `hr_b` of the Karlsruhe paper §7).
     pub base: Pose,
     /// Joints from the base outwards.
     pub joints: Vec<Joint>,

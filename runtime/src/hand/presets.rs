@@ -1,6 +1,6 @@
 //! The three hands of the source papers as [`HandModel`]s: the Karlsruhe
-//! Dextrous Hand (seed 003 §7), Murray's planar Styx (seed 001 App. A.1, A.3) and
-//! Barkat & Lallemand's three-finger gripper (seed 002 §4.1, Fig. 3, Table 2).
+//! Dextrous Hand (the Karlsruhe paper §7), Murray's planar Styx (Murray 1989 App. A.1, A.3) and
+//! Barkat & Lallemand's three-finger gripper (Barkat & Lallemand 1994 §4.1, Fig. 3, Table 2).
 //! What the scans do not give (joint limits, most masses, the Styx baseline, the
 //! Barkat pivot offset and radius, the Karlsruhe tip radius) is reconstructed or
 //! assumed here and documented in `docs/math/hand.md`.
@@ -12,37 +12,37 @@ use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use super::model::{FingerModel, HandModel, Joint, JointLimits, LinkInertia};
 use crate::math::Pose;
 
-/// Karlsruhe link lengths l1, l2, l3 (seed 003 §7): 20, 55, 54 mm.
+/// Karlsruhe link lengths l1, l2, l3 (the Karlsruhe paper §7): 20, 55, 54 mm.
 pub const KARLSRUHE_LINKS_M: [f64; 3] = [0.020, 0.055, 0.054];
-/// Karlsruhe finger bases: radius of the circle through them (seed 003 §7).
+/// Karlsruhe finger bases: radius of the circle through them (the Karlsruhe paper §7).
 pub const KARLSRUHE_BASE_RADIUS_M: f64 = 0.050;
-/// Karlsruhe finger bases: height below the hand frame (seed 003 §7).
+/// Karlsruhe finger bases: height below the hand frame (the Karlsruhe paper §7).
 pub const KARLSRUHE_BASE_Z_M: f64 = -0.080;
 /// Karlsruhe fingertip hemisphere radius. The scan lost the value ("radius
 /// rram@s"); 10 mm is assumed.
 pub const KARLSRUHE_TIP_RADIUS_M: f64 = 0.010;
-/// Karlsruhe joint torque limit (assumed; not in seed 003).
+/// Karlsruhe joint torque limit (assumed; not in the Karlsruhe paper).
 pub const KARLSRUHE_TAU_MAX_NM: f64 = 1.0;
 
-/// Styx link lengths (seed 001 App. A.3): left l11, l12; right l21, l22.
+/// Styx link lengths (Murray 1989 App. A.3): left l11, l12; right l21, l22.
 pub const STYX_LINKS_M: [[f64; 2]; 2] = [[0.1524, 0.1216], [0.1524, 0.1255]];
-/// Styx fingertip radius r_f = 1.91 cm (seed 001 App. A.3).
+/// Styx fingertip radius r_f = 1.91 cm (Murray 1989 App. A.3).
 pub const STYX_TIP_RADIUS_M: f64 = 0.0191;
-/// Distance b between the two Styx finger bases (seed 001 App. A.1 uses ±b/2;
+/// Distance b between the two Styx finger bases (Murray 1989 App. A.1 uses ±b/2;
 /// its value, `BASELINE` in `styx.h`, is not in the scan): 10 cm assumed.
 pub const STYX_BASELINE_M: f64 = 0.10;
-/// Styx joint torque limit (assumed; seed 001 gives PWM limits, not torques).
+/// Styx joint torque limit (assumed; Murray 1989 gives PWM limits, not torques).
 pub const STYX_TAU_MAX_NM: f64 = 1.0;
 
 /// Barkat gripper: offset b of the two revolute pivots from the x axis, at
-/// (0, ±b, 0) (seed 002 Fig. 3). Reconstructed from Table 2: the securing torque
+/// (0, ±b, 0) (Barkat & Lallemand 1994 Fig. 3). Reconstructed from Table 2: the securing torque
 /// S2 = 0.081211 N·m of the 3.178 N normal force at A2 = (−31.88, 13.86, 0) mm,
 /// normal (0.5, 0.866, 0), about (0, b) gives b = 17.97 mm.
 pub const BARKAT_B_M: f64 = 0.01797;
 /// Barkat gripper: radius r of the revolute fingers, |A2 − (0, b)| with the
-/// Table 2 contact point (seed 002 Fig. 3, Table 2).
+/// Table 2 contact point (Barkat & Lallemand 1994 Fig. 3, Table 2).
 pub const BARKAT_R_M: f64 = 0.032_143_840_778_600_18;
-/// Barkat bound on the securing force S1max = 10 N (seed 002 Table 1-a).
+/// Barkat bound on the securing force S1max = 10 N (Barkat & Lallemand 1994 Table 1-a).
 pub const BARKAT_S1_MAX_N: f64 = 10.0;
 /// Barkat bound on the securing torques S2max = S3max = 0.150 N·m (Table 1-a).
 pub const BARKAT_S23_MAX_NM: f64 = 0.150;
@@ -59,7 +59,7 @@ fn pose(r: Vector3<f64>, a: Matrix3<f64>) -> Pose {
 }
 
 impl HandModel {
-    /// The Karlsruhe Dextrous Hand (seed 003 §7): three identical fingers with
+    /// The Karlsruhe Dextrous Hand (the Karlsruhe paper §7): three identical fingers with
     /// three revolute joints each, links 20/55/54 mm, bases on a 50 mm circle at
     /// z = −80 mm, every base z axis (joint 1) pointing horizontally at the hand
     /// centre and every base x axis pointing down (−z_h).
@@ -75,7 +75,7 @@ impl HandModel {
         let [l1, l2, l3] = KARLSRUHE_LINKS_M;
         let (r, z) = (KARLSRUHE_BASE_RADIUS_M, KARLSRUHE_BASE_Z_M);
         let (s30, c30) = (0.5, 3f64.sqrt() / 2.0);
-        // Seed 003 §7, hr_b,h and hA_b,h (rows of the rotation matrices; the
+        // The Karlsruhe paper §7, hr_b,h and hA_b,h (rows of the rotation matrices; the
         // scan lost the minus signs of the third rows and of hr_b1 — restored so
         // that every hA_b is a proper rotation, see docs/math/hand.md).
         let bases = [
@@ -142,7 +142,7 @@ impl HandModel {
         HandModel::new("karlsruhe", fingers).expect("karlsruhe preset is a valid hand")
     }
 
-    /// Murray's Styx (seed 001 App. A.1, A.3): two planar fingers of two revolute
+    /// Murray's Styx (Murray 1989 App. A.1, A.3): two planar fingers of two revolute
     /// joints in the hand's xy plane, bases at (∓b/2, 0, 0), angles measured from
     /// +y and positive clockwise (joint axes −z), so that the fingertip centre is
     /// `(l1 sin θ1 + l2 sin(θ1+θ2) ∓ b/2, l1 cos θ1 + l2 cos(θ1+θ2), 0)`.
@@ -194,7 +194,7 @@ impl HandModel {
         HandModel::new("styx", fingers).expect("styx preset is a valid hand")
     }
 
-    /// Barkat & Lallemand's gripper (seed 002 §4.1, Fig. 3): finger 1 prismatic
+    /// Barkat & Lallemand's gripper (Barkat & Lallemand 1994 §4.1, Fig. 3): finger 1 prismatic
     /// along +x (X_A1 = q1, Y_A1 = 0), fingers 2 and 3 revolute about +z through
     /// (0, ±b, 0) with radius r (X_A = r cos q, Y_A = ±b + r sin q), point
     /// fingertips in the plane Z = 0. Effort limits S1max = 10 N, S2max = S3max =

@@ -1,5 +1,5 @@
 //! Rigid-body mathematics: SE(3) poses, twists, wrenches and their adjoints,
-//! screw motions (seed 003 §3.1) and velocity profiles. SI units, `f64`, nalgebra.
+//! screw motions (the Karlsruhe paper §3.1) and velocity profiles. SI units, `f64`, nalgebra.
 
 mod profile;
 mod screw;

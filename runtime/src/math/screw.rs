@@ -1,4 +1,4 @@
-//! Screw motions of the object (seed 003 §3.1): a rotation by φ(t) about the axis
+//! Screw motions of the object (the Karlsruhe paper §3.1): a rotation by φ(t) about the axis
 //! `p + u·t` combined with a translation s(t) along the unit vector `a`. Pose and
 //! velocity are closed form at every time; nothing is finite-differenced.
 //! Translations (φ = 0) and rotations (s = 0) are special cases.

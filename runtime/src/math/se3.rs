@@ -1,5 +1,5 @@
 //! SE(3) types: `Pose` (nalgebra isometry), `Twist` and `Wrench` with their
-//! adjoint transformations (Murray, Li & Sastry conventions, as in seed 001 §2).
+//! adjoint transformations (Murray, Li & Sastry conventions, as in Murray 1989 §2).
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Vector3, Vector6};
 

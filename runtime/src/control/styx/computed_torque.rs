@@ -1,4 +1,4 @@
-//! Generalised computed torque (seed 001 §3.4, eq. 3.7, after Li, Hsu and Sastry):
+//! Generalised computed torque (Murray 1989 §3.4, eq. 3.7, after Li, Hsu and Sastry):
 //! `τ = J_hᵀ G⁺ [M_h (Ẍ_d + K_v ė + K_p e) + C_h Ẋ + N_h] (+ J_hᵀ f_N)`, giving
 //! the linear error equation `ë + K_v ė + K_p e = 0` (eq. 3.9) when the model holds.
 

@@ -1,4 +1,4 @@
-//! Force transformation (seed 001 §3.3, eq. 3.6): a computed-torque law for the
+//! Force transformation (Murray 1989 §3.3, eq. 3.6): a computed-torque law for the
 //! object alone, `F_o = M_o (Ẍ_d + K_v ė_x + K_p e_x)`, mapped to the fingertips by
 //! G⁺ and to the joints by J_hᵀ: `τ = J_hᵀ G⁺ F_o (+ J_hᵀ f_N)`. It ignores the
 //! finger dynamics, which on Styx dominate (§4.1.2).

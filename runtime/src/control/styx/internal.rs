@@ -1,4 +1,4 @@
-//! The choice of the internal (grasp) force f_N ∈ N(G) (seed 001 §3.6).
+//! The choice of the internal (grasp) force f_N ∈ N(G) (Murray 1989 §3.6).
 //!
 //! For two fingers N(G) is spanned by the squeeze along the line through the
 //! contacts, `f_N = s [e; −e]` (e = unit vector from the left to the right

@@ -1,4 +1,4 @@
-//! Individual joint control (seed 001 §3.2, eq. 3.4): the desired object motion is
+//! Individual joint control (Murray 1989 §3.2, eq. 3.4): the desired object motion is
 //! turned into joint trajectories by the inverse kinematics of the grasp — which
 //! needs the object radius — and each finger runs a computed-torque law in joint
 //! space, `τ = M(θ)(θ̈_d + K_v ė_θ + K_p e_θ) + C(θ, θ̇)θ̇ + N + J_hᵀ f_N`

@@ -1,4 +1,4 @@
-//! The Styx two-finger planar hand and its controllers (seed 001 §2–4, App. A–B):
+//! The Styx two-finger planar hand and its controllers (Murray 1989 §2–4, App. A–B):
 //! closed-form finger kinematics and Lagrangian dynamics ([`model`]), the grasp
 //! map G and its null space (eq. A.1, A.2), the hand dynamics in object
 //! coordinates M_h, C_h, N_h ([`object`], eq. 2.34), the rolling-contact plant

@@ -1,4 +1,4 @@
-//! The Styx hand and its object in closed form (seed 001 §2, App. A.1–A.3):
+//! The Styx hand and its object in closed form (Murray 1989 §2, App. A.1–A.3):
 //! finger kinematics `K_i`, Jacobians `J_i`, `J̇_i θ̇_i`, the Lagrangian finger
 //! dynamics `M_i(θ_i)`, `C_i(θ_i, θ̇_i)` with Murray's coefficients A1, A2, B1, B2
 //! (App. A.2), the disc object (m_o, I_o), and the planar grasp map G of eq. A.1

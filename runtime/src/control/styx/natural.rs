@@ -1,4 +1,4 @@
-//! Natural control (seed 001 §3.5, eq. 3.10, after Koditschek):
+//! Natural control (Murray 1989 §3.5, eq. 3.10, after Koditschek):
 //! `τ = J_hᵀ G⁺ [M_h Ẍ_d + C_h(X, Ẋ) Ẋ_d + K_v ė + K_p e + N_h] (+ J_hᵀ f_N)`;
 //! stable for any K_p, K_v > 0 by the skew symmetry of Ṁ_h − 2C_h, but the gains
 //! are forces per metre, not frequencies (§4.1.4), hence the "equivalent gain"

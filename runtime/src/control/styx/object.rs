@@ -1,4 +1,4 @@
-//! Hand dynamics in object coordinates (seed 001 §2.4, eq. 2.28–2.34), for point
+//! Hand dynamics in object coordinates (Murray 1989 §2.4, eq. 2.28–2.34), for point
 //! contacts at the fingertip centres as the Styx controllers model them (§4,
 //! assumption 3):
 //!

@@ -1,4 +1,4 @@
-//! The sampled Styx loop of seed 001 §4 and App. B: a control loop (120 Hz) that
+//! The sampled Styx loop of Murray 1989 §4 and App. B: a control loop (120 Hz) that
 //! reads the quantised encoders, estimates X and Ẋ from them (backward
 //! differences, as the `K (e − K_z e_last)` PD of App. B), evaluates the chosen
 //! law with model terms held from the update loop (25 Hz: J_h, G⁺, M, M_h, C_h,
@@ -27,7 +27,7 @@ use super::plant::{initial_joints, ContactForce, Plant};
 use super::stiffness::Stiffness;
 use super::StyxError;
 
-/// The five controllers of seed 001 §3.
+/// The five controllers of Murray 1989 §3.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ControllerKind {
     /// Individual joint control (eq. 3.4).

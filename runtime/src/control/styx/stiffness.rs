@@ -1,4 +1,4 @@
-//! Stiffness control (seed 001 §3.5, eq. 3.11, after Sadegh and Slotine–Li):
+//! Stiffness control (Murray 1989 §3.5, eq. 3.11, after Sadegh and Slotine–Li):
 //! `f = M_h (Ẍ_d + λ ė) + C_h(X, Ẋ)(Ẋ_d + λ e) + N_h + K_p e + K_v ė`,
 //! `τ = J_hᵀ G⁺ f (+ J_hᵀ f_N)`. The scan prints Ẍ_o, Ẋ_o in the feedforward
 //! terms; the closed loop (3.12) and the Lyapunov argument (3.13–3.17) need the

@@ -1,4 +1,4 @@
-//! Tests of the Styx model, plant and controllers against seed 001 (§2, §4,
+//! Tests of the Styx model, plant and controllers against Murray 1989 (§2, §4,
 //! App. A.1–A.3) and against the hand module.
 
 use super::model::{grasp_map_offsets, hand_jacobian, pseudo_inverse};
@@ -99,7 +99,7 @@ fn closed_form_dynamics_equal_crba_and_rnea() {
 
 #[test]
 fn grasp_map_is_eq_a1_and_its_null_space_is_eq_a2() {
-    // Seed 001 eq. A.1/A.2: G = [[1,0,1,0],[0,1,0,1],[±r sin φ, ∓r cos φ, …]] has
+    // Murray 1989 eq. A.1/A.2: G = [[1,0,1,0],[0,1,0,1],[±r sin φ, ∓r cos φ, …]] has
     // rank 3 and null space [cos φ, sin φ, −cos φ, −sin φ]ᵀ; r = 2.5 cm. The SVD
     // null vector is parallel to it (|cos| = 1 within 1e-12) and G n = 0 (1e-15).
     let r = 0.025;
@@ -308,7 +308,7 @@ fn run(cfg: &StyxConfig) -> ExperimentResult {
 
 #[test]
 fn circle_experiment_reproduces_the_paper_ranking() {
-    // Seed 001 §4: 5 cm circle at 0.5 Hz, ω_n = 2.5 Hz, ζ = 0.5, 25 Hz update /
+    // Murray 1989 §4: 5 cm circle at 0.5 Hz, ω_n = 2.5 Hz, ζ = 0.5, 25 Hz update /
     // 120 Hz control, 2000-count encoders. Paper (§4.1, §4.4): computed torque and
     // joint control best, force transformation poor, computed torque's
     // orientation error "much lower" than joint control's. Asserted: FT's RMS

@@ -1,4 +1,4 @@
-//! Finger compliance of seed 002 (Barkat & Lallemand), Appendix and §4.2.2: each
+//! Finger compliance of Barkat & Lallemand 1994, Appendix and §4.2.2: each
 //! finger, joints locked, is an angled elastic beam (Fig. 11) whose tip deflects by
 //! `C F` under the tip load `F`; `C = B C_local Bᵀ` (eq. 27) with B the rotation from
 //! the finger's local base to the gripper frame R.
@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// An angled elastic finger beam (seed 002, Fig. 11): a segment of length `l` clamped
+/// An angled elastic finger beam (Barkat & Lallemand 1994, Fig. 11): a segment of length `l` clamped
 /// at the finger's (locked) joint end and running along `l_dir`, then a segment of
 /// length `h` along `h_dir` (perpendicular to `l_dir`) ending at the fingertip.
 ///
@@ -65,7 +65,7 @@ impl FingerBeam {
         Some(Matrix3::from_columns(&[e1, e2, e3]))
     }
 
-    /// The compliance matrix in the local base (seed 002, Appendix):
+    /// The compliance matrix in the local base (Barkat & Lallemand 1994, Appendix):
     ///
     /// ```text
     /// c11 = l/ES + h²(h/3 + l)/EI + h/GS

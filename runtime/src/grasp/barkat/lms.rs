@@ -1,4 +1,4 @@
-//! The three-finger gripper of the L.M.S. Poitiers used in seed 002 §4 (Fig. 2, 3,
+//! The three-finger gripper of the L.M.S. Poitiers used in Barkat & Lallemand 1994 §4 (Fig. 2, 3,
 //! 11): finger C1 prismatic along x, fingers C2, C3 revolute about z. The scan gives
 //! neither the joint positions nor the beam dimensions; the values here are
 //! reconstructed from the paper's Tables 1 and 2 (docs/math/barkat.md §3–4).

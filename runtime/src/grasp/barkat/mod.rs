@@ -1,4 +1,4 @@
-//! Barkat & Lallemand's hyperstatic grasp with finger compliance (seed 002 §2–4):
+//! Barkat & Lallemand's hyperstatic grasp with finger compliance (Barkat & Lallemand 1994 §2–4):
 //! the grasping forces, securing efforts, joint variations and object displacement
 //! of a multi-finger gripper whose fingers bend, chosen by the cone-angle criterion.
 //!

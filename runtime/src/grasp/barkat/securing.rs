@@ -1,4 +1,4 @@
-//! The numerical model of Barkat & Lallemand's securing problem (seed 002 §3–4):
+//! The numerical model of Barkat & Lallemand's securing problem (Barkat & Lallemand 1994 §3–4):
 //! the affine family of states left by equilibrium (eq. 1–2), continuity
 //! (eq. 19) and securing (eq. 23), its exact cone and bound constraints (eq. 26,
 //! `T ≤ μ N`), the phase-1 SOCP and the Levenberg–Marquardt steps on the
@@ -402,7 +402,7 @@ fn phase_one(pb: &BarkatProblem, af: &Affine) -> Result<(DVector<f64>, f64), Bar
     Ok((DVector::from_column_slice(&x[..k]), x[k]))
 }
 
-/// Solves the Barkat–Lallemand securing problem (seed 002 §3): among all states
+/// Solves the Barkat–Lallemand securing problem (Barkat & Lallemand 1994 §3): among all states
 /// satisfying equilibrium, continuity and securing, with forces inside their cones
 /// and |S| ≤ S_max, the one minimising Σ (arctan(T_i/N_i) − φ_i)².
 ///

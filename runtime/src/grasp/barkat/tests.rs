@@ -1,4 +1,4 @@
-//! Tests of the Barkat–Lallemand securing model against seed 002, Tables 1 and 2.
+//! Tests of the Barkat–Lallemand securing model against Barkat & Lallemand 1994, Tables 1 and 2.
 
 use super::securing::{build, residuals, validate};
 use super::*;
@@ -7,7 +7,7 @@ use nalgebra::DVector;
 const MM: f64 = 1e-3;
 
 fn table2_contacts() -> Vec<BarkatContact> {
-    // Seed 002, Table 2-a: points in mm, outward normals; μ = 0.8391.
+    // Barkat & Lallemand 1994, Table 2-a: points in mm, outward normals; μ = 0.8391.
     let pts = [(-55.88, 0.0), (-31.88, 13.86), (-31.88, -13.86)];
     let outward = [(-1.0, 0.0), (0.5, 0.866), (0.5, -0.866)];
     pts.iter()
@@ -53,7 +53,7 @@ fn on_cone_boundary(f: &FingerSolution, tol: f64) {
     );
 }
 
-/// Seed 002, Table 2-b: every grasping force (3.178, ≈0, 2.667) N in its contact
+/// Barkat & Lallemand 1994, Table 2-b: every grasping force (3.178, ≈0, 2.667) N in its contact
 /// frame (normal, horizontal tangent, vertical tangent), on the cone boundary;
 /// S1 = 3.17790 N, S2 = −S3 = 0.081211 N·m. Tolerance 0.002 N / 0.001 N·m.
 #[test]
@@ -90,7 +90,7 @@ fn table2_symmetric_grasp_forces_and_securing() {
     assert!(sol.objective < 1e-12, "objective {}", sol.objective);
 }
 
-/// Seed 002, Table 2-b: δq = (0.06603 mm, 0.001996 rad, −0.001996 rad),
+/// Barkat & Lallemand 1994, Table 2-b: δq = (0.06603 mm, 0.001996 rad, −0.001996 rad),
 /// GG' = (0.04092, ≈0, −0.01077) mm, θ = (≈0, 0.8241e-3, ≈0) rad. They depend on the
 /// Fig. 11 beams, whose dimensions the scan lacks: with the reconstructed round
 /// parameters (aluminium, 5 mm square, h = 35 mm, l = 15 / 32.14 mm) the model gives
@@ -259,7 +259,7 @@ fn mechanism_and_bad_input_are_errors() {
     );
 }
 
-/// The nonsymmetrical workpiece of seed 002, Table 1 (Fig. 5), with S_max =
+/// The nonsymmetrical workpiece of Barkat & Lallemand 1994, Table 1 (Fig. 5), with S_max =
 /// (8 N, 0.29 N·m, 0.29 N·m) and μ = (0.90, 0.589, 0.70).
 fn table1_problem() -> BarkatProblem {
     let pts = [(-66.34, -0.000121), (-5.247, 49.67), (-31.67, -12.46)];
@@ -297,7 +297,7 @@ fn table1_paper_forces() -> Vec<Vector3<f64>> {
     .collect()
 }
 
-/// Seed 002, Table 1-b, evaluated through the model (no optimisation): the paper's
+/// Barkat & Lallemand 1994, Table 1-b, evaluated through the model (no optimisation): the paper's
 /// forces balance the 8 N weight, lie on their cones, and give S1 = 7.9340 N,
 /// S2 = 0.07861 N·m (the scan prints 0.7861, above its own 0.29 bound: a dropped
 /// zero), S3 = −0.268 N·m — an independent check of the joint geometry b = 17.965 mm
