@@ -1,5 +1,5 @@
 //! Checking of declarations: objects and fixtures with their analytic shapes,
-//! and hands (finger chains of joints and links, seed 003 §7 for Karlsruhe);
+//! and hands (finger chains of joints and links, the Karlsruhe paper §7 for Karlsruhe);
 //! grasps are checked in `grasp`.
 
 use super::{Checker, Kind};

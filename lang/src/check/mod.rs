@@ -1,11 +1,11 @@
 //! The checker: resolves names, computes the dimension of every expression,
 //! checks ranges and move rules, expands task calls and `repeat`, and builds the
-//! SI [`Program`] the runtime executes (DESIGN §1, §3).
+//! SI [`Program`] the runtime executes (docs/design.md §1, §3).
 //!
 //! It collects every error it can find rather than stopping at the first; a value
 //! that failed to check becomes `Value::Unknown`, which is silently accepted
 //! downstream so that one mistake gives one diagnostic, not a cascade.
-//! Move rules follow seed 003 §2: GUARDED_MOVE needs a sensor condition
+//! Move rules follow the Karlsruhe paper §2: GUARDED_MOVE needs a sensor condition
 //! (`until`), COMPLIANT_MOVE an object stiffness; FREE_MOVE takes neither.
 
 mod body;

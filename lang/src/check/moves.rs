@@ -1,4 +1,4 @@
-//! Checking of moves (seed 003 §2: FREE_MOVE, GUARDED_MOVE, COMPLIANT_MOVE with
+//! Checking of moves (the Karlsruhe paper §2: FREE_MOVE, GUARDED_MOVE, COMPLIANT_MOVE with
 //! their motion, force, sensor and stiffness specs), reports and expectations.
 
 use super::{Checker, Kind};
@@ -170,7 +170,7 @@ impl Checker {
                 }
             }
         }
-        // Move rules of seed 003 §2.
+        // Move rules of the Karlsruhe paper §2.
         match kind {
             MoveKind::Guarded if seen_until.is_none() => {
                 let d = Diagnostic::new(
@@ -629,7 +629,7 @@ impl Checker {
                     .resolve(area, &[Kind::Forces], "a force area")
                     .is_some();
                 let a = self.bind_args(args, &["max_stability", "accuracy"], "optimal over");
-                // Stability Ψ is a distance to the cone faces in force units (seed 003
+                // Stability Ψ is a distance to the cone faces in force units (the Karlsruhe paper
                 // §5: the paper's 1100 and 0.01 are mN).
                 let max_stability = self.quantity_arg(
                     a.get("max_stability"),

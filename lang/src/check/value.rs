@@ -1,4 +1,4 @@
-//! Expression evaluation with dimensions (DESIGN §3: "arithmetic on quantities
+//! Expression evaluation with dimensions (docs/design.md §3: "arithmetic on quantities
 //! keeps units"): literals are converted to SI, dimensions propagate through
 //! `+ - * /`, and typed accessors (`num`, `vec3`, `pose`) report unit and type
 //! mismatches at the expression's span with a "write `10 N`" help line.

@@ -1,6 +1,6 @@
 //! The checked program: what the language front end hands to the runtime, in SI units, without source text.
 //!
-//! Produced by `dexl_lang::check_source` (DESIGN §1: AST → check → `Program`).
+//! Produced by `dexl_lang::check_source` (docs/design.md §1: AST → check → `Program`).
 //! Everything is SI (m, kg, s, N, rad) and the field names say the unit
 //! (`duration_s`, `radius_m`, `force_n`, `moment_n_m`). Vectors are `[f64; 3]`,
 //! poses are a [`Placement`] (position + unit quaternion). Task calls and `repeat`
@@ -9,9 +9,9 @@
 //! `Program::files[span.file]`, for error reports only.
 //!
 //! Conventions kept from the papers: contact normals point INTO the object (the
-//! direction a finger pushes, seed 003 §4.1); a force area is a box of external
-//! wrenches (fx … mz, seed 003 §5); FREE_MOVE / GUARDED_MOVE / COMPLIANT_MOVE are
-//! the three move types of seed 003 §2.
+//! direction a finger pushes, the Karlsruhe paper §4.1); a force area is a box of external
+//! wrenches (fx … mz, the Karlsruhe paper §5); FREE_MOVE / GUARDED_MOVE / COMPLIANT_MOVE are
+//! the three move types of the Karlsruhe paper §2.
 
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -95,14 +95,14 @@ impl Default for Settings {
     }
 }
 
-/// The world a program runs on (DESIGN §5).
+/// The world a program runs on (docs/design.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Backend {
     /// Exact kinematics, no physics (the default).
     Kinematic,
     /// rapier3d physics.
     Rapier,
-    /// Planar two-finger Styx dynamics (seed 001).
+    /// Planar two-finger Styx dynamics (Murray 1989).
     Styx,
 }
 
@@ -159,7 +159,7 @@ impl Placement {
     }
 }
 
-/// Analytic shapes (DESIGN §2 geometry), parameters in SI. Each shape's own frame:
+/// Analytic shapes (docs/design.md §2 geometry), parameters in SI. Each shape's own frame:
 /// centred at the origin unless noted, symmetry axis z.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
@@ -278,7 +278,7 @@ pub struct Finger {
     pub joints: Vec<Joint>,
     /// Fingertip.
     pub tip: Tip,
-    /// Lumped tip compliance (`compliance = 0.01 mm/N`), m/N, for Barkat's model (seed 002).
+    /// Lumped tip compliance (`compliance = 0.01 mm/N`), m/N, for Barkat's model (Barkat & Lallemand 1994).
     pub compliance_m_per_n: Option<f64>,
     /// Definition span.
     pub span: Span,
@@ -334,7 +334,7 @@ pub enum Tip {
     },
 }
 
-/// Contact model (seed 003 §4.1).
+/// Contact model (the Karlsruhe paper §4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ContactModelKind {
     /// Frictionless point.
@@ -490,7 +490,7 @@ pub enum SurfaceCoords {
     },
 }
 
-/// A task force area: a box of external wrenches on the object (seed 003 §5),
+/// A task force area: a box of external wrenches on the object (the Karlsruhe paper §5),
 /// components not written are [0, 0].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ForceArea {

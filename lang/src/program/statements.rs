@@ -1,5 +1,5 @@
 //! The executable part of the checked program: statements in execution order —
-//! grasps, loads, the three move types of seed 003 §2 with their motion, force,
+//! grasps, loads, the three move types of the Karlsruhe paper §2 with their motion, force,
 //! sensor and stiffness specs, reports and expectations — and the measured
 //! quantities conditions and expectations read. SI units, spans, no source text.
 
@@ -50,7 +50,7 @@ pub struct Load {
     pub span: Span,
 }
 
-/// The three move types of seed 003 §2.
+/// The three move types of the Karlsruhe paper §2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MoveKind {
     /// FREE_MOVE: motion without environment contact.
@@ -99,7 +99,7 @@ pub struct Move {
     pub span: Span,
 }
 
-/// Object motion of a move (seed 003 §3.1).
+/// Object motion of a move (the Karlsruhe paper §3.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Motion {
     /// Translation by a displacement, m.
@@ -133,7 +133,7 @@ pub enum Motion {
         /// Target pose in the world.
         pose: Placement,
     },
-    /// Circle of the object origin in a plane (Styx experiment, seed 001 §4).
+    /// Circle of the object origin in a plane (Styx experiment, Murray 1989 §4).
     Circle {
         /// Centre, m.
         center_m: [f64; 3],
@@ -182,7 +182,7 @@ pub enum ProfileKind {
     Linear,
 }
 
-/// How the max-margin problem is solved (seed 003 §6).
+/// How the max-margin problem is solved (the Karlsruhe paper §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MarginMethod {
     /// Exact Chebyshev-centre LP (default).
@@ -191,7 +191,7 @@ pub enum MarginMethod {
     HookeJeeves,
 }
 
-/// How grasp forces are chosen (DESIGN §3 force_spec, §4).
+/// How grasp forces are chosen (docs/design.md §3 force_spec, §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum ForceSpec {
     /// Fixed internal force coordinates λ (N), f = G⁺(−w) + Nλ.
@@ -201,24 +201,24 @@ pub enum ForceSpec {
     },
     /// Minimise Σ f_n.
     MinNormal,
-    /// Maximise the smallest distance to a friction pyramid face (seed 003 §6).
+    /// Maximise the smallest distance to a friction pyramid face (the Karlsruhe paper §6).
     MaxMargin {
         /// Solver.
         method: MarginMethod,
         /// Pyramid facets (4 = μ/√2 inscribed); default 4.
         facets: u32,
     },
-    /// Stability search Ψ with a minimum security Ω (seed 003 §5).
+    /// Stability search Ψ with a minimum security Ω (the Karlsruhe paper §5).
     Stable {
         /// Ω_min (dimensionless, as in the paper).
         min_security: f64,
     },
-    /// Security search Ω with a minimum stability Ψ (seed 003 §5).
+    /// Security search Ω with a minimum stability Ψ (the Karlsruhe paper §5).
     Secure {
         /// Ψ_min (dimensionless).
         min_stability: f64,
     },
-    /// Interval search over a task force area (seed 003 §5).
+    /// Interval search over a task force area (the Karlsruhe paper §5).
     OptimalOver {
         /// Name of the [`ForceArea`].
         area: String,
@@ -227,7 +227,7 @@ pub enum ForceSpec {
         /// Accuracy ε of the interval search (N), if given.
         accuracy: Option<f64>,
     },
-    /// Barkat & Lallemand hyperstatic grasp (seed 002).
+    /// Barkat & Lallemand hyperstatic grasp (Barkat & Lallemand 1994).
     Barkat {
         /// Securing force/torque limit |S| ≤ S_max, if given (N or N·m per joint kind).
         s_max: Option<f64>,
@@ -266,7 +266,7 @@ pub struct ConditionAtom {
     pub span: Span,
 }
 
-/// The sensor tests of DESIGN §3 sensor_spec.
+/// The sensor tests of docs/design.md §3 sensor_spec.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SensorTest {
     /// The two bodies touch (`contact(peg, block)`).
@@ -407,7 +407,7 @@ pub enum Measured {
     },
 }
 
-/// Object stiffness for COMPLIANT_MOVE (seed 003 §2).
+/// Object stiffness for COMPLIANT_MOVE (the Karlsruhe paper §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Stiffness {
     /// The 6×6 stiffness matrix in SI, rows/columns (x, y, z, rx, ry, rz):

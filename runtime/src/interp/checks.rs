@@ -1,4 +1,4 @@
-//! The checks every step's grasp forces must pass (seed 003 §4–6): each contact
+//! The checks every step's grasp forces must pass (the Karlsruhe paper §4–6): each contact
 //! inside its friction cone (and, for soft fingers, its torsional limit), normal
 //! forces within the grasp's bounds, joint torques τ = J_pᵀ R f within the hand's
 //! limits; each failure names the finger and says by how much. Which contacts slip

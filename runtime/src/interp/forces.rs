@@ -1,10 +1,10 @@
 //! Grasp forces during a run: turns a move's force spec into contact forces at every
 //! step, `f = G⁺(−w) + (internal part)`, and checks what every solution must satisfy:
 //! equilibrium, friction cones, normal-force bounds and joint torque limits, naming
-//! the finger and the amount when one fails (seed 003 §4–6).
+//! the finger and the amount when one fails (the Karlsruhe paper §4–6).
 //!
 //! Internal forces given by the script (`internal (λ…)`) and found by the interval
-//! search over a task area are held as pairwise squeezes (seed 003 §4.3,
+//! search over a task area are held as pairwise squeezes (the Karlsruhe paper §4.3,
 //! [`squeeze_basis`]) rather than as coordinates in an arbitrary null-space basis, so
 //! they keep their meaning while the contacts roll.
 
@@ -121,7 +121,7 @@ fn stability_error(e: StabilityError, span: Span) -> RunError {
 /// interval search) lives here.
 ///
 /// The stability and security searches and the interval search plan the internal
-/// forces once, at the start of the move, as the paper's planner does (seed 003 §7:
+/// forces once, at the start of the move, as the paper's planner does (the Karlsruhe paper §7:
 /// the force parameters are determined for the task, then executed); equilibrium
 /// is kept exactly at every step by the G⁺(−w) part. The interpreter re-plans when
 /// a contact would leave its friction cone.
@@ -129,10 +129,10 @@ fn stability_error(e: StabilityError, span: Span) -> RunError {
 pub enum ForcePlan {
     /// f = G⁺(−w) + E s with fixed squeezes s.
     Squeeze(Vec<f64>),
-    /// Least total normal force over exact cones, re-solved every step (seed 003 §6);
+    /// Least total normal force over exact cones, re-solved every step (the Karlsruhe paper §6);
     /// the solver is kept between steps.
     MinNormal(Box<MinNormalSolver>),
-    /// Largest distance to the friction-pyramid faces, every step (seed 003 §6).
+    /// Largest distance to the friction-pyramid faces, every step (the Karlsruhe paper §6).
     MaxMargin(Box<MaxMarginSolver>),
     /// The paper's Hooke–Jeeves search for the same margin, every step.
     HookeJeeves(usize),
@@ -244,12 +244,12 @@ impl ForcePlan {
                 program::MarginMethod::HookeJeeves => ForcePlan::HookeJeeves(*facets as usize),
             }),
             ForceSpec::Barkat { s_max, .. } => {
-                // Seed 002: the most secure forces of the hyperstatic grasp with the
+                // Barkat & Lallemand 1994: the most secure forces of the hyperstatic grasp with the
                 // paper's gripper, planned once per move like the other searches.
                 let Some((bc, model)) = barkat_gripper(contacts, *s_max) else {
                     return Err(RunError::new(
                         "dexl::run::not_supported",
-                        "Barkat's hyperstatic model is for three PF fingertip contacts (seed 002)",
+                        "Barkat's hyperstatic model is for three PF fingertip contacts (Barkat & Lallemand 1994)",
                         "grasp with three PF contacts, or choose `min_normal` / `max_margin`",
                     )
                     .at(span));
@@ -385,7 +385,7 @@ pub fn spec_name(spec: &ForceSpec) -> &'static str {
     }
 }
 
-/// Barkat & Lallemand's gripper (seed 002) holding three PF contacts: the contacts
+/// Barkat & Lallemand's gripper (Barkat & Lallemand 1994) holding three PF contacts: the contacts
 /// as its model takes them, and the model with securing limit `s_max` on every
 /// finger (none when absent). `None` for any other grasp.
 pub fn barkat_gripper(

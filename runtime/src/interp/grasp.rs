@@ -1,9 +1,9 @@
 //! The active grasp and its per-step contact state: puts the fingers on the object
 //! (inverse kinematics, contact coordinates on both surfaces), advances rolling
-//! contacts by Montana's equations (seed 003 §3.3, seed 004 §2) and projects them
+//! contacts by Montana's equations (the Karlsruhe paper §3.3, Montana §2) and projects them
 //! back onto the contact constraint, on top of `hand::HandState` with one forward
 //! kinematics pass per finger per step; the torque maps τ = J_pᵀ R f of each
-//! contact (seed 003 §6); the world a backend is built from.
+//! contact (the Karlsruhe paper §6); the world a backend is built from.
 
 use super::error::RunError;
 use super::forces::ForceSolution;

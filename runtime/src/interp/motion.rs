@@ -1,4 +1,4 @@
-//! Planned object motions of a move (seed 003 §3.1): the motion specs of a checked
+//! Planned object motions of a move (the Karlsruhe paper §3.1): the motion specs of a checked
 //! program (`translate`, `rotate`, `screw`, `to`, `circle`, `path`) turned into
 //! closed-form trajectories with exact velocities, timed by `in T` or `at speed`.
 

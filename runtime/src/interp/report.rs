@@ -1,6 +1,6 @@
 //! What a run tells its user: the per-move summary, `report grasp` (rank of G, force
-//! closure and prehensility, seed 001 §2; Montana's stability and manipulability for
-//! two-finger grasps, seed 004), `report forces` by any method (seed 002, seed 003
+//! closure and prehensility, Murray 1989 §2; Montana's stability and manipulability for
+//! two-finger grasps), `report forces` by any method (Barkat & Lallemand 1994, the Karlsruhe paper
 //! §5–6), expectations, and the text and JSON forms of all of it. JSON keys are SI
 //! with the unit in the name.
 
@@ -598,7 +598,7 @@ fn infeasible_json(method: &str, why: String) -> Value {
 /// rigid-body modes are undamped and never better than borderline.
 const ROLLING_RESISTANCE: f64 = 0.002;
 
-/// Montana's analysis of a two-contact grasp (seed 004): curvature of the object at
+/// Montana's analysis of a two-contact grasp: curvature of the object at
 /// each contact from its surface patch, fingertip curvature from the hand (flat
 /// pads for analysis grasps), the normal forces of the min-normal solution (a unit
 /// squeeze when the load needs none).
@@ -813,7 +813,7 @@ fn forces_report(
     }
 }
 
-/// Barkat & Lallemand's hyperstatic grasp (seed 002) with the paper's gripper
+/// Barkat & Lallemand's hyperstatic grasp (Barkat & Lallemand 1994) with the paper's gripper
 /// (finger 1 prismatic, fingers 2–3 revolute, compliance of Fig. 11).
 fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Option<f64>) -> Value {
     let g = &program.grasps[gi];
@@ -823,7 +823,8 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
     let Some((bc, model)) = super::forces::barkat_gripper(contacts, s_max) else {
         return infeasible_json(
             "barkat",
-            "Barkat's model is for three PF fingertip contacts (seed 002)".to_string(),
+            "Barkat's model is for three PF fingertip contacts (Barkat & Lallemand 1994)"
+                .to_string(),
         );
     };
     let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;

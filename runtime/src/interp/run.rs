@@ -1,4 +1,4 @@
-//! The interpreter (DESIGN.md §1): executes a checked program statement by
+//! The interpreter (docs/design.md §1): executes a checked program statement by
 //! statement — grasps, moves, loads, reports, expectations — keeping the live
 //! world between them (object poses, the active grasp, the hands' joints, the last
 //! sensed snapshot). The rooms: `grasp.rs` (establishment and per-step contact

@@ -1,4 +1,4 @@
-//! Sensing and stop conditions (DESIGN.md §5, seed 003 §2's sensor spec): a move's
+//! Sensing and stop conditions (docs/design.md §5, the Karlsruhe paper §2's sensor spec): a move's
 //! `until` condition and an `expect`'s quantity are compiled once against the
 //! program and the active grasp — names resolved to indices, the bodies a distance
 //! needs built — and then evaluated as pure functions of a [`Sensors`] snapshot.

@@ -1,4 +1,4 @@
-//! A session (DESIGN.md §5): a checked program prefix and the live world, fed one
+//! A session (docs/design.md §5): a checked program prefix and the live world, fed one
 //! fragment at a time. `eval` checks a fragment (one statement, a block, or a whole
 //! file) in the context of everything accepted before it, executes its statements
 //! on the world as the earlier ones left it, and keeps the state. `dexl run` is a

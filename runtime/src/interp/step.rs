@@ -1,5 +1,5 @@
-//! The step loop of one move (DESIGN.md §1): per step the planned object motion
-//! (seed 003 §3.1) → rolling contacts (Montana's equations) → the backend, which
+//! The step loop of one move (docs/design.md §1): per step the planned object motion
+//! (the Karlsruhe paper §3.1) → rolling contacts (Montana's equations) → the backend, which
 //! answers with a `Sensors` snapshot → the fingers projected onto the object as it
 //! is → grasp forces for the load as sensed and their checks → one trace record →
 //! the stop condition, a pure function of the snapshot. On a backend that can

@@ -1,5 +1,5 @@
 //! Checking of grasps (contact model P / PF / SF, μ, surface coordinates or
-//! point + inward normal, seed 003 §4.1) and of the surface coordinates of each
+//! point + inward normal, the Karlsruhe paper §4.1) and of the surface coordinates of each
 //! analytic shape: the grasp half of the declarations of `body`.
 
 use super::*;

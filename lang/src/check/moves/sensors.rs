@@ -1,4 +1,4 @@
-//! Checking of sensor specs (seed 003 §2, DESIGN §3 `until COND`): the fingers
+//! Checking of sensor specs (the Karlsruhe paper §2, docs/design.md §3 `until COND`): the fingers
 //! and bodies a condition names, measured quantities with their dimensions, and
 //! `or`/`and` conditions of `contact`, `slip`, `timeout` and comparisons; the
 //! expectations of `moves` measure the same quantities.
