@@ -446,3 +446,95 @@ impl Interpreter {
         Ok(quantity.value(&s))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::ContactSensor;
+    use crate::math::{Twist, Wrench};
+    use nalgebra::Vector3;
+
+    fn sensors(slipping: [bool; 3], fz: f64) -> Sensors {
+        Sensors {
+            t: 0.0,
+            object_pose: Pose::identity(),
+            object_twist: Twist::zero(),
+            env_wrench: Wrench::new(Vector3::new(0.0, 0.0, fz), Vector3::zeros()),
+            fixture_wrenches: Vec::new(),
+            env_contacts: Vec::new(),
+            contacts: slipping
+                .iter()
+                .map(|&s| ContactSensor {
+                    slipping: s,
+                    ..Default::default()
+                })
+                .collect(),
+            joints: Vec::new(),
+            probes: Vec::new(),
+        }
+    }
+
+    fn watch(cond: Cond) -> Watch {
+        Watch {
+            cond,
+            probes: Vec::new(),
+            slip: vec![true; 3],
+            names: vec!["f1".into(), "f2".into(), "f3".into()],
+        }
+    }
+
+    fn fz_over(v: f64) -> Cond {
+        Cond::Compare(
+            Quantity::EnvWrench(WrenchComponent::Fz),
+            CompareOp::Gt,
+            v,
+            format!("fz > {v} N"),
+        )
+    }
+
+    fn text(h: Option<Vec<Held>>) -> Option<String> {
+        h.map(|h| report::StopReason::Held(h).to_string())
+    }
+
+    /// A named slip holds for its contact only; `any` names the first that slips.
+    #[test]
+    fn slip_names_its_contact() {
+        let s = sensors([false, true, false], 0.0);
+        assert_eq!(text(watch(Cond::Slip(Some(0))).holds(&s, 0.0)), None);
+        assert_eq!(
+            text(watch(Cond::Slip(Some(1))).holds(&s, 0.0)).as_deref(),
+            Some("slip(f2)")
+        );
+        assert_eq!(
+            text(watch(Cond::Slip(None)).holds(&s, 0.0)).as_deref(),
+            Some("slip(f2)")
+        );
+    }
+
+    /// `and` needs every term, `or` the first that holds; nesting composes, and a
+    /// failed branch leaves no atoms behind.
+    #[test]
+    fn and_or_compose_on_one_snapshot() {
+        let s = sensors([true, false, false], 0.5);
+        let both = Cond::And(vec![Cond::Slip(Some(0)), fz_over(0.1)]);
+        assert_eq!(
+            text(watch(both).holds(&s, 0.0)).as_deref(),
+            Some("slip(f1) and fz > 0.1 N")
+        );
+        let not_yet = Cond::And(vec![Cond::Slip(Some(0)), Cond::Timeout(1.0)]);
+        assert_eq!(text(watch(not_yet.clone()).holds(&s, 0.5)), None);
+        assert_eq!(
+            text(watch(not_yet).holds(&s, 1.0)).as_deref(),
+            Some("slip(f1) and timeout 1.000 s")
+        );
+        let nested = Cond::Or(vec![
+            Cond::And(vec![Cond::Slip(Some(1)), fz_over(0.1)]),
+            Cond::And(vec![fz_over(0.2), Cond::Slip(None)]),
+        ]);
+        assert_eq!(
+            text(watch(nested).holds(&s, 0.0)).as_deref(),
+            Some("fz > 0.2 N and slip(f1)")
+        );
+        assert_eq!(text(watch(fz_over(1.0)).holds(&s, 0.0)), None);
+    }
+}
