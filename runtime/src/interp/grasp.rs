@@ -398,7 +398,7 @@ impl Interpreter {
         let Some(g) = &self.grasp else {
             return (Vec::new(), Vec::new());
         };
-        let contacts = g
+        let contacts: Vec<ContactCommand> = g
             .contacts
             .iter()
             .enumerate()
@@ -411,7 +411,7 @@ impl Interpreter {
                 point: c.world_point,
             })
             .collect();
-        let joints = self.active_hand().map_or_else(Vec::new, |h| {
+        let mut joints: Vec<JointCommand> = self.active_hand().map_or_else(Vec::new, |h| {
             h.state
                 .q
                 .iter()
@@ -419,10 +419,24 @@ impl Interpreter {
                 .map(|(q, qd)| JointCommand {
                     q: q.iter().copied().collect(),
                     qdot: qd.iter().copied().collect(),
-                    tau: Vec::new(),
+                    tau: vec![0.0; q.len()],
                 })
                 .collect()
         });
+        // τ = J_pᵀ f: the joint torques with which each finger applies its planned
+        // force at its contact (the Karlsruhe paper §6), J_p the point Jacobian there.
+        if let (Some(h), Some(_)) = (self.active_hand(), &g.forces) {
+            for (c, cmd) in g.contacts.iter().zip(&contacts) {
+                let Some(fi) = c.finger else { continue };
+                let fm = &h.model.fingers()[fi];
+                let kin = &h.state.kinematics[fi];
+                let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+                let tau = point_jacobian_of(fm, kin, &p_tip).transpose() * cmd.force;
+                for (t, d) in joints[fi].tau.iter_mut().zip(tau.iter()) {
+                    *t += d;
+                }
+            }
+        }
         (contacts, joints)
     }
 
@@ -590,4 +604,62 @@ pub(super) fn project_fingers(
 /// A hand failure as a run error at `span`.
 pub(super) fn hand_error(e: HandError, span: Span) -> RunError {
     RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::interp::trace::NullSink;
+    use crate::interp::{Interpreter, RunOptions};
+
+    /// The commanded joint torques τ = J_pᵀ f are the torques the torque check maps
+    /// from the contact-frame forces (J_pᵀ R f), summed per finger.
+    #[test]
+    fn commanded_torques_are_the_checked_ones() {
+        let text = "use hand karlsruhe
+set timestep = 10 ms
+object peg = cylinder(radius = 6 mm, height = 60 mm) {
+    mass = 40 g
+    pose = at (0, 0, -150) mm
+}
+grasp peg with karlsruhe {
+    f1: PF at surface(angle = 270 deg, z = 10 mm) mu = 0.5
+    f2: PF at surface(angle = 30 deg, z = 10 mm) mu = 0.5
+    f3: PF at surface(angle = 150 deg, z = 10 mm) mu = 0.5
+    normal_force <= 10 N
+}
+FREE_MOVE translate (0, 0, -1) mm in 0.05 s
+    force internal (1, 1, 1) N
+";
+        let program = dexl_lang::check_source("t.dex", text).expect("checks");
+        let mut interp = Interpreter::new(program, RunOptions::default());
+        let rep = interp.run(&mut NullSink);
+        assert!(rep.ok(), "{:?}", rep.error);
+        let (_, joints) = interp.commands();
+        let contacts = interp.contacts_obj();
+        let g = interp.grasp.as_ref().expect("a grasp");
+        let sol = g.forces.as_ref().expect("forces");
+        let hand = interp.active_hand().expect("a hand");
+        let mut expected: Vec<Vec<f64>> = hand.state.q.iter().map(|q| vec![0.0; q.len()]).collect();
+        for (i, (c, k)) in g.contacts.iter().zip(&contacts).enumerate() {
+            let fi = c.finger.expect("fingers");
+            let fm = &hand.model.fingers()[fi];
+            let kin = &hand.state.kinematics[fi];
+            let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+            let jp = crate::hand::jacobian::point_jacobian_of(fm, kin, &p_tip);
+            let r = (interp.poses[g.object].rotation * k.frame.rotation).to_rotation_matrix();
+            let f = nalgebra::Vector3::new(sol.f[3 * i], sol.f[3 * i + 1], sol.f[3 * i + 2]);
+            let tau = jp.transpose() * (r * f);
+            for (e, t) in expected[fi].iter_mut().zip(tau.iter()) {
+                *e += t;
+            }
+        }
+        let mut any = 0.0_f64;
+        for (cmd, exp) in joints.iter().zip(&expected) {
+            for (a, b) in cmd.tau.iter().zip(exp) {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{a} vs {b}");
+                any = any.max(a.abs());
+            }
+        }
+        assert!(any > 1e-4, "the squeeze needs torque: {any} N·m");
+    }
 }
