@@ -2,13 +2,12 @@
 //! happens; the fixtures push back through a stiffness model, so guarded moves see
 //! contact forces and compliant moves yield to the environment through the object
 //! stiffness (`control::stiffness::comply`). Sensed contact forces and joints are
-//! the commanded ones: the interpreter already balanced the environment wrench.
+//! the plan's, which the interpreter fills in: it already balanced the environment
+//! wrench.
 //! A rigid step has no state, so the backend can [`Backend::preview`] any command.
 
 use super::fixtures::Fixtures;
-use super::{
-    Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand, World,
-};
+use super::{Backend, BackendError, BackendKind, Sensors, StepCommand, World};
 use crate::control::stiffness::{comply, env_wrench, EnvContact};
 use crate::math::{Pose, Twist};
 use std::rc::Rc;
@@ -110,22 +109,10 @@ impl<E: Environment> KinematicBackend<E> {
             env_wrench: env,
             fixture_wrenches: Sensors::fixture_wrenches(self.env.count(), &env_contacts, &t),
             env_contacts,
-            contacts: cmd
-                .contacts
-                .iter()
-                .map(|c| ContactSensor {
-                    force: c.force,
-                    ..Default::default()
-                })
-                .collect(),
-            joints: cmd
-                .joints
-                .iter()
-                .map(|j| JointSensor {
-                    q: j.q.clone(),
-                    qdot: j.qdot.clone(),
-                })
-                .collect(),
+            // The contact forces and joints of a kinematic world are the plan's:
+            // the interpreter fills them in (`BackendKind::Kinematic`).
+            contacts: Vec::new(),
+            joints: Vec::new(),
             probes: Vec::new(),
         }
     }

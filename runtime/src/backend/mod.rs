@@ -195,16 +195,13 @@ impl Sensors {
         contacts: &[(usize, EnvContact)],
         at: &Vector3<f64>,
     ) -> Vec<Wrench> {
-        (0..n)
-            .map(|i| {
-                let of_i: Vec<EnvContact> = contacts
-                    .iter()
-                    .filter(|(j, _)| *j == i)
-                    .map(|(_, c)| *c)
-                    .collect();
-                crate::control::stiffness::env_wrench(&of_i, at)
-            })
-            .collect()
+        let mut out = vec![Wrench::zero(); n];
+        for (i, c) in contacts {
+            if let Some(w) = out.get_mut(*i) {
+                *w = *w + Wrench::force_at(c.force(), &(c.point - at));
+            }
+        }
+        out
     }
 }
 

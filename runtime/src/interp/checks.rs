@@ -128,24 +128,18 @@ impl Interpreter {
         Ok(slip)
     }
 
-    /// Per contact of the active grasp: whether the planned force slips (leaves its
-    /// cone or, for soft fingers, its torsional limit).
-    pub(super) fn slipping(&self, sol: &ForceSolution) -> Vec<bool> {
-        let Some(g) = &self.grasp else {
-            return Vec::new();
+    /// Whether contact `i` of the active grasp slips under the planned forces (leaves
+    /// its cone or, for soft fingers, its torsional limit).
+    pub(super) fn slips(&self, sol: &ForceSolution, i: usize) -> bool {
+        let Some(c) = self.grasp.as_ref().and_then(|g| g.contacts.get(i)) else {
+            return false;
         };
         let scale = scale_of(sol);
-        g.contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                sol.margin[i] < -CHECK_TOL * scale
-                    || c.model
-                        .torsion_limit(sol.normal[i], c.mu_torsion)
-                        .is_some_and(|limit| {
-                            torsion_slips(sol.moments[i].norm(), limit, scale, c.mu_torsion)
-                        })
-            })
-            .collect()
+        sol.margin[i] < -CHECK_TOL * scale
+            || c.model
+                .torsion_limit(sol.normal[i], c.mu_torsion)
+                .is_some_and(|limit| {
+                    torsion_slips(sol.moments[i].norm(), limit, scale, c.mu_torsion)
+                })
     }
 }

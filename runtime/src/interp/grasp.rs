@@ -392,52 +392,63 @@ impl Interpreter {
             .collect()
     }
 
-    /// This step's commands: the desired force at each contact (world) and each
-    /// finger's joints.
-    pub(super) fn commands(&self) -> (Vec<ContactCommand>, Vec<JointCommand>) {
+    /// This step's commands, written into `contacts` and `joints` (reused from step
+    /// to step): the desired force at each contact (world), and each finger's joints
+    /// with the torques τ = J_pᵀ f with which it applies its planned force at its
+    /// contact (the Karlsruhe paper §6), J_p the point Jacobian there.
+    pub(super) fn commands_into(
+        &self,
+        contacts: &mut Vec<ContactCommand>,
+        joints: &mut Vec<JointCommand>,
+    ) {
         let Some(g) = &self.grasp else {
-            return (Vec::new(), Vec::new());
+            contacts.clear();
+            joints.clear();
+            return;
         };
-        let contacts: Vec<ContactCommand> = g
-            .contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| ContactCommand {
-                force: g
-                    .forces
-                    .as_ref()
-                    .map(|f| self.poses[g.object].rotation * f.forces[i])
-                    .unwrap_or_default(),
-                point: c.world_point,
-            })
-            .collect();
-        let mut joints: Vec<JointCommand> = self.active_hand().map_or_else(Vec::new, |h| {
-            h.state
-                .q
-                .iter()
-                .zip(&h.state.qd)
-                .map(|(q, qd)| JointCommand {
-                    q: q.iter().copied().collect(),
-                    qdot: qd.iter().copied().collect(),
-                    tau: vec![0.0; q.len()],
-                })
-                .collect()
-        });
-        // τ = J_pᵀ f: the joint torques with which each finger applies its planned
-        // force at its contact (the Karlsruhe paper §6), J_p the point Jacobian there.
-        if let (Some(h), Some(_)) = (self.active_hand(), &g.forces) {
-            for (c, cmd) in g.contacts.iter().zip(&contacts) {
-                let Some(fi) = c.finger else { continue };
-                let fm = &h.model.fingers()[fi];
-                let kin = &h.state.kinematics[fi];
-                let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-                let tau = point_jacobian_of(fm, kin, &p_tip).transpose() * cmd.force;
-                for (t, d) in joints[fi].tau.iter_mut().zip(tau.iter()) {
-                    *t += d;
-                }
+        contacts.resize_with(g.contacts.len(), Default::default);
+        for (i, (c, cmd)) in g.contacts.iter().zip(contacts.iter_mut()).enumerate() {
+            cmd.force = g
+                .forces
+                .as_ref()
+                .map(|f| self.poses[g.object].rotation * f.forces[i])
+                .unwrap_or_default();
+            cmd.point = c.world_point;
+        }
+        let Some(h) = self.active_hand() else {
+            joints.clear();
+            return;
+        };
+        joints.resize_with(h.state.q.len(), Default::default);
+        for ((q, qd), cmd) in h.state.q.iter().zip(&h.state.qd).zip(joints.iter_mut()) {
+            cmd.q.clear();
+            cmd.q.extend(q.iter());
+            cmd.qdot.clear();
+            cmd.qdot.extend(qd.iter());
+            cmd.tau.clear();
+            cmd.tau.resize(q.len(), 0.0);
+        }
+        if g.forces.is_none() {
+            return;
+        }
+        for (c, cmd) in g.contacts.iter().zip(contacts.iter()) {
+            let Some(fi) = c.finger else { continue };
+            let fm = &h.model.fingers()[fi];
+            let kin = &h.state.kinematics[fi];
+            let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+            let tau = point_jacobian_of(fm, kin, &p_tip).tr_mul(&cmd.force);
+            for (t, d) in joints[fi].tau.iter_mut().zip(tau.iter()) {
+                *t += d;
             }
         }
-        (contacts, joints)
+    }
+
+    /// [`Interpreter::commands_into`] into new vectors.
+    #[cfg(test)]
+    pub(super) fn commands(&self) -> (Vec<ContactCommand>, Vec<JointCommand>) {
+        let (mut c, mut j) = (Vec::new(), Vec::new());
+        self.commands_into(&mut c, &mut j);
+        (c, j)
     }
 
     /// The world of the active grasp as move `m` begins, for its backend to build

@@ -82,13 +82,22 @@ impl Interpreter {
         let mut stop = None;
         let mut steps_out =
             vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
+        let (mut contact_cmds, mut joint_cmds) = (Vec::new(), Vec::new());
+        let mut scratch = Scratch::default();
         for k in 1..=n_steps {
             let mut tl = (k as f64 * dt).min(motion.duration());
             if let Some(w) = &watch {
                 // A guarded move stops where its condition first holds, not at the
                 // end of the step that crossed it: bisect the step on the plan.
-                if self.previewed(&*backend, &motion, (t0, tl), stiffness.as_ref(), w, m.span)?
-                    == Some(true)
+                if self.previewed(
+                    &*backend,
+                    &motion,
+                    (t0, tl),
+                    stiffness.as_ref(),
+                    w,
+                    m.span,
+                    &mut scratch,
+                )? == Some(true)
                 {
                     let (mut lo, mut hi) = (t_prev, tl);
                     // 24 halvings resolve the stop time to dt·6e-8 (60 ps at 1 ms).
@@ -101,6 +110,7 @@ impl Interpreter {
                             stiffness.as_ref(),
                             w,
                             m.span,
+                            &mut scratch,
                         )? == Some(true)
                         {
                             hi = mid;
@@ -114,7 +124,7 @@ impl Interpreter {
             let h = tl - t_prev;
             self.roll_contacts(&motion, t_prev, h, &mut steps_out, m.span)?;
             let (planned, twist) = motion.at(tl);
-            let (contact_cmds, joint_cmds) = self.commands();
+            self.commands_into(&mut contact_cmds, &mut joint_cmds);
             let mut sensed = backend
                 .step(&StepCommand {
                     t: t0 + tl,
@@ -185,6 +195,12 @@ impl Interpreter {
             }
             self.grasp.as_mut().expect("established").forces = Some(sol);
             if backend.kind() == BackendKind::Kinematic {
+                // Reuse the last snapshot's vectors: no allocation per step.
+                if let Some(last) = self.sensors.take() {
+                    sensed.contacts = last.contacts;
+                    sensed.joints = last.joints;
+                    sensed.probes = last.probes;
+                }
                 self.sense_plan(&mut sensed);
             }
             if let Some(w) = &watch {
@@ -246,9 +262,15 @@ impl Interpreter {
         stiffness: Option<&Matrix6<f64>>,
         w: &Watch,
         span: dexl_lang::program::Span,
+        scratch: &mut Scratch,
     ) -> Result<Option<bool>, RunError> {
         let (pose, twist) = motion.at(tl);
-        let (contacts, joints) = self.commands();
+        // What a kinematic world senses of the contacts and joints is the plan's,
+        // filled in below; other backends see this step's commands.
+        let (mut contacts, mut joints) = (Vec::new(), Vec::new());
+        if backend.kind() != BackendKind::Kinematic {
+            self.commands_into(&mut contacts, &mut joints);
+        }
         let cmd = StepCommand {
             t: t0 + tl,
             dt: 0.0,
@@ -263,10 +285,17 @@ impl Interpreter {
         };
         let mut seen = seen.map_err(|e| backend_error(e, span))?;
         if backend.kind() == BackendKind::Kinematic {
+            seen.contacts = std::mem::take(&mut scratch.contacts);
+            seen.joints = std::mem::take(&mut scratch.joints);
             self.sense_plan(&mut seen);
         }
+        seen.probes = std::mem::take(&mut scratch.probes);
         measure_probes(&w.probes, self, &mut seen)?;
-        Ok(Some(w.holds(&seen, tl).is_some()))
+        let holds = w.holds(&seen, tl).is_some();
+        scratch.contacts = seen.contacts;
+        scratch.joints = seen.joints;
+        scratch.probes = seen.probes;
+        Ok(Some(holds))
     }
 
     /// Completes a kinematic world's snapshot with the plan: its contact forces are
@@ -275,33 +304,29 @@ impl Interpreter {
     pub(super) fn sense_plan(&self, s: &mut Sensors) {
         let Some(g) = &self.grasp else { return };
         let pose = self.poses[g.object];
-        s.contacts = match &g.forces {
-            Some(f) => {
-                let slips = self.slipping(f);
-                (0..g.contacts.len())
-                    .map(|i| ContactSensor {
-                        force: pose.rotation * f.forces[i],
-                        moment: pose.rotation * f.moments[i],
-                        normal_n: f.normal[i],
-                        tangential_n: f.tangential[i],
-                        slipping: slips[i],
-                        ..Default::default()
-                    })
-                    .collect()
-            }
-            None => vec![ContactSensor::default(); g.contacts.len()],
-        };
+        s.contacts
+            .resize_with(g.contacts.len(), ContactSensor::default);
+        for (i, c) in s.contacts.iter_mut().enumerate() {
+            *c = match &g.forces {
+                Some(f) => ContactSensor {
+                    force: pose.rotation * f.forces[i],
+                    moment: pose.rotation * f.moments[i],
+                    normal_n: f.normal[i],
+                    tangential_n: f.tangential[i],
+                    slipping: self.slips(f, i),
+                    ..Default::default()
+                },
+                None => ContactSensor::default(),
+            };
+        }
         if let Some(h) = self.active_hand() {
-            s.joints = h
-                .state
-                .q
-                .iter()
-                .zip(&h.state.qd)
-                .map(|(q, qd)| JointSensor {
-                    q: q.iter().copied().collect(),
-                    qdot: qd.iter().copied().collect(),
-                })
-                .collect();
+            s.joints.resize_with(h.state.q.len(), JointSensor::default);
+            for ((q, qd), j) in h.state.q.iter().zip(&h.state.qd).zip(s.joints.iter_mut()) {
+                j.q.clear();
+                j.q.extend(q.iter());
+                j.qdot.clear();
+                j.qdot.extend(qd.iter());
+            }
         }
     }
 
@@ -396,6 +421,14 @@ impl Interpreter {
             fingers,
         }
     }
+}
+
+/// Vectors a preview's snapshot reuses from one preview to the next.
+#[derive(Default)]
+struct Scratch {
+    contacts: Vec<ContactSensor>,
+    joints: Vec<JointSensor>,
+    probes: Vec<f64>,
 }
 
 /// A backend failure as a run error at the move.
