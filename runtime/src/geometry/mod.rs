@@ -8,7 +8,7 @@
 //! - Patches: [`Sphere`], [`Hemisphere`] (fingertip), [`CylinderSide`], [`Flat`]
 //!   (plane, box faces, caps, plate faces), [`Ellipsoid`], [`ConeSide`], [`Torus`];
 //!   [`SurfaceKind`] holds any of them, [`Placed`] puts one in a body frame.
-//! - [`Shape`]: a [`Solid`]'s patches and collider; [`distance`] and
+//! - [`Shape`]: a [`Solid`]'s patches and collider; [`distance`], [`contact`] and
 //!   [`penetration_depth`] between two posed shapes.
 
 pub mod body;
@@ -19,7 +19,9 @@ mod surfaces;
 #[cfg(test)]
 mod tests;
 
-pub use shape::{distance, penetration_depth, to_parry, Patch, Shape, Solid, HOLE_SEGMENTS};
+pub use shape::{
+    contact, distance, penetration_depth, to_parry, Patch, Shape, Solid, HOLE_SEGMENTS,
+};
 pub use surface::{
     closest_by_newton, local_geometry, ChartDerivatives, ChartDomain, Coords, GeometryError,
     LocalGeometry, Placed, Region, Surface,

@@ -24,7 +24,8 @@
 
 use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rot3 as PRot, Vector as PVec};
-use parry3d_f64::shape::SharedShape;
+use parry3d_f64::query::Contact;
+use parry3d_f64::shape::{HalfSpace, Shape as PShape, SharedShape};
 use std::f64::consts::PI;
 
 use super::surface::{Coords, GeometryError, Placed, Region, Surface};
@@ -473,18 +474,111 @@ fn world_collider_pose(s: &Shape, pose: &Pose) -> PPose {
 }
 
 /// Distance between two solids at their poses (m); 0 when they touch or overlap.
+///
+/// Two boxes are measured by GJK like every other pair of convex solids:
+/// parry3d-f64 0.31's own box–box distance (separating axes, then two
+/// projections) takes an edge–edge axis that ties a face axis for the closest
+/// features, and then measures from the edges' closest points: a box turned
+/// about the normal of the box below it reads millimetres too far.
 pub fn distance(a: &Shape, pose_a: &Pose, b: &Shape, pose_b: &Pose) -> Result<f64, GeometryError> {
-    parry3d_f64::query::distance(
-        &world_collider_pose(a, pose_a),
-        a.collider.as_ref(),
-        &world_collider_pose(b, pose_b),
-        b.collider.as_ref(),
-    )
-    .map(|d| d.distance)
-    .map_err(|_| GeometryError::UnsupportedQuery {
+    let (pa, pb) = (
+        world_collider_pose(a, pose_a),
+        world_collider_pose(b, pose_b),
+    );
+    if let (Some(ca), Some(cb)) = (a.collider.as_cuboid(), b.collider.as_cuboid()) {
+        let d =
+            parry3d_f64::query::details::distance_support_map_support_map(&pa.inv_mul(&pb), ca, cb);
+        return Ok(d.max(0.0));
+    }
+    parry3d_f64::query::distance(&pa, a.collider.as_ref(), &pb, b.collider.as_ref())
+        .map(|d| d.distance)
+        .map_err(|_| GeometryError::UnsupportedQuery {
+            a: a.solid.name(),
+            b: b.solid.name(),
+        })
+}
+
+/// The contact of two solids at their poses, world coordinates, or `None` when
+/// they are further apart than `prediction` (m): parry's contact with `a` as its
+/// first shape (`normal1` points out of `a` towards `b`, `dist` < 0 while they
+/// overlap).
+///
+/// A pair with one half-space is answered here in closed form, in either order:
+/// the signed height of the other collider's lowest point along the plane's
+/// normal is the distance. parry3d-f64 0.31 gets that pair wrong: its
+/// support-map/half-space contact passes the relative pose on without inverting
+/// it (its distance query does invert it), and a compound or mesh reaches that
+/// function part by part whichever order it is given in.
+pub fn contact(
+    a: &Shape,
+    pose_a: &Pose,
+    b: &Shape,
+    pose_b: &Pose,
+    prediction: f64,
+) -> Result<Option<Contact>, GeometryError> {
+    let (pa, pb) = (
+        world_collider_pose(a, pose_a),
+        world_collider_pose(b, pose_b),
+    );
+    let unsupported = || GeometryError::UnsupportedQuery {
         a: a.solid.name(),
         b: b.solid.name(),
-    })
+    };
+    match (a.collider.as_halfspace(), b.collider.as_halfspace()) {
+        (None, Some(h)) => halfspace_contact(&pb, h, &pa, a.collider.as_ref(), prediction)
+            .map(|c| c.map(Contact::flipped))
+            .ok_or_else(unsupported),
+        (Some(h), None) => {
+            halfspace_contact(&pa, h, &pb, b.collider.as_ref(), prediction).ok_or_else(unsupported)
+        }
+        _ => parry3d_f64::query::contact(
+            &pa,
+            a.collider.as_ref(),
+            &pb,
+            b.collider.as_ref(),
+            prediction,
+        )
+        .map_err(|_| unsupported()),
+    }
+}
+
+/// The contact of a half-space at `ph` (first shape) with the collider `other` at
+/// `po`, world coordinates: the distance is the signed height above the plane of
+/// `other`'s point furthest along the inward normal. `None` for a collider
+/// without such a point (another half-space).
+fn halfspace_contact(
+    ph: &PPose,
+    h: &HalfSpace,
+    po: &PPose,
+    other: &dyn PShape,
+    prediction: f64,
+) -> Option<Option<Contact>> {
+    let n = ph.rotation * h.normal;
+    let deepest = extreme_point(other, po, -n)?;
+    let dist = n.dot(deepest - ph.translation);
+    Some((dist <= prediction).then(|| Contact::new(deepest - n * dist, deepest, n, -n, dist)))
+}
+
+/// The point of a collider at `pose` furthest along the unit vector `dir`, world
+/// coordinates: its support point, the furthest of a compound's parts' or of a
+/// mesh's vertices; `None` for a collider that has none (a half-space).
+fn extreme_point(shape: &dyn PShape, pose: &PPose, dir: PVec) -> Option<PVec> {
+    let furthest =
+        |pts: &mut dyn Iterator<Item = PVec>| pts.max_by(|p, q| p.dot(dir).total_cmp(&q.dot(dir)));
+    if let Some(s) = shape.as_support_map() {
+        Some(s.support_point_toward(pose, dir))
+    } else if let Some(c) = shape.as_compound() {
+        furthest(
+            &mut c
+                .shapes()
+                .iter()
+                .filter_map(|(p, part)| extreme_point(part.as_ref(), &(*pose * *p), dir)),
+        )
+    } else if let Some(m) = shape.as_trimesh() {
+        furthest(&mut m.vertices().iter().map(|v| *pose * *v))
+    } else {
+        None
+    }
 }
 
 /// Penetration depth of two solids (m): how far they overlap, 0 when separate.
@@ -494,16 +588,6 @@ pub fn penetration_depth(
     b: &Shape,
     pose_b: &Pose,
 ) -> Result<f64, GeometryError> {
-    let c = parry3d_f64::query::contact(
-        &world_collider_pose(a, pose_a),
-        a.collider.as_ref(),
-        &world_collider_pose(b, pose_b),
-        b.collider.as_ref(),
-        0.0,
-    )
-    .map_err(|_| GeometryError::UnsupportedQuery {
-        a: a.solid.name(),
-        b: b.solid.name(),
-    })?;
+    let c = contact(a, pose_a, b, pose_b, 0.0)?;
     Ok(c.map_or(0.0, |c| (-c.dist).max(0.0)))
 }

@@ -447,3 +447,146 @@ fn inscribed_collider_distances() {
     let d = distance(&tip, &at(0.0, 0.0, 0.03), &probe, &Pose::identity()).unwrap();
     assert!((d - (0.02 - probe_r)).abs() <= 1e-12);
 }
+
+fn posed(t: Vector3<f64>, axis: Vector3<f64>, deg: f64) -> Pose {
+    Pose::from_parts(
+        Translation3::from(t),
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), deg.to_radians()),
+    )
+}
+
+/// The cause of the false contacts with a plane (issue 12): parry3d-f64 0.31's
+/// contact of a support map (first) with a half-space (second) uses the relative
+/// pose uninverted. A ball of radius 25 mm at the origin, 25 mm above the plane
+/// z = −50 mm, is reported −(gap + 2r) = −75 mm "apart", while parry's distance is
+/// the true 25 mm. [`contact`] answers 25 mm. When this test fails parry is fixed
+/// and [`contact`]'s closed form for half-spaces may go.
+#[test]
+fn parry_support_map_half_space_contact_is_wrong() {
+    let ball = Shape::new(Solid::Sphere { radius: 0.025 }).unwrap();
+    let plane = Shape::new(Solid::HalfSpace).unwrap();
+    let floor = at(0.0, 0.0, -0.05);
+    let (cb, _) = ball.collider();
+    let (cp, _) = plane.collider();
+    let (pb, pp) = (to_parry(&Pose::identity()), to_parry(&floor));
+    let wrong = parry3d_f64::query::contact(&pb, cb.as_ref(), &pp, cp.as_ref(), 1e-3)
+        .unwrap()
+        .unwrap();
+    assert!((wrong.dist + 0.075).abs() <= 1e-12, "parry: {}", wrong.dist);
+    let d = parry3d_f64::query::distance(&pb, cb.as_ref(), &pp, cp.as_ref()).unwrap();
+    assert!((d.distance - 0.025).abs() <= 1e-12);
+    // dexl's contact: nothing within 1 mm; 25 mm apart within 0.1 m, either order.
+    assert!(contact(&ball, &Pose::identity(), &plane, &floor, 1e-3)
+        .unwrap()
+        .is_none());
+    let c = contact(&ball, &Pose::identity(), &plane, &floor, 0.1)
+        .unwrap()
+        .unwrap();
+    assert!((c.dist - 0.025).abs() <= 1e-12);
+    assert!((c.normal1.z + 1.0).abs() <= 1e-12, "out of the ball, down");
+    assert!((c.point1.z + 0.025).abs() <= 1e-12 && (c.point2.z + 0.05).abs() <= 1e-12);
+    let c = contact(&plane, &floor, &ball, &Pose::identity(), 0.1)
+        .unwrap()
+        .unwrap();
+    assert!((c.dist - 0.025).abs() <= 1e-12 && (c.normal1.z - 1.0).abs() <= 1e-12);
+    // 1 mm deep (centre at z = −26 mm): depth 1 mm in either order.
+    let low = at(0.0, 0.0, -0.026);
+    assert!((penetration_depth(&ball, &low, &plane, &floor).unwrap() - 0.001).abs() <= 1e-12);
+    assert!((penetration_depth(&plane, &floor, &ball, &low).unwrap() - 0.001).abs() <= 1e-12);
+}
+
+/// Every pair of solids, both orders, separated and rotated: the contact query
+/// finds the gap the distance query measures (within GJK's 1 µm) when its
+/// prediction reaches it, and nothing when it does not. With a plane, also
+/// overlapping: the depth is what lifting the body clear along the normal shows,
+/// D − distance after a lift D = 0.2 m, in either order.
+#[test]
+fn distance_and_contact_agree_for_every_pair() {
+    const GJK: f64 = 1e-6;
+    let solids = [
+        Solid::Sphere { radius: 0.01 },
+        Solid::Fingertip { radius: 0.01 },
+        Solid::Cylinder {
+            radius: 0.006,
+            half_height: 0.015,
+        },
+        Solid::Cuboid {
+            half: Vector3::new(0.006, 0.004, 0.003),
+        },
+        Solid::HalfSpace,
+        Solid::Ellipsoid {
+            a: 0.012,
+            b: 0.009,
+            c: 0.007,
+        },
+        Solid::Cone {
+            radius: 0.008,
+            height: 0.02,
+        },
+        Solid::Torus {
+            major: 0.015,
+            minor: 0.004,
+        },
+        Solid::PlateWithHole {
+            half_x: 0.04,
+            half_y: 0.04,
+            half_thickness: 0.005,
+            hole_radius: 0.008,
+        },
+    ];
+    let shapes: Vec<Shape> = solids.iter().map(|s| Shape::new(*s).unwrap()).collect();
+    let below = posed(
+        Vector3::new(0.01, -0.02, -0.05),
+        Vector3::new(1.0, 0.0, 0.2),
+        30.0,
+    );
+    for a in &shapes {
+        for b in &shapes {
+            // A plane over anything holds it: planes go below, both orders below.
+            if *a.solid() == Solid::HalfSpace {
+                continue;
+            }
+            let what = format!("{} over {}", a.solid().name(), b.solid().name());
+            let above = below
+                * posed(
+                    Vector3::new(0.02, 0.01, 0.15),
+                    Vector3::new(1.0, -2.0, 0.5),
+                    35.0,
+                );
+            let d = distance(a, &above, b, &below).unwrap();
+            assert!(d > 0.01, "{what}: {d}");
+            for (x, px, y, py) in [(a, &above, b, &below), (b, &below, a, &above)] {
+                let c = contact(x, px, y, py, 2.0 * d).unwrap();
+                let c = c.unwrap_or_else(|| panic!("{what}: no contact within 2d"));
+                assert!(
+                    (c.dist - d).abs() <= GJK,
+                    "{what}: contact {} distance {d}",
+                    c.dist
+                );
+                assert!(contact(x, px, y, py, 0.5 * d).unwrap().is_none(), "{what}");
+            }
+            if *b.solid() == Solid::HalfSpace {
+                // The object's centre 1 mm below the plane.
+                let n = below.rotation * Vector3::z();
+                let deep = Pose::from_parts(
+                    Translation3::from(below.translation.vector - n * 0.001),
+                    above.rotation,
+                );
+                let lift = 0.2;
+                let clear = Pose::from_parts(
+                    Translation3::from(deep.translation.vector + n * lift),
+                    above.rotation,
+                );
+                let want = lift - distance(a, &clear, b, &below).unwrap();
+                assert!(want > 0.001, "{what}: {want}");
+                assert_eq!(distance(a, &deep, b, &below).unwrap(), 0.0, "{what}");
+                for p in [
+                    penetration_depth(a, &deep, b, &below).unwrap(),
+                    penetration_depth(b, &below, a, &deep).unwrap(),
+                ] {
+                    assert!((p - want).abs() <= 1e-12, "{what}: depth {p} want {want}");
+                }
+            }
+        }
+    }
+}
