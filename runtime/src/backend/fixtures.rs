@@ -279,9 +279,18 @@ mod tests {
         }
     }
 
-    /// The measured distance of the convex colliders (m): GJK's tolerance, and
-    /// the depth of a penetration found by EPA.
+    /// Tolerance (m) on the distances and depths parry measures by GJK and EPA
+    /// (box and plate fixtures); the plane's are closed forms, exact to rounding.
     const GJK: f64 = 1e-7;
+
+    #[test]
+    fn the_hand_computed_heights() {
+        // The figures in `objects`' table, to their 0.1 µm.
+        let h: Vec<f64> = objects().iter().map(|o| o.2).collect();
+        for (h, want) in h.iter().zip([0.010, 0.0153474, 0.0041872]) {
+            assert!((h - want).abs() <= 5e-8, "{h} vs {want}");
+        }
+    }
 
     #[test]
     fn a_body_above_a_fixture_feels_no_force() {
