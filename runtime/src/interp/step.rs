@@ -83,36 +83,25 @@ impl Interpreter {
         let mut steps_out =
             vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
         let (mut contact_cmds, mut joint_cmds) = (Vec::new(), Vec::new());
-        let mut scratch = Scratch::default();
+        let mut scratch = Scratch {
+            t0,
+            stiffness,
+            span: m.span,
+            contacts: Vec::new(),
+            joints: Vec::new(),
+            probes: Vec::new(),
+        };
         for k in 1..=n_steps {
             let mut tl = (k as f64 * dt).min(motion.duration());
             if let Some(w) = &watch {
                 // A guarded move stops where its condition first holds, not at the
                 // end of the step that crossed it: bisect the step on the plan.
-                if self.previewed(
-                    &*backend,
-                    &motion,
-                    (t0, tl),
-                    stiffness.as_ref(),
-                    w,
-                    m.span,
-                    &mut scratch,
-                )? == Some(true)
-                {
+                if self.previewed(&*backend, &motion, tl, w, &mut scratch)? == Some(true) {
                     let (mut lo, mut hi) = (t_prev, tl);
                     // 24 halvings resolve the stop time to dt·6e-8 (60 ps at 1 ms).
                     for _ in 0..24 {
                         let mid = 0.5 * (lo + hi);
-                        if self.previewed(
-                            &*backend,
-                            &motion,
-                            (t0, mid),
-                            stiffness.as_ref(),
-                            w,
-                            m.span,
-                            &mut scratch,
-                        )? == Some(true)
-                        {
+                        if self.previewed(&*backend, &motion, mid, w, &mut scratch)? == Some(true) {
                             hi = mid;
                         } else {
                             lo = mid;
@@ -258,12 +247,11 @@ impl Interpreter {
         &self,
         backend: &dyn Backend,
         motion: &PlannedMotion,
-        (t0, tl): (f64, f64),
-        stiffness: Option<&Matrix6<f64>>,
+        tl: f64,
         w: &Watch,
-        span: dexl_lang::program::Span,
         scratch: &mut Scratch,
     ) -> Result<Option<bool>, RunError> {
+        let (t0, stiffness, span) = (scratch.t0, scratch.stiffness, scratch.span);
         let (pose, twist) = motion.at(tl);
         // What a kinematic world senses of the contacts and joints is the plan's,
         // filled in below; other backends see this step's commands.
@@ -276,7 +264,7 @@ impl Interpreter {
             dt: 0.0,
             object_pose: pose,
             object_twist: twist,
-            stiffness,
+            stiffness: stiffness.as_ref(),
             contacts: &contacts,
             joints: &joints,
         };
@@ -423,9 +411,12 @@ impl Interpreter {
     }
 }
 
-/// Vectors a preview's snapshot reuses from one preview to the next.
-#[derive(Default)]
+/// What every preview of a move shares: its start time, stiffness and span, and
+/// the vectors a preview's snapshot reuses from one preview to the next.
 struct Scratch {
+    t0: f64,
+    stiffness: Option<Matrix6<f64>>,
+    span: dexl_lang::program::Span,
     contacts: Vec<ContactSensor>,
     joints: Vec<JointSensor>,
     probes: Vec<f64>,
