@@ -61,38 +61,17 @@ const LAYERS: &[(&[&str], &str, &str)] = &[
         "the language crate imports no runtime",
     ),
     (
-        &[
-            "runtime/src/math/",
-            "runtime/src/geometry/",
-            "runtime/src/hand/",
-            "runtime/src/contact/",
-            "runtime/src/grasp/",
-            "runtime/src/control/",
-        ],
+        COMPUTATION,
         "dexl_lang::program",
         "only the interpreter and the backends know the program",
     ),
     (
-        &[
-            "runtime/src/math/",
-            "runtime/src/geometry/",
-            "runtime/src/hand/",
-            "runtime/src/contact/",
-            "runtime/src/grasp/",
-            "runtime/src/control/",
-        ],
+        COMPUTATION,
         "crate::interp",
         "computation modules do not know the interpreter",
     ),
     (
-        &[
-            "runtime/src/math/",
-            "runtime/src/geometry/",
-            "runtime/src/hand/",
-            "runtime/src/contact/",
-            "runtime/src/grasp/",
-            "runtime/src/control/",
-        ],
+        COMPUTATION,
         "crate::backend",
         "computation modules do not know the backends",
     ),
@@ -101,6 +80,16 @@ const LAYERS: &[(&[&str], &str, &str)] = &[
         "crate::interp",
         "backends are built from the world, not from the interpreter",
     ),
+];
+
+/// The runtime's pure computation modules.
+const COMPUTATION: &[&str] = &[
+    "runtime/src/math/",
+    "runtime/src/geometry/",
+    "runtime/src/hand/",
+    "runtime/src/contact/",
+    "runtime/src/grasp/",
+    "runtime/src/control/",
 ];
 
 /// Every violation of [`LAYERS`] in `files` (path relative to the root, text), as

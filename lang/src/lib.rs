@@ -15,6 +15,7 @@ pub mod program;
 pub mod run_error;
 pub mod stdlib;
 pub mod units;
+pub mod vocab;
 
 pub use crate::program::Program;
 pub use diag::{Diagnostic, Diagnostics};

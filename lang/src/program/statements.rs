@@ -323,21 +323,7 @@ impl CompareOp {
 }
 
 /// Component of a wrench.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum WrenchComponent {
-    /// Force x, N.
-    Fx,
-    /// Force y, N.
-    Fy,
-    /// Force z, N.
-    Fz,
-    /// Moment x, N·m.
-    Mx,
-    /// Moment y, N·m.
-    My,
-    /// Moment z, N·m.
-    Mz,
-}
+pub use crate::vocab::WrenchComponent;
 
 /// Which part of a finger's contact force.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

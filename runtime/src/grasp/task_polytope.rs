@@ -9,46 +9,8 @@ use crate::math::Wrench;
 use nalgebra::{Vector3, Vector6};
 use std::fmt;
 
-/// One component of a wrench `[f; m]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum WrenchComponent {
-    /// Force along x (N).
-    Fx,
-    /// Force along y (N).
-    Fy,
-    /// Force along z (N).
-    Fz,
-    /// Moment about x (N·m).
-    Mx,
-    /// Moment about y (N·m).
-    My,
-    /// Moment about z (N·m).
-    Mz,
-}
-
-impl WrenchComponent {
-    /// All six, in `[f; m]` order.
-    pub const ALL: [WrenchComponent; 6] = [
-        WrenchComponent::Fx,
-        WrenchComponent::Fy,
-        WrenchComponent::Fz,
-        WrenchComponent::Mx,
-        WrenchComponent::My,
-        WrenchComponent::Mz,
-    ];
-
-    /// Index in the stacked `[f; m]` vector.
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl fmt::Display for WrenchComponent {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let s = ["fx", "fy", "fz", "mx", "my", "mz"][self.index()];
-        f.write_str(s)
-    }
-}
+/// One component of a wrench `[f; m]`: the checked program's word for it.
+pub use dexl_lang::vocab::WrenchComponent;
 
 /// Errors in building a task force area.
 #[derive(Debug, Clone, PartialEq)]

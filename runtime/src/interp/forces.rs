@@ -87,10 +87,8 @@ impl ForceSolution {
 
 /// Converts a checked force area to the grasp module's (SI, object frame).
 pub fn force_area(area: &program::ForceArea) -> Result<ForceArea, RunError> {
-    use WrenchComponent::*;
-    let comps = [Fx, Fy, Fz, Mx, My, Mz];
     let mut fa = ForceArea::zero();
-    for (i, c) in comps.into_iter().enumerate() {
+    for (i, c) in WrenchComponent::ALL.into_iter().enumerate() {
         let [lo, hi] = if i < 3 {
             area.force_n[i]
         } else {
