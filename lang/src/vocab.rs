@@ -1,7 +1,7 @@
 //! Words the checked program and the runtime's computation modules share, plain
 //! enums with no behaviour beyond naming: one definition each, so the program's
 //! `fz > 300 mN` and the task force area of the Karlsruhe paper §5 speak of the same
-//! component.
+//! component, and a script's `prismatic` joint is the hand model's.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -45,4 +45,13 @@ impl fmt::Display for WrenchComponent {
         let s = ["fx", "fy", "fz", "mx", "my", "mz"][self.index()];
         f.write_str(s)
     }
+}
+
+/// Kind of a one-degree-of-freedom joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointKind {
+    /// Rotation about the joint axis; `q` in rad, effort in N·m.
+    Revolute,
+    /// Translation along the joint axis; `q` in m, effort in N.
+    Prismatic,
 }

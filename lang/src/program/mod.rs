@@ -285,13 +285,7 @@ pub struct Finger {
 }
 
 /// Joint type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum JointKind {
-    /// Rotation about `axis`; q in rad.
-    Revolute,
-    /// Translation along `axis`; q in m.
-    Prismatic,
-}
+pub use crate::vocab::JointKind;
 
 /// One joint of a finger.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -151,14 +151,8 @@ impl std::fmt::Display for HandError {
 
 impl std::error::Error for HandError {}
 
-/// Kind of a one-degree-of-freedom joint.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JointKind {
-    /// Rotation about the joint axis; `q` in rad, effort in N·m.
-    Revolute,
-    /// Translation along the joint axis; `q` in m, effort in N.
-    Prismatic,
-}
+/// Kind of a one-degree-of-freedom joint: the checked program's word for it.
+pub use dexl_lang::vocab::JointKind;
 
 /// Closed interval `[lo, hi]` of admissible joint positions (rad or m).
 #[derive(Debug, Clone, Copy, PartialEq)]
