@@ -81,6 +81,36 @@ fn peg_in_hole_statement_by_statement_ends_as_the_whole_file() {
         .all(|c| c.normal_n > 0.0 && !c.slipping));
 }
 
+/// The analysis examples (no motion) report the same, fed item by item.
+#[test]
+fn analysis_examples_statement_by_statement_report_as_the_whole_file() {
+    for (name, text) in [
+        (
+            "barkat_symmetric.dex",
+            include_str!("../examples/barkat_symmetric.dex"),
+        ),
+        (
+            "montana_ellipsoid.dex",
+            include_str!("../examples/montana_ellipsoid.dex"),
+        ),
+    ] {
+        let mut all = Session::new(RunOptions::default());
+        let all = all.eval(name, text, &mut NullSink).expect("checks").report;
+        assert!(all.ok(), "{name}: {:?}", all.error);
+        let mut s = Session::new(RunOptions::default());
+        let mut reports = Vec::new();
+        for (i, piece) in items(text).iter().enumerate() {
+            let out = s
+                .eval(&format!("<{name}:{i}>"), piece, &mut NullSink)
+                .unwrap_or_else(|d| panic!("{name} fragment {i}:\n{piece}\n{}", d.render()));
+            assert!(out.ok(), "{name} fragment {i}: {:?}", out.report.error);
+            reports.extend(out.report.reports);
+        }
+        assert!(!reports.is_empty(), "{name} reports something");
+        assert_eq!(reports, all.reports, "{name}: reports differ");
+    }
+}
+
 #[test]
 fn a_bad_fragment_points_into_itself_and_changes_nothing() {
     let text = include_str!("../examples/peg_in_hole.dex");
