@@ -856,8 +856,8 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
 
 /// `expect force_closure | prehensile | feasible` on the active grasp.
 pub fn grasp_property(
-    program: &Program,
     contacts: &[Contact],
+    limits: &[ContactLimits],
     check: &ExpectCheck,
     w: &Wrench,
 ) -> Result<(bool, String), RunError> {
@@ -877,12 +877,11 @@ pub fn grasp_property(
         ExpectCheck::Prehensile => (closure()?.prehensile, "prehensile".to_string()),
         _ => {
             let grip = GripMatrix::new(contacts);
-            let limits = limits_of(program, contacts, None);
             let ok = MinNormalSolver::new(MinNormalMethod::Auto)
                 .solve(&GfoProblem {
                     contacts,
                     grip: &grip,
-                    limits: &limits,
+                    limits,
                     wrench: *w,
                 })
                 .is_ok();

@@ -268,13 +268,16 @@ impl Interpreter {
                 )
             }
             other => {
-                let r = report::grasp_property(
-                    &self.program,
-                    &self.contacts_obj(),
-                    other,
-                    &self.external_wrench(None),
-                )
-                .map_err(|err| err.at(e.span))?;
+                let contacts = self.contacts_obj();
+                // Feasible under the limits a move is held to: the grasp's normal
+                // bounds and the fingers' torque limits.
+                let limits = match &self.grasp {
+                    Some(_) => self.contact_limits(&contacts)?,
+                    None => Vec::new(),
+                };
+                let r =
+                    report::grasp_property(&contacts, &limits, other, &self.external_wrench(None))
+                        .map_err(|err| err.at(e.span))?;
                 (r.0, None, r.1, None)
             }
         };
