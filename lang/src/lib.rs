@@ -108,16 +108,6 @@ impl Fragments {
         }
     }
 
-    /// How many fragments were accepted.
-    pub fn len(&self) -> usize {
-        self.scripts.len()
-    }
-
-    /// Whether none was.
-    pub fn is_empty(&self) -> bool {
-        self.scripts.is_empty()
-    }
-
     /// The sources the spans of `program` (a program these fragments checked)
     /// refer to: the fragments, then the stdlib files it used.
     pub fn sources(&self, program: &Program) -> Vec<(String, Arc<str>)> {

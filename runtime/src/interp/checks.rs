@@ -6,6 +6,7 @@
 
 use super::error::RunError;
 use super::forces::ForceSolution;
+use super::grasp::GraspContact;
 use super::run::Interpreter;
 use crate::grasp::ContactLimits;
 use dexl_lang::program::Span;
@@ -14,8 +15,22 @@ use dexl_lang::program::Span;
 pub(super) const CHECK_TOL: f64 = 1e-7;
 
 /// The scale the slack of a solution's checks is relative to (N).
-fn scale_of(sol: &ForceSolution) -> f64 {
+pub(super) fn scale_of(sol: &ForceSolution) -> f64 {
     sol.normal.iter().fold(1e-3_f64, |a, b| a.max(b.abs()))
+}
+
+/// Whether a contact's cone margin (N) is outside its cone, with the checks' slack.
+fn out_of_cone(margin: f64, scale: f64) -> bool {
+    margin < -CHECK_TOL * scale
+}
+
+/// Whether contact `c` (index `i` of `sol`) slips under the planned forces: leaves
+/// its cone or, for a soft finger, its torsional limit; `scale` is [`scale_of`]`(sol)`.
+pub(super) fn slips(c: &GraspContact, sol: &ForceSolution, i: usize, scale: f64) -> bool {
+    out_of_cone(sol.margin[i], scale)
+        || c.model
+            .torsion_limit(sol.normal[i], c.mu_torsion)
+            .is_some_and(|limit| torsion_slips(sol.moments[i].norm(), limit, scale, c.mu_torsion))
 }
 
 /// Whether a soft finger's torsional moment `m_n` is over its limit μ_torsion·f_n.
@@ -41,7 +56,7 @@ impl Interpreter {
         for (i, c) in g.contacts.iter().enumerate() {
             let m = sol.margin[i];
             let watched = watched.get(i).copied().unwrap_or(false);
-            if m < -CHECK_TOL * scale {
+            if out_of_cone(m, scale) {
                 let e = RunError::new(
                     "dexl::grasp::cone",
                     format!(
@@ -126,20 +141,5 @@ impl Interpreter {
             }
         }
         Ok(slip)
-    }
-
-    /// Whether contact `i` of the active grasp slips under the planned forces (leaves
-    /// its cone or, for soft fingers, its torsional limit).
-    pub(super) fn slips(&self, sol: &ForceSolution, i: usize) -> bool {
-        let Some(c) = self.grasp.as_ref().and_then(|g| g.contacts.get(i)) else {
-            return false;
-        };
-        let scale = scale_of(sol);
-        sol.margin[i] < -CHECK_TOL * scale
-            || c.model
-                .torsion_limit(sol.normal[i], c.mu_torsion)
-                .is_some_and(|limit| {
-                    torsion_slips(sol.moments[i].norm(), limit, scale, c.mu_torsion)
-                })
     }
 }

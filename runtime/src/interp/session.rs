@@ -31,7 +31,6 @@ impl Output {
 pub struct Session {
     options: RunOptions,
     fragments: Fragments,
-    program: Option<Arc<Program>>,
     interp: Option<Interpreter>,
 }
 
@@ -41,7 +40,6 @@ impl Session {
         Self {
             options,
             fragments: Fragments::new(),
-            program: None,
             interp: None,
         }
     }
@@ -64,13 +62,14 @@ impl Session {
     /// statements pending until [`Session::execute`].
     pub fn check(&mut self, name: &str, source: &str) -> Result<&Program, Diagnostics> {
         let program = Arc::new(self.fragments.check(name, source)?);
-        match &mut self.interp {
-            Some(i) => i.extend(Arc::clone(&program)),
-            None => {
-                self.interp = Some(Interpreter::new(Arc::clone(&program), self.options.clone()))
+        let interp = match self.interp.take() {
+            Some(mut i) => {
+                i.extend(program);
+                i
             }
-        }
-        Ok(self.program.insert(program))
+            None => Interpreter::new(program, self.options.clone()),
+        };
+        Ok(self.interp.insert(interp).program())
     }
 
     /// The second half of [`Session::eval`]: executes the pending statements.
@@ -90,7 +89,7 @@ impl Session {
 
     /// The program of every fragment accepted so far.
     pub fn program(&self) -> Option<&Program> {
-        self.program.as_deref()
+        self.interp.as_ref().map(Interpreter::program)
     }
 
     /// The live world (none before the first fragment).
@@ -105,7 +104,7 @@ impl Session {
 
     /// A run error rendered against the fragments and stdlib files it points into.
     pub fn render_run_error(&self, e: &RunError) -> String {
-        let sources = match &self.program {
+        let sources = match self.program() {
             Some(p) => self.fragments.sources(p),
             None => Vec::new(),
         };

@@ -6,6 +6,7 @@
 //! preview a command, a guarded move stops at the time inside the step at which its
 //! condition first holds (bisection of the step on the plan).
 
+use super::checks::{scale_of, slips};
 use super::error::RunError;
 use super::forces::ForcePlan;
 use super::motion::PlannedMotion;
@@ -42,6 +43,14 @@ impl Interpreter {
             Matrix6::from_fn(|i, j| s.matrix[i][j])
         });
         let spec = m.force.clone().unwrap_or(ForceSpec::MinNormal);
+        // Searches plan their internal forces once per move; the others solve each step.
+        let planned_once = matches!(
+            spec,
+            ForceSpec::Stable { .. }
+                | ForceSpec::Secure { .. }
+                | ForceSpec::OptimalOver { .. }
+                | ForceSpec::Barkat { .. }
+        );
         let contacts = self.contacts_obj();
         let bounds = self.program.grasps[m.grasp].normal_force_n;
         let w0 = self.external_wrench(m.load.as_ref());
@@ -147,13 +156,6 @@ impl Interpreter {
             let mut sol = plan
                 .solve(&contacts, &w, &bounds, &limits, m.span)
                 .map_err(|e| e.when(self.t))?;
-            let planned_once = matches!(
-                spec,
-                ForceSpec::Stable { .. }
-                    | ForceSpec::Secure { .. }
-                    | ForceSpec::OptimalOver { .. }
-                    | ForceSpec::Barkat { .. }
-            );
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
                 plan = ForcePlan::new(
@@ -253,20 +255,16 @@ impl Interpreter {
     ) -> Result<Option<bool>, RunError> {
         let (t0, stiffness, span) = (scratch.t0, scratch.stiffness, scratch.span);
         let (pose, twist) = motion.at(tl);
-        // What a kinematic world senses of the contacts and joints is the plan's,
-        // filled in below; other backends see this step's commands.
-        let (mut contacts, mut joints) = (Vec::new(), Vec::new());
-        if backend.kind() != BackendKind::Kinematic {
-            self.commands_into(&mut contacts, &mut joints);
-        }
+        // A preview asks where the object would be and what the fixtures would do;
+        // the fingers' commands are the last step's, held by the interpreter.
         let cmd = StepCommand {
             t: t0 + tl,
             dt: 0.0,
             object_pose: pose,
             object_twist: twist,
             stiffness: stiffness.as_ref(),
-            contacts: &contacts,
-            joints: &joints,
+            contacts: &[],
+            joints: &[],
         };
         let Some(seen) = backend.preview(&cmd) else {
             return Ok(None);
@@ -294,14 +292,15 @@ impl Interpreter {
         let pose = self.poses[g.object];
         s.contacts
             .resize_with(g.contacts.len(), ContactSensor::default);
-        for (i, c) in s.contacts.iter_mut().enumerate() {
+        let scale = g.forces.as_ref().map_or(0.0, scale_of);
+        for (i, (c, gc)) in s.contacts.iter_mut().zip(&g.contacts).enumerate() {
             *c = match &g.forces {
                 Some(f) => ContactSensor {
                     force: pose.rotation * f.forces[i],
                     moment: pose.rotation * f.moments[i],
                     normal_n: f.normal[i],
                     tangential_n: f.tangential[i],
-                    slipping: self.slips(f, i),
+                    slipping: slips(gc, f, i, scale),
                     ..Default::default()
                 },
                 None => ContactSensor::default(),
