@@ -167,26 +167,45 @@ fn the_layer_rules_catch_a_wrong_import() {
 }
 
 #[test]
-fn every_run_error_code_is_registered() {
-    let mut unknown = Vec::new();
-    for (path, text) in tree(&["runtime/src"]) {
+fn run_errors_name_their_code_by_enum() {
+    // A run error's code is a `RunCode` variant, so it cannot drift from the
+    // registry; a code written as a string literal in the runtime or the binary is
+    // one that bypassed it.
+    let mut literal = Vec::new();
+    for (path, text) in tree(&["runtime/src", "src"]) {
         for (n, line) in text.lines().enumerate() {
-            let mut rest = line;
-            while let Some(i) = rest.find("\"dexl::") {
-                let tail = &rest[i + 1..];
-                let end = tail.find('"').unwrap_or(tail.len());
-                let code = &tail[..end];
-                // Codes end in a word; a prefix like `dexl::grasp::` in prose is not one.
-                if !code.ends_with(':') && !dexl_lang::diag::is_known(code) {
-                    unknown.push(format!("{path}:{}: {code}", n + 1));
-                }
-                rest = &tail[end..];
+            let code_part = line.split("//").next().unwrap_or("");
+            if code_part.contains("\"dexl::") {
+                literal.push(format!("{path}:{}: {}", n + 1, line.trim()));
             }
         }
     }
     assert!(
-        unknown.is_empty(),
-        "codes missing from dexl_lang::diag::{{CODES, RUN_CODES}}:\n{}",
-        unknown.join("\n")
+        literal.is_empty(),
+        "write these codes as `RunCode` variants (lang/src/run_error.rs):\n{}",
+        literal.join("\n")
+    );
+}
+
+#[test]
+fn run_codes_are_unique_and_documented() {
+    use dexl_lang::run_error::RunCode;
+    let mut seen = std::collections::HashSet::new();
+    for c in RunCode::ALL {
+        assert!(seen.insert(c.as_str()), "{} twice", c.as_str());
+        assert!(c.as_str().starts_with("dexl::"), "{}", c.as_str());
+        assert!(!c.meaning().is_empty(), "{} has no meaning", c.as_str());
+    }
+    let running =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/running.md"))
+            .expect("docs/running.md");
+    let missing: Vec<&str> = RunCode::ALL
+        .iter()
+        .map(|c| c.as_str())
+        .filter(|c| !running.contains(c))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/running.md does not list {missing:?}"
     );
 }

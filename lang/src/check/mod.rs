@@ -94,7 +94,7 @@ pub(crate) struct Checker {
     pub tasks: HashMap<String, (Arc<TaskDef>, u32)>,
     pub called: HashSet<String>,
     pub used: HashSet<String>,
-    pub grasp: Option<usize>,
+    pub grasp: Option<GraspId>,
     pub call_stack: Vec<CallSite>,
     pub statement_limit_hit: bool,
     /// Checking an uncalled task: no statements are kept, no `no_grasp` errors.
@@ -485,7 +485,7 @@ impl Checker {
             self.file = file;
             self.dry = true;
             if self.grasp.is_none() && !self.prog.grasps.is_empty() {
-                self.grasp = Some(self.prog.grasps.len() - 1);
+                self.grasp = Some(GraspId::of(self.prog.grasps.len() - 1));
             }
             let mut scope = HashMap::default();
             for (p, default) in &t.params {
@@ -567,11 +567,13 @@ impl Checker {
                 wrench,
                 span,
             } => {
-                let ok = self.resolve(object, &[Kind::Object], "an object").is_some();
+                let ok = self
+                    .resolve(object, &[Kind::Object], "an object")
+                    .and_then(|_| self.prog.object_id(&object.text));
                 let w = self.wrench(wrench);
                 match (ok, w) {
-                    (true, Some(w)) => vec![Statement::Load(Load {
-                        object: object.text.clone(),
+                    (Some(id), Some(w)) => vec![Statement::Load(Load {
+                        object: id,
                         wrench: w,
                         span: self.sp(*span),
                     })],
@@ -731,7 +733,7 @@ impl Checker {
     }
 
     /// The active grasp, or a `no_grasp` error at `span`.
-    pub fn active_grasp(&mut self, span: Sp, what: &str) -> Option<usize> {
+    pub fn active_grasp(&mut self, span: Sp, what: &str) -> Option<GraspId> {
         if self.grasp.is_none() && !self.dry {
             let d = Diagnostic::new(
                 "dexl::move::no_grasp",

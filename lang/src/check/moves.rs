@@ -255,7 +255,7 @@ impl Checker {
         if !ok || self.dry {
             return None;
         }
-        let object = self.prog.grasps.get(grasp)?.object.clone();
+        let object = self.prog[grasp].object;
         Some(Move {
             kind,
             grasp,
@@ -627,7 +627,7 @@ impl Checker {
             ForceSpecDef::Optimal(area, args) => {
                 let known = self
                     .resolve(area, &[Kind::Forces], "a force area")
-                    .is_some();
+                    .and_then(|_| self.prog.force_area_id(&area.text));
                 let a = self.bind_args(args, &["max_stability", "accuracy"], "optimal over");
                 // Stability Ψ is a distance to the cone faces in force units (the Karlsruhe paper
                 // §5: the paper's 1100 and 0.01 are mN).
@@ -643,8 +643,8 @@ impl Checker {
                         return None;
                     }
                 }
-                known.then(|| ForceSpec::OptimalOver {
-                    area: area.text.clone(),
+                known.map(|area| ForceSpec::OptimalOver {
+                    area,
                     max_stability,
                     accuracy,
                 })
@@ -849,12 +849,9 @@ impl Checker {
         let kind = match &r.kind {
             ReportKindDef::Grasp => ReportKind::Grasp,
             ReportKindDef::Joints => ReportKind::Joints,
-            ReportKindDef::Pose(b) => {
-                self.resolve(b, &[Kind::Object, Kind::Fixture], "an object or fixture")?;
-                ReportKind::Pose {
-                    body: b.text.clone(),
-                }
-            }
+            ReportKindDef::Pose(b) => ReportKind::Pose {
+                body: self.body_ref(b, "an object or fixture")?,
+            },
             ReportKindDef::Forces(spec) => ReportKind::Forces {
                 method: match spec {
                     Some(s) => Some(self.force_spec(s, r.span)?),
@@ -869,9 +866,7 @@ impl Checker {
             self.grasp
         };
         if matches!(kind, ReportKind::Joints) {
-            let has_hand = grasp
-                .and_then(|g| self.prog.grasps.get(g))
-                .is_some_and(|g| g.hand.is_some());
+            let has_hand = grasp.is_some_and(|g| self.prog[g].hand.is_some());
             if !has_hand && !self.dry {
                 let d = Diagnostic::new(
                     "dexl::grasp::finger",

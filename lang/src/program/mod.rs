@@ -16,7 +16,9 @@
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+mod ids;
 mod statements;
+pub use ids::*;
 pub use statements::*;
 
 /// A rigid pose, the runtime's `math::Pose`: a rotation and a translation (f64).
@@ -59,6 +61,34 @@ impl Program {
     /// The object with this name.
     pub fn object(&self, name: &str) -> Option<&Object> {
         self.objects.iter().find(|o| o.name == name)
+    }
+    /// The id of the object with this name.
+    pub fn object_id(&self, name: &str) -> Option<ObjectId> {
+        self.objects
+            .iter()
+            .position(|o| o.name == name)
+            .map(ObjectId::of)
+    }
+    /// The id of the fixture with this name.
+    pub fn fixture_id(&self, name: &str) -> Option<FixtureId> {
+        self.fixtures
+            .iter()
+            .position(|o| o.name == name)
+            .map(FixtureId::of)
+    }
+    /// The id of the hand with this name.
+    pub fn hand_id(&self, name: &str) -> Option<HandId> {
+        self.hands
+            .iter()
+            .position(|o| o.name == name)
+            .map(HandId::of)
+    }
+    /// The id of the force area with this name.
+    pub fn force_area_id(&self, name: &str) -> Option<ForceAreaId> {
+        self.force_areas
+            .iter()
+            .position(|o| o.name == name)
+            .map(ForceAreaId::of)
     }
     /// The fixture with this name.
     pub fn fixture(&self, name: &str) -> Option<&Fixture> {
@@ -353,10 +383,10 @@ pub enum ContactMode {
 /// A grasp of an object, by a hand or analysed alone.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grasp {
-    /// The grasped object (an entry of [`Program::objects`]).
-    pub object: String,
+    /// The grasped object.
+    pub object: ObjectId,
     /// The hand, when the grasp is `with` one; contacts then name its fingers.
-    pub hand: Option<String>,
+    pub hand: Option<HandId>,
     /// Contacts.
     pub contacts: Vec<GraspContact>,
     /// Bounds on every normal force (`normal_force <= 10 N`), N; a contact's own bounds override.
@@ -390,7 +420,7 @@ pub struct GraspContact {
     /// Label (`c1`) or finger name (`f1`).
     pub name: String,
     /// The finger making this contact (Some exactly when the grasp has a hand).
-    pub finger: Option<String>,
+    pub finger: Option<FingerRef>,
     /// Where the contact is on the object.
     pub location: ContactLocation,
     /// Contact point in the object frame, m (resolved from the location).

@@ -3,7 +3,9 @@
 //! sensor and stiffness specs, reports and expectations — and the measured
 //! quantities conditions and expectations read. SI units, spans, no source text.
 
-use super::{Placement, Span, WrenchSi};
+use super::{
+    BodyRef, ContactRef, ForceAreaId, GraspId, JointRef, ObjectId, Placement, Span, WrenchSi,
+};
 use serde::{Deserialize, Serialize};
 
 /// One executable statement.
@@ -11,8 +13,8 @@ use serde::{Deserialize, Serialize};
 pub enum Statement {
     /// Establish grasp `grasp` (index into [`Program::grasps`]) at this point.
     Grasp {
-        /// Index into [`Program::grasps`].
-        grasp: usize,
+        /// The grasp.
+        grasp: GraspId,
         /// Span of the grasp definition.
         span: Span,
     },
@@ -43,7 +45,7 @@ impl Statement {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Load {
     /// The loaded object.
-    pub object: String,
+    pub object: ObjectId,
     /// The wrench about the object origin, object coordinates (gravity is added by the runtime).
     pub wrench: WrenchSi,
     /// Span.
@@ -75,10 +77,10 @@ pub struct CallSite {
 pub struct Move {
     /// FREE / GUARDED / COMPLIANT.
     pub kind: MoveKind,
-    /// Index of the active grasp in [`Program::grasps`].
-    pub grasp: usize,
+    /// The active grasp.
+    pub grasp: GraspId,
     /// The moved object (the grasp's object).
-    pub object: String,
+    pub object: ObjectId,
     /// What the object does, in the world (hand base) frame.
     pub motion: Motion,
     /// How long it takes.
@@ -220,8 +222,8 @@ pub enum ForceSpec {
     },
     /// Interval search over a task force area (the Karlsruhe paper §5).
     OptimalOver {
-        /// Name of the [`ForceArea`].
-        area: String,
+        /// The [`ForceArea`](super::ForceArea).
+        area: ForceAreaId,
         /// Ψ_max of the interval search (N), if given.
         max_stability: Option<f64>,
         /// Accuracy ε of the interval search (N), if given.
@@ -271,10 +273,10 @@ pub struct ConditionAtom {
 pub enum SensorTest {
     /// The two bodies touch (`contact(peg, block)`).
     Contact {
-        /// Body name (object, fixture or finger).
-        a: String,
-        /// Body name.
-        b: String,
+        /// A body (object, fixture, or a finger with its grasped object).
+        a: BodyRef,
+        /// A body.
+        b: BodyRef,
     },
     /// Compare a measured quantity with a value.
     Compare {
@@ -287,8 +289,8 @@ pub enum SensorTest {
     },
     /// A finger slips (`slip(f1)`), or any finger (`slip(any)`).
     Slip {
-        /// The finger; `None` = any.
-        finger: Option<String>,
+        /// The contact; `None` = any.
+        contact: Option<ContactRef>,
     },
     /// The move has lasted this long.
     Timeout {
@@ -358,36 +360,34 @@ pub enum Measured {
     },
     /// A finger's contact force: `f2.normal > 2 N`.
     FingerForce {
-        /// Finger.
-        finger: String,
+        /// The contact, named by its finger or label.
+        contact: ContactRef,
         /// Part.
         part: FingerForcePart,
     },
     /// A joint value (rad or m): `joint(f1.q2) > 30 deg`.
     JointValue {
-        /// Finger.
-        finger: String,
-        /// Joint.
-        joint: String,
+        /// The joint.
+        joint: JointRef,
     },
     /// Smallest distance between two bodies, m.
     Distance {
-        /// Body.
-        a: String,
-        /// Body.
-        b: String,
+        /// Body (object or fixture).
+        a: BodyRef,
+        /// Body (object or fixture).
+        b: BodyRef,
     },
     /// Insertion depth of `a` into `b`, m (how far a has passed b's top face along −z of b).
     Depth {
-        /// Body.
-        a: String,
-        /// Body.
-        b: String,
+        /// Body (object or fixture).
+        a: BodyRef,
+        /// Body (object or fixture).
+        b: BodyRef,
     },
     /// A coordinate of an object's position in the world: `pose(peg).z`, m.
     Position {
         /// Object or fixture.
-        body: String,
+        body: BodyRef,
         /// Axis.
         axis: Axis,
     },
@@ -428,8 +428,8 @@ pub enum Damping {
 pub struct Report {
     /// What to report.
     pub kind: ReportKind,
-    /// Active grasp index, if any.
-    pub grasp: Option<usize>,
+    /// The active grasp, if any.
+    pub grasp: Option<GraspId>,
     /// Task calls that led here.
     pub call_stack: Vec<CallSite>,
     /// Span.
@@ -449,7 +449,7 @@ pub enum ReportKind {
     /// Pose of a body.
     Pose {
         /// Object or fixture.
-        body: String,
+        body: BodyRef,
     },
     /// Joint values of the active hand.
     Joints,

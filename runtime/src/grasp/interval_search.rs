@@ -411,6 +411,7 @@ mod tests {
     use crate::grasp::task_polytope::{ForceArea, WrenchComponent};
     use crate::grasp::testutil::tripod;
     use crate::grasp::ConeShape;
+    use dexl_lang::run_error::RunCode;
 
     /// The Karlsruhe paper §7 grasp of the peg: a cylinder of radius 6 mm, axis z (the insertion
     /// direction), the object origin on the axis in the plane of the contacts. The
@@ -573,7 +574,7 @@ mod tests {
     fn uncompensable_corner_is_named() {
         let (gm, cs, poly) = planar_case(2.0);
         let e = interval_search(&gm, &cs, &poly, &Default::default()).unwrap_err();
-        assert_eq!(e.code(), "dexl::grasp::infeasible");
+        assert_eq!(e.code(), RunCode::GraspInfeasible);
         match &e {
             StabilityError::CornerNotCompensable {
                 corner,
@@ -686,7 +687,7 @@ mod tests {
             },
         ] {
             let e = interval_search(&gm, &cs, &poly, &params).unwrap_err();
-            assert_eq!(e.code(), "dexl::grasp::invalid");
+            assert_eq!(e.code(), RunCode::GraspInvalid);
         }
         let empty = TaskPolytope {
             corners: vec![],

@@ -26,6 +26,7 @@
 
 use crate::contact::Contact;
 use crate::math::Pose;
+use dexl_lang::run_error::RunCode;
 use nalgebra::{
     Cholesky, Complex, DMatrix, Matrix2, Matrix3, Matrix4, Point3, SMatrix, Schur, SymmetricEigen,
     Vector3,
@@ -245,18 +246,16 @@ pub enum MontanaError {
 
 impl MontanaError {
     /// The diagnostic code.
-    pub fn code(&self) -> &'static str {
+    pub fn code(&self) -> RunCode {
         match self {
-            MontanaError::NonFinite { .. } => "dexl::grasp::montana::non_finite",
-            MontanaError::AsymmetricCurvature { .. } => {
-                "dexl::grasp::montana::asymmetric_curvature"
-            }
-            MontanaError::RelativeCurvature { .. } => "dexl::grasp::montana::relative_curvature",
-            MontanaError::NotPushing { .. } => "dexl::grasp::montana::not_pushing",
-            MontanaError::RollingResistance { .. } => "dexl::grasp::montana::rolling_resistance",
-            MontanaError::Inertia { .. } => "dexl::grasp::montana::inertia",
-            MontanaError::CoincidentContacts { .. } => "dexl::grasp::montana::coincident_contacts",
-            MontanaError::Eigen { .. } => "dexl::grasp::montana::eigen",
+            MontanaError::NonFinite { .. } => RunCode::GraspMontanaNonFinite,
+            MontanaError::AsymmetricCurvature { .. } => RunCode::GraspMontanaAsymmetricCurvature,
+            MontanaError::RelativeCurvature { .. } => RunCode::GraspMontanaRelativeCurvature,
+            MontanaError::NotPushing { .. } => RunCode::GraspMontanaNotPushing,
+            MontanaError::RollingResistance { .. } => RunCode::GraspMontanaRollingResistance,
+            MontanaError::Inertia { .. } => RunCode::GraspMontanaInertia,
+            MontanaError::CoincidentContacts { .. } => RunCode::GraspMontanaCoincidentContacts,
+            MontanaError::Eigen { .. } => RunCode::GraspMontanaEigen,
         }
     }
 }

@@ -3,6 +3,7 @@
 //! closed-form eigenvalues, the structural zero modes and degenerate input.
 
 use super::*;
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector2};
 
 /// Contact frame at `p`, z along the inward normal `n`, x along `x` (projected).
@@ -789,7 +790,7 @@ fn degenerate_input_is_reported() {
         matches!(e, MontanaError::RelativeCurvature { contact: 2, .. }),
         "{e}"
     );
-    assert_eq!(e.code(), "dexl::grasp::montana::relative_curvature");
+    assert_eq!(e.code(), RunCode::GraspMontanaRelativeCurvature);
     // A concave tip tighter than the object: K_r indefinite.
     let mut tight = sphere(0.03, -1.0 / 0.02, 3.0, 0.0);
     tight.contacts[0].k_finger = diag(-1.0 / 0.02, 10.0);

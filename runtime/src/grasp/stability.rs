@@ -17,6 +17,7 @@ use super::GripMatrix;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::conic::{self, Profile, Status};
 use crate::math::Wrench;
+use dexl_lang::run_error::RunCode;
 use nalgebra::{DVector, Vector3};
 use std::fmt;
 
@@ -403,17 +404,17 @@ pub enum StabilityError {
 
 impl StabilityError {
     /// The diagnostic code (`dexl::grasp::…`).
-    pub fn code(&self) -> &'static str {
+    pub fn code(&self) -> RunCode {
         match self {
-            Self::UnsupportedModel { .. } => "dexl::grasp::unsupported_model",
-            Self::InvalidCone { .. } | Self::InvalidParameter { .. } => "dexl::grasp::invalid",
-            Self::DimensionMismatch { .. } => "dexl::grasp::dimension",
+            Self::UnsupportedModel { .. } => RunCode::GraspUnsupportedModel,
+            Self::InvalidCone { .. } | Self::InvalidParameter { .. } => RunCode::GraspInvalid,
+            Self::DimensionMismatch { .. } => RunCode::GraspDimension,
             Self::OutsideCone { .. }
             | Self::StabilityUnreachable { .. }
             | Self::SecurityUnreachable { .. }
             | Self::CornerNotCompensable { .. }
-            | Self::NoCommonInternalForce { .. } => "dexl::grasp::infeasible",
-            Self::Solver { .. } => "dexl::grasp::solver",
+            | Self::NoCommonInternalForce { .. } => RunCode::GraspInfeasible,
+            Self::Solver { .. } => RunCode::GraspSolver,
         }
     }
 }

@@ -4,6 +4,7 @@
 //! pairwise squeezes.
 
 use super::*;
+use dexl_lang::run_error::RunCode;
 use nalgebra::Vector3;
 
 fn cone(mu: f64, f_max: f64) -> TruncatedCone {
@@ -101,7 +102,7 @@ fn stability_search_meets_minimum_security() {
     assert!((cs.stability(&g.f).unwrap().psi - g.psi).abs() < 1e-15);
     // Above Ω_max: a coded error.
     let e = stability_search(&gm, &cs, &w, cs.omega_max() + 1.0).unwrap_err();
-    assert_eq!(e.code(), "dexl::grasp::infeasible");
+    assert_eq!(e.code(), RunCode::GraspInfeasible);
     assert!(matches!(e, StabilityError::SecurityUnreachable { .. }));
 }
 

@@ -6,6 +6,7 @@
 //! with its centre of gravity σ(HA) (the paper's "mean value" of the grasp forces).
 
 use crate::math::Wrench;
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Vector3, Vector6};
 use std::fmt;
 
@@ -41,10 +42,10 @@ pub enum TaskAreaError {
 
 impl TaskAreaError {
     /// The diagnostic code.
-    pub fn code(&self) -> &'static str {
+    pub fn code(&self) -> RunCode {
         match self {
-            Self::InvalidInterval { .. } => "dexl::grasp::invalid_area",
-            Self::DegenerateHull { .. } | Self::Hull { .. } => "dexl::grasp::hull",
+            Self::InvalidInterval { .. } => RunCode::GraspInvalidArea,
+            Self::DegenerateHull { .. } | Self::Hull { .. } => RunCode::GraspHull,
         }
     }
 }
@@ -337,7 +338,7 @@ mod tests {
         let e = ForceArea::zero()
             .with(WrenchComponent::Mz, 1.0, 0.0)
             .unwrap_err();
-        assert_eq!(e.code(), "dexl::grasp::invalid_area");
+        assert_eq!(e.code(), RunCode::GraspInvalidArea);
         assert!(e.to_string().contains("mz"));
     }
 

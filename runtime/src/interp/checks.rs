@@ -10,6 +10,7 @@ use super::grasp::GraspContact;
 use super::run::Interpreter;
 use crate::grasp::ContactLimits;
 use dexl_lang::program::Span;
+use dexl_lang::run_error::RunCode;
 
 /// Relative slack on cone, bound and torque checks (rounding of the solvers).
 pub(super) const CHECK_TOL: f64 = 1e-7;
@@ -58,7 +59,7 @@ impl Interpreter {
             let watched = watched.get(i).copied().unwrap_or(false);
             if out_of_cone(m, scale) {
                 let e = RunError::new(
-                    "dexl::grasp::cone",
+                    RunCode::GraspCone,
                     format!(
                         "`{}`'s force is {:.4} N outside its friction cone (tangential {:.4} N, μ·normal {:.4} N)",
                         c.name,
@@ -79,7 +80,7 @@ impl Interpreter {
                 let m_n = sol.moments[i].norm();
                 if torsion_slips(m_n, limit, scale, c.mu_torsion) {
                     let e = RunError::new(
-                        "dexl::grasp::cone",
+                        RunCode::GraspCone,
                         format!(
                             "`{}`'s torsional moment {:.4} N·mm is {:.4} N·mm over its torsional friction limit (μ_torsion·normal {:.4} N·mm)",
                             c.name,
@@ -105,7 +106,7 @@ impl Interpreter {
                     (b.min - n, "below its lower")
                 };
                 return Err(RunError::new(
-                    "dexl::grasp::normal_bound",
+                    RunCode::GraspNormalBound,
                     format!(
                         "`{}`'s normal force {n:.4} N is {by:.4} N {which} bound",
                         c.name
@@ -126,7 +127,7 @@ impl Interpreter {
             for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
                 if t.abs() > lim * (1.0 + CHECK_TOL) {
                     return Err(RunError::new(
-                        "dexl::grasp::torque_limit",
+                        RunCode::GraspTorqueLimit,
                         format!(
                             "finger `{}` joint {} needs {:.4} N·m, {:.0}% over its limit of {lim:.4} N·m",
                             c.name,

@@ -19,6 +19,7 @@ use crate::grasp::{
 };
 use crate::math::Wrench;
 use dexl_lang::program::{self, Bounds, ForceSpec, Span};
+use dexl_lang::run_error::RunCode;
 use nalgebra::{DVector, Vector3};
 
 /// Relative equilibrium residual |G f + w| / |w| every solution must reach.
@@ -96,7 +97,7 @@ pub fn force_area(area: &program::ForceArea) -> Result<ForceArea, RunError> {
         };
         fa = fa.with(c, lo, hi).map_err(|e| {
             RunError::new(
-                "dexl::grasp::area",
+                RunCode::GraspArea,
                 format!("force area `{}`: {e}", area.name),
                 "write each interval as [lo, hi] with lo ≤ hi",
             )
@@ -146,7 +147,7 @@ fn f_max(bounds: &Bounds, span: Span) -> Result<f64, RunError> {
         Ok(bounds.max)
     } else {
         Err(RunError::new(
-            "dexl::grasp::unbounded",
+            RunCode::GraspUnbounded,
             "stability and security need a largest normal force",
             "add `normal_force <= 10 N` (or your hand's limit) to the grasp",
         )
@@ -170,7 +171,7 @@ impl ForcePlan {
                 let (pairs, _) = squeeze_basis(contacts);
                 if lambda_n.len() != pairs.len() {
                     return Err(RunError::new(
-                        "dexl::grasp::internal",
+                        RunCode::GraspInternal,
                         format!(
                             "this grasp has {} contact pairs, so `internal` takes {} squeezes; {} given",
                             pairs.len(),
@@ -183,7 +184,7 @@ impl ForcePlan {
                 }
                 if contacts.iter().any(|c| c.model == ContactModel::P) {
                     return Err(RunError::new(
-                        "dexl::grasp::internal",
+                        RunCode::GraspInternal,
                         "frictionless (P) contacts cannot squeeze along the lines between contacts",
                         "use PF or SF contacts, or let dexl choose the forces (`min_normal`)",
                     )
@@ -208,10 +209,10 @@ impl ForcePlan {
                 max_stability,
                 accuracy,
             } => {
-                let Some(a) = areas.iter().find(|a| &a.name == area) else {
+                let Some(a) = areas.get(area.index()) else {
                     return Err(RunError::new(
-                        "dexl::name::unknown",
-                        format!("no force area `{area}`"),
+                        RunCode::NameUnknown,
+                        format!("the program has no force area #{}", area.0),
                         "define it with `forces NAME { … }`",
                     )
                     .at(span));
@@ -246,7 +247,7 @@ impl ForcePlan {
                 // paper's gripper, planned once per move like the other searches.
                 let Some((bc, model)) = barkat_gripper(contacts, *s_max) else {
                     return Err(RunError::new(
-                        "dexl::run::not_supported",
+                        RunCode::NotSupported,
                         "Barkat's hyperstatic model is for three PF fingertip contacts (Barkat & Lallemand 1994)",
                         "grasp with three PF contacts, or choose `min_normal` / `max_margin`",
                     )
@@ -297,7 +298,7 @@ impl ForcePlan {
         let grip = GripMatrix::new(contacts);
         let gfo = |e: crate::grasp::GfoError| {
             RunError::new(
-                "dexl::grasp::infeasible",
+                RunCode::GraspInfeasible,
                 e.to_string(),
                 "no contact forces hold the object within the cones, bounds and torque limits: raise the normal force bound, add friction, or move the contacts",
             )
@@ -357,7 +358,7 @@ fn equilibrium(
     if r > EQUILIBRIUM_TOL * w.norm().max(1e-12) + 1e-12 {
         let rank = GripMatrix::new(contacts).rank;
         return Err(RunError::new(
-                "dexl::grasp::equilibrium",
+                RunCode::GraspEquilibrium,
                 format!(
                     "the contacts cannot balance the object's load: {r:.3e} of {:.3e} N remains (G has rank {})",
                     w.norm(),

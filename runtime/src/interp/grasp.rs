@@ -8,7 +8,7 @@
 use super::error::RunError;
 use super::forces::ForceSolution;
 use super::motion::PlannedMotion;
-use super::run::{unknown, Interpreter};
+use super::run::Interpreter;
 use super::world;
 use crate::backend::fixtures::Fixtures;
 use crate::backend::{ContactCommand, JointCommand, World, WorldContact, WorldHand, WorldObject};
@@ -22,7 +22,8 @@ use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions, IkTarget};
 use crate::math::{Pose, Twist};
-use dexl_lang::program::{self, ContactMode, ForceSpec, Span};
+use dexl_lang::program::{self, ContactMode, ForceSpec, GraspId, HandId, Span};
+use dexl_lang::run_error::RunCode;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::rc::Rc;
 
@@ -91,17 +92,12 @@ pub(super) fn ik_error(e: IkError, span: Span) -> RunError {
         ),
         _ => (e.to_string(), "check the finger's kinematic chain"),
     };
-    RunError::new("dexl::run::unreachable", msg, help).at(span)
+    RunError::new(RunCode::Unreachable, msg, help).at(span)
 }
 
 impl Interpreter {
-    pub(super) fn hand_runtime(&mut self, name: &str, span: Span) -> Result<usize, RunError> {
-        let hi = self
-            .program
-            .hands
-            .iter()
-            .position(|h| h.name == name)
-            .ok_or_else(|| unknown(name, span))?;
+    pub(super) fn hand_runtime(&mut self, hand: HandId) -> Result<usize, RunError> {
+        let hi = hand.index();
         if self.hands[hi].is_none() {
             let ph = &self.program.hands[hi];
             let model = world::hand_model(ph)?;
@@ -114,7 +110,7 @@ impl Interpreter {
             }
             self.hands[hi] = Some(HandRuntime {
                 model,
-                name: name.to_string(),
+                name: ph.name.clone(),
                 state,
             });
         }
@@ -123,17 +119,16 @@ impl Interpreter {
 
     /// Puts the fingers of a grasp on the object: contact coordinates on the object
     /// patch, inverse kinematics for each fingertip, contact coordinates on the tip.
-    pub(super) fn establish(&mut self, gi: usize, span: Span) -> Result<(), RunError> {
+    pub(super) fn establish(&mut self, gid: GraspId, span: Span) -> Result<(), RunError> {
         let program = std::sync::Arc::clone(&self.program);
-        let g = &program.grasps[gi];
-        let oi = self
-            .object_index(&g.object)
-            .ok_or_else(|| unknown(&g.object, span))?;
+        let gi = gid.index();
+        let g = &program[gid];
+        let oi = g.object.index();
         let obj = &self.program.objects[oi];
         let body = world::body(&obj.name, &obj.shape, obj.span)?;
         let fixtures = Rc::new(world::fixtures(&self.program, body.clone())?);
-        let hi = match &g.hand {
-            Some(h) => Some(self.hand_runtime(h, g.span)?),
+        let hi = match g.hand {
+            Some(h) => Some(self.hand_runtime(h)?),
             None => None,
         };
         let pose = self.poses[oi];
@@ -146,20 +141,8 @@ impl Interpreter {
                 .shape
                 .closest_patch(&p_solid, 1e-9)
                 .and_then(|(i, eta, d)| (d < 1e-7).then_some((i, eta)));
-            let finger = match (&c.finger, hi) {
-                (Some(f), Some(hi)) => {
-                    let hr = self.hands[hi].as_ref().expect("hand runtime built above");
-                    Some(hr.model.finger_index(f).map_err(|e| {
-                        RunError::new(
-                            "dexl::name::unknown",
-                            e.to_string(),
-                            "name a finger of the hand",
-                        )
-                        .at(c.span)
-                    })?)
-                }
-                _ => None,
-            };
+            // The hand model keeps the program hand's finger order.
+            let finger = c.finger.map(|f| f.finger as usize);
             let tip_radius = match (finger, hi) {
                 (Some(fi), Some(hi)) => {
                     self.hands[hi].as_ref().expect("built").model.fingers()[fi]
@@ -182,7 +165,7 @@ impl Interpreter {
                 .transpose()
                 .map_err(|e| {
                     RunError::new(
-                        "dexl::run::geometry",
+                        RunCode::Geometry,
                         e.to_string(),
                         "give the fingertip a positive radius",
                     )
@@ -332,7 +315,7 @@ impl Interpreter {
                 .and_then(|k| idx.get(k))
                 .map_or("a", |&i| g.contacts[i].name.as_str());
             RunError::new(
-                "dexl::contact::rolling",
+                RunCode::ContactRolling,
                 format!("rolling contact `{who}`: {e}"),
                 "the contact rolled off its surface patch: shorten the motion or move the contact",
             )
@@ -585,7 +568,7 @@ pub(super) fn project_fingers(
             let local = kin.tip.inverse_transform_vector(&(dir * c.tip_radius));
             let eta_f = tip.coordinates(&local).map_err(|e| {
                 RunError::new(
-                    "dexl::contact::fingertip",
+                    RunCode::ContactFingertip,
                     format!("`{}`'s contact left its fingertip: {e}", c.name),
                     "the finger turned too far relative to the object: shorten the motion or move the contact",
                 )
@@ -593,7 +576,7 @@ pub(super) fn project_fingers(
             })?;
             tip.check(&eta_f, 1e-9).map_err(|e| {
                 RunError::new(
-                    "dexl::contact::fingertip",
+                    RunCode::ContactFingertip,
                     format!("`{}`'s contact left its fingertip hemisphere: {e}", c.name),
                     "the finger turned too far relative to the object: shorten the motion or move the contact",
                 )
@@ -614,7 +597,7 @@ pub(super) fn project_fingers(
 
 /// A hand failure as a run error at `span`.
 pub(super) fn hand_error(e: HandError, span: Span) -> RunError {
-    RunError::new("dexl::run::hand", e.to_string(), "check the hand").at(span)
+    RunError::new(RunCode::Hand, e.to_string(), "check the hand").at(span)
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ use super::error::RunError;
 use crate::contact::Trajectory;
 use crate::math::{Pose, Profile, ScrewMotion, Twist};
 use dexl_lang::program::{Motion, ProfileKind, Span, Timing};
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Point3, Translation3, Unit, Vector3};
 
 /// The object's planned motion over one move, from its start pose.
@@ -46,7 +47,7 @@ pub fn profile_of(p: ProfileKind) -> Profile {
 fn unit(v: [f64; 3], what: &str, span: Span) -> Result<Unit<Vector3<f64>>, RunError> {
     Unit::try_new(Vector3::from(v), 1e-12).ok_or_else(|| {
         RunError::new(
-            "dexl::run::motion",
+            RunCode::Motion,
             format!("the {what} has zero length"),
             "give a non-zero direction",
         )
@@ -132,7 +133,7 @@ impl PlannedMotion {
         };
         if !(duration.is_finite() && duration > 0.0) {
             return Err(RunError::new(
-                "dexl::run::motion",
+                RunCode::Motion,
                 format!("this move would take {duration} s"),
                 "a move must have a positive, finite duration: check its speed and its length",
             )
@@ -183,7 +184,7 @@ impl PlannedMotion {
                     let off = (in_plane.norm() - radius_m).abs() + n.dot(&r0).abs();
                     if off > 1e-6 {
                         return Err(RunError::new(
-                            "dexl::run::motion",
+                            RunCode::Motion,
                             format!(
                                 "the object is {:.3} mm off the circle it should follow",
                                 off * 1e3
@@ -204,7 +205,7 @@ impl PlannedMotion {
                 }
                 Motion::Path { poses } if poses.is_empty() => {
                     return Err(RunError::new(
-                        "dexl::run::motion",
+                        RunCode::Motion,
                         "this path has no poses",
                         "list at least one pose: `path [to (…) mm]`",
                     )

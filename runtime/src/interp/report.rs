@@ -18,6 +18,7 @@ use crate::math::{Pose, Wrench};
 use dexl_lang::program::{
     self, ExpectCheck, ForceSpec, MarginMethod, Measured, MoveKind, Program, ReportKind, Span,
 };
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Matrix2, Point3, Vector3};
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -180,8 +181,8 @@ pub struct MoveSummary {
 }
 
 impl MoveSummary {
-    /// An empty summary of move `m` starting at `t`.
-    pub fn new(index: usize, m: &program::Move, t: f64, planned: f64) -> Self {
+    /// An empty summary of move `m` of `program` starting at `t`.
+    pub fn new(program: &Program, index: usize, m: &program::Move, t: f64, planned: f64) -> Self {
         Self {
             index,
             kind: match m.kind {
@@ -189,7 +190,7 @@ impl MoveSummary {
                 MoveKind::Guarded => "GUARDED_MOVE",
                 MoveKind::Compliant => "COMPLIANT_MOVE",
             },
-            object: m.object.clone(),
+            object: program[m.object].name.clone(),
             tasks: m.call_stack.iter().map(|c| c.task.clone()).collect(),
             start_s: t,
             end_s: t,
@@ -462,14 +463,8 @@ fn render_report(r: &Value) -> String {
 
 /// [`si`] for a quantity of `program`: a prismatic joint's value reads in mm.
 pub fn si_in(program: &Program, v: f64, q: &Measured) -> String {
-    if let Measured::JointValue { finger, joint } = q {
-        let prismatic = program
-            .hands
-            .iter()
-            .filter_map(|h| h.finger(finger))
-            .flat_map(|f| f.joints.iter())
-            .any(|j| &j.name == joint && j.kind == program::JointKind::Prismatic);
-        if prismatic {
+    if let Measured::JointValue { joint } = q {
+        if program[*joint].kind == program::JointKind::Prismatic {
             return format!("{:.3} mm", v * 1e3);
         }
     }
@@ -477,7 +472,7 @@ pub fn si_in(program: &Program, v: f64, q: &Measured) -> String {
 }
 
 /// How a measured quantity reads in a message.
-pub fn measured_name(q: &Measured) -> String {
+pub fn measured_name(program: &Program, q: &Measured) -> String {
     use program::{Axis, FingerForcePart, WrenchComponent as C};
     match q {
         Measured::ObjectWrench { component } => match component {
@@ -489,19 +484,25 @@ pub fn measured_name(q: &Measured) -> String {
             C::Mz => "mz",
         }
         .to_string(),
-        Measured::FingerForce { finger, part } => format!(
-            "{finger}.{}",
+        Measured::FingerForce { contact, part } => format!(
+            "{}.{}",
+            program[*contact].name,
             match part {
                 FingerForcePart::Normal => "normal",
                 FingerForcePart::Tangential => "tangential",
                 FingerForcePart::Magnitude => "force",
             }
         ),
-        Measured::JointValue { finger, joint } => format!("joint({finger}.{joint})"),
-        Measured::Distance { a, b } => format!("distance({a}, {b})"),
-        Measured::Depth { a, b } => format!("depth({a}, {b})"),
+        Measured::JointValue { joint } => format!("joint({})", program.joint_name(*joint)),
+        Measured::Distance { a, b } => {
+            format!("distance({}, {})", program.name_of(*a), program.name_of(*b))
+        }
+        Measured::Depth { a, b } => {
+            format!("depth({}, {})", program.name_of(*a), program.name_of(*b))
+        }
         Measured::Position { body, axis } => format!(
-            "pose({body}).{}",
+            "pose({}).{}",
+            program.name_of(*body),
             match axis {
                 Axis::X => "x",
                 Axis::Y => "y",
@@ -612,17 +613,15 @@ fn montana_json(
         return None;
     }
     let g = &program.grasps[grasp];
-    let obj = program.object(&g.object)?;
+    let obj = &program[g.object];
     let (solid, offset) = super::world::solid_of(&obj.shape);
     let shape = crate::geometry::Shape::new(solid).ok()?;
     let tip_radius = |name: &str| -> f64 {
-        g.hand
-            .as_ref()
-            .and_then(|h| program.hand(h))
-            .and_then(|h| {
-                let c = g.contacts.iter().find(|c| c.name == name)?;
-                h.finger(c.finger.as_deref()?)
-            })
+        g.contacts
+            .iter()
+            .find(|c| c.name == name)
+            .and_then(|c| c.finger)
+            .map(|f| &program[f])
             .map_or(0.0, |f| match f.tip {
                 program::Tip::Hemisphere { radius_m, .. } => radius_m,
                 program::Tip::Point { .. } => 0.0,
@@ -698,21 +697,21 @@ pub fn report(
 ) -> Result<Value, RunError> {
     let need_grasp = || {
         RunError::new(
-            "dexl::run::no_grasp",
+            RunCode::NoGrasp,
             "this report needs a grasp",
             "write a `grasp` before it",
         )
     };
     match &r.kind {
         ReportKind::Grasp => {
-            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let gi = r.grasp.ok_or_else(need_grasp)?.index();
             let grip = GripMatrix::new(contacts);
             let closure = force_closure(contacts).map_err(|e| {
-                RunError::new("dexl::grasp::closure", e.to_string(), "check the contacts")
+                RunError::new(RunCode::GraspClosure, e.to_string(), "check the contacts")
             })?;
             let mut v = json!({
                 "kind": "grasp",
-                "object": program.grasps[gi].object,
+                "object": program[program.grasps[gi].object].name,
                 "contacts": contacts.len(),
                 "rank": grip.rank,
                 "internal_dim": grip.internal_dim(),
@@ -727,24 +726,23 @@ pub fn report(
             Ok(v)
         }
         ReportKind::Forces { method } => {
-            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let gi = r.grasp.ok_or_else(need_grasp)?.index();
             let spec = method.clone().unwrap_or(ForceSpec::MinNormal);
             Ok(forces_report(program, gi, &spec, contacts, w, r.span))
         }
         ReportKind::Pose { body } => {
-            let p = program
-                .objects
-                .iter()
-                .position(|o| &o.name == body)
-                .map(|i| poses[i])
-                .or_else(|| program.fixture(body).map(|f| f.pose.to_pose()))
-                .ok_or_else(|| {
-                    RunError::new(
-                        "dexl::name::unknown",
-                        format!("`{body}` is not defined"),
-                        "check the name",
-                    )
-                })?;
+            let p = match *body {
+                program::BodyRef::Object(o) => poses[o.index()],
+                program::BodyRef::Fixture(f) => program[f].pose.to_pose(),
+                program::BodyRef::Contact(_) => {
+                    return Err(RunError::new(
+                        RunCode::NameKind,
+                        "a fingertip has no pose of its own to report",
+                        "report the grasped object's pose",
+                    ))
+                }
+            };
+            let body = program.name_of(*body);
             let b = BodyPose::new(body, &p);
             Ok(
                 json!({"kind": "pose", "body": body, "position_m": b.position_m, "quaternion_wxyz": b.quaternion_wxyz}),
@@ -817,9 +815,7 @@ fn forces_report(
 /// (finger 1 prismatic, fingers 2–3 revolute, compliance of Fig. 11).
 fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Option<f64>) -> Value {
     let g = &program.grasps[gi];
-    let Some(obj) = program.object(&g.object) else {
-        return infeasible_json("barkat", format!("no object `{}`", g.object));
-    };
+    let obj = &program[g.object];
     let Some((bc, model)) = super::forces::barkat_gripper(contacts, s_max) else {
         return infeasible_json(
             "barkat",
@@ -863,14 +859,14 @@ pub fn grasp_property(
 ) -> Result<(bool, String), RunError> {
     if contacts.is_empty() {
         return Err(RunError::new(
-            "dexl::run::no_grasp",
+            RunCode::NoGrasp,
             "this expectation needs a grasp",
             "write a `grasp` before it",
         ));
     }
     let closure = || {
         force_closure(contacts)
-            .map_err(|e| RunError::new("dexl::grasp::closure", e.to_string(), "check the contacts"))
+            .map_err(|e| RunError::new(RunCode::GraspClosure, e.to_string(), "check the contacts"))
     };
     Ok(match check {
         ExpectCheck::ForceClosure => (closure()?.force_closure, "force closure".to_string()),

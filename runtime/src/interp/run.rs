@@ -13,6 +13,7 @@ use super::trace::TraceSink;
 use crate::backend::{self, Sensors};
 use crate::math::{Pose, Wrench};
 use dexl_lang::program::{self, CompareOp, ExpectCheck, Program, Span, Statement};
+use dexl_lang::run_error::RunCode;
 use nalgebra::Vector3;
 use std::sync::Arc;
 
@@ -93,7 +94,7 @@ impl Interpreter {
         };
         if self.backend() == program::Backend::Rapier {
             rep.error = Some(RunError::new(
-                "dexl::run::backend",
+                RunCode::Backend,
                 format!("the {} backend is not available in this build", rep.backend),
                 "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
             ));
@@ -134,7 +135,7 @@ impl Interpreter {
             }
             if let Err(e) = flushed {
                 rep.error = Some(RunError::new(
-                    "dexl::run::trace",
+                    RunCode::Trace,
                     format!("cannot write the trace: {e}"),
                     "check the trace file's folder and free space",
                 ));
@@ -197,15 +198,8 @@ impl Interpreter {
         self.snapshot()
     }
 
-    pub(super) fn object_index(&self, name: &str) -> Option<usize> {
-        self.program.objects.iter().position(|o| o.name == name)
-    }
-
     fn load(&mut self, l: &program::Load) -> Result<(), RunError> {
-        let i = self
-            .object_index(&l.object)
-            .ok_or_else(|| unknown(&l.object, l.span))?;
-        self.loads[i] = Wrench::new(
+        self.loads[l.object.index()] = Wrench::new(
             Vector3::from(l.wrench.force_n),
             Vector3::from(l.wrench.moment_n_m),
         );
@@ -242,7 +236,7 @@ impl Interpreter {
                     Some(v),
                     format!(
                         "{} within {} of {}",
-                        report::measured_name(quantity),
+                        report::measured_name(&self.program, quantity),
                         report::si_in(&self.program, *tolerance_si, quantity),
                         report::si_in(&self.program, *target_si, quantity)
                     ),
@@ -260,7 +254,7 @@ impl Interpreter {
                     Some(v),
                     format!(
                         "{} {} {}",
-                        report::measured_name(quantity),
+                        report::measured_name(&self.program, quantity),
                         op_str(*op),
                         report::si_in(&self.program, *value_si, quantity)
                     ),
@@ -291,7 +285,7 @@ impl Interpreter {
             Ok(outcome)
         } else {
             Err(RunError::new(
-                "dexl::run::expect",
+                RunCode::Expect,
                 format!(
                     "expectation failed: {}{}",
                     outcome.check,
@@ -342,18 +336,9 @@ impl Interpreter {
     }
 }
 
-pub(super) fn unknown(name: &str, span: Span) -> RunError {
-    RunError::new(
-        "dexl::name::unknown",
-        format!("`{name}` is not defined"),
-        "check the name",
-    )
-    .at(span)
-}
-
 pub(super) fn no_grasp(span: Span) -> RunError {
     RunError::new(
-        "dexl::run::no_grasp",
+        RunCode::NoGrasp,
         "no grasp is active here",
         "write a `grasp` before reading finger forces",
     )

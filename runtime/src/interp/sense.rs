@@ -8,14 +8,16 @@
 
 use super::error::RunError;
 use super::report::{self, Held};
-use super::run::{no_grasp, op_str, unknown, Interpreter};
+use super::run::{no_grasp, op_str, Interpreter};
 use super::world;
 use crate::backend::Sensors;
 use crate::geometry::body::{self, Body, CONTACT_DISTANCE};
 use crate::math::Pose;
 use dexl_lang::program::{
-    Axis, CompareOp, Condition, FingerForcePart, Measured, SensorTest, Span, WrenchComponent,
+    Axis, BodyRef, CompareOp, Condition, ContactRef, FingerForcePart, Measured, ObjectId,
+    SensorTest, Span, WrenchComponent,
 };
+use dexl_lang::run_error::RunCode;
 
 /// Where a body's pose comes from during a move.
 #[derive(Clone, Copy)]
@@ -278,7 +280,7 @@ impl Interpreter {
                     .collect::<Result<_, _>>()?,
             ),
             Condition::Atom(a) => match &a.test {
-                SensorTest::Contact { a: x, b: y } => self.contact(x, y, a.span, w)?,
+                SensorTest::Contact { a: x, b: y } => self.contact(*x, *y, a.span, w)?,
                 SensorTest::Compare {
                     quantity,
                     op,
@@ -289,17 +291,17 @@ impl Interpreter {
                     *value_si,
                     format!(
                         "{} {} {}",
-                        report::measured_name(quantity),
+                        report::measured_name(&self.program, quantity),
                         op_str(*op),
                         report::si_in(&self.program, *value_si, quantity)
                     ),
                 ),
-                SensorTest::Slip { finger: None } => {
+                SensorTest::Slip { contact: None } => {
                     w.slip.iter_mut().for_each(|s| *s = true);
                     Cond::Slip(None)
                 }
-                SensorTest::Slip { finger: Some(name) } => {
-                    let i = self.contact_index(name, a.span)?;
+                SensorTest::Slip { contact: Some(c) } => {
+                    let i = self.contact_of(*c, a.span)?;
                     w.slip[i] = true;
                     Cond::Slip(Some(i))
                 }
@@ -308,20 +310,28 @@ impl Interpreter {
         })
     }
 
-    /// `contact(x, y)`: a grasp contact on its object always touches; the grasped
-    /// object and a fixture of its world are asked through the fixtures; any other
-    /// pair through the distance of their bodies.
-    fn contact(&mut self, x: &str, y: &str, span: Span, w: &mut Watch) -> Result<Cond, RunError> {
-        let why = format!("contact({x}, {y})");
+    /// `contact(x, y)`: a grasp contact on its object always touches (the checker
+    /// pairs a fingertip only with the object it holds); the grasped object and a
+    /// fixture of its world are asked through the fixtures; any other pair through
+    /// the distance of their bodies.
+    fn contact(
+        &mut self,
+        x: BodyRef,
+        y: BodyRef,
+        span: Span,
+        w: &mut Watch,
+    ) -> Result<Cond, RunError> {
+        let why = format!(
+            "contact({}, {})",
+            self.program.name_of(x),
+            self.program.name_of(y)
+        );
+        if let (BodyRef::Contact(c), _) | (_, BodyRef::Contact(c)) = (x, y) {
+            self.contact_of(c, span)?;
+            return Ok(Cond::Always(why));
+        }
         if let Some(g) = &self.grasp {
-            let obj = self.program.objects[g.object].name.as_str();
-            let finger = g
-                .contacts
-                .iter()
-                .any(|c| (c.name == x && obj == y) || (c.name == y && obj == x));
-            if finger {
-                return Ok(Cond::Always(why));
-            }
+            let obj = BodyRef::Object(ObjectId::of(g.object));
             let other = if obj == x {
                 Some(y)
             } else if obj == y {
@@ -329,9 +339,11 @@ impl Interpreter {
             } else {
                 None
             };
-            if let Some(i) = other.and_then(|o| g.fixtures.index(o)) {
-                w.probes.push(Probe::Touch(i, span));
-                return Ok(Cond::Touch(w.probes.len() - 1, why));
+            if let Some(BodyRef::Fixture(f)) = other {
+                if f.index() < g.fixtures.fixtures.len() {
+                    w.probes.push(Probe::Touch(f.index(), span));
+                    return Ok(Cond::Touch(w.probes.len() - 1, why));
+                }
             }
         }
         let (a, b) = (self.locate(x, span)?, self.locate(y, span)?);
@@ -339,15 +351,21 @@ impl Interpreter {
         Ok(Cond::Touch(w.probes.len() - 1, why))
     }
 
-    /// The index of a grasp contact named by its contact or finger name.
-    fn contact_index(&self, name: &str, span: Span) -> Result<usize, RunError> {
+    /// The active grasp's index of contact `c`.
+    fn contact_of(&self, c: ContactRef, span: Span) -> Result<usize, RunError> {
         let g = self.grasp.as_ref().ok_or_else(|| no_grasp(span))?;
-        // The active grasp's contacts are in the program grasp's order.
-        self.program.grasps[g.index]
-            .contacts
-            .iter()
-            .position(|pc| pc.name == name || pc.finger.as_deref() == Some(name))
-            .ok_or_else(|| unknown(name, span))
+        if g.index != c.grasp.index() {
+            return Err(RunError::new(
+                RunCode::NoGrasp,
+                format!(
+                    "`{}` is a contact of another grasp than the active one",
+                    self.program[c].name
+                ),
+                "read a finger's force while the grasp that names it is active",
+            )
+            .at(span));
+        }
+        Ok(c.contact as usize)
     }
 
     /// Resolves a measured quantity; probes it needs are appended to `probes`.
@@ -359,28 +377,12 @@ impl Interpreter {
     ) -> Result<Quantity, RunError> {
         Ok(match q {
             Measured::ObjectWrench { component } => Quantity::EnvWrench(*component),
-            Measured::FingerForce { finger, part } => {
-                Quantity::Contact(self.contact_index(finger, span)?, *part)
+            Measured::FingerForce { contact, part } => {
+                Quantity::Contact(self.contact_of(*contact, span)?, *part)
             }
-            Measured::JointValue { finger, joint } => {
-                let ph = self
-                    .program
-                    .hands
-                    .iter()
-                    .find(|h| h.finger(finger).is_some())
-                    .ok_or_else(|| unknown(finger, span))?;
-                let fi = ph
-                    .fingers
-                    .iter()
-                    .position(|f| &f.name == finger)
-                    .expect("found above");
-                let ji = ph.fingers[fi]
-                    .joints
-                    .iter()
-                    .position(|j| &j.name == joint)
-                    .ok_or_else(|| unknown(joint, span))?;
-                let name = ph.name.clone();
-                let hi = self.hand_runtime(&name, span)?;
+            Measured::JointValue { joint } => {
+                let hi = self.hand_runtime(joint.finger.hand)?;
+                let (fi, ji) = (joint.finger.finger as usize, joint.joint as usize);
                 if self.grasp.as_ref().and_then(|g| g.hand) == Some(hi) {
                     Quantity::Joint(fi, ji)
                 } else {
@@ -388,53 +390,68 @@ impl Interpreter {
                 }
             }
             Measured::Distance { a, b } => {
-                let (a, b) = (self.locate(a, span)?, self.locate(b, span)?);
+                let (a, b) = (self.locate(*a, span)?, self.locate(*b, span)?);
                 probes.push(Probe::Distance(a, b, span));
                 Quantity::Probe(probes.len() - 1)
             }
             Measured::Depth { a, b } => {
-                let (a, b) = (self.locate(a, span)?, self.locate(b, span)?);
+                let (a, b) = (self.locate(*a, span)?, self.locate(*b, span)?);
                 probes.push(Probe::Depth(a, b));
                 Quantity::Probe(probes.len() - 1)
             }
             Measured::Position { body, axis } => {
-                Quantity::Position(self.locate(body, span)?.at, *axis)
+                Quantity::Position(self.locate(*body, span)?.at, *axis)
             }
         })
     }
 
-    /// The body (object or fixture) with this name and where its pose comes from.
-    /// Bodies of the active grasp's world are reused (building a plate's collider
-    /// takes milliseconds).
-    fn locate(&self, name: &str, span: Span) -> Result<Located, RunError> {
+    /// An object or fixture and where its pose comes from. Bodies of the active
+    /// grasp's world are reused (building a plate's collider takes milliseconds).
+    fn locate(&self, b: BodyRef, span: Span) -> Result<Located, RunError> {
         if let Some(g) = &self.grasp {
-            if self.program.objects[g.object].name == name {
-                return Ok(Located {
-                    body: g.body.clone(),
-                    at: At::Sensed,
-                });
+            match b {
+                BodyRef::Object(o) if o.index() == g.object => {
+                    return Ok(Located {
+                        body: g.body.clone(),
+                        at: At::Sensed,
+                    })
+                }
+                BodyRef::Fixture(f) => {
+                    if let Some(f) = g.fixtures.fixtures.get(f.index()) {
+                        return Ok(Located {
+                            body: f.body.clone(),
+                            at: At::Fixed(f.pose),
+                        });
+                    }
+                }
+                _ => {}
             }
-            if let Some(f) = g.fixtures.fixture(name) {
-                return Ok(Located {
-                    body: f.body.clone(),
-                    at: At::Fixed(f.pose),
-                });
+        }
+        match b {
+            BodyRef::Object(i) => {
+                let o = &self.program[i];
+                Ok(Located {
+                    body: world::body(&o.name, &o.shape, o.span)?,
+                    at: At::Fixed(self.poses[i.index()]),
+                })
             }
+            BodyRef::Fixture(i) => {
+                let f = &self.program[i];
+                Ok(Located {
+                    body: world::body(&f.name, &f.shape, f.span)?,
+                    at: At::Fixed(f.pose.to_pose()),
+                })
+            }
+            BodyRef::Contact(c) => Err(RunError::new(
+                RunCode::NameKind,
+                format!(
+                    "`{}` is a fingertip: distances are measured between objects and fixtures",
+                    self.program[c].name
+                ),
+                "measure the grasped object against the fixture instead",
+            )
+            .at(span)),
         }
-        if let Some(i) = self.program.objects.iter().position(|o| o.name == name) {
-            let o = &self.program.objects[i];
-            return Ok(Located {
-                body: world::body(&o.name, &o.shape, o.span)?,
-                at: At::Fixed(self.poses[i]),
-            });
-        }
-        if let Some(f) = self.program.fixtures.iter().find(|f| f.name == name) {
-            return Ok(Located {
-                body: world::body(&f.name, &f.shape, f.span)?,
-                at: At::Fixed(f.pose.to_pose()),
-            });
-        }
-        Err(unknown(name, span))
     }
 
     /// The value of a measured quantity now (SI), for `expect`.

@@ -20,6 +20,7 @@ use crate::backend::{
 use crate::contact::{FingerStep, Trajectory};
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, MoveKind};
+use dexl_lang::run_error::RunCode;
 use nalgebra::Matrix6;
 
 /// The most steps one move may take (a 10⁷-step move is about 3 hours at 1 ms).
@@ -31,7 +32,7 @@ impl Interpreter {
         m: &program::Move,
         sink: &mut dyn TraceSink,
     ) -> Result<MoveSummary, RunError> {
-        if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp) {
+        if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp.index()) {
             self.establish(m.grasp, m.span)?;
         }
         let oi = self.grasp.as_ref().expect("established above").object;
@@ -52,7 +53,7 @@ impl Interpreter {
                 | ForceSpec::Barkat { .. }
         );
         let contacts = self.contacts_obj();
-        let bounds = self.program.grasps[m.grasp].normal_force_n;
+        let bounds = self.program[m.grasp].normal_force_n;
         let w0 = self.external_wrench(m.load.as_ref());
         let mut plan = ForcePlan::new(
             &spec,
@@ -70,12 +71,13 @@ impl Interpreter {
         };
         let no_slip = vec![false; contacts.len()];
         let watched = watch.as_ref().map_or(&no_slip[..], |w| &w.slip[..]);
-        let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
+        let mut summary =
+            MoveSummary::new(&self.program, self.moves_done, m, self.t, motion.duration());
         let t0 = self.t;
         let steps_f = (motion.duration() / dt).ceil().max(1.0);
         if steps_f > MAX_STEPS_PER_MOVE as f64 {
             return Err(RunError::new(
-                "dexl::run::too_long",
+                RunCode::TooLong,
                 format!(
                     "this move would take {:.3e} steps of {} s ({:.3e} s)",
                     steps_f,
@@ -207,7 +209,7 @@ impl Interpreter {
             let record = self.trace_record(self.moves_done, m.load.as_ref());
             sink.record(&record).map_err(|e| {
                 RunError::new(
-                    "dexl::run::trace",
+                    RunCode::Trace,
                     format!("cannot write the trace: {e}"),
                     "check the trace file",
                 )
@@ -225,7 +227,7 @@ impl Interpreter {
             (None, MoveKind::Guarded, Some(to)) => StopReason::MotionEnded { timeout_s: to },
             (None, MoveKind::Guarded, None) => {
                 return Err(RunError::new(
-                    "dexl::run::guard_not_met",
+                    RunCode::GuardNotMet,
                     format!(
                         "the guarded move ended after {:.3} s without its condition holding",
                         motion.duration()
@@ -425,13 +427,13 @@ struct Scratch {
 fn backend_error(e: BackendError, span: dexl_lang::program::Span) -> RunError {
     match e {
         BackendError::Unsupported { reason, help } => {
-            RunError::new("dexl::run::backend", reason, help).at(span)
+            RunError::new(RunCode::Backend, reason, help).at(span)
         }
         BackendError::Unavailable { .. } => RunError::new(
-            "dexl::run::backend",
+            RunCode::Backend,
             e.to_string(),
             "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
         ),
-        e => RunError::new("dexl::run::backend", e.to_string(), "reduce the timestep").at(span),
+        e => RunError::new(RunCode::Backend, e.to_string(), "reduce the timestep").at(span),
     }
 }

@@ -9,6 +9,7 @@ use crate::geometry::{Shape, Solid};
 use crate::hand::{FingerModel, HandModel, Joint, JointLimits};
 use crate::math::Pose;
 use dexl_lang::program::{self, Program, Span};
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Matrix3, Translation3, Vector3};
 
 /// Contact stiffness of a fixture when the script gives none (N/m): a stiff
@@ -79,7 +80,7 @@ pub fn body(name: &str, shape: &program::Shape, span: Span) -> Result<Body, RunE
     let (solid, offset) = solid_of(shape);
     let shape = Shape::new(solid).map_err(|e| {
         RunError::new(
-            "dexl::run::geometry",
+            RunCode::Geometry,
             format!("`{name}` has no valid geometry: {e}"),
             "check the shape's dimensions",
         )
@@ -120,7 +121,7 @@ pub fn inertia_of(o: &program::Object) -> Matrix3<f64> {
 /// A failed distance query as a run error naming both bodies.
 pub fn distance_error(a: &Body, b: &Body, e: crate::geometry::GeometryError) -> RunError {
     RunError::new(
-        "dexl::run::geometry",
+        RunCode::Geometry,
         format!(
             "cannot measure the distance of `{}` and `{}`: {e}",
             a.name, b.name
@@ -162,7 +163,7 @@ pub fn hand_model(hand: &program::Hand) -> Result<HandModel, RunError> {
         .collect::<Result<Vec<_>, RunError>>()?;
     HandModel::new(hand.name.clone(), fingers).map_err(|e| {
         RunError::new(
-            "dexl::run::hand",
+            RunCode::Hand,
             format!("hand `{}` is not a valid kinematic chain: {e}", hand.name),
             "check the finger's joints, axes and limits",
         )

@@ -10,13 +10,14 @@ impl Checker {
         let obj_ok = self
             .resolve(&g.object, &[Kind::Object], "an object")
             .is_some();
-        let hand = match &g.hand {
+        let hand_id = match &g.hand {
             Some(h) => match self.resolve(h, &[Kind::Hand], "a hand") {
-                Some(_) => self.prog.hand(&h.text).cloned(),
+                Some(_) => self.prog.hand_id(&h.text),
                 None => None,
             },
             None => None,
         };
+        let hand = hand_id.map(|h| self.prog[h].clone());
         let hand_failed = g.hand.is_some() && hand.is_none();
         let shape = self.prog.object(&g.object.text).map(|o| o.shape);
         if g.contacts.is_empty() {
@@ -46,9 +47,10 @@ impl Checker {
                 ok = false;
                 continue;
             }
-            let finger = match &hand {
-                Some(h) => {
-                    if h.finger(&c.name.text).is_none() {
+            let finger = match (&hand, hand_id) {
+                (Some(h), Some(hid)) => {
+                    let fi = h.fingers.iter().position(|f| f.name == c.name.text);
+                    if fi.is_none() {
                         let names: Vec<&str> = h.fingers.iter().map(|f| f.name.as_str()).collect();
                         let d = Diagnostic::new(
                             "dexl::grasp::finger",
@@ -63,9 +65,12 @@ impl Checker {
                         self.err(d);
                         ok = false;
                     }
-                    Some(c.name.text.clone())
+                    fi.map(|fi| FingerRef {
+                        hand: hid,
+                        finger: fi as u32,
+                    })
                 }
-                None => None,
+                _ => None,
             };
             match self.contact(c, shape, finger) {
                 Some(gc) => contacts.push(gc),
@@ -138,14 +143,17 @@ impl Checker {
             self.err(d);
             ok = false;
         }
+        let Some(object) = self.prog.object_id(&g.object.text) else {
+            return;
+        };
         if !ok || contacts.is_empty() {
             return;
         }
-        let idx = self.prog.grasps.len();
+        let idx = GraspId::of(self.prog.grasps.len());
         let span = self.sp(g.span);
         self.prog.grasps.push(Grasp {
-            object: g.object.text.clone(),
-            hand: g.hand.as_ref().map(|h| h.text.clone()),
+            object,
+            hand: hand_id,
             contacts,
             normal_force_n: bounds,
             span,
@@ -158,7 +166,7 @@ impl Checker {
         &mut self,
         c: &ContactDef,
         shape: Option<Shape>,
-        finger: Option<String>,
+        finger: Option<FingerRef>,
     ) -> Option<GraspContact> {
         let model = match c.model.text.as_str() {
             "P" => ContactModelKind::P,

@@ -6,76 +6,123 @@
 use super::*;
 
 impl Checker {
-    /// Names a finger (of the active grasp's hand, or a contact label without a hand).
-    fn finger_name(&mut self, n: &Name) -> bool {
-        let Some(g) = self.grasp.and_then(|g| self.prog.grasps.get(g)) else {
-            return true; // reported as no_grasp elsewhere, or a dry check
+    /// A contact of the active grasp named by its finger (or its label, without a
+    /// hand). Without a grasp: a `no_grasp` error (none in a dry check of an
+    /// uncalled task, which keeps no statements).
+    fn contact_ref(&mut self, n: &Name, what: &str) -> Option<ContactRef> {
+        let Some(gid) = self.grasp else {
+            self.active_grasp(n.span, what);
+            return None;
         };
-        // The usual case first, without collecting names for the diagnostic.
-        let known = match &g.hand {
-            Some(h) => match self.prog.hand(h) {
-                Some(hand) => hand.fingers.iter().any(|f| f.name == n.text),
-                None => return true,
-            },
-            None => g.contacts.iter().any(|c| c.name == n.text),
-        };
-        if known {
-            return true;
+        let g = &self.prog[gid];
+        if let Some(i) = g.contacts.iter().position(|c| c.name == n.text) {
+            return Some(ContactRef {
+                grasp: gid,
+                contact: i as u32,
+            });
         }
-        let (names, whose): (Vec<String>, String) = match &g.hand {
-            Some(h) => match self.prog.hand(h) {
-                Some(hand) => (
-                    hand.fingers.iter().map(|f| f.name.clone()).collect(),
-                    format!("hand `{h}`"),
-                ),
-                None => return true,
-            },
+        let (names, whose): (Vec<String>, String) = match g.hand {
+            Some(h) => (
+                self.prog[h]
+                    .fingers
+                    .iter()
+                    .map(|f| f.name.clone())
+                    .collect(),
+                format!("hand `{}`", self.prog[h].name),
+            ),
             None => (
                 g.contacts.iter().map(|c| c.name.clone()).collect(),
-                format!("the grasp of `{}`", g.object),
+                format!("the grasp of `{}`", self.prog[g.object].name),
             ),
         };
-        if names.contains(&n.text) {
-            return true;
-        }
+        let help = if names.contains(&n.text) {
+            format!("`{}` makes no contact in the active grasp", n.text)
+        } else {
+            did_you_mean(&n.text, names.iter().map(|s| s.as_str()))
+                .unwrap_or_else(|| format!("fingers: {}", names.join(", ")))
+        };
         let d = Diagnostic::new(
             "dexl::grasp::finger",
             format!("{whose} has no finger `{}`", n.text),
             self.sp(n.span),
         )
         .label("not a finger here")
-        .help(
-            did_you_mean(&n.text, names.iter().map(|s| s.as_str()))
-                .unwrap_or_else(|| format!("fingers: {}", names.join(", "))),
-        );
+        .help(help);
         self.err(d);
-        false
+        None
     }
 
-    /// A body a sensor may name: an object, a fixture or a finger.
-    fn body_name(&mut self, n: &Name) -> bool {
-        if matches!(
-            self.names.get(&n.text),
-            Some((Kind::Object | Kind::Fixture, _))
-        ) {
-            return true;
+    /// An object or fixture a sensor or report names.
+    pub(super) fn body_ref(&mut self, n: &Name, what: &str) -> Option<BodyRef> {
+        match self.resolve(n, &[Kind::Object, Kind::Fixture], what)? {
+            Kind::Object => self.prog.object_id(&n.text).map(BodyRef::Object),
+            _ => self.prog.fixture_id(&n.text).map(BodyRef::Fixture),
         }
-        let is_finger = self
-            .grasp
-            .and_then(|g| self.prog.grasps.get(g))
-            .map(|g| {
-                g.contacts.iter().any(|c| c.name == n.text)
-                    || g.hand
-                        .as_ref()
-                        .and_then(|h| self.prog.hand(h))
-                        .is_some_and(|h| h.finger(&n.text).is_some())
-            })
-            .unwrap_or(false);
-        if is_finger {
-            return true;
+    }
+
+    /// The joint `f.j`: of the active grasp's hand, else of the first hand that
+    /// has a finger `f` (its joints keep their values while another hand moves).
+    fn joint_ref(&mut self, f: &Name, j: &Name) -> Option<JointRef> {
+        let active = self.grasp.and_then(|g| self.prog[g].hand);
+        let hands = active
+            .into_iter()
+            .chain((0..self.prog.hands.len()).map(HandId::of));
+        let mut finger = None;
+        for h in hands {
+            if let Some(i) = self.prog[h].fingers.iter().position(|x| x.name == f.text) {
+                finger = Some(FingerRef {
+                    hand: h,
+                    finger: i as u32,
+                });
+                break;
+            }
         }
-        self.resolve(n, &[Kind::Object, Kind::Fixture], "a body")
-            .is_some()
+        let Some(finger) = finger else {
+            let names: Vec<String> = self
+                .prog
+                .hands
+                .iter()
+                .flat_map(|h| h.fingers.iter().map(|f| f.name.clone()))
+                .collect();
+            let d = Diagnostic::new(
+                "dexl::grasp::finger",
+                if names.is_empty() {
+                    format!("`{}` is not a finger: no hand is defined", f.text)
+                } else {
+                    format!("no hand has a finger `{}`", f.text)
+                },
+                self.sp(f.span),
+            )
+            .label("not a finger")
+            .help(if names.is_empty() {
+                "joint values need a hand: write `use hand karlsruhe` or define one".to_string()
+            } else {
+                did_you_mean(&f.text, names.iter().map(|s| s.as_str()))
+                    .unwrap_or_else(|| format!("fingers: {}", names.join(", ")))
+            });
+            self.err(d);
+            return None;
+        };
+        let fg = &self.prog[finger];
+        if let Some(i) = fg.joints.iter().position(|x| x.name == j.text) {
+            return Some(JointRef {
+                finger,
+                joint: i as u32,
+            });
+        }
+        let names: Vec<&str> = fg.joints.iter().map(|j| j.name.as_str()).collect();
+        let d = Diagnostic::new(
+            "dexl::name::unknown",
+            format!("finger `{}` has no joint `{}`", f.text, j.text),
+            self.sp(j.span),
+        )
+        .label("not a joint of this finger")
+        .help(
+            did_you_mean(&j.text, names.iter().copied())
+                .unwrap_or_else(|| format!("its joints are {}", names.join(", "))),
+        );
+        self.err(d);
+        None
     }
 
     pub(super) fn measured(&mut self, m: &MeasuredDef) -> Option<(Measured, Dimension)> {
@@ -97,7 +144,7 @@ impl Checker {
                 Some((Measured::ObjectWrench { component }, dim))
             }
             MeasuredDef::Finger(f, part, _) => {
-                let fok = self.finger_name(f);
+                let contact = self.contact_ref(f, "a finger force");
                 let e = Expr {
                     kind: ExprKind::Word(part.text.clone()),
                     span: part.span,
@@ -108,77 +155,26 @@ impl Checker {
                     "tangential" => FingerForcePart::Tangential,
                     _ => FingerForcePart::Magnitude,
                 };
-                fok.then(|| {
-                    (
-                        Measured::FingerForce {
-                            finger: f.text.clone(),
-                            part,
-                        },
-                        Dimension::FORCE,
-                    )
-                })
-            }
-            MeasuredDef::Joint(f, j, _) => {
-                if !self.finger_name(f) {
-                    return None;
-                }
-                let hand = self
-                    .grasp
-                    .and_then(|g| self.prog.grasps.get(g))
-                    .and_then(|g| g.hand.clone())
-                    .and_then(|h| self.prog.hand(&h).cloned());
-                let dim = match hand.as_ref().and_then(|h| h.finger(&f.text)) {
-                    Some(fg) => match fg.joints.iter().find(|jt| jt.name == j.text) {
-                        Some(jt) => match jt.kind {
-                            JointKind::Revolute => Dimension::ANGLE,
-                            JointKind::Prismatic => Dimension::LENGTH,
-                        },
-                        None => {
-                            let names: Vec<&str> =
-                                fg.joints.iter().map(|j| j.name.as_str()).collect();
-                            let d = Diagnostic::new(
-                                "dexl::name::unknown",
-                                format!("finger `{}` has no joint `{}`", f.text, j.text),
-                                self.sp(j.span),
-                            )
-                            .label("not a joint of this finger")
-                            .help(
-                                did_you_mean(&j.text, names.iter().copied()).unwrap_or_else(|| {
-                                    format!("its joints are {}", names.join(", "))
-                                }),
-                            );
-                            self.err(d);
-                            return None;
-                        }
-                    },
-                    None if self.grasp.is_some() && !self.dry => {
-                        let d = Diagnostic::new(
-                            "dexl::grasp::finger",
-                            "joint angles need a grasp with a hand",
-                            self.sp(f.span),
-                        )
-                        .label("this grasp has no hand")
-                        .help("write `grasp OBJECT with HAND { … }`");
-                        self.err(d);
-                        return None;
-                    }
-                    None => Dimension::ANGLE,
-                };
                 Some((
-                    Measured::JointValue {
-                        finger: f.text.clone(),
-                        joint: j.text.clone(),
+                    Measured::FingerForce {
+                        contact: contact?,
+                        part,
                     },
-                    dim,
+                    Dimension::FORCE,
                 ))
             }
+            MeasuredDef::Joint(f, j, _) => {
+                let joint = self.joint_ref(f, j)?;
+                let dim = match self.prog[joint].kind {
+                    JointKind::Revolute => Dimension::ANGLE,
+                    JointKind::Prismatic => Dimension::LENGTH,
+                };
+                Some((Measured::JointValue { joint }, dim))
+            }
             MeasuredDef::Distance(a, b, _) | MeasuredDef::Depth(a, b, _) => {
-                let oa = self.body_name(a);
-                let ob = self.body_name(b);
-                if !(oa && ob) {
-                    return None;
-                }
-                let (a, b) = (a.text.clone(), b.text.clone());
+                let oa = self.body_ref(a, "an object or fixture");
+                let ob = self.body_ref(b, "an object or fixture");
+                let (a, b) = (oa?, ob?);
                 Some((
                     if matches!(m, MeasuredDef::Distance(..)) {
                         Measured::Distance { a, b }
@@ -189,9 +185,7 @@ impl Checker {
                 ))
             }
             MeasuredDef::Pose(b, ax, _) => {
-                let ok = self
-                    .resolve(b, &[Kind::Object, Kind::Fixture], "an object or fixture")
-                    .is_some();
+                let body = self.body_ref(b, "an object or fixture");
                 let e = Expr {
                     kind: ExprKind::Word(ax.text.clone()),
                     span: ax.span,
@@ -202,15 +196,7 @@ impl Checker {
                     "y" => Axis::Y,
                     _ => Axis::Z,
                 };
-                ok.then(|| {
-                    (
-                        Measured::Position {
-                            body: b.text.clone(),
-                            axis,
-                        },
-                        Dimension::LENGTH,
-                    )
-                })
+                Some((Measured::Position { body: body?, axis }, Dimension::LENGTH))
             }
         }
     }
@@ -229,6 +215,63 @@ impl Checker {
             Measured::Depth { .. } => "a depth",
             Measured::Position { .. } => "a position",
         }
+    }
+
+    /// The bodies of `contact(a, b)`: objects and fixtures, or a finger of the
+    /// active grasp with the grasped object (a fingertip is sensed only on the
+    /// object it holds).
+    fn contact_pair(&mut self, a: &Name, b: &Name) -> Option<(BodyRef, BodyRef)> {
+        let finger = |c: &Self, n: &Name| {
+            let g = c.grasp?;
+            let i = c.prog[g].contacts.iter().position(|x| x.name == n.text)?;
+            (!matches!(
+                c.names.get(&n.text),
+                Some((Kind::Object | Kind::Fixture, _))
+            ))
+            .then_some(ContactRef {
+                grasp: g,
+                contact: i as u32,
+            })
+        };
+        let (fa, fb) = (finger(self, a), finger(self, b));
+        if fa.is_none() && fb.is_none() {
+            let ra = self.body_ref(a, "a body");
+            let rb = self.body_ref(b, "a body");
+            return Some((ra?, rb?));
+        }
+        let (c, other) = match (fa, fb) {
+            (Some(c), None) => (c, b),
+            (None, Some(c)) => (c, a),
+            _ => {
+                let d = Diagnostic::new(
+                    "dexl::name::kind",
+                    "`contact` between two fingers is not sensed",
+                    self.sp(b.span),
+                )
+                .label("a finger")
+                .help("test a finger against the object it holds, e.g. `contact(f1, peg)`");
+                self.err(d);
+                return None;
+            }
+        };
+        let held = self.prog[c.grasp].object;
+        let ob = self.body_ref(other, "a body")?;
+        if ob != BodyRef::Object(held) {
+            let d = Diagnostic::new(
+                "dexl::name::kind",
+                format!(
+                    "a fingertip is sensed only against the object it holds, `{}`",
+                    self.prog[held].name
+                ),
+                self.sp(other.span),
+            )
+            .label("not the grasped object")
+            .help("test the object against the fixture instead, e.g. `contact(peg, block)`");
+            self.err(d);
+            return None;
+        }
+        let c = BodyRef::Contact(c);
+        Some(if fa.is_some() { (c, ob) } else { (ob, c) })
     }
 
     pub(super) fn condition(&mut self, c: &CondDef) -> Option<Condition> {
@@ -254,25 +297,16 @@ impl Checker {
                 })
             }
             CondDef::Contact(a, b, _) => {
-                let oa = self.body_name(a);
-                let ob = self.body_name(b);
-                if !(oa && ob) {
-                    return None;
-                }
-                atom(SensorTest::Contact {
-                    a: a.text.clone(),
-                    b: b.text.clone(),
-                })
+                let (a, b) = self.contact_pair(a, b)?;
+                atom(SensorTest::Contact { a, b })
             }
             CondDef::Slip(f, _) => {
                 if f.text == "any" {
-                    return atom(SensorTest::Slip { finger: None });
+                    return atom(SensorTest::Slip { contact: None });
                 }
-                if !self.finger_name(f) {
-                    return None;
-                }
+                let contact = self.contact_ref(f, "`slip`")?;
                 atom(SensorTest::Slip {
-                    finger: Some(f.text.clone()),
+                    contact: Some(contact),
                 })
             }
             CondDef::Timeout(e, _) => {

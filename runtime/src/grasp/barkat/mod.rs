@@ -29,6 +29,7 @@ pub use securing::{evaluate, solve, solve_from};
 use crate::contact::ContactForce;
 pub use crate::hand::JointKind;
 use crate::math::Wrench;
+use dexl_lang::run_error::RunCode;
 use nalgebra::{Matrix3, Vector3};
 use std::fmt;
 
@@ -308,17 +309,17 @@ pub enum BarkatError {
 
 impl BarkatError {
     /// Diagnostic code.
-    pub fn code(&self) -> &'static str {
+    pub fn code(&self) -> RunCode {
         match self {
             BarkatError::ContactCount { .. } | BarkatError::BadInput { .. } => {
-                "dexl::grasp::barkat::input"
+                RunCode::GraspBarkatInput
             }
-            BarkatError::NoEquilibrium { .. } => "dexl::grasp::no_equilibrium",
-            BarkatError::Mechanism { .. } => "dexl::grasp::barkat::mechanism",
+            BarkatError::NoEquilibrium { .. } => RunCode::GraspNoEquilibrium,
+            BarkatError::Mechanism { .. } => RunCode::GraspBarkatMechanism,
             BarkatError::NoFrictionalEquilibrium | BarkatError::SecuringLimit { .. } => {
-                "dexl::grasp::infeasible"
+                RunCode::GraspInfeasible
             }
-            BarkatError::Solver { .. } => "dexl::grasp::solver",
+            BarkatError::Solver { .. } => RunCode::GraspSolver,
         }
     }
 }

@@ -2,6 +2,7 @@
 
 use super::securing::{build, residuals, validate};
 use super::*;
+use dexl_lang::run_error::RunCode;
 use nalgebra::DVector;
 
 const MM: f64 = 1e-3;
@@ -187,7 +188,7 @@ fn securing_bound_below_the_need_is_reported_with_finger_and_excess() {
         other => panic!("expected SecuringLimit, got {other:?}"),
     }
     let e = solve(&pb).unwrap_err();
-    assert_eq!(e.code(), "dexl::grasp::infeasible");
+    assert_eq!(e.code(), RunCode::GraspInfeasible);
     assert!(e.to_string().contains("C1"));
 }
 
