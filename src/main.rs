@@ -6,6 +6,7 @@
 //! `dexl run FILE` executes it; `dexl fmt FILE [--check]` formats
 //! in place or reports whether formatting would change the file.
 
+mod out;
 mod run;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -71,9 +72,15 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
+            // Help and version go to stdout, usage errors to stderr; a failed
+            // write is exit 2 like every other.
+            let text = e.render().to_string();
+            if e.use_stderr() {
+                out::stderr(&text);
+                return ExitCode::from(2);
+            }
+            out::stdout(&text);
+            return ExitCode::SUCCESS;
         }
     };
     match cli.command {
@@ -103,7 +110,7 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
         let bytes = match std::fs::read(f) {
             Ok(b) => b,
             Err(e) => {
-                eprintln!("dexl: cannot read {}: {e}", f.display());
+                out::errln!("dexl: cannot read {}: {e}", f.display());
                 status = 2;
                 continue;
             }
@@ -113,18 +120,18 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
             Ok(p) => {
                 let text = String::from_utf8_lossy(&bytes);
                 if let Some(d) = run::feasibility(&p, &name, &text) {
-                    eprint!("{d}");
-                    eprintln!("{name}: physically infeasible");
+                    out::err!("{d}");
+                    out::errln!("{name}: physically infeasible");
                     status = status.max(1);
                 } else if json {
                     programs.push(p);
                 } else {
-                    eprintln!("{name}: ok");
+                    out::errln!("{name}: ok");
                 }
             }
             Err(d) => {
-                eprint!("{}", d.render());
-                eprintln!("{name}: {} error(s)", d.len());
+                out::err!("{}", d.render());
+                out::errln!("{name}: {} error(s)", d.len());
                 status = status.max(1);
             }
         }
@@ -136,12 +143,9 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
             serde_json::to_string_pretty(&programs)
         };
         match out {
-            Ok(s) => {
-                let _ =
-                    std::io::Write::write_all(&mut std::io::stdout().lock(), (s + "\n").as_bytes());
-            }
+            Ok(s) => out::stdout(&(s + "\n")),
             Err(e) => {
-                eprintln!("dexl: cannot serialise the program: {e}");
+                out::errln!("dexl: cannot serialise the program: {e}");
                 return ExitCode::from(2);
             }
         }
@@ -153,12 +157,12 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
     let bytes = match std::fs::read(file) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("dexl: cannot read {}: {e}", file.display());
+            out::errln!("dexl: cannot read {}: {e}", file.display());
             return ExitCode::from(2);
         }
     };
     let Ok(text) = String::from_utf8(bytes) else {
-        eprintln!("dexl: {} is not valid UTF-8", file.display());
+        out::errln!("dexl: {} is not valid UTF-8", file.display());
         return ExitCode::from(2);
     };
     match dexl_lang::format_source(&text) {
@@ -167,14 +171,14 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
                 if out == text {
                     ExitCode::SUCCESS
                 } else {
-                    eprintln!("{}: not formatted", file.display());
+                    out::errln!("{}: not formatted", file.display());
                     ExitCode::from(1)
                 }
             } else if out != text {
                 match std::fs::write(file, out) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => {
-                        eprintln!("dexl: cannot write {}: {e}", file.display());
+                        out::errln!("dexl: cannot write {}: {e}", file.display());
                         ExitCode::from(2)
                     }
                 }
@@ -183,7 +187,7 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
             }
         }
         Err(d) => {
-            eprint!("{}", d.render());
+            out::err!("{}", d.render());
             ExitCode::from(1)
         }
     }

@@ -2,13 +2,18 @@
 //! `--json`), streams `--trace`, and renders a failed move as a diagnostic at the
 //! statement that failed.
 
+use crate::out;
 use dexl_lang::program::Backend;
 use dexl_lang::run_error::render_run_error;
 use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
-use dexl_runtime::interp::{Interpreter, RunOptions, Session};
+use dexl_runtime::interp::{Interpreter, RunOptions, Session, StopFlag};
 use std::path::Path;
 use std::process::ExitCode;
+use std::sync::Arc;
+
+/// Exit status of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+const INTERRUPTED: u8 = 130;
 
 /// The resolved settings of one `dexl run`.
 pub struct RunConfig<'a> {
@@ -32,6 +37,7 @@ pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> 
         RunOptions {
             backend: Some(Backend::Kinematic),
             feasibility_only: true,
+            ..RunOptions::default()
         },
     );
     let report = interp.run(&mut NullSink);
@@ -41,35 +47,47 @@ pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> 
 }
 
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
-/// script is invalid or the run failed, 2 on usage or I/O errors.
+/// script is invalid or the run failed, 2 on usage or I/O errors, 130 when Ctrl-C
+/// stopped it (after the step under way, the trace complete, the summary so far
+/// printed).
 pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     let bytes = match std::fs::read(cfg.file) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("dexl: cannot read {}: {e}", cfg.file.display());
+            out::errln!("dexl: cannot read {}: {e}", cfg.file.display());
             return ExitCode::from(2);
         }
     };
     let name = cfg.file.display().to_string();
     // `dexl run` is a session fed the whole file.
+    // Ctrl-C stops the run after the step under way (a second one ends it at once).
+    let stop = StopFlag::default();
+    let _ = signal_hook::flag::register_conditional_shutdown(
+        signal_hook::consts::SIGINT,
+        INTERRUPTED as i32,
+        Arc::clone(&stop.0),
+    );
+    let _ = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop.0));
     let mut session = Session::new(RunOptions {
         backend: cfg.backend,
         feasibility_only: false,
+        stop: Some(stop.clone()),
+        max_steps: None,
     });
     let checked = match std::str::from_utf8(&bytes) {
         Ok(text) => session.check(&name, text).map(|_| ()),
         Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
     if let Err(d) = checked {
-        eprint!("{}", d.render());
-        eprintln!("{name}: {} error(s)", d.len());
+        out::err!("{}", d.render());
+        out::errln!("{name}: {} error(s)", d.len());
         return ExitCode::from(1);
     }
     let mut sink: Box<dyn TraceSink> = match cfg.trace {
         None => Box::new(NullSink),
         Some(path) => {
             let Some(format) = TraceFormat::from_path(path) else {
-                eprintln!(
+                out::errln!(
                     "dexl: cannot tell the trace format of {}: name it .jsonl or .csv",
                     path.display()
                 );
@@ -78,33 +96,79 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             match StreamSink::create(path, format) {
                 Ok(s) => Box::new(s),
                 Err(e) => {
-                    eprintln!("dexl: cannot create {}: {e}", path.display());
+                    out::errln!("dexl: cannot create {}: {e}", path.display());
                     return ExitCode::from(2);
                 }
             }
         }
     };
+    if let Some(w) = session.world() {
+        if let Some(warning) = long_run_warning(w.planned_steps(), cfg.trace) {
+            out::errln!("{warning}");
+        }
+    }
     let report = session.execute(sink.as_mut()).report;
-    let mut status = if report.ok() { 0 } else { 1 };
+    let mut status = match &report.error {
+        None => 0,
+        Some(e) if e.code == "dexl::run::interrupted" && stop.is_set() => INTERRUPTED,
+        Some(_) => 1,
+    };
     if let Err(e) = sink.flush() {
-        eprintln!("dexl: cannot write the trace: {e}");
+        out::errln!("dexl: cannot write the trace: {e}");
         status = 2;
     }
-    let out = if cfg.json {
+    let text = if cfg.json {
         match serde_json::to_string_pretty(&report.to_json()) {
             Ok(s) => s + "\n",
             Err(e) => {
-                eprintln!("dexl: cannot serialise the report: {e}");
+                out::errln!("dexl: cannot serialise the report: {e}");
                 return ExitCode::from(2);
             }
         }
     } else {
         report.to_text()
     };
-    // A closed pipe (`dexl run … | head`) is not an error of the run.
-    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
+    // A failed write ends the process with exit 2 (quietly for a closed pipe).
+    out::stdout(&text);
     if let Some(e) = &report.error {
-        eprint!("{}", session.render_run_error(e));
+        out::err!("{}", session.render_run_error(e));
     }
     ExitCode::from(status)
+}
+
+/// A trace over this size (bytes) is warned about before the run starts.
+pub const TRACE_WARN_BYTES: f64 = 1e9;
+
+/// A run of more steps than this is warned about even without a trace.
+pub const STEPS_WARN: u64 = 1_000_000;
+
+/// Bytes of one trace record per step, measured on the three-finger examples
+/// (`docs/running.md`): JSONL and CSV.
+const RECORD_BYTES_JSONL: f64 = 1_600.0;
+const RECORD_BYTES_CSV: f64 = 700.0;
+
+/// The warning printed before a run that plans `steps` steps, if it needs one:
+/// when its trace would exceed [`TRACE_WARN_BYTES`], or it is longer than
+/// [`STEPS_WARN`] steps.
+fn long_run_warning(steps: u64, trace: Option<&Path>) -> Option<String> {
+    let per = match trace.and_then(TraceFormat::from_path) {
+        Some(TraceFormat::Csv) => RECORD_BYTES_CSV,
+        Some(_) => RECORD_BYTES_JSONL,
+        None => 0.0,
+    };
+    let bytes = steps as f64 * per;
+    if bytes > TRACE_WARN_BYTES {
+        Some(format!(
+            "dexl: warning: this run plans up to {steps} steps; its trace will be about {:.1} GB \
+             (Ctrl-C stops it with the trace complete so far)",
+            bytes / 1e9
+        ))
+    } else if steps > STEPS_WARN {
+        Some(format!(
+            "dexl: warning: this run plans up to {steps} steps (Ctrl-C stops it and prints \
+             the summary so far)"
+        ))
+    } else {
+        None
+    }
 }

@@ -98,6 +98,10 @@ pub const CODES: &[(&str, &str)] = &[
         "arithmetic that overflows a 64-bit float",
     ),
     (
+        "dexl::range::physical",
+        "a length or coordinate outside the physical range (±1 km)",
+    ),
+    (
         "dexl::range::limit",
         "the expanded program exceeds the statement limit",
     ),
@@ -125,6 +129,10 @@ pub const CODES: &[(&str, &str)] = &[
         "a hand without fingers or a finger without joints",
     ),
     ("dexl::task::recursion", "a task that calls itself"),
+    (
+        "dexl::task::depth",
+        "task calls nested deeper than the limit",
+    ),
 ];
 
 /// Every run error code with a one-line meaning (the reference in `docs/running.md`):
@@ -142,6 +150,14 @@ pub const RUN_CODES: &[(&str, &str)] = &[
         "a guarded move ended without its condition and without `or timeout`",
     ),
     ("dexl::run::expect", "an `expect` did not hold"),
+    (
+        "dexl::run::not_measured",
+        "an expectation on a quantity nothing has planned or measured yet",
+    ),
+    (
+        "dexl::run::interrupted",
+        "the run was stopped before its end (Ctrl-C, or a step budget)",
+    ),
     ("dexl::run::motion", "a motion that cannot be planned"),
     ("dexl::run::too_long", "a move of more than 10⁷ steps"),
     (
@@ -451,10 +467,14 @@ impl Diagnostics {
         self.render_with(&fixed_handler())
     }
 
-    /// Renders every diagnostic with a caller's handler (e.g. a coloured one for a terminal).
+    /// Renders the first [`MAX_RENDERED`] diagnostics with a caller's handler (e.g. a
+    /// coloured one for a terminal), then says how many more there are. A source
+    /// line longer than [`MAX_LINE`] is shown as a window around the span.
     pub fn render_with(&self, handler: &GraphicalReportHandler) -> String {
         let mut out = String::new();
-        for d in &self.items {
+        for d in self.items.iter().take(MAX_RENDERED) {
+            let windowed = windowed(d);
+            let d = windowed.as_ref().unwrap_or(d);
             let mut s = String::new();
             if handler.render_report(&mut s, d).is_err() {
                 s = format!("{}: {}\n", d.code, d.message);
@@ -463,6 +483,13 @@ impl Diagnostics {
             if !out.ends_with('\n') {
                 out.push('\n');
             }
+        }
+        if self.items.len() > MAX_RENDERED {
+            let more = self.items.len() - MAX_RENDERED;
+            out.push_str(&format!(
+                "… and {more} more error{} not shown\n",
+                if more == 1 { "" } else { "s" }
+            ));
         }
         out
     }
@@ -475,6 +502,89 @@ impl fmt::Display for Diagnostics {
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// The most diagnostics rendered in full; the rest are counted.
+pub const MAX_RENDERED: usize = 50;
+
+/// The longest source line (bytes) rendered whole; a longer one is shown as a
+/// window of about this size around the span.
+pub const MAX_LINE: usize = 160;
+
+/// The line of `text` around byte `at`: (start, end) without the newline.
+fn line_at(text: &str, at: usize) -> (usize, usize) {
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    (start, end)
+}
+
+fn floor_char(text: &str, mut i: usize) -> usize {
+    while !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+/// `d` against a cut-down source when its span's line or a line next to it is
+/// longer than [`MAX_LINE`]: the span's line as a window around the span (with
+/// `…` where it is cut), at its own line number; the label says the true column.
+/// Rendering a whole long line once per diagnostic was quadratic, and miette
+/// panics past column 65,535.
+fn windowed(d: &Diagnostic) -> Option<Diagnostic> {
+    let span = d.span?;
+    let src = d.source.as_ref()?;
+    let text: &str = src.inner();
+    let (ls, le) = line_at(text, span.start);
+    let prev = (ls > 0).then(|| line_at(text, ls - 1));
+    let next = (le < text.len()).then(|| line_at(text, le + 1));
+    let long = |l: Option<(usize, usize)>| l.is_some_and(|(a, b)| b - a > MAX_LINE);
+    if !(long(Some((ls, le))) || long(prev) || long(next)) {
+        return None;
+    }
+    let end = span.end.min(le).max(span.start);
+    let half = MAX_LINE / 2;
+    let ws = floor_char(text, span.start.saturating_sub(half).max(ls));
+    let we = floor_char(text, (end.max(span.start + 1) + half).min(le)).max(end);
+    let line_no = text[..ls].bytes().filter(|b| *b == b'\n').count();
+    let mut cut = "\n".repeat(line_no);
+    let lead = if ws > ls { "…" } else { "" };
+    cut.push_str(lead);
+    let base = cut.len();
+    cut.push_str(&text[ws..we]);
+    if we < le {
+        cut.push('…');
+    }
+    let map = |i: usize| base + i - ws;
+    let column = text[ls..span.start].chars().count() + 1;
+    let mut w = d.clone();
+    w.span = Some(Span {
+        file: span.file,
+        start: map(span.start),
+        end: map(end),
+    });
+    if ws > ls || we < le {
+        w.label = format!(
+            "{}{}column {column} of a {}-byte line",
+            w.label,
+            if w.label.is_empty() { "" } else { ", " },
+            le - ls
+        );
+    }
+    w.notes = d
+        .notes
+        .iter()
+        .filter(|(s, _)| s.file == span.file && s.start >= ws && s.end <= we)
+        .map(|(s, l)| {
+            let s2 = Span {
+                file: s.file,
+                start: map(s.start),
+                end: map(s.end),
+            };
+            (s2, l.clone())
+        })
+        .collect();
+    w.source = Some(NamedSource::new(src.name(), Arc::from(cut)));
+    Some(w)
+}
 
 /// The fixed rendering of golden tests: unicode, no colour, width 80, no links.
 pub fn fixed_handler() -> GraphicalReportHandler {

@@ -51,6 +51,10 @@ pub(crate) use value::Value;
 /// Largest number of statements an expanded program may have.
 pub const MAX_STATEMENTS: usize = 100_000;
 
+/// Deepest nesting of task calls (a task calling a task …), like the parser's
+/// bracket nesting: the checker expands calls recursively.
+pub const MAX_CALL_DEPTH: usize = 32;
+
 /// What a global name refers to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Kind {
@@ -97,6 +101,12 @@ pub(crate) struct Checker {
     pub grasp: Option<usize>,
     pub call_stack: Vec<CallSite>,
     pub statement_limit_hit: bool,
+    /// Task bodies expanded so far (bounded like statements: a task calling
+    /// another twice, 40 deep, would otherwise be checked 2⁴⁰ times).
+    pub calls_expanded: usize,
+    /// Whether `dexl::task::depth` has been reported (once: a chain of calls
+    /// would report it at every task of the chain).
+    pub depth_limit_hit: bool,
     /// Checking an uncalled task: no statements are kept, no `no_grasp` errors.
     pub dry: bool,
     settings_seen: HashMap<String, Span>,
@@ -135,6 +145,8 @@ pub(crate) fn check_fragments(
         grasp: None,
         call_stack: Vec::new(),
         statement_limit_hit: false,
+        calls_expanded: 0,
+        depth_limit_hit: false,
         dry: false,
         settings_seen: HashMap::default(),
     };
@@ -296,27 +308,32 @@ impl Checker {
     fn use_item(&mut self, kind: &Name, name: &Name, span: Sp) {
         match kind.text.as_str() {
             "backend" => {
-                let b = match name.text.as_str() {
-                    "kinematic" => Backend::Kinematic,
-                    "rapier" => Backend::Rapier,
-                    "styx" => Backend::Styx,
-                    _ => {
-                        let d = Diagnostic::new(
-                            "dexl::use::unknown",
-                            format!("unknown backend `{}`", name.text),
-                            self.sp(name.span),
-                        )
-                        .label("not a backend")
-                        .help(
-                            did_you_mean(&name.text, ["kinematic", "rapier", "styx"])
-                                .unwrap_or_else(|| {
-                                    "backends are kinematic, rapier and styx".to_string()
-                                }),
-                        );
-                        self.err(d);
-                        return;
-                    }
+                let Some(b) = Backend::from_name(&name.text) else {
+                    let names: Vec<&str> = Backend::ALL.iter().map(|(_, n, _)| *n).collect();
+                    let d = Diagnostic::new(
+                        "dexl::use::unknown",
+                        format!("unknown backend `{}`", name.text),
+                        self.sp(name.span),
+                    )
+                    .label("not a backend")
+                    .help(
+                        did_you_mean(&name.text, names.iter().copied()).unwrap_or_else(|| {
+                            let (last, rest) = names.split_last().unwrap_or((&"", &[]));
+                            format!("backends are {} and {last}", rest.join(", "))
+                        }),
+                    );
+                    self.err(d);
+                    return;
                 };
+                if !b.available() {
+                    // What the run would refuse, with the run's code.
+                    let (msg, help) = b.unavailable_message();
+                    let d = Diagnostic::new("dexl::run::backend", msg, self.sp(name.span))
+                        .label("not in this build")
+                        .help(help);
+                    self.err(d);
+                    return;
+                }
                 self.prog.settings.backend = b;
             }
             k => {
@@ -617,6 +634,35 @@ impl Checker {
             .label("recursive call")
             .help("tasks are expanded at check time; use `repeat n { … }` to repeat moves");
             self.err(d);
+            return Vec::new();
+        }
+        if self.call_stack.len() >= MAX_CALL_DEPTH {
+            if std::mem::replace(&mut self.depth_limit_hit, true) {
+                return Vec::new();
+            }
+            let d = Diagnostic::new(
+                "dexl::task::depth",
+                format!("task calls are nested more than {MAX_CALL_DEPTH} deep here"),
+                self.sp(name.span),
+            )
+            .label(format!("call number {}", self.call_stack.len() + 1))
+            .help("call fewer tasks inside tasks; `repeat n { … }` repeats without nesting");
+            self.err(d);
+            return Vec::new();
+        }
+        self.calls_expanded += 1;
+        if self.calls_expanded > MAX_STATEMENTS {
+            if !self.statement_limit_hit {
+                self.statement_limit_hit = true;
+                let d = Diagnostic::new(
+                    "dexl::range::limit",
+                    format!("the script expands more than {MAX_STATEMENTS} task calls"),
+                    self.sp(span),
+                )
+                .label("one call too many")
+                .help("call tasks fewer times");
+                self.err(d);
+            }
             return Vec::new();
         }
         if !self.dry {

@@ -38,6 +38,9 @@ impl Value {
     }
 }
 
+/// The largest length (m) a size, coordinate or distance may have: 1 km.
+pub const MAX_LENGTH_M: f64 = 1e3;
+
 impl Checker {
     fn unit_of(&mut self, u: &UnitExpr) -> Option<(f64, Dimension)> {
         match compound_unit(u.factors.iter().map(|(op, s, p)| (*op, s.as_str(), *p))) {
@@ -417,7 +420,7 @@ impl Checker {
     /// A scalar of dimension `dim`, in SI.
     pub fn num(&mut self, e: &Expr, dim: Dimension, what: &str) -> Option<f64> {
         match self.eval(e) {
-            Value::Num(v, d) if d == dim => Some(v),
+            Value::Num(v, d) if d == dim => self.physical(&[v], dim, e.span, what).then_some(v),
             Value::Num(_, d) => {
                 self.dim_err(e, dim, d, what);
                 None
@@ -462,7 +465,7 @@ impl Checker {
                     self.dim_err(e, dim, d, what);
                     return None;
                 }
-                Some(v)
+                self.physical(&v, dim, e.span, what).then_some(v)
             }
             Value::Unknown => None,
             Value::Word(w) => {
@@ -518,10 +521,12 @@ impl Checker {
     /// A pose; a plain length vector is a pure translation.
     pub fn pose(&mut self, e: &Expr, what: &str) -> Option<Placement> {
         match self.eval(e) {
-            Value::Pose(p) => Some(p),
-            Value::Vector(v, d) if d == Dimension::LENGTH && v.len() == 3 => {
-                Some(Placement::translation([v[0], v[1], v[2]]))
-            }
+            Value::Pose(p) => self
+                .physical(&p.position_m, Dimension::LENGTH, e.span, what)
+                .then_some(p),
+            Value::Vector(v, d) if d == Dimension::LENGTH && v.len() == 3 => self
+                .physical(&v, d, e.span, what)
+                .then(|| Placement::translation([v[0], v[1], v[2]])),
             Value::Unknown => None,
             Value::Word(w) => {
                 self.unknown_word(&w, e.span);
@@ -584,6 +589,27 @@ impl Checker {
             self.sp(sp),
         )
         .label("must be > 0");
+        self.err(d);
+        false
+    }
+
+    /// Checks that lengths (sizes, coordinates, distances) lie in the range dexl
+    /// simulates, |x| ≤ [`MAX_LENGTH_M`]: geometry far outside it makes the
+    /// collision queries fail (parry's EPA panicked near 1e160 mm).
+    pub fn physical(&mut self, v: &[f64], dim: Dimension, sp: Sp, what: &str) -> bool {
+        if dim != Dimension::LENGTH || v.iter().all(|x| x.abs() <= MAX_LENGTH_M) {
+            return true;
+        }
+        let d = Diagnostic::new(
+            "dexl::range::physical",
+            format!(
+                "{what} is outside the physical range of dexl, found `{}`",
+                self.text(sp)
+            ),
+            self.sp(sp),
+        )
+        .label("out of range")
+        .help("lengths and coordinates lie within ±1 km (±1e6 mm)");
         self.err(d);
         false
     }

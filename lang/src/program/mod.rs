@@ -106,6 +106,46 @@ pub enum Backend {
     Styx,
 }
 
+impl Backend {
+    /// Every backend a script may name, with whether this build can run it: the
+    /// one place that says which backends are available (the checker refuses an
+    /// unavailable one with `dexl::run::backend`, as the run would).
+    pub const ALL: &'static [(Backend, &'static str, bool)] = &[
+        (Backend::Kinematic, "kinematic", true),
+        (Backend::Rapier, "rapier", false),
+        (Backend::Styx, "styx", true),
+    ];
+
+    /// The backend's name as written in scripts.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(b, _, _)| *b == self)
+            .map_or("kinematic", |(_, n, _)| n)
+    }
+
+    /// The backend a script names, if any.
+    pub fn from_name(name: &str) -> Option<Backend> {
+        Self::ALL
+            .iter()
+            .find(|(_, n, _)| *n == name)
+            .map(|(b, _, _)| *b)
+    }
+
+    /// Whether this build can run the backend.
+    pub fn available(self) -> bool {
+        Self::ALL.iter().any(|(b, _, ok)| *b == self && *ok)
+    }
+
+    /// The error message and help line for a backend this build cannot run.
+    pub fn unavailable_message(self) -> (String, &'static str) {
+        (
+            format!("the {} backend is not available in this build", self.name()),
+            "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
+        )
+    }
+}
+
 /// A rigid transform: position (m) and orientation as a unit quaternion `[w, x, y, z]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Placement {

@@ -32,6 +32,9 @@ pub struct Fixtures {
     radius: f64,
     /// Per fixture: the object pose and a lower bound of the distance there.
     cache: std::cell::RefCell<Vec<Option<(Pose, f64)>>>,
+    /// A contact query that failed (the collision library gave up), until the
+    /// backend asks (`Environment::failure`).
+    failed: std::cell::RefCell<Option<String>>,
 }
 
 impl Fixtures {
@@ -50,6 +53,7 @@ impl Fixtures {
             fixtures,
             radius,
             cache: std::cell::RefCell::new(vec![None; n]),
+            failed: std::cell::RefCell::new(None),
         }
     }
 
@@ -100,6 +104,10 @@ impl Environment for Fixtures {
         self.fixtures.len()
     }
 
+    fn failure(&self) -> Option<String> {
+        self.failed.borrow_mut().take()
+    }
+
     fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
         let po = self.object.solid_pose(object_pose);
         let mut out = Vec::new();
@@ -117,6 +125,12 @@ impl Environment for Fixtures {
                 Ok(Some(c)) => c,
                 Ok(None) => {
                     self.cache.borrow_mut()[i] = Some((*object_pose, PREDICTION));
+                    continue;
+                }
+                Err(e @ GeometryError::QueryFailed { .. }) => {
+                    // Not a contact the world lacks: a query that could not be
+                    // answered, which the backend reports.
+                    *self.failed.borrow_mut() = Some(format!("fixture `{}`: {e}", f.body.name));
                     continue;
                 }
                 Err(_) => continue,

@@ -19,6 +19,12 @@ pub trait Environment {
 
     /// How many fixtures there are.
     fn count(&self) -> usize;
+
+    /// A query that failed since the last call (and forgets it): the contacts
+    /// reported then are not to be trusted.
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }
 
 impl<E: Environment + ?Sized> Environment for Rc<E> {
@@ -28,6 +34,10 @@ impl<E: Environment + ?Sized> Environment for Rc<E> {
 
     fn count(&self) -> usize {
         (**self).count()
+    }
+
+    fn failure(&self) -> Option<String> {
+        (**self).failure()
     }
 }
 
@@ -83,6 +93,13 @@ impl<E: Environment> KinematicBackend<E> {
             }
             None => (cmd.object_pose, self.env.contacts(&cmd.object_pose)),
         };
+        if let Some(reason) = self.env.failure() {
+            return Err(BackendError::Model {
+                backend: "kinematic",
+                t: cmd.t,
+                reason,
+            });
+        }
         let t = pose.translation.vector;
         if !(t.iter().all(|x| x.is_finite()) && pose.rotation.coords.iter().all(|x| x.is_finite()))
         {

@@ -290,9 +290,5 @@ pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendE
 
 /// The name a choice is written with.
 pub fn choice_name(choice: Choice) -> &'static str {
-    match choice {
-        Choice::Kinematic => "kinematic",
-        Choice::Rapier => "rapier",
-        Choice::Styx => "styx",
-    }
+    choice.name()
 }

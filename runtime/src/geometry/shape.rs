@@ -481,6 +481,31 @@ fn world_collider_pose(s: &Shape, pose: &Pose) -> PPose {
 /// features, and then measures from the edges' closest points: a box turned
 /// about the normal of the box below it reads millimetres too far.
 pub fn distance(a: &Shape, pose_a: &Pose, b: &Shape, pose_b: &Pose) -> Result<f64, GeometryError> {
+    guarded(a, b, || distance_unguarded(a, pose_a, b, pose_b))
+}
+
+/// Runs a collision query, turning a panic inside parry (its EPA panicked for
+/// solids of absurd size) into [`GeometryError::QueryFailed`]: a failed geometry
+/// query is a coded error of the run, never a crash.
+fn guarded<T>(
+    a: &Shape,
+    b: &Shape,
+    query: impl FnOnce() -> Result<T, GeometryError>,
+) -> Result<T, GeometryError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(query)).unwrap_or(Err(
+        GeometryError::QueryFailed {
+            a: a.solid.name(),
+            b: b.solid.name(),
+        },
+    ))
+}
+
+fn distance_unguarded(
+    a: &Shape,
+    pose_a: &Pose,
+    b: &Shape,
+    pose_b: &Pose,
+) -> Result<f64, GeometryError> {
     let (pa, pb) = (
         world_collider_pose(a, pose_a),
         world_collider_pose(b, pose_b),
@@ -510,6 +535,16 @@ pub fn distance(a: &Shape, pose_a: &Pose, b: &Shape, pose_b: &Pose) -> Result<f6
 /// it (its distance query does invert it), and a compound or mesh reaches that
 /// function part by part whichever order it is given in.
 pub fn contact(
+    a: &Shape,
+    pose_a: &Pose,
+    b: &Shape,
+    pose_b: &Pose,
+    prediction: f64,
+) -> Result<Option<Contact>, GeometryError> {
+    guarded(a, b, || contact_unguarded(a, pose_a, b, pose_b, prediction))
+}
+
+fn contact_unguarded(
     a: &Shape,
     pose_a: &Pose,
     b: &Shape,

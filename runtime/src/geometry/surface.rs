@@ -131,6 +131,14 @@ pub enum GeometryError {
         /// Second solid.
         b: &'static str,
     },
+    /// The collision library failed (panicked) on a query between these solids,
+    /// e.g. for sizes or distances far outside a physical range.
+    QueryFailed {
+        /// First solid.
+        a: &'static str,
+        /// Second solid.
+        b: &'static str,
+    },
 }
 
 impl fmt::Display for GeometryError {
@@ -157,6 +165,9 @@ impl fmt::Display for GeometryError {
             ),
             Self::UnsupportedQuery { a, b } => {
                 write!(f, "distance query {a} vs {b} is not supported")
+            }
+            Self::QueryFailed { a, b } => {
+                write!(f, "the collision query {a} vs {b} failed")
             }
         }
     }

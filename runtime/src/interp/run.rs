@@ -25,6 +25,28 @@ pub struct RunOptions {
     /// `dexl check`'s physical feasibility pass (reach, cones, bounds, torques over
     /// every step of every move).
     pub feasibility_only: bool,
+    /// Set from outside (Ctrl-C) to stop the run after the step under way.
+    pub stop: Option<StopFlag>,
+    /// The most steps the whole run may take (a test's budget); `None`: no limit
+    /// beyond the per-move one.
+    pub max_steps: Option<usize>,
+}
+
+/// A flag another thread or a signal handler sets to stop a run between steps.
+#[derive(Debug, Clone, Default)]
+pub struct StopFlag(pub Arc<std::sync::atomic::AtomicBool>);
+
+impl StopFlag {
+    /// Whether the flag has been set.
+    pub fn is_set(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl PartialEq for StopFlag {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 /// Executes checked programs.
@@ -71,6 +93,49 @@ impl Interpreter {
         }
     }
 
+    /// The error that stops the run after a step when it was asked to stop (Ctrl-C)
+    /// or its step budget is spent; `None` to go on.
+    pub(super) fn interrupted(&self) -> Option<RunError> {
+        if self.options.stop.as_ref().is_some_and(StopFlag::is_set) {
+            return Some(RunError::new(
+                "dexl::run::interrupted",
+                format!("interrupted after {} steps", self.steps),
+                "the run was stopped by Ctrl-C; its trace is complete up to here",
+            ));
+        }
+        match self.options.max_steps {
+            Some(n) if self.steps >= n => Some(RunError::new(
+                "dexl::run::interrupted",
+                format!("the step budget of {n} steps is spent"),
+                "raise the step budget, or shorten the moves",
+            )),
+            _ => None,
+        }
+    }
+
+    /// How many steps the statements not yet executed plan at most: each move's
+    /// duration over the timestep (a guarded move counted to the end of its
+    /// motion), its start taken as the object's pose now. An estimate for warning
+    /// before a long run; a move that cannot be planned counts 0 here (it fails
+    /// when it runs).
+    pub fn planned_steps(&self) -> u64 {
+        let dt = self.program.settings.timestep_s;
+        self.program.statements[self.executed.min(self.program.statements.len())..]
+            .iter()
+            .filter_map(|st| match st {
+                Statement::Move(m) => Some(m),
+                _ => None,
+            })
+            .map(|m| {
+                let start = self
+                    .object_index(&m.object)
+                    .map_or_else(Pose::identity, |i| self.poses[i]);
+                super::motion::PlannedMotion::new(&m.motion, &m.timing, m.profile, &start, m.span)
+                    .map_or(0, |pm| (pm.duration() / dt).ceil().clamp(1.0, 1e15) as u64)
+            })
+            .fold(0u64, u64::saturating_add)
+    }
+
     /// The backend the run uses.
     pub fn backend(&self) -> program::Backend {
         self.options
@@ -91,12 +156,9 @@ impl Interpreter {
             backend: backend::choice_name(self.backend()).to_string(),
             ..Default::default()
         };
-        if self.backend() == program::Backend::Rapier {
-            rep.error = Some(RunError::new(
-                "dexl::run::backend",
-                format!("the {} backend is not available in this build", rep.backend),
-                "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
-            ));
+        if !self.backend().available() {
+            let (msg, help) = self.backend().unavailable_message();
+            rep.error = Some(RunError::new("dexl::run::backend", msg, help));
             return rep;
         }
         let mut deferred = Vec::new();

@@ -141,6 +141,9 @@ pub(super) struct Watch {
     pub(super) slip: Vec<bool>,
     /// The contacts' names, for the slip reasons.
     names: Vec<String>,
+    /// Whether the condition reads contact forces or slip (which a preview before
+    /// the move's first plan cannot know).
+    pub(super) reads_forces: bool,
 }
 
 impl Watch {
@@ -214,6 +217,15 @@ impl Watch {
     }
 }
 
+/// Whether a condition reads a contact's force or slip.
+fn reads_forces(c: &Cond) -> bool {
+    match c {
+        Cond::Or(t) | Cond::And(t) => t.iter().any(reads_forces),
+        Cond::Compare(Quantity::Contact(..), ..) | Cond::Slip(_) => true,
+        _ => false,
+    }
+}
+
 /// Measures every probe at the sensed pose into `s.probes`.
 pub(super) fn measure_probes(
     probes: &[Probe],
@@ -246,6 +258,12 @@ pub(super) fn measure_probes(
 }
 
 impl Interpreter {
+    /// Whether the active grasp's contact forces have been planned or sensed (a
+    /// move has run on it since it was established).
+    pub(super) fn forces_planned(&self) -> bool {
+        self.grasp.as_ref().is_some_and(|g| g.forces.is_some())
+    }
+
     /// Compiles a move's `until` against the program and the active grasp.
     pub(super) fn watch(&mut self, c: &Condition) -> Result<Watch, RunError> {
         let n = self.grasp.as_ref().map_or(0, |g| g.contacts.len());
@@ -258,8 +276,10 @@ impl Interpreter {
                 .as_ref()
                 .map(|g| g.contacts.iter().map(|c| c.name.clone()).collect())
                 .unwrap_or_default(),
+            reads_forces: false,
         };
         w.cond = self.compile(c, &mut w)?;
+        w.reads_forces = reads_forces(&w.cond);
         Ok(w)
     }
 
@@ -441,6 +461,19 @@ impl Interpreter {
     pub(super) fn measure(&mut self, q: &Measured, span: Span) -> Result<f64, RunError> {
         let mut probes = Vec::new();
         let quantity = self.quantity(q, span, &mut probes)?;
+        if matches!(quantity, Quantity::Contact(..)) && !self.forces_planned() {
+            // Nothing has planned or sensed these forces: 0 would be a lie.
+            return Err(RunError::new(
+                "dexl::run::not_measured",
+                format!(
+                    "`{}` has not been measured yet: no move has run on this grasp",
+                    report::measured_name(q)
+                ),
+                "expect finger forces after a move; for the grasp as it stands use \
+                 `expect feasible` or `report forces`",
+            )
+            .at(span));
+        }
         let mut s = self.snapshot();
         measure_probes(&probes, self, &mut s)?;
         Ok(quantity.value(&s))
@@ -480,6 +513,7 @@ mod tests {
             probes: Vec::new(),
             slip: vec![true; 3],
             names: vec!["f1".into(), "f2".into(), "f3".into()],
+            reads_forces: true,
         }
     }
 

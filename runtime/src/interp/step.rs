@@ -215,6 +215,9 @@ impl Interpreter {
             if stop.is_some() {
                 break;
             }
+            if let Some(e) = self.interrupted() {
+                return Err(e.at(m.span));
+            }
             t_prev = tl;
         }
         summary.end_s = self.t;
@@ -253,6 +256,10 @@ impl Interpreter {
         w: &Watch,
         scratch: &mut Scratch,
     ) -> Result<Option<bool>, RunError> {
+        if w.reads_forces && !self.forces_planned() {
+            // Before the move's first plan the forces are unknown, not zero.
+            return Ok(None);
+        }
         let (t0, stiffness, span) = (scratch.t0, scratch.stiffness, scratch.span);
         let (pose, twist) = motion.at(tl);
         // A preview asks where the object would be and what the fixtures would do;

@@ -97,6 +97,11 @@ impl Checker {
                 Some((Measured::ObjectWrench { component }, dim))
             }
             MeasuredDef::Finger(f, part, _) => {
+                // A finger force is read from the active grasp, as the run does.
+                if self.grasp.is_none() && !self.dry {
+                    self.active_grasp(f.span, "a finger force");
+                    return None;
+                }
                 let fok = self.finger_name(f);
                 let e = Expr {
                     kind: ExprKind::Word(part.text.clone()),
@@ -122,11 +127,35 @@ impl Checker {
                 if !self.finger_name(f) {
                     return None;
                 }
-                let hand = self
-                    .grasp
-                    .and_then(|g| self.prog.grasps.get(g))
-                    .and_then(|g| g.hand.clone())
-                    .and_then(|h| self.prog.hand(&h).cloned());
+                let hand = match self.grasp {
+                    Some(g) => self
+                        .prog
+                        .grasps
+                        .get(g)
+                        .and_then(|g| g.hand.clone())
+                        .and_then(|h| self.prog.hand(&h).cloned()),
+                    // Without a grasp the run reads the first hand with this finger.
+                    None => {
+                        let h = self
+                            .prog
+                            .hands
+                            .iter()
+                            .find(|h| h.finger(&f.text).is_some())
+                            .cloned();
+                        if h.is_none() && !self.dry {
+                            let d = Diagnostic::new(
+                                "dexl::name::unknown",
+                                format!("no hand has a finger `{}`", f.text),
+                                self.sp(f.span),
+                            )
+                            .label("not a finger of any hand")
+                            .help("define or `use` the hand first, and grasp with it");
+                            self.err(d);
+                            return None;
+                        }
+                        h
+                    }
+                };
                 let dim = match hand.as_ref().and_then(|h| h.finger(&f.text)) {
                     Some(fg) => match fg.joints.iter().find(|jt| jt.name == j.text) {
                         Some(jt) => match jt.kind {

@@ -1,0 +1,40 @@
+//! Writing to stdout and stderr without panicking: a write that fails (a full disk,
+//! `2>/dev/full`, a closed pipe) ends the process with exit 2; a closed pipe
+//! (`dexl run … | head`) ends it quietly, any other failure says why where it can.
+
+use std::io::{ErrorKind, Write};
+
+/// Exit status of a failed write (as for every I/O error of the command line).
+pub const WRITE_FAILED: i32 = 2;
+
+fn write_or_exit(out: &mut dyn Write, text: &str, what: &str) {
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if e.kind() != ErrorKind::BrokenPipe {
+            // Stderr may be the stream that failed: this is a last try.
+            let _ = writeln!(std::io::stderr(), "dexl: cannot write to {what}: {e}");
+        }
+        std::process::exit(WRITE_FAILED);
+    }
+}
+
+/// Writes `text` to stdout, or ends the process (see the module).
+pub fn stdout(text: &str) {
+    write_or_exit(&mut std::io::stdout().lock(), text, "stdout");
+}
+
+/// Writes `text` to stderr, or ends the process (see the module).
+pub fn stderr(text: &str) {
+    write_or_exit(&mut std::io::stderr().lock(), text, "stderr");
+}
+
+/// `eprint!` that ends the process with exit 2 when stderr cannot be written.
+macro_rules! err {
+    ($($t:tt)*) => { $crate::out::stderr(&format!($($t)*)) };
+}
+
+/// `eprintln!` that ends the process with exit 2 when stderr cannot be written.
+macro_rules! errln {
+    ($($t:tt)*) => { $crate::out::stderr(&(format!($($t)*) + "\n")) };
+}
+
+pub(crate) use {err, errln};
