@@ -94,6 +94,8 @@ run_codes! {
     GraspMontanaEigen = "dexl::grasp::montana::eigen" => "the eigenvalues of the system matrix could not be computed",
     NameUnknown = "dexl::name::unknown" => "a name the program does not define (the checker reports it first)",
     NameKind = "dexl::name::kind" => "a body of the wrong kind for the measurement (the checker reports it first)",
+    NotMeasured = "dexl::run::not_measured" => "an expectation on a quantity nothing has planned or measured yet",
+    Interrupted = "dexl::run::interrupted" => "the run was stopped before its end (Ctrl-C, or a step budget)",
 }
 
 impl serde::Serialize for RunCode {
