@@ -142,7 +142,7 @@ fn check_refuses_what_run_refuses() {
         ("expect f1.normal < 1 N\n", "dexl::move::no_grasp"),
         (
             "expect final joint(f1.q2) < 120 deg\n",
-            "dexl::name::unknown",
+            "dexl::grasp::finger",
         ),
     ] {
         let p = scratch("refused.dex", src);
