@@ -4,9 +4,14 @@
 //! kinematic world to prove it physically feasible (exit 0 valid, 1 invalid or
 //! infeasible, 2 usage or I/O error), `--json` prints the checked program;
 //! `dexl run FILE` executes it; `dexl fmt FILE [--check]` formats
-//! in place or reports whether formatting would change the file.
+//! in place or reports whether formatting would change the file; `dexl repl
+//! [FILE]` is an interactive session; `dexl plot TRACE` draws a trace.
 
+mod complete;
+mod plot;
+mod repl;
 mod run;
+mod term;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -21,6 +26,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// When to colour diagnostics: auto (a terminal, no NO_COLOR), always, never.
+    #[arg(long, global = true, value_enum, default_value_t, value_name = "WHEN")]
+    color: term::ColorChoice,
 }
 
 #[derive(Subcommand)]
@@ -47,6 +55,31 @@ enum Command {
         /// Stream every step to FILE (.jsonl or .csv).
         #[arg(long, value_name = "FILE")]
         trace: Option<PathBuf>,
+        /// Draw the run's forces, margins and pose to FILE (SVG).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+        /// Print nothing but errors (no summary, no progress bar).
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// An interactive session: statements, definitions and `:` commands.
+    Repl {
+        /// Script to load first.
+        file: Option<PathBuf>,
+        /// World to run on (overrides `use backend`).
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+    },
+    /// Draw a JSON-lines trace as an SVG picture, one panel per quantity.
+    Plot {
+        /// Trace to draw (.jsonl, as written by `dexl run --trace`).
+        trace: PathBuf,
+        /// Picture to write.
+        #[arg(short, long, value_name = "FILE", default_value = "trace.svg")]
+        output: PathBuf,
+        /// Quantities to draw, comma-separated (default: forces,margins,pose).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        what: Vec<plot::What>,
     },
     /// Format a script in place.
     Fmt {
@@ -77,26 +110,63 @@ fn main() -> ExitCode {
         }
     };
     match cli.command {
-        Command::Check { files, json } => check(&files, json),
+        Command::Check { files, json } => check(&files, json, cli.color.stderr()),
         Command::Fmt { file, check } => fmt(&file, check),
         Command::Run {
             file,
             backend,
             json,
             trace,
+            plot,
+            quiet,
         } => run::run(&run::RunConfig {
             file: &file,
-            backend: backend.map(|b| match b {
-                BackendArg::Kinematic => dexl_lang::program::Backend::Kinematic,
-                BackendArg::Styx => dexl_lang::program::Backend::Styx,
-            }),
+            backend: backend.map(BackendArg::choice),
             json,
             trace: trace.as_deref(),
+            plot: plot.as_deref(),
+            quiet,
+            color: cli.color.stderr(),
         }),
+        Command::Repl { file, backend } => repl::repl(&repl::ReplConfig {
+            file: file.as_deref(),
+            backend: backend.map(BackendArg::choice),
+            color: cli.color,
+        }),
+        Command::Plot {
+            trace,
+            output,
+            what,
+        } => {
+            let what = if what.is_empty() {
+                vec![plot::What::Forces, plot::What::Margins, plot::What::Pose]
+            } else {
+                what
+            };
+            match plot::plot_file(&trace, &[], &what, &output) {
+                Ok(n) => {
+                    eprintln!("{}: {n} steps", output.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("dexl: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
     }
 }
 
-fn check(files: &[PathBuf], json: bool) -> ExitCode {
+impl BackendArg {
+    fn choice(self) -> dexl_lang::program::Backend {
+        match self {
+            BackendArg::Kinematic => dexl_lang::program::Backend::Kinematic,
+            BackendArg::Styx => dexl_lang::program::Backend::Styx,
+        }
+    }
+}
+
+fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
     let mut status = 0u8;
     let mut programs = Vec::new();
     for f in files {
@@ -123,7 +193,7 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
                 }
             }
             Err(d) => {
-                eprint!("{}", d.render());
+                eprint!("{}", d.render_with(&term::handler(color)));
                 eprintln!("{name}: {} error(s)", d.len());
                 status = status.max(1);
             }

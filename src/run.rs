@@ -20,6 +20,12 @@ pub struct RunConfig<'a> {
     pub json: bool,
     /// `--trace FILE`.
     pub trace: Option<&'a Path>,
+    /// `--plot FILE`: the run's forces, margins and pose as an SVG picture.
+    pub plot: Option<&'a Path>,
+    /// `--quiet`: no summary and no progress bar, only errors and the exit code.
+    pub quiet: bool,
+    /// Whether diagnostics on stderr are coloured (`--color`, `NO_COLOR`).
+    pub color: bool,
 }
 
 /// `dexl check`'s physical pass: runs every move of a checked program on the exact
@@ -61,11 +67,26 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
     if let Err(d) = checked {
-        eprint!("{}", d.render());
+        eprint!("{}", d.render_with(&crate::term::handler(cfg.color)));
         eprintln!("{name}: {} error(s)", d.len());
         return ExitCode::from(1);
     }
-    let mut sink: Box<dyn TraceSink> = match cfg.trace {
+    // `--plot` without a JSON-lines `--trace` plots a trace written beside it.
+    let plot_trace = cfg.plot.map(|svg| match cfg.trace {
+        Some(t) if TraceFormat::from_path(t) == Some(TraceFormat::JsonLines) => t.to_path_buf(),
+        _ => svg.with_extension("trace.jsonl"),
+    });
+    let mut extra: Option<Box<dyn TraceSink>> = None;
+    if let (Some(p), true) = (&plot_trace, plot_trace.as_deref() != cfg.trace) {
+        match StreamSink::create(p, TraceFormat::JsonLines) {
+            Ok(s) => extra = Some(Box::new(s)),
+            Err(e) => {
+                eprintln!("dexl: cannot create {}: {e}", p.display());
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let sink: Box<dyn TraceSink> = match cfg.trace {
         None => Box::new(NullSink),
         Some(path) => {
             let Some(format) = TraceFormat::from_path(path) else {
@@ -84,11 +105,32 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             }
         }
     };
-    let report = session.execute(sink.as_mut()).report;
+    let mut sink = crate::plot::Tee(sink, extra);
+    let mut progress = crate::term::Progress::new(
+        &mut sink,
+        crate::term::Progress::wanted(cfg.json, cfg.quiet),
+    );
+    let report = session.execute(&mut progress).report;
+    progress.finish();
     let mut status = if report.ok() { 0 } else { 1 };
     if let Err(e) = sink.flush() {
         eprintln!("dexl: cannot write the trace: {e}");
         status = 2;
+    }
+    if let (Some(svg), Some(trace)) = (cfg.plot, &plot_trace) {
+        let marks: Vec<_> = report.moves.iter().map(crate::plot::MoveMark::of).collect();
+        let what = [
+            crate::plot::What::Forces,
+            crate::plot::What::Margins,
+            crate::plot::What::Pose,
+        ];
+        if let Err(e) = crate::plot::plot_file(trace, &marks, &what, svg) {
+            eprintln!("dexl: {e}");
+            status = 2;
+        }
+        if Some(trace.as_path()) != cfg.trace {
+            let _ = std::fs::remove_file(trace);
+        }
     }
     let out = if cfg.json {
         match serde_json::to_string_pretty(&report.to_json()) {
@@ -102,7 +144,9 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         report.to_text()
     };
     // A closed pipe (`dexl run … | head`) is not an error of the run.
-    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
+    if !cfg.quiet {
+        let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
+    }
     if let Some(e) = &report.error {
         eprint!("{}", session.render_run_error(e));
     }

@@ -12,6 +12,12 @@
 //!   holds the run summary (`RunReport::to_text`) followed, when the run failed,
 //!   by the rendered run error.
 //!
+//! - `docs/tutorial.md`: its ```dex blocks are fed in order to one session, and
+//!   the ```text block after each holds what the block printed (none when it
+//!   printed nothing).
+//! - `tests/scripts/repl/*.in` are fed to `dexl repl` on a pipe (no prompt, no
+//!   colour, run from the repository's root); `NAME.out` holds what it printed.
+//!
 //! `DEXL_BLESS=1 cargo test --test golden` rewrites the expectations.
 
 use libtest_mimic::{Arguments, Failed, Trial};
@@ -154,6 +160,38 @@ fn own_run_script(path: PathBuf, expected: PathBuf) -> Result<(), Failed> {
     run_script(path, expected)
 }
 
+/// A REPL transcript: the input on `dexl repl`'s stdin, its output beside it.
+fn repl_script(path: PathBuf) -> Result<(), Failed> {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let input = fs::read(&path).map_err(|e| e.to_string())?;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dexl"))
+        .arg("repl")
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("cannot start dexl: {e}"))?;
+    child
+        .stdin
+        .take()
+        .ok_or("no stdin")?
+        .write_all(&input)
+        .map_err(|e| e.to_string())?;
+    let out = child.wait_with_output().map_err(|e| e.to_string())?;
+    let mut text = String::from_utf8_lossy(&out.stdout).into_owned();
+    if !out.stderr.is_empty() {
+        text.push_str("--- stderr\n");
+        text.push_str(&String::from_utf8_lossy(&out.stderr));
+    }
+    if !out.status.success() {
+        text.push_str(&format!("--- exit {}\n", out.status));
+    }
+    expect_file(&path.with_extension("out"), &text)
+}
+
 fn clean_script(path: PathBuf) -> Result<(), Failed> {
     let name = rel(&path);
     let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
@@ -186,6 +224,122 @@ fn doc_blocks() -> Vec<(usize, String)> {
         }
     }
     out
+}
+
+/// The tutorial's blocks: (line of the fence, language, body).
+fn md_blocks(text: &str) -> Vec<(usize, String, String)> {
+    let mut out = Vec::new();
+    let mut cur: Option<(usize, String, String)> = None;
+    for (i, line) in text.lines().enumerate() {
+        match &mut cur {
+            None => {
+                if let Some(lang) = line.strip_prefix("```") {
+                    cur = Some((i + 1, lang.trim().to_string(), String::new()));
+                }
+            }
+            Some((start, lang, body)) => {
+                if line == "```" {
+                    out.push((*start, std::mem::take(lang), std::mem::take(body)));
+                    cur = None;
+                } else {
+                    body.push_str(line);
+                    body.push('\n');
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Runs the tutorial's ```dex blocks in one session; with `DEXL_BLESS=1` rewrites
+/// the ```text block after each with what it printed.
+fn tutorial() -> Result<(), Failed> {
+    use dexl_runtime::interp::trace::NullSink;
+    use dexl_runtime::interp::{RunOptions, Session};
+    let path = root().join("docs/tutorial.md");
+    let text = fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    let blocks = md_blocks(&text);
+    let mut session = Session::new(RunOptions::default());
+    let mut outputs: Vec<(usize, String)> = Vec::new();
+    let mut failures = Vec::new();
+    for (i, (line, lang, body)) in blocks.iter().enumerate() {
+        if lang != "dex" {
+            continue;
+        }
+        let name = format!("docs/tutorial.md:{line}");
+        let out = match session.eval(&name, body, &mut NullSink) {
+            Ok(o) => {
+                let mut s = o.report.entries_text();
+                if let Some(e) = &o.report.error {
+                    s.push_str(&session.render_run_error(e));
+                }
+                s
+            }
+            Err(d) => d.render(),
+        };
+        let shown = match blocks.get(i + 1) {
+            Some((_, l, b)) if l == "text" => Some(b.as_str()),
+            _ => None,
+        };
+        if shown.unwrap_or("") != out {
+            failures.push(format!(
+                "the block at line {line} prints\n{out}\nbut the tutorial shows\n{}",
+                shown.unwrap_or("(nothing)\n")
+            ));
+        }
+        outputs.push((*line, out));
+    }
+    if bless() {
+        // Rebuild the file: after each ```dex block, the old output block (and
+        // the blank line before it) gives way to the new one.
+        let src: Vec<&str> = text.lines().collect();
+        let mut lines: Vec<String> = Vec::new();
+        let mut i = 0;
+        while i < src.len() {
+            lines.push(src[i].to_string());
+            if src[i] != "```dex" {
+                i += 1;
+                continue;
+            }
+            let start = i + 1;
+            i += 1;
+            while i < src.len() && src[i] != "```" {
+                lines.push(src[i].to_string());
+                i += 1;
+            }
+            lines.push("```".into());
+            i += 1;
+            let mut j = i;
+            while j < src.len() && src[j].trim().is_empty() {
+                j += 1;
+            }
+            if j < src.len() && src[j] == "```text" {
+                j += 1;
+                while j < src.len() && src[j] != "```" {
+                    j += 1;
+                }
+                i = j + 1;
+            }
+            let out = outputs
+                .iter()
+                .find(|(ln, _)| *ln == start)
+                .map_or("", |(_, o)| o.as_str());
+            if !out.is_empty() {
+                lines.push(String::new());
+                lines.push("```text".into());
+                lines.extend(out.lines().map(str::to_string));
+                lines.push("```".into());
+            }
+        }
+        let new = lines.join("\n") + "\n";
+        fs::write(&path, new).map_err(|e| e.to_string())?;
+        return Ok(());
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(failures.join("\n").into())
+    }
 }
 
 fn codes_covered() -> Result<(), Failed> {
@@ -235,6 +389,21 @@ fn main() {
         let out = p.with_extension("out");
         trials.push(Trial::test(n, move || own_run_script(p, out)));
     }
+    let mut repl_inputs: Vec<PathBuf> = fs::read_dir(r.join("tests/scripts/repl"))
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "in"))
+                .collect()
+        })
+        .unwrap_or_default();
+    repl_inputs.sort();
+    for p in repl_inputs {
+        let n = format!(
+            "repl::{}",
+            p.file_stem().unwrap_or_default().to_string_lossy()
+        );
+        trials.push(Trial::test(n, move || repl_script(p)));
+    }
     for p in dex_files(&r.join("examples")) {
         let stem = p
             .file_stem()
@@ -268,6 +437,7 @@ fn main() {
         ));
     }
     trials.push(Trial::test("err::every_code_has_a_script", codes_covered));
+    trials.push(Trial::test("docs::tutorial", tutorial));
     trials.push(Trial::test("docs::every_code_is_documented", || {
         let doc = fs::read_to_string(root().join("docs/language.md")).map_err(|e| e.to_string())?;
         let missing: Vec<&str> = dexl_lang::diag::CODES

@@ -156,3 +156,105 @@ fn a_bad_fragment_points_into_itself_and_changes_nothing() {
     s.reset();
     assert!(s.program().is_none() && s.world().is_none());
 }
+
+/// A trace sink that keeps every record (the test compares them).
+#[derive(Default)]
+struct Keep(Vec<dexl_runtime::interp::trace::TraceRecord>);
+
+impl dexl_runtime::interp::trace::TraceSink for Keep {
+    fn record(&mut self, r: &dexl_runtime::interp::trace::TraceRecord) -> std::io::Result<()> {
+        self.0.push(r.clone());
+        Ok(())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn peg_in_hole_stepped_97_steps_at_a_time_ends_as_in_one_go() {
+    let text = include_str!("../examples/peg_in_hole.dex");
+    let mut one = Keep::default();
+    let mut s = Session::new(RunOptions::default());
+    let all = s
+        .eval("peg_in_hole.dex", text, &mut one)
+        .expect("checks")
+        .report;
+    assert!(all.ok(), "{:?}", all.error);
+
+    let mut stepped = Keep::default();
+    let mut s = Session::new(RunOptions::default());
+    s.check("peg_in_hole.dex", text).expect("checks");
+    let (mut moves, mut reports, mut expects, mut pauses) = (Vec::new(), Vec::new(), 0, 0);
+    loop {
+        let out = s.step(97, &mut stepped).report;
+        assert!(out.ok(), "{:?}", out.error);
+        moves.extend(out.moves);
+        reports.extend(out.reports);
+        expects += out.expects.len();
+        match s.paused() {
+            Some(p) => {
+                pauses += 1;
+                assert!(p.steps < p.planned, "{p:?}");
+                assert_eq!(stepped.0.last().map(|r| r.t), Some(p.t));
+            }
+            None => {
+                assert_eq!(out.final_poses, all.final_poses);
+                break;
+            }
+        }
+    }
+    // 3492 steps in chunks of 97: a pause after every chunk but the last (no
+    // move ends on a chunk's boundary).
+    assert_eq!(pauses, all.steps.div_ceil(97) - 1);
+    assert_eq!(moves, all.moves, "the moves' summaries differ");
+    assert_eq!(reports, all.reports);
+    assert_eq!(expects, all.expects.len());
+    assert_eq!(stepped.0, one.0, "the traces differ");
+}
+
+#[test]
+fn undo_goes_back_to_the_state_before_the_last_fragment_and_cancel_keeps_the_last_step() {
+    let text = include_str!("../examples/peg_in_hole.dex");
+    let pieces = items(text);
+    let upto = pieces
+        .iter()
+        .position(|p| p.contains("grasp peg with"))
+        .expect("the example has a grasp");
+    let mut s = Session::new(RunOptions::default());
+    for (i, piece) in pieces[..=upto].iter().enumerate() {
+        s.eval(&format!("<input:{i}>"), piece, &mut NullSink)
+            .expect("the example checks");
+    }
+    let z = |s: &Session| s.world().expect("a world").poses()[0].translation.vector.z;
+    let z0 = z(&s);
+    let out = s
+        .eval(
+            "<down>",
+            "FREE_MOVE translate (0, 0, -10) mm in 100 ms\n",
+            &mut NullSink,
+        )
+        .expect("checks");
+    assert!(out.ok(), "{:?}", out.report.error);
+    assert!((z(&s) - (z0 - 0.010)).abs() < 1e-12);
+    assert_eq!(s.undo().as_deref(), Some("<down>"));
+    assert_eq!(z(&s), z0, "undo replays the fragments before it");
+
+    // Ten steps of a hundred, then the move is abandoned where it is.
+    s.check("<part>", "FREE_MOVE translate (0, 0, -10) mm in 100 ms\n")
+        .expect("checks");
+    let out = s.step(10, &mut NullSink);
+    assert!(out.ok() && out.report.moves.is_empty());
+    let p = s.paused().expect("paused after 10 steps");
+    assert_eq!((p.steps, p.planned), (10, 100));
+    let z10 = z(&s);
+    assert!(
+        z10 < z0 && z10 > z0 - 0.010,
+        "{z10} between {z0} and {}",
+        z0 - 0.01
+    );
+    assert_eq!(s.cancel().map(|p| p.steps), Some(10));
+    assert!(s.paused().is_none());
+    assert_eq!(s.execute(&mut NullSink).report.moves.len(), 0);
+    assert_eq!(z(&s), z10, "cancel keeps the last completed step");
+}

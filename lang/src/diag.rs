@@ -134,6 +134,14 @@ pub const CODES: &[(&str, &str)] = &[
 /// same fault.
 pub const RUN_CODES: &[(&str, &str)] = &[
     (
+        "dexl::repl::command",
+        "a REPL command that cannot be carried out",
+    ),
+    (
+        "dexl::repl::not_yet",
+        "a REPL command this build does not have yet",
+    ),
+    (
         "dexl::run::unreachable",
         "a finger cannot reach its contact",
     ),

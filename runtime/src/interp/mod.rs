@@ -17,5 +17,5 @@ pub mod world;
 
 pub use error::RunError;
 pub use report::{Held, RunReport, StopReason};
-pub use run::{Interpreter, RunOptions};
+pub use run::{Interpreter, Paused, RunOptions};
 pub use session::{Output, Session};

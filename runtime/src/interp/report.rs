@@ -281,17 +281,23 @@ impl RunReport {
         })
     }
 
-    /// The human summary: one line per move, the reports, the final poses.
-    pub fn to_text(&self) -> String {
+    /// What a session prints after a fragment: one line per move, the reports and
+    /// the expectations, in the order they ran (no poses, no closing line).
+    pub fn entries_text(&self) -> String {
         let mut s = String::new();
-        let expect_line = |s: &mut String, e: &ExpectOutcome| {
-            let _ = writeln!(
-                s,
-                "expect {}: {}",
-                e.check,
-                if e.passed { "ok" } else { "FAILED" }
-            );
-        };
+        self.entry_lines(&mut s);
+        let listed = self
+            .order
+            .iter()
+            .filter(|e| matches!(e, Entry::Expect(_)))
+            .count();
+        for e in self.expects.iter().skip(listed) {
+            expect_line(&mut s, e);
+        }
+        s
+    }
+
+    fn entry_lines(&self, s: &mut String) {
         for entry in &self.order {
             match *entry {
                 Entry::Move(i) => {
@@ -312,9 +318,15 @@ impl RunReport {
                     );
                 }
                 Entry::Report(i) => s.push_str(&render_report(&self.reports[i])),
-                Entry::Expect(i) => expect_line(&mut s, &self.expects[i]),
+                Entry::Expect(i) => expect_line(s, &self.expects[i]),
             }
         }
+    }
+
+    /// The human summary: one line per move, the reports, the final poses.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        self.entry_lines(&mut s);
         for p in &self.final_poses {
             let [x, y, z] = p.position_m;
             let _ = writeln!(
@@ -888,4 +900,13 @@ pub fn grasp_property(
             (ok, "feasible".to_string())
         }
     })
+}
+
+fn expect_line(s: &mut String, e: &ExpectOutcome) {
+    let _ = writeln!(
+        s,
+        "expect {}: {}",
+        e.check,
+        if e.passed { "ok" } else { "FAILED" }
+    );
 }

@@ -9,11 +9,13 @@
 use super::error::RunError;
 use super::grasp::{ActiveGrasp, HandRuntime};
 use super::report::{self, ExpectOutcome, RunReport};
+use super::step::MoveRun;
 use super::trace::TraceSink;
 use crate::backend::{self, Sensors};
 use crate::math::{Pose, Wrench};
 use dexl_lang::program::{self, CompareOp, ExpectCheck, Program, Span, Statement};
 use nalgebra::Vector3;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// How a run is configured beyond the script.
@@ -43,6 +45,26 @@ pub struct Interpreter {
     pub(super) steps: usize,
     /// How many of the program's statements have been executed.
     executed: usize,
+    /// The `expect final …` statements met so far, checked when the pending
+    /// statements are done.
+    deferred: Vec<usize>,
+    /// A move stopped between two steps by a step budget or an interrupt.
+    paused: Option<MoveRun>,
+    /// Raised (by a signal handler, say) to stop the run between two steps.
+    interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// A move stopped between two of its steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Paused {
+    /// The move's index in execution order (0-based).
+    pub index: usize,
+    /// Steps taken so far.
+    pub steps: usize,
+    /// Steps its motion plans.
+    pub planned: usize,
+    /// Simulated time of the last completed step (s).
+    pub t: f64,
 }
 
 /// World-frame gravity wrench of an object about its origin, in object coordinates.
@@ -68,6 +90,9 @@ impl Interpreter {
             moves_done: 0,
             steps: 0,
             executed: 0,
+            deferred: Vec::new(),
+            paused: None,
+            interrupt: None,
         }
     }
 
@@ -87,6 +112,14 @@ impl Interpreter {
     /// Runs the statements not yet executed (all of them for a new interpreter),
     /// then the deferred `expect final …` among them; see [`Interpreter::run`].
     pub fn run_pending(&mut self, sink: &mut dyn TraceSink) -> RunReport {
+        self.run_pending_for(usize::MAX, sink)
+    }
+
+    /// [`Interpreter::run_pending`] for at most `budget` simulation steps: a move
+    /// still under way when they are spent, or when the interrupt flag is raised,
+    /// is paused between two steps with the world as of the last one
+    /// ([`Interpreter::paused`]); the next call goes on from there.
+    pub fn run_pending_for(&mut self, budget: usize, sink: &mut dyn TraceSink) -> RunReport {
         let mut rep = RunReport {
             backend: backend::choice_name(self.backend()).to_string(),
             ..Default::default()
@@ -99,33 +132,59 @@ impl Interpreter {
             ));
             return rep;
         }
-        let mut deferred = Vec::new();
         let program = Arc::clone(&self.program);
-        let pending = &program.statements[self.executed.min(program.statements.len())..];
-        for st in pending {
-            self.executed += 1;
-            let r = match st {
-                Statement::Grasp { grasp, span } => self.establish(*grasp, *span),
-                Statement::Move(m) => self.run_move(m, sink).map(|s| {
-                    rep.order.push(report::Entry::Move(rep.moves.len()));
-                    rep.moves.push(s)
-                }),
-                Statement::Report(_) | Statement::Expect(_) if self.options.feasibility_only => {
-                    Ok(())
+        let steps_before = self.steps;
+        let mut run = self.paused.take().map(Ok);
+        loop {
+            let r = match run.take() {
+                Some(started) => {
+                    let left = budget.saturating_sub(self.steps - steps_before);
+                    match started.and_then(|mut mr| {
+                        self.advance_move(&mut mr, left, sink)
+                            .map(|done| (done, mr))
+                    }) {
+                        Ok((false, mr)) => {
+                            self.paused = Some(mr);
+                            Ok(())
+                        }
+                        Ok((true, mr)) => self.finish_move(mr).map(|s| {
+                            rep.order.push(report::Entry::Move(rep.moves.len()));
+                            rep.moves.push(s)
+                        }),
+                        Err(e) => Err(e),
+                    }
                 }
-                Statement::Report(r) => self.report(r).map(|v| {
-                    rep.order.push(report::Entry::Report(rep.reports.len()));
-                    rep.reports.push(v)
-                }),
-                Statement::Expect(e) if e.at_end => {
-                    deferred.push(e);
-                    Ok(())
+                None => {
+                    let Some(st) = program.statements.get(self.executed) else {
+                        break;
+                    };
+                    self.executed += 1;
+                    match st {
+                        Statement::Grasp { grasp, span } => self.establish(*grasp, *span),
+                        Statement::Move(m) => {
+                            run = Some(self.begin_move(m));
+                            continue;
+                        }
+                        Statement::Report(_) | Statement::Expect(_)
+                            if self.options.feasibility_only =>
+                        {
+                            Ok(())
+                        }
+                        Statement::Report(r) => self.report(r).map(|v| {
+                            rep.order.push(report::Entry::Report(rep.reports.len()));
+                            rep.reports.push(v)
+                        }),
+                        Statement::Expect(e) if e.at_end => {
+                            self.deferred.push(self.executed - 1);
+                            Ok(())
+                        }
+                        Statement::Expect(e) => self.expect(e).map(|o| {
+                            rep.order.push(report::Entry::Expect(rep.expects.len()));
+                            rep.expects.push(o)
+                        }),
+                        Statement::Load(l) => self.load(l),
+                    }
                 }
-                Statement::Expect(e) => self.expect(e).map(|o| {
-                    rep.order.push(report::Entry::Expect(rep.expects.len()));
-                    rep.expects.push(o)
-                }),
-                Statement::Load(l) => self.load(l),
             };
             let flushed = sink.flush();
             if let Err(e) = r {
@@ -140,9 +199,17 @@ impl Interpreter {
                 ));
                 break;
             }
+            if self.paused.is_some() {
+                break;
+            }
         }
-        if rep.error.is_none() {
-            for e in deferred {
+        if rep.error.is_some() {
+            self.deferred.clear();
+        } else if self.paused.is_none() {
+            for i in std::mem::take(&mut self.deferred) {
+                let Statement::Expect(e) = &program.statements[i] else {
+                    continue;
+                };
                 match self.expect(e) {
                     Ok(o) => rep.expects.push(o),
                     Err(err) => {
@@ -161,6 +228,48 @@ impl Interpreter {
             .map(|(o, p)| report::BodyPose::new(&o.name, p))
             .collect();
         rep
+    }
+
+    /// The move stopped between two steps, if any.
+    pub fn paused(&self) -> Option<Paused> {
+        self.paused.as_ref().map(|r| {
+            let (steps, planned) = r.progress();
+            Paused {
+                index: r.index(),
+                steps,
+                planned,
+                t: self.t,
+            }
+        })
+    }
+
+    /// Abandons the paused move and the statements after it that are pending: the
+    /// world stays as of the move's last completed step. Returns what was paused.
+    pub fn cancel(&mut self) -> Option<Paused> {
+        let p = self.paused();
+        if self.paused.take().is_some() {
+            self.moves_done += 1;
+            self.executed = self.program.statements.len();
+            self.deferred.clear();
+        }
+        p
+    }
+
+    /// A flag that, once raised, stops the run between two steps (it is lowered
+    /// again when read): the move is paused as by a spent step budget.
+    pub fn set_interrupt(&mut self, flag: Option<Arc<AtomicBool>>) {
+        self.interrupt = flag;
+    }
+
+    /// Overrides the backend for the moves still to begin.
+    pub fn set_backend(&mut self, backend: Option<program::Backend>) {
+        self.options.backend = backend;
+    }
+
+    pub(super) fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.swap(false, Ordering::Relaxed))
     }
 
     /// Replaces the program by `program`, which must extend the current one: the

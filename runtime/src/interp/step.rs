@@ -10,12 +10,13 @@ use super::checks::{scale_of, slips};
 use super::error::RunError;
 use super::forces::ForcePlan;
 use super::motion::PlannedMotion;
-use super::report::{MoveSummary, StopReason};
+use super::report::{Held, MoveSummary, StopReason};
 use super::run::Interpreter;
 use super::sense::{measure_probes, Watch};
 use super::trace::{FingerRecord, TraceRecord, TraceSink};
 use crate::backend::{
-    self, Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand,
+    self, Backend, BackendError, BackendKind, ContactCommand, ContactSensor, JointCommand,
+    JointSensor, Sensors, StepCommand,
 };
 use crate::contact::{FingerStep, Trajectory};
 use crate::math::{Pose, Twist, Wrench};
@@ -25,12 +26,47 @@ use nalgebra::Matrix6;
 /// The most steps one move may take (a 10⁷-step move is about 3 hours at 1 ms).
 const MAX_STEPS_PER_MOVE: usize = 10_000_000;
 
+/// A move under way: everything its step loop carries from one step to the next,
+/// so that a move can advance a few steps at a time (the REPL's `:step N`) and stop
+/// between two steps with the world as of the last completed one.
+pub(super) struct MoveRun {
+    m: program::Move,
+    oi: usize,
+    motion: PlannedMotion,
+    spec: ForceSpec,
+    planned_once: bool,
+    bounds: program::Bounds,
+    plan: ForcePlan,
+    backend: Box<dyn Backend>,
+    watch: Option<Watch>,
+    summary: MoveSummary,
+    n_steps: usize,
+    /// The next step to take (1-based).
+    k: usize,
+    t_prev: f64,
+    stop: Option<Vec<Held>>,
+    steps_out: Vec<FingerStep>,
+    contact_cmds: Vec<ContactCommand>,
+    joint_cmds: Vec<JointCommand>,
+    scratch: Scratch,
+}
+
+impl MoveRun {
+    /// Steps taken so far and steps the motion plans.
+    pub(super) fn progress(&self) -> (usize, usize) {
+        (self.k - 1, self.n_steps)
+    }
+
+    /// The move's index in execution order.
+    pub(super) fn index(&self) -> usize {
+        self.summary.index
+    }
+}
+
 impl Interpreter {
-    pub(super) fn run_move(
-        &mut self,
-        m: &program::Move,
-        sink: &mut dyn TraceSink,
-    ) -> Result<MoveSummary, RunError> {
+    /// Plans a move from the world as it is: its motion, force plan, backend and
+    /// stop condition; no step is taken.
+    pub(super) fn begin_move(&mut self, m: &program::Move) -> Result<MoveRun, RunError> {
         if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp) {
             self.establish(m.grasp, m.span)?;
         }
@@ -54,7 +90,7 @@ impl Interpreter {
         let contacts = self.contacts_obj();
         let bounds = self.program.grasps[m.grasp].normal_force_n;
         let w0 = self.external_wrench(m.load.as_ref());
-        let mut plan = ForcePlan::new(
+        let plan = ForcePlan::new(
             &spec,
             &contacts,
             &w0,
@@ -62,15 +98,13 @@ impl Interpreter {
             &self.program.force_areas,
             m.span,
         )?;
-        let mut backend =
+        let backend =
             backend::build(self.backend(), &self.world(m)).map_err(|e| backend_error(e, m.span))?;
         let watch = match &m.until {
             Some(c) => Some(self.watch(c)?),
             None => None,
         };
-        let no_slip = vec![false; contacts.len()];
-        let watched = watch.as_ref().map_or(&no_slip[..], |w| &w.slip[..]);
-        let mut summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
+        let summary = MoveSummary::new(self.moves_done, m, self.t, motion.duration());
         let t0 = self.t;
         let steps_f = (motion.duration() / dt).ceil().max(1.0);
         if steps_f > MAX_STEPS_PER_MOVE as f64 {
@@ -86,31 +120,88 @@ impl Interpreter {
             )
             .at(m.span));
         }
-        let n_steps = steps_f as usize;
-        let mut t_prev = 0.0;
-        let mut stop = None;
-        let mut steps_out =
-            vec![FingerStep::default(); self.grasp.as_ref().map_or(0, |g| g.contacts.len())];
-        let (mut contact_cmds, mut joint_cmds) = (Vec::new(), Vec::new());
-        let mut scratch = Scratch {
-            t0,
-            stiffness,
-            span: m.span,
-            contacts: Vec::new(),
-            joints: Vec::new(),
-            probes: Vec::new(),
-        };
-        for k in 1..=n_steps {
-            let mut tl = (k as f64 * dt).min(motion.duration());
+        Ok(MoveRun {
+            m: m.clone(),
+            oi,
+            motion,
+            spec,
+            planned_once,
+            bounds,
+            plan,
+            backend,
+            watch,
+            summary,
+            n_steps: steps_f as usize,
+            k: 1,
+            t_prev: 0.0,
+            stop: None,
+            steps_out: vec![
+                FingerStep::default();
+                self.grasp.as_ref().map_or(0, |g| g.contacts.len())
+            ],
+            contact_cmds: Vec::new(),
+            joint_cmds: Vec::new(),
+            scratch: Scratch {
+                t0,
+                stiffness,
+                span: m.span,
+                contacts: Vec::new(),
+                joints: Vec::new(),
+                probes: Vec::new(),
+            },
+        })
+    }
+
+    /// Takes at most `budget` more steps of `run`, fewer when its motion ends, its
+    /// condition holds or the interrupt flag is raised; returns whether the move is
+    /// over. Every step taken is complete: the world is as of the last one.
+    pub(super) fn advance_move(
+        &mut self,
+        run: &mut MoveRun,
+        budget: usize,
+        sink: &mut dyn TraceSink,
+    ) -> Result<bool, RunError> {
+        let MoveRun {
+            m,
+            oi,
+            motion,
+            spec,
+            planned_once,
+            bounds,
+            plan,
+            backend,
+            watch,
+            summary,
+            n_steps,
+            k,
+            t_prev,
+            stop,
+            steps_out,
+            contact_cmds,
+            joint_cmds,
+            scratch,
+        } = run;
+        let (m, oi, n_steps, planned_once) = (&*m, *oi, *n_steps, *planned_once);
+        let dt = self.program.settings.timestep_s;
+        let (t0, stiffness) = (scratch.t0, scratch.stiffness);
+        let no_slip = vec![false; steps_out.len()];
+        let watched = watch.as_ref().map_or(&no_slip[..], |w| &w.slip[..]);
+        let mut taken = 0;
+        while *k <= n_steps && stop.is_none() {
+            if taken == budget || self.interrupted() {
+                return Ok(false);
+            }
+            taken += 1;
+            let mut tl = (*k as f64 * dt).min(motion.duration());
             if let Some(w) = &watch {
                 // A guarded move stops where its condition first holds, not at the
                 // end of the step that crossed it: bisect the step on the plan.
-                if self.previewed(&*backend, &motion, tl, w, &mut scratch)? == Some(true) {
-                    let (mut lo, mut hi) = (t_prev, tl);
+                if self.previewed(&**backend, motion, tl, w, scratch)? == Some(true) {
+                    let (mut lo, mut hi) = (*t_prev, tl);
                     // 24 halvings resolve the stop time to dt·6e-8 (60 ps at 1 ms).
                     for _ in 0..24 {
                         let mid = 0.5 * (lo + hi);
-                        if self.previewed(&*backend, &motion, mid, w, &mut scratch)? == Some(true) {
+                        if self.previewed(&**backend, motion, mid, w, scratch)? == Some(true) {
                             hi = mid;
                         } else {
                             lo = mid;
@@ -119,10 +210,10 @@ impl Interpreter {
                     tl = hi;
                 }
             }
-            let h = tl - t_prev;
-            self.roll_contacts(&motion, t_prev, h, &mut steps_out, m.span)?;
+            let h = tl - *t_prev;
+            self.roll_contacts(motion, *t_prev, h, steps_out, m.span)?;
             let (planned, twist) = motion.at(tl);
-            self.commands_into(&mut contact_cmds, &mut joint_cmds);
+            self.commands_into(contact_cmds, joint_cmds);
             let mut sensed = backend
                 .step(&StepCommand {
                     t: t0 + tl,
@@ -130,8 +221,8 @@ impl Interpreter {
                     object_pose: planned,
                     object_twist: twist,
                     stiffness: stiffness.as_ref(),
-                    contacts: &contact_cmds,
-                    joints: &joint_cmds,
+                    contacts: contact_cmds,
+                    joints: joint_cmds,
                 })
                 .map_err(|e| backend_error(e, m.span))?;
             self.poses[oi] = sensed.object_pose;
@@ -154,21 +245,21 @@ impl Interpreter {
             let w = self.external_wrench(m.load.as_ref());
             let limits = self.contact_limits(&contacts)?;
             let mut sol = plan
-                .solve(&contacts, &w, &bounds, &limits, m.span)
+                .solve(&contacts, &w, bounds, &limits, m.span)
                 .map_err(|e| e.when(self.t))?;
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
-                plan = ForcePlan::new(
-                    &spec,
+                *plan = ForcePlan::new(
+                    spec,
                     &contacts,
                     &w,
-                    &bounds,
+                    bounds,
                     &self.program.force_areas,
                     m.span,
                 )
                 .map_err(|e| e.when(self.t))?;
                 sol = plan
-                    .solve(&contacts, &w, &bounds, &limits, m.span)
+                    .solve(&contacts, &w, bounds, &limits, m.span)
                     .map_err(|e| e.when(self.t))?;
             }
             let slipped = self.check_forces(&sol, &limits, m.span, watched)?;
@@ -196,7 +287,7 @@ impl Interpreter {
             }
             if let Some(w) = &watch {
                 measure_probes(&w.probes, self, &mut sensed)?;
-                stop = w.holds(&sensed, self.t - t0);
+                *stop = w.holds(&sensed, self.t - t0);
             }
             self.sensors = Some(sensed);
             if let (Some(e), None) = (slipped, &stop) {
@@ -212,11 +303,23 @@ impl Interpreter {
                     "check the trace file",
                 )
             })?;
-            if stop.is_some() {
-                break;
-            }
-            t_prev = tl;
+            *t_prev = tl;
+            *k += 1;
         }
+        Ok(true)
+    }
+
+    /// Ends a move whose steps are all taken: its stop reason and summary.
+    pub(super) fn finish_move(&mut self, run: MoveRun) -> Result<MoveSummary, RunError> {
+        let MoveRun {
+            m,
+            oi,
+            motion,
+            watch,
+            mut summary,
+            stop,
+            ..
+        } = run;
         summary.end_s = self.t;
         self.moves_done += 1;
         let has_timeout = watch.as_ref().and_then(Watch::timeout);
