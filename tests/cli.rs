@@ -78,19 +78,32 @@ fn a_full_stdout_is_exit_2_not_0() {
 
 #[test]
 fn a_closed_pipe_ends_quietly_with_exit_2() {
+    // The checked program of 2,000 objects is megabytes of JSON: far more than a
+    // pipe holds, so the writer meets the closed pipe.
+    let mut src = String::new();
+    for i in 0..2000 {
+        src.push_str(&format!(
+            "object b{i} = sphere(radius = 10 mm) {{ mass = 10 g }}\n"
+        ));
+    }
+    let p = scratch("many_objects.dex", &src);
     let mut child = dexl()
         .arg("check")
-        .arg(many_errors())
+        .arg("--json")
+        .arg(&p)
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("runs");
     // Read a little, then close the pipe.
-    let mut pipe = child.stderr.take().expect("piped");
+    let mut pipe = child.stdout.take().expect("piped");
     let mut buf = [0u8; 16];
     let _ = pipe.read(&mut buf);
     drop(pipe);
-    let status = child.wait().expect("ends");
-    assert_eq!(status.code(), Some(2), "{status:?}");
+    let out = child.wait_with_output().expect("ends");
+    assert_eq!(out.status.code(), Some(2), "{:?}", out.status);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

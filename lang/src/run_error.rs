@@ -96,6 +96,8 @@ run_codes! {
     NameKind = "dexl::name::kind" => "a body of the wrong kind for the measurement (the checker reports it first)",
     NotMeasured = "dexl::run::not_measured" => "an expectation on a quantity nothing has planned or measured yet",
     Interrupted = "dexl::run::interrupted" => "the run was stopped before its end (Ctrl-C, or a step budget)",
+    ReplCommand = "dexl::repl::command" => "a REPL command that cannot be carried out",
+    ReplNotYet = "dexl::repl::not_yet" => "a REPL command this build does not have yet",
 }
 
 impl serde::Serialize for RunCode {
