@@ -50,6 +50,7 @@ fn peg_in_hole_area_gives_internal_forces_of_the_papers_order() {
         &contacts,
         &weight,
         &grasp.normal_force_n,
+        &[],
         &program.force_areas,
         Default::default(),
     )

@@ -215,7 +215,7 @@ impl Checker {
         let mut seen: HashMap<String, Sp> = HashMap::new();
         let mut mass = None;
         let mut pose = Placement::IDENTITY;
-        let mut com = [0.0; 3];
+        let mut com = None;
         let mut inertia = None;
         let mut stiffness = None;
         let mut ok = true;
@@ -238,7 +238,7 @@ impl Checker {
                     None => ok = false,
                 },
                 "com" => match self.vec3(&f.value, Dimension::LENGTH, "the centre of mass") {
-                    Some(c) => com = c,
+                    Some(c) => com = Some(c),
                     None => ok = false,
                 },
                 "inertia" => match self.vec3(&f.value, Dimension::INERTIA, "the inertia") {
@@ -297,7 +297,7 @@ impl Checker {
                 shape,
                 mass_kg,
                 pose,
-                center_of_mass_m: com,
+                center_of_mass_m: com.unwrap_or_else(|| shape.centroid_m()),
                 inertia_kg_m2: inertia,
                 span,
             });

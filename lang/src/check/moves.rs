@@ -540,6 +540,73 @@ impl Checker {
         }
     }
 
+    /// Barkat's `s_max`: one bound (N bounds the prismatic joint, N·m the revolute
+    /// ones), or `(S1, S2, S3)` with S1 a force (C1 slides) and S2, S3 moments (C2,
+    /// C3 turn), Barkat & Lallemand 1994 §4.
+    fn securing_bounds(&mut self, e: &Expr) -> Option<Vec<Effort>> {
+        let one = |me: &mut Self, e: &Expr, want: Option<Dimension>, what: &str| match me.eval(e) {
+            super::Value::Num(v, d)
+                if want.map_or(d == Dimension::FORCE || d == Dimension::MOMENT, |w| w == d) =>
+            {
+                if !me.positive(v, e.span, what) {
+                    return None;
+                }
+                Some(if d == Dimension::FORCE {
+                    Effort::Force(v)
+                } else {
+                    Effort::Moment(v)
+                })
+            }
+            super::Value::Unknown => None,
+            super::Value::Num(_, d) | super::Value::Vector(_, d) => {
+                me.dim_err(e, want.unwrap_or(Dimension::FORCE), d, what);
+                None
+            }
+            _ => {
+                me.dim_err(
+                    e,
+                    want.unwrap_or(Dimension::FORCE),
+                    Dimension::DIMENSIONLESS,
+                    what,
+                );
+                None
+            }
+        };
+        match &e.kind {
+            ExprKind::Tuple(items, None) if items.len() > 1 => {
+                if items.len() != 3 {
+                    let d = Diagnostic::new(
+                        "dexl::type::arity",
+                        format!(
+                            "Barkat's gripper has three joints, so `s_max` takes one bound or three; {} given",
+                            items.len()
+                        ),
+                        self.sp(e.span),
+                    )
+                    .label("not one or three bounds")
+                    .help("write `s_max = (8 N, 0.29 N*m, 0.29 N*m)`: C1 slides (N), C2 and C3 turn (N·m)");
+                    self.err(d);
+                    return None;
+                }
+                let wants = [
+                    (Dimension::FORCE, "S_max of C1 (a prismatic joint, N)"),
+                    (Dimension::MOMENT, "S_max of C2 (a revolute joint, N·m)"),
+                    (Dimension::MOMENT, "S_max of C3 (a revolute joint, N·m)"),
+                ];
+                let mut out = Vec::with_capacity(3);
+                let mut ok = true;
+                for (item, (want, what)) in items.iter().zip(wants) {
+                    match one(self, item, Some(want), what) {
+                        Some(v) => out.push(v),
+                        None => ok = false,
+                    }
+                }
+                ok.then_some(out)
+            }
+            _ => one(self, e, None, "S_max").map(|v| vec![v]),
+        }
+    }
+
     pub fn force_spec(&mut self, f: &ForceSpecDef, sp: Sp) -> Option<ForceSpec> {
         match f {
             ForceSpecDef::MinNormal => Some(ForceSpec::MinNormal),
@@ -652,23 +719,8 @@ impl Checker {
             ForceSpecDef::Barkat(args) => {
                 let a = self.bind_args(args, &["s_max", "iterations"], "barkat");
                 let s_max = match a.get("s_max") {
-                    Some(e) => match self.eval(e) {
-                        super::Value::Num(v, d)
-                            if d == Dimension::FORCE || d == Dimension::MOMENT =>
-                        {
-                            self.positive(v, e.span, "S_max").then_some(Some(v))?
-                        }
-                        super::Value::Unknown => return None,
-                        super::Value::Num(_, d) => {
-                            self.dim_err(e, Dimension::FORCE, d, "S_max");
-                            return None;
-                        }
-                        _ => {
-                            self.dim_err(e, Dimension::FORCE, Dimension::DIMENSIONLESS, "S_max");
-                            return None;
-                        }
-                    },
-                    None => None,
+                    Some(e) => self.securing_bounds(e)?,
+                    None => Vec::new(),
                 };
                 let iterations = match a.get("iterations") {
                     Some(e) => {

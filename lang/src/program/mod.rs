@@ -210,6 +210,19 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// The centroid of the solid of uniform density, in the script's frame of the
+    /// shape (m): the default centre of mass of an object, about which its default
+    /// inertia is taken. A cone's is a quarter of its height above its base; every
+    /// other shape is symmetric about its origin.
+    pub fn centroid_m(&self) -> [f64; 3] {
+        match *self {
+            Shape::Cone { height_m, .. } => [0.0, 0.0, height_m / 4.0],
+            _ => [0.0; 3],
+        }
+    }
+}
+
 /// A movable object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Object {
@@ -221,7 +234,8 @@ pub struct Object {
     pub mass_kg: f64,
     /// Initial pose in the world (hand base frame).
     pub pose: Placement,
-    /// Centre of mass in the object frame (`com = (…) mm`), m.
+    /// Centre of mass in the object frame (`com = (…) mm`), m; by default the
+    /// shape's centroid ([`Shape::centroid_m`]).
     pub center_of_mass_m: [f64; 3],
     /// Inertia about the centre of mass, object axes, kg·m² (`inertia = (Ixx, Iyy, Izz) kg*m^2`).
     pub inertia_kg_m2: Option<[[f64; 3]; 3]>,

@@ -229,11 +229,24 @@ pub enum ForceSpec {
     },
     /// Barkat & Lallemand hyperstatic grasp (Barkat & Lallemand 1994).
     Barkat {
-        /// Securing force/torque limit |S| ≤ S_max, if given (N or N·m per joint kind).
-        s_max: Option<f64>,
+        /// Securing limits |S_j| ≤ S_max,j (Barkat & Lallemand 1994 eq. 26), each in its
+        /// joint's dimension: three, one per joint of the gripper (C1 prismatic, C2
+        /// and C3 revolute), or one that bounds every joint of its dimension; empty
+        /// for none.
+        s_max: Vec<Effort>,
         /// Iteration limit of the optimiser, if given.
         iterations: Option<u32>,
     },
+}
+
+/// A bound on a joint's securing effort (Barkat & Lallemand 1994 eq. 26), in the
+/// dimension of the joint it bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Effort {
+    /// A force (N), for a prismatic joint.
+    Force(f64),
+    /// A moment (N·m), for a revolute joint.
+    Moment(f64),
 }
 
 /// Stop condition tree (`until …`).

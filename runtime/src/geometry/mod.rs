@@ -8,10 +8,12 @@
 //! - Patches: [`Sphere`], [`Hemisphere`] (fingertip), [`CylinderSide`], [`Flat`]
 //!   (plane, box faces, caps, plate faces), [`Ellipsoid`], [`ConeSide`], [`Torus`];
 //!   [`SurfaceKind`] holds any of them, [`Placed`] puts one in a body frame.
+//! - [`features`]: the vertices and edges of the solids, where no patch applies.
 //! - [`Shape`]: a [`Solid`]'s patches and collider; [`distance`], [`contact`] and
 //!   [`penetration_depth`] between two posed shapes.
 
 pub mod body;
+pub mod features;
 mod shape;
 mod surface;
 mod surfaces;

@@ -135,6 +135,15 @@ pub enum GfoError {
         /// |G G⁺ w − w|, the unbalanced part of w.
         residual: f64,
     },
+    /// The `facets`-sided friction pyramids (inner approximations of the cones)
+    /// admit no force, nor do finer ones up to `tried` facets, though the exact
+    /// cones do: the admissible forces lie on the cones' boundary.
+    PyramidInfeasible {
+        /// The pyramid asked for.
+        facets: usize,
+        /// The finest pyramid tried.
+        tried: usize,
+    },
     /// The margin is unbounded: without `f_max` or torque limits, squeezing harder
     /// always increases it (the Karlsruhe paper assumes `f_max`).
     Unbounded,
@@ -162,6 +171,10 @@ impl std::fmt::Display for GfoError {
             GfoError::NotForceClosure { rank, residual } => write!(
                 f,
                 "the external wrench cannot be balanced: rank G = {rank}, unbalanced part {residual:.3e}"
+            ),
+            GfoError::PyramidInfeasible { facets, tried } => write!(
+                f,
+                "infeasible with the {facets}-facet friction pyramid and finer ones up to {tried} facets, though the exact friction cones admit a force: every admissible force lies on a cone's boundary, where the margin is zero"
             ),
             GfoError::Unbounded => write!(
                 f,

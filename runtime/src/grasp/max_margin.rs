@@ -13,6 +13,12 @@
 //! clarabel as the reference ([`max_margin_clarabel`]). d is in newtons of λ-space
 //! (N is orthonormal, so |Δλ| = |Δf|): every admissible force within d of f(λ*)
 //! satisfies every constraint. Symbols: G, N, λ, H, g, d.
+//!
+//! The pyramid is an inner approximation of the Coulomb cone (the Karlsruhe paper §6.1),
+//! so an infeasible pyramid LP does not mean an infeasible grasp:
+//! [`confirm_with_exact_cones`] asks the exact-cone solver of
+//! [`crate::grasp::min_normal`] before "infeasible" is said, and refines the pyramid
+//! when the cones admit a force.
 
 use crate::grasp::conic::{self, Profile, Status};
 use crate::grasp::gfo::{
@@ -20,6 +26,7 @@ use crate::grasp::gfo::{
     GfoProblem, GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
+use crate::grasp::min_normal::{MinNormalMethod, MinNormalSolver};
 use nalgebra::DVector;
 
 /// Rows whose λ-coefficients are smaller than this (relative) do not depend on λ.
@@ -286,4 +293,46 @@ pub fn max_margin_clarabel(
     }
     let x = &sol.x;
     Ok((x[l], DVector::from_column_slice(&x[..l])))
+}
+
+/// The finest pyramid [`confirm_with_exact_cones`] refines to.
+pub const MAX_FACETS: usize = 256;
+
+/// Runs `solve` with `facets`-sided pyramids. When it finds the pyramids
+/// infeasible, the exact Coulomb cones are asked (least-normal-force SOCP): if they
+/// admit no force either, the pyramid's error stands (confirmed); if they do, the
+/// pyramid is refined (facets doubled, up to [`MAX_FACETS`]) until `solve`
+/// succeeds, and the facets used are returned with its result. A grasp feasible
+/// only on the cones' boundary, where no pyramid reaches, is
+/// [`GfoError::PyramidInfeasible`].
+pub fn confirm_with_exact_cones<T>(
+    p: &GfoProblem<'_>,
+    facets: usize,
+    mut solve: impl FnMut(usize) -> Result<T, GfoError>,
+) -> Result<(T, usize), GfoError> {
+    let facets = facets.max(3);
+    let first = match solve(facets) {
+        Ok(t) => return Ok((t, facets)),
+        Err(e @ GfoError::Infeasible { .. }) => e,
+        Err(e) => return Err(e),
+    };
+    if MinNormalSolver::new(MinNormalMethod::Auto)
+        .solve(p)
+        .is_err()
+    {
+        return Err(first);
+    }
+    let mut n = facets;
+    while n < MAX_FACETS {
+        n = (2 * n).min(MAX_FACETS);
+        match solve(n) {
+            Ok(t) => return Ok((t, n)),
+            Err(GfoError::Infeasible { .. }) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Err(GfoError::PyramidInfeasible {
+        facets,
+        tried: MAX_FACETS,
+    })
 }

@@ -40,7 +40,7 @@ pub use interval_search::{
     interval_search, AreaGraspForce, BisectionOracle, FirstRun, IntervalSearchParams,
 };
 pub use lp::{DenseLp, LpError, LpStatus};
-pub use max_margin::{max_margin_clarabel, MaxMarginSolver};
+pub use max_margin::{confirm_with_exact_cones, max_margin_clarabel, MaxMarginSolver};
 pub use min_normal::{MinNormalMethod, MinNormalSolver};
 pub use montana::{MontanaContact, MontanaError, MontanaGrasp, MontanaReport};
 pub use stability::{

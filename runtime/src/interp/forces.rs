@@ -10,15 +10,16 @@
 
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
-use crate::grasp::barkat::{self, BarkatContact, BarkatModel, BarkatProblem};
+use crate::grasp::barkat::{self, BarkatContact, BarkatProblem};
 use crate::grasp::{
-    grip_map, hooke_jeeves, interval_search, min_norm_force, pair_squeezes, security_search,
-    squeeze_basis, stability_search, ConeShape, ContactLimits, ForceArea, GfoProblem, GraspCones,
-    GripMatrix, HookeJeevesSettings, IntervalSearchParams, MaxMarginSolver, MinNormalMethod,
-    MinNormalSolver, StabilityError, TaskPolytope, WrenchComponent,
+    confirm_with_exact_cones, grip_map, hooke_jeeves, interval_search, min_norm_force,
+    pair_squeezes, security_search, squeeze_basis, stability_search, ConeShape, ContactLimits,
+    ForceArea, GfoError, GfoProblem, GraspCones, GripMatrix, HookeJeevesSettings,
+    IntervalSearchParams, MaxMarginSolver, MinNormalMethod, MinNormalSolver, StabilityError,
+    TaskPolytope, WrenchComponent,
 };
 use crate::math::Wrench;
-use dexl_lang::program::{self, Bounds, ForceSpec, Span};
+use dexl_lang::program::{self, Bounds, Effort, ForceSpec, Span};
 use nalgebra::{DVector, Vector3};
 
 /// Relative equilibrium residual |G f + w| / |w| every solution must reach.
@@ -162,6 +163,7 @@ impl ForcePlan {
         contacts: &[Contact],
         w: &Wrench,
         bounds: &Bounds,
+        limits: &[ContactLimits],
         areas: &[program::ForceArea],
         span: Span,
     ) -> Result<Self, RunError> {
@@ -241,10 +243,13 @@ impl ForcePlan {
                 }
                 program::MarginMethod::HookeJeeves => ForcePlan::HookeJeeves(*facets as usize),
             }),
-            ForceSpec::Barkat { s_max, .. } => {
-                // Barkat & Lallemand 1994: the most secure forces of the hyperstatic grasp with the
-                // paper's gripper, planned once per move like the other searches.
-                let Some((bc, model)) = barkat_gripper(contacts, *s_max) else {
+            ForceSpec::Barkat { s_max, iterations } => {
+                // Barkat & Lallemand 1994 §3–4: the most secure forces of the hyperstatic
+                // grasp with the paper's gripper, planned once per move like the other
+                // searches, under the move's load and the grasp's normal bounds.
+                let Some(problem) =
+                    barkat_problem(contacts, w, limits, s_max, *iterations, Vector3::zeros())
+                else {
                     return Err(RunError::new(
                         "dexl::run::not_supported",
                         "Barkat's hyperstatic model is for three PF fingertip contacts (Barkat & Lallemand 1994)",
@@ -252,14 +257,11 @@ impl ForcePlan {
                     )
                     .at(span));
                 };
-                let mut problem = BarkatProblem::new(bc, Vector3::zeros(), Vector3::zeros(), model);
-                problem.load = *w;
-                problem.min_normal = (1e-3 * w.force.norm()).max(1e-9);
                 let sol = barkat::solve(&problem).map_err(|e| {
                     RunError::new(
                         e.code(),
                         e.to_string(),
-                        "raise the securing limits or move the contacts",
+                        "raise the securing limits or the normal-force bounds, or move the contacts",
                     )
                     .at(span)
                 })?;
@@ -311,12 +313,27 @@ impl ForcePlan {
         };
         let f = match self {
             ForcePlan::MinNormal(s) => s.solve(&problem).map_err(gfo)?.f,
-            ForcePlan::MaxMargin(s) => s.solve(&problem).map_err(gfo)?.f,
-            ForcePlan::HookeJeeves(facets) => {
-                hooke_jeeves(&problem, *facets, &HookeJeevesSettings::default())
+            ForcePlan::MaxMargin(s) => match s.solve(&problem) {
+                Ok(x) => x.f,
+                // The pyramid is an inner approximation: ask the exact cones first.
+                Err(GfoError::Infeasible { .. }) => {
+                    confirm_with_exact_cones(&problem, s.facets, |n| {
+                        MaxMarginSolver::new(n).solve(&problem)
+                    })
                     .map_err(gfo)?
-                    .solution
+                    .0
                     .f
+                }
+                Err(e) => return Err(gfo(e)),
+            },
+            ForcePlan::HookeJeeves(facets) => {
+                confirm_with_exact_cones(&problem, *facets, |n| {
+                    hooke_jeeves(&problem, n, &HookeJeevesSettings::default())
+                })
+                .map_err(gfo)?
+                .0
+                .solution
+                .f
             }
             ForcePlan::Squeeze(_) => unreachable!("solved above"),
             ForcePlan::Stable(frac) => {
@@ -383,13 +400,35 @@ pub fn spec_name(spec: &ForceSpec) -> &'static str {
     }
 }
 
-/// Barkat & Lallemand's gripper (Barkat & Lallemand 1994) holding three PF contacts: the contacts
-/// as its model takes them, and the model with securing limit `s_max` on every
-/// finger (none when absent). `None` for any other grasp.
-pub fn barkat_gripper(
+/// The securing bounds of the paper's gripper (C1 prismatic, C2 and C3 revolute):
+/// three in joint order, or one bounding every joint of its dimension (a force the
+/// prismatic joint, a moment the revolute ones); +∞ where none applies.
+pub fn securing_bounds(s_max: &[Effort]) -> [f64; 3] {
+    let inf = f64::INFINITY;
+    let v = |e: &Effort| match *e {
+        Effort::Force(v) | Effort::Moment(v) => v,
+    };
+    match s_max {
+        [Effort::Force(f)] => [*f, inf, inf],
+        [Effort::Moment(m)] => [inf, *m, *m],
+        [a, b, c] => [v(a), v(b), v(c)],
+        _ => [inf; 3],
+    }
+}
+
+/// Barkat & Lallemand's securing problem (Barkat & Lallemand 1994 §3–4) for three PF
+/// contacts held by the paper's gripper: the whole external wrench `w` (object frame,
+/// about its origin) as the load, the normal bounds of `limits`, the securing
+/// limits `s_max` ([`securing_bounds`]), at most `iterations` optimisation steps,
+/// `com` the reference point of the object displacement. `None` for any other grasp.
+pub fn barkat_problem(
     contacts: &[Contact],
-    s_max: Option<f64>,
-) -> Option<(Vec<BarkatContact>, BarkatModel)> {
+    w: &Wrench,
+    limits: &[ContactLimits],
+    s_max: &[Effort],
+    iterations: Option<u32>,
+    com: Vector3<f64>,
+) -> Option<BarkatProblem> {
     if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
         return None;
     }
@@ -401,7 +440,41 @@ pub fn barkat_gripper(
             mu: c.mu,
         })
         .collect();
-    let smax = s_max.unwrap_or(f64::INFINITY);
-    let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], [smax; 3]);
-    Some((bc, model))
+    let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], securing_bounds(s_max));
+    let mut problem = BarkatProblem::new(bc, com, Vector3::zeros(), model);
+    problem.max_iterations = iterations.map(|n| n as usize);
+    problem.load = *w;
+    problem.min_normal = (1e-3 * w.force.norm()).max(1e-9);
+    problem.normal_limits = (0..contacts.len())
+        .map(|i| {
+            limits
+                .get(i)
+                .map_or([0.0, f64::INFINITY], |l| [l.f_min, l.f_max])
+        })
+        .collect();
+    Some(problem)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A securing bound bounds the joints of its own dimension (Barkat & Lallemand 1994
+    /// §4: S1 in N for the sliding C1, S2 and S3 in N·m for the turning C2, C3):
+    /// `s_max = 0.15 N*m` leaves C1 unbounded instead of bounding it to "0.15".
+    #[test]
+    fn securing_bounds_have_their_joints_dimension() {
+        let inf = f64::INFINITY;
+        assert_eq!(securing_bounds(&[Effort::Moment(0.15)]), [inf, 0.15, 0.15]);
+        assert_eq!(securing_bounds(&[Effort::Force(10.0)]), [10.0, inf, inf]);
+        assert_eq!(
+            securing_bounds(&[
+                Effort::Force(8.0),
+                Effort::Moment(0.29),
+                Effort::Moment(0.29)
+            ]),
+            [8.0, 0.29, 0.29]
+        );
+        assert_eq!(securing_bounds(&[]), [inf; 3]);
+    }
 }

@@ -21,7 +21,7 @@ use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions, IkTarget};
-use crate::math::{Pose, Twist};
+use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, Span};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::rc::Rc;
@@ -66,6 +66,8 @@ pub(super) struct ActiveGrasp {
     pub(super) contacts: Vec<GraspContact>,
     /// The last forces (object frame per contact) and their solution.
     pub(super) forces: Option<ForceSolution>,
+    /// The contacts (object frame) and the external wrench those forces balance.
+    pub(super) forces_for: Option<(Vec<Contact>, Wrench)>,
 }
 
 /// A hand of the program with its model (constant) and its state (per step): the
@@ -234,6 +236,7 @@ impl Interpreter {
             fixtures,
             contacts,
             forces: None,
+            forces_for: None,
         };
         if let Some(hi) = hi {
             let hr = self.hands[hi].as_mut().expect("built");

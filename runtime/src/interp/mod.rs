@@ -2,6 +2,7 @@
 //! stop conditions on what the backend sensed, checks the grasp forces of every
 //! step, streams traces, reports; and the session that feeds it fragment by fragment.
 
+pub mod analysis;
 mod checks;
 pub mod error;
 pub mod forces;
@@ -13,6 +14,7 @@ mod sense;
 pub mod session;
 mod step;
 pub mod trace;
+pub mod verdict;
 pub mod world;
 
 pub use error::RunError;

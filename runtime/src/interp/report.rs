@@ -4,21 +4,16 @@
 //! §5–6), expectations, and the text and JSON forms of all of it. JSON keys are SI
 //! with the unit in the name.
 
+use super::analysis::GraspState;
 use super::error::RunError;
-use super::forces::{spec_name, ForcePlan};
 use crate::contact::Contact;
-use crate::geometry::Surface;
-use crate::grasp::barkat::{self, BarkatProblem};
-use crate::grasp::montana::{self, MontanaContact, MontanaGrasp};
 use crate::grasp::{
-    force_closure, hooke_jeeves, ContactLimits, GfoProblem, GripMatrix, HookeJeevesSettings,
-    MaxMarginSolver, MinNormalMethod, MinNormalSolver,
+    force_closure, ContactLimits, GfoProblem, GripMatrix, MinNormalMethod, MinNormalSolver,
 };
 use crate::math::{Pose, Wrench};
 use dexl_lang::program::{
-    self, ExpectCheck, ForceSpec, MarginMethod, Measured, MoveKind, Program, ReportKind, Span,
+    self, ExpectCheck, ForceSpec, Measured, MoveKind, Program, ReportKind, Span,
 };
-use nalgebra::{Matrix2, Point3, Vector3};
 use serde::Serialize;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
@@ -365,7 +360,13 @@ fn render_report(r: &Value) -> String {
                     .map(|m| format!(" (margin {m:.4})"))
                     .unwrap_or_default(),
             );
-            if let Some(st) = r.get("stability") {
+            if let Some(st) = r.get("stability").filter(|st| st["analysed"] == false) {
+                let _ = writeln!(
+                    s,
+                    "  Montana: not analysed: {}",
+                    st["reason"].as_str().unwrap_or("?")
+                );
+            } else if let Some(st) = r.get("stability") {
                 let _ = writeln!(
                     s,
                     "  Montana: {} (max Re λ = {:.4e}), rigid-body modes {}, manipulability {:.4} 1/m",
@@ -391,6 +392,20 @@ fn render_report(r: &Value) -> String {
             );
             if let Some(why) = r["reason"].as_str() {
                 let _ = writeln!(s, "  {why}");
+            }
+            if let Some(x) = r.get("violation") {
+                let who = x["contact"].as_str().unwrap_or("");
+                let _ = writeln!(
+                    s,
+                    "  violates {}{} by {:.4e}",
+                    if who.is_empty() {
+                        String::new()
+                    } else {
+                        format!("`{who}`'s ")
+                    },
+                    x["constraint"].as_str().unwrap_or("?"),
+                    x["amount"].as_f64().unwrap_or(f64::NAN)
+                );
             }
             for c in r["contacts"].as_array().into_iter().flatten() {
                 let _ = writeln!(
@@ -529,170 +544,11 @@ pub fn si(v: f64, q: &Measured) -> String {
     }
 }
 
-fn limits_of(program: &Program, contacts: &[Contact], grasp: Option<usize>) -> Vec<ContactLimits> {
-    let b = grasp
-        .map(|g| program.grasps[g].normal_force_n)
-        .unwrap_or_default();
-    contacts
-        .iter()
-        .enumerate()
-        .map(|(i, _)| {
-            let own = grasp
-                .and_then(|g| program.grasps[g].contacts.get(i))
-                .and_then(|c| c.normal_force_n)
-                .unwrap_or(b);
-            ContactLimits {
-                f_min: own.min,
-                f_max: own.max,
-                torque: None,
-            }
-        })
-        .collect()
-}
-
-fn forces_json(method: &str, sol: &crate::grasp::GfoSolution) -> Value {
-    json!({
-        "kind": "forces",
-        "method": method,
-        "status": "optimal",
-        "objective_N": sol.objective,
-        "contacts": sol.contacts.iter().map(|c| json!({
-            "name": c.name,
-            "normal_N": c.force.normal,
-            "tangential_N": c.force.tangential_norm,
-            "force_N": [c.force.vector.x, c.force.vector.y, c.force.vector.z],
-            "margin_N": c.force.cone_margin,
-        })).collect::<Vec<_>>(),
-    })
-}
-
-/// The forces the last step of a move applied, as a `forces` report.
-pub fn applied_forces_json(contacts: &[Contact], s: &super::forces::ForceSolution) -> Value {
-    let mut v = solution_json("applied", contacts, s);
-    v["objective_N"] = json!(s.normal.iter().sum::<f64>());
-    v
-}
-
-/// An interpreter force solution as a `forces` report of `method`.
-fn solution_json(method: &str, contacts: &[Contact], s: &super::forces::ForceSolution) -> Value {
-    json!({
-        "kind": "forces",
-        "method": method,
-        "status": if s.margin.iter().all(|m| *m >= -1e-9) { "optimal" } else { "infeasible" },
-        "contacts": contacts.iter().enumerate().map(|(i, c)| json!({
-            "name": c.name,
-            "normal_N": s.normal[i],
-            "tangential_N": s.tangential[i],
-            "force_N": [s.forces[i].x, s.forces[i].y, s.forces[i].z],
-            "margin_N": s.margin[i],
-        })).collect::<Vec<_>>(),
-        "squeeze_N": s.squeeze,
-    })
-}
-
-fn infeasible_json(method: &str, why: String) -> Value {
-    json!({"kind": "forces", "method": method, "status": "infeasible", "reason": why, "contacts": []})
-}
-
-/// Rolling resistance κ_f of the fingertips in Montana's model (m·s): without it the
-/// rigid-body modes are undamped and never better than borderline.
-const ROLLING_RESISTANCE: f64 = 0.002;
-
-/// Montana's analysis of a two-contact grasp: curvature of the object at
-/// each contact from its surface patch, fingertip curvature from the hand (flat
-/// pads for analysis grasps), the normal forces of the min-normal solution (a unit
-/// squeeze when the load needs none).
-fn montana_json(
-    program: &Program,
-    grasp: usize,
-    contacts: &[Contact],
-    w: &Wrench,
-) -> Option<Value> {
-    if contacts.len() != 2 {
-        return None;
-    }
-    let g = &program.grasps[grasp];
-    let obj = program.object(&g.object)?;
-    let (solid, offset) = super::world::solid_of(&obj.shape);
-    let shape = crate::geometry::Shape::new(solid).ok()?;
-    let tip_radius = |name: &str| -> f64 {
-        g.hand
-            .as_ref()
-            .and_then(|h| program.hand(h))
-            .and_then(|h| {
-                let c = g.contacts.iter().find(|c| c.name == name)?;
-                h.finger(c.finger.as_deref()?)
-            })
-            .map_or(0.0, |f| match f.tip {
-                program::Tip::Hemisphere { radius_m, .. } => radius_m,
-                program::Tip::Point { .. } => 0.0,
-            })
-    };
-    let grip = GripMatrix::new(contacts);
-    let limits = limits_of(program, contacts, Some(grasp));
-    let fns: Vec<f64> = MinNormalSolver::new(MinNormalMethod::Auto)
-        .solve(&GfoProblem {
-            contacts,
-            grip: &grip,
-            limits: &limits,
-            wrench: *w,
-        })
-        .map(|s| s.contacts.iter().map(|c| c.force.normal).collect())
-        .unwrap_or_default();
-    let mut mc = Vec::with_capacity(2);
-    for (i, c) in contacts.iter().enumerate() {
-        let p = offset
-            .inverse_transform_point(&Point3::from(c.point()))
-            .coords;
-        let (pi, eta, _) = shape.closest_patch(&p, 1e-9)?;
-        let geo = shape.patches()[pi].surface.geometry(&eta).ok()?;
-        // Contact frame (x, −y, −n) from the Gauss frame (x, y, n): z inward.
-        let x = offset.rotation * geo.x();
-        let y = -(offset.rotation * geo.y());
-        let z = -(offset.rotation * geo.normal());
-        let r = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
-        let frame = Pose::from_parts(
-            nalgebra::Translation3::from(c.point()),
-            nalgebra::UnitQuaternion::from_rotation_matrix(&r),
-        );
-        let flip = Matrix2::new(1.0, 0.0, 0.0, -1.0);
-        let k_o = flip * geo.curvature * flip;
-        let rt = tip_radius(&c.name);
-        let k_f = if rt > 0.0 {
-            Matrix2::identity() / rt
-        } else {
-            Matrix2::zeros()
-        };
-        let f_n = fns.get(i).copied().filter(|f| *f > 1e-9).unwrap_or(1.0);
-        mc.push(MontanaContact::normal(
-            frame,
-            k_o,
-            k_f,
-            f_n,
-            ROLLING_RESISTANCE,
-        ));
-    }
-    let grasp = MontanaGrasp {
-        contacts: [mc[0].clone(), mc[1].clone()],
-        center_of_mass: Point3::from(Vector3::from(obj.center_of_mass_m)),
-        inertia: super::world::inertia_of(obj),
-    };
-    let rep = montana::analyze(&grasp).ok()?;
-    Some(json!({
-        "class": format!("{:?}", rep.stability).to_lowercase(),
-        "measure": rep.measure,
-        "reduced": format!("{:?}", rep.reduced).to_lowercase(),
-        "reduced_measure": rep.reduced_measure,
-        "manipulability": rep.manipulability,
-    }))
-}
-
 /// Runs a `report` statement.
 pub fn report(
     program: &Program,
     r: &program::Report,
-    contacts: &[Contact],
-    w: &Wrench,
+    grasp: Option<&GraspState<'_>>,
     poses: &[Pose],
     joints: Vec<FingerJoints>,
 ) -> Result<Value, RunError> {
@@ -705,7 +561,8 @@ pub fn report(
     };
     match &r.kind {
         ReportKind::Grasp => {
-            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let state = grasp.ok_or_else(need_grasp)?;
+            let (gi, contacts) = (state.grasp, state.contacts);
             let grip = GripMatrix::new(contacts);
             let closure = force_closure(contacts).map_err(|e| {
                 RunError::new("dexl::grasp::closure", e.to_string(), "check the contacts")
@@ -720,16 +577,18 @@ pub fn report(
                 "closure_margin": closure.margin,
                 "prehensile": closure.prehensile,
             });
-            if let Some(m) = montana_json(program, gi, contacts, w) {
-                v["manipulability"] = m["manipulability"].clone();
+            if let Some(m) = state.montana() {
+                if m["analysed"] == true {
+                    v["manipulability"] = m["manipulability"].clone();
+                }
                 v["stability"] = m;
             }
             Ok(v)
         }
         ReportKind::Forces { method } => {
-            let gi = r.grasp.ok_or_else(need_grasp)?;
+            let state = grasp.ok_or_else(need_grasp)?;
             let spec = method.clone().unwrap_or(ForceSpec::MinNormal);
-            Ok(forces_report(program, gi, &spec, contacts, w, r.span))
+            Ok(state.forces(&spec))
         }
         ReportKind::Pose { body } => {
             let p = program
@@ -754,103 +613,6 @@ pub fn report(
             "kind": "joints",
             "fingers": joints,
         })),
-    }
-}
-
-/// `report forces with METHOD`: infeasibility is a report, not a failure.
-fn forces_report(
-    program: &Program,
-    gi: usize,
-    spec: &ForceSpec,
-    contacts: &[Contact],
-    w: &Wrench,
-    span: Span,
-) -> Value {
-    let name = spec_name(spec);
-    let grip = GripMatrix::new(contacts);
-    let limits = limits_of(program, contacts, Some(gi));
-    let problem = GfoProblem {
-        contacts,
-        grip: &grip,
-        limits: &limits,
-        wrench: *w,
-    };
-    match spec {
-        ForceSpec::MinNormal => match MinNormalSolver::new(MinNormalMethod::Auto).solve(&problem) {
-            Ok(s) => forces_json(name, &s),
-            Err(e) => infeasible_json(name, e.to_string()),
-        },
-        ForceSpec::MaxMargin { method, facets } => {
-            let mut solver = MaxMarginSolver::new(*facets as usize);
-            match method {
-                MarginMethod::Lp => match solver.solve(&problem) {
-                    Ok(s) => forces_json(name, &s),
-                    Err(e) => infeasible_json(name, e.to_string()),
-                },
-                MarginMethod::HookeJeeves => {
-                    match hooke_jeeves(&problem, *facets as usize, &HookeJeevesSettings::default())
-                    {
-                        Ok(r) => {
-                            let mut v = forces_json("hooke_jeeves", &r.solution);
-                            v["lp_gap_N"] = json!(r.gap);
-                            v
-                        }
-                        Err(e) => infeasible_json(name, e.to_string()),
-                    }
-                }
-            }
-        }
-        ForceSpec::Barkat { s_max, .. } => barkat_report(program, gi, contacts, *s_max),
-        other => {
-            let b = program.grasps[gi].normal_force_n;
-            let r = ForcePlan::new(other, contacts, w, &b, &program.force_areas, span)
-                .and_then(|mut p| p.solve(contacts, w, &b, &limits, span));
-            match r {
-                Ok(s) => solution_json(name, contacts, &s),
-                Err(e) => infeasible_json(name, e.message),
-            }
-        }
-    }
-}
-
-/// Barkat & Lallemand's hyperstatic grasp (Barkat & Lallemand 1994) with the paper's gripper
-/// (finger 1 prismatic, fingers 2–3 revolute, compliance of Fig. 11).
-fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Option<f64>) -> Value {
-    let g = &program.grasps[gi];
-    let Some(obj) = program.object(&g.object) else {
-        return infeasible_json("barkat", format!("no object `{}`", g.object));
-    };
-    let Some((bc, model)) = super::forces::barkat_gripper(contacts, s_max) else {
-        return infeasible_json(
-            "barkat",
-            "Barkat's model is for three PF fingertip contacts (Barkat & Lallemand 1994)"
-                .to_string(),
-        );
-    };
-    let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;
-    let problem = BarkatProblem::new(bc, Vector3::from(obj.center_of_mass_m), grav, model);
-    match barkat::solve(&problem) {
-        Ok(s) => json!({
-            "kind": "forces",
-            "method": "barkat",
-            "status": "optimal",
-            "objective_rad2": s.objective,
-            "contacts": s.fingers.iter().zip(contacts).map(|(f, c)| json!({
-                "name": c.name,
-                "normal_N": f.force.normal,
-                "tangential_N": f.force.tangential_norm,
-                "force_N": [f.force.vector.x, f.force.vector.y, f.force.vector.z],
-                "margin_N": f.force.cone_margin,
-                "cone_angle_rad": f.force.cone_angle(),
-            })).collect::<Vec<_>>(),
-            "barkat": {
-                "securing": s.securing(),
-                "delta_q": s.delta_q(),
-                "displacement_m": [s.displacement.translation.x, s.displacement.translation.y, s.displacement.translation.z],
-                "rotation_rad": [s.displacement.rotation.x, s.displacement.rotation.y, s.displacement.rotation.z],
-            },
-        }),
-        Err(e) => infeasible_json("barkat", e.to_string()),
     }
 }
 

@@ -6,6 +6,7 @@
 //! functions of `Sensors`), `checks.rs` (force checks). Everything the run
 //! computed is streamed to the trace before an error is returned.
 
+use super::analysis::GraspState;
 use super::error::RunError;
 use super::grasp::{ActiveGrasp, HandRuntime};
 use super::report::{self, ExpectOutcome, RunReport};
@@ -307,15 +308,47 @@ impl Interpreter {
 
     fn report(&mut self, r: &program::Report) -> Result<serde_json::Value, RunError> {
         let contacts = self.contacts_obj();
-        let w = self.external_wrench(None);
-        // `report forces` after a move: the forces that move applied at its last step.
-        if let (program::ReportKind::Forces { method: None }, Some(g)) = (&r.kind, &self.grasp) {
-            if let Some(f) = &g.forces {
-                return Ok(report::applied_forces_json(&contacts, f));
+        // The problem a move solves: every load, the normal bounds, the torque limits.
+        let limits = match &self.grasp {
+            Some(_) => self.contact_limits(&contacts).map_err(|e| e.at(r.span))?,
+            None => Vec::new(),
+        };
+        let applied = self.grasp.as_ref().and_then(|g| g.forces.as_ref());
+        // `report forces` after a move: the forces that move applied at its last step,
+        // with the contacts and the wrench they balance.
+        if let (program::ReportKind::Forces { method: None }, Some(gi), Some(f)) =
+            (&r.kind, r.grasp, applied)
+        {
+            if let Some((at, w)) = self.grasp.as_ref().and_then(|g| g.forces_for.as_ref()) {
+                let state = GraspState {
+                    program: &self.program,
+                    grasp: gi,
+                    contacts: at,
+                    wrench: *w,
+                    limits: &limits,
+                    applied,
+                    span: r.span,
+                };
+                return Ok(state.applied_json(f));
             }
         }
-        report::report(&self.program, r, &contacts, &w, &self.poses, self.hands_q())
-            .map_err(|e| e.at(r.span))
+        let state = r.grasp.map(|grasp| GraspState {
+            program: &self.program,
+            grasp,
+            contacts: &contacts,
+            wrench: self.external_wrench(None),
+            limits: &limits,
+            applied,
+            span: r.span,
+        });
+        report::report(
+            &self.program,
+            r,
+            state.as_ref(),
+            &self.poses,
+            self.hands_q(),
+        )
+        .map_err(|e| e.at(r.span))
     }
 
     fn hands_q(&self) -> Vec<report::FingerJoints> {

@@ -54,11 +54,13 @@ impl Interpreter {
         let contacts = self.contacts_obj();
         let bounds = self.program.grasps[m.grasp].normal_force_n;
         let w0 = self.external_wrench(m.load.as_ref());
+        let limits0 = self.contact_limits(&contacts)?;
         let mut plan = ForcePlan::new(
             &spec,
             &contacts,
             &w0,
             &bounds,
+            &limits0,
             &self.program.force_areas,
             m.span,
         )?;
@@ -163,6 +165,7 @@ impl Interpreter {
                     &contacts,
                     &w,
                     &bounds,
+                    &limits,
                     &self.program.force_areas,
                     m.span,
                 )
@@ -184,7 +187,9 @@ impl Interpreter {
                     summary.worst_margin_contact = Some(name);
                 }
             }
-            self.grasp.as_mut().expect("established").forces = Some(sol);
+            let g = self.grasp.as_mut().expect("established");
+            g.forces = Some(sol);
+            g.forces_for = Some((contacts, w));
             if backend.kind() == BackendKind::Kinematic {
                 // Reuse the last snapshot's vectors: no allocation per step.
                 if let Some(last) = self.sensors.take() {

@@ -24,7 +24,7 @@ pub mod lms;
 mod securing;
 
 pub use beam::FingerBeam;
-pub use securing::{evaluate, solve, solve_from};
+pub use securing::{evaluate, solve, solve_from, MAX_ITER as MAX_ITERATIONS};
 
 use crate::contact::ContactForce;
 pub use crate::hand::JointKind;
@@ -156,6 +156,11 @@ pub struct BarkatProblem {
     pub model: BarkatModel,
     /// Smallest admissible normal force (N); keeps every contact pressed.
     pub min_normal: f64,
+    /// Bounds `[lo, hi]` on each contact's normal force (N), in contact order, on
+    /// top of `min_normal` (`hi` may be +∞); empty for none.
+    pub normal_limits: Vec<[f64; 2]>,
+    /// Largest number of optimisation steps (`None`: the solver's own limit, 200).
+    pub max_iterations: Option<usize>,
 }
 
 impl BarkatProblem {
@@ -174,7 +179,19 @@ impl BarkatProblem {
             load: Wrench::zero(),
             model,
             min_normal,
+            normal_limits: Vec::new(),
+            max_iterations: None,
         }
+    }
+
+    /// The bounds on contact `i`'s normal force: `[max(min_normal, lo), hi]` (N).
+    pub fn normal_bounds(&self, i: usize) -> [f64; 2] {
+        let [lo, hi] = self
+            .normal_limits
+            .get(i)
+            .copied()
+            .unwrap_or([0.0, f64::INFINITY]);
+        [lo.max(self.min_normal), hi]
     }
 
     /// External wrench on the object about the gripper origin: weight at G plus load.
@@ -281,8 +298,8 @@ pub enum BarkatError {
         /// Dimension of the free motion.
         dof: usize,
     },
-    /// No equilibrium force lies inside every friction cone (with the minimum
-    /// normal force), whatever the securing efforts.
+    /// No equilibrium force lies inside every friction cone and within every
+    /// normal-force bound, whatever the securing efforts.
     NoFrictionalEquilibrium,
     /// The load needs a securing effort beyond an actuator bound (eq. 26).
     SecuringLimit {
@@ -340,7 +357,7 @@ impl fmt::Display for BarkatError {
                 "with locked joints the grasp still moves ({dof} degrees of freedom): δq and d are undetermined"
             ),
             BarkatError::NoFrictionalEquilibrium => {
-                write!(f, "no equilibrium force lies inside every friction cone")
+                write!(f, "no equilibrium force lies inside every friction cone and within the normal-force bounds")
             }
             BarkatError::SecuringLimit {
                 finger,

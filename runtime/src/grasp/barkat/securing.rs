@@ -22,7 +22,7 @@ const T_SMOOTH: f64 = 1e-12;
 /// Phase-1 relative tolerance on the securing-bound excess τ.
 const TAU_TOL: f64 = 1e-7;
 /// Maximum Levenberg–Marquardt / SQP iterations.
-const MAX_ITER: usize = 200;
+pub const MAX_ITER: usize = 200;
 
 /// The affine description of every admissible state, `x = x₀ + Z λ`, and what the
 /// optimisation needs of it. Force components p are per contact (t₁, t₂, n).
@@ -64,6 +64,16 @@ pub(super) fn validate(pb: &BarkatProblem) -> Result<Vec<Matrix3<f64>>, BarkatEr
     }
     if !finite(&pb.centre_of_mass) || !finite(&pb.weight) || !pb.load.norm().is_finite() {
         return Err(bad(None, "centre of mass, weight and load must be finite"));
+    }
+    if let Some(i) = pb
+        .normal_limits
+        .iter()
+        .position(|[lo, hi]| !(lo.is_finite() && *lo >= 0.0 && !hi.is_nan() && hi >= lo))
+    {
+        return Err(bad(
+            Some(i + 1),
+            format!("normal bounds {:?} N", pb.normal_limits[i]),
+        ));
     }
     if !(pb.min_normal.is_finite() && pb.min_normal >= 0.0) {
         return Err(bad(
@@ -302,9 +312,15 @@ fn constraints(
         }
     }
     for i in 0..pb.contacts.len() {
+        let [lo, hi] = pb.normal_bounds(i);
         a.push(row(&af.n, 3 * i + 2, -1.0));
-        b.push(p[3 * i + 2] - pb.min_normal);
+        b.push(p[3 * i + 2] - lo);
         nn += 1;
+        if hi.is_finite() {
+            a.push(row(&af.n, 3 * i + 2, 1.0));
+            b.push(hi - p[3 * i + 2]);
+            nn += 1;
+        }
     }
     if let Some(t) = tau_col {
         let mut r = vec![0.0; ncols];
@@ -530,7 +546,8 @@ fn admissible(pb: &BarkatProblem, af: &Affine, lambda: &DVector<f64>) -> Result<
     for (i, c) in pb.contacts.iter().enumerate() {
         let pi = &p.as_slice()[3 * i..3 * i + 3];
         let n = pi[2];
-        if n < pb.min_normal || ContactModel::PF.friction_margin(pi, c.mu) < -1e-9 * c.mu * n {
+        let [lo, hi] = pb.normal_bounds(i);
+        if n < lo || n > hi || ContactModel::PF.friction_margin(pi, c.mu) < -1e-9 * c.mu * n {
             return Err(BarkatError::NoFrictionalEquilibrium);
         }
     }
@@ -549,7 +566,8 @@ fn optimise(
     let (mut r, mut jac) = residuals(pb, af, &lambda);
     let mut f = r.norm_squared();
     let mut rho = 1e-3 * (jac.transpose() * &jac).amax().max(1e-12);
-    while iterations < MAX_ITER && f > 1e-28 {
+    let max_iter = pb.max_iterations.unwrap_or(MAX_ITER);
+    while iterations < max_iter && f > 1e-28 {
         iterations += 1;
         // The step QP min ‖r + Aδ‖² + ρ‖δ‖², scaled by 1/f so that the solver's
         // absolute gap tolerance stays meaningful as f → 0.

@@ -445,3 +445,40 @@ fn indefinite_compliance_matrix_is_rejected() {
     let sol = solve(&pb).expect("feasible");
     assert!((sol.delta_q()[1] - reference.delta_q()[1]).abs() < 1e-12);
 }
+
+/// The normal-force bounds of the grasp are part of the securing problem: Table 2's
+/// forces (N = 3.178 N) lie in [3, 20] N; a lower bound of 5 N lifts every normal
+/// force to at least 5 N, and an upper bound of 3 N (below the 2.667/0.8391 =
+/// 3.178 N the cones need to carry the weight) leaves no admissible force.
+#[test]
+fn normal_bounds_are_constraints() {
+    let mut pb = table2_problem();
+    pb.normal_limits = vec![[5.0, 20.0]; 3];
+    let sol = solve(&pb).expect("feasible with 5 N");
+    for f in &sol.fingers {
+        assert!(
+            f.force.normal >= 5.0 - 1e-6 && f.force.normal <= 20.0 + 1e-6,
+            "{}: normal {} N outside [5, 20] N",
+            f.name,
+            f.force.normal
+        );
+    }
+    pb.normal_limits = vec![[0.0, 3.0]; 3];
+    assert_eq!(solve(&pb), Err(BarkatError::NoFrictionalEquilibrium));
+}
+
+/// `iterations` caps the optimisation: one step is one step.
+#[test]
+fn the_iteration_limit_is_used() {
+    let mut pb = problem_with(table2_contacts(), [10.0, 0.15, 0.15]);
+    pb.weight = Vector3::new(1.0, -2.0, -8.0);
+    let free = solve(&pb).expect("solves");
+    pb.max_iterations = Some(1);
+    let capped = solve(&pb).expect("solves");
+    assert!(capped.iterations <= 1, "{} iterations", capped.iterations);
+    assert!(
+        free.iterations > 1,
+        "the uncapped solve takes {} iterations: the cap would not be tested",
+        free.iterations
+    );
+}
