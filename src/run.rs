@@ -144,8 +144,8 @@ pub const STEPS_WARN: u64 = 1_000_000;
 
 /// Bytes of one trace record per step, measured on the three-finger examples
 /// (`docs/running.md`): JSONL and CSV.
-const RECORD_BYTES_JSONL: f64 = 1_600.0;
-const RECORD_BYTES_CSV: f64 = 700.0;
+const RECORD_BYTES_JSONL: f64 = 2_100.0;
+const RECORD_BYTES_CSV: f64 = 1_500.0;
 
 /// The warning printed before a run that plans `steps` steps, if it needs one:
 /// when its trace would exceed [`TRACE_WARN_BYTES`], or it is longer than

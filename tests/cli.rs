@@ -78,9 +78,11 @@ fn a_full_stdout_is_exit_2_not_0() {
 
 #[test]
 fn a_closed_pipe_ends_quietly_with_exit_2() {
+    // 40 files of 50 rendered errors each: far more than a pipe's buffer.
+    let file = many_errors();
     let mut child = dexl()
         .arg("check")
-        .arg(many_errors())
+        .args(std::iter::repeat_n(&file, 40))
         .stderr(Stdio::piped())
         .spawn()
         .expect("runs");

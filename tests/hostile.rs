@@ -315,9 +315,6 @@ fn exercise(bytes: &[u8]) -> Result<(), String> {
 fn mutated_scripts_never_panic_and_every_refusal_is_coded() {
     let corpus = corpus();
     assert!(corpus.len() > 20, "corpus of only {} scripts", corpus.len());
-    // The panics are caught and reported below; keep their messages off the log.
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
     let mut rng = Rng(0x5eed_d0e5_1234_5678);
     let mut failures = Vec::new();
     let mut kinds = std::collections::BTreeMap::new();
@@ -334,7 +331,6 @@ fn mutated_scripts_never_panic_and_every_refusal_is_coded() {
             }
         }
     }
-    std::panic::set_hook(hook);
     assert!(
         failures.is_empty(),
         "{} of the mutants failed (kinds {kinds:?}):\n{}",
@@ -355,11 +351,11 @@ fn the_reported_crashes_are_coded_errors() {
         "object o = sphere({}radius = 1 mm) {{ mass = 1 g }}\n",
         "radius = 1 mm, ".repeat(5_000)
     );
-    let far_column = format!("{}let x = 1 qq\n", " ".repeat(70_000));
+    let far_column = format!("{}let x = 1 mm + 1 N\n", " ".repeat(70_000));
     let cases: &[(&str, &str)] = &[
         (&deep_calls, "dexl::task::depth"),
         (&long_line, "dexl::arg::duplicate"),
-        (&far_column, "dexl::unit::unknown"),
+        (&far_column, "dexl::unit::arithmetic"),
         (
             "object b = sphere(radius = 1e160 mm) { mass = 1 kg }\n",
             "dexl::range::physical",

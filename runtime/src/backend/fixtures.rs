@@ -395,3 +395,59 @@ mod tests {
         assert!((c.point - Vector3::new(0.0, 0.0, -0.0505)).norm() <= 1e-12);
     }
 }
+
+#[cfg(test)]
+mod failed_queries {
+    use super::*;
+    use crate::backend::kinematic::KinematicBackend;
+    use crate::backend::{Backend, BackendError, StepCommand};
+    use crate::geometry::{Shape, Solid};
+    use crate::math::Twist;
+
+    /// A box of 1e157 m overlapping a cylinder made parry's EPA panic (index out
+    /// of bounds in epa3.rs). The query is a coded error of the step, not a crash,
+    /// and not a missing contact either.
+    #[test]
+    fn a_panicking_collision_query_is_a_backend_error() {
+        let body = |name: &str, solid| Body {
+            name: name.into(),
+            shape: Shape::new(solid).unwrap(),
+            offset: Pose::identity(),
+        };
+        let peg = body(
+            "peg",
+            Solid::Cylinder {
+                radius: 0.006,
+                half_height: 0.03,
+            },
+        );
+        let huge = FixtureBody {
+            body: body(
+                "table",
+                Solid::Cuboid {
+                    half: Vector3::new(5e156, 5e156, 5e156),
+                },
+            ),
+            pose: Pose::translation(0.0, 0.0, -0.037),
+            stiffness: 1e6,
+        };
+        let env = Fixtures::new(peg, vec![huge]);
+        let r = KinematicBackend::new(env).step(&StepCommand {
+            t: 0.001,
+            dt: 0.001,
+            object_pose: Pose::translation(0.0, 0.0, 0.0),
+            object_twist: Twist::zero(),
+            stiffness: None,
+            contacts: &[],
+            joints: &[],
+        });
+        match r {
+            Err(BackendError::Model { reason, .. }) => {
+                assert!(reason.contains("fixture `table`"), "{reason}")
+            }
+            // parry may answer this pair: then it must be a finite push.
+            Ok(s) => assert!(s.env_wrench.force.norm().is_finite()),
+            Err(e) => panic!("unexpected error {e}"),
+        }
+    }
+}

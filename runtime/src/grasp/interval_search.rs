@@ -249,6 +249,10 @@ fn bisect(
     let mut iterations = 0;
     while hi - lo >= params.epsilon {
         let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            // An accuracy below the float spacing at Ψ: no halving makes progress.
+            break;
+        }
         iterations += 1;
         if reached(mid) {
             lo = mid;
@@ -446,6 +450,22 @@ mod tests {
         let gm = GripMatrix::new(&c);
         let cs = GraspCones::uniform(&c, 10.0, ConeShape::Circular).unwrap();
         (c, gm, cs, peg_area())
+    }
+
+    /// An accuracy below the float spacing (1e-320 N at Ψ ≈ 1 N) used to bisect
+    /// for ever; the halving stops when it no longer moves, at adjacent floats.
+    #[test]
+    fn bisection_ends_for_an_accuracy_below_the_float_spacing() {
+        let params = IntervalSearchParams {
+            epsilon: 1e-320,
+            ..IntervalSearchParams::default()
+        };
+        let (lo, hi, n) = bisect(&params, 2.0, |psi| psi <= 1.0);
+        assert!(lo <= 1.0 && hi > 1.0, "[{lo}, {hi}]");
+        assert!(hi - lo <= 2.0 * f64::EPSILON, "[{lo}, {hi}]");
+        // About 53 halvings of [0, 2] down to one ulp at 1, plus the subnormal
+        // range below 1 never reached: well under 1,100.
+        assert!(n < 1_100, "{n} halvings");
     }
 
     /// The Karlsruhe paper §7: task area fx ∈ [0, 550] mN, fz ∈ [0, 320] mN, my ∈ [−33000, 0]
