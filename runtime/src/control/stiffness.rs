@@ -61,10 +61,18 @@ pub struct Compliance {
     pub iterations: usize,
 }
 
+/// Iterations in a row without a lower residual after which [`comply`] gives up
+/// and returns its best iterate.
+pub const STALLED: usize = 5;
+
 /// Finds the pose near `planned` where the object stiffness `k` balances the
 /// environment: `K δ = w_env`. `contacts_at(pose)` reports the penetrating contacts
-/// of the object at a pose. Stops when the force residual is below `tol` N (or after
-/// 50 iterations, returning the best iterate).
+/// of the object at a pose. Stops when the force residual is below `tol` N, or
+/// when [`STALLED`] iterations in a row have not lowered it (a contact that jumps
+/// between features from one iterate to the next, e.g. a peg tilted in a hole
+/// whose plate is a compound of prisms), or after 50 iterations, returning the
+/// best iterate. Without the stall test such a step ran all 50 iterations, each a
+/// collision query against every prism.
 pub fn comply(
     planned: &Pose,
     k: &Matrix6<f64>,
@@ -73,6 +81,7 @@ pub fn comply(
 ) -> Compliance {
     let mut delta = Vector6::zeros();
     let mut best: Option<(f64, Compliance)> = None;
+    let mut stalled = 0;
     for it in 0..50 {
         let pose = displace(planned, &delta);
         let centre = pose.translation.vector;
@@ -88,8 +97,11 @@ pub fn comply(
         };
         if best.as_ref().is_none_or(|(r, _)| rnorm < *r) {
             best = Some((rnorm, candidate));
+            stalled = 0;
+        } else {
+            stalled += 1;
         }
-        if rnorm <= tol {
+        if rnorm <= tol || stalled >= STALLED {
             break;
         }
         let mut k_env = Matrix6::zeros();
