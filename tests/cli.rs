@@ -100,7 +100,7 @@ fn ctrl_c_finishes_the_step_flushes_the_trace_and_exits_130() {
     let script = scratch("long.dex", &long_move(3600));
     let trace = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli/long.jsonl");
     let _ = std::fs::remove_file(&trace);
-    let mut child = dexl()
+    let child = dexl()
         .arg("run")
         .arg(&script)
         .arg("--trace")
