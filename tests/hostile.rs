@@ -398,3 +398,32 @@ fn many_errors_on_one_long_line_render_in_bounded_size() {
     );
     assert!(text.len() < 50 * 1_200, "{} bytes", text.len());
 }
+
+/// A screw axis of absurd length (the issue's `(2147483648, 0, -1)`) reaches the
+/// runtime as a unit vector: the checker normalises every axis.
+#[test]
+fn screw_axes_are_normalised_by_the_checker() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("examples/peg_in_hole.dex")).expect("example");
+    let text = text.replace(
+        "screw(axis = (0, 0, -1)",
+        "screw(axis = (2147483648, 0, -1)",
+    );
+    let p = dexl_lang::check_source("screw.dex", &text).expect("checks");
+    let axes: Vec<[f64; 3]> = p
+        .statements
+        .iter()
+        .filter_map(|s| match s {
+            dexl_lang::program::Statement::Move(m) => match &m.motion {
+                dexl_lang::program::Motion::Screw { axis, .. } => Some(*axis),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect();
+    assert_eq!(axes.len(), 1);
+    let a = axes[0];
+    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    assert!((n - 1.0).abs() <= 1e-15, "|axis| = {n}");
+    assert!((a[0] - 1.0).abs() <= 1e-15 && (a[2] + 1.0 / 2147483648.0).abs() <= 1e-24);
+}

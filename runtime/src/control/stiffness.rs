@@ -142,6 +142,37 @@ mod tests {
         }]
     }
 
+    /// A contact that jumps with every query (as the deepest prism of a plate does
+    /// for a peg tilted in its hole) never lets the residual reach the tolerance:
+    /// the search gives up after the first iterate plus [`STALLED`] that do not
+    /// improve on the best (it ran all 50 before, each a collision query).
+    #[test]
+    fn a_jumping_contact_stops_the_search_when_it_stalls() {
+        let k = Matrix6::from_diagonal(&Vector6::new(200.0, 200.0, 2000.0, 0.05, 0.05, 0.05));
+        let mut calls = 0usize;
+        let c = comply(&Pose::translation(0.0, 0.0, 0.0), &k, 1e-9, |_| {
+            calls += 1;
+            // A 1 mm deep contact whose normal alternates between +x and +y.
+            let normal = if calls % 2 == 0 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            vec![EnvContact {
+                point: Vector3::zeros(),
+                normal,
+                depth: 1e-3 * calls as f64,
+                stiffness: 1e6,
+            }]
+        });
+        assert!(calls < 50, "{calls} queries");
+        assert!(
+            calls <= c.iterations + STALLED,
+            "{calls} queries, best at {}",
+            c.iterations
+        );
+    }
+
     #[test]
     fn springs_in_series_share_the_penetration() {
         // Planned 1 mm into the floor; K = 2 N/mm in z: δ = k_e/(k_e+K)·1 mm.
