@@ -315,9 +315,6 @@ fn exercise(bytes: &[u8]) -> Result<(), String> {
 fn mutated_scripts_never_panic_and_every_refusal_is_coded() {
     let corpus = corpus();
     assert!(corpus.len() > 20, "corpus of only {} scripts", corpus.len());
-    // The panics are caught and reported below; keep their messages off the log.
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
     let mut rng = Rng(0x5eed_d0e5_1234_5678);
     let mut failures = Vec::new();
     let mut kinds = std::collections::BTreeMap::new();
@@ -334,7 +331,6 @@ fn mutated_scripts_never_panic_and_every_refusal_is_coded() {
             }
         }
     }
-    std::panic::set_hook(hook);
     assert!(
         failures.is_empty(),
         "{} of the mutants failed (kinds {kinds:?}):\n{}",
@@ -355,11 +351,11 @@ fn the_reported_crashes_are_coded_errors() {
         "object o = sphere({}radius = 1 mm) {{ mass = 1 g }}\n",
         "radius = 1 mm, ".repeat(5_000)
     );
-    let far_column = format!("{}let x = 1 qq\n", " ".repeat(70_000));
+    let far_column = format!("{}let x = 1 mm + 1 N\n", " ".repeat(70_000));
     let cases: &[(&str, &str)] = &[
         (&deep_calls, "dexl::task::depth"),
         (&long_line, "dexl::arg::duplicate"),
-        (&far_column, "dexl::unit::unknown"),
+        (&far_column, "dexl::unit::arithmetic"),
         (
             "object b = sphere(radius = 1e160 mm) { mass = 1 kg }\n",
             "dexl::range::physical",
@@ -368,7 +364,7 @@ fn the_reported_crashes_are_coded_errors() {
         ("expect f1.normal < 1 N\n", "dexl::move::no_grasp"),
         (
             "expect final joint(f1.q2) < 120 deg\n",
-            "dexl::name::unknown",
+            "dexl::grasp::finger",
         ),
     ];
     for (src, code) in cases {
@@ -401,4 +397,33 @@ fn many_errors_on_one_long_line_render_in_bounded_size() {
         &text[text.len() - 200..]
     );
     assert!(text.len() < 50 * 1_200, "{} bytes", text.len());
+}
+
+/// A screw axis of absurd length (the issue's `(2147483648, 0, -1)`) reaches the
+/// runtime as a unit vector: the checker normalises every axis.
+#[test]
+fn screw_axes_are_normalised_by_the_checker() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("examples/peg_in_hole.dex")).expect("example");
+    let text = text.replace(
+        "screw(axis = (0, 0, -1)",
+        "screw(axis = (2147483648, 0, -1)",
+    );
+    let p = dexl_lang::check_source("screw.dex", &text).expect("checks");
+    let axes: Vec<[f64; 3]> = p
+        .statements
+        .iter()
+        .filter_map(|s| match s {
+            dexl_lang::program::Statement::Move(m) => match &m.motion {
+                dexl_lang::program::Motion::Screw { axis, .. } => Some(*axis),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect();
+    assert_eq!(axes.len(), 1);
+    let a = axes[0];
+    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    assert!((n - 1.0).abs() <= 1e-15, "|axis| = {n}");
+    assert!((a[0] - 1.0).abs() <= 1e-15 && (a[2] + 1.0 / 2147483648.0).abs() <= 1e-24);
 }
