@@ -313,8 +313,16 @@ fn draw(
             .draw()?;
         for (i, (name, pts)) in p.series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
+            // At most about 1000 points a series (the last one kept): the picture
+            // stays small and looks the same at its width.
+            let every = pts.len().div_ceil(1000).max(1);
+            let shown = pts
+                .iter()
+                .step_by(every)
+                .chain(pts.last().filter(|_| (pts.len() - 1) % every != 0))
+                .copied();
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
+                .draw_series(LineSeries::new(shown, color.stroke_width(2)))?
                 .label(name.as_str())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))

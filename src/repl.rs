@@ -127,23 +127,36 @@ impl Repl {
         }
     }
 
+    /// Reads inputs from a pipe: an input goes on while a brace is open and over
+    /// the indented lines after it (a move's `force`, `until` … clauses), so a
+    /// script's text reads as it is written.
     fn piped(&mut self) {
         let stdin = std::io::stdin();
         let mut pending = String::new();
         for line in stdin.lock().lines() {
             let Ok(line) = line else { break };
+            let continues = line.starts_with([' ', '\t']) && !line.trim().is_empty();
+            if !pending.trim().is_empty()
+                && !open_braces(&pending)
+                && !continues
+                && !pending.trim_start().starts_with(':')
+            {
+                let input = std::mem::take(&mut pending);
+                if let Next::Quit = self.input(&input) {
+                    return;
+                }
+            } else if pending.trim_start().starts_with(':') {
+                // A command is one line.
+                let input = std::mem::take(&mut pending);
+                if let Next::Quit = self.input(&input) {
+                    return;
+                }
+            }
+            if pending.trim().is_empty() {
+                pending.clear();
+            }
             pending.push_str(&line);
             pending.push('\n');
-            if open_braces(&pending) {
-                continue;
-            }
-            let input = std::mem::take(&mut pending);
-            if input.trim().is_empty() {
-                continue;
-            }
-            if let Next::Quit = self.input(&input) {
-                return;
-            }
         }
         if !pending.trim().is_empty() {
             self.input(&pending);

@@ -154,7 +154,7 @@ fn every_flag_of_every_subcommand_has_a_line_of_help() {
         if let Some(s) = sub {
             c.arg(s);
         }
-        let out = c.arg("--help").output().expect("dexl --help");
+        let out = c.arg("-h").output().expect("dexl -h");
         let help = String::from_utf8_lossy(&out.stdout).into_owned();
         assert!(out.status.success(), "{help}");
         let flags: Vec<&str> = help

@@ -70,7 +70,14 @@ impl Interpreter {
         if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp) {
             self.establish(m.grasp, m.span)?;
         }
-        let oi = self.grasp.as_ref().expect("established above").object;
+        let g = self.grasp.as_mut().expect("established above");
+        if g.fixtures.fixtures.len() != self.program.fixtures.len() {
+            // Fixtures a later fragment of a session defined join the grasp's world.
+            g.fixtures = std::rc::Rc::new(
+                super::world::fixtures(&self.program, g.body.clone()).map_err(|e| e.at(m.span))?,
+            );
+        }
+        let oi = g.object;
         let start = self.poses[oi];
         let motion = PlannedMotion::new(&m.motion, &m.timing, m.profile, &start, m.span)?;
         let dt = self.program.settings.timestep_s;
