@@ -63,6 +63,8 @@ enum Command {
 enum BackendArg {
     /// Exact kinematics with a stiffness model of the fixtures.
     Kinematic,
+    /// rapier3d-f64 physics: the object dynamic, force-controlled fingertips.
+    Rapier,
     /// The planar two-finger Styx hand under Murray's computed-torque control.
     Styx,
 }
@@ -88,6 +90,7 @@ fn main() -> ExitCode {
             file: &file,
             backend: backend.map(|b| match b {
                 BackendArg::Kinematic => dexl_lang::program::Backend::Kinematic,
+                BackendArg::Rapier => dexl_lang::program::Backend::Rapier,
                 BackendArg::Styx => dexl_lang::program::Backend::Styx,
             }),
             json,

@@ -17,6 +17,10 @@
 //! | each move's records: as many as its steps, after its start, the last at its end | 1e-12 s |
 //! | time non-decreasing, one record per step of the report (a failed run: the step that failed may have none) | exact |
 //!
+//! The equilibrium and cone invariants are the plan's (`planned_force`, which is
+//! `force` on the kinematic backend); on rapier the measured `force` balances m·a
+//! instead, tested on the backend's snapshots.
+//!
 //! Soft-finger contacts also transmit a torsional moment about their normal: the
 //! record's `moment` (`tests/scripts/run/soft_finger_torsion.dex` needs it).
 
@@ -149,7 +153,9 @@ fn check_record(
     let mut sum_m = ext_m;
     for f in &r.fingers {
         let n = v(f.normal);
-        let force = v(f.force);
+        // The plan's force: measured on a dynamic backend, `force` balances the
+        // object's momentum instead (docs/trace.md).
+        let force = v(f.planned_force);
         let d = (v(f.tip_point) - v(f.object_point)).norm();
         if d > POINT_TOL_M {
             bad.push(format!(

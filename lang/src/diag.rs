@@ -149,6 +149,26 @@ pub const RUN_CODES: &[(&str, &str)] = &[
         "the backend cannot run this script, or diverged",
     ),
     (
+        "dexl::run::diverged",
+        "the physics simulation produced a non-finite state",
+    ),
+    (
+        "dexl::run::off_plan",
+        "in physics the object left its planned pose (dropped or pushed away)",
+    ),
+    (
+        "dexl::run::lost_contact",
+        "in physics a finger lost contact with the object",
+    ),
+    (
+        "dexl::run::physics_slip",
+        "in physics a contact slid that is not declared `slips`",
+    ),
+    (
+        "dexl::run::saturated",
+        "in physics a finger's joints stayed at their torque limits",
+    ),
+    (
         "dexl::run::no_grasp",
         "a report, condition or expectation needs a grasp",
     ),

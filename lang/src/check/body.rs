@@ -20,7 +20,7 @@ pub(crate) const SHAPES: &[(&str, &[&str])] = &[
     ("plane", &[]),
     ("cone", &["radius", "height"]),
     ("torus", &["major_radius", "minor_radius"]),
-    ("plate_with_hole", &["size", "hole_radius"]),
+    ("plate_with_hole", &["size", "hole_radius", "chamfer"]),
 ];
 
 impl Checker {
@@ -153,7 +153,26 @@ impl Checker {
             _ => {
                 let size = self.size_arg(&a, &what, sp);
                 let hole = self.len_arg(&a, "hole_radius", &what, sp);
-                let (size, hole) = (size?, hole?);
+                // The chamfer is optional: 0 (none) unless given.
+                let chamfer = match a.get("chamfer") {
+                    Some(e) => {
+                        let w = format!("the chamfer of {what}");
+                        let v = self.num(e, Dimension::LENGTH, &w);
+                        v.filter(|v| self.positive(*v, e.span, &w))
+                    }
+                    None => Some(0.0),
+                };
+                let (size, hole, chamfer) = (size?, hole?, chamfer?);
+                if chamfer >= size[2] || 2.0 * (hole + chamfer) >= size[0].min(size[1]) {
+                    let d = Diagnostic::new(
+                        "dexl::range::interval",
+                        "the chamfer does not fit the plate",
+                        self.sp(sp),
+                    )
+                    .label("the chamfer must be below the plate's thickness, and 2 × (hole_radius + chamfer) below its x and y size");
+                    self.err(d);
+                    return None;
+                }
                 if 2.0 * hole >= size[0].min(size[1]) {
                     let d = Diagnostic::new(
                         "dexl::range::interval",
@@ -167,6 +186,7 @@ impl Checker {
                 Some(Shape::PlateWithHole {
                     size_m: size,
                     hole_radius_m: hole,
+                    chamfer_m: chamfer,
                 })
             }
         }

@@ -106,6 +106,17 @@ pub enum Backend {
     Styx,
 }
 
+impl Backend {
+    /// The backends this build can run: the one list `dexl check` and `dexl run`
+    /// agree on (the runtime's `backend::build` builds each of them).
+    pub const AVAILABLE: &'static [Backend] = &[Backend::Kinematic, Backend::Rapier, Backend::Styx];
+
+    /// Whether this build can run the backend.
+    pub fn is_available(self) -> bool {
+        Self::AVAILABLE.contains(&self)
+    }
+}
+
 /// A rigid transform: position (m) and orientation as a unit quaternion `[w, x, y, z]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Placement {
@@ -207,7 +218,14 @@ pub enum Shape {
         size_m: [f64; 3],
         /// Hole radius, m.
         hole_radius_m: f64,
+        /// Width (= depth) of the 45° chamfer at the hole's top rim, m; 0 for none.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        chamfer_m: f64,
     },
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// A movable object.

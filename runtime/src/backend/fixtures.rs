@@ -193,6 +193,7 @@ mod tests {
                     half_y: 0.04,
                     half_thickness: T,
                     hole_radius: 0.008,
+                    chamfer: 0.0,
                 },
                 below,
             ),

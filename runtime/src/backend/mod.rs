@@ -17,6 +17,7 @@
 
 pub mod fixtures;
 pub mod kinematic;
+pub mod rapier;
 pub mod styx;
 
 use crate::control::stiffness::EnvContact;
@@ -231,6 +232,15 @@ pub enum BackendError {
         /// What to do instead.
         help: String,
     },
+    /// A finger's joints stayed at their torque limits.
+    Saturated {
+        /// Simulated time (s).
+        t: f64,
+        /// Index of the finger in the hand.
+        finger: usize,
+        /// Steps in a row at the limit.
+        steps: usize,
+    },
     /// The backend is not part of this build.
     Unavailable {
         /// The backend's name.
@@ -246,6 +256,11 @@ impl std::fmt::Display for BackendError {
                 write!(f, "the {backend} backend failed at t = {t} s: {reason}")
             }
             BackendError::Unsupported { reason, .. } => f.write_str(reason),
+            BackendError::Saturated { t, finger, steps } => write!(
+                f,
+                "finger {} stayed at its joint torque limits for {steps} steps (until t = {t:.4} s)",
+                finger + 1
+            ),
             BackendError::Unavailable { backend } => {
                 write!(f, "the {backend} backend is not available in this build")
             }
@@ -274,6 +289,23 @@ pub trait Backend {
         let _ = cmd;
         None
     }
+
+    /// What settling the grasp did before the first step, for backends that settle.
+    fn settle(&self) -> Option<Settle> {
+        None
+    }
+}
+
+/// What a physics backend's settling did before its first step: the fingers
+/// squeezed with the object held, then the object was left to them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settle {
+    /// Simulated settle time (s).
+    pub time_s: f64,
+    /// How far the object moved once left to the fingers (m).
+    pub drift_m: f64,
+    /// How far it turned (rad).
+    pub turn_rad: f64,
 }
 
 /// The backends a script may choose (`use backend …`, `--backend …`).
@@ -281,10 +313,15 @@ pub use dexl_lang::program::Backend as Choice;
 
 /// Builds the chosen backend from the world as a move begins.
 pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendError> {
+    if !choice.is_available() {
+        return Err(BackendError::Unavailable {
+            backend: choice_name(choice),
+        });
+    }
     match choice {
         Choice::Kinematic => Ok(Box::new(kinematic::KinematicBackend::from_world(world))),
         Choice::Styx => Ok(Box::new(styx::StyxBackend::from_world(world)?)),
-        Choice::Rapier => Err(BackendError::Unavailable { backend: "rapier" }),
+        Choice::Rapier => Ok(Box::new(rapier::RapierBackend::from_world(world)?)),
     }
 }
 

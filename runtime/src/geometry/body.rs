@@ -42,10 +42,13 @@ pub struct FixtureBody {
 
 /// The exact distance of a cylinder standing in the hole of a plate, axis parallel
 /// to the hole's and its footprint inside the hole (the peg-in-hole of the Karlsruhe paper §7):
-/// the radial clearance while the peg is level with the plate, else the distance
-/// from its end face's rim to the hole's rim. `None` in every other configuration,
-/// which the colliders answer. Exact for the true circular hole, where the collider's
-/// 128-gon is smaller by up to r (1 − cos(π/128)).
+/// in the plane through the hole's axis and the peg's axis, on the side the peg is
+/// offset to, the distance between the peg's outline (its side line from the end
+/// face's rim) and the hole's profile (the wall, the 45° chamfer, the top face's
+/// rim). That is the radial clearance while the peg is level with the wall, else
+/// the distance from its end face's rim to the hole's rim or chamfer. `None` in
+/// every other configuration, which the colliders answer. Exact for the true
+/// circular hole, where the collider's 128-gon is smaller by up to r (1 − cos(π/128)).
 pub fn peg_in_hole_distance(object: &Body, pose: &Pose, fixture: &FixtureBody) -> Option<f64> {
     let Solid::Cylinder {
         radius: rp,
@@ -57,6 +60,7 @@ pub fn peg_in_hole_distance(object: &Body, pose: &Pose, fixture: &FixtureBody) -
     let Solid::PlateWithHole {
         half_thickness: t,
         hole_radius: rh,
+        chamfer: ch,
         ..
     } = *fixture.body.shape.solid()
     else {
@@ -68,19 +72,40 @@ pub fn peg_in_hole_distance(object: &Body, pose: &Pose, fixture: &FixtureBody) -
         return None;
     }
     let c = rel.translation.vector;
-    let clearance = rh - rp - c.x.hypot(c.y);
-    if clearance <= 0.0 {
+    // The peg's outermost radius on its offset side.
+    let rho = rp + c.x.hypot(c.y);
+    if rho >= rh {
         return None;
     }
     let (lo, hi) = (c.z - hp, c.z + hp);
-    let gap = if lo > t {
-        lo - t
-    } else if hi < -t {
-        -t - hi
+    // The peg's side: the segment ρ = rho, z ∈ [lo, hi]; the hole's profile: the
+    // wall (rh, [−t, t − ch]), the chamfer to (rh + ch, t), and the bottom rim (rh, −t).
+    let side = |z: f64| z.clamp(lo, hi);
+    let d_point = |r: f64, z: f64| (r - rho).hypot(z - side(z));
+    let wall_top = t - ch;
+    let mut d = if hi >= -t && lo <= wall_top {
+        rh - rho
     } else {
-        0.0
+        d_point(rh, wall_top).min(d_point(rh, -t))
     };
-    Some(gap.hypot(clearance))
+    if ch > 0.0 {
+        // The chamfer segment A B lies right of the peg's side: their distance is
+        // that of the nearer of B and the side's two ends (A is the wall's top).
+        let (a, b) = (
+            Vector3::new(rh, wall_top, 0.0),
+            Vector3::new(rh + ch, t, 0.0),
+        );
+        let to_chamfer = |z: f64| {
+            let p = Vector3::new(rho, z, 0.0);
+            let u = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+            (a + (b - a) * u - p).norm()
+        };
+        d = d
+            .min(d_point(b.x, b.y))
+            .min(to_chamfer(lo))
+            .min(to_chamfer(hi));
+    }
+    Some(d)
 }
 
 /// Smallest distance between two posed bodies (m), 0 when they touch or overlap.

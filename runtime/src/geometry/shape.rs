@@ -20,7 +20,8 @@
 //! torus); plate with a hole →
 //! compound of 128 convex prisms between a regular 128-gon inscribed in the hole and
 //! the outer rectangle (the hole is made smaller by at most R(1 − cos(π/128)) ≈
-//! 3·10⁻⁴ R, so reported peg–hole clearances are conservative).
+//! 3·10⁻⁴ R, so reported peg–hole clearances are conservative); a chamfer cuts each
+//! prism's inner top edge at 45°.
 
 use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rot3 as PRot, Vector as PVec};
@@ -98,6 +99,9 @@ pub enum Solid {
         half_thickness: f64,
         /// Hole radius (m).
         hole_radius: f64,
+        /// Width (= depth) of a 45° chamfer at the rim of the hole in the top face
+        /// z = t (m); 0 for a sharp rim.
+        chamfer: f64,
     },
 }
 
@@ -345,36 +349,47 @@ impl Shape {
                 half_y,
                 half_thickness,
                 hole_radius,
+                chamfer,
             } => {
                 let s = "plate_with_hole";
                 pos(s, "half_x", half_x)?;
                 pos(s, "half_y", half_y)?;
                 pos(s, "half_thickness", half_thickness)?;
                 pos(s, "hole_radius", hole_radius)?;
-                if hole_radius >= half_x.min(half_y) {
+                if !(chamfer >= 0.0 && chamfer < 2.0 * half_thickness) {
+                    return Err(GeometryError::BadParameter {
+                        shape: s,
+                        parameter: "chamfer (must be in [0, thickness))",
+                        value: chamfer,
+                    });
+                }
+                if hole_radius + chamfer >= half_x.min(half_y) {
                     return Err(GeometryError::BadParameter {
                         shape: s,
                         parameter: "hole_radius (must be < half widths)",
                         value: hole_radius,
                     });
                 }
-                let face = SurfaceKind::Flat(Flat {
-                    region: Region::RectWithHole {
-                        hu: half_x,
-                        hv: half_y,
-                        hole: hole_radius,
-                    },
-                });
+                let face = |hole| {
+                    SurfaceKind::Flat(Flat {
+                        region: Region::RectWithHole {
+                            hu: half_x,
+                            hv: half_y,
+                            hole,
+                        },
+                    })
+                };
                 let z = Vector3::z() * half_thickness;
+                // The chamfer (a cone, no patch of its own) shortens the wall at the top.
                 let mut patches = vec![
-                    patch("top", at(z), face),
-                    patch("bottom", flipped(-z), face),
+                    patch("top", at(z), face(hole_radius + chamfer)),
+                    patch("bottom", flipped(-z), face(hole_radius)),
                     patch(
                         "hole",
-                        id,
+                        at(-Vector3::z() * (chamfer / 2.0)),
                         SurfaceKind::CylinderSide(CylinderSide::new(
                             hole_radius,
-                            half_thickness,
+                            half_thickness - chamfer / 2.0,
                             true,
                         )?),
                     ),
@@ -386,7 +401,7 @@ impl Shape {
                 );
                 (
                     patches,
-                    plate_collider(half_x, half_y, half_thickness, hole_radius)?,
+                    plate_collider(half_x, half_y, half_thickness, hole_radius, chamfer)?,
                     id,
                 )
             }
@@ -436,7 +451,13 @@ impl Shape {
 }
 
 /// Plate collider: prisms between the inscribed hole polygon and the outer rectangle.
-fn plate_collider(hx: f64, hy: f64, t: f64, r: f64) -> Result<SharedShape, GeometryError> {
+fn plate_collider(
+    hx: f64,
+    hy: f64,
+    t: f64,
+    r: f64,
+    chamfer: f64,
+) -> Result<SharedShape, GeometryError> {
     // Point where the ray at angle θ leaves the rectangle.
     let outer = |th: f64| {
         let (s, c) = th.sin_cos();
@@ -460,10 +481,20 @@ fn plate_collider(hx: f64, hy: f64, t: f64, r: f64) -> Result<SharedShape, Geome
                 ring.push((cx, cy));
             }
         }
-        let pts: Vec<PVec> = ring
+        let mut pts: Vec<PVec> = ring
             .iter()
             .flat_map(|&(x, y)| [PVec::new(x, y, -t), PVec::new(x, y, t)])
             .collect();
+        if chamfer > 0.0 {
+            // The inner edge at the top: down the chamfer to the wall.
+            let rc = r + chamfer;
+            pts[1].z = t - chamfer;
+            pts[3].z = t - chamfer;
+            pts.extend([
+                PVec::new(rc * a0.cos(), rc * a0.sin(), t),
+                PVec::new(rc * a1.cos(), rc * a1.sin(), t),
+            ]);
+        }
         parts.push((PPose::IDENTITY, hull("plate_with_hole", &pts)?));
     }
     Ok(SharedShape::compound(parts))

@@ -284,6 +284,7 @@ fn patches_are_outward_and_lie_on_the_collider() {
             half_y: 0.03,
             half_thickness: 0.005,
             hole_radius: 0.006,
+            chamfer: 0.0,
         },
     ];
     let probe = Shape::new(Solid::Sphere { radius: 1e-7 }).unwrap();
@@ -341,6 +342,7 @@ fn distances_between_solids() {
         half_y: 0.04,
         half_thickness: 0.005,
         hole_radius: hole,
+        chamfer: 0.0,
     })
     .unwrap();
     let peg = Shape::new(Solid::Cylinder {
@@ -532,6 +534,7 @@ fn distance_and_contact_agree_for_every_pair() {
             half_y: 0.04,
             half_thickness: 0.005,
             hole_radius: 0.008,
+            chamfer: 0.0,
         },
     ];
     let shapes: Vec<Shape> = solids.iter().map(|s| Shape::new(*s).unwrap()).collect();

@@ -126,6 +126,8 @@ impl Interpreter {
     pub(super) fn establish(&mut self, gi: usize, span: Span) -> Result<(), RunError> {
         let program = std::sync::Arc::clone(&self.program);
         let g = &program.grasps[gi];
+        // A new grasp is a new physical world.
+        self.live = None;
         let oi = self
             .object_index(&g.object)
             .ok_or_else(|| unknown(&g.object, span))?;

@@ -7,6 +7,7 @@ pub mod error;
 pub mod forces;
 mod grasp;
 pub mod motion;
+pub mod physics;
 pub mod report;
 pub mod run;
 mod sense;

@@ -174,6 +174,9 @@ pub struct MoveSummary {
     pub max_env_force_n: f64,
     /// Simulation steps.
     pub steps: usize,
+    /// Plan versus physics, on a dynamic backend.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics: Option<super::physics::PhysicsSummary>,
     /// Span of the move in the script.
     #[serde(skip)]
     pub span: Span,
@@ -200,6 +203,7 @@ impl MoveSummary {
             worst_margin_contact: None,
             max_env_force_n: 0.0,
             steps: 0,
+            physics: None,
             span: m.span,
         }
     }
@@ -310,6 +314,9 @@ impl RunReport {
                         m.stop,
                         margin
                     );
+                    if let Some(p) = &m.physics {
+                        s.push_str(&render_physics(p));
+                    }
                 }
                 Entry::Report(i) => s.push_str(&render_report(&self.reports[i])),
                 Entry::Expect(i) => expect_line(&mut s, &self.expects[i]),
@@ -888,4 +895,30 @@ pub fn grasp_property(
             (ok, "feasible".to_string())
         }
     })
+}
+
+/// The plan-versus-physics lines of a move on a dynamic backend.
+fn render_physics(p: &super::physics::PhysicsSummary) -> String {
+    let mut s = String::new();
+    if let (Some(t), Some(d)) = (p.settle_s, p.settle_drift_m) {
+        let _ = writeln!(
+            s,
+            "         settled in {:.0} ms, object drift {:.3} mm",
+            t * 1e3,
+            d * 1e3
+        );
+    }
+    let forces: Vec<String> = p
+        .max_force_dev_n
+        .iter()
+        .map(|(n, f)| format!("{n} {f:.3} N"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "         physics off plan: pose {:.3} mm, {:.3}°; force {}",
+        p.max_position_dev_m * 1e3,
+        p.max_rotation_dev_rad.to_degrees(),
+        forces.join(", ")
+    );
+    s
 }

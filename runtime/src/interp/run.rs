@@ -43,6 +43,9 @@ pub struct Interpreter {
     pub(super) steps: usize,
     /// How many of the program's statements have been executed.
     executed: usize,
+    /// A physics world kept from move to move of one grasp (rapier): the grasp's
+    /// index and the backend.
+    pub(super) live: Option<(usize, Box<dyn backend::Backend>)>,
 }
 
 /// World-frame gravity wrench of an object about its origin, in object coordinates.
@@ -68,6 +71,7 @@ impl Interpreter {
             moves_done: 0,
             steps: 0,
             executed: 0,
+            live: None,
         }
     }
 
@@ -91,14 +95,6 @@ impl Interpreter {
             backend: backend::choice_name(self.backend()).to_string(),
             ..Default::default()
         };
-        if self.backend() == program::Backend::Rapier {
-            rep.error = Some(RunError::new(
-                "dexl::run::backend",
-                format!("the {} backend is not available in this build", rep.backend),
-                "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
-            ));
-            return rep;
-        }
         let mut deferred = Vec::new();
         let program = Arc::clone(&self.program);
         let pending = &program.statements[self.executed.min(program.statements.len())..];

@@ -10,6 +10,7 @@ use super::checks::{scale_of, slips};
 use super::error::RunError;
 use super::forces::ForcePlan;
 use super::motion::PlannedMotion;
+use super::physics::Observer;
 use super::report::{MoveSummary, StopReason};
 use super::run::Interpreter;
 use super::sense::{measure_probes, Watch};
@@ -62,8 +63,29 @@ impl Interpreter {
             &self.program.force_areas,
             m.span,
         )?;
-        let mut backend =
-            backend::build(self.backend(), &self.world(m)).map_err(|e| backend_error(e, m.span))?;
+        // A physics world lives from move to move of its grasp; the others are built
+        // from the world as each move begins.
+        let mut backend = match self.live.take() {
+            Some((gi, b)) if gi == m.grasp => b,
+            _ => backend::build(self.backend(), &self.world(m))
+                .map_err(|e| backend_error(e, m.span))?,
+        };
+        let settled_before = backend.settle().is_some();
+        let physical = backend.name() == "rapier";
+        if physical {
+            // A physics world is pushed with the plan's forces from its first step:
+            // solve them for the grasp as it is.
+            let limits = self.contact_limits(&contacts)?;
+            let sol = plan
+                .solve(&contacts, &w0, &bounds, &limits, m.span)
+                .map_err(|e| e.when(self.t))?;
+            self.grasp.as_mut().expect("established").forces = Some(sol);
+        }
+        // Plan versus physics on the physics world (Styx runs its own controller).
+        let mut observer = match &self.grasp {
+            Some(g) if physical => Some(Observer::new(g, None)),
+            _ => None,
+        };
         let watch = match &m.until {
             Some(c) => Some(self.watch(c)?),
             None => None,
@@ -194,6 +216,17 @@ impl Interpreter {
                 }
                 self.sense_plan(&mut sensed);
             }
+            if let (Some(o), Some(g)) = (&mut observer, &self.grasp) {
+                o.observe(
+                    g,
+                    &m.object,
+                    &planned,
+                    &sensed,
+                    &contact_cmds,
+                    watched,
+                    m.span,
+                )?;
+            }
             if let Some(w) = &watch {
                 measure_probes(&w.probes, self, &mut sensed)?;
                 stop = w.holds(&sensed, self.t - t0);
@@ -204,7 +237,8 @@ impl Interpreter {
                 // the move here: the grasp cannot go on.
                 return Err(e);
             }
-            let record = self.trace_record(self.moves_done, m.load.as_ref());
+            let measured = backend.kind() == BackendKind::Dynamic;
+            let record = self.trace_record(self.moves_done, m.load.as_ref(), measured);
             sink.record(&record).map_err(|e| {
                 RunError::new(
                     "dexl::run::trace",
@@ -219,6 +253,16 @@ impl Interpreter {
         }
         summary.end_s = self.t;
         self.moves_done += 1;
+        if let Some(mut o) = observer {
+            if let (false, Some(st)) = (settled_before, backend.settle()) {
+                o.summary.settle_s = Some(st.time_s);
+                o.summary.settle_drift_m = Some(st.drift_m);
+            }
+            summary.physics = Some(o.summary);
+        }
+        if self.backend() == backend::Choice::Rapier {
+            self.live = Some((m.grasp, backend));
+        }
         let has_timeout = watch.as_ref().and_then(Watch::timeout);
         let reason = match (stop, m.kind, has_timeout) {
             (Some(held), _, _) => StopReason::Held(held),
@@ -348,7 +392,9 @@ impl Interpreter {
         &self,
         step_move: usize,
         load: Option<&program::WrenchSi>,
+        measured: bool,
     ) -> TraceRecord {
+        let sensed = self.sensors.as_ref().filter(|_| measured);
         let g = self.grasp.as_ref();
         let pose = g
             .map(|g| self.poses[g.object])
@@ -373,7 +419,15 @@ impl Interpreter {
                         object_point: c.world_point.into(),
                         normal: c.world_normal.into(),
                         tip_normal: c.tip_normal.into(),
-                        force: g
+                        force: match sensed.and_then(|s| s.contacts.get(i)) {
+                            Some(c) => c.force.into(),
+                            None => g
+                                .forces
+                                .as_ref()
+                                .map(|f| (pose.rotation * f.forces[i]).into())
+                                .unwrap_or([0.0; 3]),
+                        },
+                        planned_force: g
                             .forces
                             .as_ref()
                             .map(|f| (pose.rotation * f.forces[i]).into())
@@ -432,6 +486,16 @@ fn backend_error(e: BackendError, span: dexl_lang::program::Span) -> RunError {
             e.to_string(),
             "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
         ),
+        BackendError::Diverged { .. } => {
+            RunError::new("dexl::run::diverged", e.to_string(), "reduce the timestep").at(span)
+        }
+        BackendError::Saturated { t, .. } => RunError::new(
+            "dexl::run::saturated",
+            e.to_string(),
+            "lower the squeeze or the load, or move the grasp where the fingers have more leverage",
+        )
+        .at(span)
+        .when(t),
         e => RunError::new("dexl::run::backend", e.to_string(), "reduce the timestep").at(span),
     }
 }

@@ -22,8 +22,11 @@ pub struct FingerRecord {
     pub normal: [f64; 3],
     /// Outward fingertip normal at the contact (opposite to `normal`).
     pub tip_normal: [f64; 3],
-    /// Force the finger applies to the object (N).
+    /// Force the finger applies to the object (N): the plan's on a kinematic
+    /// backend, measured on a dynamic one (docs/trace.md).
     pub force: [f64; 3],
+    /// Force the plan asked of the finger (N); equal to `force` on a kinematic backend.
+    pub planned_force: [f64; 3],
     /// Moment the finger applies to the object about the contact point (N·m): the
     /// torsional moment about the normal of a soft-finger (SF) contact, zero for P
     /// and PF contacts.
@@ -155,7 +158,15 @@ impl<W: Write> StreamSink<W> {
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
             }
-            for key in ["tip", "obj", "normal", "tip_normal", "force", "moment"] {
+            for key in [
+                "tip",
+                "obj",
+                "normal",
+                "tip_normal",
+                "force",
+                "planned_force",
+                "moment",
+            ] {
                 for c in ["x", "y", "z"] {
                     h.push(format!("{n}.{key}_{c}"));
                 }
@@ -184,6 +195,7 @@ impl<W: Write> StreamSink<W> {
                 f.normal,
                 f.tip_normal,
                 f.force,
+                f.planned_force,
                 f.moment,
             ] {
                 v.extend(a.iter().map(|x| fmt_f(*x)));
@@ -254,6 +266,7 @@ mod tests {
                 normal: [1.0, 0.0, 0.0],
                 tip_normal: [-1.0, 0.0, 0.0],
                 force: [-5.4, 0.0, 0.13],
+                planned_force: [-5.4, 0.0, 0.13],
                 moment: [0.0; 3],
                 mu: 0.5,
                 eta_finger: [0.0, 0.0],
@@ -287,7 +300,7 @@ mod tests {
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         let width = lines[0].split(',').count();
-        assert_eq!(width, 18 + 3 + 18 + 8);
+        assert_eq!(width, 18 + 3 + 21 + 8);
         assert!(lines.iter().all(|l| l.split(',').count() == width));
         let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
         assert_eq!(x, -0.15);

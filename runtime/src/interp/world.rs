@@ -62,12 +62,14 @@ pub fn solid_of(shape: &program::Shape) -> (Solid, Pose) {
         S::PlateWithHole {
             size_m,
             hole_radius_m,
+            chamfer_m,
         } => (
             Solid::PlateWithHole {
                 half_x: size_m[0] / 2.0,
                 half_y: size_m[1] / 2.0,
                 half_thickness: size_m[2] / 2.0,
                 hole_radius: hole_radius_m,
+                chamfer: chamfer_m,
             },
             id,
         ),
@@ -190,12 +192,57 @@ mod tests {
             span,
         )
         .unwrap();
+        for chamfer in [0.0, 0.002] {
+            let plate = FixtureBody {
+                body: body(
+                    "block",
+                    &S::PlateWithHole {
+                        size_m: [0.08, 0.08, 0.02],
+                        hole_radius_m: 0.0062,
+                        chamfer_m: chamfer,
+                    },
+                    span,
+                )
+                .unwrap(),
+                pose: Pose::translation(0.0, 0.0, -0.205),
+                stiffness: DEFAULT_FIXTURE_STIFFNESS,
+            };
+            // The collider's polygons are inside the true circles by at most this.
+            let polygon = (0.0062 + chamfer) * (1.0 - (std::f64::consts::PI / 128.0).cos());
+            // GJK between a curved cylinder and a prism converges to a few µm when
+            // the gap is a fraction of a millimetre.
+            let gjk = 5e-6;
+            for (x, y, z) in [
+                (0.0, 0.0, -0.2),
+                (0.0001, -0.00005, -0.21),
+                (0.0, 0.0, -0.16),
+                (0.00012, 0.0, -0.17),
+                // End face above the plate, beside the chamfer, and inside its depth.
+                (0.00015, 0.0, -0.1648),
+                (0.0, 0.00015, -0.1655),
+                (0.0001, 0.0001, -0.1662),
+            ] {
+                let pose = Pose::translation(x, y, z);
+                let exact =
+                    peg_in_hole_distance(&peg, &pose, &plate).expect("the peg stands in the hole");
+                let parry = distance(&peg, &pose, &plate.body, &plate.pose).unwrap();
+                assert!(
+                    parry <= exact + gjk,
+                    "chamfer {chamfer}: collider {parry} m beyond exact {exact} m at z = {z}"
+                );
+                assert!(
+                    exact - parry <= polygon + gjk,
+                    "chamfer {chamfer}: collider {parry} m, exact {exact} m at z = {z}"
+                );
+            }
+        }
         let plate = FixtureBody {
             body: body(
                 "block",
                 &S::PlateWithHole {
                     size_m: [0.08, 0.08, 0.02],
                     hole_radius_m: 0.0062,
+                    chamfer_m: 0.0,
                 },
                 span,
             )
@@ -203,26 +250,6 @@ mod tests {
             pose: Pose::translation(0.0, 0.0, -0.205),
             stiffness: DEFAULT_FIXTURE_STIFFNESS,
         };
-        let polygon = 0.0062 * (1.0 - (std::f64::consts::PI / 128.0).cos());
-        for (x, y, z) in [
-            (0.0, 0.0, -0.2),
-            (0.0001, -0.00005, -0.21),
-            (0.0, 0.0, -0.16),
-            (0.00012, 0.0, -0.17),
-        ] {
-            let pose = Pose::translation(x, y, z);
-            let exact =
-                peg_in_hole_distance(&peg, &pose, &plate).expect("the peg stands in the hole");
-            let parry = distance(&peg, &pose, &plate.body, &plate.pose).unwrap();
-            assert!(
-                parry <= exact + 1e-6,
-                "collider {parry} m beyond exact {exact} m"
-            );
-            assert!(
-                exact - parry <= polygon + 1e-6,
-                "collider {parry} m, exact {exact} m"
-            );
-        }
         // A tilted peg is left to the colliders.
         let tilted = Pose::from_parts(
             nalgebra::Translation3::new(0.0, 0.0, -0.2),

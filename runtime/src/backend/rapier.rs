@@ -1,0 +1,598 @@
+//! The rapier backend (docs/design.md §5, docs/running.md "The physical model"): the
+//! grasped object a dynamic rigid body of rapier3d-f64 with the script's mass, centre
+//! of mass and inertia, the fixtures fixed colliders of the same shapes, gravity on,
+//! Coulomb friction, stiff contacts; each grasp contact a force-controlled ball
+//! fingertip of the finger's tip radius.
+//!
+//! The finger is modelled at its tip (not as a multibody chain): each step the tip is
+//! pushed with the planned contact force plus a PD on the planned tip trajectory
+//! (the tip centre fixed in the commanded object frame) and its own weight, and the
+//! joint torques τ = J_pᵀ F that force needs at the commanded joint angles are
+//! saturated at the hand's torque limits (the force is scaled down until every
+//! joint is within its limit). That is the finger's joint-space impedance law seen
+//! at the tip; the links' own dynamics are not simulated.
+//!
+//! Measured, not planned: the force of each fingertip on the object is its momentum
+//! balance (applied force and weight minus m·a: the sum of the solver's normal and
+//! Coulomb friction impulses on the tip, per dt); its normal part is read from the
+//! contact manifold (normal impulse / dt); the fixtures' wrench on the object from
+//! their manifolds (the solver's normal and world-space friction impulses of its
+//! last substep, times the substeps, / dt); slip is the sliding
+//! velocity of the tip over the object at the contact. A compliant move yields:
+//! the commanded object pose is moved by K⁻¹ w_env of the measured environment
+//! wrench, low-pass filtered.
+
+use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use rapier3d_f64::math::{Pose as RPose, Vector as RVec};
+use rapier3d_f64::prelude::{
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, FrictionModel, Group,
+    InteractionGroups, InteractionTestMode, MassProperties, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle, RigidBodyType, SharedShape, SpringCoefficients,
+};
+
+use super::{
+    Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, Settle, StepCommand,
+    World,
+};
+use crate::geometry::to_parry;
+use crate::hand::{jacobian::point_jacobian, HandModel};
+use crate::math::{Pose, Twist, Wrench};
+
+/// The physical parameters of the rapier world (docs/running.md lists them and how
+/// they were chosen).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RapierParams {
+    /// Contact softness: natural frequency (Hz) of the contact constraint.
+    pub contact_hz: f64,
+    /// Contact softness: damping ratio.
+    pub contact_zeta: f64,
+    /// Penetration the contact solver leaves uncorrected (m).
+    pub allowed_penetration: f64,
+    /// Distance at which contacts are predicted (m).
+    pub prediction: f64,
+    /// Fingertip position gain (N/m).
+    pub kp: f64,
+    /// Fingertip velocity gain (N·s/m).
+    pub kd: f64,
+    /// Mass of each fingertip body (kg).
+    pub tip_mass: f64,
+    /// Tip radius where the grasp has no hand (m).
+    pub default_tip_radius: f64,
+    /// Friction coefficient between the object and the fixtures.
+    pub fixture_mu: f64,
+    /// Time the fingers squeeze with the object held before the first step (s).
+    pub squeeze_s: f64,
+    /// Time the object is then left to the fingers before the first step (s).
+    pub release_s: f64,
+    /// Time constant of the compliant move's admittance filter (s).
+    pub admittance_s: f64,
+    /// Sliding speed above which a contact slips (m/s).
+    pub slip_speed: f64,
+}
+
+impl Default for RapierParams {
+    fn default() -> Self {
+        Self {
+            contact_hz: 500.0,
+            contact_zeta: 1.0,
+            allowed_penetration: 1e-5,
+            prediction: 2e-3,
+            kp: 2000.0,
+            kd: 4.0,
+            tip_mass: 0.010,
+            default_tip_radius: 0.005,
+            fixture_mu: 0.2,
+            squeeze_s: 0.02,
+            release_s: 0.03,
+            admittance_s: 0.02,
+            slip_speed: 1e-3,
+        }
+    }
+}
+
+/// One fingertip: a dynamic ball driven by a force.
+struct Tip {
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+    /// The finger that makes the contact, when a hand does.
+    finger: Option<usize>,
+    /// The tip centre in the object's frame.
+    centre_obj: Vector3<f64>,
+    /// Velocity before the last step (m/s).
+    vel_before: Vector3<f64>,
+    /// Force applied in the last step (N).
+    applied: Vector3<f64>,
+    /// Steps in a row at a torque limit.
+    saturated: usize,
+}
+
+/// The rapier world.
+pub struct RapierBackend {
+    world: PhysicsWorld,
+    params: RapierParams,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    fixtures: Vec<ColliderHandle>,
+    tips: Vec<Tip>,
+    mus: Vec<f64>,
+    hand: Option<HandModel>,
+    gravity: Vector3<f64>,
+    dt: f64,
+    t: f64,
+    /// Admittance offset of a compliant move (x, y, z, rx, ry, rz), world axes.
+    yield_by: Vector6<f64>,
+    settle: Option<Settle>,
+    env: Wrench,
+}
+
+/// Steps in a row at a torque limit that make a saturation failure.
+pub const SATURATION_STEPS: usize = 20;
+
+fn rv(v: &Vector3<f64>) -> RVec {
+    RVec::new(v.x, v.y, v.z)
+}
+
+fn nv(v: RVec) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn from_rapier(p: &RPose) -> Pose {
+    let q = p.rotation;
+    Pose::from_parts(
+        Translation3::new(p.translation.x, p.translation.y, p.translation.z),
+        UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+fn finite(p: &Pose) -> bool {
+    p.translation.vector.iter().all(|x| x.is_finite())
+        && p.rotation.coords.iter().all(|x| x.is_finite())
+}
+
+/// The points of a manifold the solver used this step (the others keep stale impulses).
+fn solved(
+    m: &rapier3d_f64::geometry::ContactManifold,
+) -> impl Iterator<Item = &rapier3d_f64::parry::query::TrackedContact<rapier3d_f64::geometry::ContactData>>
+{
+    m.data.solver_contacts.iter().filter_map(move |c| {
+        let id = (c.contact_id[0] & 0x7fff_ffff) as usize;
+        m.points.get(id)
+    })
+}
+
+const TIPS: Group = Group::GROUP_1;
+const OBJECT: Group = Group::GROUP_2;
+const FIXTURES: Group = Group::GROUP_3;
+
+impl RapierBackend {
+    /// The rapier world of `world` with the default parameters.
+    pub fn from_world(world: &World) -> Result<Self, BackendError> {
+        Self::with_params(world, RapierParams::default())
+    }
+
+    /// The rapier world of `world` with `params`.
+    pub fn with_params(world: &World, params: RapierParams) -> Result<Self, BackendError> {
+        if !(world.dt > 0.0 && world.dt.is_finite()) {
+            return Err(BackendError::Unsupported {
+                reason: format!(
+                    "the rapier backend needs a positive timestep, not {} s",
+                    world.dt
+                ),
+                help: "set timestep = 1 ms".into(),
+            });
+        }
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = rv(&world.gravity);
+        let ip = &mut pw.integration_parameters;
+        ip.dt = world.dt;
+        // The length unit stays 1 m: it also scales the largest corrective velocity,
+        // which at 1 mm (3 mm/s) lets a pushed fingertip sink into the object.
+        ip.normalized_allowed_linear_error = params.allowed_penetration;
+        ip.normalized_prediction_distance = params.prediction;
+        ip.contact_softness = SpringCoefficients::new(params.contact_hz, params.contact_zeta);
+        ip.static_contact_softness =
+            SpringCoefficients::new(params.contact_hz, params.contact_zeta);
+        ip.friction_model = FrictionModel::Coulomb;
+        ip.contact_recycling = false;
+        ip.contact_clustering = false;
+
+        let o = &world.object;
+        let (shape, solid_from_collider) = o.body.shape.collider();
+        let local = o.body.offset * solid_from_collider;
+        let inertia: Matrix3<f64> = o.inertia;
+        let mprops = MassProperties::with_inertia_matrix(
+            rv(&o.center_of_mass),
+            o.mass_kg,
+            rapier3d_f64::math::Matrix::from_cols(
+                rv(&inertia.column(0).into()),
+                rv(&inertia.column(1).into()),
+                rv(&inertia.column(2).into()),
+            ),
+        );
+        let object = pw.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(to_parry(&o.pose))
+                .additional_mass_properties(mprops)
+                .can_sleep(false),
+        );
+        let object_collider = pw.insert_collider(
+            ColliderBuilder::new(shape.clone())
+                .position(to_parry(&local))
+                .density(0.0)
+                .friction(1.0)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .collision_groups(InteractionGroups::new(
+                    OBJECT,
+                    TIPS | FIXTURES,
+                    InteractionTestMode::And,
+                )),
+            Some(object),
+        );
+        let mut fixtures = Vec::new();
+        for f in world.fixtures.fixtures.iter() {
+            let (shape, solid_from_collider) = f.body.shape.collider();
+            let pose = f.pose * f.body.offset * solid_from_collider;
+            fixtures.push(
+                pw.insert_collider(
+                    ColliderBuilder::new(shape.clone())
+                        .position(to_parry(&pose))
+                        .friction(params.fixture_mu)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .restitution(0.0)
+                        .collision_groups(InteractionGroups::new(
+                            FIXTURES,
+                            OBJECT,
+                            InteractionTestMode::And,
+                        )),
+                    None,
+                ),
+            );
+        }
+        let inv = o.pose.inverse();
+        let mut tips = Vec::new();
+        for c in &world.contacts {
+            let radius = match (&world.hand, c.finger) {
+                (Some(h), Some(fi)) => h.model.fingers()[fi].tip.radius,
+                _ => params.default_tip_radius,
+            };
+            let centre = c.point + c.normal.normalize() * radius;
+            let body = pw.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(rv(&centre))
+                    .additional_mass_properties(MassProperties::new(
+                        RVec::ZERO,
+                        params.tip_mass,
+                        RVec::splat(0.4 * params.tip_mass * radius * radius),
+                    ))
+                    .lock_rotations()
+                    .can_sleep(false),
+            );
+            let collider = pw.insert_collider(
+                ColliderBuilder::new(SharedShape::ball(radius))
+                    .density(0.0)
+                    .friction(c.mu)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        TIPS,
+                        OBJECT,
+                        InteractionTestMode::And,
+                    )),
+                Some(body),
+            );
+            tips.push(Tip {
+                body,
+                collider,
+                finger: c.finger,
+                centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
+                vel_before: Vector3::zeros(),
+                applied: Vector3::zeros(),
+                saturated: 0,
+            });
+        }
+        Ok(Self {
+            world: pw,
+            params,
+            object,
+            object_collider,
+            fixtures,
+            tips,
+            mus: world.contacts.iter().map(|c| c.mu).collect(),
+            hand: world.hand.as_ref().map(|h| h.model.clone()),
+            gravity: world.gravity,
+            dt: world.dt,
+            t: world.t,
+            yield_by: Vector6::zeros(),
+            settle: None,
+            env: Wrench::zero(),
+        })
+    }
+
+    /// The object's pose in the physics.
+    pub fn object_pose(&self) -> Pose {
+        from_rapier(self.world.bodies[self.object].position())
+    }
+
+    /// Pushes each tip towards its place on the commanded object with its planned
+    /// force, saturated at the joints' torque limits.
+    fn drive(&mut self, cmd: &StepCommand<'_>, pose: &Pose, twist: &Twist) {
+        let local_com = self.world.bodies[self.object]
+            .mass_properties()
+            .local_mprops
+            .local_com;
+        let com = pose * nalgebra::Point3::from(nv(local_com));
+        let p = self.params;
+        for (i, tip) in self.tips.iter_mut().enumerate() {
+            let rb = &mut self.world.bodies[tip.body];
+            let x = nv(rb.translation());
+            let v = nv(rb.linvel());
+            let xd = pose * nalgebra::Point3::from(tip.centre_obj);
+            let vd = twist.linear + twist.angular.cross(&(xd - com));
+            let f_plan = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force);
+            let mut f =
+                f_plan + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
+            let mut at_limit = false;
+            if let (Some(h), Some(fi), Some(j)) = (
+                &self.hand,
+                tip.finger,
+                tip.finger.and_then(|fi| cmd.joints.get(fi)),
+            ) {
+                let fm = &h.fingers()[fi];
+                if j.q.len() == fm.dof() {
+                    let q = nalgebra::DVector::from_column_slice(&j.q);
+                    if let Ok(jac) = point_jacobian(fm, &q, &Vector3::zeros()) {
+                        let tau = jac.tr_mul(&f);
+                        let s = tau
+                            .iter()
+                            .zip(fm.joints.iter())
+                            .map(|(t, jt)| t.abs() / jt.effort_max)
+                            .fold(0.0, f64::max);
+                        if s > 1.0 {
+                            f /= s;
+                            at_limit = true;
+                        }
+                    }
+                }
+            }
+            tip.saturated = if at_limit { tip.saturated + 1 } else { 0 };
+            tip.vel_before = v;
+            tip.applied = f;
+            rb.reset_forces(false);
+            rb.add_force(rv(&f), true);
+        }
+    }
+
+    /// The commanded pose: the plan, moved by the admittance of a compliant move.
+    fn commanded(&mut self, cmd: &StepCommand<'_>) -> Pose {
+        match cmd.stiffness {
+            Some(k) => {
+                let w = Vector6::new(
+                    self.env.force.x,
+                    self.env.force.y,
+                    self.env.force.z,
+                    self.env.moment.x,
+                    self.env.moment.y,
+                    self.env.moment.z,
+                );
+                let target = k.lu().solve(&w).unwrap_or_else(Vector6::zeros);
+                let a = cmd.dt / (self.params.admittance_s + cmd.dt);
+                self.yield_by += (target - self.yield_by) * a;
+                let d = self.yield_by;
+                let shift = Translation3::new(d[0], d[1], d[2]);
+                let turn = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5]));
+                let p = cmd.object_pose;
+                Pose::from_parts(
+                    Translation3::from(p.translation.vector + shift.vector),
+                    turn * p.rotation,
+                )
+            }
+            None => {
+                self.yield_by = Vector6::zeros();
+                cmd.object_pose
+            }
+        }
+    }
+
+    /// One physics step with the tips driven towards `pose` moving at `twist`.
+    fn advance(
+        &mut self,
+        cmd: &StepCommand<'_>,
+        pose: &Pose,
+        twist: &Twist,
+    ) -> Result<(), BackendError> {
+        self.drive(cmd, pose, twist);
+        self.world.step();
+        let p = self.object_pose();
+        if !finite(&p) {
+            return Err(BackendError::Diverged { t: self.t });
+        }
+        Ok(())
+    }
+
+    /// Squeezes with the object held, then lets it go to the fingers.
+    fn settle_with(&mut self, cmd: &StepCommand<'_>) -> Result<(), BackendError> {
+        let start = self.object_pose();
+        let hold = |s: &mut Self, ty| s.world.bodies[s.object].set_body_type(ty, true);
+        let n_squeeze = (self.params.squeeze_s / self.dt).ceil() as usize;
+        let n_release = (self.params.release_s / self.dt).ceil() as usize;
+        hold(self, RigidBodyType::Fixed);
+        for _ in 0..n_squeeze {
+            self.advance(cmd, &start, &Twist::zero())?;
+        }
+        hold(self, RigidBodyType::Dynamic);
+        for _ in 0..n_release {
+            self.advance(cmd, &start, &Twist::zero())?;
+        }
+        let end = self.object_pose();
+        self.settle = Some(Settle {
+            time_s: (n_squeeze + n_release) as f64 * self.dt,
+            drift_m: (end.translation.vector - start.translation.vector).norm(),
+            turn_rad: (end.rotation * start.rotation.inverse()).angle(),
+        });
+        Ok(())
+    }
+
+    fn sense(&mut self, cmd: &StepCommand<'_>, dt: f64) -> Sensors {
+        let ob = &self.world.bodies[self.object];
+        let pose = from_rapier(ob.position());
+        let com = nv(ob.center_of_mass());
+        let v = nv(ob.linvel());
+        let w = nv(ob.angvel());
+        let origin = pose.translation.vector;
+        let mut contacts = Vec::with_capacity(self.tips.len());
+        for (i, tip) in self.tips.iter().enumerate() {
+            let rb = &self.world.bodies[tip.body];
+            let vt = nv(rb.linvel());
+            let xt = nv(rb.translation());
+            // Momentum balance of the tip: what the object pushed on it, reversed.
+            let force = tip.applied + self.gravity * self.params.tip_mass
+                - (vt - tip.vel_before) * (self.params.tip_mass / dt);
+            let mut normal_n = 0.0;
+            let mut normal = Vector3::zeros();
+            let mut point = None;
+            if let Some(pair) = self
+                .world
+                .narrow_phase
+                .contact_pair(tip.collider, self.object_collider)
+            {
+                for m in pair.manifolds() {
+                    let imp: f64 = solved(m).map(|p| p.data.impulse).sum();
+                    if imp > 0.0 {
+                        normal_n += imp / dt;
+                        normal = nv(m.data.normal);
+                        let c1 = &self.world.colliders[pair.collider1];
+                        if let Some(p) = solved(m).next() {
+                            point = Some(nv(c1.position().transform_point(p.local_p1)));
+                        }
+                    }
+                }
+            }
+            let n = if normal.norm() > 0.0 {
+                normal.normalize()
+            } else {
+                Vector3::zeros()
+            };
+            let tangential = force - n * force.dot(&n);
+            let cp = point.unwrap_or(xt);
+            let v_obj = v + w.cross(&(cp - com));
+            let rel = vt - v_obj;
+            let slip_velocity = rel - n * rel.dot(&n);
+            let slipping = normal_n > 0.0
+                && (slip_velocity.norm() > self.params.slip_speed
+                    || tangential.norm() > self.mus[i] * normal_n * (1.0 + 1e-6) + 1e-9);
+            contacts.push(ContactSensor {
+                force,
+                moment: Vector3::zeros(),
+                normal_n,
+                tangential_n: tangential.norm(),
+                slip_velocity,
+                slipping,
+            });
+        }
+        let substeps = self.world.integration_parameters.num_solver_iterations as f64;
+        let mut fixture_wrenches = vec![Wrench::zero(); self.fixtures.len()];
+        for (fi, &fc) in self.fixtures.iter().enumerate() {
+            let Some(pair) = self
+                .world
+                .narrow_phase
+                .contact_pair(fc, self.object_collider)
+            else {
+                continue;
+            };
+            let sign = if pair.collider1 == self.object_collider {
+                -1.0
+            } else {
+                1.0
+            };
+            let c1 = &self.world.colliders[pair.collider1];
+            for m in pair.manifolds() {
+                let n = nv(m.data.normal);
+                for p in solved(m) {
+                    // The last substep's normal and friction impulses times the
+                    // substeps: the step's force at rest.
+                    let imp = n * p.data.warmstart_impulse + nv(p.data.warmstart_tangent_world);
+                    let f = imp * (sign * substeps / dt);
+                    let at = nv(c1.position().transform_point(p.local_p1));
+                    fixture_wrenches[fi] =
+                        fixture_wrenches[fi] + Wrench::force_at(f, &(at - origin));
+                }
+            }
+        }
+        let env = fixture_wrenches.iter().fold(Wrench::zero(), |a, b| a + *b);
+        self.env = env;
+        let joints = cmd
+            .joints
+            .iter()
+            .map(|j| JointSensor {
+                q: j.q.clone(),
+                qdot: j.qdot.clone(),
+            })
+            .collect();
+        Sensors {
+            t: self.t,
+            object_pose: pose,
+            object_twist: Twist {
+                linear: v,
+                angular: w,
+            },
+            env_wrench: env,
+            fixture_wrenches,
+            env_contacts: Vec::new(),
+            contacts,
+            joints,
+            probes: Vec::new(),
+        }
+    }
+
+    /// The fingers at a torque limit for more than [`SATURATION_STEPS`] steps.
+    fn saturation(&self) -> Option<BackendError> {
+        let tip = self.tips.iter().find(|t| t.saturated > SATURATION_STEPS)?;
+        Some(BackendError::Saturated {
+            t: self.t,
+            finger: tip.finger.unwrap_or(0),
+            steps: tip.saturated,
+        })
+    }
+}
+
+impl Backend for RapierBackend {
+    fn name(&self) -> &'static str {
+        "rapier"
+    }
+
+    fn kind(&self) -> BackendKind {
+        BackendKind::Dynamic
+    }
+
+    fn settle(&self) -> Option<Settle> {
+        self.settle
+    }
+
+    fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Sensors, BackendError> {
+        if self.settle.is_none() {
+            self.settle_with(cmd)?;
+        }
+        let h = cmd.dt;
+        if h > 1e-12 {
+            // A short last step (a move's duration is not a multiple of dt) is its own.
+            self.world.integration_parameters.dt = h;
+            let pose = self.commanded(cmd);
+            let run = self.advance(cmd, &pose, &cmd.object_twist);
+            self.world.integration_parameters.dt = self.dt;
+            self.t = cmd.t;
+            run?;
+            if let Some(e) = self.saturation() {
+                return Err(e);
+            }
+            return Ok(self.sense(cmd, h));
+        }
+        // A zero-length step (a guarded move that stops at its start): no motion.
+        self.t = cmd.t;
+        Ok(self.sense(cmd, self.dt))
+    }
+}
+
+#[cfg(test)]
+#[path = "rapier_tests.rs"]
+mod tests;
