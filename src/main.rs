@@ -97,6 +97,8 @@ enum Command {
 enum BackendArg {
     /// Exact kinematics with a stiffness model of the fixtures.
     Kinematic,
+    /// rapier3d-f64 physics: the object dynamic, force-controlled fingertips.
+    Rapier,
     /// The planar two-finger Styx hand under Murray's computed-torque control.
     Styx,
 }
@@ -168,6 +170,7 @@ impl BackendArg {
     fn choice(self) -> dexl_lang::program::Backend {
         match self {
             BackendArg::Kinematic => dexl_lang::program::Backend::Kinematic,
+            BackendArg::Rapier => dexl_lang::program::Backend::Rapier,
             BackendArg::Styx => dexl_lang::program::Backend::Styx,
         }
     }

@@ -151,7 +151,6 @@ fn ctrl_c_finishes_the_step_flushes_the_trace_and_exits_130() {
 #[test]
 fn check_refuses_what_run_refuses() {
     for (src, code) in [
-        ("use backend rapier\n", "dexl::run::backend"),
         ("expect f1.normal < 1 N\n", "dexl::move::no_grasp"),
         (
             "expect final joint(f1.q2) < 120 deg\n",

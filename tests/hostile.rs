@@ -360,7 +360,6 @@ fn the_reported_crashes_are_coded_errors() {
             "object b = sphere(radius = 1e160 mm) { mass = 1 kg }\n",
             "dexl::range::physical",
         ),
-        ("use backend rapier\n", "dexl::run::backend"),
         ("expect f1.normal < 1 N\n", "dexl::move::no_grasp"),
         (
             "expect final joint(f1.q2) < 120 deg\n",

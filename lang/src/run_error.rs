@@ -98,6 +98,11 @@ run_codes! {
     Interrupted = "dexl::run::interrupted" => "the run was stopped before its end (Ctrl-C, or a step budget)",
     ReplCommand = "dexl::repl::command" => "a REPL command that cannot be carried out",
     ReplNotYet = "dexl::repl::not_yet" => "a REPL command this build does not have yet",
+    Diverged = "dexl::run::diverged" => "the physics simulation produced a non-finite state",
+    OffPlan = "dexl::run::off_plan" => "in physics the object left its planned pose (dropped or pushed away)",
+    LostContact = "dexl::run::lost_contact" => "in physics a finger lost contact with the object",
+    PhysicsSlip = "dexl::run::physics_slip" => "in physics a contact slid that is not declared `slips`",
+    Saturated = "dexl::run::saturated" => "in physics a finger's joints stayed at their torque limits",
 }
 
 impl serde::Serialize for RunCode {

@@ -142,7 +142,7 @@ impl Backend {
     /// unavailable one with `dexl::run::backend`, as the run would).
     pub const ALL: &'static [(Backend, &'static str, bool)] = &[
         (Backend::Kinematic, "kinematic", true),
-        (Backend::Rapier, "rapier", false),
+        (Backend::Rapier, "rapier", true),
         (Backend::Styx, "styx", true),
     ];
 
@@ -277,6 +277,9 @@ pub enum Shape {
         size_m: [f64; 3],
         /// Hole radius, m.
         hole_radius_m: f64,
+        /// Width (= depth) of the 45° chamfer at the hole's top rim, m; 0 for none.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        chamfer_m: f64,
     },
 }
 
@@ -291,6 +294,11 @@ impl Shape {
             _ => [0.0; 3],
         }
     }
+}
+
+/// Whether a length is zero (a chamfer not written is not serialised).
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// A movable object.

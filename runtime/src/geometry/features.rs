@@ -69,8 +69,16 @@ pub fn feature_at(solid: &Solid, p: &Vector3<f64>, tol: f64) -> Option<Feature> 
             half_y,
             half_thickness,
             hole_radius,
+            chamfer,
         } => box_feature(p, &Vector3::new(half_x, half_y, half_thickness), tol)
-            .or_else(|| rim(p, hole_radius, half_thickness, tol))
+            // A chamfer cuts the top rim into two edges: at r + c on the top face
+            // and at r, c below it.
+            .or_else(|| rim(p, hole_radius + chamfer, half_thickness, tol))
+            .or_else(|| {
+                (chamfer > 0.0)
+                    .then(|| rim(p, hole_radius, half_thickness - chamfer, tol))
+                    .flatten()
+            })
             .or_else(|| rim(p, hole_radius, -half_thickness, tol)),
         Solid::Sphere { .. }
         | Solid::Fingertip { .. }

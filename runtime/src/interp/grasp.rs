@@ -126,6 +126,8 @@ impl Interpreter {
         let gi = gid.index();
         let g = &program[gid];
         let oi = g.object.index();
+        // A new grasp is a new physical world.
+        self.live = None;
         let obj = &self.program.objects[oi];
         let body = world::body(&obj.name, &obj.shape, obj.span)?;
         let fixtures = Rc::new(world::fixtures(&self.program, body.clone())?);

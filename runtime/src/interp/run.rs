@@ -76,6 +76,9 @@ pub struct Interpreter {
     paused: Option<MoveRun>,
     /// Raised (by a signal handler, say) to stop the run between two steps.
     interrupt: Option<Arc<AtomicBool>>,
+    /// A physics world kept from move to move of one grasp (rapier): the grasp's
+    /// index and the backend.
+    pub(super) live: Option<(usize, Box<dyn backend::Backend>)>,
 }
 
 /// A move stopped between two of its steps.
@@ -117,6 +120,7 @@ impl Interpreter {
             deferred: Vec::new(),
             paused: None,
             interrupt: None,
+            live: None,
         }
     }
 
