@@ -294,7 +294,7 @@ impl Interpreter {
                     spec,
                     &contacts,
                     &w,
-                    &bounds,
+                    bounds,
                     &limits,
                     &self.program.force_areas,
                     m.span,
@@ -335,7 +335,7 @@ impl Interpreter {
                     &self.program[m.object].name,
                     &planned,
                     &sensed,
-                    &contact_cmds,
+                    contact_cmds,
                     watched,
                     m.span,
                 )?;
