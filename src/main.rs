@@ -16,11 +16,59 @@ use std::process::ExitCode;
 #[command(
     name = "dexl",
     version,
-    about = "Task-level programming of multi-fingered hands"
+    about = "Task-level programming of multi-fingered hands",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Colour in diagnostics: `auto` colours a terminal unless NO_COLOR is set.
+    #[arg(
+        long,
+        value_enum,
+        global = true,
+        default_value = "auto",
+        value_name = "WHEN"
+    )]
+    color: ColorArg,
+}
+
+/// The exit codes, as `--help` states them.
+const EXIT_CODES: &str = "Exit codes:
+  0  the script is valid (check), formatted (fmt), or ran and met every expectation (run)
+  1  the script is invalid or infeasible, not formatted (fmt --check), or the run failed
+  2  usage error, or a file that cannot be read or written";
+
+/// When diagnostics are coloured (`--color`).
+#[derive(Clone, Copy, ValueEnum)]
+enum ColorArg {
+    /// On a terminal, unless the environment sets NO_COLOR.
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// The renderer of diagnostics on stderr: the golden tests' fixed theme, coloured
+/// when `color` says so (`auto`: stderr is a terminal and NO_COLOR is unset or empty).
+fn diagnostic_handler(color: ColorArg) -> miette::GraphicalReportHandler {
+    use std::io::IsTerminal;
+    let on = match color {
+        ColorArg::Always => true,
+        ColorArg::Never => false,
+        ColorArg::Auto => {
+            std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+                && std::io::stderr().is_terminal()
+        }
+    };
+    if on {
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode())
+            .with_width(80)
+            .with_links(false)
+    } else {
+        dexl_lang::diag::fixed_handler()
+    }
 }
 
 #[derive(Subcommand)]
@@ -76,9 +124,10 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let handler = diagnostic_handler(cli.color);
     match cli.command {
-        Command::Check { files, json } => check(&files, json),
-        Command::Fmt { file, check } => fmt(&file, check),
+        Command::Check { files, json } => check(&files, json, &handler),
+        Command::Fmt { file, check } => fmt(&file, check, &handler),
         Command::Run {
             file,
             backend,
@@ -92,13 +141,15 @@ fn main() -> ExitCode {
             }),
             json,
             trace: trace.as_deref(),
+            handler: &handler,
         }),
     }
 }
 
-fn check(files: &[PathBuf], json: bool) -> ExitCode {
+fn check(files: &[PathBuf], json: bool, handler: &miette::GraphicalReportHandler) -> ExitCode {
     let mut status = 0u8;
-    let mut programs = Vec::new();
+    // With `--json`: per file the checked program, or its diagnostics.
+    let mut outputs = Vec::new();
     for f in files {
         let bytes = match std::fs::read(f) {
             Ok(b) => b,
@@ -112,44 +163,53 @@ fn check(files: &[PathBuf], json: bool) -> ExitCode {
         match dexl_lang::check_bytes(&name, &bytes) {
             Ok(p) => {
                 let text = String::from_utf8_lossy(&bytes);
-                if let Some(d) = run::feasibility(&p, &name, &text) {
-                    eprint!("{d}");
+                if let Some(e) = run::infeasibility(&p) {
+                    let sources = dexl_lang::run_error::sources(&p, &name, &text);
+                    let d = dexl_lang::run_error::diagnostics(&sources, &e);
+                    eprint!("{}", d.render_with(handler));
                     eprintln!("{name}: physically infeasible");
                     status = status.max(1);
+                    if json {
+                        let mut v = d.to_json();
+                        v["status"] = "infeasible".into();
+                        outputs.push(v);
+                    }
                 } else if json {
-                    programs.push(p);
+                    match serde_json::to_value(&p) {
+                        Ok(v) => outputs.push(v),
+                        Err(e) => {
+                            eprintln!("dexl: cannot serialise the program: {e}");
+                            return ExitCode::from(2);
+                        }
+                    }
                 } else {
                     eprintln!("{name}: ok");
                 }
             }
             Err(d) => {
-                eprint!("{}", d.render());
-                eprintln!("{name}: {} error(s)", d.len());
+                eprint!("{}", d.render_with(handler));
+                eprintln!(
+                    "{name}: {}",
+                    dexl_lang::diag::count(d.len(), "error", "errors")
+                );
                 status = status.max(1);
+                if json {
+                    outputs.push(d.to_json());
+                }
             }
         }
     }
     if json {
-        let out = if programs.len() == 1 {
-            serde_json::to_string_pretty(&programs[0])
-        } else {
-            serde_json::to_string_pretty(&programs)
-        };
-        match out {
-            Ok(s) => {
-                let _ =
-                    std::io::Write::write_all(&mut std::io::stdout().lock(), (s + "\n").as_bytes());
-            }
-            Err(e) => {
-                eprintln!("dexl: cannot serialise the program: {e}");
-                return ExitCode::from(2);
-            }
+        match outputs.len() {
+            0 => {}
+            1 => run::print_json(&outputs[0]),
+            _ => run::print_json(&serde_json::Value::Array(outputs)),
         }
     }
     ExitCode::from(status)
 }
 
-fn fmt(file: &PathBuf, check: bool) -> ExitCode {
+fn fmt(file: &PathBuf, check: bool, handler: &miette::GraphicalReportHandler) -> ExitCode {
     let bytes = match std::fs::read(file) {
         Ok(b) => b,
         Err(e) => {
@@ -161,7 +221,8 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
         eprintln!("dexl: {} is not valid UTF-8", file.display());
         return ExitCode::from(2);
     };
-    match dexl_lang::format_source(&text) {
+    let name = file.display().to_string();
+    match dexl_lang::format_source_named(&name, &text) {
         Ok(out) => {
             if check {
                 if out == text {
@@ -183,7 +244,11 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
             }
         }
         Err(d) => {
-            eprint!("{}", d.render());
+            eprint!("{}", d.render_with(handler));
+            eprintln!(
+                "{name}: {}",
+                dexl_lang::diag::count(d.len(), "error", "errors")
+            );
             ExitCode::from(1)
         }
     }

@@ -3,7 +3,6 @@
 //! statement that failed.
 
 use dexl_lang::program::Backend;
-use dexl_lang::run_error::render_run_error;
 use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
 use dexl_runtime::interp::{Interpreter, RunOptions, Session};
@@ -20,13 +19,15 @@ pub struct RunConfig<'a> {
     pub json: bool,
     /// `--trace FILE`.
     pub trace: Option<&'a Path>,
+    /// The renderer of diagnostics (`--color`).
+    pub handler: &'a miette::GraphicalReportHandler,
 }
 
 /// `dexl check`'s physical pass: runs every move of a checked program on the exact
-/// kinematic world (reports and expectations skipped) and returns the rendered
-/// diagnostic of the first infeasibility — an unreachable contact, a force outside
-/// its cone, a torque or normal-force limit — or `None` when the task is feasible.
-pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> {
+/// kinematic world (reports and expectations skipped) and returns the first
+/// infeasibility — an unreachable contact, a force outside its cone, a torque or
+/// normal-force limit — or `None` when the task is feasible.
+pub fn infeasibility(program: &Program) -> Option<dexl_lang::run_error::RunError> {
     let mut interp = Interpreter::new(
         program.clone(),
         RunOptions {
@@ -34,10 +35,14 @@ pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> 
             feasibility_only: true,
         },
     );
-    let report = interp.run(&mut NullSink);
-    report
-        .error
-        .map(|e| render_run_error(program, name, text, &e))
+    interp.run(&mut NullSink).error
+}
+
+/// Prints `v` as pretty JSON on stdout (a closed pipe is not an error).
+pub fn print_json(v: &serde_json::Value) {
+    if let Ok(s) = serde_json::to_string_pretty(v) {
+        let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), (s + "\n").as_bytes());
+    }
 }
 
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
@@ -61,8 +66,14 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
     if let Err(d) = checked {
-        eprint!("{}", d.render());
-        eprintln!("{name}: {} error(s)", d.len());
+        eprint!("{}", d.render_with(cfg.handler));
+        eprintln!(
+            "{name}: {}",
+            dexl_lang::diag::count(d.len(), "error", "errors")
+        );
+        if cfg.json {
+            print_json(&d.to_json());
+        }
         return ExitCode::from(1);
     }
     let mut sink: Box<dyn TraceSink> = match cfg.trace {
@@ -86,12 +97,18 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     };
     let report = session.execute(sink.as_mut()).report;
     let mut status = if report.ok() { 0 } else { 1 };
-    if let Err(e) = sink.flush() {
+    if let Err(e) = sink.finish() {
         eprintln!("dexl: cannot write the trace: {e}");
         status = 2;
     }
     let out = if cfg.json {
-        match serde_json::to_string_pretty(&report.to_json()) {
+        let mut v = report.to_json();
+        if let Some(e) = &report.error {
+            // The error's span with line:column, as in `check --json`.
+            let d = session.run_error_diagnostics(e).to_json();
+            v["error"]["span"] = d["diagnostics"][0]["span"].clone();
+        }
+        match serde_json::to_string_pretty(&v) {
             Ok(s) => s + "\n",
             Err(e) => {
                 eprintln!("dexl: cannot serialise the report: {e}");
@@ -104,7 +121,10 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     // A closed pipe (`dexl run … | head`) is not an error of the run.
     let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), out.as_bytes());
     if let Some(e) = &report.error {
-        eprint!("{}", session.render_run_error(e));
+        eprint!(
+            "{}",
+            session.run_error_diagnostics(e).render_with(cfg.handler)
+        );
     }
     ExitCode::from(status)
 }

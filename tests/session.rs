@@ -156,3 +156,31 @@ fn a_bad_fragment_points_into_itself_and_changes_nothing() {
     s.reset();
     assert!(s.program().is_none() && s.world().is_none());
 }
+
+/// `contacts` is an array of per-contact objects in every report (grasp and forces).
+#[test]
+fn every_report_lists_its_contacts_as_an_array() {
+    let text = include_str!("scripts/run/analysis_reports.dex");
+    let mut s = Session::new(RunOptions::default());
+    let report = s
+        .eval("analysis_reports.dex", text, &mut NullSink)
+        .expect("the script checks")
+        .report;
+    let kinds: Vec<&str> = report
+        .reports
+        .iter()
+        .filter_map(|r| r["kind"].as_str())
+        .collect();
+    assert!(
+        kinds.contains(&"grasp") && kinds.contains(&"forces"),
+        "{kinds:?}"
+    );
+    for r in &report.reports {
+        if let Some(c) = r.get("contacts") {
+            let arr = c
+                .as_array()
+                .unwrap_or_else(|| panic!("contacts is not an array: {r}"));
+            assert!(arr.iter().all(|x| x.is_object()), "{r}");
+        }
+    }
+}

@@ -247,12 +247,24 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     // A step whose forces fail their checks counts in the report (its pose was
     // computed) but writes no record: the run fails there.
     let failed_step = usize::from(report.error.is_some() && report.steps > 0);
-    if sink.records.len() + failed_step != report.steps
-        && !(report.error.is_some() && sink.records.len() == report.steps)
+    // The run's first record is its state at t = 0, before the first step (none
+    // when the first move's forces fail their checks there, as when it slips at
+    // once); it is held to every invariant below like the others.
+    let start = usize::from(sink.records.first().is_some_and(|r| r.t == 0.0));
+    let slips_at_once = report
+        .moves
+        .first()
+        .is_some_and(|m| m.steps == 1 && m.stop.to_string().contains("slip("));
+    if start == 0 && report.error.is_none() && !sink.records.is_empty() && !slips_at_once {
+        bad.push("the trace has no t = 0 record".to_string());
+    }
+    let stepped = &sink.records[start..];
+    if stepped.len() + failed_step != report.steps
+        && !(report.error.is_some() && stepped.len() == report.steps)
     {
         bad.push(format!(
             "{} records for {} steps",
-            sink.records.len(),
+            stepped.len(),
             report.steps
         ));
     }
@@ -261,7 +273,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     }
     // Each completed move's records span its time and its steps.
     for (i, m) in report.moves.iter().enumerate() {
-        let mine: Vec<&TraceRecord> = sink.records.iter().filter(|r| r.step_move == i).collect();
+        let mine: Vec<&TraceRecord> = stepped.iter().filter(|r| r.step_move == i).collect();
         if mine.len() != m.steps {
             bad.push(format!(
                 "move {}: {} records for {} steps",

@@ -468,6 +468,69 @@ impl Diagnostics {
     }
 }
 
+/// The 1-based line and column (counted in characters) of byte `offset` of `text`.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut o = offset.min(text.len());
+    while !text.is_char_boundary(o) {
+        o -= 1;
+    }
+    let before = &text[..o];
+    let line = before.bytes().filter(|b| *b == b'\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
+/// A span as JSON: file name, byte offsets, and 1-based line and column of both
+/// ends (`text` is the file's text; None when it is not known).
+pub fn span_json(span: Span, file: &str, text: Option<&str>) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "file": file,
+        "file_id": span.file,
+        "start": span.start,
+        "end": span.end,
+    });
+    if let Some(t) = text {
+        let (l, c) = line_col(t, span.start);
+        let (el, ec) = line_col(t, span.end);
+        v["line"] = l.into();
+        v["column"] = c.into();
+        v["end_line"] = el.into();
+        v["end_column"] = ec.into();
+    }
+    v
+}
+
+impl Diagnostic {
+    /// The diagnostic as JSON: code, message, label, help, span and notes, each
+    /// span with byte offsets and line:column.
+    pub fn to_json(&self) -> serde_json::Value {
+        let file = self.source.as_ref().map_or("", |s| s.name());
+        let text = self.source.as_ref().map(|s| &**s.inner());
+        serde_json::json!({
+            "code": self.code,
+            "message": self.message,
+            "label": self.label,
+            "help": self.help,
+            "span": self.span.map(|s| span_json(s, file, text)),
+            "notes": self.notes.iter().map(|(s, l)| serde_json::json!({
+                "label": l,
+                "span": span_json(*s, file, text),
+            })).collect::<Vec<_>>(),
+        })
+    }
+}
+
+impl Diagnostics {
+    /// Every diagnostic as JSON: `{"status": "error", "errors": N, "diagnostics": […]}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "status": "error",
+            "errors": self.items.len(),
+            "diagnostics": self.items.iter().map(Diagnostic::to_json).collect::<Vec<_>>(),
+        })
+    }
+}
+
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.render())
@@ -481,6 +544,11 @@ pub fn fixed_handler() -> GraphicalReportHandler {
     GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
         .with_width(80)
         .with_links(false)
+}
+
+/// `n` and the noun in its number: `1 error`, `2 errors`, `0 steps`.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// Edit distance for "did you mean" suggestions.

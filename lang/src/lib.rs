@@ -58,7 +58,12 @@ fn encoding_error(name: &str, bytes: &[u8], e: std::str::Utf8Error) -> Diagnosti
 
 /// Formats a script (see [`fmt`]); fails with the syntax diagnostics when it does not parse.
 pub fn format_source(text: &str) -> Result<String, Diagnostics> {
-    let sources: Vec<(String, Arc<str>)> = vec![("<input>".to_string(), Arc::from(text))];
+    format_source_named("<input>", text)
+}
+
+/// [`format_source`] of the file `name`: its diagnostics name the file.
+pub fn format_source_named(name: &str, text: &str) -> Result<String, Diagnostics> {
+    let sources: Vec<(String, Arc<str>)> = vec![(name.to_string(), Arc::from(text))];
     match parse::parse(text, 0) {
         Ok(_) => Ok(fmt::format(text)),
         Err(e) => Err(Diagnostics::new(&sources, e)),

@@ -50,21 +50,8 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
     let (mask, blanked) = ignorable_mask(text);
     let pairs = match FastParser::parse(Rule::file, &blanked) {
         Ok(p) => p,
-        Err(_) => {
-            // The reference grammar words the error (same language, see `fast`).
-            return Err(vec![match DexlParser::parse(grammar::Rule::file, text) {
-                Err(e) => syntax_error(text, file, e),
-                Ok(_) => Diagnostic::new(
-                    "dexl::syntax",
-                    "the parser's two grammars disagree on this script (a bug)",
-                    Span {
-                        file,
-                        start: 0,
-                        end: 0,
-                    },
-                ),
-            }]);
-        }
+        // Every syntax error, item by item (see `recover`).
+        Err(_) => return Err(recover::collect(text, file)),
     };
     IGNORABLE.with(|m| *m.borrow_mut() = mask);
     let mut b = Builder {
@@ -87,6 +74,23 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
         Ok(Script { items })
     } else {
         Err(b.errors)
+    }
+}
+
+/// The syntax error of the whole text, worded by the reference grammar (same
+/// language as the fast one, see `fast`).
+fn whole_file_error(text: &str, file: u32) -> Diagnostic {
+    match DexlParser::parse(grammar::Rule::file, text) {
+        Err(e) => syntax_error(text, file, e, (text, 0, text.len())),
+        Ok(_) => Diagnostic::new(
+            "dexl::syntax",
+            "the parser's two grammars disagree on this script (a bug)",
+            Span {
+                file,
+                start: 0,
+                end: 0,
+            },
+        ),
     }
 }
 
@@ -138,6 +142,7 @@ fn check_nesting(text: &str, file: u32) -> Option<Diagnostic> {
 // statements, and for expressions and units.
 mod build;
 mod build_expr;
+mod recover;
 mod syntax_error;
 use syntax_error::syntax_error;
 

@@ -96,6 +96,12 @@ pub fn render_run_error(program: &Program, name: &str, text: &str, e: &RunError)
 
 /// [`render_run_error`] against the given sources (e.g. [`crate::Fragments::sources`]).
 pub fn render(sources: &[(String, Arc<str>)], e: &RunError) -> String {
+    diagnostics(sources, e).render()
+}
+
+/// A run error as a diagnostic against the given sources (rendered by
+/// [`render`], or as JSON with line:column spans by [`Diagnostics::to_json`]).
+pub fn diagnostics(sources: &[(String, Arc<str>)], e: &RunError) -> Diagnostics {
     let msg = e.to_string();
     let d = match e.span {
         Some(span) => Diagnostic::new(e.code, msg, span)
@@ -103,5 +109,5 @@ pub fn render(sources: &[(String, Arc<str>)], e: &RunError) -> String {
             .help(e.help.clone()),
         None => Diagnostic::global(e.code, msg).help(e.help.clone()),
     };
-    Diagnostics::new(sources, vec![d]).render()
+    Diagnostics::new(sources, vec![d])
 }

@@ -95,6 +95,10 @@ pub(crate) struct Checker {
     pub called: HashSet<String>,
     pub used: HashSet<String>,
     pub grasp: Option<usize>,
+    /// The last grasp of the script had errors: it is still "a grasp" for what
+    /// follows (no `move::no_grasp` cascade), but there is no grasp to check
+    /// against.
+    pub grasp_failed: bool,
     pub call_stack: Vec<CallSite>,
     pub statement_limit_hit: bool,
     /// Checking an uncalled task: no statements are kept, no `no_grasp` errors.
@@ -133,6 +137,7 @@ pub(crate) fn check_fragments(
         called: HashSet::default(),
         used: HashSet::default(),
         grasp: None,
+        grasp_failed: false,
         call_stack: Vec::new(),
         statement_limit_hit: false,
         dry: false,
@@ -732,7 +737,7 @@ impl Checker {
 
     /// The active grasp, or a `no_grasp` error at `span`.
     pub fn active_grasp(&mut self, span: Sp, what: &str) -> Option<usize> {
-        if self.grasp.is_none() && !self.dry {
+        if self.grasp.is_none() && !self.dry && !self.grasp_failed {
             let d = Diagnostic::new(
                 "dexl::move::no_grasp",
                 format!("{what} needs a grasp, but no grasp is defined before it"),

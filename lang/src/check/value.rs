@@ -150,7 +150,7 @@ impl Checker {
                                         ),
                                         self.sp(el.span),
                                     )
-                                    .label(format!("this is a {}", d.describe()));
+                                    .label(format!("this is {}", article(&d.describe())));
                                     self.err(d2);
                                     bad = true;
                                 }
@@ -309,8 +309,8 @@ impl Checker {
             format!("cannot {w} a {} and a {}", da.describe(), db.describe()),
             self.sp(bsp),
         )
-        .label(format!("this is a {}", db.describe()))
-        .note(self.sp(asp), format!("this is a {}", da.describe()))
+        .label(format!("this is {}", article(&db.describe())))
+        .note(self.sp(asp), format!("this is {}", article(&da.describe())))
         .maybe_help(if db.is_dimensionless() {
             da.suggested_unit()
                 .map(|u| format!("give the number a unit, e.g. `{} {u}`", self.text(bsp)))
@@ -399,8 +399,8 @@ impl Checker {
         } else {
             want.suggested_unit().map(|u| {
                 format!(
-                    "{what} is a {}: write it in a unit such as `{u}`",
-                    want.describe()
+                    "{what} is {}: write it in a unit such as `{u}`",
+                    article(&want.describe())
                 )
             })
         };
@@ -409,7 +409,7 @@ impl Checker {
             format!("expected {}, found {found_s}", want.describe()),
             span,
         )
-        .label(format!("this is a {}", found.describe()))
+        .label(format!("this is {}", article(&found.describe())))
         .maybe_help(help);
         self.err(d);
     }
@@ -653,9 +653,12 @@ impl Checker {
                             ),
                             c.sp(iv.unit.as_ref().map(|u| u.span).unwrap_or(iv.span)),
                         )
-                        .label(format!("this is a {}", d.describe()))
+                        .label(format!("this is {}", article(&d.describe())))
                         .maybe_help(dim.suggested_unit().map(|u| {
-                            format!("{what} is a {}: use a unit such as `{u}`", dim.describe())
+                            format!(
+                                "{what} is {}: use a unit such as `{u}`",
+                                article(&dim.describe())
+                            )
                         }));
                         c.err(diag);
                         return None;
@@ -827,4 +830,10 @@ pub(crate) fn show(v: f64) -> String {
     } else {
         format!("{v:.4e}")
     }
+}
+
+/// `word` with its indefinite article: `a length`, `an angle`.
+pub(crate) fn article(word: &str) -> String {
+    let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {word}", if vowel { "an" } else { "a" })
 }

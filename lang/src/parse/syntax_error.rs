@@ -37,15 +37,22 @@ fn rule_words(r: grammar::Rule) -> Option<&'static str> {
     })
 }
 
+/// The diagnostic of pest's error `e` on `chunk`, an item of the script that
+/// starts at byte `base` of `full` (the script with the faulty parts before it
+/// blanked) and has `body_len` bytes there (the chunk may add closing braces).
 pub(super) fn syntax_error(
-    text: &str,
+    chunk: &str,
     file: u32,
     e: pest::error::Error<grammar::Rule>,
+    (full, base, body_len): (&str, usize, usize),
 ) -> Diagnostic {
-    let pos = match e.location {
+    let rel = match e.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((s, _)) => s,
     };
+    let rel = rel.min(body_len);
+    let pos = base + rel;
+    let text = full;
     let mut expected: Vec<String> = Vec::new();
     if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
         for r in positives {
@@ -58,7 +65,7 @@ pub(super) fn syntax_error(
     }
     // Literal tokens (`=`, `{`, keywords) need pest's detailed attempts.
     pest::set_error_detail(true);
-    if let Err(e2) = DexlParser::parse(grammar::Rule::file, text) {
+    if let Err(e2) = DexlParser::parse(grammar::Rule::file, chunk) {
         if let Some(att) = e2.parse_attempts() {
             for t in att.expected_tokens() {
                 let token = t.to_string();
@@ -135,7 +142,10 @@ pub(super) fn syntax_error(
         (pos, &rest[..n])
     });
     for (start, w) in [word_before(text, pos), word_at].into_iter().flatten() {
-        if let Some(h) = glued_keyword(text, start, w) {
+        if start < base || start + w.len() > base + body_len {
+            continue; // a word of another item
+        }
+        if let Some(h) = glued_keyword(&chunk[..body_len], start - base, w) {
             return d.help(h);
         }
     }

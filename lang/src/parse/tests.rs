@@ -443,3 +443,61 @@ fn unknown_unit_after_number() {
     let e = parse("let x = 3 inch", 0).expect_err("unit");
     assert_eq!(e[0].code, "dexl::unit::unknown");
 }
+
+#[test]
+fn every_unknown_unit_of_many_lines_is_reported() {
+    // 2,000 typos, 2,000 errors (not "1 error").
+    let src: String = (0..2000).map(|i| format!("let x{i} = {i} mmm\n")).collect();
+    let e = parse(&src, 0).expect_err("unknown units");
+    assert_eq!(e.len(), 2000);
+    assert!(e.iter().all(|d| d.code == "dexl::unit::unknown"));
+    let starts: Vec<usize> = e.iter().map(|d| d.span.unwrap().start).collect();
+    assert!(starts.windows(2).all(|w| w[0] < w[1]), "in source order");
+}
+
+#[test]
+fn an_unclosed_brace_is_reported_where_it_opens() {
+    let src = "object a = sphere(radius = 1 mm) {\n    mass = 1 g\n\nobject b = sphere(radius = 1 mm) { mass = 1 g }\n";
+    let e = parse(src, 0).expect_err("unclosed");
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert_eq!(e[0].message, "unclosed `{`");
+    assert_eq!(e[0].label, "unclosed `{` opened here");
+    assert_eq!(e[0].span.unwrap().start, src.find('{').unwrap());
+    // The note points at the item that ended the block.
+    assert_eq!(e[0].notes[0].0.start, src.find("object b").unwrap());
+}
+
+#[test]
+fn an_incomplete_statement_does_not_hide_the_next_one() {
+    // The first `let` is incomplete; the second is fine, the third is broken.
+    let src = "let a =\nlet b = 2 mm\nlet c = 3 mm +\n";
+    let e = parse(src, 0).expect_err("two errors");
+    assert_eq!(e.len(), 2, "{e:?}");
+    let line = |d: &Diagnostic| src[..d.span.unwrap().start].lines().count();
+    assert!(e[0].message.contains("found `let`"), "{}", e[0].message);
+    assert!(line(&e[1]) >= 3, "{e:?}");
+}
+
+#[test]
+fn recovery_keeps_the_builder_errors_of_the_rest() {
+    // A syntax error and a number too large elsewhere: both are reported.
+    let src = format!("let a = 1 mmm\nlet b = 1{} mm\n", "0".repeat(400));
+    let e = parse(&src, 0).expect_err("errors");
+    let codes: Vec<&str> = e.iter().map(|d| d.code).collect();
+    assert_eq!(codes, vec!["dexl::unit::unknown", "dexl::syntax::number"]);
+}
+
+#[test]
+fn recovery_never_panics_on_cut_scripts() {
+    // Every prefix of a real script (cut mid-token, mid-block): diagnostics only.
+    let src = include_str!("../../../examples/peg_in_hole.dex");
+    let mut cuts = 0;
+    for (i, _) in src.char_indices().step_by(7) {
+        if let Err(e) = parse(&src[..i], 0) {
+            assert!(!e.is_empty());
+            assert!(e.iter().all(|d| d.span.is_none_or(|s| s.end <= i)));
+            cuts += 1;
+        }
+    }
+    assert!(cuts > 10);
+}

@@ -66,7 +66,11 @@ impl Interpreter {
                         sol.tangential[i],
                         c.mu * sol.normal[i]
                     ),
-                    "raise the internal forces, add friction, or choose `min_normal` / `max_margin`",
+                    if c.mu == 0.0 {
+                        format!("`{}` has μ = 0: no squeeze gives it a tangential force; give it friction (`mu = 0.5`) or place the contacts so that normal forces alone hold the object", c.name)
+                    } else {
+                        "raise the internal forces, add friction, or choose `min_normal` / `max_margin`".to_string()
+                    },
                 )
                 .at(span);
                 if !watched {
@@ -87,7 +91,11 @@ impl Interpreter {
                             (m_n - limit) * 1e3,
                             limit * 1e3
                         ),
-                        "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
+                        if c.mu_torsion == 0.0 {
+                            format!("`{}` has mu_torsion = 0: pressing harder cannot resist the moment about its normal; give it torsional friction (`mu_torsion = 1 mm`) or add a contact", c.name)
+                        } else {
+                            "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`".to_string()
+                        },
                     )
                     .at(span);
                     if !watched {

@@ -21,8 +21,35 @@ use crate::math::Wrench;
 use dexl_lang::program::{self, Bounds, ForceSpec, Span};
 use nalgebra::{DVector, Vector3};
 
-/// Relative equilibrium residual |G f + w| / |w| every solution must reach.
+/// Relative equilibrium residual every solution must reach: the unbalanced force
+/// |(G f + w)_force| against the load W (the larger of |w_force| and
+/// |w_moment| / L, L the grasp's size), the unbalanced moment against W · L
+/// (docs/running.md, "Tolerances").
 pub const EQUILIBRIUM_TOL: f64 = 1e-9;
+
+/// The geometric tolerance of contact positions (m): the contact invariant the
+/// kinematics holds (and `tests/trace_invariants.rs` asserts), so a moment of the
+/// load times 1e-9 m is below what the kinematics resolves and is not an
+/// unbalanced load (docs/running.md, "Tolerances").
+pub const POSITION_TOL_M: f64 = 1e-9;
+
+/// The size of a grasp for tolerances (m): the largest distance of a contact
+/// from the object origin, at least 1 mm.
+fn grasp_size(contacts: &[Contact]) -> f64 {
+    contacts
+        .iter()
+        .map(|c| c.point().norm())
+        .fold(1e-3, f64::max)
+}
+
+/// Whether the residual `r = G f + w` of a load `w` is within the equilibrium
+/// tolerances ([`EQUILIBRIUM_TOL`], [`POSITION_TOL_M`]).
+pub fn balanced(contacts: &[Contact], r: &Wrench, w: &Wrench) -> bool {
+    let l = grasp_size(contacts);
+    let load = w.force.norm().max(w.moment.norm() / l).max(1e-12);
+    r.force.norm() <= EQUILIBRIUM_TOL * load + 1e-12
+        && r.moment.norm() <= (EQUILIBRIUM_TOL * load + 1e-12) * l + POSITION_TOL_M * load
+}
 
 /// The contact forces of one step.
 #[derive(Debug, Clone, PartialEq)]
@@ -291,18 +318,12 @@ impl ForcePlan {
             let particular =
                 min_norm_force(&g, w).unwrap_or_else(|| GripMatrix::new(contacts).particular(w));
             let f = particular + e * DVector::from_column_slice(sq);
-            let r = (&g * &f + DVector::from_column_slice(w.to_vector().as_slice())).norm();
-            return equilibrium(contacts, f, r, w, span);
+            let gf = &g * &f;
+            let r = Wrench::from_vector(&nalgebra::Vector6::from_column_slice(gf.as_slice())) + *w;
+            return equilibrium(contacts, f, &r, w, span);
         }
         let grip = GripMatrix::new(contacts);
-        let gfo = |e: crate::grasp::GfoError| {
-            RunError::new(
-                "dexl::grasp::infeasible",
-                e.to_string(),
-                "no contact forces hold the object within the cones, bounds and torque limits: raise the normal force bound, add friction, or move the contacts",
-            )
-            .at(span)
-        };
+        let gfo = |e: crate::grasp::GfoError| gfo_error(&e, contacts).at(span);
         let problem = GfoProblem {
             contacts,
             grip: &grip,
@@ -341,33 +362,146 @@ impl ForcePlan {
                     .f
             }
         };
-        let r = grip.residual(&f, w).norm();
-        equilibrium(contacts, f, r, w, span)
+        let r = grip.residual(&f, w);
+        equilibrium(contacts, f, &r, w, span)
     }
 }
 
-/// Accepts `f` when its equilibrium residual `r` is within [`EQUILIBRIUM_TOL`] of |w|.
+/// Accepts `f` when its equilibrium residual `r` is within the tolerances of
+/// [`balanced`]; otherwise says what stays unbalanced, in N and N·mm, and why.
 fn equilibrium(
     contacts: &[Contact],
     f: DVector<f64>,
-    r: f64,
+    r: &Wrench,
     w: &Wrench,
     span: Span,
 ) -> Result<ForceSolution, RunError> {
-    if r > EQUILIBRIUM_TOL * w.norm().max(1e-12) + 1e-12 {
+    if !balanced(contacts, r, w) {
         let rank = GripMatrix::new(contacts).rank;
+        let frictionless = contacts
+            .iter()
+            .all(|c| c.model == ContactModel::P || c.mu == 0.0);
+        let no_torsion = contacts.iter().all(|c| c.model != ContactModel::SF);
+        let help = if contacts.len() == 2
+            && no_torsion
+            && r.moment.norm() > r.force.norm() * grasp_size(contacts)
+        {
+            format!(
+                "two point contacts cannot resist a moment about the line through `{}` and `{}`, whatever their friction: make them soft fingers (`SF … mu_torsion = 1 mm`) or add a third contact",
+                contacts[0].name, contacts[1].name
+            )
+        } else if frictionless {
+            "frictionless contacts push only along their normals: give them friction (`PF … mu = 0.5`) or add contacts whose normals oppose the load".to_string()
+        } else {
+            "the contacts cannot resist the load in this direction: add a contact or move them"
+                .to_string()
+        };
         return Err(RunError::new(
                 "dexl::grasp::equilibrium",
                 format!(
-                    "the contacts cannot balance the object's load: {r:.3e} of {:.3e} N remains (G has rank {})",
-                    w.norm(),
-                    rank
+                    "the contacts cannot balance the object's load: {} N of force and {} N·mm of moment stay unbalanced (the load is {} N, {} N·mm; the grasp resists {rank} of 6 directions)",
+                    sig(r.force.norm()),
+                    sig(r.moment.norm() * 1e3),
+                    sig(w.force.norm()),
+                    sig(w.moment.norm() * 1e3),
                 ),
-                "the grasp cannot resist this wrench: add a contact or friction",
+                help,
             )
             .at(span));
     }
     Ok(ForceSolution::new(contacts, f))
+}
+
+/// A force optimiser's failure in the script's terms: a plain sentence first
+/// (which contact, which limit, by how much, in N, N·mm or N·m), the solver's
+/// own words after it, and a help line for that cause.
+fn gfo_error(e: &crate::grasp::GfoError, contacts: &[Contact]) -> RunError {
+    use crate::grasp::{ConstraintKind as K, GfoError as E};
+    const PLAIN: &str = "no contact forces hold the object within the friction cones, the normal force bounds and the joint torque limits";
+    match e {
+        E::Infeasible {
+            contact,
+            constraint,
+            violation,
+        } => {
+            let c = contacts.iter().find(|c| &c.name == contact);
+            let mu = c.map_or(f64::NAN, |c| c.mu);
+            let (limit, amount, help) = match constraint {
+                K::FrictionFace(_) | K::FrictionCone if mu == 0.0 => (
+                    "its friction cone".to_string(),
+                    format!("{} N", sig(*violation)),
+                    format!("`{contact}` has μ = 0: no squeeze gives it a tangential force; give it friction (`mu = 0.5`) or place the contacts so that normal forces alone hold the object"),
+                ),
+                K::FrictionFace(_) | K::FrictionCone => (
+                    "its friction cone".to_string(),
+                    format!("{} N", sig(*violation)),
+                    "add friction (a larger `mu`), raise the largest normal force, or move the contacts".to_string(),
+                ),
+                K::Torsion { .. } if c.is_some_and(|c| c.mu_torsion == 0.0) => (
+                    "its torsional friction limit".to_string(),
+                    format!("{} N·mm", sig(violation * 1e3)),
+                    format!("`{contact}` has mu_torsion = 0: pressing harder cannot resist the moment about its normal; give it torsional friction (`mu_torsion = 1 mm`) or add a contact"),
+                ),
+                K::Torsion { .. } => (
+                    "its torsional friction limit".to_string(),
+                    format!("{} N·mm", sig(violation * 1e3)),
+                    "raise `mu_torsion` or the largest normal force, or add a contact".to_string(),
+                ),
+                K::MinNormal => (
+                    "its smallest normal force".to_string(),
+                    format!("{} N", sig(*violation)),
+                    "lower the grasp's smallest normal force (`normal_force in [lo, hi]`)".to_string(),
+                ),
+                K::MaxNormal => (
+                    "the grasp's largest normal force".to_string(),
+                    format!("{} N", sig(*violation)),
+                    "raise the grasp's largest normal force (`normal_force <= …`) or add friction".to_string(),
+                ),
+                K::JointTorque { joint, .. } => (
+                    format!("the torque limit of its joint {}", joint + 1),
+                    format!("{} N·m", sig(*violation)),
+                    "move the contacts so the fingers work with better leverage, or lighten the load".to_string(),
+                ),
+            };
+            RunError::new(
+                "dexl::grasp::infeasible",
+                format!("{PLAIN}: at best `{contact}` is {amount} beyond {limit} (solver: {constraint})"),
+                help,
+            )
+        }
+        E::NotForceClosure { rank, residual } => RunError::new(
+            "dexl::grasp::infeasible",
+            format!("{PLAIN}: the contacts cannot balance the load at all ({} of it stays unbalanced; the grasp resists {rank} of 6 directions)", sig(*residual)),
+            "add a contact, or contacts whose normals oppose the load",
+        ),
+        E::Unbounded => RunError::new(
+            "dexl::grasp::infeasible",
+            "the largest friction margin is unbounded: squeezing harder always helps without a largest normal force",
+            "give the grasp a largest normal force (`normal_force <= 10 N`)",
+        ),
+        E::BadInput { contact, reason } => RunError::new(
+            "dexl::grasp::infeasible",
+            format!("the forces of contact `{contact}` cannot be computed: {reason}"),
+            "check the contact's model and friction",
+        ),
+        E::Solver { status } => RunError::new(
+            "dexl::grasp::infeasible",
+            format!("the force optimiser did not reach a solution ({status})"),
+            "try another force spec (`max_margin`, `internal (…)`), or move the contacts",
+        ),
+    }
+}
+
+/// A value with four significant digits, in plain decimals where it reads well.
+fn sig(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e6).contains(&v.abs()) {
+        let d = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.d$}")
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
 /// The script name of a force spec, for messages.

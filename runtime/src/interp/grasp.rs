@@ -76,18 +76,44 @@ pub(super) struct HandRuntime {
     pub(super) state: HandState,
 }
 
-pub(super) fn ik_error(e: IkError, span: Span) -> RunError {
+pub(super) fn ik_error(e: IkError, span: Span, fm: &crate::hand::FingerModel) -> RunError {
     let (msg, help) = match &e {
+        IkError::JointLimit {
+            finger,
+            joint,
+            required,
+            lo,
+            hi,
+            distance_m,
+        } => {
+            // In the units joint limits are written in: degrees, or mm for a slide.
+            let prismatic = fm
+                .joints
+                .get(*joint)
+                .is_some_and(|j| j.kind == crate::hand::JointKind::Prismatic);
+            let (k, u) = if prismatic {
+                (1e3, "mm")
+            } else {
+                (180.0 / std::f64::consts::PI, "deg")
+            };
+            (
+                format!(
+                    "finger `{finger}` reaches its contact only with joint {} at {:.2} {u}, outside its limits [{:.2}, {:.2}] {u}; within them it stays {:.3} mm away",
+                    joint + 1,
+                    required * k,
+                    lo * k,
+                    hi * k,
+                    distance_m * 1e3
+                ),
+                "the contact is reachable only past a joint limit: move the object or the contact, or widen the limit",
+            )
+        }
         IkError::Unreachable { finger, distance_m } => (
             format!(
                 "finger `{finger}` cannot reach its contact: the closest it gets is {:.3} mm away",
                 distance_m * 1e3
             ),
             "move the object or the contact point into the finger's workspace",
-        ),
-        IkError::JointLimit { .. } => (
-            e.to_string(),
-            "the contact is reachable only past a joint limit: move the object or widen the limit",
         ),
         _ => (e.to_string(), "check the finger's kinematic chain"),
     };
@@ -563,7 +589,7 @@ pub(super) fn project_fingers(
             &hr.state.q[fi],
             &opts,
         )
-        .map_err(|e| ik_error(e, span))?;
+        .map_err(|e| ik_error(e, span, fm))?;
         hr.state.qd[fi] = match step {
             Some(h) if h > 0.0 => (&sol.q - &hr.state.q[fi]) / h,
             _ => DVector::zeros(sol.q.len()),

@@ -297,7 +297,7 @@ impl RunReport {
                 Entry::Move(i) => {
                     let m = &self.moves[i];
                     let margin = match (&m.worst_margin_n, &m.worst_margin_contact) {
-                        (Some(v), Some(c)) => format!(", worst margin {v:.3} N ({c})"),
+                        (Some(v), Some(c)) => format!(", worst margin {} N ({c})", fixed(*v, 3)),
                         _ => String::new(),
                     };
                     let _ = writeln!(
@@ -319,11 +319,11 @@ impl RunReport {
             let [x, y, z] = p.position_m;
             let _ = writeln!(
                 s,
-                "final pose of {}: ({:.3}, {:.3}, {:.3}) mm",
+                "final pose of {}: ({}, {}, {}) mm",
                 p.name,
-                x * 1e3,
-                y * 1e3,
-                z * 1e3
+                fixed(x * 1e3, 3),
+                fixed(y * 1e3, 3),
+                fixed(z * 1e3, 3)
             );
         }
         // `expect final …`, evaluated after the last statement.
@@ -337,13 +337,33 @@ impl RunReport {
         }
         let _ = writeln!(
             s,
-            "{} after {:.3} s ({} steps, {} backend)",
+            "{} after {:.3} s ({}, {} backend)",
             if self.ok() { "ok" } else { "failed" },
             self.t_end_s,
-            self.steps,
+            dexl_lang::diag::count(self.steps, "step", "steps"),
             self.backend
         );
         s
+    }
+}
+
+/// `v` with `digits` decimals; a value that rounds to zero prints without a
+/// sign (`0.000`, not `-0.000`).
+pub fn fixed(v: f64, digits: usize) -> String {
+    let t = format!("{v:.digits$}");
+    match t.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+        _ => t,
+    }
+}
+
+/// [`fixed`] without trailing zeros: `15`, `0.15`, `0.001` (as a script writes them).
+pub fn trimmed(v: f64, digits: usize) -> String {
+    let t = fixed(v, digits);
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
     }
 }
 
@@ -392,41 +412,92 @@ fn render_report(r: &Value) -> String {
             if let Some(why) = r["reason"].as_str() {
                 let _ = writeln!(s, "  {why}");
             }
-            for c in r["contacts"].as_array().into_iter().flatten() {
+            let contacts: Vec<&Value> = r["contacts"].as_array().into_iter().flatten().collect();
+            // One table: the name column as wide as the longest name.
+            let w = contacts
+                .iter()
+                .map(|c| c["name"].as_str().unwrap_or("?").chars().count())
+                .max()
+                .unwrap_or(0)
+                .max(4);
+            let num = |v: &Value| fixed(v.as_f64().unwrap_or(f64::NAN), 4);
+            for c in contacts {
                 let _ = writeln!(
                     s,
-                    "  {:<4} normal {:>8.4} N  tangential {:>8.4} N  margin {:>8.4} N",
+                    "  {:<w$} normal {:>8} N  tangential {:>8} N  margin {:>8} N",
                     c["name"].as_str().unwrap_or("?"),
-                    c["normal_N"].as_f64().unwrap_or(f64::NAN),
-                    c["tangential_N"].as_f64().unwrap_or(f64::NAN),
-                    c["margin_N"].as_f64().unwrap_or(f64::NAN)
+                    num(&c["normal_N"]),
+                    num(&c["tangential_N"]),
+                    num(&c["margin_N"]),
                 );
             }
             if let Some(sq) = r["squeeze_N"].as_array() {
                 let v: Vec<String> = sq
                     .iter()
-                    .map(|x| format!("{:.1}", x.as_f64().unwrap_or(f64::NAN) * 1e3))
+                    .map(|x| fixed(x.as_f64().unwrap_or(f64::NAN), 4))
                     .collect();
                 let _ = writeln!(
                     s,
-                    "  internal (pairwise squeeze) forces: ({}) mN",
+                    "  internal (pairwise squeeze) forces: ({}) N",
                     v.join(", ")
                 );
             }
             if let Some(b) = r.get("barkat") {
-                let _ = writeln!(s, "  securing efforts S: {}", b["securing"]);
-                let _ = writeln!(s, "  joint variations δq: {}", b["delta_q"]);
+                // Per joint: prismatic S in N, δq in mm; revolute S in N·m, δq in deg.
+                let joints: Vec<(&str, bool)> = b["joints"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .map(|j| {
+                        (
+                            j["finger"].as_str().unwrap_or("?"),
+                            j["prismatic"].as_bool() == Some(true),
+                        )
+                    })
+                    .collect();
+                let row = |key: &str, unit: fn(bool) -> (&'static str, f64)| -> String {
+                    b[key]
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                        .enumerate()
+                        .map(|(i, v)| {
+                            let (name, prismatic) = joints.get(i).copied().unwrap_or(("?", false));
+                            let (u, k) = unit(prismatic);
+                            format!(
+                                "{name} {} {u}",
+                                fixed(v.as_f64().unwrap_or(f64::NAN) * k, 4)
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                let _ = writeln!(
+                    s,
+                    "  securing efforts S: {}",
+                    row("securing", |p| if p { ("N", 1.0) } else { ("N·m", 1.0) })
+                );
+                let _ = writeln!(
+                    s,
+                    "  joint variations δq: {}",
+                    row("delta_q", |p| if p {
+                        ("mm", 1e3)
+                    } else {
+                        ("deg", 180.0 / std::f64::consts::PI)
+                    })
+                );
             }
         }
         Some("pose") => {
             let p = &r["position_m"];
+            let mm = |v: &Value| fixed(v.as_f64().unwrap_or(f64::NAN) * 1e3, 3);
             let _ = writeln!(
                 s,
-                "pose of {}: ({:.3}, {:.3}, {:.3}) mm",
+                "pose of {}: ({}, {}, {}) mm",
                 r["body"].as_str().unwrap_or("?"),
-                p[0].as_f64().unwrap_or(f64::NAN) * 1e3,
-                p[1].as_f64().unwrap_or(f64::NAN) * 1e3,
-                p[2].as_f64().unwrap_or(f64::NAN) * 1e3
+                mm(&p[0]),
+                mm(&p[1]),
+                mm(&p[2])
             );
         }
         Some("joints") => {
@@ -440,9 +511,9 @@ fn render_report(r: &Value) -> String {
                     .map(|(i, x)| {
                         let x = x.as_f64().unwrap_or(f64::NAN);
                         match (any_prismatic, prismatic(i)) {
-                            (false, _) => format!("{:.2}", x.to_degrees()),
-                            (true, false) => format!("{:.2} deg", x.to_degrees()),
-                            (true, true) => format!("{:.3} mm", x * 1e3),
+                            (false, _) => fixed(x.to_degrees(), 2),
+                            (true, false) => format!("{} deg", fixed(x.to_degrees(), 2)),
+                            (true, true) => format!("{} mm", fixed(x * 1e3, 3)),
                         }
                     })
                     .collect();
@@ -519,9 +590,9 @@ pub fn si(v: f64, q: &Measured) -> String {
             component: C::Fx | C::Fy | C::Fz,
         }
         | Measured::FingerForce { .. } => {
-            format!("{:.1} mN", v * 1e3)
+            format!("{} N", trimmed(v, 4))
         }
-        Measured::ObjectWrench { .. } => format!("{:.1} mN*mm", v * 1e6),
+        Measured::ObjectWrench { .. } => format!("{} N·mm", trimmed(v * 1e3, 3)),
         Measured::JointValue { .. } => format!("{:.3} deg", v.to_degrees()),
         Measured::Distance { .. } | Measured::Depth { .. } | Measured::Position { .. } => {
             format!("{:.3} mm", v * 1e3)
@@ -713,7 +784,12 @@ pub fn report(
             let mut v = json!({
                 "kind": "grasp",
                 "object": program.grasps[gi].object,
-                "contacts": contacts.len(),
+                // An array as in every report (here without forces).
+                "contacts": contacts.iter().map(|c| json!({
+                    "name": c.name,
+                    "model": format!("{:?}", c.model),
+                    "mu": c.mu,
+                })).collect::<Vec<_>>(),
                 "rank": grip.rank,
                 "internal_dim": grip.internal_dim(),
                 "force_closure": closure.force_closure,
@@ -828,6 +904,15 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
         );
     };
     let grav = Vector3::from(program.settings.gravity_m_s2) * obj.mass_kg;
+    let joints: Vec<Value> = model
+        .fingers
+        .iter()
+        .flat_map(|f| {
+            f.joints.iter().map(move |j| {
+                json!({"finger": f.name, "prismatic": j.kind == barkat::JointKind::Prismatic})
+            })
+        })
+        .collect();
     let problem = BarkatProblem::new(bc, Vector3::from(obj.center_of_mass_m), grav, model);
     match barkat::solve(&problem) {
         Ok(s) => json!({
@@ -846,6 +931,7 @@ fn barkat_report(program: &Program, gi: usize, contacts: &[Contact], s_max: Opti
             "barkat": {
                 "securing": s.securing(),
                 "delta_q": s.delta_q(),
+                "joints": joints,
                 "displacement_m": [s.displacement.translation.x, s.displacement.translation.y, s.displacement.translation.z],
                 "rotation_rad": [s.displacement.rotation.x, s.displacement.rotation.y, s.displacement.rotation.z],
             },

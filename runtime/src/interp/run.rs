@@ -30,7 +30,7 @@ pub struct RunOptions {
 /// Executes checked programs.
 pub struct Interpreter {
     pub(super) program: Arc<Program>,
-    options: RunOptions,
+    pub(super) options: RunOptions,
     pub(super) t: f64,
     pub(super) poses: Vec<Pose>,
     loads: Vec<Wrench>,

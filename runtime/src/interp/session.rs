@@ -104,10 +104,16 @@ impl Session {
 
     /// A run error rendered against the fragments and stdlib files it points into.
     pub fn render_run_error(&self, e: &RunError) -> String {
+        self.run_error_diagnostics(e).render()
+    }
+
+    /// A run error as a diagnostic against the fragments and stdlib files it
+    /// points into (for its JSON form, with line:column spans).
+    pub fn run_error_diagnostics(&self, e: &RunError) -> dexl_lang::Diagnostics {
         let sources = match self.program() {
             Some(p) => self.fragments.sources(p),
             None => Vec::new(),
         };
-        dexl_lang::run_error::render(&sources, e)
+        dexl_lang::run_error::diagnostics(&sources, e)
     }
 }

@@ -100,6 +100,9 @@ impl Interpreter {
             joints: Vec::new(),
             probes: Vec::new(),
         };
+        if self.t == 0.0 && self.steps == 0 && !self.options.feasibility_only {
+            self.record_start(&mut plan, &bounds, &w0, m, sink)?;
+        }
         for k in 1..=n_steps {
             let mut tl = (k as f64 * dt).min(motion.duration());
             if let Some(w) = &watch {
@@ -342,6 +345,40 @@ impl Interpreter {
         }
         self.sense_plan(&mut s);
         s
+    }
+
+    /// The run's first record: the state at t = 0, before the first step, with
+    /// the forces the move's plan gives there. None when those forces fail their
+    /// checks (the first step reports it).
+    fn record_start(
+        &mut self,
+        plan: &mut ForcePlan,
+        bounds: &program::Bounds,
+        w: &Wrench,
+        m: &program::Move,
+        sink: &mut dyn TraceSink,
+    ) -> Result<(), RunError> {
+        let contacts = self.contacts_obj();
+        let Ok(limits) = self.contact_limits(&contacts) else {
+            return Ok(());
+        };
+        let Ok(sol) = plan.solve(&contacts, w, bounds, &limits, m.span) else {
+            return Ok(());
+        };
+        if !matches!(self.check_forces(&sol, &limits, m.span, &[]), Ok(None)) {
+            return Ok(());
+        }
+        let g = self.grasp.as_mut().expect("established");
+        let saved = g.forces.replace(sol);
+        let record = self.trace_record(self.moves_done, m.load.as_ref());
+        self.grasp.as_mut().expect("established").forces = saved;
+        sink.record(&record).map_err(|e| {
+            RunError::new(
+                "dexl::run::trace",
+                format!("cannot write the trace: {e}"),
+                "check the trace file",
+            )
+        })
     }
 
     pub(super) fn trace_record(

@@ -90,6 +90,11 @@ pub trait TraceSink {
     fn record(&mut self, r: &TraceRecord) -> io::Result<()>;
     /// Pushes everything written so far to its destination.
     fn flush(&mut self) -> io::Result<()>;
+    /// Ends the trace: what a trace of no records still holds (a CSV header),
+    /// then [`TraceSink::flush`].
+    fn finish(&mut self) -> io::Result<()> {
+        self.flush()
+    }
 }
 
 /// Discards every record (runs without `--trace`).
@@ -129,7 +134,12 @@ impl<W: Write> StreamSink<W> {
         }
     }
 
+    /// The CSV header of a record with `fingers` (its finger entries).
     fn csv_header(r: &TraceRecord) -> String {
+        Self::csv_header_of(&r.fingers)
+    }
+
+    fn csv_header_of(fingers: &[FingerRecord]) -> String {
         let mut h = vec![
             "t".to_string(),
             "move".into(),
@@ -150,7 +160,7 @@ impl<W: Write> StreamSink<W> {
             "ext_my".into(),
             "ext_mz".into(),
         ];
-        for f in &r.fingers {
+        for f in fingers {
             let n = &f.name;
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
@@ -200,8 +210,8 @@ impl<W: Write> StreamSink<W> {
 }
 
 fn fmt_f(x: f64) -> String {
-    // Shortest representation that round-trips.
-    format!("{x:e}")
+    // Plain decimal (`1`, `-0.15`, `0.000001`), the shortest that round-trips.
+    format!("{x}")
 }
 
 impl<W: Write> TraceSink for StreamSink<W> {
@@ -222,6 +232,15 @@ impl<W: Write> TraceSink for StreamSink<W> {
     }
 
     fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        if self.format == TraceFormat::Csv && !self.header_written {
+            // A run of no steps: the object's columns (no finger was recorded).
+            writeln!(self.out, "{}", Self::csv_header_of(&[]))?;
+            self.header_written = true;
+        }
         self.out.flush()
     }
 }
@@ -291,5 +310,33 @@ mod tests {
         assert!(lines.iter().all(|l| l.split(',').count() == width));
         let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
         assert_eq!(x, -0.15);
+    }
+
+    #[test]
+    fn csv_numbers_are_plain_decimals() {
+        let mut s = StreamSink::new(Vec::new(), TraceFormat::Csv);
+        s.record(&record()).unwrap();
+        let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
+        let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        // t, move, x, y, z, qw: 0.001, 0, 0, 0, -0.15, 1 — no exponents.
+        assert_eq!(&row[..6], &["0.001", "0", "0", "0", "-0.15", "1"]);
+        assert!(row
+            .iter()
+            .all(|c| !c.contains('e') || c.chars().all(char::is_alphabetic)));
+    }
+
+    #[test]
+    fn csv_of_no_records_has_a_header() {
+        let mut s = StreamSink::new(Vec::new(), TraceFormat::Csv);
+        s.finish().unwrap();
+        let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
+        assert_eq!(text.lines().count(), 1);
+        assert!(text.starts_with("t,move,x,y,z,qw"));
+        // Finishing again after records adds nothing.
+        let mut s = StreamSink::new(Vec::new(), TraceFormat::Csv);
+        s.record(&record()).unwrap();
+        s.finish().unwrap();
+        let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
+        assert_eq!(text.lines().count(), 2);
     }
 }

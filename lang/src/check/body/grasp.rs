@@ -139,6 +139,11 @@ impl Checker {
             ok = false;
         }
         if !ok || contacts.is_empty() {
+            // The grasp is reported already: what follows is checked as if it
+            // held an object (no `move::no_grasp` for every later move), but
+            // against no grasp.
+            self.grasp = None;
+            self.grasp_failed = true;
             return;
         }
         let idx = self.prog.grasps.len();
@@ -151,6 +156,7 @@ impl Checker {
             span,
         });
         self.grasp = Some(idx);
+        self.grasp_failed = false;
         self.push_statements(vec![Statement::Grasp { grasp: idx, span }], g.span);
     }
 

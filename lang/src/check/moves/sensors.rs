@@ -60,6 +60,9 @@ impl Checker {
         ) {
             return true;
         }
+        if self.grasp.is_none() && self.grasp_failed {
+            return true; // maybe a finger of the grasp that did not check
+        }
         let is_finger = self
             .grasp
             .and_then(|g| self.prog.grasps.get(g))
