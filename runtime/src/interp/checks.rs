@@ -133,12 +133,20 @@ impl Interpreter {
             let tau = &tl.jt * fi;
             for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
                 if t.abs() > lim * (1.0 + CHECK_TOL) {
+                    // The joint as the hand names it (`q2`), else its number.
+                    let joint = self.program.grasps[g.index]
+                        .hand
+                        .as_deref()
+                        .and_then(|h| self.program.hand(h))
+                        .zip(c.finger)
+                        .and_then(|(h, fi)| h.fingers.get(fi)?.joints.get(j))
+                        .map_or_else(|| format!("{}", j + 1), |jt| format!("`{}`", jt.name));
                     return Err(RunError::new(
                         "dexl::grasp::torque_limit",
                         format!(
                             "finger `{}` joint {} needs {:.4} N·m, {:.0}% over its limit of {lim:.4} N·m",
                             c.name,
-                            j + 1,
+                            joint,
                             t.abs(),
                             (t.abs() / lim - 1.0) * 100.0
                         ),

@@ -134,9 +134,19 @@ pub fn force_area(area: &program::ForceArea) -> Result<ForceArea, RunError> {
 }
 
 fn stability_error(e: StabilityError, span: Span) -> RunError {
+    // The search's own words (corner wrenches, λ) come after a plain sentence.
+    let message = match &e {
+        StabilityError::CornerNotCompensable { contact, best, required, .. }
+        | StabilityError::NoCommonInternalForce { contact, best, required, .. } => format!(
+            "no internal forces hold the object stably under every load of the force area: at best `{contact}` keeps {} N of the {} N stability asked for (search: {e})",
+            sig(*best),
+            sig(*required)
+        ),
+        _ => e.to_string(),
+    };
     RunError::new(
         e.code(),
-        e.to_string(),
+        message,
         "lower the required stability or security, add friction, or move the contacts",
     )
     .at(span)
