@@ -22,7 +22,8 @@ use std::process::ExitCode;
 #[command(
     name = "dexl",
     version,
-    about = "Task-level programming of multi-fingered hands"
+    about = "Task-level programming of multi-fingered hands",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
@@ -31,6 +32,13 @@ struct Cli {
     #[arg(long, global = true, value_enum, default_value_t, value_name = "WHEN")]
     color: term::ColorChoice,
 }
+
+/// The exit codes, as `--help` states them.
+const EXIT_CODES: &str = "Exit codes:
+  0  the script is valid (check), formatted (fmt), or ran and met every expectation (run)
+  1  the script is invalid or infeasible, not formatted (fmt --check), or the run failed
+  2  usage error, or a file that cannot be read or written
+  130  a run stopped by Ctrl-C (after the step under way, the trace complete)";
 
 #[derive(Subcommand)]
 enum Command {
@@ -120,7 +128,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Check { files, json } => check(&files, json, cli.color.stderr()),
-        Command::Fmt { file, check } => fmt(&file, check),
+        Command::Fmt { file, check } => fmt(&file, check, &term::handler(cli.color.stderr())),
         Command::Run {
             file,
             backend,
@@ -177,8 +185,10 @@ impl BackendArg {
 }
 
 fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
+    let handler = &term::handler(color);
     let mut status = 0u8;
-    let mut programs = Vec::new();
+    // With `--json`: per file the checked program, or its diagnostics.
+    let mut outputs = Vec::new();
     for f in files {
         let bytes = match std::fs::read(f) {
             Ok(b) => b,
@@ -192,41 +202,53 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
         match dexl_lang::check_bytes(&name, &bytes) {
             Ok(p) => {
                 let text = String::from_utf8_lossy(&bytes);
-                if let Some(d) = run::feasibility(&p, &name, &text) {
-                    out::err!("{d}");
+                if let Some(e) = run::infeasibility(&p) {
+                    let sources = dexl_lang::run_error::sources(&p, &name, &text);
+                    let d = dexl_lang::run_error::diagnostics(&sources, &e);
+                    out::err!("{}", d.render_with(handler));
                     out::errln!("{name}: physically infeasible");
                     status = status.max(1);
+                    if json {
+                        let mut v = d.to_json();
+                        v["status"] = "infeasible".into();
+                        outputs.push(v);
+                    }
                 } else if json {
-                    programs.push(p);
+                    match serde_json::to_value(&p) {
+                        Ok(v) => outputs.push(v),
+                        Err(e) => {
+                            eprintln!("dexl: cannot serialise the program: {e}");
+                            return ExitCode::from(2);
+                        }
+                    }
                 } else {
                     out::errln!("{name}: ok");
                 }
             }
             Err(d) => {
-                out::err!("{}", d.render_with(&term::handler(color)));
-                out::errln!("{name}: {} error(s)", d.len());
+                out::err!("{}", d.render_with(handler));
+                out::errln!(
+                    "{name}: {}",
+                    dexl_lang::diag::count(d.len(), "error", "errors")
+                );
                 status = status.max(1);
+                if json {
+                    outputs.push(d.to_json());
+                }
             }
         }
     }
     if json {
-        let out = if programs.len() == 1 {
-            serde_json::to_string_pretty(&programs[0])
-        } else {
-            serde_json::to_string_pretty(&programs)
-        };
-        match out {
-            Ok(s) => out::stdout(&(s + "\n")),
-            Err(e) => {
-                out::errln!("dexl: cannot serialise the program: {e}");
-                return ExitCode::from(2);
-            }
+        match outputs.len() {
+            0 => {}
+            1 => run::print_json(&outputs[0]),
+            _ => run::print_json(&serde_json::Value::Array(outputs)),
         }
     }
     ExitCode::from(status)
 }
 
-fn fmt(file: &PathBuf, check: bool) -> ExitCode {
+fn fmt(file: &PathBuf, check: bool, handler: &miette::GraphicalReportHandler) -> ExitCode {
     let bytes = match std::fs::read(file) {
         Ok(b) => b,
         Err(e) => {
@@ -238,7 +260,8 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
         out::errln!("dexl: {} is not valid UTF-8", file.display());
         return ExitCode::from(2);
     };
-    match dexl_lang::format_source(&text) {
+    let name = file.display().to_string();
+    match dexl_lang::format_source_named(&name, &text) {
         Ok(out) => {
             if check {
                 if out == text {
@@ -260,7 +283,11 @@ fn fmt(file: &PathBuf, check: bool) -> ExitCode {
             }
         }
         Err(d) => {
-            out::err!("{}", d.render());
+            out::err!("{}", d.render_with(handler));
+            out::errln!(
+                "{name}: {}",
+                dexl_lang::diag::count(d.len(), "error", "errors")
+            );
             ExitCode::from(1)
         }
     }

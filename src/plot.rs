@@ -376,4 +376,11 @@ impl dexl_runtime::interp::trace::TraceSink for Tee {
             None => Ok(()),
         }
     }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.0.finish()?;
+        match &mut self.1 {
+            Some(s) => s.finish(),
+            None => Ok(()),
+        }
+    }
 }

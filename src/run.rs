@@ -4,7 +4,6 @@
 
 use crate::out;
 use dexl_lang::program::Backend;
-use dexl_lang::run_error::render_run_error;
 use dexl_lang::run_error::RunCode;
 use dexl_lang::Program;
 use dexl_runtime::interp::trace::{NullSink, StreamSink, TraceFormat, TraceSink};
@@ -35,10 +34,10 @@ pub struct RunConfig<'a> {
 }
 
 /// `dexl check`'s physical pass: runs every move of a checked program on the exact
-/// kinematic world (reports and expectations skipped) and returns the rendered
-/// diagnostic of the first infeasibility — an unreachable contact, a force outside
-/// its cone, a torque or normal-force limit — or `None` when the task is feasible.
-pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> {
+/// kinematic world (reports and expectations skipped) and returns the first
+/// infeasibility — an unreachable contact, a force outside its cone, a torque or
+/// normal-force limit — or `None` when the task is feasible.
+pub fn infeasibility(program: &Program) -> Option<dexl_lang::run_error::RunError> {
     let mut interp = Interpreter::new(
         program.clone(),
         RunOptions {
@@ -47,10 +46,16 @@ pub fn feasibility(program: &Program, name: &str, text: &str) -> Option<String> 
             ..RunOptions::default()
         },
     );
-    let report = interp.run(&mut NullSink);
-    report
-        .error
-        .map(|e| render_run_error(program, name, text, &e))
+    interp.run(&mut NullSink).error
+}
+
+/// Prints `v` as pretty JSON on stdout (a closed pipe is not an error).
+pub fn print_json(v: &serde_json::Value) {
+    match serde_json::to_string_pretty(v) {
+        // A failed write ends the process with exit 2 (quietly for a closed pipe).
+        Ok(s) => out::stdout(&(s + "\n")),
+        Err(e) => out::errln!("dexl: cannot serialise the output: {e}"),
+    }
 }
 
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
@@ -87,7 +92,13 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     };
     if let Err(d) = checked {
         out::err!("{}", d.render_with(&crate::term::handler(cfg.color)));
-        out::errln!("{name}: {} error(s)", d.len());
+        out::errln!(
+            "{name}: {}",
+            dexl_lang::diag::count(d.len(), "error", "errors")
+        );
+        if cfg.json {
+            print_json(&d.to_json());
+        }
         return ExitCode::from(1);
     }
     // `--plot` without a JSON-lines `--trace` plots a trace written beside it.
@@ -141,7 +152,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         Some(e) if e.code == RunCode::Interrupted && stop.is_set() => INTERRUPTED,
         Some(_) => 1,
     };
-    if let Err(e) = sink.flush() {
+    if let Err(e) = sink.finish() {
         out::errln!("dexl: cannot write the trace: {e}");
         status = 2;
     }
@@ -161,7 +172,13 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
     }
     let text = if cfg.json {
-        match serde_json::to_string_pretty(&report.to_json()) {
+        let mut v = report.to_json();
+        if let Some(e) = &report.error {
+            // The error's span with line:column, as in `check --json`.
+            let d = session.run_error_diagnostics(e).to_json();
+            v["error"]["span"] = d["diagnostics"][0]["span"].clone();
+        }
+        match serde_json::to_string_pretty(&v) {
             Ok(s) => s + "\n",
             Err(e) => {
                 out::errln!("dexl: cannot serialise the report: {e}");
@@ -176,7 +193,12 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         out::stdout(&text);
     }
     if let Some(e) = &report.error {
-        out::err!("{}", session.render_run_error(e));
+        out::err!(
+            "{}",
+            session
+                .run_error_diagnostics(e)
+                .render_with(&crate::term::handler(cfg.color))
+        );
     }
     ExitCode::from(status)
 }

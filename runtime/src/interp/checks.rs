@@ -67,7 +67,11 @@ impl Interpreter {
                         sol.tangential[i],
                         c.mu * sol.normal[i]
                     ),
-                    "raise the internal forces, add friction, or choose `min_normal` / `max_margin`",
+                    if c.mu == 0.0 {
+                        format!("`{}` has μ = 0: no squeeze gives it a tangential force; give it friction (`mu = 0.5`) or place the contacts so that normal forces alone hold the object", c.name)
+                    } else {
+                        "raise the internal forces, add friction, or choose `min_normal` / `max_margin`".to_string()
+                    },
                 )
                 .at(span);
                 if !watched {
@@ -88,7 +92,11 @@ impl Interpreter {
                             (m_n - limit) * 1e3,
                             limit * 1e3
                         ),
-                        "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`",
+                        if c.mu_torsion == 0.0 {
+                            format!("`{}` has mu_torsion = 0: pressing harder cannot resist the moment about its normal; give it torsional friction (`mu_torsion = 1 mm`) or add a contact", c.name)
+                        } else {
+                            "raise the internal forces or mu_torsion, or choose `min_normal` / `max_margin`".to_string()
+                        },
                     )
                     .at(span);
                     if !watched {
@@ -126,12 +134,19 @@ impl Interpreter {
             let tau = &tl.jt * fi;
             for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
                 if t.abs() > lim * (1.0 + CHECK_TOL) {
+                    // The joint as the hand names it (`q2`), else its number.
+                    let joint = self.program.grasps[g.index]
+                        .hand
+                        .map(|h| &self.program[h])
+                        .zip(c.finger)
+                        .and_then(|(h, fi)| h.fingers.get(fi)?.joints.get(j))
+                        .map_or_else(|| format!("{}", j + 1), |jt| format!("`{}`", jt.name));
                     return Err(RunError::new(
                         RunCode::GraspTorqueLimit,
                         format!(
                             "finger `{}` joint {} needs {:.4} N·m, {:.0}% over its limit of {lim:.4} N·m",
                             c.name,
-                            j + 1,
+                            joint,
                             t.abs(),
                             (t.abs() / lim - 1.0) * 100.0
                         ),

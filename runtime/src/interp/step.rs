@@ -228,6 +228,11 @@ impl Interpreter {
         let no_slip = vec![false; steps_out.len()];
         let watched = watch.as_ref().map_or(&no_slip[..], |w| &w.slip[..]);
         let mut taken = 0;
+        if *k == 1 && self.t == 0.0 && self.steps == 0 && !self.options.feasibility_only {
+            // The run's first record, t = 0: the forces the first move plans there.
+            let w0 = self.external_wrench(m.load.as_ref());
+            self.record_start(plan, bounds, &w0, m, sink)?;
+        }
         while *k <= n_steps && stop.is_none() {
             if taken == budget || self.pause_requested() {
                 return Ok(false);
@@ -521,6 +526,40 @@ impl Interpreter {
         }
         self.sense_plan(&mut s);
         s
+    }
+
+    /// The run's first record: the state at t = 0, before the first step, with
+    /// the forces the move's plan gives there. None when those forces fail their
+    /// checks (the first step reports it).
+    fn record_start(
+        &mut self,
+        plan: &mut ForcePlan,
+        bounds: &program::Bounds,
+        w: &Wrench,
+        m: &program::Move,
+        sink: &mut dyn TraceSink,
+    ) -> Result<(), RunError> {
+        let contacts = self.contacts_obj();
+        let Ok(limits) = self.contact_limits(&contacts) else {
+            return Ok(());
+        };
+        let Ok(sol) = plan.solve(&contacts, w, bounds, &limits, m.span) else {
+            return Ok(());
+        };
+        if !matches!(self.check_forces(&sol, &limits, m.span, &[]), Ok(None)) {
+            return Ok(());
+        }
+        let g = self.grasp.as_mut().expect("established");
+        let saved = g.forces.replace(sol);
+        let record = self.trace_record(self.moves_done, m.load.as_ref(), false);
+        self.grasp.as_mut().expect("established").forces = saved;
+        sink.record(&record).map_err(|e| {
+            RunError::new(
+                RunCode::Trace,
+                format!("cannot write the trace: {e}"),
+                "check the trace file",
+            )
+        })
     }
 
     pub(super) fn trace_record(

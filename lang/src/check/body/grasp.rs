@@ -143,12 +143,15 @@ impl Checker {
             self.err(d);
             ok = false;
         }
-        let Some(object) = self.prog.object_id(&g.object.text) else {
+        let object = self.prog.object_id(&g.object.text);
+        let Some(object) = object.filter(|_| ok && !contacts.is_empty()) else {
+            // The grasp is reported already: what follows is checked as if it
+            // held an object (no `move::no_grasp` for every later move), but
+            // against no grasp.
+            self.grasp = None;
+            self.grasp_failed = true;
             return;
         };
-        if !ok || contacts.is_empty() {
-            return;
-        }
         let idx = GraspId::of(self.prog.grasps.len());
         let span = self.sp(g.span);
         self.prog.grasps.push(Grasp {
@@ -159,6 +162,7 @@ impl Checker {
             span,
         });
         self.grasp = Some(idx);
+        self.grasp_failed = false;
         self.push_statements(vec![Statement::Grasp { grasp: idx, span }], g.span);
     }
 

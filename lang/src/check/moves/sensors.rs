@@ -234,6 +234,15 @@ impl Checker {
             })
         };
         let (fa, fb) = (finger(self, a), finger(self, b));
+        let body = |c: &Self, n: &Name| {
+            matches!(
+                c.names.get(&n.text),
+                Some((Kind::Object | Kind::Fixture, _))
+            )
+        };
+        if self.grasp.is_none() && self.grasp_failed && !(body(self, a) && body(self, b)) {
+            return None; // maybe a finger of the grasp that did not check
+        }
         if fa.is_none() && fb.is_none() {
             let ra = self.body_ref(a, "a body");
             let rb = self.body_ref(b, "a body");
