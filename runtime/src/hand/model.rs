@@ -467,7 +467,8 @@ impl FingerModel {
                     j.limits.lo, j.limits.hi
                 )));
             }
-            if !(j.effort_max.is_finite() && j.effort_max > 0.0) {
+            // +∞ is a joint without an effort limit (the script wrote none).
+            if j.effort_max.is_nan() || j.effort_max <= 0.0 {
                 return Err(bad(format!(
                     "effort limit {} must be positive",
                     j.effort_max
