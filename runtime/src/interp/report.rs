@@ -286,15 +286,21 @@ impl RunReport {
     pub fn entries_text(&self) -> String {
         let mut s = String::new();
         self.entry_lines(&mut s);
+        self.final_expect_lines(&mut s);
+        s
+    }
+
+    /// The `expect final …` lines, evaluated after the last statement: the
+    /// expectations that have no place in [`RunReport::order`].
+    fn final_expect_lines(&self, s: &mut String) {
         let listed = self
             .order
             .iter()
             .filter(|e| matches!(e, Entry::Expect(_)))
             .count();
         for e in self.expects.iter().skip(listed) {
-            expect_line(&mut s, e);
+            expect_line(s, e);
         }
-        s
     }
 
     fn entry_lines(&self, s: &mut String) {
@@ -341,15 +347,7 @@ impl RunReport {
                 fixed(z * 1e3, 3)
             );
         }
-        // `expect final …`, evaluated after the last statement.
-        let listed = self
-            .order
-            .iter()
-            .filter(|e| matches!(e, Entry::Expect(_)))
-            .count();
-        for e in self.expects.iter().skip(listed) {
-            expect_line(&mut s, e);
-        }
+        self.final_expect_lines(&mut s);
         let _ = writeln!(
             s,
             "{} after {:.3} s ({}, {} backend)",
