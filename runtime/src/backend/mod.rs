@@ -294,6 +294,14 @@ pub trait Backend {
     fn settle(&self) -> Option<Settle> {
         None
     }
+
+    /// Whether this is a physics world of the grasp's own (rapier): it lives from
+    /// move to move of one grasp, is pushed with the planned forces from its first
+    /// step, and its departures from the plan are observed. Styx runs its own
+    /// controller and the kinematic world is the plan, so they say no.
+    fn is_physical(&self) -> bool {
+        false
+    }
 }
 
 /// What a physics backend's settling did before its first step: the fingers

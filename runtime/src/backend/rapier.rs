@@ -561,6 +561,10 @@ impl Backend for RapierBackend {
         "rapier"
     }
 
+    fn is_physical(&self) -> bool {
+        true
+    }
+
     fn kind(&self) -> BackendKind {
         BackendKind::Dynamic
     }

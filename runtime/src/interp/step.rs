@@ -121,7 +121,7 @@ impl Interpreter {
                 .map_err(|e| backend_error(e, m.span))?,
         };
         let settled_before = backend.settle().is_some();
-        let physical = backend.name() == "rapier";
+        let physical = backend.is_physical();
         if physical {
             // A physics world is pushed with the plan's forces from its first step:
             // solve them for the grasp as it is.
@@ -396,7 +396,7 @@ impl Interpreter {
             }
             summary.physics = Some(o.summary);
         }
-        if self.backend() == backend::Choice::Rapier {
+        if backend.is_physical() {
             self.live = Some((m.grasp.index(), backend));
         }
         let has_timeout = watch.as_ref().and_then(Watch::timeout);
