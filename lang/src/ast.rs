@@ -11,8 +11,9 @@ pub use crate::units::UnitOp;
 /// A unit as written: factors joined by `*` and `/`, each with a power (`m/s^2`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnitExpr {
-    /// (operator before the factor, symbol, power); the first operator is `Mul`.
-    pub factors: Vec<(UnitOp, String, i8)>,
+    /// (operator before the factor, where its symbol is written, power); the
+    /// first operator is `Mul`.
+    pub factors: Vec<(UnitOp, Sp, i8)>,
     /// Where.
     pub span: Sp,
 }
@@ -64,7 +65,7 @@ pub enum Item {
         span: Sp,
     },
     /// `object` or `fixture` definition.
-    Body(BodyDef),
+    Body(Box<BodyDef>),
     /// `hand` definition.
     Hand(HandDef),
     /// `grasp` definition.
@@ -335,14 +336,14 @@ pub enum Stmt {
     },
     /// `report …`.
     Report(ReportDef),
-    /// `expect …`.
-    Expect(ExpectDef),
+    /// `expect …` (boxed: the largest statement, and the rarest).
+    Expect(Box<ExpectDef>),
     /// `load OBJ force … moment …`.
     Load {
         /// Object.
         object: Name,
-        /// Wrench.
-        wrench: WrenchDef,
+        /// Wrench (boxed: two expressions, in a rare statement).
+        wrench: Box<WrenchDef>,
         /// Span.
         span: Sp,
     },
@@ -397,13 +398,13 @@ pub enum Clause {
     /// `profile = name`.
     Profile(Name, Sp),
     /// `force spec [load …]`.
-    Force(ForceSpecDef, Option<WrenchDef>, Sp),
+    Force(ForceSpecDef, Option<Box<WrenchDef>>, Sp),
     /// `until cond`.
     Until(CondDef, Sp),
     /// `stiffness …`.
-    Stiffness(StiffDef, Sp),
+    Stiffness(Box<StiffDef>, Sp),
     /// `damping …`.
-    Damping(DampDef, Sp),
+    Damping(Box<DampDef>, Sp),
 }
 
 /// Force spec as written.
@@ -584,14 +585,12 @@ pub enum BinOp {
 /// Expression kinds.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ExprKind {
-    /// A number with an optional unit; `text` is the number as written.
+    /// A number with an optional unit (as written: the span's text).
     Quantity {
         /// Parsed value (may be ±∞ for huge literals: the checker reports it).
         value: f64,
-        /// As written.
-        text: String,
         /// Unit.
-        unit: Option<UnitExpr>,
+        unit: Option<Box<UnitExpr>>,
     },
     /// A name (variable, parameter or enum word like `hooke_jeeves`).
     Word(String),
@@ -600,7 +599,7 @@ pub enum ExprKind {
     /// `first op e op e …`, left to right, one precedence level.
     Chain(Box<Expr>, Vec<(BinOp, Expr)>),
     /// `(a, b, c) unit?`, or `(a) unit` with one element.
-    Tuple(Vec<Expr>, Option<UnitExpr>),
+    Tuple(Vec<Expr>, Option<Box<UnitExpr>>),
     /// `at pos rot … rpy …`.
     Pose(Box<Expr>, Vec<Orient>),
 }

@@ -48,33 +48,123 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
     // The fast grammar reads the text with whitespace and comments blanked
     // (see `ignorable_mask`); the builder reads span text from `text` itself.
     let (mask, blanked) = ignorable_mask(text);
-    let pairs = match FastParser::parse(Rule::file, &blanked) {
-        Ok(p) => p,
-        // Every syntax error, item by item (see `recover`).
-        Err(_) => return Err(recover::collect(text, file)),
-    };
     IGNORABLE.with(|m| *m.borrow_mut() = mask);
-    let mut b = Builder {
-        file,
-        text,
-        errors: Vec::new(),
-    };
-    let mut items = Vec::new();
-    for pair in pairs {
-        if pair.as_rule() == Rule::file {
-            for p in pair.into_inner() {
-                if p.as_rule() != Rule::EOI {
-                    items.push(b.item(p));
+    let built = build_batched(text, &blanked, file, BATCH_BYTES);
+    IGNORABLE.with(|m| m.borrow_mut().clear());
+    BASE.with(|b| b.set(0));
+    match built {
+        // Every syntax error, item by item (see `recover`).
+        None => Err(recover::collect(text, file)),
+        Some((items, errors)) if errors.is_empty() => Ok(Script { items }),
+        Some((_, errors)) => Err(errors),
+    }
+}
+
+/// Bytes of source parsed by one call of the fast grammar at least (the last
+/// batch may be shorter): pest keeps two tokens per pair of the text it parses,
+/// about sixty bytes per byte of source, so the text is parsed in batches of
+/// whole items and each batch is built into the AST before the next is parsed.
+const BATCH_BYTES: usize = 1 << 16;
+
+/// The items of `text` (blanked copy `blanked`), parsed batch by batch: a batch
+/// ends before an item that starts a line at bracket depth 0 once it holds
+/// `batch` bytes (see [`item_starts`]); when a batch does not parse, the whole
+/// text is parsed in one. `None` if it does not parse; the caller then collects
+/// its syntax errors. The items are
+/// those of a single parse of the whole text (a batch that parses is a
+/// sequence of whole items, `file = item*`; `batched_parse_agrees` checks it
+/// on every script of the suite with a cut before every item).
+fn build_batched(
+    text: &str,
+    blanked: &str,
+    file: u32,
+    batch: usize,
+) -> Option<(Vec<Item>, Vec<Diagnostic>)> {
+    // Room for every item from the start (an item per cut, at most one
+    // more): growing by doubling would hold both copies at once.
+    let mut items = Vec::with_capacity(item_starts(text, blanked).count() + 1);
+    let mut errors = Vec::new();
+    let mut from = 0;
+    let mut cuts = item_starts(text, blanked).peekable();
+    while from < text.len() || from == 0 {
+        let to = cuts
+            .by_ref()
+            .find(|&c| c > from && c - from >= batch)
+            .unwrap_or(text.len());
+        BASE.with(|b| b.set(from));
+        let pairs = match FastParser::parse(Rule::file, &blanked[from..to]) {
+            Ok(p) => p,
+            // A cut inside an item (a keyword that begins a line but continues
+            // the item before it: `use` / `hand` / `karlsruhe` on three lines, a
+            // move's `load force` clause on a line of its own): one batch.
+            Err(_) if batch < text.len() => return build_batched(text, blanked, file, usize::MAX),
+            Err(_) => return None,
+        };
+        let mut b = Builder {
+            file,
+            text: &text[from..to],
+            errors: Vec::new(),
+        };
+        for pair in pairs {
+            if pair.as_rule() == Rule::file {
+                for p in pair.into_inner() {
+                    if p.as_rule() != Rule::EOI {
+                        items.push(b.item(p));
+                    }
                 }
             }
         }
+        errors.append(&mut b.errors);
+        if to == text.len() {
+            break;
+        }
+        from = to;
     }
-    IGNORABLE.with(|m| m.borrow_mut().clear());
-    if b.errors.is_empty() {
-        Ok(Script { items })
-    } else {
-        Err(b.errors)
-    }
+    Some((items, errors))
+}
+
+/// Offsets where a line's first word begins an item or a statement
+/// (`recover::ITEM_WORDS`, `recover::STMT_WORDS`) at bracket depth 0: the
+/// places a batch may end. A wrong guess (a keyword at the start of a line
+/// inside an item) only makes a batch fail to parse (see [`build_batched`]).
+fn item_starts<'a>(text: &'a str, blanked: &'a str) -> impl Iterator<Item = usize> + 'a {
+    let t = text.as_bytes();
+    let b = blanked.as_bytes();
+    let mut depth = 0i64;
+    let mut i = 0;
+    let mut line_start = true;
+    std::iter::from_fn(move || {
+        while i < b.len() {
+            let at = i;
+            let c = b[i];
+            i += 1;
+            if t[at] == b'\n' {
+                line_start = true;
+                continue;
+            }
+            if c == b' ' {
+                continue;
+            }
+            let first = std::mem::take(&mut line_start);
+            match c {
+                b'(' | b'[' | b'{' => depth += 1,
+                b')' | b']' | b'}' => depth -= 1,
+                _ if first && depth == 0 && c.is_ascii_alphabetic() => {
+                    let end = b[at..]
+                        .iter()
+                        .position(|x| !(x.is_ascii_alphanumeric() || *x == b'_'))
+                        .map_or(b.len(), |k| at + k);
+                    let word = &blanked[at..end];
+                    i = end;
+                    if recover::ITEM_WORDS.contains(&word) || recover::STMT_WORDS.contains(&word) {
+                        return Some(at);
+                    }
+                }
+                _ => {}
+            }
+        }
+        None
+    })
 }
 
 /// The syntax error of the whole text, worded by the reference grammar (same
@@ -148,7 +238,8 @@ use syntax_error::syntax_error;
 
 struct Builder<'t> {
     file: u32,
-    /// The source text (the pairs' input is its blanked copy).
+    /// The source text of the batch being built (the pairs' input is its
+    /// blanked copy; their positions are relative to it, at [`BASE`] in the script).
     text: &'t str,
     errors: Vec<Diagnostic>,
 }
@@ -156,6 +247,8 @@ struct Builder<'t> {
 thread_local! {
     /// Per byte of the text being built: whitespace or inside a `//` comment.
     static IGNORABLE: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Offset in the script of the batch being built (see [`build_batched`]).
+    static BASE: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// The ignorable mask of `text` (per byte: ASCII whitespace or inside a `//`
@@ -215,8 +308,9 @@ fn ignorable_mask(text: &str) -> (Vec<bool>, String) {
 /// skipping may leave at its end.
 fn sp(p: &Pair<Rule>) -> Sp {
     let s = p.as_span();
-    let start = s.start();
-    let mut end = s.end();
+    let base = BASE.with(|b| b.get());
+    let start = base + s.start();
+    let mut end = base + s.end();
     IGNORABLE.with(|m| {
         let m = m.borrow();
         while end > start && m.get(end - 1).copied().unwrap_or(false) {
@@ -251,10 +345,11 @@ fn ops_between(input: &str, from: usize, to: usize) -> Gap {
     if bytes.is_empty() {
         return g;
     }
+    let base = BASE.with(|b| b.get());
     IGNORABLE.with(|m| {
         let m = m.borrow();
         for (i, b) in bytes.iter().enumerate() {
-            if m.get(from + i).copied().unwrap_or(false) {
+            if m.get(base + from + i).copied().unwrap_or(false) {
                 continue;
             }
             if g.first.is_none() {

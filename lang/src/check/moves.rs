@@ -266,10 +266,12 @@ impl Checker {
             force: force.map(|f| f.0),
             load,
             until: until.map(|u| u.0),
-            stiffness: stiffness.map(|(matrix, diagonal, _)| Stiffness {
-                matrix,
-                diagonal,
-                damping: damping.map(|d| d.0),
+            stiffness: stiffness.map(|(matrix, diagonal, _)| {
+                Box::new(Stiffness {
+                    matrix,
+                    diagonal,
+                    damping: damping.map(|d| d.0),
+                })
             }),
             call_stack: self.call_stack.clone(),
             span: self.sp(m.span),

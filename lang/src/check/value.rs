@@ -20,8 +20,8 @@ pub(crate) enum Value {
     Num(f64, Dimension),
     /// A vector, all components of one dimension.
     Vector(Vec<f64>, Dimension),
-    /// A pose.
-    Pose(Placement),
+    /// A pose (boxed: most bound values are scalars and vectors).
+    Pose(Box<Placement>),
     /// A bare word that is not a bound name (an enum word like `hooke_jeeves`).
     Word(String),
 }
@@ -43,7 +43,9 @@ pub const MAX_LENGTH_M: f64 = 1e3;
 
 impl Checker {
     fn unit_of(&mut self, u: &UnitExpr) -> Option<(f64, Dimension)> {
-        match compound_unit(u.factors.iter().map(|(op, s, p)| (*op, s.as_str(), *p))) {
+        let unit = compound_unit(u.factors.iter().map(|(op, s, p)| (*op, self.text(*s), *p)))
+            .map_err(str::to_string);
+        match unit {
             Ok(c) => Some((c.scale, c.dim)),
             Err(sym) => {
                 let d = Diagnostic::new(
@@ -218,10 +220,10 @@ impl Checker {
                     }
                 }
                 match (ok, p) {
-                    (true, Some(p)) => Value::Pose(Placement {
+                    (true, Some(p)) => Value::Pose(Box::new(Placement {
                         position_m: p,
                         rotation_wxyz: [q.w, q.i, q.j, q.k],
-                    }),
+                    })),
                     _ => Value::Unknown,
                 }
             }
@@ -523,7 +525,7 @@ impl Checker {
         match self.eval(e) {
             Value::Pose(p) => self
                 .physical(&p.position_m, Dimension::LENGTH, e.span, what)
-                .then_some(p),
+                .then_some(*p),
             Value::Vector(v, d) if d == Dimension::LENGTH && v.len() == 3 => self
                 .physical(&v, d, e.span, what)
                 .then(|| Placement::translation([v[0], v[1], v[2]])),

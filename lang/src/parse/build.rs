@@ -54,7 +54,7 @@ impl Builder<'_> {
                         fields.push(self.field(f));
                     }
                 }
-                Item::Body(BodyDef {
+                Item::Body(Box::new(BodyDef {
                     fixture,
                     name: n,
                     shape,
@@ -62,7 +62,7 @@ impl Builder<'_> {
                     args_span,
                     fields,
                     span,
-                })
+                }))
             }
             Rule::hand_item => Item::Hand(self.hand(p)),
             Rule::grasp_item => Item::Grasp(self.grasp(p)),
@@ -175,18 +175,18 @@ impl Builder<'_> {
                         }
                     }
                 }
-                Stmt::Expect(ExpectDef {
+                Stmt::Expect(Box::new(ExpectDef {
                     at_end,
                     // The grammar always has one of the three forms.
                     kind: kind.expect("grammar: expect kind"),
                     span,
-                })
+                }))
             }
             _ => {
                 // load_stmt
                 let mut it = p.into_inner();
                 let object = name(it.next().expect("grammar: load object"));
-                let wrench = self.wrench(it.next().expect("grammar: load wrench"));
+                let wrench = Box::new(self.wrench(it.next().expect("grammar: load wrench")));
                 Stmt::Load {
                     object,
                     wrench,
@@ -413,9 +413,9 @@ impl Builder<'_> {
                 Rule::force_cl => {
                     let mut ci = c.into_inner();
                     let f = self.force_spec(ci.next().expect("grammar: force spec"));
-                    let load = ci
-                        .next()
-                        .map(|l| self.wrench(l.into_inner().next().expect("grammar: wrench")));
+                    let load = ci.next().map(|l| {
+                        Box::new(self.wrench(l.into_inner().next().expect("grammar: wrench")))
+                    });
                     Clause::Force(f, load, cs)
                 }
                 Rule::until_cl => Clause::Until(self.cond(c.into_inner().next().expect("g")), cs),
@@ -424,28 +424,33 @@ impl Builder<'_> {
                     let ss = sp(&s);
                     if s.as_rule() == Rule::stiff_full {
                         Clause::Stiffness(
-                            StiffDef::Full(s.into_inner().map(|e| self.expr(e)).collect(), ss),
+                            Box::new(StiffDef::Full(
+                                s.into_inner().map(|e| self.expr(e)).collect(),
+                                ss,
+                            )),
                             cs,
                         )
                     } else {
                         let (linear, angular) = self.lin_ang(s);
-                        Clause::Stiffness(StiffDef::Diag { linear, angular }, cs)
+                        Clause::Stiffness(Box::new(StiffDef::Diag { linear, angular }), cs)
                     }
                 }
                 _ => {
                     let s = c.into_inner().next().expect("grammar: damping");
                     if s.as_rule() == Rule::damp_ratio {
                         Clause::Damping(
-                            DampDef::Ratio(self.expr(s.into_inner().next().expect("g"))),
+                            Box::new(DampDef::Ratio(self.expr(s.into_inner().next().expect("g")))),
                             cs,
                         )
                     } else {
                         let (linear, angular) = self.lin_ang(s);
-                        Clause::Damping(DampDef::Diag { linear, angular }, cs)
+                        Clause::Damping(Box::new(DampDef::Diag { linear, angular }), cs)
                     }
                 }
             });
         }
+        // A move has one or two clauses, its vector's first growth room for four.
+        clauses.shrink_to_fit();
         MoveDef {
             kind,
             motion,

@@ -22,11 +22,7 @@ impl Builder<'_> {
                 {
                     let qs = sp(&q);
                     let mut it = q.into_inner();
-                    let sym = it
-                        .next()
-                        .expect("grammar: unit symbol")
-                        .as_str()
-                        .to_string();
+                    let sym = sp(&it.next().expect("grammar: unit symbol"));
                     let pow = match it.next() {
                         Some(pw) => match pw.as_str().parse::<i8>() {
                             Ok(v) if (-9..=9).contains(&v) => v,
@@ -48,6 +44,8 @@ impl Builder<'_> {
                 }
             }
         }
+        // Vectors grow to room for four first; most units have one or two factors.
+        factors.shrink_to_fit();
         UnitExpr { factors, span }
     }
 
@@ -170,8 +168,7 @@ impl Builder<'_> {
             Rule::quantity => {
                 let mut it = p.into_inner();
                 let n = it.next().expect("grammar: number");
-                let text = n.as_str().to_string();
-                let value = text.parse::<f64>().unwrap_or(f64::INFINITY);
+                let value = n.as_str().parse::<f64>().unwrap_or(f64::INFINITY);
                 if !value.is_finite() {
                     self.errors.push(
                         Diagnostic::new(
@@ -183,9 +180,9 @@ impl Builder<'_> {
                         .help("numbers must fit a 64-bit float (below 1.8e308)"),
                     );
                 }
-                let unit = it.next().map(|u| self.unit(u));
+                let unit = it.next().map(|u| Box::new(self.unit(u)));
                 Expr {
-                    kind: ExprKind::Quantity { value, text, unit },
+                    kind: ExprKind::Quantity { value, unit },
                     span,
                 }
             }
@@ -194,7 +191,7 @@ impl Builder<'_> {
                 let mut unit = None;
                 for q in p.into_inner() {
                     if q.as_rule() == Rule::unit {
-                        unit = Some(self.unit(q));
+                        unit = Some(Box::new(self.unit(q)));
                     } else {
                         elems.push(self.expr(q));
                     }
@@ -204,6 +201,8 @@ impl Builder<'_> {
                     e.span = span;
                     e
                 } else {
+                    // Room for exactly the elements (mostly three: a vector).
+                    elems.shrink_to_fit();
                     Expr {
                         kind: ExprKind::Tuple(elems, unit),
                         span,

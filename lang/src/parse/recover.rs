@@ -25,11 +25,11 @@ const MAX_PER_ITEM: usize = 50;
 
 /// Words that begin an item and nothing else: at the start of a line they end
 /// any block still open.
-const ITEM_WORDS: &[&str] = &[
+pub(super) const ITEM_WORDS: &[&str] = &[
     "use", "set", "object", "fixture", "hand", "grasp", "forces", "task",
 ];
 /// Words that begin a statement (top level or in a task or repeat block).
-const STMT_WORDS: &[&str] = &[
+pub(super) const STMT_WORDS: &[&str] = &[
     "let",
     "FREE_MOVE",
     "GUARDED_MOVE",

@@ -43,19 +43,38 @@ fn shape<R: pest::RuleType>(
     })
 }
 
+/// The fast grammar's items of `text` built in batches of at least `batch` bytes.
+fn batched(text: &str, batch: usize) -> Option<(Vec<Item>, Vec<Diagnostic>)> {
+    let (mask, blanked) = ignorable_mask(text);
+    IGNORABLE.with(|m| *m.borrow_mut() = mask);
+    let r = build_batched(text, &blanked, 0, batch);
+    IGNORABLE.with(|m| m.borrow_mut().clear());
+    BASE.with(|b| b.set(0));
+    r
+}
+
 /// The fast grammar and the reference grammar agree on `text`: both reject it,
 /// or both accept it with the same pairs.
 fn agree(text: &str) -> Result<(), String> {
     let blanked = ignorable_mask(text).1;
     let a = shape(FastParser::parse(Rule::file, &blanked));
     let b = shape(DexlParser::parse(grammar::Rule::file, text));
-    if a == b {
-        Ok(())
-    } else {
-        Err(format!(
+    if a != b {
+        return Err(format!(
             "grammars disagree on {text:?}: fast {:?}, reference {:?}",
             a.is_some(),
             b.is_some()
+        ));
+    }
+    // Parsed in batches cut before every item that may end one, the text gives
+    // the items (and builder errors) of the parse in one batch, or fails as it does.
+    let whole = format!("{:?}", batched(text, usize::MAX));
+    let cut = format!("{:?}", batched(text, 0));
+    if whole == cut {
+        Ok(())
+    } else {
+        Err(format!(
+            "batches disagree with one parse on {text:?}: {cut} != {whole}"
         ))
     }
 }
@@ -500,4 +519,19 @@ fn recovery_never_panics_on_cut_scripts() {
         }
     }
     assert!(cuts > 10);
+}
+/// The AST of a script lives while it is checked (and, in a session, while it
+/// runs): a node's size is memory per statement (docs/running.md, "Memory").
+#[test]
+fn ast_nodes_stay_small() {
+    use std::mem::size_of;
+    assert!(size_of::<Expr>() <= 56, "Expr {}", size_of::<Expr>());
+    assert!(size_of::<Stmt>() <= 112, "Stmt {}", size_of::<Stmt>());
+    assert!(size_of::<Item>() <= 144, "Item {}", size_of::<Item>());
+    assert!(size_of::<Clause>() <= 200, "Clause {}", size_of::<Clause>());
+    assert!(
+        size_of::<crate::program::Move>() <= 320,
+        "Move {}",
+        size_of::<crate::program::Move>()
+    );
 }

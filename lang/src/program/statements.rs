@@ -94,7 +94,7 @@ pub struct Move {
     /// Stop condition (GUARDED_MOVE always has one).
     pub until: Option<Condition>,
     /// Object stiffness (COMPLIANT_MOVE always has one).
-    pub stiffness: Option<Stiffness>,
+    pub stiffness: Option<Box<Stiffness>>,
     /// Task calls that led here (outermost first); empty at top level.
     pub call_stack: Vec<CallSite>,
     /// Span of the move.
