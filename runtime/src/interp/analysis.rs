@@ -6,7 +6,7 @@
 //! describes ([`super::verdict`]): a force that cannot be applied is never reported
 //! as optimal, and a stability verdict is never computed from such forces.
 
-use super::forces::{barkat_problem, spec_name, ForcePlan, ForceSolution};
+use super::forces::{barkat_problem, gfo_error, spec_name, ForcePlan, ForceSolution};
 use super::verdict::{wrench_json, Verdict};
 use crate::contact::Contact;
 use crate::geometry::Surface;
@@ -123,7 +123,7 @@ impl GraspState<'_> {
             ForceSpec::MinNormal => {
                 match MinNormalSolver::new(MinNormalMethod::Auto).solve(&problem) {
                     Ok(s) => self.forces_value(name, s.f.clone(), true, false, Some(&s)),
-                    Err(e) => self.infeasible(name, e.to_string()),
+                    Err(e) => self.infeasible(name, gfo_error(&e, self.contacts).message),
                 }
             }
             ForceSpec::MaxMargin { method, facets } => {
@@ -140,7 +140,7 @@ impl GraspState<'_> {
                                 refined(&mut v, facets, used);
                                 v
                             }
-                            Err(e) => self.infeasible(name, e.to_string()),
+                            Err(e) => self.infeasible(name, gfo_error(&e, self.contacts).message),
                         }
                     }
                     MarginMethod::HookeJeeves => {
@@ -168,7 +168,7 @@ impl GraspState<'_> {
                                 refined(&mut v, facets, used);
                                 v
                             }
-                            Err(e) => self.infeasible("hooke_jeeves", e.to_string()),
+                            Err(e) => self.infeasible("hooke_jeeves", gfo_error(&e, self.contacts).message),
                         }
                     }
                 }
@@ -285,7 +285,7 @@ impl GraspState<'_> {
                     "planned by min_normal",
                 )
             })
-            .map_err(|e: GfoError| format!("the force problem is infeasible: {e}"))
+            .map_err(|e: GfoError| gfo_error(&e, self.contacts).message)
     }
 
     /// Montana's analysis of a two-contact grasp (Montana §3–5): the object's

@@ -443,7 +443,7 @@ fn equilibrium(
 /// A force optimiser's failure in the script's terms: a plain sentence first
 /// (which contact, which limit, by how much, in N, N·mm or N·m), the solver's
 /// own words after it, and a help line for that cause.
-fn gfo_error(e: &crate::grasp::GfoError, contacts: &[Contact]) -> RunError {
+pub(crate) fn gfo_error(e: &crate::grasp::GfoError, contacts: &[Contact]) -> RunError {
     use crate::grasp::{ConstraintKind as K, GfoError as E};
     const PLAIN: &str = "no contact forces hold the object within the friction cones, the normal force bounds and the joint torque limits";
     match e {
