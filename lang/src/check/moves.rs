@@ -965,15 +965,19 @@ impl Checker {
                     quantity,
                     target_si: g,
                     tolerance_si: t,
+                    unit: self.unit_as_written(target),
+                    tolerance_unit: self.unit_as_written(tol),
                 }
             }
             ExpectKindDef::Compare(m, op, v) => {
                 let (quantity, dim) = self.measured(m)?;
+                let unit = self.unit_as_written(v);
                 let v = self.num(v, dim, "the expected value")?;
                 ExpectCheck::Compare {
                     quantity,
                     op: cmp(*op),
                     value_si: v,
+                    unit,
                 }
             }
         };

@@ -371,6 +371,21 @@ impl Checker {
         }
     }
 
+    /// The unit written on a number (`1500 mN`) with its SI scale; `None` for
+    /// a bare number, a name or an expression.
+    pub fn unit_as_written(&self, e: &Expr) -> Option<crate::program::WrittenUnit> {
+        let u = match &e.kind {
+            ExprKind::Quantity { unit: Some(u), .. } => u,
+            ExprKind::Neg(i) => return self.unit_as_written(i),
+            _ => return None,
+        };
+        let c = compound_unit(u.factors.iter().map(|(op, s, p)| (*op, self.text(*s), *p))).ok()?;
+        Some(crate::program::WrittenUnit {
+            symbol: self.text(u.span).to_string(),
+            scale: c.scale,
+        })
+    }
+
     fn is_bare_number(e: &Expr) -> bool {
         match &e.kind {
             ExprKind::Quantity { unit: None, .. } => true,

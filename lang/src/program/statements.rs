@@ -481,6 +481,38 @@ pub struct Expect {
     pub span: Span,
 }
 
+/// A unit as the script wrote it (`mN`, `N*mm`, `deg`), with its SI scale: the
+/// runtime shows a value the script compares with in the script's own unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WrittenUnit {
+    /// As written.
+    pub symbol: String,
+    /// SI value of one of it (1e-3 for `mN`).
+    pub scale: f64,
+}
+
+impl WrittenUnit {
+    /// `v` (SI) in this unit: `0.0153` as `15.3 mN`.
+    pub fn show(&self, v: f64) -> String {
+        let x = v / self.scale;
+        let a = x.abs();
+        let digits = if a == 0.0 || a >= 1e4 {
+            0
+        } else {
+            // Five significant digits, trailing zeros dropped.
+            (4 - a.log10().floor() as i32).clamp(0, 9) as usize
+        };
+        let mut t = format!("{x:.digits$}");
+        if t.contains('.') {
+            t = t.trim_end_matches('0').trim_end_matches('.').to_string();
+        }
+        if t == "-0" {
+            t = "0".to_string();
+        }
+        format!("{t} {}", self.symbol)
+    }
+}
+
 /// What an expectation tests.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum ExpectCheck {
@@ -492,6 +524,11 @@ pub enum ExpectCheck {
         target_si: f64,
         /// Tolerance ≥ 0, SI.
         tolerance_si: f64,
+        /// The unit the script wrote the target in: messages show the target
+        /// and the measured value in it.
+        unit: Option<WrittenUnit>,
+        /// The unit the script wrote the tolerance in.
+        tolerance_unit: Option<WrittenUnit>,
     },
     /// `q op value`.
     Compare {
@@ -501,6 +538,8 @@ pub enum ExpectCheck {
         op: CompareOp,
         /// SI value.
         value_si: f64,
+        /// The unit the script wrote the value in: messages show values in it.
+        unit: Option<WrittenUnit>,
     },
     /// The active grasp is force closure.
     ForceClosure,
@@ -508,4 +547,27 @@ pub enum ExpectCheck {
     Feasible,
     /// The active grasp is prehensile.
     Prehensile,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WrittenUnit;
+
+    #[test]
+    fn a_value_shows_in_the_unit_written() {
+        let mn = WrittenUnit {
+            symbol: "mN".into(),
+            scale: 1e-3,
+        };
+        assert_eq!(mn.show(0.0153), "15.3 mN");
+        assert_eq!(mn.show(1.5), "1500 mN");
+        assert_eq!(mn.show(17.3206), "17321 mN");
+        assert_eq!(mn.show(-0.0), "0 mN");
+        assert_eq!(mn.show(-1e-9), "-0.000001 mN");
+        let deg = WrittenUnit {
+            symbol: "deg".into(),
+            scale: std::f64::consts::PI / 180.0,
+        };
+        assert_eq!(deg.show(std::f64::consts::FRAC_PI_2), "90 deg");
+    }
 }

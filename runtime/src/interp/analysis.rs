@@ -168,7 +168,8 @@ impl GraspState<'_> {
                                 refined(&mut v, facets, used);
                                 v
                             }
-                            Err(e) => self.infeasible("hooke_jeeves", gfo_error(&e, self.contacts).message),
+                            Err(e) => self
+                                .infeasible("hooke_jeeves", gfo_error(&e, self.contacts).message),
                         }
                     }
                 }

@@ -574,6 +574,19 @@ pub fn si_in(program: &Program, v: f64, q: &Measured) -> String {
     si(v, q)
 }
 
+/// A value of `q` in the unit the script wrote it in, or else as [`si_in`] shows it.
+pub fn shown_in(
+    program: &Program,
+    v: f64,
+    q: &Measured,
+    unit: Option<&program::WrittenUnit>,
+) -> String {
+    match unit {
+        Some(u) => u.show(v),
+        None => si_in(program, v, q),
+    }
+}
+
 /// How a measured quantity reads in a message.
 pub fn measured_name(program: &Program, q: &Measured) -> String {
     use program::{Axis, FingerForcePart, WrenchComponent as C};

@@ -408,26 +408,37 @@ impl Interpreter {
                 quantity,
                 target_si,
                 tolerance_si,
+                unit,
+                tolerance_unit,
             } => {
                 let v = self.measure(quantity, e.span)?;
+                let show = |x| report::shown_in(&self.program, x, quantity, unit.as_ref());
+                let tol = report::shown_in(
+                    &self.program,
+                    *tolerance_si,
+                    quantity,
+                    tolerance_unit.as_ref(),
+                );
                 (
                     (v - target_si).abs() <= *tolerance_si,
                     Some(v),
                     format!(
                         "{} within {} of {}",
                         report::measured_name(&self.program, quantity),
-                        report::si_in(&self.program, *tolerance_si, quantity),
-                        report::si_in(&self.program, *target_si, quantity)
+                        tol,
+                        show(*target_si)
                     ),
-                    Some(report::si_in(&self.program, v, quantity)),
+                    Some(show(v)),
                 )
             }
             ExpectCheck::Compare {
                 quantity,
                 op,
                 value_si,
+                unit,
             } => {
                 let v = self.measure(quantity, e.span)?;
+                let show = |x| report::shown_in(&self.program, x, quantity, unit.as_ref());
                 (
                     op.holds(v, *value_si),
                     Some(v),
@@ -435,9 +446,9 @@ impl Interpreter {
                         "{} {} {}",
                         report::measured_name(&self.program, quantity),
                         op_str(*op),
-                        report::si_in(&self.program, *value_si, quantity)
+                        show(*value_si)
                     ),
-                    Some(report::si_in(&self.program, v, quantity)),
+                    Some(show(v)),
                 )
             }
             other => {
