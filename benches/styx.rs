@@ -1,7 +1,10 @@
 //! Benchmark of the Styx simulation (docs/design.md §7: "Styx 10 s simulated, any
 //! controller ≤ 50 ms"): the §4 circle (Murray 1989) for 10 s at the 120 Hz / 25 Hz
 //! loop rates with 4 RK4 steps per control period (4800 plant steps), for each
-//! of the five controllers.
+//! of the five controllers; and `examples/styx_compare.dex` end to end through the
+//! interpreter (source text to run report, no trace I/O): seven 10 s trials of the
+//! circle, the five laws and two with a wrong radius (target: five 10 s runs
+//! ≤ 0.5 s, docs/math/styx.md).
 
 use std::hint::black_box;
 
@@ -26,5 +29,25 @@ fn bench_styx(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_styx);
+fn bench_compare(c: &mut Criterion) {
+    use dexl_runtime::interp::trace::NullSink;
+    use dexl_runtime::interp::{Interpreter, RunOptions};
+    let path = format!("{}/examples/styx_compare.dex", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("the example exists");
+    let program = dexl_lang::check_source(&path, &text).expect("the example checks");
+    let report = Interpreter::new(program, RunOptions::default()).run(&mut NullSink);
+    assert!(report.ok(), "styx_compare must run: {:?}", report.error);
+    let mut group = c.benchmark_group("styx compare");
+    group.sample_size(10);
+    group.bench_function("styx_compare_7x10s", |b| {
+        b.iter(|| {
+            let program = dexl_lang::check_source(&path, black_box(&text)).expect("checks");
+            let report = Interpreter::new(program, RunOptions::default()).run(&mut NullSink);
+            black_box(report.steps)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_styx, bench_compare);
 criterion_main!(benches);

@@ -19,7 +19,11 @@
 //!
 //! The equilibrium and cone invariants are the plan's (`planned_force`, which is
 //! `force` on the kinematic backend); on rapier the measured `force` balances m·a
-//! instead, tested on the backend's snapshots.
+//! instead, tested on the backend's snapshots. On Styx `planned_force` is the
+//! controller's (G⁺ M_o Ẍ_d + f_N, Murray 1989 eq. 2.30 and §3.6): it balances
+//! m·Ẍ_d, not a static load, and the plant's `force` is held to its cone by the
+//! backend itself (`dexl::run::physics_slip`), so neither static invariant applies
+//! there; the kinematic invariants do.
 //!
 //! Soft-finger contacts also transmit a torsional moment about their normal: the
 //! record's `moment` (`tests/scripts/run/soft_finger_torsion.dex` needs it).
@@ -145,6 +149,7 @@ fn check_record(
 ) -> Vec<String> {
     let mut bad = Vec::new();
     let at = format!("t = {:.6} s, move {}", r.t, r.step_move + 1);
+    let statics = program.settings.backend != dexl_lang::program::Backend::Styx;
     let ext_f = v(r.external_force);
     let ext_m = v(r.external_moment);
     let scale = 1.0 + (ext_f.norm_squared() + ext_m.norm_squared()).sqrt();
@@ -198,6 +203,9 @@ fn check_record(
                 ));
             }
         }
+        if !statics {
+            continue;
+        }
         let f_n = -force.dot(&n);
         let f_t = (force + n * f_n).norm();
         if slipping.contains(&f.name) {
@@ -225,7 +233,7 @@ fn check_record(
         sum_f += force;
         sum_m += (v(f.object_point) - position).cross(&force) + v(f.moment);
     }
-    if !r.fingers.is_empty() {
+    if statics && !r.fingers.is_empty() {
         if sum_f.norm() > EQUILIBRIUM_TOL * scale {
             bad.push(format!(
                 "{at}: forces unbalanced by {:.3e} N (external wrench {scale:.3e} − 1)",
@@ -264,8 +272,16 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     if start == 0 && report.error.is_none() && !sink.records.is_empty() && !slips_at_once {
         bad.push("the trace has no t = 0 record".to_string());
     }
+    // A trial of a `with backend` block that failed (the plant lost a contact)
+    // ends the block, not the run; its failing step may have no record either.
+    let failed_trials = report
+        .reports
+        .iter()
+        .filter(|r| r["kind"] == "trial_failed")
+        .count();
     let stepped = &sink.records[start..];
-    if stepped.len() + failed_step != report.steps
+    let unrecorded = report.steps.checked_sub(stepped.len() + failed_step);
+    if unrecorded.is_none_or(|n| n > failed_trials)
         && !(report.error.is_some() && stepped.len() == report.steps)
     {
         bad.push(format!(
@@ -279,7 +295,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
     }
     // Each completed move's records span its time and its steps.
     for (i, m) in report.moves.iter().enumerate() {
-        let mine: Vec<&TraceRecord> = stepped.iter().filter(|r| r.step_move == i).collect();
+        let mine: Vec<&TraceRecord> = stepped.iter().filter(|r| r.step_move == m.index).collect();
         if mine.len() != m.steps {
             bad.push(format!(
                 "move {}: {} records for {} steps",
@@ -312,7 +328,7 @@ fn check_script(path: PathBuf) -> Result<(), Failed> {
             .map(str::to_string)
             .collect();
         if !names.is_empty() {
-            let last = sink.records.iter().rposition(|r| r.step_move == i);
+            let last = sink.records.iter().rposition(|r| r.step_move == m.index);
             match last {
                 Some(k) => slip_at.push((k, names)),
                 None => bad.push(format!("move {} stopped on slip without a record", i + 1)),

@@ -51,6 +51,11 @@ pub enum Item {
         kind: Name,
         /// The module name.
         name: Name,
+        /// Backend options `(name = value, …)`, each value an expression or a bare
+        /// word (keywords included: `controller = joint`).
+        opts: Vec<Arg>,
+        /// Span of the option list, when there is one.
+        opts_span: Option<Sp>,
         /// Span.
         span: Sp,
     },
@@ -324,6 +329,19 @@ pub enum Stmt {
         /// Span.
         span: Sp,
     },
+    /// `with backend NAME(opts) { … }`: a trial of the body on that backend.
+    With {
+        /// The backend's name.
+        backend: Name,
+        /// Its options, as `use backend` takes them.
+        opts: Vec<Arg>,
+        /// Span of the option list, when there is one.
+        opts_span: Option<Sp>,
+        /// Body.
+        body: Vec<Stmt>,
+        /// Span.
+        span: Sp,
+    },
     /// `repeat n { … }`.
     Repeat {
         /// Count.
@@ -535,6 +553,8 @@ pub enum ReportKindDef {
     Pose(Name),
     /// `report joints`.
     Joints,
+    /// `report tracking`: the tracking errors of the Styx moves so far.
+    Tracking,
 }
 
 /// `expect …`.

@@ -128,6 +128,10 @@ pub const CODES: &[(&str, &str)] = &[
         "dexl::hand::empty",
         "a hand without fingers or a finger without joints",
     ),
+    (
+        "dexl::with::nested",
+        "a `with backend` block inside another (blocks are trials one after the other)",
+    ),
     ("dexl::task::recursion", "a task that calls itself"),
     (
         "dexl::task::depth",

@@ -8,6 +8,7 @@
 //! Move rules follow the Karlsruhe paper §2: GUARDED_MOVE needs a sensor condition
 //! (`until`), COMPLIANT_MOVE an object stiffness; FREE_MOVE takes neither.
 
+mod backend;
 mod body;
 mod moves;
 mod value;
@@ -114,6 +115,8 @@ pub(crate) struct Checker {
     /// Checking an uncalled task: no statements are kept, no `no_grasp` errors.
     pub dry: bool,
     settings_seen: HashMap<String, Span>,
+    /// The `with backend` block being checked, if any (blocks do not nest).
+    pub with_open: Option<Sp>,
 }
 
 /// Source files: (name, text), indexed by `Span::file`.
@@ -154,6 +157,7 @@ pub(crate) fn check_fragments(
         depth_limit_hit: false,
         dry: false,
         settings_seen: HashMap::default(),
+        with_open: None,
     };
     for (i, script) in scripts.iter().enumerate() {
         c.file = i as u32;
@@ -196,7 +200,13 @@ impl Checker {
         }
         for it in items {
             match it {
-                Item::Use { kind, name, span } => self.use_item(kind, name, *span),
+                Item::Use {
+                    kind,
+                    name,
+                    opts,
+                    opts_span,
+                    span,
+                } => self.use_item(kind, name, opts, *opts_span, *span),
                 Item::Set { name, value, span } => self.set_item(name, value, *span),
                 Item::Body(b) => self.body(b),
                 Item::Hand(h) => self.hand(h),
@@ -310,38 +320,38 @@ impl Checker {
         }
     }
 
-    fn use_item(&mut self, kind: &Name, name: &Name, span: Sp) {
+    fn use_item(
+        &mut self,
+        kind: &Name,
+        name: &Name,
+        opts: &[Arg],
+        opts_span: Option<Sp>,
+        span: Sp,
+    ) {
         match kind.text.as_str() {
             "backend" => {
-                let Some(b) = Backend::from_name(&name.text) else {
-                    let names: Vec<&str> = Backend::ALL.iter().map(|(_, n, _)| *n).collect();
-                    let d = Diagnostic::new(
-                        "dexl::use::unknown",
-                        format!("unknown backend `{}`", name.text),
-                        self.sp(name.span),
-                    )
-                    .label("not a backend")
-                    .help(
-                        did_you_mean(&name.text, names.iter().copied()).unwrap_or_else(|| {
-                            let (last, rest) = names.split_last().unwrap_or((&"", &[]));
-                            format!("backends are {} and {last}", rest.join(", "))
-                        }),
-                    );
-                    self.err(d);
+                let Some(b) = self.backend_named(name) else {
                     return;
                 };
-                if !b.available() {
-                    // What the run would refuse, with the run's code.
-                    let (msg, help) = b.unavailable_message();
-                    let d = Diagnostic::new("dexl::run::backend", msg, self.sp(name.span))
-                        .label("not in this build")
-                        .help(help);
-                    self.err(d);
-                    return;
+                if let Some(styx) = self.backend_options(b, name, opts, opts_span) {
+                    self.prog.settings.backend = b;
+                    self.prog.settings.styx = styx;
                 }
-                self.prog.settings.backend = b;
             }
             k => {
+                if let Some(osp) = opts_span {
+                    let d = Diagnostic::new(
+                        "dexl::arg::unknown",
+                        format!("`use {k}` takes no options"),
+                        self.sp(osp),
+                    )
+                    .label("no options here")
+                    .help(format!(
+                        "write `use {k} {}`; only `use backend styx(…)` takes options",
+                        name.text
+                    ));
+                    self.err(d);
+                }
                 let dir = if k == "hand" { "hands" } else { "shapes" };
                 let key = format!("{dir}/{}", name.text);
                 let Some(text) = stdlib::file(dir, &name.text) else {
@@ -582,6 +592,13 @@ impl Checker {
                 }
                 out
             }
+            Stmt::With {
+                backend,
+                opts,
+                opts_span,
+                body,
+                span,
+            } => self.with_block(backend, opts, *opts_span, body, *span),
             Stmt::Report(r) => self.report(r).map(Statement::Report).into_iter().collect(),
             Stmt::Expect(e) => self.expect(e).map(Statement::Expect).into_iter().collect(),
             Stmt::Load {
@@ -804,6 +821,7 @@ fn s_span(s: &Stmt) -> Sp {
         Stmt::Let { span, .. }
         | Stmt::Call { span, .. }
         | Stmt::Repeat { span, .. }
+        | Stmt::With { span, .. }
         | Stmt::Load { span, .. } => *span,
         Stmt::Move(m) => m.span,
         Stmt::Report(r) => r.span,

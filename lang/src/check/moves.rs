@@ -901,6 +901,7 @@ impl Checker {
         let kind = match &r.kind {
             ReportKindDef::Grasp => ReportKind::Grasp,
             ReportKindDef::Joints => ReportKind::Joints,
+            ReportKindDef::Tracking => ReportKind::Tracking,
             ReportKindDef::Pose(b) => ReportKind::Pose {
                 body: self.body_ref(b, "an object or fixture")?,
             },
@@ -911,7 +912,7 @@ impl Checker {
                 },
             },
         };
-        let needs_grasp = !matches!(kind, ReportKind::Pose { .. });
+        let needs_grasp = !matches!(kind, ReportKind::Pose { .. } | ReportKind::Tracking);
         let grasp = if needs_grasp {
             Some(self.active_grasp(r.span, "this report")?)
         } else {

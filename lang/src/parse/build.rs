@@ -22,9 +22,18 @@ impl Builder<'_> {
                 let mut it = p.into_inner();
                 let kind = name(it.next().expect("grammar: use kind"));
                 let n = name(it.next().expect("grammar: use name"));
+                let (opts, opts_span) = match it.next() {
+                    Some(o) => {
+                        let osp = sp(&o);
+                        (self.use_opts(o), Some(osp))
+                    }
+                    None => (Vec::new(), None),
+                };
                 Item::Use {
                     kind,
                     name: n,
+                    opts,
+                    opts_span,
                     span,
                 }
             }
@@ -137,12 +146,34 @@ impl Builder<'_> {
                 let body = self.block(it.next().expect("grammar: repeat body"));
                 Stmt::Repeat { count, body, span }
             }
+            Rule::with_stmt => {
+                let mut it = p.into_inner();
+                let backend = name(it.next().expect("grammar: with backend"));
+                let mut next = it.next().expect("grammar: with body");
+                let (opts, opts_span) = if next.as_rule() == Rule::use_opts {
+                    let osp = sp(&next);
+                    let opts = self.use_opts(next);
+                    next = it.next().expect("grammar: with body");
+                    (opts, Some(osp))
+                } else {
+                    (Vec::new(), None)
+                };
+                let body = self.block(next);
+                Stmt::With {
+                    backend,
+                    opts,
+                    opts_span,
+                    body,
+                    span,
+                }
+            }
             Rule::move_stmt => Stmt::Move(Box::new(self.move_stmt(p))),
             Rule::report_stmt => {
                 let inner = p.into_inner().next().expect("grammar: report kind");
                 let kind = match inner.as_rule() {
                     Rule::r_grasp => ReportKindDef::Grasp,
                     Rule::r_joints => ReportKindDef::Joints,
+                    Rule::r_tracking => ReportKindDef::Tracking,
                     Rule::r_pose => {
                         ReportKindDef::Pose(name(inner.into_inner().next().expect("grammar")))
                     }
@@ -566,6 +597,32 @@ impl Builder<'_> {
                 Arg {
                     name: n,
                     value: self.expr(e),
+                    span,
+                }
+            })
+            .collect()
+    }
+
+    /// `(name = value, …)` of `use backend`: a bare word (`opt_word`) becomes a word
+    /// expression.
+    fn use_opts(&mut self, p: Pair<Rule>) -> Vec<Arg> {
+        p.into_inner()
+            .map(|a| {
+                let span = sp(&a);
+                let mut inner = a.into_inner();
+                let n = name(inner.next().expect("grammar: option name"));
+                let v = inner.next().expect("grammar: option value");
+                let value = if v.as_rule() == Rule::opt_word {
+                    Expr {
+                        kind: ExprKind::Word(v.as_str().to_string()),
+                        span: sp(&v),
+                    }
+                } else {
+                    self.expr(v)
+                };
+                Arg {
+                    name: Some(n),
+                    value,
                     span,
                 }
             })

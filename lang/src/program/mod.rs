@@ -113,6 +113,9 @@ pub struct Settings {
     pub backend: Backend,
     /// Gravity in world coordinates (`set gravity = (0, 0, -9.81) m/s^2`), default −9.81 z.
     pub gravity_m_s2: [f64; 3],
+    /// The Styx backend's settings (`use backend styx(…)`, Murray 1989 §4).
+    #[serde(default)]
+    pub styx: StyxSettings,
 }
 
 impl Default for Settings {
@@ -121,6 +124,7 @@ impl Default for Settings {
             timestep_s: 1e-3,
             backend: Backend::Kinematic,
             gravity_m_s2: [0.0, 0.0, -9.81],
+            styx: StyxSettings::default(),
         }
     }
 }
@@ -173,6 +177,99 @@ impl Backend {
             format!("the {} backend is not available in this build", self.name()),
             "run on the kinematic backend: `--backend kinematic` or `use backend kinematic`",
         )
+    }
+}
+
+/// The control law of the Styx backend (Murray 1989 §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StyxController {
+    /// Individual joint control (eq. 3.4).
+    Joint,
+    /// Force transformation (eq. 3.6).
+    ForceTransform,
+    /// Generalised computed torque (eq. 3.7).
+    ComputedTorque,
+    /// Natural control (eq. 3.10).
+    Natural,
+    /// Stiffness control (eq. 3.11).
+    Stiffness,
+}
+
+impl StyxController {
+    /// All five, in the paper's order, with their script names.
+    pub const ALL: [(StyxController, &'static str); 5] = [
+        (StyxController::Joint, "joint"),
+        (StyxController::ForceTransform, "force_transform"),
+        (StyxController::ComputedTorque, "computed_torque"),
+        (StyxController::Natural, "natural"),
+        (StyxController::Stiffness, "stiffness"),
+    ];
+
+    /// The name as written in scripts.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(c, _)| *c == self)
+            .map_or("computed_torque", |(_, n)| n)
+    }
+}
+
+/// How K_p = ω_n², K_v = 2ζω_n enter the natural and stiffness laws (Murray 1989
+/// §4.1 "fixed", §4.2 "equivalent": scaled by the diagonal of M_h at the grasp).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StyxGains {
+    /// The same numbers as the other laws (§4.1).
+    Fixed,
+    /// Scaled by the hand's inertia in object coordinates (§4.2).
+    Equivalent,
+}
+
+/// The internal force the Styx controller adds (Murray 1989 §3.6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StyxInternal {
+    /// A constant squeeze: the move's `force internal (s) N`, else 0.3 N.
+    Constant,
+    /// The smallest squeeze ≥ `min_n` that puts the forces the motion needs inside
+    /// a design cone of coefficient `design_mu`.
+    Minimum {
+        /// Design friction coefficient μ_d.
+        design_mu: f64,
+        /// Smallest squeeze (N).
+        min_n: f64,
+    },
+}
+
+/// `use backend styx(controller = …, gains = …, update_rate = …, control_rate = …,
+/// radius_estimate = …, internal = …)`; the defaults are Murray 1989 §4's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StyxSettings {
+    /// The control law (default computed torque).
+    pub controller: StyxController,
+    /// Gain scaling of the natural and stiffness laws (default fixed, §4.1).
+    pub gains: StyxGains,
+    /// Update loop rate (Hz, default 25).
+    pub update_hz: f64,
+    /// Control loop rate (Hz, default 120).
+    pub control_hz: f64,
+    /// The object radius the controller assumes (m); `None`: the true one.
+    pub radius_estimate_m: Option<f64>,
+    /// The internal force (default constant).
+    pub internal: StyxInternal,
+}
+
+impl Default for StyxSettings {
+    fn default() -> Self {
+        StyxSettings {
+            controller: StyxController::ComputedTorque,
+            gains: StyxGains::Fixed,
+            update_hz: 25.0,
+            control_hz: 120.0,
+            radius_estimate_m: None,
+            internal: StyxInternal::Constant,
+        }
     }
 }
 

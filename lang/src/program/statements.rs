@@ -26,6 +26,21 @@ pub enum Statement {
     Expect(Expect),
     /// A persistent external load on an object (replaces the previous one).
     Load(Load),
+    /// `with backend …{`: the statements up to the matching [`Statement::EndWith`]
+    /// run on this backend, from the world as it is here.
+    With {
+        /// The backend.
+        backend: super::Backend,
+        /// Its Styx settings (the defaults on another backend).
+        styx: super::StyxSettings,
+        /// Span of the whole block.
+        span: Span,
+    },
+    /// The end of a `with backend` block: the world is put back as the block found it.
+    EndWith {
+        /// Span of the whole block.
+        span: Span,
+    },
 }
 
 impl Statement {
@@ -37,6 +52,7 @@ impl Statement {
             Statement::Report(r) => r.span,
             Statement::Expect(e) => e.span,
             Statement::Load(l) => l.span,
+            Statement::With { span, .. } | Statement::EndWith { span } => *span,
         }
     }
 }
@@ -466,6 +482,8 @@ pub enum ReportKind {
     },
     /// Joint values of the active hand.
     Joints,
+    /// The tracking errors of every Styx move so far, one row each (Murray 1989 §4).
+    Tracking,
 }
 
 /// An expectation.

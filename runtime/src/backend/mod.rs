@@ -241,6 +241,24 @@ pub enum BackendError {
         /// Steps in a row at the limit.
         steps: usize,
     },
+    /// A contact of the plant lost: its force pulled (the tip left the object) or
+    /// stayed outside its friction cone for `ticks` control ticks.
+    ContactLost {
+        /// Time (s).
+        t: f64,
+        /// The contact's name.
+        contact: String,
+        /// Whether the force pulled (the tip leaves the object).
+        leaving: bool,
+        /// Normal force (N), positive pushing.
+        normal_n: f64,
+        /// |tangential force| (N).
+        tangential_n: f64,
+        /// Friction coefficient.
+        mu: f64,
+        /// Control ticks in a row.
+        ticks: usize,
+    },
     /// The backend is not part of this build.
     Unavailable {
         /// The backend's name.
@@ -261,6 +279,29 @@ impl std::fmt::Display for BackendError {
                 "finger {} stayed at its joint torque limits for {steps} steps (until t = {t:.4} s)",
                 finger + 1
             ),
+            BackendError::ContactLost {
+                t,
+                contact,
+                leaving,
+                normal_n,
+                tangential_n,
+                mu,
+                ticks,
+            } => {
+                if *leaving {
+                    write!(
+                        f,
+                        "contact `{contact}` left the object at t = {t:.4} s: its force pulled ({normal_n:.3} N normal) for {ticks} control ticks"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "contact `{contact}` left its friction cone at t = {t:.4} s for {ticks} control ticks: |f_t| = {tangential_n:.3} N > μ f_n = {:.3} N, by {:.3} N",
+                        mu * normal_n,
+                        tangential_n - mu * normal_n
+                    )
+                }
+            }
             BackendError::Unavailable { backend } => {
                 write!(f, "the {backend} backend is not available in this build")
             }
@@ -302,6 +343,18 @@ pub trait Backend {
     fn is_physical(&self) -> bool {
         false
     }
+
+    /// The contact forces the backend's own controller planned this step, per
+    /// grasp contact in world axes (N); `None` when the plan is the interpreter's
+    /// (Styx plans its own, Murray 1989 §3).
+    fn planned_forces(&self) -> Option<&[Vector3<f64>]> {
+        None
+    }
+
+    /// The tracking errors of the move so far, on Styx.
+    fn styx_tracking(&self) -> Option<styx::StyxTracking> {
+        None
+    }
 }
 
 /// What a physics backend's settling did before its first step: the fingers
@@ -321,6 +374,15 @@ pub use dexl_lang::program::Backend as Choice;
 
 /// Builds the chosen backend from the world as a move begins.
 pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendError> {
+    build_with(choice, &dexl_lang::program::StyxSettings::default(), world)
+}
+
+/// [`build`] with the Styx backend's settings (`use backend styx(…)`).
+pub fn build_with(
+    choice: Choice,
+    styx: &dexl_lang::program::StyxSettings,
+    world: &World,
+) -> Result<Box<dyn Backend>, BackendError> {
     if !choice.available() {
         return Err(BackendError::Unavailable {
             backend: choice_name(choice),
@@ -328,7 +390,7 @@ pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendE
     }
     match choice {
         Choice::Kinematic => Ok(Box::new(kinematic::KinematicBackend::from_world(world))),
-        Choice::Styx => Ok(Box::new(styx::StyxBackend::from_world(world)?)),
+        Choice::Styx => Ok(Box::new(styx::StyxBackend::from_world_with(world, styx)?)),
         Choice::Rapier => Ok(Box::new(rapier::RapierBackend::from_world(world)?)),
     }
 }

@@ -3,35 +3,111 @@
 //! one of the five controllers of Murray 1989 §3 through the sampled loop of §4
 //! (120 Hz control, 25 Hz update, encoders, PWM) — see `control::styx`.
 //!
-//! The interpreter sends the planned object pose and twist; the plane is the
-//! hand's xy plane, so the backend takes x, y and the rotation φ about z, and
+//! The script chooses the law and the loop of Murray 1989 §4 with `use backend
+//! styx(controller = …, gains = …, update_rate = …, control_rate = …,
+//! radius_estimate = …, internal = …)` ([`StyxSettings`]). The interpreter sends
+//! the planned object pose and twist; the plane is the hand's xy plane, so the backend takes x, y and the rotation φ about z, and
 //! estimates Ẍ_d by differencing successive planned twists. Between samples of
 //! the command the setpoint is extrapolated (second order). The commanded joint
 //! values and contact forces of [`StepCommand::joints`] and [`StepCommand::contacts`] are not used: the
 //! controller computes its own torques (its internal force comes from
 //! [`StyxConfig::internal`]). It returns the true object pose and twist, the
-//! encoder joint angles, the contact force of each finger on the object and a
-//! slip flag when that force leaves the friction cone (or pulls).
+//! encoder joint angles, the plant's contact force of each finger on the object
+//! and, beside it, the force the controller planned ([`Backend::planned_forces`]).
+//! Per move it sums the tracking errors of every control tick
+//! ([`StyxTracking`]); a contact whose plant force pulls (the tip leaves the disc)
+//! or leaves its friction cone for [`LOST_TICKS`] control ticks in a row ends the
+//! run ([`BackendError::ContactLost`]), naming the contact.
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use serde::Serialize;
 
 use super::{
     Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, StepCommand, World,
 };
+use crate::control::styx::sim::TickRecord;
 use crate::control::styx::{Desired, PlanarPose, PlanarTwist, StyxError, StyxSim};
 use crate::geometry::Solid;
 use crate::math::{Pose, Twist, Wrench};
+use dexl_lang::program::{self, StyxController, StyxInternal, StyxSettings};
 
 pub use crate::control::styx::{
     ControllerKind, Disc, GainScaling, InternalForce, StyxConfig, StyxGains,
 };
 
+/// Control ticks in a row a contact force may pull or stay outside its friction
+/// cone before the grasp counts as lost (3 ticks: 25 ms at 120 Hz; a single tick
+/// outside the cone is a force the rubber tip's compliance absorbs, Murray 1989 §4).
+pub const LOST_TICKS: usize = 3;
+
+/// The tracking errors of one move on Styx, over every control tick (Murray 1989
+/// §4's measures): the true disc centre against the desired one, the grasp line's
+/// angle against the desired orientation, the measured squeeze against the
+/// commanded one, and the time at the PWM torque limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct StyxTracking {
+    /// The control law (`joint`, `force_transform`, `computed_torque`, `natural`, `stiffness`).
+    pub controller: &'static str,
+    /// The gain choice of the natural and stiffness laws (`fixed`, `equivalent`).
+    pub gains: &'static str,
+    /// Update loop rate (Hz).
+    pub update_hz: f64,
+    /// Control loop rate (Hz).
+    pub control_hz: f64,
+    /// The disc's radius (m).
+    pub radius_m: f64,
+    /// The radius the controller assumed (m).
+    pub radius_estimate_m: f64,
+    /// Control ticks measured.
+    pub ticks: usize,
+    /// RMS distance of the disc centre from the desired position (m).
+    pub rms_position_m: f64,
+    /// Largest such distance (m).
+    pub max_position_m: f64,
+    /// RMS angle of the grasp line from the desired orientation (rad).
+    pub rms_orientation_rad: f64,
+    /// Largest such angle (rad).
+    pub max_orientation_rad: f64,
+    /// RMS of measured − commanded squeeze (N).
+    pub rms_internal_n: f64,
+    /// Largest |measured − commanded| squeeze (N).
+    pub max_internal_n: f64,
+    /// Time with a joint torque at its PWM limit (s).
+    pub saturated_s: f64,
+    /// How the move failed inside a `with backend` block (code, time, message);
+    /// the errors above are those up to the failure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Sums {
+    ticks: usize,
+    position: f64,
+    orientation: f64,
+    internal: f64,
+    max_position: f64,
+    max_orientation: f64,
+    max_internal: f64,
+    saturated: usize,
+}
+
 /// The Styx world: plant, sampled loop and controller.
 #[derive(Debug, Clone)]
 pub struct StyxBackend {
     sim: StyxSim,
+    /// Interpreter time at the plant's t = 0 (s).
+    t0: f64,
     last: Option<(f64, PlanarTwist)>,
     accel: PlanarTwist,
+    /// Per grasp contact (grasp order): the Styx finger (0 left, 1 right) and its name.
+    contacts: Vec<(usize, String)>,
+    /// Grasp line angle minus object orientation at the start (rad).
+    line_offset: Option<f64>,
+    sums: Sums,
+    /// Ticks in a row each finger's force pulled or left its cone.
+    outside: [usize; 2],
+    planned: Vec<Vector3<f64>>,
 }
 
 /// The planar part of a pose: x, y and the rotation about z.
@@ -54,6 +130,11 @@ pub fn planar_twist(twist: &Twist) -> PlanarTwist {
     }
 }
 
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
 fn model_error(t: f64, e: StyxError) -> BackendError {
     match e {
         StyxError::Diverged => BackendError::Diverged { t },
@@ -65,21 +146,49 @@ fn model_error(t: f64, e: StyxError) -> BackendError {
     }
 }
 
+/// The control law of a script's settings.
+pub fn controller_of(c: StyxController) -> ControllerKind {
+    match c {
+        StyxController::Joint => ControllerKind::Joint,
+        StyxController::ForceTransform => ControllerKind::ForceTransform,
+        StyxController::ComputedTorque => ControllerKind::ComputedTorque,
+        StyxController::Natural => ControllerKind::Natural,
+        StyxController::Stiffness => ControllerKind::Stiffness,
+    }
+}
+
 impl StyxBackend {
-    /// A Styx world holding `config.object` at rest at `config.initial`.
+    /// A Styx world holding `config.object` at rest at `config.initial`; its
+    /// contacts are the left and the right finger, in that order.
     pub fn new(config: StyxConfig) -> Result<StyxBackend, StyxError> {
         Ok(StyxBackend {
             sim: StyxSim::new(config)?,
+            t0: 0.0,
             last: None,
             accel: PlanarTwist::default(),
+            contacts: vec![(0, "left".into()), (1, "right".into())],
+            line_offset: None,
+            sums: Sums::default(),
+            outside: [0; 2],
+            planned: Vec::new(),
         })
     }
 
-    /// The Styx hand holding the grasped object of `world` (Murray 1989 §4): the object
-    /// as a disc of its radius and mass, the contacts' smallest friction coefficient,
-    /// the move's squeeze as the internal force (else the adaptive choice of §3.6),
-    /// Murray's computed-torque controller, started at the object's planar pose.
+    /// The Styx hand holding the grasped object of `world` with Murray's computed
+    /// torque and the other defaults of §4 (see [`StyxBackend::from_world_with`]).
     pub fn from_world(world: &World) -> Result<StyxBackend, BackendError> {
+        StyxBackend::from_world_with(world, &StyxSettings::default())
+    }
+
+    /// The Styx hand holding the grasped object of `world` (Murray 1989 §4): the
+    /// object as a disc of its radius and mass, the contacts' smallest friction
+    /// coefficient, the law, gains, loop rates, radius estimate and internal force of
+    /// `settings` (a constant internal force is the move's squeeze, else 0.3 N),
+    /// started at the object's planar pose at the world's time.
+    pub fn from_world_with(
+        world: &World,
+        settings: &StyxSettings,
+    ) -> Result<StyxBackend, BackendError> {
         let body = &world.object.body;
         let radius = match *body.shape.solid() {
             Solid::Cylinder { radius, .. } | Solid::Sphere { radius } => radius,
@@ -92,29 +201,141 @@ impl StyxBackend {
                     .into(),
             }),
         };
-        let mut cfg = StyxConfig {
+        let mut fingers: Vec<(usize, String)> = world
+            .contacts
+            .iter()
+            .filter_map(|c| c.finger.map(|f| (f, c.name.clone())))
+            .collect();
+        fingers.sort();
+        fingers.dedup_by_key(|f| f.0);
+        if world.contacts.len() != 2 || fingers.len() != 2 || fingers[1].0 != 1 {
+            return Err(BackendError::Unsupported {
+                reason: format!(
+                    "the Styx backend holds the object between its two fingers; this grasp has {} contacts on {} distinct fingers",
+                    world.contacts.len(),
+                    fingers.len()
+                ),
+                help: "grasp with `use hand styx`: one contact on `left`, one on `right`".into(),
+            });
+        }
+        let contacts = world
+            .contacts
+            .iter()
+            .map(|c| (c.finger.unwrap_or(0), c.name.clone()))
+            .collect();
+        let gains = StyxGains {
+            scaling: match settings.gains {
+                program::StyxGains::Fixed => GainScaling::Fixed,
+                program::StyxGains::Equivalent => GainScaling::Equivalent,
+            },
+            ..StyxGains::default()
+        };
+        let internal = match settings.internal {
+            StyxInternal::Constant => InternalForce::Constant {
+                force: world.squeeze_n.unwrap_or(0.3),
+            },
+            StyxInternal::Minimum { design_mu, min_n } => InternalForce::Adaptive {
+                min: min_n,
+                mu: design_mu,
+            },
+        };
+        let cfg = StyxConfig {
+            controller: controller_of(settings.controller),
             object: Disc::uniform(radius, world.object.mass_kg),
-            model_radius: radius,
+            model_radius: settings.radius_estimate_m.unwrap_or(radius),
+            gains,
+            internal,
             mu: world
                 .contacts
                 .iter()
                 .map(|c| c.mu)
                 .fold(f64::INFINITY, f64::min),
             initial: planar_pose(&world.object.pose),
+            control_hz: settings.control_hz,
+            update_hz: settings.update_hz,
             ..StyxConfig::default()
         };
-        if let Some(force) = world.squeeze_n {
-            cfg.internal = InternalForce::Constant { force };
-        }
-        StyxBackend::new(cfg).map_err(|e| BackendError::Unsupported {
+        let mut b = StyxBackend::new(cfg).map_err(|e| BackendError::Unsupported {
             reason: format!("Styx: {e}"),
             help: "check the object and the grasp".into(),
-        })
+        })?;
+        b.t0 = world.t;
+        b.contacts = contacts;
+        Ok(b)
     }
 
     /// The simulation (true plant state, configuration, time).
     pub fn sim(&self) -> &StyxSim {
         &self.sim
+    }
+
+    /// The tracking errors so far.
+    pub fn tracking_summary(&self) -> StyxTracking {
+        let s = &self.sums;
+        let n = s.ticks.max(1) as f64;
+        let c = self.sim.config();
+        StyxTracking {
+            controller: c.controller.name(),
+            gains: match c.gains.scaling {
+                GainScaling::Fixed => "fixed",
+                GainScaling::Equivalent => "equivalent",
+            },
+            update_hz: c.update_hz,
+            control_hz: c.control_hz,
+            radius_m: c.object.radius,
+            radius_estimate_m: c.model_radius,
+            ticks: s.ticks,
+            rms_position_m: (s.position / n).sqrt(),
+            max_position_m: s.max_position,
+            rms_orientation_rad: (s.orientation / n).sqrt(),
+            max_orientation_rad: s.max_orientation,
+            rms_internal_n: (s.internal / n).sqrt(),
+            max_internal_n: s.max_internal,
+            saturated_s: s.saturated as f64 * self.sim.control_period(),
+            failed: None,
+        }
+    }
+
+    /// Adds one tick to the sums; fails when a contact is lost.
+    fn account(&mut self, rec: &TickRecord) -> Result<(), BackendError> {
+        let d = &rec.desired.pose;
+        let offset = *self
+            .line_offset
+            .get_or_insert_with(|| wrap(rec.line_angle - d.phi));
+        let ep = (rec.object.x - d.x).hypot(rec.object.y - d.y);
+        let eo = wrap(rec.line_angle - offset - d.phi).abs();
+        let ei = (rec.squeeze - rec.squeeze_cmd).abs();
+        let s = &mut self.sums;
+        s.ticks += 1;
+        s.position += ep * ep;
+        s.orientation += eo * eo;
+        s.internal += ei * ei;
+        s.max_position = s.max_position.max(ep);
+        s.max_orientation = s.max_orientation.max(eo);
+        s.max_internal = s.max_internal.max(ei);
+        s.saturated += usize::from(rec.saturated);
+        let mu = self.sim.config().mu;
+        for k in 0..2 {
+            let f = &rec.forces[k];
+            self.outside[k] = if f.slips(mu) { self.outside[k] + 1 } else { 0 };
+            if self.outside[k] >= LOST_TICKS {
+                let name = self
+                    .contacts
+                    .iter()
+                    .find(|(fi, _)| *fi == k)
+                    .map_or_else(|| ["left", "right"][k].to_string(), |(_, n)| n.clone());
+                return Err(BackendError::ContactLost {
+                    t: self.t0 + rec.t,
+                    contact: name,
+                    leaving: f.normal <= 0.0,
+                    normal_n: f.normal,
+                    tangential_n: f.tangential.abs(),
+                    mu,
+                    ticks: self.outside[k],
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -142,8 +363,9 @@ impl Backend for StyxBackend {
         }
         self.last = Some((cmd.t, twist));
         let a = self.accel;
-        while self.sim.time() < cmd.t - 1e-12 {
-            let s = self.sim.time() - cmd.t;
+        let mut latest = None;
+        while self.t0 + self.sim.time() < cmd.t - 1e-12 {
+            let s = self.t0 + self.sim.time() - cmd.t;
             let des = Desired {
                 pose: PlanarPose {
                     x: pose.x + twist.vx * s + 0.5 * a.vx * s * s,
@@ -157,24 +379,40 @@ impl Backend for StyxBackend {
                 },
                 accel: a,
             };
-            self.sim
+            let rec = self
+                .sim
                 .tick(&des)
-                .map_err(|e| model_error(self.sim.time(), e))?;
+                .map_err(|e| model_error(self.t0 + self.sim.time(), e))?;
+            self.account(&rec)?;
+            latest = Some(rec.planned);
         }
-        let t = self.sim.time();
+        let t = self.t0 + self.sim.time();
         let plant = self.sim.plant();
         let obj = plant.object_pose();
         let vel = plant.object_twist();
         let forces = self.sim.contact_forces().map_err(|e| model_error(t, e))?;
         let q = self.sim.encoder_joints();
         let mu = self.sim.config().mu;
-        let contacts = (0..2)
-            .map(|i| ContactSensor {
-                force: Vector3::new(forces[i].force[0], forces[i].force[1], 0.0),
-                normal_n: forces[i].normal,
-                tangential_n: forces[i].tangential.abs(),
-                slipping: forces[i].slips(mu),
-                ..Default::default()
+        if let Some(p) = latest {
+            self.planned.clear();
+            self.planned.extend(
+                self.contacts
+                    .iter()
+                    .map(|(k, _)| Vector3::new(p[*k][0], p[*k][1], 0.0)),
+            );
+        }
+        let contacts = self
+            .contacts
+            .iter()
+            .map(|(k, _)| {
+                let f = &forces[*k];
+                ContactSensor {
+                    force: Vector3::new(f.force[0], f.force[1], 0.0),
+                    normal_n: f.normal,
+                    tangential_n: f.tangential.abs(),
+                    slipping: f.slips(mu),
+                    ..Default::default()
+                }
             })
             .collect();
         let joints = (0..2)
@@ -203,6 +441,14 @@ impl Backend for StyxBackend {
             joints,
             probes: Vec::new(),
         })
+    }
+
+    fn planned_forces(&self) -> Option<&[Vector3<f64>]> {
+        (!self.planned.is_empty()).then_some(&self.planned[..])
+    }
+
+    fn styx_tracking(&self) -> Option<StyxTracking> {
+        Some(self.tracking_summary())
     }
 }
 

@@ -73,6 +73,7 @@ pub(super) struct ActiveGrasp {
 
 /// A hand of the program with its model (constant) and its state (per step): the
 /// joints and, computed once per step, every finger's forward kinematics.
+#[derive(Clone)]
 pub(super) struct HandRuntime {
     pub(super) model: HandModel,
     pub(super) name: String,

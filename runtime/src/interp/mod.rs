@@ -15,6 +15,8 @@ mod sense;
 pub mod session;
 mod step;
 pub mod trace;
+pub mod tracking;
+mod trial;
 pub mod verdict;
 pub mod world;
 

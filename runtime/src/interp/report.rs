@@ -173,6 +173,9 @@ pub struct MoveSummary {
     /// Plan versus physics, on a dynamic backend.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub physics: Option<super::physics::PhysicsSummary>,
+    /// Tracking errors on Styx (Murray 1989 §4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub styx: Option<crate::backend::styx::StyxTracking>,
     /// Span of the move in the script.
     #[serde(skip)]
     pub span: Span,
@@ -200,6 +203,7 @@ impl MoveSummary {
             max_env_force_n: 0.0,
             steps: 0,
             physics: None,
+            styx: None,
             span: m.span,
         }
     }
@@ -325,6 +329,9 @@ impl RunReport {
                     if let Some(p) = &m.physics {
                         s.push_str(&render_physics(p));
                     }
+                    if let Some(t) = &m.styx {
+                        s.push_str(&render_styx(t));
+                    }
                 }
                 Entry::Report(i) => s.push_str(&render_report(&self.reports[i])),
                 Entry::Expect(i) => expect_line(s, &self.expects[i]),
@@ -383,6 +390,17 @@ pub fn trimmed(v: f64, digits: usize) -> String {
 fn render_report(r: &Value) -> String {
     let mut s = String::new();
     match r["kind"].as_str() {
+        Some("tracking") => s.push_str(&super::tracking::render(r)),
+        Some("trial_failed") => {
+            let _ = writeln!(
+                s,
+                "move {:>2} failed in its `with backend` block at {:.3} s: {}: {}",
+                r["move"],
+                r["t_s"].as_f64().unwrap_or(f64::NAN),
+                r["code"].as_str().unwrap_or("?"),
+                r["message"].as_str().unwrap_or("?")
+            );
+        }
         Some("grasp") => {
             let _ =
                 writeln!(
@@ -640,6 +658,7 @@ pub fn report(
     grasp: Option<&GraspState<'_>>,
     poses: &[Pose],
     joints: Vec<FingerJoints>,
+    tracked: &[(usize, crate::backend::styx::StyxTracking)],
 ) -> Result<Value, RunError> {
     let need_grasp = || {
         RunError::new(
@@ -706,6 +725,7 @@ pub fn report(
             "kind": "joints",
             "fingers": joints,
         })),
+        ReportKind::Tracking => Ok(super::tracking::json(tracked)),
     }
 }
 
@@ -778,4 +798,19 @@ fn render_physics(p: &super::physics::PhysicsSummary) -> String {
         forces.join(", ")
     );
     s
+}
+
+/// The tracking lines of a move on Styx.
+fn render_styx(t: &crate::backend::styx::StyxTracking) -> String {
+    format!(
+        "         styx {}: position rms {:.3} mm, max {:.3} mm; orientation rms {:.3}°, max {:.3}°; internal force rms {:.3} N, max {:.3} N; saturated {:.3} s\n",
+        t.controller,
+        t.rms_position_m * 1e3,
+        t.max_position_m * 1e3,
+        t.rms_orientation_rad.to_degrees(),
+        t.max_orientation_rad.to_degrees(),
+        t.rms_internal_n,
+        t.max_internal_n,
+        t.saturated_s
+    )
 }

@@ -59,7 +59,7 @@ pub struct Interpreter {
     pub(super) options: RunOptions,
     pub(super) t: f64,
     pub(super) poses: Vec<Pose>,
-    loads: Vec<Wrench>,
+    pub(super) loads: Vec<Wrench>,
     pub(super) hands: Vec<Option<HandRuntime>>,
     pub(super) grasp: Option<ActiveGrasp>,
     pub(super) env_wrench: Wrench,
@@ -68,7 +68,7 @@ pub struct Interpreter {
     pub(super) moves_done: usize,
     pub(super) steps: usize,
     /// How many of the program's statements have been executed.
-    executed: usize,
+    pub(super) executed: usize,
     /// The `expect final …` statements met so far, checked when the pending
     /// statements are done.
     deferred: Vec<usize>,
@@ -79,6 +79,12 @@ pub struct Interpreter {
     /// A physics world kept from move to move of one grasp (rapier): the grasp's
     /// index and the backend.
     pub(super) live: Option<(usize, Box<dyn backend::Backend>)>,
+    /// The `with backend` block under way, if any.
+    pub(super) trial: Option<super::trial::Trial>,
+    /// Every Styx move so far: its index and tracking errors (`report tracking`).
+    pub(super) tracked: Vec<(usize, crate::backend::styx::StyxTracking)>,
+    /// The tracking errors of a Styx move that has just failed.
+    pub(super) failing: Option<(usize, crate::backend::styx::StyxTracking)>,
 }
 
 /// A move stopped between two of its steps.
@@ -121,6 +127,9 @@ impl Interpreter {
             paused: None,
             interrupt: None,
             live: None,
+            trial: None,
+            tracked: Vec::new(),
+            failing: None,
         }
     }
 
@@ -171,9 +180,13 @@ impl Interpreter {
 
     /// The backend the run uses.
     pub fn backend(&self) -> program::Backend {
-        self.options
-            .backend
-            .unwrap_or(self.program.settings.backend)
+        match &self.trial {
+            Some(t) => t.backend,
+            None => self
+                .options
+                .backend
+                .unwrap_or(self.program.settings.backend),
+        }
     }
 
     /// Runs every statement, streaming steps to `sink`. The report lists what was
@@ -209,9 +222,12 @@ impl Interpreter {
             let r = match run.take() {
                 Some(started) => {
                     let left = budget.saturating_sub(self.steps - steps_before);
-                    match started.and_then(|mut mr| {
-                        self.advance_move(&mut mr, left, sink)
-                            .map(|done| (done, mr))
+                    match started.and_then(|mut mr| match self.advance_move(&mut mr, left, sink) {
+                        Ok(done) => Ok((done, mr)),
+                        Err(e) => {
+                            self.failing = mr.styx_tracking().map(|t| (mr.index(), t));
+                            Err(e)
+                        }
                     }) {
                         Ok((false, mr)) => {
                             self.paused = Some(mr);
@@ -253,10 +269,21 @@ impl Interpreter {
                             rep.expects.push(o)
                         }),
                         Statement::Load(l) => self.load(l),
+                        Statement::With { backend, styx, .. } => self.begin_with(*backend, *styx),
+                        Statement::EndWith { .. } => self.end_with(),
                     }
                 }
             };
             let flushed = sink.flush();
+            let r = match r {
+                Err(e) if self.trial.is_some() && super::trial::ends_trial(&e) => {
+                    let v = self.trial_failed(e.when(self.t));
+                    rep.order.push(report::Entry::Report(rep.reports.len()));
+                    rep.reports.push(v);
+                    Ok(())
+                }
+                r => r,
+            };
             if let Err(e) = r {
                 rep.error = Some(e.when(self.t));
                 break;
@@ -519,6 +546,7 @@ impl Interpreter {
             state.as_ref(),
             &self.poses,
             self.hands_q(),
+            &self.tracked,
         )
         .map_err(|e| e.at(r.span))
     }

@@ -67,6 +67,11 @@ impl MoveRun {
     pub(super) fn index(&self) -> usize {
         self.summary.index
     }
+
+    /// The tracking errors of the move so far, on Styx.
+    pub(super) fn styx_tracking(&self) -> Option<crate::backend::styx::StyxTracking> {
+        self.backend.styx_tracking()
+    }
 }
 
 impl Interpreter {
@@ -117,7 +122,7 @@ impl Interpreter {
         // from the world as each move begins.
         let backend = match self.live.take() {
             Some((gi, b)) if gi == m.grasp.index() => b,
-            _ => backend::build(self.backend(), &self.world(m))
+            _ => backend::build_with(self.backend(), &self.styx_settings(), &self.world(m))
                 .map_err(|e| backend_error(e, m.span))?,
         };
         let settled_before = backend.settle().is_some();
@@ -356,7 +361,13 @@ impl Interpreter {
                 return Err(e);
             }
             let measured = backend.kind() == BackendKind::Dynamic;
-            let record = self.trace_record(self.moves_done, m.load.as_ref(), measured);
+            let mut record = self.trace_record(self.moves_done, m.load.as_ref(), measured);
+            if let Some(planned) = backend.planned_forces() {
+                // The backend's controller plans its own forces (Styx).
+                for (f, p) in record.fingers.iter_mut().zip(planned) {
+                    f.planned_force = (*p).into();
+                }
+            }
             sink.record(&record).map_err(|e| {
                 RunError::new(
                     RunCode::Trace,
@@ -395,6 +406,10 @@ impl Interpreter {
                 o.summary.settle_drift_m = Some(st.drift_m);
             }
             summary.physics = Some(o.summary);
+        }
+        summary.styx = backend.styx_tracking();
+        if let Some(t) = &summary.styx {
+            self.tracked.push((summary.index, t.clone()));
         }
         if backend.is_physical() {
             self.live = Some((m.grasp.index(), backend));
@@ -667,6 +682,17 @@ fn backend_error(e: BackendError, span: dexl_lang::program::Span) -> RunError {
             RunCode::Saturated,
             e.to_string(),
             "lower the squeeze or the load, or move the grasp where the fingers have more leverage",
+        )
+        .at(span)
+        .when(t),
+        BackendError::ContactLost { t, leaving, .. } => RunError::new(
+            if leaving {
+                RunCode::LostContact
+            } else {
+                RunCode::PhysicsSlip
+            },
+            e.to_string(),
+            "raise the squeeze (`force internal …`), slow the motion, or choose another law: `use backend styx(controller = computed_torque)`",
         )
         .at(span)
         .when(t),

@@ -342,6 +342,10 @@ pub struct TickRecord {
     pub tau: [f64; 4],
     /// Contact forces on the object (left, right) under those torques.
     pub forces: [ContactForce; 2],
+    /// The contact forces the controller plans on the object (left, right): the
+    /// forces the desired motion needs, G⁺ M_o Ẍ_d (eq. 2.30), plus the squeeze
+    /// f_N (N).
+    pub planned: [[f64; 2]; 2],
     /// Commanded squeeze s (N).
     pub squeeze_cmd: f64,
     /// Measured squeeze: half the difference of the contact forces along the
@@ -535,7 +539,9 @@ impl StyxSim {
         // The contact forces the motion needs (eq. 2.30 with f_N = 0): G⁺ M_o Ẍ_d.
         let fc = held.g_pinv * (object_mass(&self.model_object) * desired.accel.vector());
         let s = self.config.internal.magnitude(&fc, held.line);
-        let tau_total = tau_track + held.jh.transpose() * squeeze(s, held.line);
+        let f_n = squeeze(s, held.line);
+        let planned = fc + f_n;
+        let tau_total = tau_track + held.jh.transpose() * f_n;
         let (tau, saturated) = self.pwm(&tau_total);
         self.tau = tau;
         let forces = self.plant.contact_forces(&tau)?;
@@ -554,6 +560,7 @@ impl StyxSim {
             estimate: est,
             tau,
             forces,
+            planned: [[planned[0], planned[1]], [planned[2], planned[3]]],
             squeeze_cmd: s,
             squeeze: 0.5 * (along(&forces[0]) - along(&forces[1])),
             slipping: [
