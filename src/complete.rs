@@ -90,7 +90,10 @@ pub const COMMANDS: &[(&str, &str)] = &[
         ":plot WHAT [-o FILE]",
         "plot the trace: forces, margins, pose, joints or slip",
     ),
-    (":replay FILE", "a 3-D replay page (not yet in this build)"),
+    (
+        ":replay FILE",
+        "the traced moves as a 3-D replay page (HTML)",
+    ),
     (
         ":backend NAME",
         "run the moves to come on kinematic or styx",

@@ -5,12 +5,14 @@
 //! infeasible, 2 usage or I/O error), `--json` prints the checked program;
 //! `dexl run FILE` executes it; `dexl fmt FILE [--check]` formats
 //! in place or reports whether formatting would change the file; `dexl repl
-//! [FILE]` is an interactive session; `dexl plot TRACE` draws a trace.
+//! [FILE]` is an interactive session; `dexl plot TRACE` draws a trace; `dexl replay
+//! TRACE` writes it as a 3-D replay page.
 
 mod complete;
 mod out;
 mod plot;
 mod repl;
+mod replay;
 mod run;
 mod term;
 
@@ -67,6 +69,9 @@ enum Command {
         /// Draw the run's forces, margins and pose to FILE (SVG).
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
+        /// Write the run as a 3-D replay page to FILE (HTML, self-contained).
+        #[arg(long, value_name = "FILE")]
+        replay: Option<PathBuf>,
         /// Print nothing but errors (no summary, no progress bar).
         #[arg(long, short)]
         quiet: bool,
@@ -89,6 +94,20 @@ enum Command {
         /// Quantities to draw, comma-separated (default: forces,margins,pose).
         #[arg(long, value_enum, value_delimiter = ',')]
         what: Vec<plot::What>,
+    },
+    /// Write a JSON-lines trace as a 3-D replay page (HTML, three.js embedded).
+    Replay {
+        /// Trace to replay (.jsonl, as written by `dexl run --trace`).
+        trace: PathBuf,
+        /// The script that wrote the trace (default: the trace's name with .dex).
+        #[arg(long, short, value_name = "FILE")]
+        script: Option<PathBuf>,
+        /// Page to write.
+        #[arg(short, long, value_name = "FILE", default_value = "replay.html")]
+        output: PathBuf,
+        /// The run's report (`dexl run --json`), for the moves' kinds and stop reasons.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
     },
     /// Format a script in place.
     Fmt {
@@ -135,6 +154,7 @@ fn main() -> ExitCode {
             json,
             trace,
             plot,
+            replay,
             quiet,
         } => run::run(&run::RunConfig {
             file: &file,
@@ -142,6 +162,7 @@ fn main() -> ExitCode {
             json,
             trace: trace.as_deref(),
             plot: plot.as_deref(),
+            replay: replay.as_deref(),
             quiet,
             color: cli.color.stderr(),
         }),
@@ -149,6 +170,18 @@ fn main() -> ExitCode {
             file: file.as_deref(),
             backend: backend.map(BackendArg::choice),
             color: cli.color,
+        }),
+        Command::Replay {
+            trace,
+            script,
+            output,
+            report,
+        } => replay::command(&replay::ReplayArgs {
+            trace: &trace,
+            script: script.as_deref(),
+            report: report.as_deref(),
+            output: &output,
+            color: cli.color.stderr(),
         }),
         Command::Plot {
             trace,

@@ -36,8 +36,8 @@ struct Repl {
     session: Session,
     sink: Box<dyn TraceSink>,
     trace_path: Option<PathBuf>,
-    /// The stop reasons of the moves traced so far, for `:plot`.
-    moves: Vec<crate::plot::MoveMark>,
+    /// The moves traced so far, for `:plot` and `:replay`.
+    moves: Vec<dexl_runtime::interp::report::MoveSummary>,
     inputs: usize,
     color: bool,
     interrupt: Arc<AtomicBool>,
@@ -227,8 +227,7 @@ impl Repl {
     fn show(&mut self, out: &Output) {
         print!("{}", out.report.entries_text());
         if self.trace_path.is_some() {
-            self.moves
-                .extend(out.report.moves.iter().map(crate::plot::MoveMark::of));
+            self.moves.extend(out.report.moves.iter().cloned());
         }
         if let Some(e) = &out.report.error {
             print!("{}", self.session.render_run_error(e));
@@ -315,11 +314,7 @@ impl Repl {
             },
             "trace" => self.trace(arg),
             "plot" => self.plot(arg),
-            "replay" => self.error_code(
-                RunCode::ReplNotYet,
-                "the 3-D replay is not in this build yet",
-                "plot the trace instead: `:plot forces -o forces.svg`",
-            ),
+            "replay" if !arg.is_empty() => self.replay(Path::new(arg)),
             "backend" => match arg {
                 "kinematic" => self.session.set_backend(Some(Backend::Kinematic)),
                 "styx" => self.session.set_backend(Some(Backend::Styx)),
@@ -455,20 +450,62 @@ impl Repl {
                 "plot forces, margins, pose, joints or slip",
             );
         };
-        match crate::plot::plot_file(&trace, &self.moves, &[what], &out) {
+        let marks: Vec<_> = self.moves.iter().map(crate::plot::MoveMark::of).collect();
+        match crate::plot::plot_file(&trace, &marks, &[what], &out) {
             Ok(n) => println!("wrote {} ({n} steps)", out.display()),
             Err(e) => self.error(&e, "trace some moves first; `:trace` says where"),
         }
     }
 
-    fn error(&self, message: &str, help: &str) {
-        self.error_code(RunCode::ReplCommand, message, help);
+    /// `:replay FILE`: the moves traced so far as a 3-D replay page.
+    fn replay(&mut self, page: &Path) {
+        let Some(trace) = self.trace_path.clone() else {
+            return self.error(
+                "there is no trace to replay",
+                "`:trace run.jsonl` first, then the moves to replay",
+            );
+        };
+        if TraceFormat::from_path(&trace) != Some(TraceFormat::JsonLines) {
+            return self.error(
+                &format!(
+                    "`:replay` reads a JSON-lines trace, not {}",
+                    trace.display()
+                ),
+                "`:trace run.jsonl` traces as JSON lines",
+            );
+        }
+        if let Err(e) = self.sink.flush() {
+            return self.error(
+                &format!("cannot write the trace: {e}"),
+                "check the trace file",
+            );
+        }
+        let Some(program) = self.session.program() else {
+            return self.error("nothing to replay yet", "define an object and move it");
+        };
+        let moves = self.moves.iter().map(crate::replay::MoveInfo::of).collect();
+        let source = format!("dexl repl, traced to {}", trace.display());
+        let written = crate::replay::read_trace(&trace).and_then(|frames| {
+            let scene = crate::replay::Scene::build(
+                "dexl repl",
+                &source,
+                program,
+                moves,
+                &frames.into_records(),
+            )?;
+            crate::replay::write_page(&scene, page)?;
+            Ok(scene.frames())
+        });
+        match written {
+            Ok(n) => println!("wrote {} ({n} frames)", page.display()),
+            Err(e) => print!("{}", dexl_lang::run_error::render(&[], &e)),
+        }
     }
 
-    fn error_code(&self, code: RunCode, message: &str, help: &str) {
+    fn error(&self, message: &str, help: &str) {
         print!(
             "{}",
-            dexl_lang::run_error::render(&[], &RunError::new(code, message, help))
+            dexl_lang::run_error::render(&[], &RunError::new(RunCode::ReplCommand, message, help))
         );
     }
 

@@ -27,6 +27,8 @@ pub struct RunConfig<'a> {
     pub trace: Option<&'a Path>,
     /// `--plot FILE`: the run's forces, margins and pose as an SVG picture.
     pub plot: Option<&'a Path>,
+    /// `--replay FILE`: the run as a 3-D replay page.
+    pub replay: Option<&'a Path>,
     /// `--quiet`: no summary and no progress bar, only errors and the exit code.
     pub quiet: bool,
     /// Whether diagnostics on stderr are coloured (`--color`, `NO_COLOR`).
@@ -141,8 +143,10 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
     }
     let mut sink = crate::plot::Tee(sink, extra);
+    let mut replay = cfg.replay.map(|_| crate::replay::ReplaySink::default());
+    let mut both = crate::replay::Also(&mut sink, replay.as_mut());
     let mut progress = crate::term::Progress::new(
-        &mut sink,
+        &mut both,
         crate::term::Progress::wanted(cfg.json, cfg.quiet),
     );
     let report = session.execute(&mut progress).report;
@@ -169,6 +173,12 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
         if Some(trace.as_path()) != cfg.trace {
             let _ = std::fs::remove_file(trace);
+        }
+    }
+    if let (Some(page), Some(frames)) = (cfg.replay, replay) {
+        if let Err(e) = write_replay(&session, &report, &name, page, frames) {
+            out::err!("{}", dexl_lang::run_error::render(&[], &e));
+            status = 2;
         }
     }
     let text = if cfg.json {
@@ -201,6 +211,29 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         );
     }
     ExitCode::from(status)
+}
+
+/// Writes the replay page of a run: the program's bodies and hand, the report's
+/// moves, the frames kept from its trace.
+fn write_replay(
+    session: &Session,
+    report: &dexl_runtime::interp::RunReport,
+    name: &str,
+    page: &Path,
+    frames: crate::replay::ReplaySink,
+) -> Result<(), dexl_lang::run_error::RunError> {
+    let Some(program) = session.program() else {
+        return Ok(());
+    };
+    let moves = report
+        .moves
+        .iter()
+        .map(crate::replay::MoveInfo::of)
+        .collect();
+    let source = format!("dexl run {name} ({})", report.backend);
+    let scene =
+        crate::replay::Scene::build(name, &source, program, moves, &frames.0.into_records())?;
+    crate::replay::write_page(&scene, page)
 }
 
 /// A trace over this size (bytes) is warned about before the run starts.
