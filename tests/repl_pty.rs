@@ -128,7 +128,7 @@ fn ctrl_c_during_run_cancels_the_move_and_keeps_the_last_completed_step() {
         ))
         .expect("Ctrl-C stops the running move");
     let (t, steps) = (captured(&c, 1), captured(&c, 2));
-    assert!(steps >= 10.0 && steps < 60_000.0, "{steps} steps");
+    assert!((10.0..60_000.0).contains(&steps), "{steps} steps");
     assert!(
         (t - steps * 1e-3).abs() < 1e-3,
         "t = {t} s after {steps} steps of 1 ms"
