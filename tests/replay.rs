@@ -2,7 +2,8 @@
 //! page, refuse a malformed trace or a missing or wrong script with a coded
 //! diagnostic, and the page works in a real headless Chromium: it loads with no
 //! error, its own self-test (`#selftest`) steps the slider and finds every picture
-//! painted and the pictures different, and a screenshot is taken. Without Chromium
+//! painted and the pictures different, a run without a move shows its bodies, and a
+//! screenshot is taken. Without Chromium
 //! the browser test fails when `CI` is set and says it was skipped otherwise.
 
 use std::path::{Path, PathBuf};
@@ -335,6 +336,30 @@ fn the_page_runs_in_headless_chromium_steps_its_slider_and_paints() {
             .contains("contact(peg, table)")),
         "no step shows the guarded move's stop reason: {verdict}"
     );
+
+    // A run without a move: the page shows the bodies where the script put them.
+    let still = dir.join("still.html");
+    let o = dexl(&[
+        "run",
+        "examples/montana_ellipsoid.dex",
+        "--quiet",
+        "--replay",
+        still.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let url_still = format!("file://{}#selftest", still.display());
+    let o = headless(
+        &chromium,
+        &dir.join("profile-still"),
+        &url_still,
+        &["--dump-dom"],
+    );
+    let dom = String::from_utf8_lossy(&o.stdout);
+    let still: serde_json::Value =
+        serde_json::from_str(&selftest_text(&dom).expect("the verdict")).expect("JSON");
+    assert_eq!(still["ok"], true, "{still}");
+    assert_eq!(still["frames"], 0, "{still}");
+    assert!(still["painted"].as_f64().unwrap_or(0.0) > 0.02, "{still}");
 
     // A screenshot of the page after its slider steps: a 900 × 600 PNG.
     let shot = dir.join("shot.png");

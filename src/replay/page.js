@@ -220,7 +220,8 @@ function main(THREE, S) {
   }
   if (box.isEmpty()) box.expandByPoint(new THREE.Vector3());
   const target = box.getCenter(new THREE.Vector3());
-  let distance = (box.getSize(new THREE.Vector3()).length() / 2 + size) * 2.6;
+  // Far enough for the whole scene, and for the largest object alone to fit.
+  let distance = Math.max((box.getSize(new THREE.Vector3()).length() / 2 + size) * 2.6, size * 4.2);
   let azimuth = -0.95;
   let elevation = 0.32;
   function placeCamera() {
@@ -267,7 +268,12 @@ function main(THREE, S) {
   const label = (m) => 'move ' + (m.index + 1) + ' of ' + S.moves.length + (m.kind ? ': ' + m.kind : '') +
     (m.object ? ' ' + m.object : '') + (m.tasks.length ? ' (in ' + m.tasks.join(' → ') + ')' : '');
   function show(k) {
-    if (frames.length === 0) return;
+    if (frames.length === 0) {
+      // A run without a move: the bodies where the script put them.
+      el('time').textContent = 'no step: the run has no move';
+      render();
+      return;
+    }
     k = Math.max(0, Math.min(last, k | 0));
     current = k;
     const f = frames[k];
@@ -296,6 +302,7 @@ function main(THREE, S) {
     render();
   }
   slider.addEventListener('input', () => {
+    if (frames.length === 0) return;
     show(Number(slider.value));
     clock = frames[current].t;
   });
@@ -356,6 +363,14 @@ function main(THREE, S) {
     return { painted, total: w * h, hash };
   }
   function runSelftest() {
+    if (frames.length === 0) {
+      const p = pixels();
+      const errors = window.dexlErrors.slice();
+      const painted = p.painted / p.total;
+      verdict({ ok: errors.length === 0 && painted > 0.01, frames: 0, fingers: fingers.length,
+        distinct: 1, steps: [], painted, errors });
+      return;
+    }
     const targets = [...new Set([0, Math.floor(last / 3), Math.floor((2 * last) / 3), last])];
     const steps = [];
     for (const k of targets) {
