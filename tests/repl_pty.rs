@@ -170,6 +170,7 @@ fn ctrl_c_during_run_cancels_the_move_and_keeps_the_last_completed_step() {
         (after - (z + 1.0)).abs() < 2e-3,
         "the next move started at {z} mm and ended at {after} mm"
     );
+    ready(&mut p);
     p.send(ControlCode::EndOfTransmission).unwrap();
     p.expect(expectrl::Eof).expect("dexl leaves on Ctrl-D");
 }
