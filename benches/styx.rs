@@ -2,9 +2,10 @@
 //! controller ≤ 50 ms"): the §4 circle (Murray 1989) for 10 s at the 120 Hz / 25 Hz
 //! loop rates with 4 RK4 steps per control period (4800 plant steps), for each
 //! of the five controllers; and `examples/styx_compare.dex` end to end through the
-//! interpreter (source text to run report, no trace I/O): seven 10 s trials of the
-//! circle, the five laws and two with a wrong radius (target: five 10 s runs
-//! ≤ 0.5 s, docs/math/styx.md).
+//! interpreter (source text to run report, no trace I/O): nine 10 s trials of the
+//! circle — the five laws with fixed gains (natural and stiffness lose the grasp
+//! within 50 ms), two with a wrong radius, natural and stiffness with equivalent
+//! gains (target: five 10 s runs ≤ 0.5 s, docs/math/styx.md).
 
 use std::hint::black_box;
 
@@ -39,7 +40,7 @@ fn bench_compare(c: &mut Criterion) {
     assert!(report.ok(), "styx_compare must run: {:?}", report.error);
     let mut group = c.benchmark_group("styx compare");
     group.sample_size(10);
-    group.bench_function("styx_compare_7x10s", |b| {
+    group.bench_function("styx_compare_9_trials", |b| {
         b.iter(|| {
             let program = dexl_lang::check_source(&path, black_box(&text)).expect("checks");
             let report = Interpreter::new(program, RunOptions::default()).run(&mut NullSink);

@@ -493,3 +493,34 @@ fn slip_is_reported_when_the_squeeze_is_too_small() {
         })
     ));
 }
+
+#[test]
+fn a_held_squeeze_torque_destabilises_the_grasp_at_larger_squeezes() {
+    // Holding J_hᵀ f_N over the 40 ms update period: as the grasp turns, the held
+    // J_h maps the squeeze to fingertip forces along the *old* line, a torque on
+    // the disc that grows with its turn — a negative object stiffness ∝ s. With
+    // a 1 N squeeze computed torque's orientation error at a 25 Hz update is
+    // several times the 0.3 N one, and refreshing J_h at every control tick
+    // (update = control = 120 Hz) takes most of it away: the hold, not the
+    // squeeze, is the cause. Measured (3 s, errors over the last 2 s): rms
+    // orientation 2.47° (0.3 N, 25 Hz), 18.95° (1 N, 25 Hz), 1.40° (1 N, 120 Hz);
+    // rms position 2.53, 9.67, 2.43 mm.
+    let ct = |squeeze: f64, update_hz: f64| {
+        run(&StyxConfig {
+            internal: InternalForce::Constant { force: squeeze },
+            update_hz,
+            ..StyxConfig::default()
+        })
+    };
+    let light = ct(0.3, 25.0);
+    let held = ct(1.0, 25.0);
+    let fresh = ct(1.0, 120.0);
+    assert!(
+        held.rms_orientation_rad >= 4.0 * light.rms_orientation_rad,
+        "{held:?} {light:?}"
+    );
+    assert!(
+        fresh.rms_orientation_rad <= 0.25 * held.rms_orientation_rad,
+        "{fresh:?} {held:?}"
+    );
+}
