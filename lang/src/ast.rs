@@ -330,19 +330,9 @@ pub enum Stmt {
         /// Span.
         span: Sp,
     },
-    /// `with backend NAME(opts) { … }`: a trial of the body on that backend.
-    With {
-        /// The backend's name.
-        backend: Name,
-        /// Its options, as `use backend` takes them.
-        opts: Vec<Arg>,
-        /// Span of the option list, when there is one.
-        opts_span: Option<Sp>,
-        /// Body.
-        body: Vec<Stmt>,
-        /// Span.
-        span: Sp,
-    },
+    /// `with backend NAME(opts) { … }`: a trial of the body on that backend
+    /// (boxed: a rare statement).
+    With(Box<WithDef>),
     /// `repeat n { … }`.
     Repeat {
         /// Count.
@@ -365,6 +355,21 @@ pub enum Stmt {
         /// Span.
         span: Sp,
     },
+}
+
+/// `with backend NAME(opts) { … }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WithDef {
+    /// The backend's name.
+    pub backend: Name,
+    /// Its options, as `use backend` takes them.
+    pub opts: Vec<Arg>,
+    /// Span of the option list, when there is one.
+    pub opts_span: Option<Sp>,
+    /// Body.
+    pub body: Vec<Stmt>,
+    /// Span.
+    pub span: Sp,
 }
 
 /// `force expr moment expr`.

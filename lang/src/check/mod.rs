@@ -592,13 +592,7 @@ impl Checker {
                 }
                 out
             }
-            Stmt::With {
-                backend,
-                opts,
-                opts_span,
-                body,
-                span,
-            } => self.with_block(backend, opts, *opts_span, body, *span),
+            Stmt::With(w) => self.with_block(&w.backend, &w.opts, w.opts_span, &w.body, w.span),
             Stmt::Report(r) => self.report(r).map(Statement::Report).into_iter().collect(),
             Stmt::Expect(e) => self.expect(e).map(Statement::Expect).into_iter().collect(),
             Stmt::Load {
@@ -821,8 +815,8 @@ fn s_span(s: &Stmt) -> Sp {
         Stmt::Let { span, .. }
         | Stmt::Call { span, .. }
         | Stmt::Repeat { span, .. }
-        | Stmt::With { span, .. }
         | Stmt::Load { span, .. } => *span,
+        Stmt::With(w) => w.span,
         Stmt::Move(m) => m.span,
         Stmt::Report(r) => r.span,
         Stmt::Expect(e) => e.span,

@@ -159,13 +159,13 @@ impl Builder<'_> {
                     (Vec::new(), None)
                 };
                 let body = self.block(next);
-                Stmt::With {
+                Stmt::With(Box::new(WithDef {
                     backend,
                     opts,
                     opts_span,
                     body,
                     span,
-                }
+                }))
             }
             Rule::move_stmt => Stmt::Move(Box::new(self.move_stmt(p))),
             Rule::report_stmt => {
