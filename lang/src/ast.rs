@@ -46,20 +46,9 @@ pub struct Script {
 /// A top-level item.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Item {
-    /// `use hand karlsruhe`, `use backend rapier`, `use shapes sphere`.
-    Use {
-        /// `hand` / `backend` / `shapes`.
-        kind: Name,
-        /// The module name.
-        name: Name,
-        /// Backend options `(name = value, …)`, each value an expression or a bare
-        /// word (keywords included: `controller = joint`).
-        opts: Vec<Arg>,
-        /// Span of the option list, when there is one.
-        opts_span: Option<Sp>,
-        /// Span.
-        span: Sp,
-    },
+    /// `use hand karlsruhe`, `use backend rapier`, `use shapes sphere` (boxed:
+    /// a few per script).
+    Use(Box<UseDef>),
     /// `set timestep = 1 ms`.
     Set {
         /// Setting.
@@ -355,6 +344,22 @@ pub enum Stmt {
         /// Span.
         span: Sp,
     },
+}
+
+/// `use KIND NAME(opts)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UseDef {
+    /// `hand` / `backend` / `shapes`.
+    pub kind: Name,
+    /// The module name.
+    pub name: Name,
+    /// Backend options `(name = value, …)`, each value an expression or a bare
+    /// word (keywords included: `controller = joint`).
+    pub opts: Vec<Arg>,
+    /// Span of the option list, when there is one.
+    pub opts_span: Option<Sp>,
+    /// Span.
+    pub span: Sp,
 }
 
 /// `with backend NAME(opts) { … }`.

@@ -200,13 +200,7 @@ impl Checker {
         }
         for it in items {
             match it {
-                Item::Use {
-                    kind,
-                    name,
-                    opts,
-                    opts_span,
-                    span,
-                } => self.use_item(kind, name, opts, *opts_span, *span),
+                Item::Use(u) => self.use_item(&u.kind, &u.name, &u.opts, u.opts_span, u.span),
                 Item::Set { name, value, span } => self.set_item(name, value, *span),
                 Item::Body(b) => self.body(b),
                 Item::Hand(h) => self.hand(h),

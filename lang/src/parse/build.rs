@@ -29,13 +29,13 @@ impl Builder<'_> {
                     }
                     None => (Vec::new(), None),
                 };
-                Item::Use {
+                Item::Use(Box::new(UseDef {
                     kind,
                     name: n,
                     opts,
                     opts_span,
                     span,
-                }
+                }))
             }
             Rule::set_item => {
                 let mut it = p.into_inner();
