@@ -1,7 +1,8 @@
 //! End-to-end runs (docs/design.md §7): `examples/peg_in_hole.dex` on the kinematic
 //! backend (target ≤ 100 ms) and the Styx circle of Murray 1989 §4 on the Styx backend,
 //! each from source text to the run report, without process start or trace I/O;
-//! on rapier, a 10 s hold at 1 kHz (target ≤ 0.5 s).
+//! on rapier, the peg-in-hole end to end (3.3 s simulated at 1 ms; target ≤ 150 ms)
+//! and a 10 s hold at 1 kHz (target ≤ 0.5 s).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_lang::program::Backend;
@@ -45,6 +46,12 @@ fn styx_circle(c: &mut Criterion) {
 }
 
 fn rapier(c: &mut Criterion) {
+    run_on(
+        c,
+        "peg_in_hole_rapier",
+        "examples/peg_in_hole.dex",
+        Some(Backend::Rapier),
+    );
     run_on(
         c,
         "hold_10s_rapier",

@@ -18,6 +18,7 @@
 pub mod fixtures;
 pub mod kinematic;
 pub mod rapier;
+pub mod rapier_manifolds;
 pub mod styx;
 
 use crate::control::stiffness::EnvContact;

@@ -10,15 +10,21 @@
 //! joint torques τ = J_pᵀ F that force needs at the commanded joint angles are
 //! saturated at the hand's torque limits (the force is scaled down until every
 //! joint is within its limit). That is the finger's joint-space impedance law seen
-//! at the tip; the links' own dynamics are not simulated.
+//! at the tip; the links' own dynamics are not simulated. The ball turns with its
+//! finger (its orientation fixed on the commanded object, as a PF contact at a fixed
+//! point): a ball that did not turn would drive the object's twist at
+//! (r_object + r_tip) / r_object times the planned rate. The force command passes
+//! the force loop's first-order filter ([`RapierParams::force_s`]), so a new move's
+//! plan blends in over a few steps instead of kicking the object.
 //!
 //! Measured, not planned: the force of each fingertip on the object is its momentum
 //! balance (applied force and weight minus m·a: the sum of the solver's normal and
 //! Coulomb friction impulses on the tip, per dt); its normal part is read from the
 //! contact manifold (normal impulse / dt); the fixtures' wrench on the object from
-//! their manifolds (the solver's normal and world-space friction impulses of its
-//! last substep, times the substeps, / dt); slip is the sliding
-//! velocity of the tip over the object at the contact. A compliant move yields:
+//! their manifolds (the step's total normal impulse and the last substep's
+//! world-space friction impulse times the substeps, / dt); slip is sustained sliding of the tip
+//! over the object at the contact (the sliding speed low-pass filtered over
+//! [`RapierParams::slip_s`] above [`RapierParams::slip_speed`]). A compliant move yields:
 //! the commanded object pose is moved by K⁻¹ w_env of the measured environment
 //! wrench, low-pass filtered.
 
@@ -35,6 +41,7 @@ use super::{
     World,
 };
 use crate::geometry::to_parry;
+use crate::hand::kinematics::tip_pose;
 use crate::hand::{jacobian::point_jacobian, HandModel};
 use crate::math::{Pose, Twist, Wrench};
 
@@ -66,8 +73,15 @@ pub struct RapierParams {
     pub release_s: f64,
     /// Time constant of the compliant move's admittance filter (s).
     pub admittance_s: f64,
-    /// Sliding speed above which a contact slips (m/s).
+    /// Sliding speed above which a contact slips (m/s), compared with the sliding
+    /// speed low-pass filtered over [`RapierParams::slip_s`].
     pub slip_speed: f64,
+    /// Time constant of the sliding-speed filter (s): a contact slips when it slides
+    /// for several of these, not on one step's transient.
+    pub slip_s: f64,
+    /// Time constant of the fingertips' force command (s): the force loop's
+    /// bandwidth, which blends a new plan's forces in over a few steps.
+    pub force_s: f64,
 }
 
 impl Default for RapierParams {
@@ -76,7 +90,7 @@ impl Default for RapierParams {
             contact_hz: 500.0,
             contact_zeta: 1.0,
             allowed_penetration: 1e-5,
-            prediction: 2e-3,
+            prediction: 1e-4,
             kp: 2000.0,
             kd: 4.0,
             tip_mass: 0.010,
@@ -86,6 +100,8 @@ impl Default for RapierParams {
             release_s: 0.03,
             admittance_s: 0.02,
             slip_speed: 1e-3,
+            slip_s: 0.005,
+            force_s: 0.005,
         }
     }
 }
@@ -98,6 +114,13 @@ struct Tip {
     finger: Option<usize>,
     /// The tip centre in the object's frame.
     centre_obj: Vector3<f64>,
+    /// The tip's orientation in the object's frame: it turns with the finger, which
+    /// holds it fixed on the commanded object.
+    rot_obj: UnitQuaternion<f64>,
+    /// The force command after the force loop's filter (N).
+    force_cmd: Option<Vector3<f64>>,
+    /// Sliding speed over the object, low-pass filtered (m/s).
+    sliding: f64,
     /// Velocity before the last step (m/s).
     vel_before: Vector3<f64>,
     /// Force applied in the last step (N).
@@ -114,7 +137,6 @@ pub struct RapierBackend {
     object_collider: ColliderHandle,
     fixtures: Vec<ColliderHandle>,
     tips: Vec<Tip>,
-    mus: Vec<f64>,
     hand: Option<HandModel>,
     gravity: Vector3<f64>,
     dt: f64,
@@ -195,6 +217,9 @@ impl RapierBackend {
         ip.friction_model = FrictionModel::Coulomb;
         ip.contact_recycling = false;
         ip.contact_clustering = false;
+        // Every manifold recomputed every step (see `rapier_manifolds`).
+        pw.narrow_phase
+            .set_query_dispatcher(super::rapier_manifolds::FreshManifolds);
 
         let o = &world.object;
         let (shape, solid_from_collider) = o.body.shape.collider();
@@ -257,15 +282,30 @@ impl RapierBackend {
                 _ => params.default_tip_radius,
             };
             let centre = c.point + c.normal.normalize() * radius;
+            // The ball turns as its finger's last link: it starts at its orientation.
+            let turned = match (&world.hand, c.finger) {
+                (Some(h), Some(fi)) => {
+                    h.q.get(fi)
+                        .and_then(|q| tip_pose(&h.model.fingers()[fi], q).ok())
+                        .map_or_else(UnitQuaternion::identity, |t| t.rotation)
+                }
+                _ => UnitQuaternion::identity(),
+            };
             let body = pw.insert_body(
                 RigidBodyBuilder::dynamic()
-                    .translation(rv(&centre))
+                    .pose(to_parry(&Pose::from_parts(
+                        Translation3::from(centre),
+                        turned,
+                    )))
                     .additional_mass_properties(MassProperties::new(
                         RVec::ZERO,
                         params.tip_mass,
                         RVec::splat(0.4 * params.tip_mass * radius * radius),
                     ))
+                    // The tip's orientation is the finger's, set each step
+                    // (`drive`): contacts do not turn it.
                     .lock_rotations()
+                    .gyroscopic_forces_enabled(false)
                     .can_sleep(false),
             );
             let collider = pw.insert_collider(
@@ -286,6 +326,9 @@ impl RapierBackend {
                 collider,
                 finger: c.finger,
                 centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
+                rot_obj: inv.rotation * turned,
+                force_cmd: None,
+                sliding: 0.0,
                 vel_before: Vector3::zeros(),
                 applied: Vector3::zeros(),
                 saturated: 0,
@@ -298,7 +341,6 @@ impl RapierBackend {
             object_collider,
             fixtures,
             tips,
-            mus: world.contacts.iter().map(|c| c.mu).collect(),
             hand: world.hand.as_ref().map(|h| h.model.clone()),
             gravity: world.gravity,
             dt: world.dt,
@@ -323,13 +365,34 @@ impl RapierBackend {
             .local_com;
         let com = pose * nalgebra::Point3::from(nv(local_com));
         let p = self.params;
+        let h = self.world.integration_parameters.dt;
         for (i, tip) in self.tips.iter_mut().enumerate() {
+            // The tip's place and orientation are fixed on the commanded object: the
+            // finger holds it there (PF contacts at fixed points, as the plan's grasp).
+            let goal = Pose::from_parts(
+                Translation3::from((pose * nalgebra::Point3::from(tip.centre_obj)).coords),
+                pose.rotation * tip.rot_obj,
+            );
             let rb = &mut self.world.bodies[tip.body];
             let x = nv(rb.translation());
             let v = nv(rb.linvel());
-            let xd = pose * nalgebra::Point3::from(tip.centre_obj);
+            let xd = nalgebra::Point3::from(goal.translation.vector);
             let vd = twist.linear + twist.angular.cross(&(xd - com));
-            let f_plan = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force);
+            // The tip turns with its finger: the angular velocity that brings it to
+            // its orientation on the commanded object by the step's end.
+            let r = rb.rotation();
+            let now = UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z));
+            let turn = (goal.rotation * now.inverse()).scaled_axis() / h;
+            rb.set_angvel(rv(&turn), true);
+            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force);
+            // The force loop's bandwidth: a new plan's forces blend in over a few
+            // steps (a convex combination of two equilibria for the same load is
+            // one, inside the same friction cones).
+            let f_plan = match tip.force_cmd {
+                Some(prev) => prev + (target - prev) * (h / (p.force_s + h)),
+                None => target,
+            };
+            tip.force_cmd = Some(f_plan);
             let mut f =
                 f_plan + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
             let mut at_limit = false;
@@ -441,9 +504,11 @@ impl RapierBackend {
         let w = nv(ob.angvel());
         let origin = pose.translation.vector;
         let mut contacts = Vec::with_capacity(self.tips.len());
-        for (i, tip) in self.tips.iter().enumerate() {
+        for i in 0..self.tips.len() {
+            let tip = &self.tips[i];
             let rb = &self.world.bodies[tip.body];
             let vt = nv(rb.linvel());
+            let wt = nv(rb.angvel());
             let xt = nv(rb.translation());
             // Momentum balance of the tip: what the object pushed on it, reversed.
             let force = tip.applied + self.gravity * self.params.tip_mass
@@ -476,11 +541,19 @@ impl RapierBackend {
             let tangential = force - n * force.dot(&n);
             let cp = point.unwrap_or(xt);
             let v_obj = v + w.cross(&(cp - com));
-            let rel = vt - v_obj;
+            let rel = vt + wt.cross(&(cp - xt)) - v_obj;
             let slip_velocity = rel - n * rel.dot(&n);
-            let slipping = normal_n > 0.0
-                && (slip_velocity.norm() > self.params.slip_speed
-                    || tangential.norm() > self.mus[i] * normal_n * (1.0 + 1e-6) + 1e-9);
+            // Slip is sustained sliding: the sliding speed filtered over `slip_s`
+            // above `slip_speed` (one step's transient is not a slip).
+            let a = dt / (self.params.slip_s + dt);
+            let speed = if normal_n > 0.0 {
+                slip_velocity.norm()
+            } else {
+                0.0
+            };
+            let tip = &mut self.tips[i];
+            tip.sliding += (speed - tip.sliding) * a;
+            let slipping = normal_n > 0.0 && tip.sliding > self.params.slip_speed;
             contacts.push(ContactSensor {
                 force,
                 moment: Vector3::zeros(),
@@ -509,10 +582,11 @@ impl RapierBackend {
             for m in pair.manifolds() {
                 let n = nv(m.data.normal);
                 for p in solved(m) {
-                    // The last substep's normal and friction impulses times the
-                    // substeps: the step's force at rest.
-                    let imp = n * p.data.warmstart_impulse + nv(p.data.warmstart_tangent_world);
-                    let f = imp * (sign * substeps / dt);
+                    // The step's total normal impulse, and the last substep's
+                    // friction impulse times the substeps (the solver keeps no
+                    // world-space total of friction), per dt.
+                    let f = (n * p.data.impulse + nv(p.data.warmstart_tangent_world) * substeps)
+                        * (sign / dt);
                     let at = nv(c1.position().transform_point(p.local_p1));
                     fixture_wrenches[fi] =
                         fixture_wrenches[fi] + Wrench::force_at(f, &(at - origin));
