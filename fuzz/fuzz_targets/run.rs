@@ -32,7 +32,7 @@ fuzz_target!(|data: &[u8]| {
     )
     .run(&mut NullSink);
     if let Some(e) = &feasible.error {
-        assert!(is_known(e.code), "unregistered run code {}", e.code);
+        assert!(is_known(e.code.as_str()), "unregistered run code {}", e.code);
     }
     let Ok(text) = std::str::from_utf8(data) else {
         return;
@@ -46,8 +46,8 @@ fuzz_target!(|data: &[u8]| {
         .eval("fuzz.dex", text, &mut NullSink)
         .expect("a script that checks is accepted by the session");
     if let Some(e) = &out.report.error {
-        assert!(is_known(e.code), "unregistered run code {}", e.code);
-        assert!(session.render_run_error(e).contains(e.code));
+        assert!(is_known(e.code.as_str()), "unregistered run code {}", e.code);
+        assert!(session.render_run_error(e).contains(e.code.as_str()));
     }
     let _ = out.report.to_text();
     let _ = out.report.to_json();

@@ -178,9 +178,13 @@ fn lines<'t>(text: &'t str, mask: &[bool]) -> Vec<Line<'t>> {
             let b = text.as_bytes()[last];
             open = if b.is_ascii_alphanumeric() || b == b'_' {
                 let head = &text[start..=last];
+                // After the last character that is not part of a word (it may
+                // be several bytes long: `§3`).
                 let k = head
-                    .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-                    .map_or(0, |k| k + 1);
+                    .char_indices()
+                    .rev()
+                    .find(|(_, c)| !(c.is_ascii_alphanumeric() || *c == '_'))
+                    .map_or(0, |(k, c)| k + c.len_utf8());
                 OPEN_WORDS.contains(&&head[k..])
             } else {
                 b"=,+-*/(:<>[".contains(&b)

@@ -464,6 +464,15 @@ fn unknown_unit_after_number() {
 }
 
 #[test]
+fn a_line_ending_in_a_word_after_a_multibyte_character_recovers() {
+    // Found by the `run` fuzz target: error recovery cut the line's last word
+    // one byte after the `§` (two bytes) before it.
+    let src = "object peg = sphere(radius = 6 mm) {\n    pthe five control laws of §3\n}\n";
+    let e = parse(src, 0).expect_err("syntax");
+    assert!(e.iter().all(|d| d.code.starts_with("dexl::")), "{e:?}");
+}
+
+#[test]
 fn every_unknown_unit_of_many_lines_is_reported() {
     // 2,000 typos, 2,000 errors (not "1 error").
     let src: String = (0..2000).map(|i| format!("let x{i} = {i} mmm\n")).collect();
