@@ -13,9 +13,11 @@
 //! at the tip; the links' own dynamics are not simulated. The ball turns with its
 //! finger (its orientation fixed on the commanded object, as a PF contact at a fixed
 //! point): a ball that did not turn would drive the object's twist at
-//! (r_object + r_tip) / r_object times the planned rate. The force command passes
-//! the force loop's first-order filter ([`RapierParams::force_s`]), so a new move's
-//! plan blends in over a few steps instead of kicking the object.
+//! (r_object + r_tip) / r_object times the planned rate. The force command is the
+//! plan's, unfiltered: a low-pass filter on it (tried: 5 ms, to blend a new move's
+//! plan in) lags the fingertip PD and rocks the peg about its horizontal axes with
+//! a growing amplitude (0.01° at 1 s, 5° at 4.7 s of a 10 s hold); the jump at a
+//! move boundary is absorbed by judging slip on sustained sliding instead.
 //!
 //! Measured, not planned: the force of each fingertip on the object is its momentum
 //! balance (applied force and weight minus m·a: the sum of the solver's normal and
@@ -79,9 +81,6 @@ pub struct RapierParams {
     /// Time constant of the sliding-speed filter (s): a contact slips when it slides
     /// for several of these, not on one step's transient.
     pub slip_s: f64,
-    /// Time constant of the fingertips' force command (s): the force loop's
-    /// bandwidth, which blends a new plan's forces in over a few steps.
-    pub force_s: f64,
 }
 
 impl Default for RapierParams {
@@ -101,7 +100,6 @@ impl Default for RapierParams {
             admittance_s: 0.02,
             slip_speed: 1e-3,
             slip_s: 0.005,
-            force_s: 0.005,
         }
     }
 }
@@ -117,8 +115,6 @@ struct Tip {
     /// The tip's orientation in the object's frame: it turns with the finger, which
     /// holds it fixed on the commanded object.
     rot_obj: UnitQuaternion<f64>,
-    /// The force command after the force loop's filter (N).
-    force_cmd: Option<Vector3<f64>>,
     /// Sliding speed over the object, low-pass filtered (m/s).
     sliding: f64,
     /// Velocity before the last step (m/s).
@@ -327,7 +323,6 @@ impl RapierBackend {
                 finger: c.finger,
                 centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
                 rot_obj: inv.rotation * turned,
-                force_cmd: None,
                 sliding: 0.0,
                 vel_before: Vector3::zeros(),
                 applied: Vector3::zeros(),
@@ -385,16 +380,8 @@ impl RapierBackend {
             let turn = (goal.rotation * now.inverse()).scaled_axis() / h;
             rb.set_angvel(rv(&turn), true);
             let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force);
-            // The force loop's bandwidth: a new plan's forces blend in over a few
-            // steps (a convex combination of two equilibria for the same load is
-            // one, inside the same friction cones).
-            let f_plan = match tip.force_cmd {
-                Some(prev) => prev + (target - prev) * (h / (p.force_s + h)),
-                None => target,
-            };
-            tip.force_cmd = Some(f_plan);
             let mut f =
-                f_plan + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
+                target + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
             let mut at_limit = false;
             if let (Some(h), Some(fi), Some(j)) = (
                 &self.hand,
