@@ -264,10 +264,20 @@ impl RunReport {
         self.error.is_none() && self.expects.iter().all(|e| e.passed)
     }
 
+    /// Trials (`with backend` blocks) that a physical failure ended: the run goes
+    /// on after them, and its final line says how many there were.
+    pub fn failed_trials(&self) -> usize {
+        self.reports
+            .iter()
+            .filter(|r| r["kind"] == "trial_failed")
+            .count()
+    }
+
     /// The run as one JSON document.
     pub fn to_json(&self) -> Value {
         json!({
             "status": if self.ok() { "ok" } else { "failed" },
+            "failed_trials": self.failed_trials(),
             "backend": self.backend,
             "t_end_s": self.t_end_s,
             "steps": self.steps,
@@ -355,9 +365,16 @@ impl RunReport {
             );
         }
         self.final_expect_lines(&mut s);
+        let trials = match self.failed_trials() {
+            0 => String::new(),
+            n => format!(
+                "; {} ended by a physical failure",
+                dexl_lang::diag::count(n, "trial", "trials")
+            ),
+        };
         let _ = writeln!(
             s,
-            "{} after {:.3} s ({}, {} backend)",
+            "{} after {:.3} s ({}, {} backend{trials})",
             if self.ok() { "ok" } else { "failed" },
             self.t_end_s,
             dexl_lang::diag::count(self.steps, "step", "steps"),
