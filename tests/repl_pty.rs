@@ -19,29 +19,33 @@ fn multi_line_input_completion_and_history_on_a_terminal() {
         .env("TERM", "xterm");
     let mut p = Session::spawn(cmd).expect("spawn dexl repl on a pty");
     p.set_expect_timeout(Some(Duration::from_secs(60)));
-    p.expect("dexl> ").expect("a prompt");
+    // Each line is sent once the editor reads again (see `ready`): input typed
+    // ahead of it is dropped.
+    ready(&mut p);
 
     // A definition over three lines: the first leaves its brace open.
     p.send("object ball = sphere(radius = 10 mm) {\r").unwrap();
     p.send("    mass = 10 g\r").unwrap();
     p.send("    pose = at (0, 0, 5) mm\r").unwrap();
     p.send("}\r").unwrap();
-    p.expect("dexl> ").expect("a prompt after the definition");
+    ready(&mut p);
     p.send(":pose\r").unwrap();
     p.expect("ball: at (0.000, 0.000, 5.000) mm")
         .expect("the object defined over three lines");
 
     // Completion of a name defined so far: `ba` + Tab is `ball`.
+    ready(&mut p);
     p.send(":pose ba\t").unwrap();
     p.send("\r").unwrap();
     p.expect("ball").expect("the completed name");
     p.expect("5.000").expect("its pose");
 
     // Completion of a keyword, then Ctrl-C cancels the line unrun.
+    ready(&mut p);
     p.send("GUARD\t").unwrap();
     p.expect("GUARDED_MOVE").expect("the completed keyword");
     p.send(ControlCode::EndOfText).unwrap();
-    p.expect("dexl> ").expect("a fresh prompt after Ctrl-C");
+    ready(&mut p);
 
     // Ctrl-D leaves; the history is in the data directory.
     p.send(ControlCode::EndOfTransmission).unwrap();
