@@ -234,6 +234,7 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
         let name = f.display().to_string();
         match dexl_lang::check_bytes(&name, &bytes) {
             Ok(p) => {
+                let p = std::sync::Arc::new(p);
                 let text = String::from_utf8_lossy(&bytes);
                 if let Some(e) = run::infeasibility(&p) {
                     let sources = dexl_lang::run_error::sources(&p, &name, &text);
@@ -247,7 +248,7 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
                         outputs.push(v);
                     }
                 } else if json {
-                    match serde_json::to_value(&p) {
+                    match serde_json::to_value(&*p) {
                         Ok(v) => outputs.push(v),
                         Err(e) => {
                             eprintln!("dexl: cannot serialise the program: {e}");

@@ -357,7 +357,7 @@ impl Repl {
             None => println!(
                 "ok: {} statement(s) check; {} move(s) physically feasible",
                 program.statements.len(),
-                rep.moves.len()
+                rep.moves_run
             ),
             Some(e) => print!("{}", self.session.render_run_error(e)),
         }

@@ -39,9 +39,9 @@ pub struct RunConfig<'a> {
 /// kinematic world (reports and expectations skipped) and returns the first
 /// infeasibility — an unreachable contact, a force outside its cone, a torque or
 /// normal-force limit — or `None` when the task is feasible.
-pub fn infeasibility(program: &Program) -> Option<dexl_lang::run_error::RunError> {
+pub fn infeasibility(program: &Arc<Program>) -> Option<dexl_lang::run_error::RunError> {
     let mut interp = Interpreter::new(
-        program.clone(),
+        Arc::clone(program),
         RunOptions {
             backend: Some(Backend::Kinematic),
             feasibility_only: true,
@@ -92,6 +92,8 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         Ok(text) => session.check(&name, text).map(|_| ()),
         Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
+    // The session keeps its own copy of the text.
+    drop(bytes);
     if let Err(d) = checked {
         out::err!("{}", d.render_with(&crate::term::handler(cfg.color)));
         out::errln!(

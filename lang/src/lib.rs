@@ -25,11 +25,12 @@ use std::sync::Arc;
 /// Parses and checks a script. `name` is the file name shown in diagnostics.
 pub fn check_source(name: &str, text: &str) -> Result<Program, Diagnostics> {
     let sources: Vec<(String, Arc<str>)> = vec![(name.to_string(), Arc::from(text))];
-    let script = match parse::parse(text, 0) {
-        Ok(s) => s,
+    let tree = match parse::parse_short(text, 0) {
+        Ok(t) => t,
         Err(e) => return Err(Diagnostics::new(&sources, e)),
     };
-    let (program, diags, sources) = check::check_script(sources, &script);
+    let input = check::Input::from(tree.as_ref());
+    let (program, diags, sources) = check::check_fragments(sources, &[input]);
     if diags.is_empty() {
         Ok(program)
     } else {
@@ -82,7 +83,9 @@ pub fn render(d: &Diagnostics) -> String {
 #[derive(Debug, Clone, Default)]
 pub struct Fragments {
     sources: Vec<(String, Arc<str>)>,
-    scripts: Vec<ast::Script>,
+    /// Each fragment's tree; `None` for a long one, parsed again batch by batch
+    /// whenever it is checked (see [`parse::parse_short`]).
+    scripts: Vec<Option<ast::Script>>,
 }
 
 impl Fragments {
@@ -98,12 +101,17 @@ impl Fragments {
         let file = self.scripts.len() as u32;
         let mut sources = self.sources.clone();
         sources.push((name.to_string(), Arc::from(text)));
-        let script = match parse::parse(text, file) {
-            Ok(s) => s,
+        let tree = match parse::parse_short(text, file) {
+            Ok(t) => t,
             Err(e) => return Err(Diagnostics::new(&sources, e)),
         };
-        self.scripts.push(script);
-        let (program, diags, all) = check::check_fragments(sources.clone(), &self.scripts);
+        self.scripts.push(tree);
+        let inputs: Vec<check::Input<'_>> = self
+            .scripts
+            .iter()
+            .map(|t| check::Input::from(t.as_ref()))
+            .collect();
+        let (program, diags, all) = check::check_fragments(sources.clone(), &inputs);
         if diags.is_empty() {
             self.sources = sources;
             Ok(program)
@@ -111,6 +119,11 @@ impl Fragments {
             self.scripts.pop();
             Err(Diagnostics::new(&all, diags))
         }
+    }
+
+    /// The text of the last accepted fragment (shared, not copied).
+    pub fn last_text(&self) -> Option<Arc<str>> {
+        self.sources.last().map(|(_, t)| Arc::clone(t))
     }
 
     /// The sources the spans of `program` (a program these fragments checked)

@@ -42,21 +42,48 @@ use grammar::DexlParser;
 
 /// Parses a script. `file` is the file id the diagnostics' spans carry.
 pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
-    if let Some(d) = check_nesting(text, file) {
-        return Err(vec![d]);
+    let mut stream = Stream::new(text, file).map_err(|d| vec![*d])?;
+    let mut items = Vec::with_capacity(stream.cuts.len() + 1);
+    while let Some(batch) = stream.next_batch() {
+        match batch {
+            Some(mut b) => items.append(&mut b),
+            // A cut inside an item, or a syntax error: one batch for the whole text.
+            None => return parse_whole(text, file),
+        }
     }
-    // The fast grammar reads the text with whitespace and comments blanked
-    // (see `ignorable_mask`); the builder reads span text from `text` itself.
-    let (mask, blanked) = ignorable_mask(text);
-    IGNORABLE.with(|m| *m.borrow_mut() = mask);
-    let built = build_batched(text, &blanked, file, BATCH_BYTES);
-    IGNORABLE.with(|m| m.borrow_mut().clear());
-    BASE.with(|b| b.set(0));
-    match built {
-        // Every syntax error, item by item (see `recover`).
+    let errors = stream.into_errors();
+    if errors.is_empty() {
+        Ok(Script { items })
+    } else {
+        Err(errors)
+    }
+}
+
+/// The tree of `text` when it is at most one batch of the parser long; `None`
+/// for a longer text, which the checker parses batch by batch as it checks it
+/// (`check::Input::Text`), so that its whole tree is never held.
+pub(crate) fn parse_short(text: &str, file: u32) -> Result<Option<Script>, Vec<Diagnostic>> {
+    if text.len() > BATCH_BYTES {
+        return Ok(None);
+    }
+    parse(text, file).map(Some)
+}
+
+/// [`parse`] in one batch: the script's items, or every syntax error, item by
+/// item (see `recover`).
+pub(crate) fn parse_whole(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
+    let mut stream = Stream::new(text, file).map_err(|d| vec![*d])?;
+    stream.batch = usize::MAX;
+    match stream.next_batch().flatten() {
         None => Err(recover::collect(text, file)),
-        Some((items, errors)) if errors.is_empty() => Ok(Script { items }),
-        Some((_, errors)) => Err(errors),
+        Some(items) => {
+            let errors = stream.into_errors();
+            if errors.is_empty() {
+                Ok(Script { items })
+            } else {
+                Err(errors)
+            }
+        }
     }
 }
 
@@ -64,47 +91,72 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
 /// batch may be shorter): pest keeps two tokens per pair of the text it parses,
 /// about sixty bytes per byte of source, so the text is parsed in batches of
 /// whole items and each batch is built into the AST before the next is parsed.
-const BATCH_BYTES: usize = 1 << 16;
+pub(crate) const BATCH_BYTES: usize = 1 << 16;
 
-/// The items of `text` (blanked copy `blanked`), parsed batch by batch: a batch
-/// ends before an item that starts a line at bracket depth 0 once it holds
-/// `batch` bytes (see [`item_starts`]); when a batch does not parse, the whole
-/// text is parsed in one. `None` if it does not parse; the caller then collects
-/// its syntax errors. The items are
-/// those of a single parse of the whole text (a batch that parses is a
-/// sequence of whole items, `file = item*`; `batched_parse_agrees` checks it
-/// on every script of the suite with a cut before every item).
-fn build_batched(
-    text: &str,
-    blanked: &str,
+/// A script's items, built batch by batch, so that a caller (the checker, for
+/// a long script) can consume each batch and drop its tree before the next is
+/// parsed. A batch ends before an item that starts a line at bracket depth 0
+/// once it holds [`BATCH_BYTES`] (see [`item_starts`]). A batch that parses is
+/// a sequence of whole items (`file = item*`), so the batches' items are those
+/// of a single parse of the whole text; `batched_parse_agrees` checks it on
+/// every script of the suite with a cut before every item. A batch that does
+/// not parse (a cut inside an item: `use` / `hand` / `karlsruhe` on three
+/// lines, a move's `load force` clause on a line of its own; or a syntax
+/// error) ends the stream: the caller parses the whole text in one.
+pub(crate) struct Stream<'t> {
+    text: &'t str,
+    /// `text` with whitespace and comments blanked (see [`ignorable_mask`]).
+    blanked: String,
+    /// The ignorable mask of `text`; installed in [`IGNORABLE`] only while a
+    /// batch is built (the checker parses stdlib files between batches).
+    mask: Vec<bool>,
     file: u32,
+    /// Where a batch may end, and whether a `task` begins there.
+    cuts: Vec<(usize, bool)>,
+    /// The next cut to consider.
+    next_cut: usize,
+    /// Where the next batch begins; `None` once the text is consumed.
+    from: Option<usize>,
+    /// Bytes a batch holds at least.
     batch: usize,
-) -> Option<(Vec<Item>, Vec<Diagnostic>)> {
-    // Room for every item from the start (an item per cut, at most one
-    // more): growing by doubling would hold both copies at once.
-    let mut items = Vec::with_capacity(item_starts(text, blanked).count() + 1);
-    let mut errors = Vec::new();
-    let mut from = 0;
-    let mut cuts = item_starts(text, blanked).peekable();
-    while from < text.len() || from == 0 {
-        let to = cuts
-            .by_ref()
-            .find(|&c| c > from && c - from >= batch)
-            .unwrap_or(text.len());
-        BASE.with(|b| b.set(from));
-        let pairs = match FastParser::parse(Rule::file, &blanked[from..to]) {
-            Ok(p) => p,
-            // A cut inside an item (a keyword that begins a line but continues
-            // the item before it: `use` / `hand` / `karlsruhe` on three lines, a
-            // move's `load force` clause on a line of its own): one batch.
-            Err(_) if batch < text.len() => return build_batched(text, blanked, file, usize::MAX),
-            Err(_) => return None,
-        };
-        let mut b = Builder {
+    /// The builder's errors so far (a tree with errors is still built).
+    errors: Vec<Diagnostic>,
+}
+
+impl<'t> Stream<'t> {
+    /// The stream of `text`'s items, or the nesting error (checked before pest runs).
+    pub(crate) fn new(text: &'t str, file: u32) -> Result<Self, Box<Diagnostic>> {
+        if let Some(d) = check_nesting(text, file) {
+            return Err(Box::new(d));
+        }
+        // The fast grammar reads the text with whitespace and comments blanked;
+        // the builder reads span text from `text` itself.
+        let (mask, blanked) = ignorable_mask(text);
+        let cuts = item_starts(text, &blanked).collect();
+        Ok(Self {
+            text,
+            blanked,
+            mask,
             file,
-            text: &text[from..to],
+            cuts,
+            next_cut: 0,
+            from: Some(0),
+            batch: BATCH_BYTES,
+            errors: Vec::new(),
+        })
+    }
+
+    /// The items of `text[from..to]`, or `None` if that slice does not parse.
+    fn build(&mut self, from: usize, to: usize) -> Option<Vec<Item>> {
+        let pairs = FastParser::parse(Rule::file, &self.blanked[from..to]).ok()?;
+        BASE.with(|b| b.set(from));
+        IGNORABLE.with(|m| std::mem::swap(&mut *m.borrow_mut(), &mut self.mask));
+        let mut b = Builder {
+            file: self.file,
+            text: &self.text[from..to],
             errors: Vec::new(),
         };
+        let mut items = Vec::new();
         for pair in pairs {
             if pair.as_rule() == Rule::file {
                 for p in pair.into_inner() {
@@ -114,20 +166,71 @@ fn build_batched(
                 }
             }
         }
-        errors.append(&mut b.errors);
-        if to == text.len() {
-            break;
-        }
-        from = to;
+        self.errors.append(&mut b.errors);
+        IGNORABLE.with(|m| std::mem::swap(&mut *m.borrow_mut(), &mut self.mask));
+        BASE.with(|b| b.set(0));
+        Some(items)
     }
-    Some((items, errors))
+
+    /// Every `task` item, each parsed alone (a task may be called before it is
+    /// defined, so a checker registers them before the first batch); `None` if
+    /// one does not parse alone (the caller then parses the whole text).
+    pub(crate) fn tasks(&mut self) -> Option<Vec<Item>> {
+        let mut out = Vec::new();
+        for k in 0..self.cuts.len() {
+            let (at, task) = self.cuts[k];
+            if !task {
+                continue;
+            }
+            let to = self.cuts.get(k + 1).map_or(self.text.len(), |c| c.0);
+            let mut items = self.build(at, to)?;
+            match (items.pop(), items.is_empty()) {
+                (Some(t @ Item::Task(_)), true) => out.push(t),
+                _ => return None,
+            }
+        }
+        Some(out)
+    }
+
+    /// The next batch: `None` at the end, `Some(None)` if it does not parse.
+    pub(crate) fn next_batch(&mut self) -> Option<Option<Vec<Item>>> {
+        let from = self.from?;
+        while self
+            .cuts
+            .get(self.next_cut)
+            .is_some_and(|&(c, _)| c <= from || c - from < self.batch)
+        {
+            self.next_cut += 1;
+        }
+        let to = self
+            .cuts
+            .get(self.next_cut)
+            .map_or(self.text.len(), |c| c.0);
+        self.from = (to < self.text.len()).then_some(to);
+        let items = self.build(from, to);
+        if items.is_none() {
+            self.from = None;
+        }
+        Some(items)
+    }
+
+    /// Whether the builder has reported errors so far.
+    pub(crate) fn has_errors(&self) -> bool {
+        !self.errors.is_empty()
+    }
+
+    /// The builder's errors (empty for a script without them).
+    pub(crate) fn into_errors(self) -> Vec<Diagnostic> {
+        self.errors
+    }
 }
 
 /// Offsets where a line's first word begins an item or a statement
-/// (`recover::ITEM_WORDS`, `recover::STMT_WORDS`) at bracket depth 0: the
-/// places a batch may end. A wrong guess (a keyword at the start of a line
-/// inside an item) only makes a batch fail to parse (see [`build_batched`]).
-fn item_starts<'a>(text: &'a str, blanked: &'a str) -> impl Iterator<Item = usize> + 'a {
+/// (`recover::ITEM_WORDS`, `recover::STMT_WORDS`) at bracket depth 0, each with
+/// whether the word is `task`: the places a batch may end. A wrong guess (a
+/// keyword at the start of a line inside an item) only makes a batch fail to
+/// parse (see [`Stream`]).
+fn item_starts<'a>(text: &'a str, blanked: &'a str) -> impl Iterator<Item = (usize, bool)> + 'a {
     let t = text.as_bytes();
     let b = blanked.as_bytes();
     let mut depth = 0i64;
@@ -156,8 +259,11 @@ fn item_starts<'a>(text: &'a str, blanked: &'a str) -> impl Iterator<Item = usiz
                         .map_or(b.len(), |k| at + k);
                     let word = &blanked[at..end];
                     i = end;
-                    if recover::ITEM_WORDS.contains(&word) || recover::STMT_WORDS.contains(&word) {
-                        return Some(at);
+                    let starts = recover::ITEM_WORDS.contains(&word)
+                        || (recover::STMT_WORDS.contains(&word)
+                            && (word != "with" || recover::with_backend(&blanked[at..])));
+                    if starts {
+                        return Some((at, word == "task"));
                     }
                 }
                 _ => {}

@@ -97,7 +97,7 @@ impl Checker {
         let mut out = Vec::with_capacity(inner.len() + 2);
         out.push(Statement::With {
             backend,
-            styx,
+            styx: Box::new(styx),
             span: sp,
         });
         out.extend(inner);

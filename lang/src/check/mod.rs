@@ -11,6 +11,8 @@
 mod backend;
 mod body;
 mod moves;
+#[cfg(test)]
+mod stream_tests;
 mod value;
 
 use crate::ast::*;
@@ -122,26 +124,47 @@ pub(crate) struct Checker {
 /// Source files: (name, text), indexed by `Span::file`.
 pub(crate) type Sources = Vec<(String, Arc<str>)>;
 
-/// Checks a parsed main script (file 0 of `sources`).
-pub(crate) fn check_script(
-    sources: Vec<(String, Arc<str>)>,
-    script: &Script,
-) -> (Program, Vec<Diagnostic>, Sources) {
-    check_fragments(sources, std::slice::from_ref(script))
+/// One fragment to check: its syntax tree, or (a long fragment) only its
+/// text, `sources[i]`, parsed batch by batch while it is checked, so that its
+/// whole tree is never held (see [`Checker::stream`]).
+pub(crate) enum Input<'a> {
+    /// The parsed fragment.
+    Tree(&'a Script),
+    /// The fragment's text, not parsed yet.
+    Text,
+}
+
+impl<'a> From<Option<&'a Script>> for Input<'a> {
+    /// The tree if there is one (see [`crate::parse::parse_short`]), else the text.
+    fn from(tree: Option<&'a Script>) -> Self {
+        tree.map_or(Input::Text, Input::Tree)
+    }
+}
+
+/// How a streamed fragment ended (see [`Checker::stream`]).
+enum Streamed {
+    /// Every batch parsed and was checked.
+    Checked,
+    /// The fragment has syntax errors (these).
+    Syntax(Vec<Diagnostic>),
+    /// A batch did not parse: the fragment must be parsed whole and the check redone.
+    Redo,
 }
 
 /// Checks a script given as fragments, fragment `i` being file `i` of `sources`,
 /// each in the context of the ones before it (a session's input, line by line).
+/// A fragment given as text that does not parse gives its syntax errors and no
+/// program.
 pub(crate) fn check_fragments(
     sources: Vec<(String, Arc<str>)>,
-    scripts: &[Script],
+    inputs: &[Input<'_>],
 ) -> (Program, Vec<Diagnostic>, Sources) {
     let mut c = Checker {
         prog: Program {
             files: sources.iter().map(|(n, _)| n.clone()).collect(),
             ..Program::default()
         },
-        sources,
+        sources: sources.clone(),
         file: 0,
         diags: Vec::new(),
         names: HashMap::default(),
@@ -159,9 +182,34 @@ pub(crate) fn check_fragments(
         settings_seen: HashMap::default(),
         with_open: None,
     };
-    for (i, script) in scripts.iter().enumerate() {
+    for (i, input) in inputs.iter().enumerate() {
         c.file = i as u32;
-        c.items(&script.items);
+        match input {
+            Input::Tree(script) => c.items(&script.items),
+            Input::Text => {
+                let text = Arc::clone(&sources[i].1);
+                match c.stream(&text) {
+                    Streamed::Checked => {}
+                    Streamed::Syntax(d) => return (Program::default(), d, sources),
+                    Streamed::Redo => {
+                        // Checked again from the start, this fragment parsed whole.
+                        let script = match crate::parse::parse_whole(&text, i as u32) {
+                            Ok(s) => s,
+                            Err(d) => return (Program::default(), d, sources),
+                        };
+                        let mut redo: Vec<Input<'_>> = inputs
+                            .iter()
+                            .map(|x| match x {
+                                Input::Tree(s) => Input::Tree(s),
+                                Input::Text => Input::Text,
+                            })
+                            .collect();
+                        redo[i] = Input::Tree(&script);
+                        return check_fragments(sources, &redo);
+                    }
+                }
+            }
+        }
     }
     c.file = 0;
     c.check_uncalled_tasks();
@@ -198,6 +246,43 @@ impl Checker {
                 self.register_task(t);
             }
         }
+        self.items_after_tasks(items);
+    }
+
+    /// Checks a fragment's text batch by batch (see [`crate::parse::Stream`]):
+    /// its tasks first, each parsed alone, then every batch, whose tree is
+    /// dropped once it is checked. Memory holds one batch's tree, not the
+    /// fragment's (docs/running.md, "Memory").
+    fn stream(&mut self, text: &str) -> Streamed {
+        let mut s = match crate::parse::Stream::new(text, self.file) {
+            Ok(s) => s,
+            Err(d) => return Streamed::Syntax(vec![*d]),
+        };
+        let Some(tasks) = s.tasks() else {
+            return Streamed::Redo;
+        };
+        for it in &tasks {
+            if let Item::Task(t) = it {
+                self.register_task(t);
+            }
+        }
+        while let Some(batch) = s.next_batch() {
+            let Some(items) = batch else {
+                return Streamed::Redo;
+            };
+            // A tree with builder errors is not checked: its errors are the answer.
+            if !s.has_errors() {
+                self.items_after_tasks(&items);
+            }
+        }
+        match s.into_errors() {
+            e if e.is_empty() => Streamed::Checked,
+            e => Streamed::Syntax(e),
+        }
+    }
+
+    /// The items of a fragment whose tasks are registered (tasks are skipped).
+    fn items_after_tasks(&mut self, items: &[Item]) {
         for it in items {
             match it {
                 Item::Use(u) => self.use_item(&u.kind, &u.name, &u.opts, u.opts_span, u.span),
@@ -587,8 +672,16 @@ impl Checker {
                 out
             }
             Stmt::With(w) => self.with_block(&w.backend, &w.opts, w.opts_span, &w.body, w.span),
-            Stmt::Report(r) => self.report(r).map(Statement::Report).into_iter().collect(),
-            Stmt::Expect(e) => self.expect(e).map(Statement::Expect).into_iter().collect(),
+            Stmt::Report(r) => self
+                .report(r)
+                .map(|r| Statement::Report(Box::new(r)))
+                .into_iter()
+                .collect(),
+            Stmt::Expect(e) => self
+                .expect(e)
+                .map(|e| Statement::Expect(Box::new(e)))
+                .into_iter()
+                .collect(),
             Stmt::Load {
                 object,
                 wrench,
@@ -599,11 +692,11 @@ impl Checker {
                     .and_then(|_| self.prog.object_id(&object.text));
                 let w = self.wrench(wrench);
                 match (ok, w) {
-                    (Some(id), Some(w)) => vec![Statement::Load(Load {
+                    (Some(id), Some(w)) => vec![Statement::Load(Box::new(Load {
                         object: id,
                         wrench: w,
                         span: self.sp(*span),
-                    })],
+                    }))],
                     _ => Vec::new(),
                 }
             }

@@ -38,6 +38,7 @@ pub(super) const STMT_WORDS: &[&str] = &[
     "report",
     "expect",
     "load",
+    "with",
 ];
 /// Words that continue the statement of the line before (move clauses,
 /// joint options, contact options, pose parts, conditions).
@@ -130,6 +131,16 @@ struct Line<'t> {
     after_open: bool,
 }
 
+/// Whether `rest` (from a line's first word `with`) begins a `with backend`
+/// block rather than continuing a report (`with barkat`).
+pub(super) fn with_backend(rest: &str) -> bool {
+    rest.strip_prefix("with").is_some_and(|r| {
+        r.trim_start()
+            .strip_prefix("backend")
+            .is_some_and(|b| !b.starts_with(|c: char| c.is_alphanumeric() || c == '_'))
+    })
+}
+
 impl Line<'_> {
     /// Whether the line begins a statement, field, contact or block end (not a
     /// continuation of the line before).
@@ -149,6 +160,10 @@ impl Line<'_> {
             // `load force …` continues a force clause; `load peg force …` is a statement.
             let rest = text[f + 4..].trim_start();
             return !(rest.starts_with("force") || rest.starts_with("moment"));
+        }
+        if self.word == "with" {
+            // `with backend …` is a block; `with barkat` continues a report.
+            return with_backend(&text[f..]);
         }
         !CONT_WORDS.contains(&self.word)
     }
@@ -279,7 +294,7 @@ fn chunks(text: &str, file: u32, lines: &[Line<'_>], errors: &mut Vec<Diagnostic
                 continue;
             }
             match bytes[i] {
-                b'{' => stack.push((i, matches!(unit_word, "task" | "repeat"))),
+                b'{' => stack.push((i, matches!(unit_word, "task" | "repeat" | "with"))),
                 b'}' => {
                     stack.pop();
                 }

@@ -43,14 +43,27 @@ fn shape<R: pest::RuleType>(
     })
 }
 
-/// The fast grammar's items of `text` built in batches of at least `batch` bytes.
+/// The fast grammar's items of `text` built in batches of at least `batch` bytes
+/// (in one batch when a batch does not parse, as [`parse`] does), and the
+/// builder's errors.
 fn batched(text: &str, batch: usize) -> Option<(Vec<Item>, Vec<Diagnostic>)> {
-    let (mask, blanked) = ignorable_mask(text);
-    IGNORABLE.with(|m| *m.borrow_mut() = mask);
-    let r = build_batched(text, &blanked, 0, batch);
-    IGNORABLE.with(|m| m.borrow_mut().clear());
-    BASE.with(|b| b.set(0));
-    r
+    let mut stream = Stream::new(text, 0).ok()?;
+    stream.batch = batch;
+    let mut items = Vec::new();
+    while let Some(b) = stream.next_batch() {
+        match b {
+            Some(mut b) => items.append(&mut b),
+            None if batch != usize::MAX => return batched(text, usize::MAX),
+            None => return None,
+        }
+    }
+    Some((items, stream.into_errors()))
+}
+
+/// The `task` items of `text` as a checker streaming it registers them (each
+/// parsed alone), when they parse alone.
+fn tasks_alone(text: &str) -> Option<Vec<Item>> {
+    Stream::new(text, 0).ok()?.tasks()
 }
 
 /// The fast grammar and the reference grammar agree on `text`: both reject it,
@@ -70,13 +83,22 @@ fn agree(text: &str) -> Result<(), String> {
     // the items (and builder errors) of the parse in one batch, or fails as it does.
     let whole = format!("{:?}", batched(text, usize::MAX));
     let cut = format!("{:?}", batched(text, 0));
-    if whole == cut {
-        Ok(())
-    } else {
-        Err(format!(
+    if whole != cut {
+        return Err(format!(
             "batches disagree with one parse on {text:?}: {cut} != {whole}"
-        ))
+        ));
     }
+    // The tasks parsed alone (for a streaming checker) are the parse's tasks.
+    if let (Some(alone), Some((items, _))) = (tasks_alone(text), batched(text, usize::MAX)) {
+        let tasks: Vec<&Item> = items
+            .iter()
+            .filter(|i| matches!(i, Item::Task(_)))
+            .collect();
+        if alone.iter().collect::<Vec<_>>() != tasks {
+            return Err(format!("tasks parsed alone differ on {text:?}"));
+        }
+    }
+    Ok(())
 }
 
 /// All `.dex` files of the repository's examples, golden scripts and stdlib.
@@ -507,6 +529,27 @@ fn an_incomplete_statement_does_not_hide_the_next_one() {
 }
 
 #[test]
+fn recovery_knows_with_backend_blocks_and_with_reports() {
+    // Two broken moves in a `with backend` block, a report continued by `with
+    // barkat` on its own line, a broken `let` after: one error each, and no
+    // "unclosed block" for the `with` block or the report.
+    let src =
+        "with backend styx(controller = joint) {\n    FREE_MOVE translate (0, 0, 1) mm in\n    \
+               FREE_MOVE translate (0, 0, 1) mm in 1 s\n    FREE_MOVE rotate in 1 s\n}\n\
+               report forces\n    with barkat\nlet a = 1 mm +\n";
+    let e = parse(src, 0).expect_err("errors");
+    let line = |d: &Diagnostic| src[..d.span.unwrap().start].lines().count();
+    let lines: Vec<usize> = e.iter().map(line).collect();
+    assert_eq!(lines, vec![3, 4, 8], "{e:?}");
+    assert!(e.iter().all(|d| !d.message.contains("unclosed")), "{e:?}");
+    // `with` at the start of a line: a block, or a report's continuation.
+    assert!(recover::with_backend("with backend styx {"));
+    assert!(recover::with_backend("with  backend\tstyx"));
+    assert!(!recover::with_backend("with barkat"));
+    assert!(!recover::with_backend("with backends"));
+}
+
+#[test]
 fn recovery_keeps_the_builder_errors_of_the_rest() {
     // A syntax error and a number too large elsewhere: both are reported.
     let src = format!("let a = 1 mmm\nlet b = 1{} mm\n", "0".repeat(400));
@@ -543,4 +586,7 @@ fn ast_nodes_stay_small() {
         "Move {}",
         size_of::<crate::program::Move>()
     );
+    // A checked statement: a long script holds one per move or expectation.
+    let st = size_of::<crate::program::Statement>();
+    assert!(st <= 40, "Statement {st}");
 }

@@ -20,19 +20,21 @@ pub enum Statement {
     },
     /// A move of the grasped object (boxed: it is the largest statement).
     Move(Box<Move>),
-    /// A report.
-    Report(Report),
+    /// A report (boxed, as the expectation and the load: a statement is as
+    /// small as a grasp's, and a long script holds many).
+    Report(Box<Report>),
     /// A check of the world that fails the run when it does not hold.
-    Expect(Expect),
+    Expect(Box<Expect>),
     /// A persistent external load on an object (replaces the previous one).
-    Load(Load),
+    Load(Box<Load>),
     /// `with backend …{`: the statements up to the matching [`Statement::EndWith`]
     /// run on this backend, from the world as it is here.
     With {
         /// The backend.
         backend: super::Backend,
-        /// Its Styx settings (the defaults on another backend).
-        styx: super::StyxSettings,
+        /// Its Styx settings (the defaults on another backend; boxed: they are
+        /// larger than every other statement).
+        styx: Box<super::StyxSettings>,
         /// Span of the whole block.
         span: Span,
     },

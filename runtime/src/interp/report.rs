@@ -172,10 +172,10 @@ pub struct MoveSummary {
     pub steps: usize,
     /// Plan versus physics, on a dynamic backend.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub physics: Option<super::physics::PhysicsSummary>,
+    pub physics: Option<Box<super::physics::PhysicsSummary>>,
     /// Tracking errors on Styx (Murray 1989 §4).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub styx: Option<crate::backend::styx::StyxTracking>,
+    pub styx: Option<Box<crate::backend::styx::StyxTracking>>,
     /// Span of the move in the script.
     #[serde(skip)]
     pub span: Span,
@@ -242,8 +242,11 @@ pub struct RunReport {
     pub order: Vec<Entry>,
     /// Backend name.
     pub backend: String,
-    /// The moves, in order.
+    /// The moves, in order (none kept by a `feasibility_only` run, which only
+    /// counts them in [`RunReport::moves_run`]).
     pub moves: Vec<MoveSummary>,
+    /// Moves completed.
+    pub moves_run: usize,
     /// `report` statements' results, in order.
     pub reports: Vec<Value>,
     /// Evaluated expectations.
@@ -843,4 +846,14 @@ fn render_styx(t: &crate::backend::styx::StyxTracking) -> String {
         t.max_internal_n,
         t.saturated_s
     )
+}
+#[cfg(test)]
+mod size {
+    /// A run keeps one summary per move (docs/running.md, "Memory"): the
+    /// backend-specific parts are boxed.
+    #[test]
+    fn a_move_summary_stays_small() {
+        let n = std::mem::size_of::<super::MoveSummary>();
+        assert!(n <= 240, "MoveSummary {n}");
+    }
 }

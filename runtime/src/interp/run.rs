@@ -234,8 +234,12 @@ impl Interpreter {
                             Ok(())
                         }
                         Ok((true, mr)) => self.finish_move(mr).map(|s| {
-                            rep.order.push(report::Entry::Move(rep.moves.len()));
-                            rep.moves.push(s)
+                            rep.moves_run += 1;
+                            // `dexl check` of a long script: no summary per move.
+                            if !self.options.feasibility_only {
+                                rep.order.push(report::Entry::Move(rep.moves.len()));
+                                rep.moves.push(s)
+                            }
                         }),
                         Err(e) => Err(e),
                     }
@@ -269,7 +273,7 @@ impl Interpreter {
                             rep.expects.push(o)
                         }),
                         Statement::Load(l) => self.load(l),
-                        Statement::With { backend, styx, .. } => self.begin_with(*backend, *styx),
+                        Statement::With { backend, styx, .. } => self.begin_with(*backend, **styx),
                         Statement::EndWith { .. } => self.end_with(),
                     }
                 }

@@ -35,7 +35,7 @@ pub struct Session {
     interp: Option<Interpreter>,
     /// Every accepted fragment (name, source, the backend it was run under), so
     /// that [`Session::undo`] can replay all but the last.
-    history: Vec<(String, String, Option<dexl_lang::program::Backend>)>,
+    history: Vec<(String, Arc<str>, Option<dexl_lang::program::Backend>)>,
     interrupt: Option<Arc<AtomicBool>>,
 }
 
@@ -102,8 +102,12 @@ impl Session {
     /// statements pending until [`Session::execute`].
     pub fn check(&mut self, name: &str, source: &str) -> Result<&Program, Diagnostics> {
         let program = Arc::new(self.fragments.check(name, source)?);
+        let text = self
+            .fragments
+            .last_text()
+            .unwrap_or_else(|| Arc::from(source));
         self.history
-            .push((name.to_string(), source.to_string(), self.options.backend));
+            .push((name.to_string(), text, self.options.backend));
         let interp = match self.interp.take() {
             Some(mut i) => {
                 i.extend(program);

@@ -405,11 +405,11 @@ impl Interpreter {
                 o.summary.settle_s = Some(st.time_s);
                 o.summary.settle_drift_m = Some(st.drift_m);
             }
-            summary.physics = Some(o.summary);
+            summary.physics = Some(Box::new(o.summary));
         }
-        summary.styx = backend.styx_tracking();
+        summary.styx = backend.styx_tracking().map(Box::new);
         if let Some(t) = &summary.styx {
-            self.tracked.push((summary.index, t.clone()));
+            self.tracked.push((summary.index, (**t).clone()));
         }
         if backend.is_physical() {
             self.live = Some((m.grasp.index(), backend));
