@@ -129,9 +129,10 @@ fn script(g: &Grasp) -> (String, Vec<[f64; 3]>) {
     (s, normals)
 }
 
+mod common;
+
 fn v3(v: &Value) -> [f64; 3] {
-    let x = |i: usize| v[i].as_f64().expect("a number");
-    [x(0), x(1), x(2)]
+    common::v3(v).expect("a vector of numbers")
 }
 
 /// Every constraint of the problem on one report, from its printed numbers.
@@ -150,7 +151,7 @@ fn check_optimal(g: &Grasp, normals: &[[f64; 3]], r: &Value) -> Result<(), Strin
         .fold(1e-3, f64::max);
     let tol = 1e-6 * scale;
     let w = &r["external_wrench"];
-    let (mut f, mut m) = (v3(&w["force_N"]), v3(&w["moment_N_m"]));
+    let (f, m) = (v3(&w["force_N"]), v3(&w["moment_N_m"]));
     // The wrench the report balances is the script's: gravity (−0.981 N in z,
     // through the centre) plus the load.
     let expect_f = [g.load[0], g.load[1], g.load[2] - 0.1 * 9.81];
@@ -159,19 +160,9 @@ fn check_optimal(g: &Grasp, normals: &[[f64; 3]], r: &Value) -> Result<(), Strin
             return Err(format!("{method}: balances {f:?} {m:?}, not the load"));
         }
     }
-    let wn = (f.iter().chain(&m).map(|x| x * x).sum::<f64>()).sqrt();
     for ((c, spec), n_in) in contacts.iter().zip(&g.contacts).zip(normals) {
         let name = c["name"].as_str().unwrap_or("?");
-        let (p, fc, mc) = (v3(&c["point_m"]), v3(&c["force_N"]), v3(&c["moment_N_m"]));
-        let cross = [
-            p[1] * fc[2] - p[2] * fc[1],
-            p[2] * fc[0] - p[0] * fc[2],
-            p[0] * fc[1] - p[1] * fc[0],
-        ];
-        for k in 0..3 {
-            f[k] += fc[k];
-            m[k] += cross[k] + mc[k];
-        }
+        let (fc, mc) = (v3(&c["force_N"]), v3(&c["moment_N_m"]));
         // Normal and tangential parts from the force vector and the inward normal.
         let normal: f64 = (0..3).map(|k| fc[k] * n_in[k]).sum();
         let t2: f64 = (0..3).map(|k| (fc[k] - normal * n_in[k]).powi(2)).sum();
@@ -197,7 +188,7 @@ fn check_optimal(g: &Grasp, normals: &[[f64; 3]], r: &Value) -> Result<(), Strin
             ));
         }
     }
-    let res = (f.iter().chain(&m).map(|x| x * x).sum::<f64>()).sqrt();
+    let (res, wn) = common::wrench_residual(r)?;
     if res > 1e-9 * (1.0 + wn) {
         return Err(format!("{method}: {res:.3e} of the wrench unbalanced"));
     }

@@ -20,6 +20,8 @@
 //!
 //! `DEXL_BLESS=1 cargo test --test golden` rewrites the expectations.
 
+mod common;
+
 use libtest_mimic::{Arguments, Failed, Trial};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -155,32 +157,7 @@ fn forces_balance(r: &serde_json::Value) -> Result<(), String> {
     if r["kind"] != "forces" || r["contacts"].as_array().is_none_or(|c| c.is_empty()) {
         return Ok(());
     }
-    let v3 = |v: &serde_json::Value| -> Result<[f64; 3], String> {
-        let a = v.as_array().ok_or("not a vector")?;
-        let x = |i: usize| a.get(i).and_then(|x| x.as_f64()).ok_or("not a number");
-        Ok([x(0)?, x(1)?, x(2)?])
-    };
-    let w = &r["external_wrench"];
-    let mut f = v3(&w["force_N"])?;
-    let mut m = v3(&w["moment_N_m"])?;
-    let wn = (f.iter().chain(&m).map(|x| x * x).sum::<f64>()).sqrt();
-    for c in r["contacts"].as_array().into_iter().flatten() {
-        let (p, fc, mc) = (
-            v3(&c["point_m"])?,
-            v3(&c["force_N"])?,
-            v3(&c["moment_N_m"])?,
-        );
-        let cross = [
-            p[1] * fc[2] - p[2] * fc[1],
-            p[2] * fc[0] - p[0] * fc[2],
-            p[0] * fc[1] - p[1] * fc[0],
-        ];
-        for k in 0..3 {
-            f[k] += fc[k];
-            m[k] += cross[k] + mc[k];
-        }
-    }
-    let res = (f.iter().chain(&m).map(|x| x * x).sum::<f64>()).sqrt();
+    let (res, wn) = common::wrench_residual(r)?;
     if res > 1e-9 * (1.0 + wn) {
         return Err(format!(
             "`report forces` by {} leaves {res:.3e} of its wrench ({wn:.3e}) unbalanced",
