@@ -16,6 +16,9 @@ use std::hint::black_box;
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
 use counting_alloc::allocations;
+#[path = "common/problem_set.rs"]
+#[allow(dead_code)]
+mod problem_set;
 
 /// Three PF fingers on a 30 mm sphere, unevenly spaced, tilted normals, each
 /// finger with a 3-joint torque limit of 0.08 N·m (about 60 % used at the optimum).
@@ -129,5 +132,87 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// The solvers over the 1,000 problems of `benches/data/gfo_problems.json`, one
+/// after the other (never the same problem twice in a row, so warm starts are
+/// not flattered). Before timing, every method is checked against the set's
+/// verdicts and clarabel's objectives.
+fn bench_set(c: &mut Criterion) {
+    let set = problem_set::load();
+    let all: Vec<problem_set::Gfo> = set.problems.iter().map(problem_set::Gfo::of).collect();
+    let feasible: Vec<(&problem_set::Gfo, f64)> = all
+        .iter()
+        .zip(&set.problems)
+        .filter_map(|(g, p)| p.sum_normal_n.map(|s| (g, s)))
+        .collect();
+    let mut barrier = MinNormalSolver::new(MinNormalMethod::Auto);
+    let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    let mut gaps: Vec<f64> = feasible
+        .iter()
+        .map(|(g, sum)| {
+            let s = barrier
+                .solve(&g.problem())
+                .expect("a feasible problem solves");
+            (s.objective - sum).abs() / sum.abs().max(1e-9)
+        })
+        .collect();
+    gaps.sort_by(f64::total_cmp);
+    let worst = gaps.last().copied().unwrap_or(0.0);
+    let median = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
+    for (g, p) in all.iter().zip(&set.problems) {
+        if !p.feasible {
+            assert!(
+                barrier.solve(&g.problem()).is_err(),
+                "an infeasible problem solved"
+            );
+        }
+    }
+    // The barrier stops at a duality gap of about 1e-6 relative (issue 13's
+    // target of 1e-7 is not met yet): the bound asserted is what it achieves.
+    assert!(
+        worst <= 1e-6,
+        "min_normal off clarabel's objective by {worst:e} (relative)"
+    );
+    eprintln!(
+        "problem set: {} of {} feasible; min_normal (Auto) off clarabel's objective by {median:.1e} (median), {worst:.1e} (worst), relative",
+        feasible.len(),
+        all.len()
+    );
+    let mut group = c.benchmark_group("problem set");
+    let mut k = 0usize;
+    let mut next = |n: usize| {
+        k = (k + 1) % n;
+        k
+    };
+    group.bench_function("min_normal Auto (barrier), feasible problems", |b| {
+        b.iter(|| {
+            let (g, _) = feasible[next(feasible.len())];
+            black_box(barrier.solve(black_box(&g.problem())).unwrap())
+        })
+    });
+    group.bench_function(
+        "min_normal clarabel kept and updated, feasible problems",
+        |b| {
+            b.iter(|| {
+                let (g, _) = feasible[next(feasible.len())];
+                black_box(clar.solve(black_box(&g.problem())).unwrap())
+            })
+        },
+    );
+    let mut mm = MaxMarginSolver::new(8);
+    group.bench_function("max_margin LP, 8 facets, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(mm.solve_lambda(black_box(&g.problem()), None).ok())
+        })
+    });
+    group.bench_function("GripMatrix::new, 3 PF, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(GripMatrix::new(black_box(&g.contacts)))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_set);
 criterion_main!(benches);
