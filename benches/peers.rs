@@ -1,0 +1,78 @@
+//! dexl's side of the peer comparison (docs/performance.md, `benches/peers/run.sh`):
+//! solves every problem of the GFO problem set with dexl's `min_normal` (the
+//! λ-space barrier with its clarabel fallback) and with dexl's clarabel kept and
+//! updated, `PASSES` times in order (never the same problem twice in a row),
+//! and writes each problem's median time and answer to `target/peers/dexl.json`
+//! for `benches/peers/peers.py`. It checks the answers against the set's
+//! verdicts first: a bench asserts correctness, never a time.
+
+use dexl_runtime::grasp::{MinNormalMethod, MinNormalSolver};
+use std::hint::black_box;
+use std::time::Instant;
+
+#[path = "common/problem_set.rs"]
+#[allow(dead_code)]
+mod problem_set;
+
+const PASSES: usize = 5;
+
+/// Per problem: the median time (s) and Σ f_n (`None`: no solution).
+fn timed(method: MinNormalMethod, set: &[problem_set::Gfo]) -> (Vec<f64>, Vec<Option<f64>>) {
+    let mut solver = MinNormalSolver::new(method);
+    let mut times = vec![Vec::with_capacity(PASSES); set.len()];
+    let mut answers = vec![None; set.len()];
+    for _ in 0..PASSES {
+        for (i, g) in set.iter().enumerate() {
+            let p = g.problem();
+            let t0 = Instant::now();
+            let r = black_box(solver.solve(black_box(&p)));
+            times[i].push(t0.elapsed().as_secs_f64());
+            answers[i] = r.ok().map(|s| s.objective);
+        }
+    }
+    let medians = times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect();
+    (medians, answers)
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --benches` runs it too, once.
+    let set = problem_set::load();
+    let gfo: Vec<problem_set::Gfo> = set.problems.iter().map(problem_set::Gfo::of).collect();
+    let mut methods = serde_json::Map::new();
+    for (name, method) in [
+        ("min_normal", MinNormalMethod::Auto),
+        ("clarabel kept and updated", MinNormalMethod::Clarabel),
+    ] {
+        let (times, answers) = timed(method, &gfo);
+        for (k, (a, p)) in answers.iter().zip(&set.problems).enumerate() {
+            assert_eq!(a.is_some(), p.feasible, "{name}: verdict of problem {k}");
+            if let (Some(a), Some(r)) = (a, p.sum_normal_n) {
+                assert!(
+                    (a - r).abs() <= 1e-6 * r.abs().max(1e-9),
+                    "{name}: problem {k}"
+                );
+            }
+        }
+        let mut sorted = times.clone();
+        sorted.sort_by(f64::total_cmp);
+        eprintln!(
+            "dexl {name}: median {:.1} µs over {} problems",
+            sorted[sorted.len() / 2] * 1e6,
+            sorted.len()
+        );
+        methods.insert(
+            name.to_string(),
+            serde_json::json!({ "times_s": times, "objective": answers }),
+        );
+    }
+    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/peers");
+    std::fs::create_dir_all(&out).expect("target/peers");
+    let doc = serde_json::json!({ "passes": PASSES, "methods": methods });
+    std::fs::write(out.join("dexl.json"), doc.to_string()).expect("writes dexl.json");
+}
