@@ -71,8 +71,18 @@ fn main() {
             serde_json::json!({ "times_s": times, "objective": answers }),
         );
     }
+    // How many feasible problems the barrier alone cannot solve (`Auto` then
+    // falls back to clarabel).
+    let mut barrier = MinNormalSolver::new(MinNormalMethod::Barrier);
+    let fallbacks = gfo
+        .iter()
+        .zip(&set.problems)
+        .filter(|(g, p)| p.feasible && barrier.solve(&g.problem()).is_err())
+        .count();
+    let feasible = set.problems.iter().filter(|p| p.feasible).count();
+    eprintln!("min_normal: {fallbacks} of {feasible} feasible problems fall back to clarabel");
     let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/peers");
     std::fs::create_dir_all(&out).expect("target/peers");
-    let doc = serde_json::json!({ "passes": PASSES, "methods": methods });
+    let doc = serde_json::json!({ "passes": PASSES, "fallbacks": fallbacks, "methods": methods });
     std::fs::write(out.join("dexl.json"), doc.to_string()).expect("writes dexl.json");
 }
