@@ -5,7 +5,9 @@
 //! deterministic to the byte; `examples/peg_in_hole.dex` on
 //! rapier stops its guarded move on the measured contact or force and ends with
 //! the peg's axis within 0.5 mm of the hole's and its depth within 1 mm of the
-//! script's target.
+//! script's target, its measured forces balancing m·a on every record; the peg of
+//! `examples/peg_in_hole_offset.dex`, 1.5 mm off the axis over a chamfered hole,
+//! ends inside the same tolerances.
 
 use dexl_runtime::interp::report::{Held, StopReason};
 use dexl_runtime::interp::trace::{TraceRecord, TraceSink};
@@ -110,32 +112,37 @@ fn forces_on_their_cones_slip_in_physics() {
     assert_eq!(e.code.as_str(), "dexl::run::physics_slip");
 }
 
-#[test]
-fn the_peg_goes_into_the_hole_on_rapier() {
-    let path = format!("{}/examples/peg_in_hole.dex", env!("CARGO_MANIFEST_DIR"));
+/// Runs `file` on rapier (whatever backend it names).
+fn run_on_rapier(file: &str) -> (RunReport, Keep) {
+    let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
     let program = dexl_lang::check_source(&path, &text).expect("the script checks");
     let mut sink = Keep::default();
     let mut interp = Interpreter::new(program, RunOptions::default());
     interp.set_backend(Some(dexl_lang::program::Backend::Rapier));
     let r = interp.run(&mut sink);
-    assert!(r.ok(), "{:?}", r.error);
-    assert_eq!(r.backend, "rapier");
-    // The guarded move stops on the measured contact or force, never on its timeout.
-    match &r.moves[1].stop {
+    (r, sink)
+}
+
+/// The move stopped on its condition, on atoms that start with one of `allowed`.
+fn stopped_on(stop: &StopReason, allowed: &[&str]) {
+    match stop {
         StopReason::Held(atoms) => {
             for a in atoms {
                 assert!(
-                    matches!(a, Held::Atom(w) if w.starts_with("contact(") || w.starts_with("fz")),
-                    "the guarded move stopped on {a:?}"
+                    matches!(a, Held::Atom(w) if allowed.iter().any(|p| w.starts_with(p))),
+                    "the move stopped on {a:?}"
                 );
             }
         }
-        other => panic!("the guarded move stopped by {other:?}"),
+        other => panic!("the move stopped by {other:?}"),
     }
-    // The hole's axis is the world z axis through (0, 0); the script's target puts
-    // the peg's centre at z = -185 mm (its end on the table, 20 mm deep).
-    let last = sink.records.last().expect("a trace");
+}
+
+/// The hole's axis is the world z axis through (0, 0); the scripts' target puts
+/// the peg's centre at z = -185 mm (its end on the table, 20 mm deep): both ends
+/// of the peg's axis within 0.5 mm of the hole's, the depth within 1 mm.
+fn in_the_hole(last: &TraceRecord) {
     let [w, x, y, z] = last.quaternion;
     let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
     let centre = Vector3::from(last.position);
@@ -154,4 +161,75 @@ fn the_peg_goes_into_the_hole_on_rapier() {
         "the peg is {:.3} mm from its target depth",
         (centre.z + 0.185).abs() * 1e3
     );
+}
+
+#[test]
+fn the_peg_goes_into_the_hole_on_rapier() {
+    let (r, sink) = run_on_rapier("examples/peg_in_hole.dex");
+    assert!(r.ok(), "{:?}", r.error);
+    assert_eq!(r.backend, "rapier");
+    // The guarded move stops on the measured contact or force, never on its timeout.
+    stopped_on(&r.moves[1].stop, &["contact(", "fz"]);
+    in_the_hole(sink.records.last().expect("a trace"));
+    // Newton on every record of the insertion, as on the hold: the measured finger
+    // forces, gravity and the fixtures' measured wrench against m·a of the
+    // measured positions. Tolerance 20 mN (5 % of the peg's weight) while no
+    // fixture touches: the largest residual there, 15 mN, is in the first steps of
+    // the guarded move, when the force plan jumps by up to 2.2 N per finger and
+    // the solver's substeps make the second difference of the positions differ
+    // from the step's mean acceleration. Where a fixture pushes, the tolerance
+    // grows by 0.6 times its measured force: the fixtures' friction is the last
+    // substep's impulse times the substeps, exact for a steady contact but not for
+    // the impact on the table (t = 3.269 s: 1.10 N measured, 0.58 N residual).
+    const MASS_KG: f64 = 0.040; // `mass = 40 g` in peg_in_hole.dex
+    let rec = &sink.records;
+    assert!(rec.len() > 3000);
+    let mut quiet: f64 = 0.0;
+    for k in 3..rec.len() {
+        let (a, b, c) = (&rec[k - 2], &rec[k - 1], &rec[k]);
+        let (h1, h2) = (b.t - a.t, c.t - b.t);
+        if h1 <= 0.0 || h2 <= 0.0 {
+            continue; // a guarded move that stopped at its start: no motion
+        }
+        let x = |r: &TraceRecord| Vector3::from(r.position);
+        let acc = ((x(c) - x(b)) / h2 - (x(b) - x(a)) / h1) / h2;
+        let sum = c
+            .fingers
+            .iter()
+            .fold(Vector3::from(c.external_force), |s, f| {
+                s + Vector3::from(f.force)
+            });
+        let residual = (sum - acc * MASS_KG).norm();
+        let env = Vector3::from(b.env_force)
+            .norm()
+            .max(Vector3::from(c.env_force).norm());
+        if env == 0.0 {
+            quiet = quiet.max(residual);
+        }
+        assert!(
+            residual < 0.020 + 0.6 * env,
+            "t = {}: the forces miss m·a by {:.3} mN (fixtures {:.3} N)",
+            c.t,
+            residual * 1e3,
+            env
+        );
+    }
+    assert!(quiet > 0.0, "no record without a fixture's force");
+}
+
+#[test]
+fn the_chamfer_guides_an_offset_peg_into_the_hole() {
+    let (r, sink) = run_on_rapier("examples/peg_in_hole_offset.dex");
+    assert!(r.ok(), "{:?}", r.error);
+    // It starts 1.5 mm off the axis; the guarded move stops on the chamfer, the
+    // compliant move (which plans no sideways motion) on the table.
+    let first = sink.records.first().expect("a trace");
+    assert!(
+        (first.position[0] + 1.5e-3).abs() < 1e-6,
+        "{:?}",
+        first.position
+    );
+    stopped_on(&r.moves[1].stop, &["contact(peg, block)"]);
+    stopped_on(&r.moves[2].stop, &["contact(peg, table)"]);
+    in_the_hole(sink.records.last().expect("a trace"));
 }

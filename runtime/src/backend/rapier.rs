@@ -27,10 +27,12 @@
 //! world-space friction impulse times the substeps, / dt); slip is sustained sliding of the tip
 //! over the object at the contact (the sliding speed low-pass filtered over
 //! [`RapierParams::slip_s`] above [`RapierParams::slip_speed`]). A compliant move yields:
-//! the commanded object pose is moved by K⁻¹ w_env of the measured environment
-//! wrench, low-pass filtered.
+//! the tips' springs press the object towards its plan with the move's stiffness K
+//! (the commanded pose x + K_f⁻¹ K (x_plan − x)), and each tip gives back its share
+//! of the measured environment wrench that the planned forces push against, so the
+//! object yields by K⁻¹ w_env.
 
-use nalgebra::{Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
 use rapier3d_f64::math::{Pose as RPose, Vector as RVec};
 use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, ColliderHandle, FrictionModel, Group,
@@ -73,8 +75,6 @@ pub struct RapierParams {
     pub squeeze_s: f64,
     /// Time the object is then left to the fingers before the first step (s).
     pub release_s: f64,
-    /// Time constant of the compliant move's admittance filter (s).
-    pub admittance_s: f64,
     /// Sliding speed above which a contact slips (m/s), compared with the sliding
     /// speed low-pass filtered over [`RapierParams::slip_s`].
     pub slip_speed: f64,
@@ -97,7 +97,6 @@ impl Default for RapierParams {
             fixture_mu: 0.2,
             squeeze_s: 0.02,
             release_s: 0.03,
-            admittance_s: 0.02,
             slip_speed: 1e-3,
             slip_s: 0.005,
         }
@@ -137,10 +136,11 @@ pub struct RapierBackend {
     gravity: Vector3<f64>,
     dt: f64,
     t: f64,
-    /// Admittance offset of a compliant move (x, y, z, rx, ry, rz), world axes.
-    yield_by: Vector6<f64>,
     settle: Option<Settle>,
     env: Wrench,
+    /// Per tip, in a compliant move: the force that gives back the planned forces'
+    /// share of the environment's wrench (see `RapierBackend::commanded`).
+    give_back: Vec<Vector3<f64>>,
 }
 
 /// Steps in a row at a torque limit that make a saturation failure.
@@ -165,6 +165,27 @@ fn from_rapier(p: &RPose) -> Pose {
 fn finite(p: &Pose) -> bool {
     p.translation.vector.iter().all(|x| x.is_finite())
         && p.rotation.coords.iter().all(|x| x.is_finite())
+}
+
+/// The least-squares contact forces, at the commanded contact points, whose wrench
+/// about `com` is `w` (G f = w, f = Gᵀ (G Gᵀ)⁻¹ w); none when G has not rank 6.
+fn give_back(cmd: &StepCommand<'_>, com: &Vector3<f64>, w: &Vector6<f64>) -> Vec<Vector3<f64>> {
+    let n = cmd.contacts.len();
+    let mut g = nalgebra::DMatrix::zeros(6, 3 * n);
+    for (i, c) in cmd.contacts.iter().enumerate() {
+        let r = c.point - com;
+        g.view_mut((0, 3 * i), (3, 3))
+            .copy_from(&Matrix3::identity());
+        g.view_mut((3, 3 * i), (3, 3)).copy_from(&r.cross_matrix());
+    }
+    let ggt = &g * g.transpose();
+    let Some(inv) = ggt.try_inverse() else {
+        return Vec::new();
+    };
+    let f = g.transpose() * (inv * nalgebra::DVector::from_column_slice(w.as_slice()));
+    (0..n)
+        .map(|i| Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]))
+        .collect()
 }
 
 /// The points of a manifold the solver used this step (the others keep stale impulses).
@@ -340,9 +361,9 @@ impl RapierBackend {
             gravity: world.gravity,
             dt: world.dt,
             t: world.t,
-            yield_by: Vector6::zeros(),
             settle: None,
             env: Wrench::zero(),
+            give_back: Vec::new(),
         })
     }
 
@@ -379,7 +400,12 @@ impl RapierBackend {
             let now = UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z));
             let turn = (goal.rotation * now.inverse()).scaled_axis() / h;
             rb.set_angvel(rv(&turn), true);
-            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force);
+            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force)
+                + self
+                    .give_back
+                    .get(i)
+                    .copied()
+                    .unwrap_or_else(Vector3::zeros);
             let mut f =
                 target + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
             let mut at_limit = false;
@@ -413,35 +439,73 @@ impl RapierBackend {
         }
     }
 
-    /// The commanded pose: the plan, moved by the admittance of a compliant move.
+    /// The commanded pose: the plan, or in a compliant move the pose at which the
+    /// fingertips' springs press the object towards its plan with the move's
+    /// stiffness K instead of their own: x_c = x + K_f⁻¹ K (x_plan − x), K_f the
+    /// object stiffness of the tips' position gains (object stiffness control). In
+    /// equilibrium the environment's wrench is K (x_plan − x): the pose yields by
+    /// K⁻¹ w_env. (Yielding by the *measured* K⁻¹ w_env through a filter closes a loop
+    /// of gain K_f / K, 60 sideways for the peg, which chatters on a stiff contact.)
     fn commanded(&mut self, cmd: &StepCommand<'_>) -> Pose {
-        match cmd.stiffness {
-            Some(k) => {
-                let w = Vector6::new(
-                    self.env.force.x,
-                    self.env.force.y,
-                    self.env.force.z,
-                    self.env.moment.x,
-                    self.env.moment.y,
-                    self.env.moment.z,
-                );
-                let target = k.lu().solve(&w).unwrap_or_else(Vector6::zeros);
-                let a = cmd.dt / (self.params.admittance_s + cmd.dt);
-                self.yield_by += (target - self.yield_by) * a;
-                let d = self.yield_by;
-                let shift = Translation3::new(d[0], d[1], d[2]);
-                let turn = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5]));
-                let p = cmd.object_pose;
-                Pose::from_parts(
-                    Translation3::from(p.translation.vector + shift.vector),
-                    turn * p.rotation,
-                )
-            }
-            None => {
-                self.yield_by = Vector6::zeros();
-                cmd.object_pose
-            }
+        self.give_back.clear();
+        let Some(k) = cmd.stiffness else {
+            return cmd.object_pose;
+        };
+        let ob = &self.world.bodies[self.object];
+        let now = from_rapier(ob.position());
+        let com = nv(ob.center_of_mass());
+        let Some(kf_inv) = self.tip_stiffness(&com).try_inverse() else {
+            return cmd.object_pose;
+        };
+        let plan = cmd.object_pose;
+        let local_com = (now.inverse() * nalgebra::Point3::from(com)).coords;
+        let com_plan = (plan * nalgebra::Point3::from(local_com)).coords;
+        let turn = (plan.rotation * now.rotation.inverse()).scaled_axis();
+        let dev = Vector6::new(
+            com_plan.x - com.x,
+            com_plan.y - com.y,
+            com_plan.z - com.z,
+            turn.x,
+            turn.y,
+            turn.z,
+        );
+        // The planned contact forces balance the environment's wrench as last
+        // measured (the interpreter plans for the load as sensed): left alone that is
+        // an integrator that holds the object on its plan against any contact. Each
+        // tip gives its share back (the least-squares forces at the contact points
+        // whose wrench is w_env), so the fingers' net wrench is K (x_plan − x).
+        // (Given back through the tips' springs, by moving the commanded pose, the
+        // impulses of a contact, which alternate from step to step, turned the balls
+        // by up to 0.5° a step and slid them over the object.)
+        let w = &self.env;
+        let m_com = w.moment - (com - now.translation.vector).cross(&w.force);
+        let w_env = Vector6::new(w.force.x, w.force.y, w.force.z, m_com.x, m_com.y, m_com.z);
+        self.give_back = give_back(cmd, &com, &w_env);
+        let d = kf_inv * (k * dev);
+        let rot = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * now.rotation;
+        // The commanded centre of mass, and the origin placed from it.
+        let com_cmd = com + Vector3::new(d[0], d[1], d[2]);
+        let origin = com_cmd - rot * local_com;
+        Pose::from_parts(Translation3::from(origin), rot)
+    }
+
+    /// The object stiffness (about `com`, world axes) of the tips' position gains,
+    /// each tip held at a point fixed on the commanded object.
+    fn tip_stiffness(&self, com: &Vector3<f64>) -> Matrix6<f64> {
+        let mut kf = Matrix6::zeros();
+        for tip in &self.tips {
+            let r = nv(self.world.bodies[tip.body].translation()) - com;
+            let rx = r.cross_matrix() * self.params.kp;
+            let mut k = Matrix6::zeros();
+            k.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(Matrix3::identity() * self.params.kp));
+            k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-rx);
+            k.fixed_view_mut::<3, 3>(3, 0).copy_from(&rx);
+            k.fixed_view_mut::<3, 3>(3, 3)
+                .copy_from(&(-r.cross_matrix() * rx));
+            kf += k;
         }
+        kf
     }
 
     /// One physics step with the tips driven towards `pose` moving at `twist`.
