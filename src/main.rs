@@ -6,7 +6,8 @@
 //! `dexl run FILE` executes it; `dexl fmt FILE [--check]` formats
 //! in place or reports whether formatting would change the file; `dexl repl
 //! [FILE]` is an interactive session; `dexl plot TRACE` draws a trace; `dexl replay
-//! TRACE` writes it as a 3-D replay page.
+//! TRACE` writes it as a 3-D replay page; `dexl sweep FILE` derives the script's
+//! `forces … from sweep` areas from physics runs (`--shard K/N`, `dexl sweep merge`).
 
 mod complete;
 mod out;
@@ -14,6 +15,8 @@ mod plot;
 mod repl;
 mod replay;
 mod run;
+mod sweep;
+mod sweep_plot;
 mod term;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -75,6 +78,39 @@ enum Command {
         /// Print nothing but errors (no summary, no progress bar).
         #[arg(long, short)]
         quiet: bool,
+        /// Run the script's sweeps again even when their areas are cached.
+        #[arg(long)]
+        resweep: bool,
+        /// Threads for the sweeps' runs (default: one per core).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
+    },
+    /// Derive the script's `forces NAME from sweep …` areas from physics runs.
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        /// Script whose sweeps to run.
+        #[arg(required = true)]
+        file: Option<PathBuf>,
+        /// Print the areas as one JSON document.
+        #[arg(long)]
+        json: bool,
+        /// Draw each run's wrench extremes against its offsets to FILE (SVG).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+        /// Run only shard K of N of the samples and write the part to a file.
+        #[arg(long, value_name = "K/N", value_parser = sweep::parse_shard)]
+        shard: Option<dexl_runtime::sweep::Shard>,
+        /// Where a shard's part goes (default: SCRIPT.sweep-K-of-N.json here).
+        #[arg(long, short, value_name = "FILE")]
+        output: Option<PathBuf>,
+        /// Run the sweeps again even when their areas are cached.
+        #[arg(long)]
+        resweep: bool,
+        /// Threads for the runs (default: one per core).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
     },
     /// An interactive session: statements, definitions and `:` commands.
     Repl {
@@ -119,6 +155,23 @@ enum Command {
     },
 }
 
+/// `dexl sweep merge`.
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Combine the parts of `dexl sweep FILE --shard K/N` into the script's areas.
+    Merge {
+        /// The parts, one per shard.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Print the areas as one JSON document.
+        #[arg(long)]
+        json: bool,
+        /// Draw each run's wrench extremes against its offsets to FILE (SVG).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+    },
+}
+
 /// The backends of `--backend`.
 #[derive(Clone, Copy, ValueEnum)]
 enum BackendArg {
@@ -156,6 +209,8 @@ fn main() -> ExitCode {
             plot,
             replay,
             quiet,
+            resweep,
+            threads,
         } => run::run(&run::RunConfig {
             file: &file,
             backend: backend.map(BackendArg::choice),
@@ -164,8 +219,47 @@ fn main() -> ExitCode {
             plot: plot.as_deref(),
             replay: replay.as_deref(),
             quiet,
+            resweep,
+            threads,
             color: cli.color.stderr(),
         }),
+        Command::Sweep {
+            merge: Some(SweepCommand::Merge { parts, json, plot }),
+            ..
+        } => sweep::merge(&parts, json, plot.as_deref(), cli.color.stderr()),
+        Command::Sweep {
+            file,
+            json,
+            plot,
+            shard,
+            output,
+            resweep,
+            threads,
+            ..
+        } => {
+            let Some(file) = file else {
+                out::errln!("dexl: sweep needs a script (or `merge PARTS…`)");
+                return ExitCode::from(2);
+            };
+            let stop = dexl_runtime::interp::StopFlag::default();
+            let _ = signal_hook::flag::register(
+                signal_hook::consts::SIGINT,
+                std::sync::Arc::clone(&stop.0),
+            );
+            sweep::command(
+                &sweep::SweepConfig {
+                    file: &file,
+                    json,
+                    plot: plot.as_deref(),
+                    shard,
+                    output: output.as_deref(),
+                    resweep,
+                    threads,
+                    color: cli.color.stderr(),
+                },
+                stop,
+            )
+        }
         Command::Repl { file, backend } => repl::repl(&repl::ReplConfig {
             file: file.as_deref(),
             backend: backend.map(BackendArg::choice),

@@ -31,6 +31,10 @@ pub struct RunConfig<'a> {
     pub replay: Option<&'a Path>,
     /// `--quiet`: no summary and no progress bar, only errors and the exit code.
     pub quiet: bool,
+    /// `--resweep`: run the script's sweeps even when their areas are cached.
+    pub resweep: bool,
+    /// `--threads`: threads for the sweeps' runs (0: one per core).
+    pub threads: usize,
     /// Whether diagnostics on stderr are coloured (`--color`, `NO_COLOR`).
     pub color: bool,
 }
@@ -102,6 +106,48 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             print_json(&d.to_json());
         }
         return ExitCode::from(1);
+    }
+    // The areas derived by sweeps: from the cache, or swept now.
+    let mut sweep_lines = Vec::new();
+    let mut sweep_json = Vec::new();
+    if let (Some(program), Ok(text)) = (session.program().cloned(), std::str::from_utf8(&bytes)) {
+        let ids = dexl_runtime::sweep::swept_areas(&program);
+        if !ids.is_empty() {
+            let key = dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
+            let runner = crate::sweep::Runner {
+                threads: cfg.threads,
+                stop: Some(stop.clone()),
+                bar: crate::term::Progress::wanted(cfg.json, cfg.quiet),
+                script: &name,
+            };
+            let derived = crate::sweep::derive(&program, &key, &runner, cfg.resweep).and_then(
+                |(runs, src)| {
+                    ids.iter()
+                        .zip(&runs.areas)
+                        .map(|(id, a)| dexl_runtime::sweep::reduce(a).map(|d| (*id, d, src)))
+                        .collect::<Result<Vec<_>, _>>()
+                },
+            );
+            match derived {
+                Ok(areas) => {
+                    for (id, d, src) in areas {
+                        let (f, m) = d.as_area();
+                        session.derive_area(id, f, m);
+                        sweep_lines.push(crate::sweep::source_line(&d, src));
+                        sweep_json.push(crate::sweep::area_json(&d, src));
+                    }
+                }
+                Err(e) => {
+                    out::errln!("dexl: error[{}]: {}", e.code, e.message);
+                    out::errln!("  help: {}", e.help);
+                    return ExitCode::from(if e.code == RunCode::Interrupted {
+                        INTERRUPTED
+                    } else {
+                        1
+                    });
+                }
+            }
+        }
     }
     // `--plot` without a JSON-lines `--trace` plots a trace written beside it.
     let plot_trace = cfg.plot.map(|svg| match cfg.trace {
@@ -183,6 +229,9 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     }
     let text = if cfg.json {
         let mut v = report.to_json();
+        if !sweep_json.is_empty() {
+            v["sweeps"] = serde_json::Value::Array(sweep_json);
+        }
         if let Some(e) = &report.error {
             // The error's span with line:column, as in `check --json`.
             let d = session.run_error_diagnostics(e).to_json();
@@ -196,7 +245,9 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             }
         }
     } else {
-        report.to_text()
+        let mut t: String = sweep_lines.iter().map(|l| format!("{l}\n")).collect();
+        t.push_str(&report.to_text());
+        t
     };
     // A failed write ends the process with exit 2 (quietly for a closed pipe).
     if !cfg.quiet {

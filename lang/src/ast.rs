@@ -279,8 +279,40 @@ pub struct ForcesDef {
     pub name: Name,
     /// Component ranges.
     pub ranges: Vec<(Name, Interval)>,
+    /// `from sweep …`: the area derived from physics runs instead of written.
+    pub sweep: Option<Box<SweepDef>>,
     /// Span.
     pub span: Sp,
+}
+
+/// `from sweep TASK(args) on BACKEND { x in [..] mm … samples = 64 }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepDef {
+    /// The swept task.
+    pub task: Name,
+    /// Its arguments.
+    pub args: Vec<Arg>,
+    /// Span of the call `TASK(args)`.
+    pub call_span: Sp,
+    /// The backend the runs use.
+    pub backend: Name,
+    /// The lines of the block, in order.
+    pub lines: Vec<SweepLine>,
+    /// Span of `from sweep … }`.
+    pub span: Sp,
+}
+
+/// One line of a sweep block.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepLine {
+    /// `offset NAME`: the body whose initial pose is offset.
+    Offset(Name),
+    /// `x in [lo, hi] mm`: a swept axis.
+    Axis(Name, Interval),
+    /// `samples = 64`, `margin = 0.1`.
+    Set(Name, Expr, Sp),
+    /// `force SPEC`: how the runs plan forces over the area being derived.
+    Force(ForceSpecDef, Sp),
 }
 
 /// `task NAME(params) { … }`.

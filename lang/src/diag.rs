@@ -132,6 +132,33 @@ pub const CODES: &[(&str, &str)] = &[
         "dexl::with::nested",
         "a `with backend` block inside another (blocks are trials one after the other)",
     ),
+    (
+        "dexl::sweep::backend",
+        "a sweep on a backend that does not measure the fixtures' wrench (not rapier)",
+    ),
+    ("dexl::sweep::axis", "a sweep axis that is not x, y, z, rx, ry or rz"),
+    (
+        "dexl::sweep::width",
+        "a swept tolerance of zero width, or a rotation wider than 180°",
+    ),
+    (
+        "dexl::sweep::samples",
+        "a number of samples that is not whole, out of range, or fewer than the box's corners",
+    ),
+    ("dexl::sweep::margin", "a sweep margin outside [0, 10]"),
+    (
+        "dexl::sweep::force",
+        "a sweep whose runs would plan over the area they derive",
+    ),
+    ("dexl::sweep::no_axis", "a sweep without any axis"),
+    (
+        "dexl::sweep::no_grasp",
+        "a sweep declared before any grasp without `offset BODY`",
+    ),
+    (
+        "dexl::sweep::with",
+        "a swept task with a `with backend` block",
+    ),
     ("dexl::task::recursion", "a task that calls itself"),
     (
         "dexl::task::depth",

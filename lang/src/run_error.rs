@@ -105,6 +105,10 @@ run_codes! {
     LostContact = "dexl::run::lost_contact" => "in physics a finger lost contact with the object",
     PhysicsSlip = "dexl::run::physics_slip" => "in physics a contact slid that is not declared `slips`",
     Saturated = "dexl::run::saturated" => "in physics a finger's joints stayed at their torque limits",
+    SweepPending = "dexl::run::sweep_pending" => "a move plans over a force area whose sweep has not been run",
+    SweepMerge = "dexl::sweep::merge" => "sweep parts that do not make one sweep (another script, shard count or sample list; a shard missing or twice)",
+    SweepEmpty = "dexl::sweep::empty" => "a sweep none of whose runs measured a step",
+    SweepFile = "dexl::sweep::file" => "a sweep part or cache entry that cannot be read or written",
 }
 
 impl serde::Serialize for RunCode {

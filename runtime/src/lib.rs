@@ -10,6 +10,7 @@
 //! - [`control`]: stiffness and admittance control.
 //! - [`backend`]: the worlds a program runs on, behind one trait.
 //! - [`interp`]: the interpreter, stop conditions, traces and reports.
+//! - [`sweep`]: task force areas derived from physics runs over a tolerance box.
 #![warn(missing_docs)]
 
 pub mod backend;
@@ -20,3 +21,4 @@ pub mod grasp;
 pub mod hand;
 pub mod interp;
 pub mod math;
+pub mod sweep;

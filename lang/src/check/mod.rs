@@ -11,6 +11,7 @@
 mod backend;
 mod body;
 mod moves;
+mod sweep;
 mod value;
 
 use crate::ast::*;
@@ -438,6 +439,7 @@ impl Checker {
             force_n: [[0.0; 2]; 3],
             moment_n_m: [[0.0; 2]; 3],
             span: self.sp(f.span),
+            sweep: None,
         };
         let mut seen: HashMap<String, Sp> = HashMap::default();
         for (c, iv) in &f.ranges {
@@ -473,7 +475,13 @@ impl Checker {
                 }
             }
         }
+        let id = ForceAreaId::of(self.prog.force_areas.len());
         self.prog.force_areas.push(area);
+        if let Some(sw) = &f.sweep {
+            // Checked after the area is known: the swept task may plan over it.
+            let sweep = self.sweep_clause(sw, id).map(Box::new);
+            self.prog.force_areas[id.index()].sweep = sweep;
+        }
     }
 
     fn register_task(&mut self, t: &Arc<TaskDef>) {
@@ -627,7 +635,7 @@ impl Checker {
         Some(v as usize)
     }
 
-    fn call(&mut self, name: &Name, args: &[Arg], span: Sp) -> Vec<Statement> {
+    pub(super) fn call(&mut self, name: &Name, args: &[Arg], span: Sp) -> Vec<Statement> {
         if self.resolve(name, &[Kind::Task], "a task").is_none() {
             for a in args {
                 self.eval(&a.value);

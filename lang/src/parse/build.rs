@@ -79,7 +79,12 @@ impl Builder<'_> {
                 let mut it = p.into_inner();
                 let n = name(it.next().expect("grammar: forces name"));
                 let mut ranges = Vec::new();
+                let mut sweep = None;
                 for r in it {
+                    if r.as_rule() == Rule::forces_sweep {
+                        sweep = Some(Box::new(self.sweep(r)));
+                        continue;
+                    }
                     let mut ri = r.into_inner();
                     let c = name(ri.next().expect("grammar: component"));
                     let iv = self.interval(ri.next().expect("grammar: interval"));
@@ -88,6 +93,7 @@ impl Builder<'_> {
                 Item::Forces(ForcesDef {
                     name: n,
                     ranges,
+                    sweep,
                     span,
                 })
             }
@@ -502,6 +508,45 @@ impl Builder<'_> {
             }
         }
         (lin, ang)
+    }
+
+    fn sweep(&mut self, p: Pair<Rule>) -> SweepDef {
+        let span = sp(&p);
+        let mut it = p.into_inner();
+        let call = it.next().expect("grammar: sweep call");
+        let call_span = sp(&call);
+        let mut ci = call.into_inner();
+        let task = name(ci.next().expect("grammar: sweep task"));
+        let args = self.args(ci.next().expect("grammar: sweep args"));
+        let backend = name(it.next().expect("grammar: sweep backend"));
+        let mut lines = Vec::new();
+        for l in it {
+            let lsp = sp(&l);
+            let rule = l.as_rule();
+            let mut li = l.into_inner();
+            let first = li.next().expect("grammar: sweep line");
+            lines.push(match rule {
+                Rule::sweep_offset => SweepLine::Offset(name(first)),
+                Rule::sweep_force => SweepLine::Force(self.force_spec(first), lsp),
+                Rule::sweep_axis => SweepLine::Axis(
+                    name(first),
+                    self.interval(li.next().expect("grammar: axis interval")),
+                ),
+                _ => SweepLine::Set(
+                    name(first),
+                    self.expr(li.next().expect("grammar: setting value")),
+                    lsp,
+                ),
+            });
+        }
+        SweepDef {
+            task,
+            args,
+            call_span,
+            backend,
+            lines,
+            span,
+        }
     }
 
     fn force_spec(&mut self, p: Pair<Rule>) -> ForceSpecDef {

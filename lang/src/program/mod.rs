@@ -18,8 +18,10 @@ use serde::{Deserialize, Serialize};
 
 mod ids;
 mod statements;
+mod sweep;
 pub use ids::*;
 pub use statements::*;
+pub use sweep::*;
 
 /// A rigid pose, the runtime's `math::Pose`: a rotation and a translation (f64).
 pub type Pose = nalgebra::Isometry3<f64>;
@@ -685,6 +687,16 @@ pub struct ForceArea {
     pub moment_n_m: [[f64; 2]; 3],
     /// Definition span.
     pub span: Span,
+    /// The sweep that derives the bounds (`from sweep …`); `None` for a written area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<Box<Sweep>>,
+}
+
+impl ForceArea {
+    /// Whether the area waits for its sweep: derived from physics, not yet filled in.
+    pub fn pending(&self) -> bool {
+        self.sweep.as_ref().is_some_and(|s| !s.derived)
+    }
 }
 
 /// An external wrench on an object about its origin, object coordinates.

@@ -256,6 +256,17 @@ impl ForcePlan {
                     )
                     .at(span));
                 };
+                if a.pending() {
+                    return Err(RunError::new(
+                        RunCode::SweepPending,
+                        format!(
+                            "force area `{}` is derived by a sweep that has not been run",
+                            a.name
+                        ),
+                        "`dexl run FILE` and `dexl sweep FILE` run the sweep (or take it from the cache) before the script",
+                    )
+                    .at(span));
+                }
                 let grip = GripMatrix::new(contacts);
                 let cones =
                     GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)

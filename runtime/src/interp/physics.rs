@@ -143,3 +143,50 @@ impl Observer {
         Ok(())
     }
 }
+
+/// The fixtures' wrench on the object over a run: per component (fx fy fz mx my mz,
+/// object axes, about the object's origin, N and N·m) the smallest and largest value
+/// any step measured, and the time of that step. What a sweep reduces (`crate::sweep`).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct EnvExtremes {
+    /// Smallest value per component.
+    pub lo: [f64; 6],
+    /// Largest value per component.
+    pub hi: [f64; 6],
+    /// Time (s) of the step that measured `lo`.
+    pub lo_t: [f64; 6],
+    /// Time (s) of the step that measured `hi`.
+    pub hi_t: [f64; 6],
+    /// Steps measured.
+    pub steps: usize,
+}
+
+impl Default for EnvExtremes {
+    fn default() -> Self {
+        Self {
+            lo: [f64::INFINITY; 6],
+            hi: [f64::NEG_INFINITY; 6],
+            lo_t: [0.0; 6],
+            hi_t: [0.0; 6],
+            steps: 0,
+        }
+    }
+}
+
+impl EnvExtremes {
+    /// Takes one step's wrench `w` (object axes) measured at time `t`. The first
+    /// step to reach a bound keeps it (ties go to the earlier step).
+    pub fn add(&mut self, t: f64, w: &[f64; 6]) {
+        for k in 0..6 {
+            if w[k] < self.lo[k] {
+                self.lo[k] = w[k];
+                self.lo_t[k] = t;
+            }
+            if w[k] > self.hi[k] {
+                self.hi[k] = w[k];
+                self.hi_t[k] = t;
+            }
+        }
+        self.steps += 1;
+    }
+}

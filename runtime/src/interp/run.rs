@@ -85,6 +85,9 @@ pub struct Interpreter {
     pub(super) tracked: Vec<(usize, crate::backend::styx::StyxTracking)>,
     /// The tracking errors of a Styx move that has just failed.
     pub(super) failing: Option<(usize, crate::backend::styx::StyxTracking)>,
+    /// The fixtures' wrench on the grasped object over every step, when asked for
+    /// ([`Interpreter::track_env`]): what a sweep run measures.
+    pub(super) env_track: Option<super::physics::EnvExtremes>,
 }
 
 /// A move stopped between two of its steps.
@@ -130,6 +133,35 @@ impl Interpreter {
             trial: None,
             tracked: Vec::new(),
             failing: None,
+            env_track: None,
+        }
+    }
+
+    /// From now on, keeps the extremes of the fixtures' wrench on the grasped object
+    /// (object axes, about its origin) over every step ([`Interpreter::env_extremes`]).
+    pub fn track_env(&mut self) {
+        self.env_track.get_or_insert_with(Default::default);
+    }
+
+    /// The extremes kept since [`Interpreter::track_env`], if it was called.
+    pub fn env_extremes(&self) -> Option<&super::physics::EnvExtremes> {
+        self.env_track.as_ref()
+    }
+
+    /// Fills in the bounds of force area `id` from its sweep's result (N, N·m).
+    pub fn derive_area(
+        &mut self,
+        id: program::ForceAreaId,
+        force_n: [[f64; 2]; 3],
+        moment_n_m: [[f64; 2]; 3],
+    ) {
+        let p = Arc::make_mut(&mut self.program);
+        if let Some(a) = p.force_areas.get_mut(id.index()) {
+            a.force_n = force_n;
+            a.moment_n_m = moment_n_m;
+            if let Some(s) = a.sweep.as_mut() {
+                s.derived = true;
+            }
         }
     }
 

@@ -118,6 +118,19 @@ impl Session {
         Ok(self.interp.insert(interp).program())
     }
 
+    /// Fills in the bounds of force area `id` of the checked program from its
+    /// sweep's result (N, N·m), before [`Session::execute`] runs the moves over it.
+    pub fn derive_area(
+        &mut self,
+        id: dexl_lang::program::ForceAreaId,
+        force_n: [[f64; 2]; 3],
+        moment_n_m: [[f64; 2]; 3],
+    ) {
+        if let Some(i) = &mut self.interp {
+            i.derive_area(id, force_n, moment_n_m);
+        }
+    }
+
     /// The second half of [`Session::eval`]: executes the pending statements.
     pub fn execute(&mut self, sink: &mut dyn TraceSink) -> Output {
         match &mut self.interp {

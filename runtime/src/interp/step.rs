@@ -279,6 +279,11 @@ impl Interpreter {
             self.poses[oi] = sensed.object_pose;
             self.env_wrench = sensed.env_wrench;
             self.t = t0 + tl;
+            if let Some(tr) = self.env_track.as_mut() {
+                let r = sensed.object_pose.rotation.inverse();
+                let (f, m) = (r * sensed.env_wrench.force, r * sensed.env_wrench.moment);
+                tr.add(self.t, &[f.x, f.y, f.z, m.x, m.y, m.z]);
+            }
             self.steps += 1;
             summary.steps += 1;
             summary.max_env_force_n = summary.max_env_force_n.max(sensed.env_wrench.force.norm());
