@@ -44,8 +44,16 @@ pub struct RunConfig<'a> {
 /// infeasibility — an unreachable contact, a force outside its cone, a torque or
 /// normal-force limit — or `None` when the task is feasible.
 pub fn infeasibility(program: &Program) -> Option<dexl_lang::run_error::RunError> {
+    // Areas still waiting for their sweep: moves over them are checked with the
+    // minimal normal forces (`dexl check` runs no sweep).
+    let (program, pending) = dexl_runtime::sweep::without_pending(program);
+    for a in &pending {
+        out::errln!(
+            "dexl: note: force area `{a}` is derived by a sweep; `check` runs none, so the moves over it were checked with min_normal forces"
+        );
+    }
     let mut interp = Interpreter::new(
-        program.clone(),
+        program,
         RunOptions {
             backend: Some(Backend::Kinematic),
             feasibility_only: true,

@@ -358,3 +358,35 @@ pub fn cache_key(program: &Program, text: &[u8], version: &str) -> String {
 
 #[cfg(test)]
 mod tests;
+
+/// `program` for a pass that cannot run sweeps (`dexl check`'s feasibility pass):
+/// moves and reports that plan `optimal over` an area still waiting for its sweep
+/// plan with the minimal normal forces instead. Returns the names of those areas.
+pub fn without_pending(program: &Program) -> (Program, Vec<String>) {
+    use dexl_lang::program::{ForceSpec, ReportKind, Statement};
+    let mut p = program.clone();
+    let pending: Vec<usize> = (0..p.force_areas.len())
+        .filter(|i| p.force_areas[*i].pending())
+        .collect();
+    let is_pending = |f: &Option<ForceSpec>| {
+        matches!(f, Some(ForceSpec::OptimalOver { area, .. }) if pending.contains(&area.index()))
+    };
+    for st in &mut p.statements {
+        match st {
+            Statement::Move(m) if is_pending(&m.force) => m.force = None,
+            Statement::Report(r) => {
+                if let ReportKind::Forces { method } = &mut r.kind {
+                    if is_pending(method) {
+                        *method = None;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let names = pending
+        .iter()
+        .map(|i| p.force_areas[*i].name.clone())
+        .collect();
+    (p, names)
+}
