@@ -40,8 +40,10 @@ struct Cli {
 
 /// The exit codes, as `--help` states them.
 const EXIT_CODES: &str = "Exit codes:
-  0  the script is valid (check), formatted (fmt), or ran and met every expectation (run)
-  1  the script is invalid or infeasible, not formatted (fmt --check), or the run failed
+  0  the script is valid (check), formatted (fmt), ran and met every expectation (run),
+     or its areas were derived (sweep; failed runs are listed, not an error)
+  1  the script is invalid or infeasible, not formatted (fmt --check), the run failed,
+     or a sweep could not derive an area or merge its parts
   2  usage error, or a file that cannot be read or written
   130  a run stopped by Ctrl-C (after the step under way, the trace complete)";
 

@@ -149,10 +149,12 @@ fn every_flag_of_every_subcommand_has_a_line_of_help() {
         Some("fmt"),
         Some("repl"),
         Some("plot"),
+        Some("sweep"),
+        Some("sweep merge"),
     ] {
         let mut c = dexl();
         if let Some(s) = sub {
-            c.arg(s);
+            c.args(s.split(' '));
         }
         let out = c.arg("-h").output().expect("dexl -h");
         let help = String::from_utf8_lossy(&out.stdout).into_owned();
