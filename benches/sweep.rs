@@ -10,11 +10,18 @@ use dexl_runtime::sweep::{self, Shard};
 use std::hint::black_box;
 
 fn peg_in_hole_sweep(c: &mut Criterion) {
-    let path = format!("{}/benches/peg_in_hole_sweep.dex", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/benches/peg_in_hole_sweep.dex",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).expect("the script exists");
     let program = dexl_lang::check_source(&path, &text).expect("the script checks");
     let id = ForceAreaId::of(0);
-    let n = program.force_areas[0].sweep.as_ref().expect("a sweep").samples;
+    let n = program.force_areas[0]
+        .sweep
+        .as_ref()
+        .expect("a sweep")
+        .samples;
     let all = Shard::ALL.indices(n);
     let mut g = c.benchmark_group("sweep");
     g.sample_size(10);

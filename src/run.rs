@@ -121,7 +121,8 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     if let (Some(program), Ok(text)) = (session.program().cloned(), std::str::from_utf8(&bytes)) {
         let ids = dexl_runtime::sweep::swept_areas(&program);
         if !ids.is_empty() {
-            let key = dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
+            let key =
+                dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
             let runner = crate::sweep::Runner {
                 threads: cfg.threads,
                 stop: Some(stop.clone()),

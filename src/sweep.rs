@@ -8,9 +8,7 @@ use crate::out;
 use dexl_lang::program::{ForceAreaId, OffsetAxis, Program};
 use dexl_lang::run_error::{RunCode, RunError};
 use dexl_runtime::interp::StopFlag;
-use dexl_runtime::sweep::{
-    self, AreaRuns, DerivedArea, Shard, SweepRuns, COMPONENTS,
-};
+use dexl_runtime::sweep::{self, AreaRuns, DerivedArea, Shard, SweepRuns, COMPONENTS};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -124,7 +122,11 @@ impl Runner<'_> {
     /// sweep; a shard plans over earlier areas only as the cache holds them).
     pub fn run(&self, program: &Program, key: &str, shard: Shard) -> Result<SweepRuns, RunError> {
         let mut p = program.clone();
-        let earlier = if shard == Shard::ALL { None } else { cached(key) };
+        let earlier = if shard == Shard::ALL {
+            None
+        } else {
+            cached(key)
+        };
         let mut areas = Vec::new();
         for id in sweep::swept_areas(program) {
             let a = &program.force_areas[id.index()];
@@ -163,10 +165,11 @@ impl Runner<'_> {
 /// Ctrl-C during a sweep: its runs are not a result.
 fn interrupted(runs: &AreaRuns, stop: &Option<StopFlag>) -> Option<RunError> {
     let hit = stop.as_ref().is_some_and(StopFlag::is_set)
-        && runs
-            .results
-            .iter()
-            .any(|r| r.failure.as_ref().is_some_and(|f| f.code == RunCode::Interrupted.as_str()));
+        && runs.results.iter().any(|r| {
+            r.failure
+                .as_ref()
+                .is_some_and(|f| f.code == RunCode::Interrupted.as_str())
+        });
     hit.then(|| {
         RunError::new(
             RunCode::Interrupted,
@@ -265,7 +268,12 @@ pub fn area_text(program: &Program, id: ForceAreaId, d: &DerivedArea, src: Sourc
             .iter()
             .map(|x| {
                 if x.axis.is_rotation() {
-                    format!("{} in [{}, {}] deg", x.axis.name(), x.lo.to_degrees(), x.hi.to_degrees())
+                    format!(
+                        "{} in [{}, {}] deg",
+                        x.axis.name(),
+                        x.lo.to_degrees(),
+                        x.hi.to_degrees()
+                    )
                 } else {
                     format!("{} in [{}, {}] mm", x.axis.name(), x.lo * 1e3, x.hi * 1e3)
                 }
@@ -364,8 +372,14 @@ pub fn parse_shard(s: &str) -> Result<Shard, String> {
     let (k, n) = s
         .split_once('/')
         .ok_or_else(|| format!("`{s}` is not K/N (e.g. 1/4)"))?;
-    let k: usize = k.trim().parse().map_err(|_| format!("`{k}` is not a shard number"))?;
-    let n: usize = n.trim().parse().map_err(|_| format!("`{n}` is not a shard count"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{k}` is not a shard number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{n}` is not a shard count"))?;
     if n == 0 || k == 0 || k > n {
         return Err(format!("shard {k}/{n}: K must be 1 … N"));
     }
@@ -390,7 +404,10 @@ fn checked(file: &Path, color: bool) -> Result<(Program, Vec<u8>, String), ExitC
         Ok(p) => Ok((p, bytes, name)),
         Err(d) => {
             out::err!("{}", d.render_with(&crate::term::handler(color)));
-            out::errln!("{name}: {}", dexl_lang::diag::count(d.len(), "error", "errors"));
+            out::errln!(
+                "{name}: {}",
+                dexl_lang::diag::count(d.len(), "error", "errors")
+            );
             Err(ExitCode::from(1))
         }
     }
@@ -420,7 +437,9 @@ pub fn command(cfg: &SweepConfig<'_>, stop: StopFlag) -> ExitCode {
         };
         let default = PathBuf::from(format!(
             "{}.sweep-{}-of-{}.json",
-            cfg.file.file_stem().map_or("script".into(), |s| s.to_string_lossy()),
+            cfg.file
+                .file_stem()
+                .map_or("script".into(), |s| s.to_string_lossy()),
             shard.k,
             shard.n
         ));
@@ -530,7 +549,10 @@ pub fn merge(parts: &[PathBuf], json: bool, plot: Option<&Path>, color: bool) ->
         ));
     }
     if let Err(e) = store(&runs) {
-        out::errln!("dexl: warning: the merged sweep is not cached: {}", e.message);
+        out::errln!(
+            "dexl: warning: the merged sweep is not cached: {}",
+            e.message
+        );
     }
     report(&program, &runs, Source::Merged(loaded.len()), json, plot)
 }

@@ -9,7 +9,11 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Draws every area of `runs` into one SVG picture at `out`.
-pub fn draw(program: &Program, runs: &SweepRuns, out: &Path) -> Result<(), Box<dyn std::error::Error>> {
+pub fn draw(
+    program: &Program,
+    runs: &SweepRuns,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     let ids = sweep::swept_areas(program);
     let cols = ids
         .iter()
@@ -18,7 +22,8 @@ pub fn draw(program: &Program, runs: &SweepRuns, out: &Path) -> Result<(), Box<d
         .unwrap_or(1)
         .max(1);
     let rows = 6 * runs.areas.len().max(1);
-    let root = SVGBackend::new(out, (320 * cols as u32 + 40, 200 * rows as u32)).into_drawing_area();
+    let root =
+        SVGBackend::new(out, (320 * cols as u32 + 40, 200 * rows as u32)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((rows, cols));
     for (ai, (id, area)) in ids.iter().zip(&runs.areas).enumerate() {
@@ -45,7 +50,12 @@ pub fn draw(program: &Program, runs: &SweepRuns, out: &Path) -> Result<(), Box<d
                     })
                     .collect();
                 let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
-                    (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+                    (
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    ),
                     |(a, b, c, d), (x, lo, hi)| (a.min(*x), b.max(*x), c.min(*lo), d.max(*hi)),
                 );
                 if !x0.is_finite() {
@@ -69,8 +79,14 @@ pub fn draw(program: &Program, runs: &SweepRuns, out: &Path) -> Result<(), Box<d
                     .y_desc(unit)
                     .light_line_style(WHITE)
                     .draw()?;
-                chart.draw_series(pts.iter().map(|(x, _, hi)| Circle::new((*x, *hi), 3, RED.filled())))?;
-                chart.draw_series(pts.iter().map(|(x, lo, _)| Circle::new((*x, *lo), 3, BLUE.filled())))?;
+                chart.draw_series(
+                    pts.iter()
+                        .map(|(x, _, hi)| Circle::new((*x, *hi), 3, RED.filled())),
+                )?;
+                chart.draw_series(
+                    pts.iter()
+                        .map(|(x, lo, _)| Circle::new((*x, *lo), 3, BLUE.filled())),
+                )?;
             }
         }
     }

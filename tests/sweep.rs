@@ -36,12 +36,20 @@ fn swept_bound_is_the_hand_computed_stiffness_force() {
     let d = sweep::reduce(&runs).unwrap();
     let k_s = 1.0 / (1.0 / 200.0 + 1.0 / 1e6);
     let [lo, hi] = d.bounds[2];
-    assert!((hi.value - 0.8e-3 * k_s).abs() < 1e-3, "fz high {}", hi.value);
+    assert!(
+        (hi.value - 0.8e-3 * k_s).abs() < 1e-3,
+        "fz high {}",
+        hi.value
+    );
     assert_eq!(hi.sample, 1, "the highest table sets the upper bound");
     assert!(lo.value.abs() < 1e-9, "fz low {}", lo.value);
     // Sample 0 (offset 0): its own largest fz is the smaller hand-computed force.
     let s0 = runs.results[0].extremes.as_ref().unwrap();
-    assert!((s0.hi[2] - 0.3e-3 * k_s).abs() < 1e-3, "sample 0 fz {}", s0.hi[2]);
+    assert!(
+        (s0.hi[2] - 0.3e-3 * k_s).abs() < 1e-3,
+        "sample 0 fz {}",
+        s0.hi[2]
+    );
     // A vertical push on a centred ball: no lateral force, no moment.
     for k in [0, 1, 3, 4, 5] {
         assert!(d.bounds[k][0].value.abs() < 1e-6 && d.bounds[k][1].value.abs() < 1e-6);
@@ -74,7 +82,12 @@ fn one_thread_two_threads_and_two_shards_agree_bit_for_bit() {
             .iter()
             .flat_map(|s| {
                 let e = s.extremes.as_ref().expect("every run measures steps");
-                e.lo.iter().chain(&e.hi).chain(&e.lo_t).chain(&e.hi_t).map(|x| x.to_bits()).collect::<Vec<_>>()
+                e.lo.iter()
+                    .chain(&e.hi)
+                    .chain(&e.lo_t)
+                    .chain(&e.hi_t)
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
             })
             .collect()
     };
@@ -90,7 +103,11 @@ fn one_thread_two_threads_and_two_shards_agree_bit_for_bit() {
     assert_eq!(a, b);
     assert_eq!(a, c);
     // The rapier runs touch the table: a positive push upwards.
-    assert!(a.bounds[2][1].value > 0.05, "fz high {}", a.bounds[2][1].value);
+    assert!(
+        a.bounds[2][1].value > 0.05,
+        "fz high {}",
+        a.bounds[2][1].value
+    );
 }
 
 fn dexl(args: &[&str], cache: &std::path::Path, cwd: &std::path::Path) -> (String, String, i32) {
@@ -135,10 +152,17 @@ fn cli_caches_the_area_and_merges_shards() {
     assert_eq!(code, 0, "{err}");
     assert!(full.contains("swept now (2 runs"), "{full}");
     assert!(full.contains("fz in ["), "{full}");
-    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1, "one cache entry");
+    assert_eq!(
+        std::fs::read_dir(&cache).unwrap().count(),
+        1,
+        "one cache entry"
+    );
     let (run, err, code) = dexl(&["run", f], &cache, &tmp);
     assert_eq!(code, 0, "{run}{err}");
-    assert!(run.starts_with("force area `pressing` from the sweep cache (2 runs"), "{run}");
+    assert!(
+        run.starts_with("force area `pressing` from the sweep cache (2 runs"),
+        "{run}"
+    );
     assert!(run.contains("ok after"), "{run}");
     let (again, _, code) = dexl(&["run", f, "--resweep", "--json"], &cache, &tmp);
     assert_eq!(code, 0);
@@ -150,7 +174,12 @@ fn cli_caches_the_area_and_merges_shards() {
         assert_eq!(code, 0, "{err}");
     }
     let (merged, err, code) = dexl(
-        &["sweep", "merge", "press.sweep-1-of-2.json", "press.sweep-2-of-2.json"],
+        &[
+            "sweep",
+            "merge",
+            "press.sweep-1-of-2.json",
+            "press.sweep-2-of-2.json",
+        ],
         &cache,
         &tmp,
     );
@@ -160,7 +189,10 @@ fn cli_caches_the_area_and_merges_shards() {
     // A shard missing: refused with its code.
     let (_, err, code) = dexl(&["sweep", "merge", "press.sweep-1-of-2.json"], &cache, &tmp);
     assert_eq!(code, 1);
-    assert!(err.contains("dexl::sweep::merge") && err.contains("shard 2/2 is missing"), "{err}");
+    assert!(
+        err.contains("dexl::sweep::merge") && err.contains("shard 2/2 is missing"),
+        "{err}"
+    );
     let _ = path;
     let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -136,7 +136,10 @@ pub const CODES: &[(&str, &str)] = &[
         "dexl::sweep::backend",
         "a sweep on a backend that does not measure the fixtures' wrench (not rapier)",
     ),
-    ("dexl::sweep::axis", "a sweep axis that is not x, y, z, rx, ry or rz"),
+    (
+        "dexl::sweep::axis",
+        "a sweep axis that is not x, y, z, rx, ry or rz",
+    ),
     (
         "dexl::sweep::width",
         "a swept tolerance of zero width, or a rotation wider than 180°",

@@ -54,8 +54,7 @@ impl Checker {
                         ok = false;
                         continue;
                     }
-                    match self.resolve(n, &[Kind::Object, Kind::Fixture], "an object or fixture")
-                    {
+                    match self.resolve(n, &[Kind::Object, Kind::Fixture], "an object or fixture") {
                         Some(Kind::Object) => {
                             if let Some(o) = self.prog.object_id(&n.text) {
                                 offset = Some((BodyRef::Object(o), n.span));
@@ -78,9 +77,11 @@ impl Checker {
                             self.sp(n.span),
                         )
                         .label("not an axis")
-                        .help(did_you_mean(&n.text, names.iter().copied()).unwrap_or_else(
-                            || "the axes are x, y, z (lengths) and rx, ry, rz (angles)".into(),
-                        ));
+                        .help(
+                            did_you_mean(&n.text, names.iter().copied()).unwrap_or_else(|| {
+                                "the axes are x, y, z (lengths) and rx, ry, rz (angles)".into()
+                            }),
+                        );
                         self.err(d);
                         ok = false;
                         continue;

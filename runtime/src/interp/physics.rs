@@ -177,13 +177,13 @@ impl EnvExtremes {
     /// Takes one step's wrench `w` (object axes) measured at time `t`. The first
     /// step to reach a bound keeps it (ties go to the earlier step).
     pub fn add(&mut self, t: f64, w: &[f64; 6]) {
-        for k in 0..6 {
-            if w[k] < self.lo[k] {
-                self.lo[k] = w[k];
+        for (k, &v) in w.iter().enumerate() {
+            if v < self.lo[k] {
+                self.lo[k] = v;
                 self.lo_t[k] = t;
             }
-            if w[k] > self.hi[k] {
-                self.hi[k] = w[k];
+            if v > self.hi[k] {
+                self.hi[k] = v;
                 self.hi_t[k] = t;
             }
         }

@@ -251,7 +251,10 @@ pub fn reduce(runs: &AreaRuns) -> Result<DerivedArea, RunError> {
 pub fn merge(parts: &[SweepRuns]) -> Result<SweepRuns, RunError> {
     let err = |m: String, h: &str| Err(RunError::new(RunCode::SweepMerge, m, h));
     let Some(first) = parts.first() else {
-        return err("no parts to merge".into(), "name the files `dexl sweep --shard K/N` wrote");
+        return err(
+            "no parts to merge".into(),
+            "name the files `dexl sweep --shard K/N` wrote",
+        );
     };
     let n = first.shard.n;
     let mut seen = vec![false; n];
@@ -267,7 +270,10 @@ pub fn merge(parts: &[SweepRuns]) -> Result<SweepRuns, RunError> {
         }
         if p.shard.n != n || p.shard.k == 0 || p.shard.k > n {
             return err(
-                format!("a part is shard {}/{}, the first is of {n}", p.shard.k, p.shard.n),
+                format!(
+                    "a part is shard {}/{}, the first is of {n}",
+                    p.shard.k, p.shard.n
+                ),
                 "merge the shards of one `--shard K/N` run, all with the same N",
             );
         }
@@ -294,7 +300,10 @@ pub fn merge(parts: &[SweepRuns]) -> Result<SweepRuns, RunError> {
                 }
                 _ => {
                     return err(
-                        format!("shard {}/{n} lacks the runs of area `{}`", p.shard.k, a.area),
+                        format!(
+                            "shard {}/{n} lacks the runs of area `{}`",
+                            p.shard.k, a.area
+                        ),
                         "merge the shards of one sweep of one script",
                     )
                 }
@@ -368,9 +377,7 @@ pub fn without_pending(program: &Program) -> (Program, Vec<String>) {
     let pending: Vec<usize> = (0..p.force_areas.len())
         .filter(|i| p.force_areas[*i].pending())
         .collect();
-    let is_pending = |f: &Option<ForceSpec>| {
-        matches!(f, Some(ForceSpec::OptimalOver { area, .. }) if pending.contains(&area.index()))
-    };
+    let is_pending = |f: &Option<ForceSpec>| matches!(f, Some(ForceSpec::OptimalOver { area, .. }) if pending.contains(&area.index()));
     for st in &mut p.statements {
         match st {
             Statement::Move(m) if is_pending(&m.force) => m.force = None,

@@ -89,14 +89,12 @@ pub fn run_samples(
         done(*i);
         r
     };
-    let results: Vec<SampleResult> = match rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-    {
-        Ok(pool) => pool.install(|| indices.par_iter().map(one).collect()),
-        // No pool (the system refused threads): the same runs, one after the other.
-        Err(_) => indices.iter().map(one).collect(),
-    };
+    let results: Vec<SampleResult> =
+        match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+            Ok(pool) => pool.install(|| indices.par_iter().map(one).collect()),
+            // No pool (the system refused threads): the same runs, one after the other.
+            Err(_) => indices.iter().map(one).collect(),
+        };
     AreaRuns {
         area: a.name.clone(),
         samples: sw.samples,

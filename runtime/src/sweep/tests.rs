@@ -113,8 +113,14 @@ fn merge_refuses_missing_and_doubled_shards_and_rebuilds_the_whole() {
     let m = merge(&[part(2), part(1)]).unwrap();
     assert_eq!(m.areas[0].results, all);
     assert_eq!(merge(&[part(1)]).unwrap_err().code, RunCode::SweepMerge);
-    assert_eq!(merge(&[part(1), part(1)]).unwrap_err().code, RunCode::SweepMerge);
+    assert_eq!(
+        merge(&[part(1), part(1)]).unwrap_err().code,
+        RunCode::SweepMerge
+    );
     let mut other = part(2);
     other.key = "x".into();
-    assert_eq!(merge(&[part(1), other]).unwrap_err().code, RunCode::SweepMerge);
+    assert_eq!(
+        merge(&[part(1), other]).unwrap_err().code,
+        RunCode::SweepMerge
+    );
 }
