@@ -261,6 +261,7 @@ fn offset_text(program: &Program, id: ForceAreaId, o: &[f64; 6]) -> String {
 /// The text of a derived area: header, one line per component, the failed runs.
 pub fn area_text(program: &Program, id: ForceAreaId, d: &DerivedArea, src: Source) -> String {
     let a = &program.force_areas[id.index()];
+    let counted = a.sweep.as_ref().is_some_and(|s| s.count_failed);
     let mut s = String::new();
     if let Some(sw) = &a.sweep {
         let axes: Vec<String> = sw
@@ -310,8 +311,13 @@ pub fn area_text(program: &Program, id: ForceAreaId, d: &DerivedArea, src: Sourc
         s.push_str("  no run failed\n");
     } else {
         s.push_str(&format!(
-            "  {} failed runs (their steps up to the failure count toward the box):\n",
-            d.failed.len()
+            "  {} failed runs ({}):\n",
+            d.failed.len(),
+            if counted {
+                "`failed = include`: their steps up to the failure count toward the box"
+            } else {
+                "left out of the box; `failed = include` counts their steps"
+            }
         ));
         for (i, o, f) in &d.failed {
             let at = f.t.map(|t| format!(" at t = {t:.3} s")).unwrap_or_default();

@@ -10,7 +10,7 @@ use crate::program::*;
 use crate::units::Dimension;
 
 /// The settings a sweep block takes.
-const SETTINGS: [&str; 2] = ["samples", "margin"];
+const SETTINGS: [&str; 3] = ["samples", "margin", "failed"];
 /// Runs when `samples` is not given (at least the corners).
 const DEFAULT_SAMPLES: usize = 64;
 
@@ -44,6 +44,7 @@ impl Checker {
         let mut axis_seen: HashMap<String, Sp> = HashMap::default();
         let mut samples: Option<(usize, Sp)> = None;
         let mut margin = 0.0;
+        let mut count_failed = false;
         let mut set_seen: HashMap<String, Sp> = HashMap::default();
         let mut force: Option<(Option<ForceSpec>, Sp)> = None;
         for line in &sw.lines {
@@ -148,7 +149,7 @@ impl Checker {
                         .label("unknown setting")
                         .help(
                             did_you_mean(&n.text, SETTINGS.iter().copied()).unwrap_or_else(|| {
-                                "a sweep takes `samples = N`, `margin = FRACTION`, `offset BODY`, axis lines `x in [lo, hi] mm` and `force SPEC`".into()
+                                "a sweep takes `samples = N`, `margin = FRACTION`, `failed = exclude|include`, `offset BODY`, axis lines `x in [lo, hi] mm` and `force SPEC`".into()
                             }),
                         );
                         self.err(d);
@@ -158,6 +159,13 @@ impl Checker {
                     if let Some(prev) = set_seen.insert(n.text.clone(), n.span) {
                         self.twice(&n.text, n.span, prev);
                         ok = false;
+                        continue;
+                    }
+                    if n.text == "failed" {
+                        match self.word(e, &["exclude", "include"], "choice for failed runs") {
+                            Some(w) => count_failed = w == "include",
+                            None => ok = false,
+                        }
                         continue;
                     }
                     let Some(v) = self.num(e, Dimension::DIMENSIONLESS, &format!("`{}`", n.text))
@@ -333,6 +341,7 @@ impl Checker {
             axes,
             samples,
             margin,
+            count_failed,
             statements,
             call_span: self.sp(sw.call_span),
             span: self.sp(sw.span),

@@ -86,6 +86,10 @@ pub struct Sweep {
     pub samples: usize,
     /// Each bound is widened by this fraction of the component's range.
     pub margin: f64,
+    /// Whether the steps of a failed run count toward the box (`failed = include`);
+    /// by default (`exclude`) failed runs are listed but their wrenches left out.
+    #[serde(default)]
+    pub count_failed: bool,
     /// What one run executes: the grasp active where the area is declared, then the
     /// task's statements. Moves that plan `optimal over` the area being derived plan
     /// with the sweep's `force` method instead (`min_normal` when none is given).

@@ -8,8 +8,10 @@
 //! deterministic (`run.rs`: one interpreter per sample, on any thread), and the
 //! box is reduced in sample order ([`reduce`]), so the area is bit for bit the
 //! same whatever the number of threads and however the samples are cut into
-//! shards ([`Shard`], [`merge`]). A failed run is listed with its coded error; the
-//! steps it measured before failing count toward the box (they were met).
+//! shards ([`Shard`], [`merge`]). A failed run is listed with its coded error; its
+//! steps count toward the box only when the sweep says `failed = include` (by
+//! default a failed run — a jammed peg, a dropped object — is a tolerance the task
+//! does not meet, and the area is what the successful runs met).
 
 mod run;
 
@@ -128,6 +130,9 @@ pub struct AreaRuns {
     pub samples: usize,
     /// The sweep's margin.
     pub margin: f64,
+    /// Whether failed runs' steps count toward the box (`failed = include`).
+    #[serde(default)]
+    pub count_failed: bool,
     /// The runs, in sample order.
     pub results: Vec<SampleResult>,
 }
@@ -186,7 +191,8 @@ impl DerivedArea {
 
 /// Reduces the runs of one area to its box, in sample order: each bound is the
 /// first run's extreme that no later run passes, widened by `margin` × the
-/// component's range. `Err` when no run measured a step.
+/// component's range; failed runs are listed and count only with `count_failed`.
+/// `Err` when no counted run measured a step.
 pub fn reduce(runs: &AreaRuns) -> Result<DerivedArea, RunError> {
     let mut lo: [Option<Bound>; 6] = [None; 6];
     let mut hi: [Option<Bound>; 6] = [None; 6];
@@ -195,6 +201,9 @@ pub fn reduce(runs: &AreaRuns) -> Result<DerivedArea, RunError> {
     for r in &runs.results {
         if let Some(f) = &r.failure {
             failed.push((r.index, r.offset, f.clone()));
+            if !runs.count_failed {
+                continue;
+            }
         }
         let Some(ex) = &r.extremes else { continue };
         steps += ex.steps;
@@ -224,12 +233,12 @@ pub fn reduce(runs: &AreaRuns) -> Result<DerivedArea, RunError> {
             return Err(RunError::new(
                 RunCode::SweepEmpty,
                 format!(
-                    "no run of the sweep of `{}` measured a step ({} runs, {} failed)",
+                    "no counted run of the sweep of `{}` measured a step ({} runs, {} failed)",
                     runs.area,
                     runs.results.len(),
                     failed.len()
                 ),
-                "see the failed runs: the task must start for the area to be measured",
+                "see the failed runs (`failed = include` counts their steps)",
             ));
         };
         let w = runs.margin * (h.measured - l.measured);
@@ -325,6 +334,7 @@ pub fn merge(parts: &[SweepRuns]) -> Result<SweepRuns, RunError> {
             area: a.area.clone(),
             samples: a.samples,
             margin: a.margin,
+            count_failed: a.count_failed,
             results,
         });
     }

@@ -62,6 +62,7 @@ pub fn run_samples(
             area: a.name.clone(),
             samples: 0,
             margin: 0.0,
+            count_failed: false,
             results: Vec::new(),
         };
     };
@@ -99,6 +100,7 @@ pub fn run_samples(
         area: a.name.clone(),
         samples: sw.samples,
         margin: sw.margin,
+        count_failed: sw.count_failed,
         results,
     }
 }

@@ -19,6 +19,7 @@ fn sweep(axes: &[(OffsetAxis, f64, f64)], n: usize) -> Sweep {
             .collect(),
         samples: n,
         margin: 0.0,
+        count_failed: false,
         statements: Vec::new(),
         call_span: Span::default(),
         span: Span::default(),
@@ -70,22 +71,30 @@ fn result(i: usize, fz: (f64, f64), failed: bool) -> SampleResult {
 
 #[test]
 fn reduce_keeps_the_first_run_to_reach_a_bound_and_widens_by_the_margin() {
-    let runs = AreaRuns {
+    let mut runs = AreaRuns {
         area: "a".into(),
         samples: 3,
         margin: 0.1,
+        count_failed: true,
         results: vec![
             result(0, (0.0, 0.2), false),
             result(1, (-0.1, 0.4), true),
             result(2, (-0.1, 0.4), false),
         ],
     };
+    // Without its failed run: sample 2 sets both bounds; the failure is listed.
+    runs.count_failed = false;
+    let d = reduce(&runs).unwrap();
+    assert_eq!((d.bounds[2][0].sample, d.bounds[2][1].sample), (2, 2));
+    assert_eq!(d.failed.len(), 1);
+    assert_eq!(d.steps, 4);
+    runs.count_failed = true;
     let d = reduce(&runs).unwrap();
     let [lo, hi] = d.bounds[2];
     // Range [-0.1, 0.4] N widened by 10 % of 0.5 N on each side.
     assert!((lo.value - (-0.15)).abs() < 1e-12 && (hi.value - 0.45).abs() < 1e-12);
     assert_eq!((lo.sample, hi.sample), (1, 1));
-    assert_eq!((lo.t, hi.t), (0.1, 0.15));
+    assert!((lo.t - 0.1).abs() < 1e-15 && (hi.t - 0.15).abs() < 1e-15);
     assert_eq!(d.failed.len(), 1);
     assert_eq!(d.failed[0].0, 1);
     assert_eq!(d.steps, 6);
@@ -103,6 +112,7 @@ fn merge_refuses_missing_and_doubled_shards_and_rebuilds_the_whole() {
             area: "a".into(),
             samples: 5,
             margin: 0.0,
+            count_failed: false,
             results: Shard { k, n: 2 }
                 .indices(5)
                 .into_iter()
