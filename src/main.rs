@@ -243,7 +243,13 @@ fn main() -> ExitCode {
                 out::errln!("dexl: sweep needs a script (or `merge PARTS…`)");
                 return ExitCode::from(2);
             };
+            // Ctrl-C stops every run after its step (a second one ends dexl at once).
             let stop = dexl_runtime::interp::StopFlag::default();
+            let _ = signal_hook::flag::register_conditional_shutdown(
+                signal_hook::consts::SIGINT,
+                130,
+                std::sync::Arc::clone(&stop.0),
+            );
             let _ = signal_hook::flag::register(
                 signal_hook::consts::SIGINT,
                 std::sync::Arc::clone(&stop.0),

@@ -395,7 +395,12 @@ pub fn parse_shard(s: &str) -> Result<Shard, String> {
 fn fail(e: &RunError) -> ExitCode {
     out::errln!("dexl: error[{}]: {}", e.code, e.message);
     out::errln!("  help: {}", e.help);
-    ExitCode::from(if e.code == RunCode::SweepFile { 2 } else { 1 })
+    ExitCode::from(match e.code {
+        RunCode::SweepFile => 2,
+        // 128 + SIGINT, as `dexl run` exits when Ctrl-C stopped it.
+        RunCode::Interrupted => 130,
+        _ => 1,
+    })
 }
 
 /// Reads and checks a script for a sweep; `Err` is the exit code after printing
