@@ -168,6 +168,16 @@ fn cli_caches_the_area_and_merges_shards() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&again).unwrap();
     assert_eq!(v["sweeps"][0]["source"], "swept");
+    // The picture, from the cache: per component and swept axis (here z) each run
+    // is a red and a blue point.
+    let svg = tmp.join("press.svg");
+    let (again, err, code) = dexl(&["sweep", f, "--plot", svg.to_str().unwrap()], &cache, &tmp);
+    assert_eq!(code, 0, "{err}");
+    assert!(again.contains("from the sweep cache"), "{again}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let circles = doc.descendants().filter(|n| n.has_tag_name("circle")).count();
+    assert_eq!(circles, 6 * 2 * 2, "6 components, 2 runs, 2 points each");
     // Shards, merged: the same area.
     for k in ["1/2", "2/2"] {
         let (_, err, code) = dexl(&["sweep", f, "--shard", k], &cache, &tmp);
