@@ -176,7 +176,10 @@ fn cli_caches_the_area_and_merges_shards() {
     assert!(again.contains("from the sweep cache"), "{again}");
     let text = std::fs::read_to_string(&svg).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
-    let circles = doc.descendants().filter(|n| n.has_tag_name("circle")).count();
+    let circles = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("circle"))
+        .count();
     assert_eq!(circles, 6 * 2 * 2, "6 components, 2 runs, 2 points each");
     // Shards, merged: the same area.
     for k in ["1/2", "2/2"] {
