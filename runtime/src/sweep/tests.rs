@@ -62,7 +62,7 @@ fn result(i: usize, fz: (f64, f64), failed: bool) -> SampleResult {
         offset: [0.0; 6],
         extremes: Some(ex),
         failure: failed.then(|| RunFailure {
-            code: "dexl::run::off_plan".into(),
+            code: dexl_lang::run_error::RunCode::OffPlan.as_str().into(),
             message: "dropped".into(),
             t: Some(0.3),
         }),
