@@ -337,7 +337,8 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
         match dexl_lang::check_bytes(&name, &bytes) {
             Ok(p) => {
                 let text = String::from_utf8_lossy(&bytes);
-                if let Some(e) = run::infeasibility(&p) {
+                // Areas derived by a cached sweep are checked as `run` would use them.
+                if let Some(e) = run::infeasibility(&sweep::with_cached(p.clone(), &bytes)) {
                     let sources = dexl_lang::run_error::sources(&p, &name, &text);
                     let d = dexl_lang::run_error::diagnostics(&sources, &e);
                     out::err!("{}", d.render_with(handler));

@@ -75,6 +75,24 @@ pub fn apply(program: &mut Program, id: ForceAreaId, d: &DerivedArea) {
     }
 }
 
+/// `program` with the areas the cache holds for it filled in (what `dexl run`
+/// would use), for `dexl check`'s feasibility pass; areas not cached stay pending.
+pub fn with_cached(mut program: Program, bytes: &[u8]) -> Program {
+    let ids = sweep::swept_areas(&program);
+    if ids.is_empty() {
+        return program;
+    }
+    let key = sweep::cache_key(&program, bytes, VERSION);
+    if let Some(c) = cached(&key) {
+        for (id, a) in ids.into_iter().zip(&c.areas) {
+            if let Ok(d) = sweep::reduce(a) {
+                apply(&mut program, id, &d);
+            }
+        }
+    }
+    program
+}
+
 /// A progress bar over the runs of a sweep, on stderr only when it is a terminal.
 struct Bar(Option<indicatif::ProgressBar>);
 

@@ -148,6 +148,11 @@ fn cli_caches_the_area_and_merges_shards() {
     std::fs::write(&file, short).unwrap();
     let cache = tmp.join("cache");
     let f = file.to_str().unwrap();
+    // Before the sweep, `check` plans the moves over the area with min_normal
+    // and says so; once cached, it checks them over the cached area.
+    let (_, err, code) = dexl(&["check", f], &cache, &tmp);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("checked with min_normal forces"), "{err}");
     let (full, err, code) = dexl(&["sweep", f], &cache, &tmp);
     assert_eq!(code, 0, "{err}");
     assert!(full.contains("swept now (2 runs"), "{full}");
@@ -157,6 +162,9 @@ fn cli_caches_the_area_and_merges_shards() {
         1,
         "one cache entry"
     );
+    let (_, err, code) = dexl(&["check", f], &cache, &tmp);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("min_normal"), "{err}");
     let (run, err, code) = dexl(&["run", f], &cache, &tmp);
     assert_eq!(code, 0, "{run}{err}");
     assert!(
