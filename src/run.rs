@@ -31,6 +31,10 @@ pub struct RunConfig<'a> {
     pub replay: Option<&'a Path>,
     /// `--quiet`: no summary and no progress bar, only errors and the exit code.
     pub quiet: bool,
+    /// `--resweep`: run the script's sweeps even when their areas are cached.
+    pub resweep: bool,
+    /// `--threads`: threads for the sweeps' runs (0: one per core).
+    pub threads: usize,
     /// Whether diagnostics on stderr are coloured (`--color`, `NO_COLOR`).
     pub color: bool,
 }
@@ -40,8 +44,16 @@ pub struct RunConfig<'a> {
 /// infeasibility — an unreachable contact, a force outside its cone, a torque or
 /// normal-force limit — or `None` when the task is feasible.
 pub fn infeasibility(program: &Arc<Program>) -> Option<dexl_lang::run_error::RunError> {
+    // Areas still waiting for their sweep: moves over them are checked with the
+    // minimal normal forces (`dexl check` runs no sweep).
+    let (program, pending) = dexl_runtime::sweep::without_pending(program);
+    for a in &pending {
+        out::errln!(
+            "dexl: note: force area `{a}` is derived by a sweep; `check` runs none, so the moves over it were checked with min_normal forces"
+        );
+    }
     let mut interp = Interpreter::new(
-        Arc::clone(program),
+        program,
         RunOptions {
             backend: Some(Backend::Kinematic),
             feasibility_only: true,
@@ -92,8 +104,6 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         Ok(text) => session.check(&name, text).map(|_| ()),
         Err(_) => dexl_lang::check_bytes(&name, &bytes).map(|_| ()),
     };
-    // The session keeps its own copy of the text.
-    drop(bytes);
     if let Err(d) = checked {
         out::err!("{}", d.render_with(&crate::term::handler(cfg.color)));
         out::errln!(
@@ -105,6 +115,58 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
         return ExitCode::from(1);
     }
+    // The areas derived by sweeps: from the cache, or swept now.
+    let mut sweep_lines = Vec::new();
+    let mut sweep_json = Vec::new();
+    let ids = session
+        .program()
+        .map(dexl_runtime::sweep::swept_areas)
+        .unwrap_or_default();
+    // (A script with sweeps is short: its program is copied to be swept.)
+    let swept = (!ids.is_empty())
+        .then(|| session.program().cloned())
+        .flatten();
+    if let (Some(program), Ok(text)) = (swept, std::str::from_utf8(&bytes)) {
+        {
+            let key =
+                dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
+            let runner = crate::sweep::Runner {
+                threads: cfg.threads,
+                stop: Some(stop.clone()),
+                bar: crate::term::Progress::wanted(cfg.json, cfg.quiet),
+                script: &name,
+            };
+            let derived = crate::sweep::derive(&program, &key, &runner, cfg.resweep).and_then(
+                |(runs, src)| {
+                    ids.iter()
+                        .zip(&runs.areas)
+                        .map(|(id, a)| dexl_runtime::sweep::reduce(a).map(|d| (*id, d, src)))
+                        .collect::<Result<Vec<_>, _>>()
+                },
+            );
+            match derived {
+                Ok(areas) => {
+                    for (id, d, src) in areas {
+                        let (f, m) = d.as_area();
+                        session.derive_area(id, f, m);
+                        sweep_lines.push(crate::sweep::source_line(&d, src));
+                        sweep_json.push(crate::sweep::area_json(&d, src));
+                    }
+                }
+                Err(e) => {
+                    out::errln!("dexl: error[{}]: {}", e.code, e.message);
+                    out::errln!("  help: {}", e.help);
+                    return ExitCode::from(if e.code == RunCode::Interrupted {
+                        INTERRUPTED
+                    } else {
+                        1
+                    });
+                }
+            }
+        }
+    }
+    // The session keeps its own copy of the text.
+    drop(bytes);
     // `--plot` without a JSON-lines `--trace` plots a trace written beside it.
     let plot_trace = cfg.plot.map(|svg| match cfg.trace {
         Some(t) if TraceFormat::from_path(t) == Some(TraceFormat::JsonLines) => t.to_path_buf(),
@@ -185,6 +247,9 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
     }
     let text = if cfg.json {
         let mut v = report.to_json();
+        if !sweep_json.is_empty() {
+            v["sweeps"] = serde_json::Value::Array(sweep_json);
+        }
         if let Some(e) = &report.error {
             // The error's span with line:column, as in `check --json`.
             let d = session.run_error_diagnostics(e).to_json();
@@ -198,7 +263,9 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             }
         }
     } else {
-        report.to_text()
+        let mut t: String = sweep_lines.iter().map(|l| format!("{l}\n")).collect();
+        t.push_str(&report.to_text());
+        t
     };
     // A failed write ends the process with exit 2 (quietly for a closed pipe).
     if !cfg.quiet {
