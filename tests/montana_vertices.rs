@@ -167,19 +167,29 @@ fn example8_cube_borderline_is_2r_eq_l() {
     );
 }
 
-/// A flat-padded contact on a cone's peak is a vertex contact: never attached to
-/// the base disc (whose frame points out of the object), and never analysed as a
-/// surface contact; a point on no patch, edge or vertex is not analysed at all.
+/// A point on no patch, edge or vertex is refused by the checker
+/// (`dexl::range::surface`, how far it is in the help line), so `check` refuses
+/// it as `run` does, instead of a report that says "not analysed".
 #[test]
-fn a_point_off_every_patch_edge_and_vertex_is_not_analysed() {
+fn a_point_off_every_patch_edge_and_vertex_is_a_checker_error() {
     let h = 0.04;
     // 3 mm above the peak: on nothing.
-    let r = report(&cone(h), h + 0.003, 0.0, 0.03, 0.03);
-    let st = &r["stability"];
-    assert_eq!(st["analysed"], false, "{r:#}");
-    let why = st["reason"].as_str().unwrap_or("");
-    assert!(
-        why.contains("`top`") && why.contains("no surface patch, edge or vertex"),
-        "{why}"
+    let src = format!(
+        "{}
+grasp part {{
+    top: PF at point (0, 0, {:.3}) mm normal (0, 0, -1) mu = 0.5
+    bottom: PF at point (0, 0, 0) mm normal (0, 0, 1) mu = 0.5
+}}
+report grasp
+",
+        cone(h),
+        (h + 0.003) * 1e3
     );
+    let err = dexl_lang::check_source("off.dex", &src).expect_err("a point in the air checks");
+    let text = err.render();
+    assert!(text.contains("dexl::range::surface"), "{text}");
+    assert!(text.contains("contact `top`"), "{text}");
+    assert!(text.contains("3 mm from the object's surface"), "{text}");
+    let mut session = Session::new(RunOptions::default());
+    assert!(session.eval("off.dex", &src, &mut NullSink).is_err());
 }

@@ -91,7 +91,7 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     (
         "dexl::range::surface",
-        "surface coordinates outside the shape",
+        "surface coordinates outside the shape, or a contact point on no face, edge or vertex",
     ),
     (
         "dexl::range::overflow",

@@ -16,6 +16,7 @@
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+mod distance;
 mod ids;
 mod statements;
 pub use ids::*;
@@ -379,6 +380,10 @@ pub enum Shape {
         chamfer_m: f64,
     },
 }
+
+/// How far (m, times 1 + |p| in m) a contact point may lie from its object's
+/// surface and still be on it: the rounding of coordinates written in mm.
+pub const ON_SURFACE_TOL_M: f64 = 1e-5;
 
 impl Shape {
     /// The centroid of the solid of uniform density, in the script's frame of the

@@ -202,6 +202,7 @@ impl GraspState<'_> {
         let g = &self.program.grasps[self.grasp];
         let obj = &self.program[g.object];
         let com = Vector3::from(obj.center_of_mass_m);
+        let to_r = obj.pose.to_pose();
         let Some(problem) = barkat_problem(
             self.contacts,
             &self.wrench,
@@ -209,6 +210,7 @@ impl GraspState<'_> {
             s_max,
             iterations,
             com,
+            &to_r,
         ) else {
             return self.infeasible(
                 "barkat",
@@ -220,7 +222,8 @@ impl GraspState<'_> {
             Ok(s) => {
                 let mut f = DVector::zeros(3 * self.contacts.len());
                 for (i, (fs, c)) in s.fingers.iter().zip(self.contacts).enumerate() {
-                    let local = c.frame.rotation.inverse() * fs.force.vector;
+                    let local =
+                        c.frame.rotation.inverse() * (to_r.rotation.inverse() * fs.force.vector);
                     f.rows_mut(3 * i, 3).copy_from(&local);
                 }
                 // Converged unless the optimisation ran out of steps.
@@ -253,7 +256,21 @@ impl GraspState<'_> {
                     c["margin_N"] = json!(fs.force.cone_margin);
                     c["cone_angle_rad"] = json!(fs.force.cone_angle());
                 }
+                let joints: Vec<Value> = problem
+                    .model
+                    .fingers
+                    .iter()
+                    .flat_map(|f| {
+                        f.joints.iter().map(|j| {
+                            json!({
+                                "finger": f.name,
+                                "prismatic": j.kind == barkat::JointKind::Prismatic,
+                            })
+                        })
+                    })
+                    .collect();
                 v["barkat"] = json!({
+                    "joints": joints,
                     "securing": s.securing(),
                     "delta_q": s.delta_q(),
                     "displacement_m": [s.displacement.translation.x, s.displacement.translation.y, s.displacement.translation.z],
@@ -379,8 +396,8 @@ impl GraspState<'_> {
 }
 
 /// How far (m) a contact point may lie from the surface, an edge or a vertex and
-/// still be analysed there: the rounding of coordinates written in mm.
-const SURFACE_TOL: f64 = 1e-5;
+/// still be analysed there: the checker's bound (it refuses a point farther off).
+const SURFACE_TOL: f64 = dexl_lang::program::ON_SURFACE_TOL_M;
 
 /// The contact frame (z inward) and the object's curvature form K_o in its x, y
 /// axes at contact `c`: a vertex has K⁻¹ = 0 (Montana §5, Examples 9 and 13: the peak

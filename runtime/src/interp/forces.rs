@@ -18,7 +18,7 @@ use crate::grasp::{
     IntervalSearchParams, MaxMarginSolver, MinNormalMethod, MinNormalSolver, StabilityError,
     TaskPolytope, WrenchComponent,
 };
-use crate::math::Wrench;
+use crate::math::{Pose, Wrench};
 use dexl_lang::program::{self, Bounds, Effort, ForceSpec, Span};
 use dexl_lang::run_error::RunCode;
 use nalgebra::{DVector, Vector3};
@@ -285,9 +285,15 @@ impl ForcePlan {
                 // Barkat & Lallemand 1994 §3–4: the most secure forces of the hyperstatic
                 // grasp with the paper's gripper, planned once per move like the other
                 // searches, under the move's load and the grasp's normal bounds.
-                let Some(problem) =
-                    barkat_problem(contacts, w, limits, s_max, *iterations, Vector3::zeros())
-                else {
+                let Some(problem) = barkat_problem(
+                    contacts,
+                    w,
+                    limits,
+                    s_max,
+                    *iterations,
+                    Vector3::zeros(),
+                    &Pose::identity(),
+                ) else {
                     return Err(RunError::new(
                         RunCode::NotSupported,
                         "Barkat's hyperstatic model is for three PF fingertip contacts (Barkat & Lallemand 1994)",
@@ -570,7 +576,11 @@ pub fn securing_bounds(s_max: &[Effort]) -> [f64; 3] {
 /// contacts held by the paper's gripper: the whole external wrench `w` (object frame,
 /// about its origin) as the load, the normal bounds of `limits`, the securing
 /// limits `s_max` ([`securing_bounds`]), at most `iterations` optimisation steps,
-/// `com` the reference point of the object displacement. `None` for any other grasp.
+/// `com` (object frame) the reference point of the object displacement, and
+/// `gripper_from_object` the object's pose in the gripper frame R (the world, the
+/// hand's base frame, as the object is declared): the paper's gripper has its
+/// joints at fixed places of R, so the contacts, G and the load are expressed in
+/// R. The solution's forces are then in R. `None` for any other grasp.
 pub fn barkat_problem(
     contacts: &[Contact],
     w: &Wrench,
@@ -578,22 +588,25 @@ pub fn barkat_problem(
     s_max: &[Effort],
     iterations: Option<u32>,
     com: Vector3<f64>,
+    gripper_from_object: &Pose,
 ) -> Option<BarkatProblem> {
     if contacts.len() != 3 || contacts.iter().any(|c| c.model != ContactModel::PF) {
         return None;
     }
+    let to_r = gripper_from_object;
     let bc: Vec<BarkatContact> = contacts
         .iter()
         .map(|c| BarkatContact {
-            point: c.point(),
-            normal: c.normal(),
+            point: to_r.transform_point(&c.point().into()).coords,
+            normal: to_r.rotation * c.normal(),
             mu: c.mu,
         })
         .collect();
     let model = barkat::lms::gripper(&[bc[0], bc[1], bc[2]], securing_bounds(s_max));
+    let com = to_r.transform_point(&com.into()).coords;
     let mut problem = BarkatProblem::new(bc, com, Vector3::zeros(), model);
     problem.max_iterations = iterations.map(|n| n as usize);
-    problem.load = *w;
+    problem.load = w.transform(to_r);
     problem.min_normal = (1e-3 * w.force.norm()).max(1e-9);
     problem.normal_limits = (0..contacts.len())
         .map(|i| {

@@ -260,6 +260,9 @@ impl Checker {
                 let p = self.vec3(point, Dimension::LENGTH, "the contact point");
                 let n = self.direction(normal, "the contact normal");
                 let (p, n) = (p?, n?);
+                if let Some(shape) = shape {
+                    self.on_surface(shape, p, point, &c.name.text)?;
+                }
                 (
                     ContactLocation::PointNormal {
                         point_m: p,
@@ -336,6 +339,29 @@ impl Checker {
             return None;
         }
         Some((lon, lat))
+    }
+
+    /// A contact written as `point P normal N` must lie on a surface patch, an
+    /// edge or a vertex of its object (within the rounding of mm coordinates):
+    /// the grasp analyses have nothing to attach a point in the air to.
+    fn on_surface(&mut self, shape: Shape, p: [f64; 3], e: &Expr, name: &str) -> Option<()> {
+        let d = shape.surface_distance_m(p);
+        let norm = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        if d <= ON_SURFACE_TOL_M * (1.0 + norm) {
+            return Some(());
+        }
+        let msg =
+            format!("contact `{name}` lies on no surface patch, edge or vertex of the object");
+        let help = format!(
+            "the point is {} mm from the object's surface (the script's frame of the shape); \
+             move it onto the surface or write the contact with surface coordinates",
+            crate::check::value::show((d * 1e6).round() / 1e3)
+        );
+        let d = Diagnostic::new("dexl::range::surface", msg, self.sp(e.span))
+            .label("off the surface")
+            .help(help);
+        self.err(d);
+        None
     }
 
     fn out_of_surface(&mut self, e: Option<&&Expr>, sp: Sp, msg: String, help: String) {

@@ -199,7 +199,7 @@ pub(super) fn build(pb: &BarkatProblem, cs: &[Matrix3<f64>]) -> Result<Affine, B
             .copy_from(&(-Matrix3::identity()));
         k.view_mut((3 * i, m + 3), (3, 3)).copy_from(&hat(&rel));
     }
-    let (k_null, k_pinv, _) = null_pinv(&k);
+    let (k_null, k_pinv, k_rank) = null_pinv(&k);
     if k_null.ncols() > 0 {
         return Err(BarkatError::Mechanism {
             dof: k_null.ncols(),
@@ -207,7 +207,13 @@ pub(super) fn build(pb: &BarkatProblem, cs: &[Matrix3<f64>]) -> Result<Affine, B
     }
     // Continuity is solvable for (δq, d) iff (I − K K⁺) M p = 0; stack it with
     // equilibrium G p = −w, the rows scaled to comparable size.
-    let proj = DMatrix::identity(3 * n, 3 * n) - &k * &k_pinv;
+    // With K of full row rank (one joint per finger: K square) I − K K⁺ is 0
+    // exactly; computed, it is rounding noise that can break the rank of the stack.
+    let proj = if k_rank == 3 * n {
+        DMatrix::zeros(3 * n, 3 * n)
+    } else {
+        DMatrix::identity(3 * n, 3 * n) - &k * &k_pinv
+    };
     let mut compat = &proj * &mm;
     let cscale = mm.amax();
     if cscale > 0.0 {
