@@ -220,6 +220,17 @@ pub struct ContactDef {
     pub mus: Vec<(Name, Expr)>,
     /// `rolls` / `slips` / `fixed`.
     pub modes: Vec<Name>,
+    /// `tip SHAPE(args)` (the fingertip of a hand-less contact), each one written.
+    pub tips: Vec<TipDef>,
+    /// Span.
+    pub span: Sp,
+}
+
+/// `tip point` or `tip SHAPE(args)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TipDef {
+    /// The shape and its arguments; `None` for `tip point`.
+    pub shape: Option<(Name, Vec<Arg>)>,
     /// Span.
     pub span: Sp,
 }

@@ -94,6 +94,10 @@ pub const CODES: &[(&str, &str)] = &[
         "surface coordinates outside the shape, or a contact point on no face, edge or vertex",
     ),
     (
+        "dexl::range::inertia",
+        "an inertia tensor no rigid body has (not positive definite, or breaking the triangle inequality)",
+    ),
+    (
         "dexl::range::overflow",
         "arithmetic that overflows a 64-bit float",
     ),
@@ -124,6 +128,10 @@ pub const CODES: &[(&str, &str)] = &[
         "a contact or sensor names a finger the hand does not have",
     ),
     ("dexl::grasp::empty", "a grasp without contacts"),
+    (
+        "dexl::grasp::tip",
+        "a fingertip given on a contact that a hand's finger makes",
+    ),
     (
         "dexl::hand::empty",
         "a hand without fingers or a finger without joints",

@@ -70,6 +70,10 @@ impl Dimension {
     pub const PRESSURE: Dimension = Dimension::new(-1, 1, -2, 0);
     /// Compliance, m/N.
     pub const COMPLIANCE: Dimension = Dimension::new(0, -1, 2, 0);
+    /// Rolling resistance κ_f (Montana §3, eq. 7), m·s.
+    pub const ROLLING_RESISTANCE: Dimension = Dimension::new(1, 0, 1, 0);
+    /// Curvature, 1/m.
+    pub const CURVATURE: Dimension = Dimension::new(-1, 0, 0, 0);
 
     /// Integer power.
     pub fn powi(self, n: i8) -> Dimension {
@@ -135,6 +139,8 @@ const NAMED: &[(Dimension, &str, &str)] = &[
     (Dimension::LENGTH_PER_ANGLE, "length per angle", "mm/rad"),
     (Dimension::PRESSURE, "pressure", "N/mm^2"),
     (Dimension::COMPLIANCE, "compliance", "mm/N"),
+    (Dimension::ROLLING_RESISTANCE, "rolling resistance", "mm*s"),
+    (Dimension::CURVATURE, "curvature", "mm^-1"),
 ];
 
 impl std::ops::Mul for Dimension {

@@ -230,13 +230,14 @@ impl Checker {
         let allowed: &[&str] = if b.fixture {
             &["pose", "stiffness"]
         } else {
-            &["mass", "pose", "com", "inertia"]
+            &["mass", "pose", "com", "inertia", "products_of_inertia"]
         };
         let mut seen: HashMap<String, Sp> = HashMap::new();
         let mut mass = None;
         let mut pose = Placement::IDENTITY;
         let mut com = None;
         let mut inertia = None;
+        let mut products: Option<([f64; 3], Sp)> = None;
         let mut stiffness = None;
         let mut ok = true;
         for f in &b.fields {
@@ -273,6 +274,12 @@ impl Checker {
                     }
                     None => ok = false,
                 },
+                "products_of_inertia" => {
+                    match self.vec3(&f.value, Dimension::INERTIA, "the products of inertia") {
+                        Some(p) => products = Some((p, f.value.span)),
+                        None => ok = false,
+                    }
+                }
                 _ => match self.num(
                     &f.value,
                     Dimension::LINEAR_STIFFNESS,
@@ -283,6 +290,23 @@ impl Checker {
                     }
                     _ => ok = false,
                 },
+            }
+        }
+        if let Some((p, sp)) = products {
+            match inertia.as_mut() {
+                Some(i) => ok &= self.full_inertia(i, p, sp),
+                None if seen.contains_key("inertia") => {}
+                None => {
+                    let d = Diagnostic::new(
+                        "dexl::arg::missing",
+                        "`products_of_inertia` needs the moments `inertia = (Ixx, Iyy, Izz)`",
+                        self.sp(sp),
+                    )
+                    .label("products without moments")
+                    .help("add `inertia = (Ixx, Iyy, Izz) kg*m^2`, the tensor's diagonal in the object axes");
+                    self.err(d);
+                    ok = false;
+                }
             }
         }
         if !b.fixture && mass.is_none() && !seen.contains_key("mass") {
@@ -322,6 +346,51 @@ impl Checker {
                 span,
             });
         }
+    }
+
+    /// Completes the inertia tensor `i` (its diagonal set) with the off-diagonal
+    /// entries `p` = (I_xy, I_xz, I_yz) and checks that a rigid body can have it:
+    /// symmetric positive definite with principal moments obeying the triangle
+    /// inequality (I₁ + I₂ ≥ I₃). `false` after an error at `sp`.
+    fn full_inertia(&mut self, i: &mut [[f64; 3]; 3], p: [f64; 3], sp: Sp) -> bool {
+        let (ixy, ixz, iyz) = (p[0], p[1], p[2]);
+        i[0][1] = ixy;
+        i[1][0] = ixy;
+        i[0][2] = ixz;
+        i[2][0] = ixz;
+        i[1][2] = iyz;
+        i[2][1] = iyz;
+        let m = nalgebra::Matrix3::from_fn(|r, c| i[r][c]);
+        let mut e: Vec<f64> = m.symmetric_eigen().eigenvalues.iter().copied().collect();
+        e.sort_by(f64::total_cmp);
+        let tol = 1e-9 * e[2].abs();
+        let why = if e[0] <= 0.0 {
+            Some(format!(
+                "its smallest principal moment is {} kg·m², not positive",
+                crate::check::value::show(e[0])
+            ))
+        } else if e[0] + e[1] < e[2] - tol {
+            Some(format!(
+                "its principal moments ({}, {}, {}) kg·m² break the triangle inequality I₁ + I₂ ≥ I₃",
+                crate::check::value::show(e[0]),
+                crate::check::value::show(e[1]),
+                crate::check::value::show(e[2])
+            ))
+        } else {
+            None
+        };
+        let Some(why) = why else {
+            return true;
+        };
+        let d = Diagnostic::new(
+            "dexl::range::inertia",
+            format!("no rigid body has this inertia tensor: {why}"),
+            self.sp(sp),
+        )
+        .label("with these products of inertia")
+        .help("products of inertia are the tensor's off-diagonal entries I_xy = −∫ x y dm (object axes, about the centre of mass); check their signs and sizes");
+        self.err(d);
+        false
     }
 
     /// `hand NAME { … }`.

@@ -375,8 +375,18 @@ impl Builder<'_> {
             };
             let mut mus = Vec::new();
             let mut modes = Vec::new();
+            let mut tips = Vec::new();
             for opt in ci {
-                if opt.as_rule() == Rule::contact_mu {
+                if opt.as_rule() == Rule::tip_def {
+                    let tspan = sp(&opt);
+                    let t = opt.into_inner().next().expect("grammar: tip");
+                    let shape = (t.as_rule() == Rule::tip_shape).then(|| {
+                        let mut ti = t.into_inner();
+                        let sn = name(ti.next().expect("grammar: tip shape"));
+                        (sn, self.args(ti.next().expect("grammar: tip args")))
+                    });
+                    tips.push(TipDef { shape, span: tspan });
+                } else if opt.as_rule() == Rule::contact_mu {
                     let mut oi = opt.into_inner();
                     let n = name(oi.next().expect("grammar: mu"));
                     let e = self.expr(oi.next().expect("grammar: mu value"));
@@ -391,6 +401,7 @@ impl Builder<'_> {
                 location,
                 mus,
                 modes,
+                tips,
                 span: cspan,
             });
         }

@@ -601,8 +601,41 @@ pub struct GraspContact {
     pub mode: ContactMode,
     /// Per-contact normal force bounds (override the grasp's), N.
     pub normal_force_n: Option<Bounds>,
+    /// Coefficient of rolling resistance κ_f of the fingertip (Montana §3, eq. 7:
+    /// τ_d = −κ_f F_n ω), m·s (`rolling_resistance = 2 mm*s`); `None`: 2 mm·s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_resistance_m_s: Option<f64>,
+    /// The fingertip of a hand-less contact (`tip sphere(…)`, `tip
+    /// curvatures(…)`); `None`: a flat pad, or the hand's finger's tip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<ContactTip>,
     /// Definition span.
     pub span: Span,
+}
+
+/// The rolling resistance Montana's analysis uses when a contact gives none, m·s.
+pub const DEFAULT_ROLLING_RESISTANCE_M_S: f64 = 0.002;
+
+/// The fingertip of a hand-less contact, for Montana's analysis (Montana §2: the
+/// curvature form K_f of the finger at the contact).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ContactTip {
+    /// A ball of this radius (m): K_f = I / R, convex.
+    Sphere {
+        /// Radius, m (> 0).
+        radius_m: f64,
+    },
+    /// Principal curvatures (1/m; positive convex, negative concave, 0 flat) and
+    /// the direction of the first, in the object frame (a unit vector not along the
+    /// contact normal; it is projected onto the tangent plane).
+    Curvatures {
+        /// Curvature along `direction`, 1/m.
+        k1_per_m: f64,
+        /// Curvature across it, 1/m.
+        k2_per_m: f64,
+        /// Unit direction of `k1`, object frame.
+        direction: [f64; 3],
+    },
 }
 
 /// A contact location as written.

@@ -340,36 +340,32 @@ impl GraspState<'_> {
         let obj = &self.program[g.object];
         let (solid, offset) = super::world::solid_of(&obj.shape);
         let shape = crate::geometry::Shape::new(solid).ok()?;
-        let tip_radius = |name: &str| -> f64 {
-            g.contacts
-                .iter()
-                .find(|c| c.name == name)
-                .and_then(|c| c.finger)
-                .map(|f| &self.program[f])
-                .map_or(0.0, |f| match f.tip {
-                    program::Tip::Hemisphere { radius_m, .. } => radius_m,
-                    program::Tip::Point { .. } => 0.0,
-                })
-        };
+        let spec = |name: &str| g.contacts.iter().find(|c| c.name == name);
         let mut mc = Vec::with_capacity(2);
         for (i, c) in self.contacts.iter().enumerate() {
-            let rt = tip_radius(&c.name);
-            let k_f = if rt > 0.0 {
-                Matrix2::identity() / rt
-            } else {
-                Matrix2::zeros()
-            };
             let (frame, k_o) = match object_curvature(&shape, &offset, c) {
                 Ok(x) => x,
                 Err(why) => return not_analysed(why),
             };
+            let pc = spec(&c.name);
+            let k_f = match (pc.and_then(|p| p.finger), pc.and_then(|p| p.tip)) {
+                (Some(f), _) => match self.program[f].tip {
+                    program::Tip::Hemisphere { radius_m, .. } => Matrix2::identity() / radius_m,
+                    program::Tip::Point { .. } => Matrix2::zeros(),
+                },
+                (None, Some(tip)) => tip_curvature(&tip, &frame),
+                (None, None) => Matrix2::zeros(),
+            };
+            let kappa = pc
+                .and_then(|p| p.rolling_resistance_m_s)
+                .unwrap_or(program::DEFAULT_ROLLING_RESISTANCE_M_S);
             // The whole force, tangential components included, in the frame of K_o.
             mc.push(MontanaContact {
                 frame,
                 k_object: k_o,
                 k_finger: k_f,
                 force: frame.rotation.inverse() * forces[i],
-                rolling_resistance: ROLLING_RESISTANCE,
+                rolling_resistance: kappa,
             });
         }
         let grasp = MontanaGrasp {
@@ -386,6 +382,8 @@ impl GraspState<'_> {
             "grip_force_N": fns,
             "grip_force_vectors_N": forces.iter().map(|f| [f.x, f.y, f.z]).collect::<Vec<_>>(),
             "grip_force_source": source,
+            "rolling_resistance_m_s": grasp.contacts.iter().map(|c| c.rolling_resistance).collect::<Vec<_>>(),
+            "tip_curvature_per_m": grasp.contacts.iter().map(|c| [[c.k_finger[(0, 0)], c.k_finger[(0, 1)]], [c.k_finger[(1, 0)], c.k_finger[(1, 1)]]]).collect::<Vec<_>>(),
             "class": format!("{:?}", rep.stability).to_lowercase(),
             "measure": rep.measure,
             "reduced": format!("{:?}", rep.reduced).to_lowercase(),
@@ -469,9 +467,26 @@ fn object_curvature(
     Ok((frame, flip * geo.curvature * flip))
 }
 
-/// Rolling resistance κ_f of the fingertips in Montana's model (m·s): without it the
-/// rigid-body modes are undamped and never better than borderline.
-const ROLLING_RESISTANCE: f64 = 0.002;
+/// The curvature form K_f (1/m) of a hand-less contact's fingertip in the x, y axes
+/// of the contact frame `frame` (object coordinates): `I/R` for a ball, and for
+/// principal curvatures k₁ along the tangent-plane projection e₁ of the written
+/// direction, k₂ across it, `k₁ e₁e₁ᵀ + k₂ e₂e₂ᵀ` (Montana §2: positive convex).
+fn tip_curvature(tip: &program::ContactTip, frame: &Pose) -> Matrix2<f64> {
+    match *tip {
+        program::ContactTip::Sphere { radius_m } => Matrix2::identity() / radius_m,
+        program::ContactTip::Curvatures {
+            k1_per_m,
+            k2_per_m,
+            direction,
+        } => {
+            let d = frame.rotation.inverse() * Vector3::from(direction);
+            // The checker refuses a direction along the normal.
+            let e1 = nalgebra::Vector2::new(d.x, d.y).normalize();
+            let e2 = nalgebra::Vector2::new(-e1.y, e1.x);
+            e1 * e1.transpose() * k1_per_m + e2 * e2.transpose() * k2_per_m
+        }
+    }
+}
 
 /// Notes in a report that the pyramid asked for was refined to `used` facets
 /// because the exact cones admit a force it does not.

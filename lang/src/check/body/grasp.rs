@@ -180,8 +180,13 @@ impl Checker {
         let mut ok = true;
         let mut mu = None;
         let mut mu_t = None;
+        let mut kappa = None;
         for (n, e) in &c.mus {
-            let slot = if n.text == "mu" { &mut mu } else { &mut mu_t };
+            let slot = match n.text.as_str() {
+                "mu" => &mut mu,
+                "mu_torsion" => &mut mu_t,
+                _ => &mut kappa,
+            };
             if slot.is_some() {
                 let d = Diagnostic::new(
                     "dexl::arg::duplicate",
@@ -193,14 +198,24 @@ impl Checker {
                 ok = false;
                 continue;
             }
-            let v = if n.text == "mu" {
-                self.num(e, Dimension::DIMENSIONLESS, "the friction coefficient μ")
-                    .filter(|v| self.non_negative(*v, e.span, "the friction coefficient μ"))
-            } else {
-                self.num(e, Dimension::LENGTH, "the torsional friction coefficient")
-                    .filter(|v| self.non_negative(*v, e.span, "the torsional friction coefficient"))
+            let v = match n.text.as_str() {
+                "mu" => self
+                    .num(e, Dimension::DIMENSIONLESS, "the friction coefficient μ")
+                    .filter(|v| self.non_negative(*v, e.span, "the friction coefficient μ")),
+                "mu_torsion" => self
+                    .num(e, Dimension::LENGTH, "the torsional friction coefficient")
+                    .filter(|v| {
+                        self.non_negative(*v, e.span, "the torsional friction coefficient")
+                    }),
+                _ => self
+                    .num(e, Dimension::ROLLING_RESISTANCE, "κ_f")
+                    .filter(|v| self.non_negative(*v, e.span, "the rolling resistance κ_f")),
             };
-            let slot = if n.text == "mu" { &mut mu } else { &mut mu_t };
+            let slot = match n.text.as_str() {
+                "mu" => &mut mu,
+                "mu_torsion" => &mut mu_t,
+                _ => &mut kappa,
+            };
             match v {
                 Some(v) => *slot = Some(v),
                 None => {
@@ -284,6 +299,7 @@ impl Checker {
                 (ContactLocation::Surface(coords), p, n)
             }
         };
+        let tip = self.contact_tip(c, finger.is_some(), normal, &mut ok);
         ok.then(|| GraspContact {
             name: c.name.text.clone(),
             finger,
@@ -295,8 +311,151 @@ impl Checker {
             mu_torsion_m: mu_t.unwrap_or(0.0),
             mode,
             normal_force_n: None,
+            rolling_resistance_m_s: kappa,
+            tip,
             span: self.sp(c.span),
         })
+    }
+
+    /// `tip sphere(radius = R)` or `tip curvatures(k1 = …, k2 = …, direction = …)`
+    /// on a contact: the fingertip Montana's analysis uses (Montana §2). A contact
+    /// made by a hand's finger has that finger's tip, so it takes none.
+    fn contact_tip(
+        &mut self,
+        c: &ContactDef,
+        by_finger: bool,
+        normal: [f64; 3],
+        ok: &mut bool,
+    ) -> Option<ContactTip> {
+        if let Some(second) = c.tips.get(1) {
+            let d = Diagnostic::new(
+                "dexl::arg::duplicate",
+                format!("contact `{}` has two fingertips", c.name.text),
+                self.sp(second.span),
+            )
+            .label("second `tip`");
+            self.err(d);
+            *ok = false;
+        }
+        let t = c.tips.first()?;
+        if by_finger {
+            let d = Diagnostic::new(
+                "dexl::grasp::tip",
+                format!(
+                    "contact `{}` is made by the finger `{}`, whose tip the hand defines",
+                    c.name.text, c.name.text
+                ),
+                self.sp(t.span),
+            )
+            .label("a second fingertip")
+            .help("drop this `tip`, or change the finger's `tip` in the hand");
+            self.err(d);
+            *ok = false;
+            return None;
+        }
+        let Some((shape, args)) = &t.shape else {
+            let d = Diagnostic::new(
+                "dexl::arg::value",
+                format!("contact `{}`: a `tip point` has no curvature to analyse", c.name.text),
+                self.sp(t.span),
+            )
+            .label("not a fingertip shape")
+            .help("write `tip sphere(radius = 10 mm)` or `tip curvatures(k1 = 0.1 mm^-1, k2 = 0 mm^-1, direction = (1, 0, 0))`; without `tip` the pad is flat");
+            self.err(d);
+            *ok = false;
+            return None;
+        };
+        let r = match shape.text.as_str() {
+            "sphere" => {
+                let a = self.bind_args(args, &["radius"], "a sphere fingertip");
+                match a.get("radius") {
+                    Some(e) => self
+                        .num(e, Dimension::LENGTH, "the fingertip radius")
+                        .filter(|v| self.positive(*v, e.span, "the fingertip radius"))
+                        .map(|radius_m| ContactTip::Sphere { radius_m }),
+                    None => {
+                        self.missing("a sphere fingertip", "radius", "10 mm", shape.span);
+                        None
+                    }
+                }
+            }
+            "curvatures" => {
+                let a =
+                    self.bind_args(args, &["k1", "k2", "direction"], "a fingertip's curvatures");
+                let mut k = [None, None];
+                for (i, key) in ["k1", "k2"].into_iter().enumerate() {
+                    match a.get(key) {
+                        Some(e) => {
+                            k[i] = self.num(e, Dimension::CURVATURE, "a principal curvature")
+                        }
+                        None => {
+                            self.missing("a fingertip's curvatures", key, "0.1 mm^-1", shape.span)
+                        }
+                    }
+                }
+                let dir = match a.get("direction") {
+                    Some(e) => self.direction(e, "the direction of k1"),
+                    None => {
+                        self.missing(
+                            "a fingertip's curvatures",
+                            "direction",
+                            "(1, 0, 0)",
+                            shape.span,
+                        );
+                        None
+                    }
+                };
+                // The direction of k1 is projected onto the tangent plane: it
+                // must not lie along the normal.
+                let dir = dir.and_then(|d| {
+                    let along = d[0] * normal[0] + d[1] * normal[1] + d[2] * normal[2];
+                    if along.abs() <= 1.0 - 1e-6 {
+                        return Some(d);
+                    }
+                    let e = a.get("direction").map_or(shape.span, |e| e.span);
+                    let diag = Diagnostic::new(
+                        "dexl::range::zero",
+                        "the direction of k1 lies along the contact normal",
+                        self.sp(e),
+                    )
+                    .label("no tangent direction")
+                    .help(
+                        "give a direction in the contact's tangent plane (it is projected onto it)",
+                    );
+                    self.err(diag);
+                    None
+                });
+                match (k, dir) {
+                    ([Some(k1_per_m), Some(k2_per_m)], Some(direction)) => {
+                        Some(ContactTip::Curvatures {
+                            k1_per_m,
+                            k2_per_m,
+                            direction,
+                        })
+                    }
+                    _ => None,
+                }
+            }
+            other => {
+                let d = Diagnostic::new(
+                    "dexl::name::unknown",
+                    format!("`{other}` is not a fingertip shape"),
+                    self.sp(shape.span),
+                )
+                .label("unknown fingertip")
+                .help(
+                    did_you_mean(other, ["sphere", "curvatures"]).unwrap_or_else(|| {
+                        "fingertips are `sphere(radius)` and `curvatures(k1, k2, direction)`".into()
+                    }),
+                );
+                self.err(d);
+                None
+            }
+        };
+        if r.is_none() {
+            *ok = false;
+        }
+        r
     }
 
     /// The surface coordinate `k` of `a`: an angle or a length (`dim`); missing,
