@@ -52,6 +52,7 @@ fn peg_in_hole_area_gives_internal_forces_of_the_papers_order() {
         &grasp.normal_force_n,
         &[],
         &program.force_areas,
+        &dexl_runtime::math::Pose::identity(),
         Default::default(),
     )
     .expect("the area can be compensated");

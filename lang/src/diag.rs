@@ -129,6 +129,10 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     ("dexl::grasp::empty", "a grasp without contacts"),
     (
+        "dexl::force::barkat_hand",
+        "Barkat's model asked of a grasp held by another hand than the paper's gripper",
+    ),
+    (
         "dexl::grasp::tip",
         "a fingertip given on a contact that a hand's finger makes",
     ),

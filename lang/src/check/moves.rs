@@ -719,7 +719,20 @@ impl Checker {
                 })
             }
             ForceSpecDef::Barkat(args) => {
-                let a = self.bind_args(args, &["s_max", "iterations"], "barkat");
+                let a = self.bind_args(args, &["s_max", "iterations", "start"], "barkat");
+                self.barkat_hand(sp)?;
+                let start = match a.get("start") {
+                    Some(e) => {
+                        let v = self.vecn(
+                            e,
+                            9,
+                            Dimension::FORCE,
+                            "the start of Barkat's optimisation (the three grasping forces)",
+                        )?;
+                        Some([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]])
+                    }
+                    None => None,
+                };
                 let s_max = match a.get("s_max") {
                     Some(e) => self.securing_bounds(e)?,
                     None => Vec::new(),
@@ -741,10 +754,37 @@ impl Checker {
                     }
                     None => None,
                 };
-                let _ = sp;
-                Some(ForceSpec::Barkat { s_max, iterations })
+                Some(ForceSpec::Barkat {
+                    s_max,
+                    iterations,
+                    start,
+                })
             }
         }
+    }
+
+    /// Barkat's model is the paper's gripper (Barkat & Lallemand 1994 §4): a grasp
+    /// with another hand is refused rather than analysed with a hand it ignores.
+    fn barkat_hand(&mut self, sp: Sp) -> Option<()> {
+        let hand = self.grasp.and_then(|g| self.prog[g].hand);
+        let Some(h) = hand else {
+            return Some(());
+        };
+        let name = self.prog[h].name.clone();
+        if name == "barkat" {
+            return Some(());
+        }
+        let d = Diagnostic::new(
+            "dexl::force::barkat_hand",
+            format!(
+                "Barkat's model is the paper's three-finger gripper; this grasp is held by hand `{name}`"
+            ),
+            self.sp(sp),
+        )
+        .label("barkat with another hand")
+        .help("grasp with `use hand barkat` (or without a hand), or choose `min_normal` / `max_margin` for this hand");
+        self.err(d);
+        None
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -254,6 +254,11 @@ pub enum ForceSpec {
         s_max: Vec<Effort>,
         /// Iteration limit of the optimiser, if given.
         iterations: Option<u32>,
+        /// Where the optimisation starts (`start = (P1, P2, P3) N`, nine
+        /// components): the grasping forces on the object in the object frame, N.
+        /// The criterion can have several zeros; this picks the one nearest.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        start: Option<[f64; 9]>,
     },
 }
 

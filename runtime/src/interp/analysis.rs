@@ -174,7 +174,11 @@ impl GraspState<'_> {
                     }
                 }
             }
-            ForceSpec::Barkat { s_max, iterations } => self.barkat(s_max, *iterations),
+            ForceSpec::Barkat {
+                s_max,
+                iterations,
+                start,
+            } => self.barkat(s_max, *iterations, start.as_ref()),
             other => {
                 let b = self.program.grasps[self.grasp].normal_force_n;
                 let r = ForcePlan::new(
@@ -184,6 +188,9 @@ impl GraspState<'_> {
                     &b,
                     self.limits,
                     &self.program.force_areas,
+                    &self.program[self.program.grasps[self.grasp].object]
+                        .pose
+                        .to_pose(),
                     self.span,
                 )
                 .and_then(|mut p| p.solve(self.contacts, &self.wrench, &b, self.limits, self.span));
@@ -198,7 +205,12 @@ impl GraspState<'_> {
     /// Barkat & Lallemand's hyperstatic grasp (Barkat & Lallemand 1994 §3–4) with the
     /// paper's gripper, on the problem a move solves: the whole external wrench and
     /// the grasp's normal bounds.
-    fn barkat(&self, s_max: &[program::Effort], iterations: Option<u32>) -> Value {
+    fn barkat(
+        &self,
+        s_max: &[program::Effort],
+        iterations: Option<u32>,
+        start: Option<&[f64; 9]>,
+    ) -> Value {
         let g = &self.program.grasps[self.grasp];
         let obj = &self.program[g.object];
         let com = Vector3::from(obj.center_of_mass_m);
@@ -218,7 +230,13 @@ impl GraspState<'_> {
                     .to_string(),
             );
         };
-        match barkat::solve(&problem) {
+        // The start, written in the object frame, in the gripper frame R.
+        let start: Option<Vec<Vector3<f64>>> = start.map(|v| {
+            (0..3)
+                .map(|i| to_r.rotation * Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
+                .collect()
+        });
+        match barkat::solve_from(&problem, start.as_deref()) {
             Ok(s) => {
                 let mut f = DVector::zeros(3 * self.contacts.len());
                 for (i, (fs, c)) in s.fingers.iter().zip(self.contacts).enumerate() {

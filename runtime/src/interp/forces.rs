@@ -195,7 +195,10 @@ fn f_max(bounds: &Bounds, span: Span) -> Result<f64, RunError> {
 
 impl ForcePlan {
     /// The plan for `spec` at the start of a move with contacts `contacts` and
-    /// external wrench `w` (object frame). `areas` resolves `optimal over AREA`.
+    /// external wrench `w` (object frame). `areas` resolves `optimal over AREA`;
+    /// `gripper` is the object's declared pose in the gripper frame of Barkat's
+    /// model (the world), as `report forces with barkat` uses it.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         spec: &ForceSpec,
         contacts: &[Contact],
@@ -203,6 +206,7 @@ impl ForcePlan {
         bounds: &Bounds,
         limits: &[ContactLimits],
         areas: &[program::ForceArea],
+        gripper: &Pose,
         span: Span,
     ) -> Result<Self, RunError> {
         match spec {
@@ -281,7 +285,11 @@ impl ForcePlan {
                 }
                 program::MarginMethod::HookeJeeves => ForcePlan::HookeJeeves(*facets as usize),
             }),
-            ForceSpec::Barkat { s_max, iterations } => {
+            ForceSpec::Barkat {
+                s_max,
+                iterations,
+                start,
+            } => {
                 // Barkat & Lallemand 1994 §3–4: the most secure forces of the hyperstatic
                 // grasp with the paper's gripper, planned once per move like the other
                 // searches, under the move's load and the grasp's normal bounds.
@@ -292,7 +300,7 @@ impl ForcePlan {
                     s_max,
                     *iterations,
                     Vector3::zeros(),
-                    &Pose::identity(),
+                    gripper,
                 ) else {
                     return Err(RunError::new(
                         RunCode::NotSupported,
@@ -301,7 +309,14 @@ impl ForcePlan {
                     )
                     .at(span));
                 };
-                let sol = barkat::solve(&problem).map_err(|e| {
+                let start: Option<Vec<Vector3<f64>>> = start.map(|v| {
+                    (0..3)
+                        .map(|i| {
+                            gripper.rotation * Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+                        })
+                        .collect()
+                });
+                let sol = barkat::solve_from(&problem, start.as_deref()).map_err(|e| {
                     RunError::new(
                         e.code(),
                         e.to_string(),
@@ -311,7 +326,8 @@ impl ForcePlan {
                 })?;
                 let mut f = DVector::zeros(3 * contacts.len());
                 for (i, (fs, c)) in sol.fingers.iter().zip(contacts).enumerate() {
-                    let local = c.frame.rotation.inverse() * fs.force.vector;
+                    let local =
+                        c.frame.rotation.inverse() * (gripper.rotation.inverse() * fs.force.vector);
                     f.rows_mut(3 * i, 3).copy_from(&local);
                 }
                 Ok(ForcePlan::Squeeze(ForceSolution::new(contacts, f).squeeze))

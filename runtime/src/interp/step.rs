@@ -107,6 +107,7 @@ impl Interpreter {
         );
         let contacts = self.contacts_obj();
         let bounds = self.program[m.grasp].normal_force_n;
+        let gripper = self.program[self.program[m.grasp].object].pose.to_pose();
         let w0 = self.external_wrench(m.load.as_ref());
         let limits0 = self.contact_limits(&contacts)?;
         let mut plan = ForcePlan::new(
@@ -116,6 +117,7 @@ impl Interpreter {
             &bounds,
             &limits0,
             &self.program.force_areas,
+            &gripper,
             m.span,
         )?;
         // A physics world lives from move to move of its grasp; the others are built
@@ -307,6 +309,7 @@ impl Interpreter {
                     bounds,
                     &limits,
                     &self.program.force_areas,
+                    &self.program[self.program[m.grasp].object].pose.to_pose(),
                     m.span,
                 )
                 .map_err(|e| e.when(self.t))?;

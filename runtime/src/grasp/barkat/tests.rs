@@ -483,3 +483,31 @@ fn the_iteration_limit_is_used() {
         free.iterations
     );
 }
+
+/// Barkat & Lallemand 1994, Table 1-b, reached as a script reaches it
+/// (`barkat(start = …)`, i.e. `solve_from` the printed distribution): every printed
+/// force component within 0.02 N (the paper's force 1 lies 2e-4 rad outside its
+/// cone, which the optimiser corrects), S within 0.02 N and 0.002 N·m of the
+/// printed S1 = 7.934 N, S2 = 0.07861 N·m (the scan's 0.7861 with its zero
+/// restored), S3 = −0.268 N·m, and every force on its cone boundary (1e-6 rad).
+#[test]
+fn table1_forces_at_the_papers_root() {
+    let pb = table1_problem();
+    let paper = table1_paper_forces();
+    let sol = solve_from(&pb, Some(&paper)).expect("feasible");
+    for (f, p) in sol.fingers.iter().zip(&paper) {
+        for k in 0..3 {
+            close(
+                &format!("{} P[{k}] (N)", f.name),
+                f.force.vector[k],
+                p[k],
+                0.02,
+            );
+        }
+        on_cone_boundary(f, 1e-6);
+    }
+    let s = sol.securing();
+    close("S1 (N)", s[0], 7.934, 0.02);
+    close("S2 (N·m)", s[1], 0.07861, 0.002);
+    close("S3 (N·m)", s[2], -0.268, 0.002);
+}
