@@ -137,6 +137,10 @@ pub const CODES: &[(&str, &str)] = &[
         "a fingertip given on a contact that a hand's finger makes",
     ),
     (
+        "dexl::hand::compliance",
+        "a finger's lumped compliance, which no model uses",
+    ),
+    (
         "dexl::hand::empty",
         "a hand without fingers or a finger without joints",
     ),

@@ -462,7 +462,6 @@ impl Checker {
         let mut pending_t = Vector3::zeros();
         let mut joints: Vec<Joint> = Vec::new();
         let mut tip: Option<Tip> = None;
-        let mut compliance = None;
         let mut ok = true;
         let mut seen: HashMap<String, Sp> = HashMap::new();
         let mut joint_names: HashMap<String, Sp> = HashMap::new();
@@ -486,12 +485,18 @@ impl Checker {
                             None => ok = false,
                         }
                     } else {
-                        match self.num(&fl.value, Dimension::COMPLIANCE, "the finger compliance") {
-                            Some(c) if self.non_negative(c, fl.value.span, "the compliance") => {
-                                compliance = Some(c)
-                            }
-                            _ => ok = false,
-                        }
+                        // A lumped tip compliance is used by no model: Barkat's
+                        // uses the paper's finger beams (Barkat & Lallemand 1994,
+                        // Appendix), so the field is refused rather than ignored.
+                        let d = Diagnostic::new(
+                            "dexl::hand::compliance",
+                            format!("finger `{}`: a lumped `compliance` is used by no model", f.name.text),
+                            self.sp(fl.span),
+                        )
+                        .label("not modelled")
+                        .help("remove this line: Barkat's model uses the paper's finger beams (docs/math/barkat.md §4), the backends use rigid fingers");
+                        self.err(d);
+                        ok = false;
                     }
                 }
                 FingerPart::Link { value, .. } => {
@@ -658,7 +663,7 @@ impl Checker {
             base,
             joints,
             tip,
-            compliance_m_per_n: compliance,
+            compliance_m_per_n: None,
             span: self.sp(f.span),
         })
     }

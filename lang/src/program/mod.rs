@@ -472,7 +472,8 @@ pub struct Finger {
     pub joints: Vec<Joint>,
     /// Fingertip.
     pub tip: Tip,
-    /// Lumped tip compliance (`compliance = 0.01 mm/N`), m/N, for Barkat's model (Barkat & Lallemand 1994).
+    /// Always `None`: a finger's lumped `compliance` is refused by the checker
+    /// (`dexl::hand::compliance`, no model uses it); kept for the JSON's shape.
     pub compliance_m_per_n: Option<f64>,
     /// Definition span.
     pub span: Span,
