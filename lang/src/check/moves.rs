@@ -729,7 +729,9 @@ impl Checker {
                             Dimension::FORCE,
                             "the start of Barkat's optimisation (the three grasping forces)",
                         )?;
-                        Some([v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]])
+                        Some(Box::new([
+                            v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+                        ]))
                     }
                     None => None,
                 };
@@ -755,7 +757,7 @@ impl Checker {
                     None => None,
                 };
                 Some(ForceSpec::Barkat {
-                    s_max,
+                    s_max: s_max.into_boxed_slice(),
                     iterations,
                     start,
                 })

@@ -251,14 +251,14 @@ pub enum ForceSpec {
         /// joint's dimension: three, one per joint of the gripper (C1 prismatic, C2
         /// and C3 revolute), or one that bounds every joint of its dimension; empty
         /// for none.
-        s_max: Vec<Effort>,
+        s_max: Box<[Effort]>,
         /// Iteration limit of the optimiser, if given.
         iterations: Option<u32>,
         /// Where the optimisation starts (`start = (P1, P2, P3) N`, nine
         /// components): the grasping forces on the object in the object frame, N.
         /// The criterion can have several zeros; this picks the one nearest.
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        start: Option<[f64; 9]>,
+        start: Option<Box<[f64; 9]>>,
     },
 }
 

@@ -178,7 +178,7 @@ impl GraspState<'_> {
                 s_max,
                 iterations,
                 start,
-            } => self.barkat(s_max, *iterations, start.as_ref()),
+            } => self.barkat(s_max, *iterations, start.as_deref()),
             other => {
                 let b = self.program.grasps[self.grasp].normal_force_n;
                 let r = ForcePlan::new(

@@ -309,7 +309,7 @@ impl ForcePlan {
                     )
                     .at(span));
                 };
-                let start: Option<Vec<Vector3<f64>>> = start.map(|v| {
+                let start: Option<Vec<Vector3<f64>>> = start.as_deref().map(|v| {
                     (0..3)
                         .map(|i| {
                             gripper.rotation * Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])

@@ -511,3 +511,108 @@ fn table1_forces_at_the_papers_root() {
     close("S2 (N·m)", s[1], 0.07861, 0.002);
     close("S3 (N·m)", s[2], -0.268, 0.002);
 }
+
+/// `pb` with its finger beams given the section side `a`, the tip length `h` and
+/// C1's arm `l1` (m); C2 and C3 keep their arms (the joint–tip radius).
+fn with_beams(mut pb: BarkatProblem, a: f64, h: f64, l1: f64) -> BarkatProblem {
+    for (i, f) in pb.model.fingers.iter_mut().enumerate() {
+        if let Compliance::Beam(b) = &mut f.compliance {
+            b.a = a;
+            b.b = a;
+            b.h = h;
+            if i == 0 {
+                b.l = l1;
+            }
+        }
+    }
+    pb
+}
+
+/// The reconstructed beams refitted on Table 2 alone and checked on Table 1, so
+/// that no displacement is checked against the table it was fitted to
+/// (docs/math/barkat.md §4 fits both at once). The fit: section side a, tip length
+/// h and C1's arm l₁ (E = 72 GPa, ν = 0.33, C2/C3 arms 32.14 mm as in `lms.rs`),
+/// from a round start (4, 30, 20) mm, minimising the relative residuals of Table 2's
+/// δq₁, δq₂, GG'ₓ, GG'_z, θ_y under its printed forces by a pattern search. Then
+/// Table 1's printed forces through the refitted model: δq within 1 %, GG' and θ
+/// within 3 % of the paper.
+#[test]
+fn beams_fitted_on_table2_predict_table1() {
+    let t2_forces: Vec<Vector3<f64>> = table2_contacts()
+        .iter()
+        .map(|c| c.normal * 3.178 + Vector3::z() * 2.667)
+        .collect();
+    let want2 = [
+        0.06603 * MM,
+        0.001996,
+        0.04092 * MM,
+        -0.01077 * MM,
+        0.8241e-3,
+    ];
+    let cost = |x: &[f64; 3]| -> f64 {
+        if x.iter().any(|v| *v <= 0.0) {
+            return f64::INFINITY;
+        }
+        let pb = with_beams(table2_problem(), x[0], x[1], x[2]);
+        let Ok(s) = evaluate(&pb, &t2_forces) else {
+            return f64::INFINITY;
+        };
+        let dq = s.delta_q();
+        let d = &s.displacement;
+        let got = [dq[0], dq[1], d.translation.x, d.translation.z, d.rotation.y];
+        got.iter()
+            .zip(want2)
+            .map(|(g, w)| ((g - w) / w).powi(2))
+            .sum()
+    };
+    let mut x = [4.0 * MM, 30.0 * MM, 20.0 * MM];
+    let mut fx = cost(&x);
+    let mut step = 0.2;
+    while step > 1e-7 {
+        let mut moved = false;
+        for k in 0..3 {
+            for s in [1.0 + step, 1.0 / (1.0 + step)] {
+                let mut y = x;
+                y[k] *= s;
+                let fy = cost(&y);
+                if fy < fx {
+                    (x, fx, moved) = (y, fy, true);
+                }
+            }
+        }
+        if !moved {
+            step /= 2.0;
+        }
+    }
+    println!(
+        "Table 2 fit: a = {:.4} mm, h = {:.4} mm, l1 = {:.4} mm, residual {:.2e}",
+        x[0] / MM,
+        x[1] / MM,
+        x[2] / MM,
+        fx.sqrt()
+    );
+    assert!(fx.sqrt() < 0.01, "Table 2 is not fitted: {}", fx.sqrt());
+    let pb = with_beams(table1_problem(), x[0], x[1], x[2]);
+    let sol = evaluate(&pb, &table1_paper_forces()).expect("published forces are in equilibrium");
+    let dq = sol.delta_q();
+    close("T1 δq1 (mm)", dq[0] / MM, 0.2027, 0.01 * 0.2027);
+    close("T1 δq2 (rad)", dq[1], -0.002034, 0.01 * 0.002034);
+    close("T1 δq3 (rad)", dq[2], -0.008833, 0.01 * 0.008833);
+    let d = sol.displacement;
+    let want_t = [0.1292, 0.06587, -0.009991];
+    let want_r = [0.001466, 0.001051, 0.0004906];
+    for k in 0..3 {
+        close(
+            "T1 GG' (mm)",
+            d.translation[k] / MM,
+            want_t[k],
+            0.03 * want_t[k].abs(),
+        );
+        close(
+            "T1 θ (rad)",
+            d.rotation[k],
+            want_r[k],
+            0.03 * want_r[k].abs(),
+        );
+    }
+}
