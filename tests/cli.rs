@@ -156,6 +156,22 @@ fn check_refuses_what_run_refuses() {
             "expect final joint(f1.q2) < 120 deg\n",
             "dexl::grasp::finger",
         ),
+        // A contact in the air, 3 mm above a cone's peak (issue 10).
+        (
+            "object c = cone(radius = 30 mm, height = 40 mm) { mass = 50 g }\n\
+             grasp c {\n  top: PF at point (0, 0, 43) mm normal (0, 0, -1) mu = 0.5\n  \
+             base: PF at point (0, 0, 0) mm normal (0, 0, 1) mu = 0.5\n}\nreport grasp\n",
+            "dexl::range::surface",
+        ),
+        // Barkat's model asked of another hand (issue 10).
+        (
+            "use hand karlsruhe\nobject peg = cylinder(radius = 6 mm, height = 60 mm) { mass = 40 g }\n\
+             grasp peg with karlsruhe {\n  f1: PF at surface(angle = 270 deg, z = 10 mm) mu = 0.5\n  \
+             f2: PF at surface(angle = 30 deg, z = 10 mm) mu = 0.5\n  \
+             f3: PF at surface(angle = 150 deg, z = 10 mm) mu = 0.5\n}\n\
+             report forces with barkat(s_max = 10 N)\n",
+            "dexl::force::barkat_hand",
+        ),
     ] {
         let p = scratch("refused.dex", src);
         let check = dexl().arg("check").arg(&p).output().expect("runs");
