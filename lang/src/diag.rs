@@ -91,7 +91,11 @@ pub const CODES: &[(&str, &str)] = &[
     ),
     (
         "dexl::range::surface",
-        "surface coordinates outside the shape",
+        "surface coordinates outside the shape, or a contact point on no face, edge or vertex",
+    ),
+    (
+        "dexl::range::inertia",
+        "an inertia tensor no rigid body has (not positive definite, or breaking the triangle inequality)",
     ),
     (
         "dexl::range::overflow",
@@ -124,6 +128,18 @@ pub const CODES: &[(&str, &str)] = &[
         "a contact or sensor names a finger the hand does not have",
     ),
     ("dexl::grasp::empty", "a grasp without contacts"),
+    (
+        "dexl::force::barkat_hand",
+        "Barkat's model asked of a grasp held by another hand than the paper's gripper",
+    ),
+    (
+        "dexl::grasp::tip",
+        "a fingertip given on a contact that a hand's finger makes",
+    ),
+    (
+        "dexl::hand::compliance",
+        "a finger's lumped compliance, which no model uses",
+    ),
     (
         "dexl::hand::empty",
         "a hand without fingers or a finger without joints",

@@ -174,7 +174,11 @@ impl GraspState<'_> {
                     }
                 }
             }
-            ForceSpec::Barkat { s_max, iterations } => self.barkat(s_max, *iterations),
+            ForceSpec::Barkat {
+                s_max,
+                iterations,
+                start,
+            } => self.barkat(s_max, *iterations, start.as_deref()),
             other => {
                 let b = self.program.grasps[self.grasp].normal_force_n;
                 let r = ForcePlan::new(
@@ -184,6 +188,9 @@ impl GraspState<'_> {
                     &b,
                     self.limits,
                     &self.program.force_areas,
+                    &self.program[self.program.grasps[self.grasp].object]
+                        .pose
+                        .to_pose(),
                     self.span,
                 )
                 .and_then(|mut p| p.solve(self.contacts, &self.wrench, &b, self.limits, self.span));
@@ -198,10 +205,16 @@ impl GraspState<'_> {
     /// Barkat & Lallemand's hyperstatic grasp (Barkat & Lallemand 1994 §3–4) with the
     /// paper's gripper, on the problem a move solves: the whole external wrench and
     /// the grasp's normal bounds.
-    fn barkat(&self, s_max: &[program::Effort], iterations: Option<u32>) -> Value {
+    fn barkat(
+        &self,
+        s_max: &[program::Effort],
+        iterations: Option<u32>,
+        start: Option<&[f64; 9]>,
+    ) -> Value {
         let g = &self.program.grasps[self.grasp];
         let obj = &self.program[g.object];
         let com = Vector3::from(obj.center_of_mass_m);
+        let to_r = obj.pose.to_pose();
         let Some(problem) = barkat_problem(
             self.contacts,
             &self.wrench,
@@ -209,6 +222,7 @@ impl GraspState<'_> {
             s_max,
             iterations,
             com,
+            &to_r,
         ) else {
             return self.infeasible(
                 "barkat",
@@ -216,11 +230,18 @@ impl GraspState<'_> {
                     .to_string(),
             );
         };
-        match barkat::solve(&problem) {
+        // The start, written in the object frame, in the gripper frame R.
+        let start: Option<Vec<Vector3<f64>>> = start.map(|v| {
+            (0..3)
+                .map(|i| to_r.rotation * Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]))
+                .collect()
+        });
+        match barkat::solve_from(&problem, start.as_deref()) {
             Ok(s) => {
                 let mut f = DVector::zeros(3 * self.contacts.len());
                 for (i, (fs, c)) in s.fingers.iter().zip(self.contacts).enumerate() {
-                    let local = c.frame.rotation.inverse() * fs.force.vector;
+                    let local =
+                        c.frame.rotation.inverse() * (to_r.rotation.inverse() * fs.force.vector);
                     f.rows_mut(3 * i, 3).copy_from(&local);
                 }
                 // Converged unless the optimisation ran out of steps.
@@ -253,7 +274,21 @@ impl GraspState<'_> {
                     c["margin_N"] = json!(fs.force.cone_margin);
                     c["cone_angle_rad"] = json!(fs.force.cone_angle());
                 }
+                let joints: Vec<Value> = problem
+                    .model
+                    .fingers
+                    .iter()
+                    .flat_map(|f| {
+                        f.joints.iter().map(|j| {
+                            json!({
+                                "finger": f.name,
+                                "prismatic": j.kind == barkat::JointKind::Prismatic,
+                            })
+                        })
+                    })
+                    .collect();
                 v["barkat"] = json!({
+                    "joints": joints,
                     "securing": s.securing(),
                     "delta_q": s.delta_q(),
                     "displacement_m": [s.displacement.translation.x, s.displacement.translation.y, s.displacement.translation.z],
@@ -323,36 +358,32 @@ impl GraspState<'_> {
         let obj = &self.program[g.object];
         let (solid, offset) = super::world::solid_of(&obj.shape);
         let shape = crate::geometry::Shape::new(solid).ok()?;
-        let tip_radius = |name: &str| -> f64 {
-            g.contacts
-                .iter()
-                .find(|c| c.name == name)
-                .and_then(|c| c.finger)
-                .map(|f| &self.program[f])
-                .map_or(0.0, |f| match f.tip {
-                    program::Tip::Hemisphere { radius_m, .. } => radius_m,
-                    program::Tip::Point { .. } => 0.0,
-                })
-        };
+        let spec = |name: &str| g.contacts.iter().find(|c| c.name == name);
         let mut mc = Vec::with_capacity(2);
         for (i, c) in self.contacts.iter().enumerate() {
-            let rt = tip_radius(&c.name);
-            let k_f = if rt > 0.0 {
-                Matrix2::identity() / rt
-            } else {
-                Matrix2::zeros()
-            };
             let (frame, k_o) = match object_curvature(&shape, &offset, c) {
                 Ok(x) => x,
                 Err(why) => return not_analysed(why),
             };
+            let pc = spec(&c.name);
+            let k_f = match (pc.and_then(|p| p.finger), pc.and_then(|p| p.tip)) {
+                (Some(f), _) => match self.program[f].tip {
+                    program::Tip::Hemisphere { radius_m, .. } => Matrix2::identity() / radius_m,
+                    program::Tip::Point { .. } => Matrix2::zeros(),
+                },
+                (None, Some(tip)) => tip_curvature(&tip, &frame),
+                (None, None) => Matrix2::zeros(),
+            };
+            let kappa = pc
+                .and_then(|p| p.rolling_resistance_m_s)
+                .unwrap_or(program::DEFAULT_ROLLING_RESISTANCE_M_S);
             // The whole force, tangential components included, in the frame of K_o.
             mc.push(MontanaContact {
                 frame,
                 k_object: k_o,
                 k_finger: k_f,
                 force: frame.rotation.inverse() * forces[i],
-                rolling_resistance: ROLLING_RESISTANCE,
+                rolling_resistance: kappa,
             });
         }
         let grasp = MontanaGrasp {
@@ -369,6 +400,8 @@ impl GraspState<'_> {
             "grip_force_N": fns,
             "grip_force_vectors_N": forces.iter().map(|f| [f.x, f.y, f.z]).collect::<Vec<_>>(),
             "grip_force_source": source,
+            "rolling_resistance_m_s": grasp.contacts.iter().map(|c| c.rolling_resistance).collect::<Vec<_>>(),
+            "tip_curvature_per_m": grasp.contacts.iter().map(|c| [[c.k_finger[(0, 0)], c.k_finger[(0, 1)]], [c.k_finger[(1, 0)], c.k_finger[(1, 1)]]]).collect::<Vec<_>>(),
             "class": format!("{:?}", rep.stability).to_lowercase(),
             "measure": rep.measure,
             "reduced": format!("{:?}", rep.reduced).to_lowercase(),
@@ -379,8 +412,8 @@ impl GraspState<'_> {
 }
 
 /// How far (m) a contact point may lie from the surface, an edge or a vertex and
-/// still be analysed there: the rounding of coordinates written in mm.
-const SURFACE_TOL: f64 = 1e-5;
+/// still be analysed there: the checker's bound (it refuses a point farther off).
+const SURFACE_TOL: f64 = dexl_lang::program::ON_SURFACE_TOL_M;
 
 /// The contact frame (z inward) and the object's curvature form K_o in its x, y
 /// axes at contact `c`: a vertex has K⁻¹ = 0 (Montana §5, Examples 9 and 13: the peak
@@ -452,9 +485,26 @@ fn object_curvature(
     Ok((frame, flip * geo.curvature * flip))
 }
 
-/// Rolling resistance κ_f of the fingertips in Montana's model (m·s): without it the
-/// rigid-body modes are undamped and never better than borderline.
-const ROLLING_RESISTANCE: f64 = 0.002;
+/// The curvature form K_f (1/m) of a hand-less contact's fingertip in the x, y axes
+/// of the contact frame `frame` (object coordinates): `I/R` for a ball, and for
+/// principal curvatures k₁ along the tangent-plane projection e₁ of the written
+/// direction, k₂ across it, `k₁ e₁e₁ᵀ + k₂ e₂e₂ᵀ` (Montana §2: positive convex).
+fn tip_curvature(tip: &program::ContactTip, frame: &Pose) -> Matrix2<f64> {
+    match *tip {
+        program::ContactTip::Sphere { radius_m } => Matrix2::identity() / radius_m,
+        program::ContactTip::Curvatures {
+            k1_per_m,
+            k2_per_m,
+            direction,
+        } => {
+            let d = frame.rotation.inverse() * Vector3::from(direction);
+            // The checker refuses a direction along the normal.
+            let e1 = nalgebra::Vector2::new(d.x, d.y).normalize();
+            let e2 = nalgebra::Vector2::new(-e1.y, e1.x);
+            e1 * e1.transpose() * k1_per_m + e2 * e2.transpose() * k2_per_m
+        }
+    }
+}
 
 /// Notes in a report that the pyramid asked for was refined to `used` facets
 /// because the exact cones admit a force it does not.
