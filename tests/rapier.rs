@@ -82,16 +82,7 @@ fn a_held_peg_stays_on_its_plan_and_its_forces_on_theirs() {
     assert!(r.len() > 100);
     for k in 3..r.len() {
         let (a, b, c) = (&r[k - 2], &r[k - 1], &r[k]);
-        let (h1, h2) = (b.t - a.t, c.t - b.t);
-        let x = |rec: &TraceRecord| Vector3::from(rec.position);
-        let acc = ((x(c) - x(b)) / h2 - (x(b) - x(a)) / h1) / h2;
-        let sum = c
-            .fingers
-            .iter()
-            .fold(Vector3::from(c.external_force), |s, f| {
-                s + Vector3::from(f.force)
-            });
-        let residual = (sum - acc * MASS_KG).norm();
+        let residual = newton_residual(a, b, c, MASS_KG);
         assert!(
             residual < 1e-3,
             "t = {}: the forces miss m·a by {:.3} mN",
@@ -187,19 +178,10 @@ fn the_peg_goes_into_the_hole_on_rapier() {
     let mut quiet: f64 = 0.0;
     for k in 3..rec.len() {
         let (a, b, c) = (&rec[k - 2], &rec[k - 1], &rec[k]);
-        let (h1, h2) = (b.t - a.t, c.t - b.t);
-        if h1 <= 0.0 || h2 <= 0.0 {
+        if b.t <= a.t || c.t <= b.t {
             continue; // a guarded move that stopped at its start: no motion
         }
-        let x = |r: &TraceRecord| Vector3::from(r.position);
-        let acc = ((x(c) - x(b)) / h2 - (x(b) - x(a)) / h1) / h2;
-        let sum = c
-            .fingers
-            .iter()
-            .fold(Vector3::from(c.external_force), |s, f| {
-                s + Vector3::from(f.force)
-            });
-        let residual = (sum - acc * MASS_KG).norm();
+        let residual = newton_residual(a, b, c, MASS_KG);
         let env = Vector3::from(b.env_force)
             .norm()
             .max(Vector3::from(c.env_force).norm());
@@ -215,6 +197,21 @@ fn the_peg_goes_into_the_hole_on_rapier() {
         );
     }
     assert!(quiet > 0.0, "no record without a fixture's force");
+}
+
+/// |Σ f_finger + f_external − m a| at record `c` (N), a the second difference of
+/// the measured positions of records `a`, `b`, `c` over their own steps.
+fn newton_residual(a: &TraceRecord, b: &TraceRecord, c: &TraceRecord, mass_kg: f64) -> f64 {
+    let (h1, h2) = (b.t - a.t, c.t - b.t);
+    let x = |r: &TraceRecord| Vector3::from(r.position);
+    let acc = ((x(c) - x(b)) / h2 - (x(b) - x(a)) / h1) / h2;
+    let sum = c
+        .fingers
+        .iter()
+        .fold(Vector3::from(c.external_force), |s, f| {
+            s + Vector3::from(f.force)
+        });
+    (sum - acc * mass_kg).norm()
 }
 
 #[test]

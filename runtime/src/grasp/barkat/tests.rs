@@ -318,21 +318,48 @@ fn table1_published_forces_reproduce_securing_and_displacements() {
         // On the cone boundary to the paper's four digits.
         on_cone_boundary(f, 3e-4);
     }
+    table1_displacements(&sol, "", 0.005, 0.015);
+}
+
+/// Table 1's joint variations δq and object displacement (GG′, θ) for `sol`,
+/// within `dq_tol` and `disp_tol` relative.
+fn table1_displacements(sol: &BarkatSolution, label: &str, dq_tol: f64, disp_tol: f64) {
     let dq = sol.delta_q();
-    close("δq1 (mm)", dq[0] / MM, 0.2027, 0.005 * 0.2027);
-    close("δq2 (rad)", dq[1], -0.002034, 0.005 * 0.002034);
-    close("δq3 (rad)", dq[2], -0.008833, 0.005 * 0.008833);
+    close(
+        &format!("{label}δq1 (mm)"),
+        dq[0] / MM,
+        0.2027,
+        dq_tol * 0.2027,
+    );
+    close(
+        &format!("{label}δq2 (rad)"),
+        dq[1],
+        -0.002034,
+        dq_tol * 0.002034,
+    );
+    close(
+        &format!("{label}δq3 (rad)"),
+        dq[2],
+        -0.008833,
+        dq_tol * 0.008833,
+    );
     let d = sol.displacement;
     let want_t = [0.1292, 0.06587, -0.009991];
     let want_r = [0.001466, 0.001051, 0.0004906];
     for k in 0..3 {
+        let (t, r) = (want_t[k], want_r[k]);
         close(
-            "GG' (mm)",
+            &format!("{label}GG' (mm)"),
             d.translation[k] / MM,
-            want_t[k],
-            0.015 * want_t[k].abs(),
+            t,
+            disp_tol * t.abs(),
         );
-        close("θ (rad)", d.rotation[k], want_r[k], 0.015 * want_r[k].abs());
+        close(
+            &format!("{label}θ (rad)"),
+            d.rotation[k],
+            r,
+            disp_tol * r.abs(),
+        );
     }
 }
 
@@ -594,25 +621,5 @@ fn beams_fitted_on_table2_predict_table1() {
     assert!(fx.sqrt() < 0.01, "Table 2 is not fitted: {}", fx.sqrt());
     let pb = with_beams(table1_problem(), x[0], x[1], x[2]);
     let sol = evaluate(&pb, &table1_paper_forces()).expect("published forces are in equilibrium");
-    let dq = sol.delta_q();
-    close("T1 δq1 (mm)", dq[0] / MM, 0.2027, 0.01 * 0.2027);
-    close("T1 δq2 (rad)", dq[1], -0.002034, 0.01 * 0.002034);
-    close("T1 δq3 (rad)", dq[2], -0.008833, 0.01 * 0.008833);
-    let d = sol.displacement;
-    let want_t = [0.1292, 0.06587, -0.009991];
-    let want_r = [0.001466, 0.001051, 0.0004906];
-    for k in 0..3 {
-        close(
-            "T1 GG' (mm)",
-            d.translation[k] / MM,
-            want_t[k],
-            0.03 * want_t[k].abs(),
-        );
-        close(
-            "T1 θ (rad)",
-            d.rotation[k],
-            want_r[k],
-            0.03 * want_r[k].abs(),
-        );
-    }
+    table1_displacements(&sol, "T1 ", 0.01, 0.03);
 }
