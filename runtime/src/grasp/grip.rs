@@ -4,8 +4,26 @@
 //!
 //! `w` is the external wrench on the object (gravity and load) about the object
 //! origin, in object coordinates; equilibrium is `G f + w = 0`.
+//!
+//! Two exact paths compute N, G⁺ and the rank. [`GripMatrix::new`] takes the
+//! eigen-decomposition of GᵀG, whose singular values decide the rank against
+//! RANK_TOL; its N is the basis every solver and report works in. The
+//! interpreter's results depend on that basis where an optimum is not unique or a
+//! search is not basis-free (Hooke–Jeeves' pattern, the finger named among equal
+//! margins), so it stays the one the solvers use.
+//!
+//! [`GripMatrix::new_qr`] (and [`GripMatrix::update_qr`], which reuses its buffers)
+//! is the fast path, for up to [`MAX_FAST_COLS`] force components (8 contacts of
+//! any model): a Householder QR `Gᵀ = Q R` in fixed-size arrays on the stack.
+//! When `‖R⁻¹‖_F ‖G‖_F` certifies `σ_min(G) > 10 · RANK_TOL · σ_max(G)` the rank is
+//! 6 whatever rounding does, N is the trailing n − 6 columns of Q and
+//! `G⁺ = Q₁ R⁻ᵀ`; anything else (rank-deficient or nearly so, such as collinear or
+//! two contacts, or more columns) falls back to the eigen path. Rank, G⁺ and
+//! N Nᵀ agree with `new` to rounding, but N is a different orthonormal basis of
+//! ker G, so it serves where only basis-free quantities are used (the rank and
+//! internal-force dimension of reports).
 
-use crate::contact::Contact;
+use crate::contact::{Contact, ContactModel};
 use crate::math::{wrench_matrix, Wrench};
 use nalgebra::{DMatrix, DVector};
 
@@ -13,6 +31,14 @@ use nalgebra::{DMatrix, DVector};
 /// singular values come from the eigenvalues of GᵀG, whose rounding error is about
 /// ε·σ_max², so σ is resolved to about √ε·σ_max ≈ 1.5e-8·σ_max.
 const RANK_TOL: f64 = 1e-7;
+
+/// Largest number of force components n the stack QR handles (8 SF contacts).
+pub const MAX_FAST_COLS: usize = 32;
+
+/// The fast path's certificate asks `σ_min > FAST_MARGIN · RANK_TOL · σ_max`: far
+/// enough from the threshold that the eigenvalue path, which resolves σ to about
+/// 1.5e-8 σ_max, would count rank 6 too.
+const FAST_MARGIN: f64 = 10.0;
 
 /// G, N and G⁺ of one set of contacts.
 #[derive(Debug, Clone)]
@@ -30,10 +56,12 @@ pub struct GripMatrix {
 }
 
 impl GripMatrix {
-    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates).
+    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates) by the
+    /// eigen-decomposition of GᵀG: the basis N every solver and report of the
+    /// interpreter works in.
     pub fn new(contacts: &[Contact]) -> Self {
         let (g, offsets) = grip_map(contacts);
-        // Full SVD of Gᵀ (n × 6) gives V (n × n) whose trailing columns span ker G.
+        // The eigenvectors of GᵀG (n × n) give all of V: its trailing columns span ker G.
         let (null, pinv, rank) = null_and_pinv(&g);
         Self {
             g,
@@ -41,6 +69,42 @@ impl GripMatrix {
             pinv,
             rank,
             offsets,
+        }
+    }
+
+    /// Builds G, N and G⁺ by the stack QR where it is certified (see the module
+    /// doc), else as [`GripMatrix::new`]. The rank, G⁺ and the space ker G are those
+    /// of `new` to rounding, but N is another orthonormal basis of ker G: use it
+    /// where no result depends on the basis.
+    pub fn new_qr(contacts: &[Contact]) -> Self {
+        let mut gm = Self {
+            g: DMatrix::zeros(6, 0),
+            null: DMatrix::zeros(0, 0),
+            pinv: DMatrix::zeros(0, 6),
+            rank: 0,
+            offsets: Vec::new(),
+        };
+        gm.update_qr(contacts);
+        gm
+    }
+
+    /// [`GripMatrix::new_qr`] for `contacts` in place, reusing the buffers: with up
+    /// to [`MAX_FAST_COLS`] components, G certified of full rank and the same shapes
+    /// as before, it allocates nothing.
+    pub fn update_qr(&mut self, contacts: &[Contact]) {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        if self.g.ncols() != n {
+            self.g = DMatrix::zeros(6, n);
+        }
+        self.offsets.clear();
+        fill_grip_map(contacts, &mut self.g, &mut self.offsets);
+        if fast_null_and_pinv(&self.g, &mut self.null, &mut self.pinv) {
+            self.rank = 6;
+        } else {
+            let (null, pinv, rank) = null_and_pinv(&self.g);
+            self.null = null;
+            self.pinv = pinv;
+            self.rank = rank;
         }
     }
 
@@ -73,19 +137,31 @@ impl GripMatrix {
 
 /// The grip matrix G alone (6 × n) and the first column of each contact's block.
 pub fn grip_map(contacts: &[Contact]) -> (DMatrix<f64>, Vec<usize>) {
-    let mut offsets = Vec::with_capacity(contacts.len());
     let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
     let mut g = DMatrix::zeros(6, n);
+    let mut offsets = Vec::with_capacity(contacts.len());
+    fill_grip_map(contacts, &mut g, &mut offsets);
+    (g, offsets)
+}
+
+/// Writes G into `g` (6 × n, already sized) and pushes each block's first column:
+/// block i is `Ad*_i Q_i`, the columns of the wrench matrix that Q_i selects
+/// ([`ContactModel::wrench_basis`]: the force columns, and the normal moment for SF).
+fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<usize>) {
     let mut col = 0;
     for c in contacts {
         offsets.push(col);
         let w = wrench_matrix(&c.frame);
-        let w = DMatrix::from_fn(6, 6, |i, j| w[(i, j)]);
-        let block = w * c.model.wrench_basis();
-        g.view_mut((0, col), (6, c.model.dof())).copy_from(&block);
+        let picked: &[usize] = match c.model {
+            ContactModel::P => &[2],
+            ContactModel::PF => &[0, 1, 2],
+            ContactModel::SF => &[0, 1, 2, 5],
+        };
+        for (k, &j) in picked.iter().enumerate() {
+            g.column_mut(col + k).copy_from(&w.column(j));
+        }
         col += c.model.dof();
     }
-    (g, offsets)
 }
 
 /// The minimum-norm equilibrium force `G⁺(−w) = Gᵀ (G Gᵀ)⁻¹ (−w)` when G has full
@@ -139,6 +215,99 @@ pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>
     (pairs, e)
 }
 
+/// The stack QR path: `Gᵀ = Q R` by six Householder reflections H_k = I − β_k v_k v_kᵀ
+/// (Q = H_0 ⋯ H_5). When the certificate `‖R⁻¹‖_F ‖G‖_F < 1 / (FAST_MARGIN · RANK_TOL)`
+/// holds (σ_min ≥ 1/‖R⁻¹‖_F and σ_max ≤ ‖G‖_F, so σ_min/σ_max > FAST_MARGIN · RANK_TOL),
+/// writes N = Q[:, 6..n] and `G⁺ = Gᵀ (G Gᵀ)⁻¹ = Q₁ R⁻ᵀ` into `null` and `pinv`
+/// (resized only if their shapes differ) and returns true; otherwise leaves them
+/// alone and returns false.
+fn fast_null_and_pinv(g: &DMatrix<f64>, null: &mut DMatrix<f64>, pinv: &mut DMatrix<f64>) -> bool {
+    let n = g.ncols();
+    if !(6..=MAX_FAST_COLS).contains(&n) {
+        return false;
+    }
+    // a[k] is column k of Gᵀ (row k of G); it becomes R above the diagonal.
+    let mut a = [[0.0_f64; MAX_FAST_COLS]; 6];
+    let mut g_fro2 = 0.0;
+    for (j, col) in g.column_iter().enumerate() {
+        for (k, &x) in col.iter().enumerate() {
+            a[k][j] = x;
+            g_fro2 += x * x;
+        }
+    }
+    let mut v = [[0.0_f64; MAX_FAST_COLS]; 6];
+    let mut beta = [0.0_f64; 6];
+    let mut r = [[0.0_f64; 6]; 6];
+    for k in 0..6 {
+        let norm = a[k][k..n].iter().map(|t| t * t).sum::<f64>().sqrt();
+        if !(norm > 0.0) {
+            return false;
+        }
+        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
+        v[k][k..n].copy_from_slice(&a[k][k..n]);
+        v[k][k] -= alpha;
+        let vv: f64 = v[k][k..n].iter().map(|t| t * t).sum();
+        beta[k] = 2.0 / vv;
+        r[k][k] = alpha;
+        for j in k + 1..6 {
+            let s = beta[k] * dot(&v[k][k..n], &a[j][k..n]);
+            for (aij, vi) in a[j][k..n].iter_mut().zip(&v[k][k..n]) {
+                *aij -= s * vi;
+            }
+            r[k][j] = a[j][k];
+        }
+    }
+    // Rows of R⁻¹ = columns of R⁻ᵀ: solve Rᵀ y = e_j by forward substitution.
+    let mut rinv_t = [[0.0_f64; 6]; 6];
+    let mut rinv_fro2 = 0.0;
+    for (j, y) in rinv_t.iter_mut().enumerate() {
+        for i in j..6 {
+            let mut s = if i == j { 1.0 } else { 0.0 };
+            for l in j..i {
+                s -= r[l][i] * y[l];
+            }
+            y[i] = s / r[i][i];
+            rinv_fro2 += y[i] * y[i];
+        }
+    }
+    let bound = 1.0 / (FAST_MARGIN * RANK_TOL);
+    if !(rinv_fro2 * g_fro2 < bound * bound) {
+        return false;
+    }
+    // Q x = H_0 (H_1 ⋯ (H_5 x)).
+    let apply_q = |x: &mut [f64]| {
+        for k in (0..6).rev() {
+            let s = beta[k] * dot(&v[k][k..n], &x[k..n]);
+            for (xi, vi) in x[k..n].iter_mut().zip(&v[k][k..n]) {
+                *xi -= s * vi;
+            }
+        }
+    };
+    if null.shape() != (n, n - 6) {
+        *null = DMatrix::zeros(n, n - 6);
+    }
+    for (q, mut col) in null.column_iter_mut().enumerate() {
+        let x = col.as_mut_slice();
+        x.fill(0.0);
+        x[6 + q] = 1.0;
+        apply_q(x);
+    }
+    if pinv.shape() != (n, 6) {
+        *pinv = DMatrix::zeros(n, 6);
+    }
+    for (j, mut col) in pinv.column_iter_mut().enumerate() {
+        let x = col.as_mut_slice();
+        x.fill(0.0);
+        x[..6].copy_from_slice(&rinv_t[j]);
+        apply_q(x);
+    }
+    true
+}
+
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
 /// Null-space basis, pseudo-inverse and rank of a 6 × n matrix.
 fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
     let n = g.ncols();
@@ -178,6 +347,8 @@ fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
 
     use crate::grasp::testutil::{frictionless_pair, tripod};
 
@@ -224,5 +395,159 @@ mod tests {
         // Rank-deficient grasps are left to the eigen-decomposition.
         let (g2, _) = grip_map(&frictionless_pair());
         assert!(min_norm_force(&g2, &w).is_none());
+    }
+
+    #[test]
+    fn a_tripod_takes_the_stack_path_and_collinear_contacts_do_not() {
+        let (g, _) = grip_map(&tripod());
+        let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        assert!(fast_null_and_pinv(&g, &mut null, &mut pinv));
+        assert_eq!((null.shape(), pinv.shape()), ((9, 3), (9, 6)));
+        let line: Vec<Contact> = (0..3)
+            .map(|i| {
+                let p = Vector3::x() * (0.01 * i as f64);
+                Contact::new(format!("c{i}"), p, Vector3::y(), ContactModel::PF, 0.5)
+            })
+            .collect();
+        let (g, _) = grip_map(&line);
+        assert!(!fast_null_and_pinv(&g, &mut null, &mut pinv));
+        let gm = GripMatrix::new_qr(&line);
+        assert_eq!(gm.rank, 5);
+        assert_eq!(gm.internal_dim(), 4);
+    }
+
+    /// Random grasps of 2–8 contacts of any model: points on a sphere, or close to
+    /// a line (`squash` > 0 pulls them towards the x axis, down to 1e-9 of the
+    /// radius, and exactly onto it at 1), normals tilted from the inward radial.
+    fn random_contacts() -> impl Strategy<Value = Vec<Contact>> {
+        let contact = (
+            prop::sample::select(vec![ContactModel::P, ContactModel::PF, ContactModel::SF]),
+            prop::collection::vec(-1.0..1.0f64, 3),
+            prop::collection::vec(-0.4..0.4f64, 3),
+        );
+        (
+            prop::collection::vec(contact, 2..=8),
+            0.01..0.1f64,
+            prop::sample::select(vec![0.0, 0.0, 0.0, 1e-3, 1e-5, 1e-7, 1e-9, 1.0]),
+        )
+            .prop_map(|(cs, r, squash)| {
+                cs.into_iter()
+                    .enumerate()
+                    .map(|(i, (model, d, t))| {
+                        let d = Vector3::new(d[0], d[1], d[2]);
+                        let d = if d.norm() < 1e-3 {
+                            Vector3::x()
+                        } else {
+                            d.normalize()
+                        };
+                        let mut p = d * r;
+                        if squash > 0.0 {
+                            let off = if squash == 1.0 { 0.0 } else { squash };
+                            p = Vector3::new(p.x, p.y * off, p.z * off);
+                        }
+                        let normal = -d + Vector3::new(t[0], t[1], t[2]);
+                        let mut c = Contact::new(format!("c{i}"), p, normal, model, 0.5);
+                        c.mu_torsion = 0.002;
+                        c
+                    })
+                    .collect()
+            })
+    }
+
+    /// 2-norm condition number of G's non-zero part (σ_max / σ_rank), and the SVD's
+    /// orthogonal projector onto ker G and pseudo-inverse at the same rank.
+    fn svd_reference(g: &DMatrix<f64>, rank: usize) -> (f64, DMatrix<f64>, DMatrix<f64>) {
+        let n = g.ncols();
+        let svd = g.transpose().svd(true, true);
+        let u = svd.u.as_ref().expect("U was asked for");
+        let vt = svd.v_t.as_ref().expect("Vᵀ was asked for");
+        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+        order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+        let s = |k: usize| svd.singular_values[order[k]];
+        let kappa = if rank == 0 { 1.0 } else { s(0) / s(rank - 1) };
+        let mut range = DMatrix::zeros(n, n);
+        let mut pinv = DMatrix::zeros(n, 6);
+        for &k in &order[..rank] {
+            let uk = u.column(k);
+            range += uk * uk.transpose();
+            // Gᵀ = U Σ Vᵀ, so G⁺ = (Gᵀ)⁺ᵀ = U Σ⁻¹ Vᵀ.
+            pinv += uk * vt.row(k) / svd.singular_values[k];
+        }
+        (kappa, DMatrix::identity(n, n) - range, pinv)
+    }
+
+    fn grip_config() -> Config {
+        Config {
+            cases: 256,
+            rng_seed: RngSeed::Fixed(0x6219_0001),
+            failure_persistence: None,
+            ..Config::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(grip_config())]
+        /// The fast G, N, G⁺ and rank agree with the SVD (to 1e-12 relative times the
+        /// condition number κ of G, the SVD's own accuracy) and with the
+        /// eigen-decomposition path (to 1e-12 κ², its accuracy: it squares G); N is
+        /// orthonormal with G N = 0, and G G⁺ G = G. Where the fast path declines,
+        /// the result is the eigen path's, bit for bit.
+        #[test]
+        fn the_fast_grip_matrix_agrees_with_the_svd(contacts in random_contacts()) {
+            let fast = GripMatrix::new_qr(&contacts);
+            let eig = GripMatrix::new(&contacts);
+            prop_assert_eq!(&fast.g, &eig.g);
+            prop_assert_eq!(&fast.offsets, &eig.offsets);
+            prop_assert_eq!(fast.rank, eig.rank);
+            let g = &fast.g;
+            let gn = g.norm().max(f64::MIN_POSITIVE);
+            let n = g.ncols();
+            let l = fast.internal_dim();
+            prop_assert_eq!(l, n - fast.rank);
+            let (kappa, proj, pinv) = svd_reference(g, fast.rank);
+            let (mut scratch_n, mut scratch_p) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+            let took_fast = fast_null_and_pinv(g, &mut scratch_n, &mut scratch_p);
+            if !took_fast {
+                prop_assert_eq!(&fast.null, &eig.null);
+                prop_assert_eq!(&fast.pinv, &eig.pinv);
+                return Ok(());
+            }
+            prop_assert_eq!(fast.rank, 6);
+            prop_assert!(kappa < 1.0 / (FAST_MARGIN * RANK_TOL));
+            let nt_n = fast.null.transpose() * &fast.null;
+            prop_assert!((nt_n - DMatrix::identity(l, l)).norm() <= 1e-12 * (l as f64).max(1.0));
+            prop_assert!((g * &fast.null).norm() <= 1e-12 * gn);
+            let ggg = g * &fast.pinv * g;
+            prop_assert!((ggg - g).norm() <= 1e-12 * kappa * gn, "G G⁺ G ≠ G");
+            let p_fast = &fast.null * fast.null.transpose();
+            let pn = pinv.norm();
+            let d_svd = ((&p_fast - &proj).norm(), (&fast.pinv - &pinv).norm() / pn);
+            prop_assert!(d_svd.0 <= 1e-12 * kappa, "N Nᵀ off the SVD's by {:e}, κ {kappa:e}", d_svd.0);
+            prop_assert!(d_svd.1 <= 1e-12 * kappa, "G⁺ off the SVD's by {:e}, κ {kappa:e}", d_svd.1);
+            let p_eig = &eig.null * eig.null.transpose();
+            let d_eig = ((&p_fast - &p_eig).norm(), (&fast.pinv - &eig.pinv).norm() / pn);
+            let k2 = kappa * kappa;
+            prop_assert!(d_eig.0 <= 1e-12 * k2, "N Nᵀ off the eigen path's by {:e}, κ {kappa:e}", d_eig.0);
+            prop_assert!(d_eig.1 <= 1e-12 * k2, "G⁺ off the eigen path's by {:e}, κ {kappa:e}", d_eig.1);
+        }
+    }
+
+    /// `update_qr` rebuilds what `new_qr` builds, whatever the previous contacts were.
+    #[test]
+    fn update_qr_matches_new_qr_across_shapes() {
+        let mut gm = GripMatrix::new_qr(&tripod());
+        for c in [
+            frictionless_pair(),
+            tripod(),
+            tripod()[..2].to_vec(),
+            tripod(),
+        ] {
+            gm.update_qr(&c);
+            let fresh = GripMatrix::new_qr(&c);
+            assert_eq!(gm.g, fresh.g);
+            assert_eq!(gm.null, fresh.null);
+            assert_eq!(gm.pinv, fresh.pinv);
+            assert_eq!((gm.rank, &gm.offsets), (fresh.rank, &fresh.offsets));
+        }
     }
 }
