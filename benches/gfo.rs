@@ -1,7 +1,8 @@
 //! Grasp force optimisation benchmarks (docs/design.md §7): `min_normal` with exact cones
 //! (λ-space barrier fast path, and clarabel kept and updated), the max-margin
 //! Chebyshev LP by the dense simplex (8-facet pyramids + joint torque limits),
-//! on three PF contacts.
+//! on three PF contacts; `GripMatrix` by the eigen path (`new`) and the stack QR
+//! (`new_qr`, and `update_qr` reusing its buffers, asserted allocation-free).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
@@ -209,6 +210,30 @@ fn bench_set(c: &mut Criterion) {
         b.iter(|| {
             let g = &all[next(all.len())];
             black_box(GripMatrix::new(black_box(&g.contacts)))
+        })
+    });
+    // The stack QR path: every problem of the set is certified full rank, and
+    // update_qr allocates nothing once its buffers are sized.
+    let mut grip = GripMatrix::new_qr(&all[0].contacts);
+    let qr_allocs = allocations(|| {
+        for g in &all {
+            grip.update_qr(&g.contacts);
+            assert_eq!(grip.rank, 6, "a problem of the set is rank-deficient");
+        }
+    });
+    assert_eq!(qr_allocs, 0, "GripMatrix::update_qr allocated");
+    eprintln!("allocations in GripMatrix::update_qr over the set after the first: 0");
+    group.bench_function("GripMatrix::new_qr, 3 PF, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(GripMatrix::new_qr(black_box(&g.contacts)))
+        })
+    });
+    group.bench_function("GripMatrix::update_qr, 3 PF, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            grip.update_qr(black_box(&g.contacts));
+            black_box(&grip);
         })
     });
     group.finish();

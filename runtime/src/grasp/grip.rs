@@ -222,12 +222,27 @@ pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>
 /// (resized only if their shapes differ) and returns true; otherwise leaves them
 /// alone and returns false.
 fn fast_null_and_pinv(g: &DMatrix<f64>, null: &mut DMatrix<f64>, pinv: &mut DMatrix<f64>) -> bool {
-    let n = g.ncols();
-    if !(6..=MAX_FAST_COLS).contains(&n) {
-        return false;
+    // One copy per column count, so that every loop has a constant length.
+    macro_rules! by_cols {
+        ($($n:literal)*) => {
+            match g.ncols() {
+                $($n => stack_qr::<$n>(g, null, pinv),)*
+                _ => false,
+            }
+        };
     }
+    by_cols!(6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32)
+}
+
+/// [`fast_null_and_pinv`] for G of `N` columns (6 ≤ N ≤ [`MAX_FAST_COLS`]).
+fn stack_qr<const N: usize>(
+    g: &DMatrix<f64>,
+    null: &mut DMatrix<f64>,
+    pinv: &mut DMatrix<f64>,
+) -> bool {
+    let n = N;
     // a[k] is column k of Gᵀ (row k of G); it becomes R above the diagonal.
-    let mut a = [[0.0_f64; MAX_FAST_COLS]; 6];
+    let mut a = [[0.0_f64; N]; 6];
     let mut g_fro2 = 0.0;
     for (j, col) in g.column_iter().enumerate() {
         for (k, &x) in col.iter().enumerate() {
@@ -235,7 +250,7 @@ fn fast_null_and_pinv(g: &DMatrix<f64>, null: &mut DMatrix<f64>, pinv: &mut DMat
             g_fro2 += x * x;
         }
     }
-    let mut v = [[0.0_f64; MAX_FAST_COLS]; 6];
+    let mut v = [[0.0_f64; N]; 6];
     let mut beta = [0.0_f64; 6];
     let mut r = [[0.0_f64; 6]; 6];
     for k in 0..6 {
@@ -530,6 +545,30 @@ mod tests {
             prop_assert!(d_eig.0 <= 1e-12 * k2, "N Nᵀ off the eigen path's by {:e}, κ {kappa:e}", d_eig.0);
             prop_assert!(d_eig.1 <= 1e-12 * k2, "G⁺ off the eigen path's by {:e}, κ {kappa:e}", d_eig.1);
         }
+    }
+
+    /// The random grasps exercise both paths: most take the stack QR, the
+    /// collinear, two-contact and frictionless ones the eigen path.
+    #[test]
+    fn random_grasps_take_both_paths() {
+        use proptest::strategy::ValueTree;
+        let mut runner = proptest::test_runner::TestRunner::new(grip_config());
+        let strategy = random_contacts();
+        let (mut fast, mut slow) = (0, 0);
+        let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        for _ in 0..256 {
+            let contacts = strategy.new_tree(&mut runner).expect("a grasp").current();
+            let (g, _) = grip_map(&contacts);
+            if fast_null_and_pinv(&g, &mut null, &mut pinv) {
+                fast += 1;
+            } else {
+                slow += 1;
+            }
+        }
+        assert!(
+            fast >= 64 && slow >= 16,
+            "stack QR {fast}, eigen {slow} of 256"
+        );
     }
 
     /// `update_qr` rebuilds what `new_qr` builds, whatever the previous contacts were.
