@@ -240,8 +240,9 @@ fn stack_qr<const N: usize>(
     null: &mut DMatrix<f64>,
     pinv: &mut DMatrix<f64>,
 ) -> bool {
-    let n = N;
-    // a[k] is column k of Gᵀ (row k of G); it becomes R above the diagonal.
+    // a[k] is column k of Gᵀ (row k of G); it becomes R above the diagonal. The
+    // reflectors v[k] are stored at full length with zeros above row k, so that
+    // every loop runs over all N entries (adding zeros is exact).
     let mut a = [[0.0_f64; N]; 6];
     let mut g_fro2 = 0.0;
     for (j, col) in g.column_iter().enumerate() {
@@ -254,23 +255,21 @@ fn stack_qr<const N: usize>(
     let mut beta = [0.0_f64; 6];
     let mut r = [[0.0_f64; 6]; 6];
     for k in 0..6 {
-        let norm = a[k][k..n].iter().map(|t| t * t).sum::<f64>().sqrt();
+        let mut vk = [0.0_f64; N];
+        vk[k..].copy_from_slice(&a[k][k..]);
+        let norm = dot(&vk, &vk).sqrt();
         if !(norm > 0.0) {
             return false;
         }
-        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
-        v[k][k..n].copy_from_slice(&a[k][k..n]);
-        v[k][k] -= alpha;
-        let vv: f64 = v[k][k..n].iter().map(|t| t * t).sum();
-        beta[k] = 2.0 / vv;
+        let alpha = if vk[k] > 0.0 { -norm } else { norm };
+        vk[k] -= alpha;
+        beta[k] = 2.0 / dot(&vk, &vk);
         r[k][k] = alpha;
         for j in k + 1..6 {
-            let s = beta[k] * dot(&v[k][k..n], &a[j][k..n]);
-            for (aij, vi) in a[j][k..n].iter_mut().zip(&v[k][k..n]) {
-                *aij -= s * vi;
-            }
+            reflect(&vk, beta[k], &mut a[j]);
             r[k][j] = a[j][k];
         }
+        v[k] = vk;
     }
     // Rows of R⁻¹ = columns of R⁻ᵀ: solve Rᵀ y = e_j by forward substitution.
     let mut rinv_t = [[0.0_f64; 6]; 6];
@@ -289,37 +288,46 @@ fn stack_qr<const N: usize>(
     if !(rinv_fro2 * g_fro2 < bound * bound) {
         return false;
     }
-    // Q x = H_0 (H_1 ⋯ (H_5 x)).
-    let apply_q = |x: &mut [f64]| {
-        for k in (0..6).rev() {
-            let s = beta[k] * dot(&v[k][k..n], &x[k..n]);
-            for (xi, vi) in x[k..n].iter_mut().zip(&v[k][k..n]) {
-                *xi -= s * vi;
-            }
+    // Q x = H_0 (H_1 ⋯ (H_5 x)), on the n − 6 unit vectors e_6… (N) and the six
+    // columns [R⁻ᵀ e_j; 0] (G⁺ = Q₁ R⁻ᵀ), all at once.
+    let mut x = [[0.0_f64; N]; N];
+    for (q, xq) in x[..N - 6].iter_mut().enumerate() {
+        xq[6 + q] = 1.0;
+    }
+    for (xj, y) in x[N - 6..].iter_mut().zip(&rinv_t) {
+        xj[..6].copy_from_slice(y);
+    }
+    for k in (0..6).rev() {
+        for xj in x.iter_mut() {
+            reflect(&v[k], beta[k], xj);
         }
-    };
-    if null.shape() != (n, n - 6) {
-        *null = DMatrix::zeros(n, n - 6);
     }
-    for (q, mut col) in null.column_iter_mut().enumerate() {
-        let x = col.as_mut_slice();
-        x.fill(0.0);
-        x[6 + q] = 1.0;
-        apply_q(x);
+    if null.shape() != (N, N - 6) {
+        *null = DMatrix::zeros(N, N - 6);
     }
-    if pinv.shape() != (n, 6) {
-        *pinv = DMatrix::zeros(n, 6);
+    for (mut col, xq) in null.column_iter_mut().zip(&x[..N - 6]) {
+        col.as_mut_slice().copy_from_slice(xq);
     }
-    for (j, mut col) in pinv.column_iter_mut().enumerate() {
-        let x = col.as_mut_slice();
-        x.fill(0.0);
-        x[..6].copy_from_slice(&rinv_t[j]);
-        apply_q(x);
+    if pinv.shape() != (N, 6) {
+        *pinv = DMatrix::zeros(N, 6);
+    }
+    for (mut col, xj) in pinv.column_iter_mut().zip(&x[N - 6..]) {
+        col.as_mut_slice().copy_from_slice(xj);
     }
     true
 }
 
-fn dot(x: &[f64], y: &[f64]) -> f64 {
+/// `x ← (I − β v vᵀ) x`.
+#[inline(always)]
+fn reflect<const N: usize>(v: &[f64; N], beta: f64, x: &mut [f64; N]) {
+    let s = beta * dot(v, x);
+    for (xi, vi) in x.iter_mut().zip(v) {
+        *xi -= s * vi;
+    }
+}
+
+#[inline(always)]
+fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 

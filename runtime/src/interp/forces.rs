@@ -405,7 +405,7 @@ fn equilibrium(
     span: Span,
 ) -> Result<ForceSolution, RunError> {
     if !balanced(contacts, r, w) {
-        let rank = GripMatrix::new(contacts).rank;
+        let rank = GripMatrix::new_qr(contacts).rank;
         let frictionless = contacts
             .iter()
             .all(|c| c.model == ContactModel::P || c.mu == 0.0);

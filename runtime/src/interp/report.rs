@@ -704,7 +704,8 @@ pub fn report(
         ReportKind::Grasp => {
             let state = grasp.ok_or_else(need_grasp)?;
             let (gi, contacts) = (state.grasp, state.contacts);
-            let grip = GripMatrix::new(contacts);
+            // Only the rank and dim ker G are reported: the basis does not matter.
+            let grip = GripMatrix::new_qr(contacts);
             let closure = force_closure(contacts).map_err(|e| {
                 RunError::new(RunCode::GraspClosure, e.to_string(), "check the contacts")
             })?;
