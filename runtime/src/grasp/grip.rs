@@ -72,6 +72,37 @@ impl GripMatrix {
         }
     }
 
+    /// [`GripMatrix::new`] for `contacts` in place, with the same result bit for bit.
+    /// When the new G is the one it holds (a grasp whose contacts have not moved
+    /// on the object), N, G⁺ and the rank are kept, being functions of G alone, and
+    /// nothing is allocated; otherwise it is `new`'s eigen-decomposition.
+    pub fn update(&mut self, contacts: &[Contact]) {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        if n == self.g.ncols() && n <= MAX_FAST_COLS && self.null.nrows() == n {
+            let mut next = [0.0_f64; 6 * MAX_FAST_COLS];
+            let mut col = 0;
+            let mut same_blocks = contacts.len() == self.offsets.len();
+            for (i, c) in contacts.iter().enumerate() {
+                same_blocks &= self.offsets.get(i) == Some(&col);
+                let w = wrench_matrix(&c.frame);
+                for &j in model_columns(c.model) {
+                    next[6 * col..6 * col + 6].copy_from_slice(w.column(j).as_slice());
+                    col += 1;
+                }
+            }
+            let held = self.g.as_slice();
+            if same_blocks
+                && next[..6 * n]
+                    .iter()
+                    .zip(held)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                return;
+            }
+        }
+        *self = Self::new(contacts);
+    }
+
     /// Builds G, N and G⁺ by the stack QR where it is certified (see the module
     /// doc), else as [`GripMatrix::new`]. The rank, G⁺ and the space ker G are those
     /// of `new` to rounding, but N is another orthonormal basis of ker G: use it
@@ -144,6 +175,15 @@ pub fn grip_map(contacts: &[Contact]) -> (DMatrix<f64>, Vec<usize>) {
     (g, offsets)
 }
 
+/// The columns of the wrench matrix that Q_i selects ([`ContactModel::wrench_basis`]).
+fn model_columns(model: ContactModel) -> &'static [usize] {
+    match model {
+        ContactModel::P => &[2],
+        ContactModel::PF => &[0, 1, 2],
+        ContactModel::SF => &[0, 1, 2, 5],
+    }
+}
+
 /// Writes G into `g` (6 × n, already sized) and pushes each block's first column:
 /// block i is `Ad*_i Q_i`, the columns of the wrench matrix that Q_i selects
 /// ([`ContactModel::wrench_basis`]: the force columns, and the normal moment for SF).
@@ -152,12 +192,7 @@ fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<u
     for c in contacts {
         offsets.push(col);
         let w = wrench_matrix(&c.frame);
-        let picked: &[usize] = match c.model {
-            ContactModel::P => &[2],
-            ContactModel::PF => &[0, 1, 2],
-            ContactModel::SF => &[0, 1, 2, 5],
-        };
-        for (k, &j) in picked.iter().enumerate() {
+        for (k, &j) in model_columns(c.model).iter().enumerate() {
             g.column_mut(col + k).copy_from(&w.column(j));
         }
         col += c.model.dof();
@@ -326,9 +361,15 @@ fn reflect<const N: usize>(v: &[f64; N], beta: f64, x: &mut [f64; N]) {
     }
 }
 
+/// `xᵀ y` in four interleaved partial sums, so that the additions do not wait
+/// on one another.
 #[inline(always)]
 fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| a * b).sum()
+    let mut acc = [0.0_f64; 4];
+    for (i, (a, b)) in x.iter().zip(y).enumerate() {
+        acc[i % 4] += a * b;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// Null-space basis, pseudo-inverse and rank of a 6 × n matrix.
@@ -577,6 +618,28 @@ mod tests {
             fast >= 64 && slow >= 16,
             "stack QR {fast}, eigen {slow} of 256"
         );
+    }
+
+    /// `update` gives `new`'s result bit for bit, kept or rebuilt.
+    #[test]
+    fn update_is_new_bit_for_bit() {
+        let mut gm = GripMatrix::new(&tripod());
+        let mut moved = tripod();
+        moved[1].frame.translation.vector.z += 1e-3;
+        for c in [
+            tripod(),
+            moved,
+            frictionless_pair(),
+            frictionless_pair(),
+            tripod(),
+        ] {
+            gm.update(&c);
+            let fresh = GripMatrix::new(&c);
+            assert_eq!(gm.g, fresh.g);
+            assert_eq!(gm.null, fresh.null);
+            assert_eq!(gm.pinv, fresh.pinv);
+            assert_eq!((gm.rank, &gm.offsets), (fresh.rank, &fresh.offsets));
+        }
     }
 
     /// `update_qr` rebuilds what `new_qr` builds, whatever the previous contacts were.

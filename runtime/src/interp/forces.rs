@@ -324,6 +324,21 @@ impl ForcePlan {
         limits: &[ContactLimits],
         span: Span,
     ) -> Result<ForceSolution, RunError> {
+        self.solve_in(&mut None, contacts, w, bounds, limits, span)
+    }
+
+    /// [`ForcePlan::solve`] with the grip matrix kept in `grip` from one call to
+    /// the next ([`GripMatrix::update`]: the same result, rebuilt only when G
+    /// changes), as the step loop calls it.
+    pub fn solve_in(
+        &mut self,
+        grip: &mut Option<GripMatrix>,
+        contacts: &[Contact],
+        w: &Wrench,
+        bounds: &Bounds,
+        limits: &[ContactLimits],
+        span: Span,
+    ) -> Result<ForceSolution, RunError> {
         if let ForcePlan::Squeeze(sq) = self {
             // The common case of a planned internal force: G⁺(−w) by a 6 × 6 solve.
             let (g, _) = grip_map(contacts);
@@ -335,11 +350,17 @@ impl ForcePlan {
             let r = Wrench::from_vector(&nalgebra::Vector6::from_column_slice(gf.as_slice())) + *w;
             return equilibrium(contacts, f, &r, w, span);
         }
-        let grip = GripMatrix::new(contacts);
+        let grip: &GripMatrix = match grip {
+            Some(g) => {
+                g.update(contacts);
+                g
+            }
+            None => grip.insert(GripMatrix::new(contacts)),
+        };
         let gfo = |e: crate::grasp::GfoError| gfo_error(&e, contacts).at(span);
         let problem = GfoProblem {
             contacts,
-            grip: &grip,
+            grip,
             limits,
             wrench: *w,
         };
@@ -372,7 +393,7 @@ impl ForcePlan {
                 let cones =
                     GraspCones::uniform(contacts, f_max(bounds, span)?, ConeShape::Circular)
                         .map_err(|e| stability_error(e, span))?;
-                stability_search(&grip, &cones, w, *frac * cones.omega_max())
+                stability_search(grip, &cones, w, *frac * cones.omega_max())
                     .map_err(|e| stability_error(e, span))?
                     .f
             }
@@ -385,7 +406,7 @@ impl ForcePlan {
                     .iter()
                     .map(|c| c.max_stability())
                     .fold(f64::INFINITY, f64::min);
-                security_search(&grip, &cones, w, *frac * psi_max)
+                security_search(grip, &cones, w, *frac * psi_max)
                     .map_err(|e| stability_error(e, span))?
                     .f
             }

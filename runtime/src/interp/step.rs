@@ -20,6 +20,7 @@ use crate::backend::{
     JointSensor, Sensors, StepCommand,
 };
 use crate::contact::{FingerStep, Trajectory};
+use crate::grasp::GripMatrix;
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, MoveKind};
 use dexl_lang::run_error::RunCode;
@@ -39,6 +40,8 @@ pub(super) struct MoveRun {
     planned_once: bool,
     bounds: program::Bounds,
     plan: ForcePlan,
+    /// The grip matrix of the last step, rebuilt only when G changes.
+    grip: Option<GripMatrix>,
     backend: Box<dyn Backend>,
     watch: Option<Watch>,
     summary: MoveSummary,
@@ -170,6 +173,7 @@ impl Interpreter {
             planned_once,
             bounds,
             plan,
+            grip: None,
             backend,
             watch,
             summary,
@@ -213,6 +217,7 @@ impl Interpreter {
             planned_once,
             bounds,
             plan,
+            grip,
             backend,
             watch,
             summary,
@@ -296,7 +301,7 @@ impl Interpreter {
             let w = self.external_wrench(m.load.as_ref());
             let limits = self.contact_limits(&contacts)?;
             let mut sol = plan
-                .solve(&contacts, &w, bounds, &limits, m.span)
+                .solve_in(grip, &contacts, &w, bounds, &limits, m.span)
                 .map_err(|e| e.when(self.t))?;
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
@@ -311,7 +316,7 @@ impl Interpreter {
                 )
                 .map_err(|e| e.when(self.t))?;
                 sol = plan
-                    .solve(&contacts, &w, bounds, &limits, m.span)
+                    .solve_in(grip, &contacts, &w, bounds, &limits, m.span)
                     .map_err(|e| e.when(self.t))?;
             }
             let slipped = self.check_forces(&sol, &limits, m.span, watched)?;
