@@ -223,6 +223,25 @@ fn bench_set(c: &mut Criterion) {
     });
     assert_eq!(qr_allocs, 0, "GripMatrix::update_qr allocated");
     eprintln!("allocations in GripMatrix::update_qr over the set after the first: 0");
+    // The step loop's form: GripMatrix::update keeps new's result while G is the
+    // same (a grasp whose contacts have not moved on the object).
+    let mut held = GripMatrix::new(&all[0].contacts);
+    let held_allocs = allocations(|| {
+        for _ in 0..100 {
+            held.update(&all[0].contacts);
+        }
+    });
+    assert_eq!(
+        held_allocs, 0,
+        "GripMatrix::update allocated for unchanged contacts"
+    );
+    eprintln!("allocations in GripMatrix::update, contacts unchanged: 0");
+    group.bench_function("GripMatrix::update, contacts unchanged", |b| {
+        b.iter(|| {
+            held.update(black_box(&all[0].contacts));
+            black_box(&held);
+        })
+    });
     group.bench_function("GripMatrix::new_qr, 3 PF, all problems", |b| {
         b.iter(|| {
             let g = &all[next(all.len())];

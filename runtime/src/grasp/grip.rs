@@ -293,7 +293,8 @@ fn stack_qr<const N: usize>(
         let mut vk = [0.0_f64; N];
         vk[k..].copy_from_slice(&a[k][k..]);
         let norm = dot(&vk, &vk).sqrt();
-        if !(norm > 0.0) {
+        // Zero or not a number: not of full rank, or not for this path.
+        if norm.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
         let alpha = if vk[k] > 0.0 { -norm } else { norm };
@@ -320,7 +321,8 @@ fn stack_qr<const N: usize>(
         }
     }
     let bound = 1.0 / (FAST_MARGIN * RANK_TOL);
-    if !(rinv_fro2 * g_fro2 < bound * bound) {
+    // NaN fails the certificate too.
+    if (rinv_fro2 * g_fro2).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
         return false;
     }
     // Q x = H_0 (H_1 ⋯ (H_5 x)), on the n − 6 unit vectors e_6… (N) and the six
