@@ -10,7 +10,9 @@
 //! RANK_TOL; its N is the basis every solver and report works in. The
 //! interpreter's results depend on that basis where an optimum is not unique or a
 //! search is not basis-free (Hooke–Jeeves' pattern, the finger named among equal
-//! margins), so it stays the one the solvers use.
+//! margins), so it stays the one the solvers use. [`GripMatrix::update`], which
+//! the step loop calls, gives `new`'s result bit for bit and keeps it, allocating
+//! nothing, while G does not change (contacts fixed on the object).
 //!
 //! [`GripMatrix::new_qr`] (and [`GripMatrix::update_qr`], which reuses its buffers)
 //! is the fast path, for up to [`MAX_FAST_COLS`] force components (8 contacts of
