@@ -4,8 +4,28 @@
 //!
 //! `w` is the external wrench on the object (gravity and load) about the object
 //! origin, in object coordinates; equilibrium is `G f + w = 0`.
+//!
+//! Two exact paths compute N, G⁺ and the rank. [`GripMatrix::new`] takes the
+//! eigen-decomposition of GᵀG, whose singular values decide the rank against
+//! RANK_TOL; its N is the basis every solver and report works in. The
+//! interpreter's results depend on that basis where an optimum is not unique or a
+//! search is not basis-free (Hooke–Jeeves' pattern, the finger named among equal
+//! margins), so it stays the one the solvers use. [`GripMatrix::update`], which
+//! the step loop calls, gives `new`'s result bit for bit and keeps it, allocating
+//! nothing, while G does not change (contacts fixed on the object).
+//!
+//! [`GripMatrix::new_qr`] (and [`GripMatrix::update_qr`], which reuses its buffers)
+//! is the fast path, for up to [`MAX_FAST_COLS`] force components (8 contacts of
+//! any model): a Householder QR `Gᵀ = Q R` in fixed-size arrays on the stack.
+//! When `‖R⁻¹‖_F ‖G‖_F` certifies `σ_min(G) > 10 · RANK_TOL · σ_max(G)` the rank is
+//! 6 whatever rounding does, N is the trailing n − 6 columns of Q and
+//! `G⁺ = Q₁ R⁻ᵀ`; anything else (rank-deficient or nearly so, such as collinear or
+//! two contacts, or more columns) falls back to the eigen path. Rank, G⁺ and
+//! N Nᵀ agree with `new` to rounding, but N is a different orthonormal basis of
+//! ker G, so it serves where only basis-free quantities are used (the rank and
+//! internal-force dimension of reports).
 
-use crate::contact::Contact;
+use crate::contact::{Contact, ContactModel};
 use crate::math::{wrench_matrix, Wrench};
 use nalgebra::{DMatrix, DVector};
 
@@ -13,6 +33,14 @@ use nalgebra::{DMatrix, DVector};
 /// singular values come from the eigenvalues of GᵀG, whose rounding error is about
 /// ε·σ_max², so σ is resolved to about √ε·σ_max ≈ 1.5e-8·σ_max.
 const RANK_TOL: f64 = 1e-7;
+
+/// Largest number of force components n the stack QR handles (8 SF contacts).
+pub const MAX_FAST_COLS: usize = 32;
+
+/// The fast path's certificate asks `σ_min > FAST_MARGIN · RANK_TOL · σ_max`: far
+/// enough from the threshold that the eigenvalue path, which resolves σ to about
+/// 1.5e-8 σ_max, would count rank 6 too.
+const FAST_MARGIN: f64 = 10.0;
 
 /// G, N and G⁺ of one set of contacts.
 #[derive(Debug, Clone)]
@@ -30,10 +58,12 @@ pub struct GripMatrix {
 }
 
 impl GripMatrix {
-    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates).
+    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates) by the
+    /// eigen-decomposition of GᵀG: the basis N every solver and report of the
+    /// interpreter works in.
     pub fn new(contacts: &[Contact]) -> Self {
         let (g, offsets) = grip_map(contacts);
-        // Full SVD of Gᵀ (n × 6) gives V (n × n) whose trailing columns span ker G.
+        // The eigenvectors of GᵀG (n × n) give all of V: its trailing columns span ker G.
         let (null, pinv, rank) = null_and_pinv(&g);
         Self {
             g,
@@ -41,6 +71,73 @@ impl GripMatrix {
             pinv,
             rank,
             offsets,
+        }
+    }
+
+    /// [`GripMatrix::new`] for `contacts` in place, with the same result bit for bit.
+    /// When the new G is the one it holds (a grasp whose contacts have not moved
+    /// on the object), N, G⁺ and the rank are kept, being functions of G alone, and
+    /// nothing is allocated; otherwise it is `new`'s eigen-decomposition.
+    pub fn update(&mut self, contacts: &[Contact]) {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        if n == self.g.ncols() && n <= MAX_FAST_COLS && self.null.nrows() == n {
+            let mut next = [0.0_f64; 6 * MAX_FAST_COLS];
+            let mut col = 0;
+            let mut same_blocks = contacts.len() == self.offsets.len();
+            for (i, c) in contacts.iter().enumerate() {
+                same_blocks &= self.offsets.get(i) == Some(&col);
+                let w = wrench_matrix(&c.frame);
+                for &j in model_columns(c.model) {
+                    next[6 * col..6 * col + 6].copy_from_slice(w.column(j).as_slice());
+                    col += 1;
+                }
+            }
+            let held = self.g.as_slice();
+            if same_blocks
+                && next[..6 * n]
+                    .iter()
+                    .zip(held)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            {
+                return;
+            }
+        }
+        *self = Self::new(contacts);
+    }
+
+    /// Builds G, N and G⁺ by the stack QR where it is certified (see the module
+    /// doc), else as [`GripMatrix::new`]. The rank, G⁺ and the space ker G are those
+    /// of `new` to rounding, but N is another orthonormal basis of ker G: use it
+    /// where no result depends on the basis.
+    pub fn new_qr(contacts: &[Contact]) -> Self {
+        let mut gm = Self {
+            g: DMatrix::zeros(6, 0),
+            null: DMatrix::zeros(0, 0),
+            pinv: DMatrix::zeros(0, 6),
+            rank: 0,
+            offsets: Vec::new(),
+        };
+        gm.update_qr(contacts);
+        gm
+    }
+
+    /// [`GripMatrix::new_qr`] for `contacts` in place, reusing the buffers: with up
+    /// to [`MAX_FAST_COLS`] components, G certified of full rank and the same shapes
+    /// as before, it allocates nothing.
+    pub fn update_qr(&mut self, contacts: &[Contact]) {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        if self.g.ncols() != n {
+            self.g = DMatrix::zeros(6, n);
+        }
+        self.offsets.clear();
+        fill_grip_map(contacts, &mut self.g, &mut self.offsets);
+        if fast_null_and_pinv(&self.g, &mut self.null, &mut self.pinv) {
+            self.rank = 6;
+        } else {
+            let (null, pinv, rank) = null_and_pinv(&self.g);
+            self.null = null;
+            self.pinv = pinv;
+            self.rank = rank;
         }
     }
 
@@ -73,19 +170,35 @@ impl GripMatrix {
 
 /// The grip matrix G alone (6 × n) and the first column of each contact's block.
 pub fn grip_map(contacts: &[Contact]) -> (DMatrix<f64>, Vec<usize>) {
-    let mut offsets = Vec::with_capacity(contacts.len());
     let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
     let mut g = DMatrix::zeros(6, n);
+    let mut offsets = Vec::with_capacity(contacts.len());
+    fill_grip_map(contacts, &mut g, &mut offsets);
+    (g, offsets)
+}
+
+/// The columns of the wrench matrix that Q_i selects ([`ContactModel::wrench_basis`]).
+fn model_columns(model: ContactModel) -> &'static [usize] {
+    match model {
+        ContactModel::P => &[2],
+        ContactModel::PF => &[0, 1, 2],
+        ContactModel::SF => &[0, 1, 2, 5],
+    }
+}
+
+/// Writes G into `g` (6 × n, already sized) and pushes each block's first column:
+/// block i is `Ad*_i Q_i`, the columns of the wrench matrix that Q_i selects
+/// ([`ContactModel::wrench_basis`]: the force columns, and the normal moment for SF).
+fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<usize>) {
     let mut col = 0;
     for c in contacts {
         offsets.push(col);
         let w = wrench_matrix(&c.frame);
-        let w = DMatrix::from_fn(6, 6, |i, j| w[(i, j)]);
-        let block = w * c.model.wrench_basis();
-        g.view_mut((0, col), (6, c.model.dof())).copy_from(&block);
+        for (k, &j) in model_columns(c.model).iter().enumerate() {
+            g.column_mut(col + k).copy_from(&w.column(j));
+        }
         col += c.model.dof();
     }
-    (g, offsets)
 }
 
 /// The minimum-norm equilibrium force `G⁺(−w) = Gᵀ (G Gᵀ)⁻¹ (−w)` when G has full
@@ -139,6 +252,130 @@ pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>
     (pairs, e)
 }
 
+/// The stack QR path: `Gᵀ = Q R` by six Householder reflections H_k = I − β_k v_k v_kᵀ
+/// (Q = H_0 ⋯ H_5). When the certificate `‖R⁻¹‖_F ‖G‖_F < 1 / (FAST_MARGIN · RANK_TOL)`
+/// holds (σ_min ≥ 1/‖R⁻¹‖_F and σ_max ≤ ‖G‖_F, so σ_min/σ_max > FAST_MARGIN · RANK_TOL),
+/// writes N = Q[:, 6..n] and `G⁺ = Gᵀ (G Gᵀ)⁻¹ = Q₁ R⁻ᵀ` into `null` and `pinv`
+/// (resized only if their shapes differ) and returns true; otherwise leaves them
+/// alone and returns false.
+fn fast_null_and_pinv(g: &DMatrix<f64>, null: &mut DMatrix<f64>, pinv: &mut DMatrix<f64>) -> bool {
+    // One copy per column count, so that every loop has a constant length.
+    macro_rules! by_cols {
+        ($($n:literal)*) => {
+            match g.ncols() {
+                $($n => stack_qr::<$n>(g, null, pinv),)*
+                _ => false,
+            }
+        };
+    }
+    by_cols!(6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32)
+}
+
+/// [`fast_null_and_pinv`] for G of `N` columns (6 ≤ N ≤ [`MAX_FAST_COLS`]).
+fn stack_qr<const N: usize>(
+    g: &DMatrix<f64>,
+    null: &mut DMatrix<f64>,
+    pinv: &mut DMatrix<f64>,
+) -> bool {
+    // a[k] is column k of Gᵀ (row k of G); it becomes R above the diagonal. The
+    // reflectors v[k] are stored at full length with zeros above row k, so that
+    // every loop runs over all N entries (adding zeros is exact).
+    let mut a = [[0.0_f64; N]; 6];
+    let mut g_fro2 = 0.0;
+    for (j, col) in g.column_iter().enumerate() {
+        for (k, &x) in col.iter().enumerate() {
+            a[k][j] = x;
+            g_fro2 += x * x;
+        }
+    }
+    let mut v = [[0.0_f64; N]; 6];
+    let mut beta = [0.0_f64; 6];
+    let mut r = [[0.0_f64; 6]; 6];
+    for k in 0..6 {
+        let mut vk = [0.0_f64; N];
+        vk[k..].copy_from_slice(&a[k][k..]);
+        let norm = dot(&vk, &vk).sqrt();
+        // Zero or not a number: not of full rank, or not for this path.
+        if norm.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return false;
+        }
+        let alpha = if vk[k] > 0.0 { -norm } else { norm };
+        vk[k] -= alpha;
+        beta[k] = 2.0 / dot(&vk, &vk);
+        r[k][k] = alpha;
+        for j in k + 1..6 {
+            reflect(&vk, beta[k], &mut a[j]);
+            r[k][j] = a[j][k];
+        }
+        v[k] = vk;
+    }
+    // Rows of R⁻¹ = columns of R⁻ᵀ: solve Rᵀ y = e_j by forward substitution.
+    let mut rinv_t = [[0.0_f64; 6]; 6];
+    let mut rinv_fro2 = 0.0;
+    for (j, y) in rinv_t.iter_mut().enumerate() {
+        for i in j..6 {
+            let mut s = if i == j { 1.0 } else { 0.0 };
+            for l in j..i {
+                s -= r[l][i] * y[l];
+            }
+            y[i] = s / r[i][i];
+            rinv_fro2 += y[i] * y[i];
+        }
+    }
+    let bound = 1.0 / (FAST_MARGIN * RANK_TOL);
+    // NaN fails the certificate too.
+    if (rinv_fro2 * g_fro2).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
+        return false;
+    }
+    // Q x = H_0 (H_1 ⋯ (H_5 x)), on the n − 6 unit vectors e_6… (N) and the six
+    // columns [R⁻ᵀ e_j; 0] (G⁺ = Q₁ R⁻ᵀ), all at once.
+    let mut x = [[0.0_f64; N]; N];
+    for (q, xq) in x[..N - 6].iter_mut().enumerate() {
+        xq[6 + q] = 1.0;
+    }
+    for (xj, y) in x[N - 6..].iter_mut().zip(&rinv_t) {
+        xj[..6].copy_from_slice(y);
+    }
+    for k in (0..6).rev() {
+        for xj in x.iter_mut() {
+            reflect(&v[k], beta[k], xj);
+        }
+    }
+    if null.shape() != (N, N - 6) {
+        *null = DMatrix::zeros(N, N - 6);
+    }
+    for (mut col, xq) in null.column_iter_mut().zip(&x[..N - 6]) {
+        col.as_mut_slice().copy_from_slice(xq);
+    }
+    if pinv.shape() != (N, 6) {
+        *pinv = DMatrix::zeros(N, 6);
+    }
+    for (mut col, xj) in pinv.column_iter_mut().zip(&x[N - 6..]) {
+        col.as_mut_slice().copy_from_slice(xj);
+    }
+    true
+}
+
+/// `x ← (I − β v vᵀ) x`.
+#[inline(always)]
+fn reflect<const N: usize>(v: &[f64; N], beta: f64, x: &mut [f64; N]) {
+    let s = beta * dot(v, x);
+    for (xi, vi) in x.iter_mut().zip(v) {
+        *xi -= s * vi;
+    }
+}
+
+/// `xᵀ y` in four interleaved partial sums, so that the additions do not wait
+/// on one another.
+#[inline(always)]
+fn dot<const N: usize>(x: &[f64; N], y: &[f64; N]) -> f64 {
+    let mut acc = [0.0_f64; 4];
+    for (i, (a, b)) in x.iter().zip(y).enumerate() {
+        acc[i % 4] += a * b;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
 /// Null-space basis, pseudo-inverse and rank of a 6 × n matrix.
 fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
     let n = g.ncols();
@@ -178,6 +415,8 @@ fn null_and_pinv(g: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
 
     use crate::grasp::testutil::{frictionless_pair, tripod};
 
@@ -224,5 +463,205 @@ mod tests {
         // Rank-deficient grasps are left to the eigen-decomposition.
         let (g2, _) = grip_map(&frictionless_pair());
         assert!(min_norm_force(&g2, &w).is_none());
+    }
+
+    #[test]
+    fn a_tripod_takes_the_stack_path_and_collinear_contacts_do_not() {
+        let (g, _) = grip_map(&tripod());
+        let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        assert!(fast_null_and_pinv(&g, &mut null, &mut pinv));
+        assert_eq!((null.shape(), pinv.shape()), ((9, 3), (9, 6)));
+        let line: Vec<Contact> = (0..3)
+            .map(|i| {
+                let p = Vector3::x() * (0.01 * i as f64);
+                Contact::new(format!("c{i}"), p, Vector3::y(), ContactModel::PF, 0.5)
+            })
+            .collect();
+        let (g, _) = grip_map(&line);
+        assert!(!fast_null_and_pinv(&g, &mut null, &mut pinv));
+        let gm = GripMatrix::new_qr(&line);
+        assert_eq!(gm.rank, 5);
+        assert_eq!(gm.internal_dim(), 4);
+    }
+
+    /// Random grasps of 2–8 contacts of any model: points on a sphere, or close to
+    /// a line (`squash` > 0 pulls them towards the x axis, down to 1e-9 of the
+    /// radius, and exactly onto it at 1), normals tilted from the inward radial.
+    fn random_contacts() -> impl Strategy<Value = Vec<Contact>> {
+        let contact = (
+            prop::sample::select(vec![ContactModel::P, ContactModel::PF, ContactModel::SF]),
+            prop::collection::vec(-1.0..1.0f64, 3),
+            prop::collection::vec(-0.4..0.4f64, 3),
+        );
+        (
+            prop::collection::vec(contact, 2..=8),
+            0.01..0.1f64,
+            prop::sample::select(vec![0.0, 0.0, 0.0, 1e-3, 1e-5, 1e-7, 1e-9, 1.0]),
+        )
+            .prop_map(|(cs, r, squash)| {
+                cs.into_iter()
+                    .enumerate()
+                    .map(|(i, (model, d, t))| {
+                        let d = Vector3::new(d[0], d[1], d[2]);
+                        let d = if d.norm() < 1e-3 {
+                            Vector3::x()
+                        } else {
+                            d.normalize()
+                        };
+                        let mut p = d * r;
+                        if squash > 0.0 {
+                            let off = if squash == 1.0 { 0.0 } else { squash };
+                            p = Vector3::new(p.x, p.y * off, p.z * off);
+                        }
+                        let normal = -d + Vector3::new(t[0], t[1], t[2]);
+                        let mut c = Contact::new(format!("c{i}"), p, normal, model, 0.5);
+                        c.mu_torsion = 0.002;
+                        c
+                    })
+                    .collect()
+            })
+    }
+
+    /// 2-norm condition number of G's non-zero part (σ_max / σ_rank), and the SVD's
+    /// orthogonal projector onto ker G and pseudo-inverse at the same rank.
+    fn svd_reference(g: &DMatrix<f64>, rank: usize) -> (f64, DMatrix<f64>, DMatrix<f64>) {
+        let n = g.ncols();
+        let svd = g.transpose().svd(true, true);
+        let u = svd.u.as_ref().expect("U was asked for");
+        let vt = svd.v_t.as_ref().expect("Vᵀ was asked for");
+        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+        order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
+        let s = |k: usize| svd.singular_values[order[k]];
+        let kappa = if rank == 0 { 1.0 } else { s(0) / s(rank - 1) };
+        let mut range = DMatrix::zeros(n, n);
+        let mut pinv = DMatrix::zeros(n, 6);
+        for &k in &order[..rank] {
+            let uk = u.column(k);
+            range += uk * uk.transpose();
+            // Gᵀ = U Σ Vᵀ, so G⁺ = (Gᵀ)⁺ᵀ = U Σ⁻¹ Vᵀ.
+            pinv += uk * vt.row(k) / svd.singular_values[k];
+        }
+        (kappa, DMatrix::identity(n, n) - range, pinv)
+    }
+
+    fn grip_config() -> Config {
+        Config {
+            cases: 256,
+            rng_seed: RngSeed::Fixed(0x6219_0001),
+            failure_persistence: None,
+            ..Config::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(grip_config())]
+        /// The fast G, N, G⁺ and rank agree with the SVD (to 1e-12 relative times the
+        /// condition number κ of G, the SVD's own accuracy) and with the
+        /// eigen-decomposition path (to 1e-12 κ², its accuracy: it squares G); N is
+        /// orthonormal with G N = 0, and G G⁺ G = G. Where the fast path declines,
+        /// the result is the eigen path's, bit for bit.
+        #[test]
+        fn the_fast_grip_matrix_agrees_with_the_svd(contacts in random_contacts()) {
+            let fast = GripMatrix::new_qr(&contacts);
+            let eig = GripMatrix::new(&contacts);
+            prop_assert_eq!(&fast.g, &eig.g);
+            prop_assert_eq!(&fast.offsets, &eig.offsets);
+            prop_assert_eq!(fast.rank, eig.rank);
+            let g = &fast.g;
+            let gn = g.norm().max(f64::MIN_POSITIVE);
+            let n = g.ncols();
+            let l = fast.internal_dim();
+            prop_assert_eq!(l, n - fast.rank);
+            let (kappa, proj, pinv) = svd_reference(g, fast.rank);
+            let (mut scratch_n, mut scratch_p) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+            let took_fast = fast_null_and_pinv(g, &mut scratch_n, &mut scratch_p);
+            if !took_fast {
+                prop_assert_eq!(&fast.null, &eig.null);
+                prop_assert_eq!(&fast.pinv, &eig.pinv);
+                return Ok(());
+            }
+            prop_assert_eq!(fast.rank, 6);
+            prop_assert!(kappa < 1.0 / (FAST_MARGIN * RANK_TOL));
+            let nt_n = fast.null.transpose() * &fast.null;
+            prop_assert!((nt_n - DMatrix::identity(l, l)).norm() <= 1e-12 * (l as f64).max(1.0));
+            prop_assert!((g * &fast.null).norm() <= 1e-12 * gn);
+            let ggg = g * &fast.pinv * g;
+            prop_assert!((ggg - g).norm() <= 1e-12 * kappa * gn, "G G⁺ G ≠ G");
+            let p_fast = &fast.null * fast.null.transpose();
+            let pn = pinv.norm();
+            let d_svd = ((&p_fast - &proj).norm(), (&fast.pinv - &pinv).norm() / pn);
+            prop_assert!(d_svd.0 <= 1e-12 * kappa, "N Nᵀ off the SVD's by {:e}, κ {kappa:e}", d_svd.0);
+            prop_assert!(d_svd.1 <= 1e-12 * kappa, "G⁺ off the SVD's by {:e}, κ {kappa:e}", d_svd.1);
+            let p_eig = &eig.null * eig.null.transpose();
+            let d_eig = ((&p_fast - &p_eig).norm(), (&fast.pinv - &eig.pinv).norm() / pn);
+            let k2 = kappa * kappa;
+            prop_assert!(d_eig.0 <= 1e-12 * k2, "N Nᵀ off the eigen path's by {:e}, κ {kappa:e}", d_eig.0);
+            prop_assert!(d_eig.1 <= 1e-12 * k2, "G⁺ off the eigen path's by {:e}, κ {kappa:e}", d_eig.1);
+        }
+    }
+
+    /// The random grasps exercise both paths: most take the stack QR, the
+    /// collinear, two-contact and frictionless ones the eigen path.
+    #[test]
+    fn random_grasps_take_both_paths() {
+        use proptest::strategy::ValueTree;
+        let mut runner = proptest::test_runner::TestRunner::new(grip_config());
+        let strategy = random_contacts();
+        let (mut fast, mut slow) = (0, 0);
+        let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        for _ in 0..256 {
+            let contacts = strategy.new_tree(&mut runner).expect("a grasp").current();
+            let (g, _) = grip_map(&contacts);
+            if fast_null_and_pinv(&g, &mut null, &mut pinv) {
+                fast += 1;
+            } else {
+                slow += 1;
+            }
+        }
+        assert!(
+            fast >= 64 && slow >= 16,
+            "stack QR {fast}, eigen {slow} of 256"
+        );
+    }
+
+    /// `update` gives `new`'s result bit for bit, kept or rebuilt.
+    #[test]
+    fn update_is_new_bit_for_bit() {
+        let mut gm = GripMatrix::new(&tripod());
+        let mut moved = tripod();
+        moved[1].frame.translation.vector.z += 1e-3;
+        for c in [
+            tripod(),
+            moved,
+            frictionless_pair(),
+            frictionless_pair(),
+            tripod(),
+        ] {
+            gm.update(&c);
+            let fresh = GripMatrix::new(&c);
+            assert_eq!(gm.g, fresh.g);
+            assert_eq!(gm.null, fresh.null);
+            assert_eq!(gm.pinv, fresh.pinv);
+            assert_eq!((gm.rank, &gm.offsets), (fresh.rank, &fresh.offsets));
+        }
+    }
+
+    /// `update_qr` rebuilds what `new_qr` builds, whatever the previous contacts were.
+    #[test]
+    fn update_qr_matches_new_qr_across_shapes() {
+        let mut gm = GripMatrix::new_qr(&tripod());
+        for c in [
+            frictionless_pair(),
+            tripod(),
+            tripod()[..2].to_vec(),
+            tripod(),
+        ] {
+            gm.update_qr(&c);
+            let fresh = GripMatrix::new_qr(&c);
+            assert_eq!(gm.g, fresh.g);
+            assert_eq!(gm.null, fresh.null);
+            assert_eq!(gm.pinv, fresh.pinv);
+            assert_eq!((gm.rank, &gm.offsets), (fresh.rank, &fresh.offsets));
+        }
     }
 }
