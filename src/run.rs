@@ -262,7 +262,12 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
                 return ExitCode::from(2);
             }
         }
+    } else if cfg.quiet {
+        String::new()
+    } else if sweep_lines.is_empty() {
+        report.to_text()
     } else {
+        // (The summary of a long script is large: it is not copied without need.)
         let mut t: String = sweep_lines.iter().map(|l| format!("{l}\n")).collect();
         t.push_str(&report.to_text());
         t

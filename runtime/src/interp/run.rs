@@ -248,6 +248,15 @@ impl Interpreter {
             return rep;
         }
         let program = Arc::clone(&self.program);
+        if !self.options.feasibility_only {
+            // One summary per move: room for them all at once (grown by
+            // doubling, a long script's summaries would take a third more).
+            let moves = program.statements[self.executed.min(program.statements.len())..]
+                .iter()
+                .filter(|s| matches!(s, Statement::Move(_)))
+                .count();
+            rep.moves.reserve_exact(moves);
+        }
         let steps_before = self.steps;
         let mut run = self.paused.take().map(Ok);
         loop {
