@@ -127,41 +127,37 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         .then(|| session.program().cloned())
         .flatten();
     if let (Some(program), Ok(text)) = (swept, std::str::from_utf8(&bytes)) {
-        {
-            let key =
-                dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
-            let runner = crate::sweep::Runner {
-                threads: cfg.threads,
-                stop: Some(stop.clone()),
-                bar: crate::term::Progress::wanted(cfg.json, cfg.quiet),
-                script: &name,
-            };
-            let derived = crate::sweep::derive(&program, &key, &runner, cfg.resweep).and_then(
-                |(runs, src)| {
-                    ids.iter()
-                        .zip(&runs.areas)
-                        .map(|(id, a)| dexl_runtime::sweep::reduce(a).map(|d| (*id, d, src)))
-                        .collect::<Result<Vec<_>, _>>()
-                },
-            );
-            match derived {
-                Ok(areas) => {
-                    for (id, d, src) in areas {
-                        let (f, m) = d.as_area();
-                        session.derive_area(id, f, m);
-                        sweep_lines.push(crate::sweep::source_line(&d, src));
-                        sweep_json.push(crate::sweep::area_json(&d, src));
-                    }
+        let key = dexl_runtime::sweep::cache_key(&program, text.as_bytes(), crate::sweep::VERSION);
+        let runner = crate::sweep::Runner {
+            threads: cfg.threads,
+            stop: Some(stop.clone()),
+            bar: crate::term::Progress::wanted(cfg.json, cfg.quiet),
+            script: &name,
+        };
+        let derived =
+            crate::sweep::derive(&program, &key, &runner, cfg.resweep).and_then(|(runs, src)| {
+                ids.iter()
+                    .zip(&runs.areas)
+                    .map(|(id, a)| dexl_runtime::sweep::reduce(a).map(|d| (*id, d, src)))
+                    .collect::<Result<Vec<_>, _>>()
+            });
+        match derived {
+            Ok(areas) => {
+                for (id, d, src) in areas {
+                    let (f, m) = d.as_area();
+                    session.derive_area(id, f, m);
+                    sweep_lines.push(crate::sweep::source_line(&d, src));
+                    sweep_json.push(crate::sweep::area_json(&d, src));
                 }
-                Err(e) => {
-                    out::errln!("dexl: error[{}]: {}", e.code, e.message);
-                    out::errln!("  help: {}", e.help);
-                    return ExitCode::from(if e.code == RunCode::Interrupted {
-                        INTERRUPTED
-                    } else {
-                        1
-                    });
-                }
+            }
+            Err(e) => {
+                out::errln!("dexl: error[{}]: {}", e.code, e.message);
+                out::errln!("  help: {}", e.help);
+                return ExitCode::from(if e.code == RunCode::Interrupted {
+                    INTERRUPTED
+                } else {
+                    1
+                });
             }
         }
     }

@@ -75,6 +75,17 @@ fn captured(c: &expectrl::Captures, i: usize) -> f64 {
         .unwrap_or_else(|_| panic!("not a number: {text}"))
 }
 
+/// `:pose peg` of a peg on the z axis: its z (mm).
+fn peg_z<S: Expect>(p: &mut S, what: &str) -> f64 {
+    p.send(":pose peg\r").unwrap();
+    let c = p
+        .expect(expectrl::Regex(
+            r"pose of peg: \(0\.000, 0\.000, (-[0-9.]+)\) mm",
+        ))
+        .expect(what);
+    captured(&c, 1)
+}
+
 #[test]
 fn ctrl_c_during_run_cancels_the_move_and_keeps_the_last_completed_step() {
     let data = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("repl_pty_run");
@@ -142,13 +153,7 @@ fn ctrl_c_during_run_cancels_the_move_and_keeps_the_last_completed_step() {
     // The world is as the last completed step left it: the peg where the constant
     // speed of 10 mm in 60 s puts it at t (within the 1 µm the pose is printed to),
     // no move paused, and the next move starts from there.
-    p.send(":pose peg\r").unwrap();
-    let c = p
-        .expect(expectrl::Regex(
-            r"pose of peg: \(0\.000, 0\.000, (-[0-9.]+)\) mm",
-        ))
-        .expect("the peg's pose");
-    let z = captured(&c, 1);
+    let z = peg_z(&mut p, "the peg's pose");
     let planned = -150.0 - 10.0 * t / 60.0;
     assert!(
         (z - planned).abs() <= 1.1e-3 && z < -150.0,
@@ -163,13 +168,7 @@ fn ctrl_c_during_run_cancels_the_move_and_keeps_the_last_completed_step() {
         .unwrap();
     p.expect("completed").expect("the next move runs");
     ready(&mut p);
-    p.send(":pose peg\r").unwrap();
-    let c = p
-        .expect(expectrl::Regex(
-            r"pose of peg: \(0\.000, 0\.000, (-[0-9.]+)\) mm",
-        ))
-        .expect("the peg's pose after the next move");
-    let after = captured(&c, 1);
+    let after = peg_z(&mut p, "the peg's pose after the next move");
     assert!(
         (after - (z + 1.0)).abs() < 2e-3,
         "the next move started at {z} mm and ended at {after} mm"

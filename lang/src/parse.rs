@@ -51,12 +51,7 @@ pub fn parse(text: &str, file: u32) -> Result<Script, Vec<Diagnostic>> {
             None => return parse_whole(text, file),
         }
     }
-    let errors = stream.into_errors();
-    if errors.is_empty() {
-        Ok(Script { items })
-    } else {
-        Err(errors)
-    }
+    stream.finish(items)
 }
 
 /// The tree of `text` when it is at most one batch of the parser long; `None`
@@ -76,14 +71,7 @@ pub(crate) fn parse_whole(text: &str, file: u32) -> Result<Script, Vec<Diagnosti
     stream.batch = usize::MAX;
     match stream.next_batch().flatten() {
         None => Err(recover::collect(text, file)),
-        Some(items) => {
-            let errors = stream.into_errors();
-            if errors.is_empty() {
-                Ok(Script { items })
-            } else {
-                Err(errors)
-            }
-        }
+        Some(items) => stream.finish(items),
     }
 }
 
@@ -222,6 +210,14 @@ impl<'t> Stream<'t> {
     /// The builder's errors (empty for a script without them).
     pub(crate) fn into_errors(self) -> Vec<Diagnostic> {
         self.errors
+    }
+
+    /// The script of `items` (every batch's), or the builder's errors.
+    fn finish(self, items: Vec<Item>) -> Result<Script, Vec<Diagnostic>> {
+        match self.into_errors() {
+            e if e.is_empty() => Ok(Script { items }),
+            e => Err(e),
+        }
     }
 }
 

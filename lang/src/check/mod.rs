@@ -128,6 +128,7 @@ pub(crate) type Sources = Vec<(String, Arc<str>)>;
 /// One fragment to check: its syntax tree, or (a long fragment) only its
 /// text, `sources[i]`, parsed batch by batch while it is checked, so that its
 /// whole tree is never held (see [`Checker::stream`]).
+#[derive(Clone, Copy)]
 pub(crate) enum Input<'a> {
     /// The parsed fragment.
     Tree(&'a Script),
@@ -198,13 +199,7 @@ pub(crate) fn check_fragments(
                             Ok(s) => s,
                             Err(d) => return (Program::default(), d, sources),
                         };
-                        let mut redo: Vec<Input<'_>> = inputs
-                            .iter()
-                            .map(|x| match x {
-                                Input::Tree(s) => Input::Tree(s),
-                                Input::Text => Input::Text,
-                            })
-                            .collect();
+                        let mut redo = inputs.to_vec();
                         redo[i] = Input::Tree(&script);
                         return check_fragments(sources, &redo);
                     }
