@@ -319,6 +319,22 @@ impl BackendArg {
     }
 }
 
+/// What `check --json` prints for one file: the checked program (serialised as it
+/// is written, not built into a tree of values first), or the diagnostics.
+enum CheckJson {
+    Program(std::sync::Arc<dexl_lang::program::Program>),
+    Diagnostics(serde_json::Value),
+}
+
+impl serde::Serialize for CheckJson {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            CheckJson::Program(p) => p.serialize(s),
+            CheckJson::Diagnostics(v) => v.serialize(s),
+        }
+    }
+}
+
 fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
     let handler = &term::handler(color);
     let mut status = 0u8;
@@ -348,16 +364,10 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
                     if json {
                         let mut v = d.to_json();
                         v["status"] = "infeasible".into();
-                        outputs.push(v);
+                        outputs.push(CheckJson::Diagnostics(v));
                     }
                 } else if json {
-                    match serde_json::to_value(&*p) {
-                        Ok(v) => outputs.push(v),
-                        Err(e) => {
-                            eprintln!("dexl: cannot serialise the program: {e}");
-                            return ExitCode::from(2);
-                        }
-                    }
+                    outputs.push(CheckJson::Program(p));
                 } else {
                     out::errln!("{name}: ok");
                 }
@@ -370,7 +380,7 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
                 );
                 status = status.max(1);
                 if json {
-                    outputs.push(d.to_json());
+                    outputs.push(CheckJson::Diagnostics(d.to_json()));
                 }
             }
         }
@@ -378,8 +388,8 @@ fn check(files: &[PathBuf], json: bool, color: bool) -> ExitCode {
     if json {
         match outputs.len() {
             0 => {}
-            1 => run::print_json(&outputs[0]),
-            _ => run::print_json(&serde_json::Value::Array(outputs)),
+            1 => out::json(&outputs[0]),
+            _ => out::json(&outputs),
         }
     }
     ExitCode::from(status)

@@ -27,6 +27,22 @@ pub fn stderr(text: &str) {
     write_or_exit(&mut std::io::stderr().lock(), text, "stderr");
 }
 
+/// Writes `v` as pretty JSON and a newline to stdout as it is serialised (no
+/// document is built first), or ends the process (see the module).
+pub fn json<T: serde::Serialize + ?Sized>(v: &T) {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let written = serde_json::to_writer_pretty(&mut w, v)
+        .map_err(std::io::Error::from)
+        .and_then(|()| w.write_all(b"\n"))
+        .and_then(|()| w.flush());
+    if let Err(e) = written {
+        if e.kind() != ErrorKind::BrokenPipe {
+            let _ = writeln!(std::io::stderr(), "dexl: cannot write to stdout: {e}");
+        }
+        std::process::exit(WRITE_FAILED);
+    }
+}
+
 /// `eprint!` that ends the process with exit 2 when stderr cannot be written.
 macro_rules! err {
     ($($t:tt)*) => { $crate::out::stderr(&format!($($t)*)) };

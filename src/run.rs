@@ -63,15 +63,6 @@ pub fn infeasibility(program: &Arc<Program>) -> Option<dexl_lang::run_error::Run
     interp.run(&mut NullSink).error
 }
 
-/// Prints `v` as pretty JSON on stdout (a closed pipe is not an error).
-pub fn print_json(v: &serde_json::Value) {
-    match serde_json::to_string_pretty(v) {
-        // A failed write ends the process with exit 2 (quietly for a closed pipe).
-        Ok(s) => out::stdout(&(s + "\n")),
-        Err(e) => out::errln!("dexl: cannot serialise the output: {e}"),
-    }
-}
-
 /// Runs `cfg.file`; exit 0 when every move and expectation succeeded, 1 when the
 /// script is invalid or the run failed, 2 on usage or I/O errors, 130 when Ctrl-C
 /// stopped it (after the step under way, the trace complete, the summary so far
@@ -111,7 +102,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
             dexl_lang::diag::count(d.len(), "error", "errors")
         );
         if cfg.json {
-            print_json(&d.to_json());
+            out::json(&d.to_json());
         }
         return ExitCode::from(1);
     }
@@ -242,22 +233,18 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         }
     }
     let text = if cfg.json {
-        let mut v = report.to_json();
+        let mut doc = report.json();
         if !sweep_json.is_empty() {
-            v["sweeps"] = serde_json::Value::Array(sweep_json);
+            doc.sweeps = Some(sweep_json);
         }
-        if let Some(e) = &report.error {
+        if let (Some(e), Some(v)) = (&report.error, &mut doc.error) {
             // The error's span with line:column, as in `check --json`.
             let d = session.run_error_diagnostics(e).to_json();
-            v["error"]["span"] = d["diagnostics"][0]["span"].clone();
+            v["span"] = d["diagnostics"][0]["span"].clone();
         }
-        match serde_json::to_string_pretty(&v) {
-            Ok(s) => s + "\n",
-            Err(e) => {
-                out::errln!("dexl: cannot serialise the report: {e}");
-                return ExitCode::from(2);
-            }
-        }
+        // A failed write ends the process with exit 2 (quietly for a closed pipe).
+        out::json(&doc);
+        String::new()
     } else if cfg.quiet {
         String::new()
     } else if sweep_lines.is_empty() {
@@ -269,7 +256,7 @@ pub fn run(cfg: &RunConfig<'_>) -> ExitCode {
         t
     };
     // A failed write ends the process with exit 2 (quietly for a closed pipe).
-    if !cfg.quiet {
+    if !text.is_empty() {
         out::stdout(&text);
     }
     if let Some(e) = &report.error {

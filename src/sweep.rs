@@ -531,7 +531,7 @@ fn report(
         }
     }
     if json {
-        crate::run::print_json(&serde_json::json!({
+        crate::out::json(&serde_json::json!({
             "script": runs.script,
             "key": runs.key,
             "dexl": runs.dexl,

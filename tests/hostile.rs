@@ -293,7 +293,8 @@ fn exercise(bytes: &[u8]) -> Result<(), String> {
                 }
             }
             let _ = report.to_text();
-            let _ = report.to_json();
+            serde_json::to_string(&report.json())
+                .map_err(|e| format!("run: the report does not serialise: {e}"))?;
             Ok(())
         }
         (Err(d), _) if text.as_bytes() != bytes => {

@@ -73,4 +73,14 @@ fn a_long_script_checks_in_memory_bounded_by_its_program() {
     // move) and one batch's tree and pest queue (about 5 MB) come on top.
     // Holding the whole tree took about 1,800 bytes a move.
     assert!(per_move <= 750, "{per_move} bytes a move");
+
+    // `dexl check --json` writes the program as it serialises it: a bounded
+    // amount of heap, where a tree of values took about 8 kB a move.
+    let before = NOW.load(Relaxed);
+    PEAK.store(before, Relaxed);
+    let mut json = std::io::BufWriter::new(std::io::sink());
+    serde_json::to_writer_pretty(&mut json, &program).expect("serialises");
+    let streamed = PEAK.load(Relaxed) - before;
+    eprintln!("the program as JSON: peak {streamed} bytes");
+    assert!(streamed < 64 * 1024, "streaming took {streamed} bytes");
 }

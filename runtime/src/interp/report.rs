@@ -234,6 +234,34 @@ pub enum Entry {
     Expect(usize),
 }
 
+/// [`RunReport::json`]: the run's JSON document, its keys in alphabetical order.
+#[derive(Debug, Serialize)]
+pub struct RunJson<'a> {
+    /// Backend name.
+    pub backend: &'a str,
+    /// The error that stopped the run: code, message, help, `t_s`, span.
+    pub error: Option<Value>,
+    /// Evaluated expectations.
+    pub expects: &'a [ExpectOutcome],
+    /// [`RunReport::failed_trials`].
+    pub failed_trials: usize,
+    /// Object poses at the end.
+    pub final_poses: &'a [BodyPose],
+    /// The moves, in order.
+    pub moves: &'a [MoveSummary],
+    /// `report` statements' results, in order.
+    pub reports: &'a [Value],
+    /// `ok` when every move and expectation succeeded, else `failed`.
+    pub status: &'static str,
+    /// Steps simulated.
+    pub steps: usize,
+    /// The areas derived by sweeps before the run, when there were any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweeps: Option<Vec<Value>>,
+    /// Simulated time at the end (s).
+    pub t_end_s: f64,
+}
+
 /// Everything a run did.
 #[derive(Debug, Clone, Default)]
 pub struct RunReport {
@@ -276,26 +304,30 @@ impl RunReport {
             .count()
     }
 
-    /// The run as one JSON document.
-    pub fn to_json(&self) -> Value {
-        json!({
-            "status": if self.ok() { "ok" } else { "failed" },
-            "failed_trials": self.failed_trials(),
-            "backend": self.backend,
-            "t_end_s": self.t_end_s,
-            "steps": self.steps,
-            "moves": self.moves,
-            "reports": self.reports,
-            "expects": self.expects,
-            "final_poses": self.final_poses,
-            "error": self.error.as_ref().map(|e| json!({
-                "code": e.code,
-                "message": e.message,
-                "help": e.help,
-                "t_s": e.t,
-                "span": e.span.map(|s| json!({"file": s.file, "start": s.start, "end": s.end})),
-            })),
-        })
+    /// The run as one JSON document, to be serialised as it is written (the
+    /// moves of a long script are not built into a tree of values first).
+    pub fn json(&self) -> RunJson<'_> {
+        RunJson {
+            backend: &self.backend,
+            error: self.error.as_ref().map(|e| {
+                json!({
+                    "code": e.code,
+                    "message": e.message,
+                    "help": e.help,
+                    "t_s": e.t,
+                    "span": e.span.map(|s| json!({"file": s.file, "start": s.start, "end": s.end})),
+                })
+            }),
+            expects: &self.expects,
+            failed_trials: self.failed_trials(),
+            final_poses: &self.final_poses,
+            moves: &self.moves,
+            reports: &self.reports,
+            status: if self.ok() { "ok" } else { "failed" },
+            steps: self.steps,
+            sweeps: None,
+            t_end_s: self.t_end_s,
+        }
     }
 
     /// What a session prints after a fragment: one line per move, the reports and
