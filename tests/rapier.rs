@@ -97,6 +97,22 @@ fn a_held_peg_stays_on_its_plan_and_its_forces_on_theirs() {
 }
 
 #[test]
+fn a_compliant_twist_in_free_space_follows_its_plan() {
+    // Before the fingertips' forces followed the measured contact normals, the
+    // squeeze pushed the tips on around the peg and the twist ran away: 5° off
+    // the plan 0.345 s into it (`dexl::run::off_plan`).
+    let (r, _) = run("tests/scripts/run/rapier_compliant_twist.dex");
+    assert!(r.ok(), "{:?}", r.error);
+    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
+    // Measured: 0.39°, 0.06 mm.
+    assert!(
+        physics.max_rotation_dev_rad < 1f64.to_radians(),
+        "{physics:?}"
+    );
+    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
+}
+
+#[test]
 fn forces_on_their_cones_slip_in_physics() {
     let (r, _) = run("tests/scripts/run/rapier_min_normal_slips.dex");
     let e = r.error.expect("min_normal leaves no reserve to the cones");

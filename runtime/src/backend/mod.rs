@@ -108,6 +108,8 @@ pub struct ContactCommand {
     pub force: Vector3<f64>,
     /// The contact point (world, m).
     pub point: Vector3<f64>,
+    /// The planned contact's normal, out of the object (world, unit).
+    pub normal: Vector3<f64>,
 }
 
 /// What the interpreter commands for one finger's joints in one step.

@@ -10,11 +10,12 @@
 //! joint torques τ = J_pᵀ F that force needs at the commanded joint angles are
 //! saturated at the hand's torque limits (the force is scaled down until every
 //! joint is within its limit). That is the finger's joint-space impedance law seen
-//! at the tip; the links' own dynamics are not simulated. The ball turns with its
-//! finger (its orientation fixed on the commanded object, as a PF contact at a fixed
+//! at the tip; the links' own dynamics are not simulated. The ball turns with the
+//! object it holds (its orientation fixed on the object, as a PF contact at a fixed
 //! point): a ball that did not turn would drive the object's twist at
 //! (r_object + r_tip) / r_object times the planned rate. The force command is the
-//! plan's, unfiltered: a low-pass filter on it (tried: 5 ms, to blend a new move's
+//! plan's, turned from the planned contact normal to the one measured in the last
+//! step (the finger controls its force in the contact frame it senses), unfiltered: a low-pass filter on it (tried: 5 ms, to blend a new move's
 //! plan in) lags the fingertip PD and rocks the peg about its horizontal axes with
 //! a growing amplitude (0.01° at 1 s, 5° at 4.7 s of a 10 s hold); the jump at a
 //! move boundary is absorbed by judging slip on sustained sliding instead.
@@ -122,6 +123,9 @@ struct Tip {
     applied: Vector3<f64>,
     /// Steps in a row at a torque limit.
     saturated: usize,
+    /// The contact normal measured in the last step (out of the object, towards
+    /// the tip centre), while the tip touches the object.
+    normal: Option<Vector3<f64>>,
 }
 
 /// The rapier world.
@@ -348,6 +352,7 @@ impl RapierBackend {
                 vel_before: Vector3::zeros(),
                 applied: Vector3::zeros(),
                 saturated: 0,
+                normal: None,
             });
         }
         Ok(Self {
@@ -380,14 +385,18 @@ impl RapierBackend {
             .local_mprops
             .local_com;
         let com = pose * nalgebra::Point3::from(nv(local_com));
+        let held = from_rapier(self.world.bodies[self.object].position());
         let p = self.params;
         let h = self.world.integration_parameters.dt;
         for (i, tip) in self.tips.iter_mut().enumerate() {
-            // The tip's place and orientation are fixed on the commanded object: the
-            // finger holds it there (PF contacts at fixed points, as the plan's grasp).
+            // The tip's place is fixed on the commanded object, its orientation on the
+            // object it holds: a PF contact at a fixed point does not roll over the
+            // object. (Turned with the commanded object instead, the balls of a
+            // compliant move spun against the object they held whenever the
+            // commanded pose moved off it, and slid over it.)
             let goal = Pose::from_parts(
                 Translation3::from((pose * nalgebra::Point3::from(tip.centre_obj)).coords),
-                pose.rotation * tip.rot_obj,
+                held.rotation * tip.rot_obj,
             );
             let rb = &mut self.world.bodies[tip.body];
             let x = nv(rb.translation());
@@ -400,7 +409,21 @@ impl RapierBackend {
             let now = UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z));
             let turn = (goal.rotation * now.inverse()).scaled_axis() / h;
             rb.set_angvel(rv(&turn), true);
-            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force)
+            // The finger's force control acts in the contact frame it senses: the
+            // planned force turned from the planned normal to the measured one. (A
+            // force kept along the planned normal while the tip rolls ahead of its
+            // planned point pushes the tip on around a convex object: on the peg,
+            // 3 × 7 N of squeeze make a negative yaw stiffness of N ρ per tip,
+            // 0.28 N·m/rad, which a compliant move's 0.05 N·m/rad cannot hold.)
+            let planned = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| {
+                match (tip.normal, c.normal.try_normalize(1e-12)) {
+                    (Some(nm), Some(np)) => {
+                        UnitQuaternion::rotation_between(&np, &nm).map_or(c.force, |r| r * c.force)
+                    }
+                    _ => c.force,
+                }
+            });
+            let target = planned
                 + self
                     .give_back
                     .get(i)
@@ -591,6 +614,9 @@ impl RapierBackend {
             };
             let tangential = force - n * force.dot(&n);
             let cp = point.unwrap_or(xt);
+            // Out of the object towards the tip centre (the manifold's normal has
+            // the pair's order; the contact point and the centre do not).
+            let measured_normal = point.and_then(|p| (xt - p).try_normalize(1e-12));
             let v_obj = v + w.cross(&(cp - com));
             let rel = vt + wt.cross(&(cp - xt)) - v_obj;
             let slip_velocity = rel - n * rel.dot(&n);
@@ -603,6 +629,7 @@ impl RapierBackend {
                 0.0
             };
             let tip = &mut self.tips[i];
+            tip.normal = measured_normal;
             tip.sliding += (speed - tip.sliding) * a;
             let slipping = normal_n > 0.0 && tip.sliding > self.params.slip_speed;
             contacts.push(ContactSensor {

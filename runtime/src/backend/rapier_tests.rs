@@ -63,6 +63,7 @@ fn commands(world: &World, squeeze: f64) -> Vec<ContactCommand> {
         .map(|c| ContactCommand {
             force: -c.normal * squeeze + Vector3::z() * (MASS * G / 3.0),
             point: c.point,
+            normal: c.normal.normalize(),
         })
         .collect()
 }

@@ -429,6 +429,7 @@ impl Interpreter {
                 .map(|f| self.poses[g.object].rotation * f.forces[i])
                 .unwrap_or_default();
             cmd.point = c.world_point;
+            cmd.normal = c.world_normal;
         }
         let Some(h) = self.active_hand() else {
             joints.clear();
