@@ -3,36 +3,12 @@
 //! the checked program and the name table plus a bounded amount, not the tree
 //! of the whole script. Measured with a counting allocator (no timing).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
-
-struct Peak;
-static NOW: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Peak {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let now = NOW.fetch_add(l.size(), Relaxed) + l.size();
-        PEAK.fetch_max(now, Relaxed);
-        // SAFETY: forwarded to the system allocator with the caller's layout.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        NOW.fetch_sub(l.size(), Relaxed);
-        // SAFETY: `p` came from `alloc` with this layout.
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
-#[global_allocator]
-static A: Peak = Peak;
+mod common;
+use common::peak::peak_of;
 
 /// Peak heap (bytes) above what was live before, while checking `text`.
 fn peak_of_check(text: &str) -> (usize, dexl_lang::Program) {
-    let before = NOW.load(Relaxed);
-    PEAK.store(before, Relaxed);
-    let p = dexl_lang::check_source("long.dex", text).expect("checks");
-    (PEAK.load(Relaxed) - before, p)
+    peak_of(|| dexl_lang::check_source("long.dex", text).expect("checks"))
 }
 
 #[test]
@@ -76,11 +52,10 @@ fn a_long_script_checks_in_memory_bounded_by_its_program() {
 
     // `dexl check --json` writes the program as it serialises it: a bounded
     // amount of heap, where a tree of values took about 8 kB a move.
-    let before = NOW.load(Relaxed);
-    PEAK.store(before, Relaxed);
-    let mut json = std::io::BufWriter::new(std::io::sink());
-    serde_json::to_writer_pretty(&mut json, &program).expect("serialises");
-    let streamed = PEAK.load(Relaxed) - before;
+    let (streamed, ()) = peak_of(|| {
+        let mut json = std::io::BufWriter::new(std::io::sink());
+        serde_json::to_writer_pretty(&mut json, &program).expect("serialises");
+    });
     eprintln!("the program as JSON: peak {streamed} bytes");
     assert!(streamed < 64 * 1024, "streaming took {streamed} bytes");
 }
