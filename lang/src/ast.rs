@@ -218,8 +218,10 @@ pub struct ContactDef {
     pub location: LocationDef,
     /// `mu = …`, `mu_torsion = …`.
     pub mus: Vec<(Name, Expr)>,
-    /// `rolls` / `slips` / `fixed`.
+    /// `rolls` / `slips` / `fixed` (a `slips(…)` too, as `slips`).
     pub modes: Vec<Name>,
+    /// `slips(velocity = …)`: the arguments of each `slips(…)` written.
+    pub slides: Vec<(Sp, Vec<Arg>)>,
     /// `tip SHAPE(args)` (the fingertip of a hand-less contact), each one written.
     pub tips: Vec<TipDef>,
     /// Span.

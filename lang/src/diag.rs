@@ -133,6 +133,10 @@ pub const CODES: &[(&str, &str)] = &[
         "Barkat's model asked of a grasp held by another hand than the paper's gripper",
     ),
     (
+        "dexl::grasp::slide",
+        "a sliding velocity on a contact that cannot slide (no hand finger with a hemisphere tip)",
+    ),
+    (
         "dexl::grasp::tip",
         "a fingertip given on a contact that a hand's finger makes",
     ),

@@ -61,6 +61,7 @@ run_codes! {
     Backend = "dexl::run::backend" => "the backend cannot run this script, or diverged",
     NoGrasp = "dexl::run::no_grasp" => "a report, condition or expectation needs a grasp",
     NotSupported = "dexl::run::not_supported" => "an analysis the grasp's contacts do not support",
+    Sliding = "dexl::run::sliding" => "a sliding contact where the backend, force method or analysis cannot honour its slide",
     Hand = "dexl::run::hand" => "a hand the runtime cannot build",
     Geometry = "dexl::run::geometry" => "a shape the runtime cannot build",
     Trace = "dexl::run::trace" => "the trace file cannot be written",

@@ -85,11 +85,13 @@ impl Checker {
             .backend_named(backend)
             .and_then(|b| Some((b, self.backend_options(b, backend, opts, opts_span)?)));
         self.with_open = Some(span);
+        self.with_backend = chosen.as_ref().map(|(b, _)| *b);
         let mut inner = Vec::new();
         for st in body {
             inner.extend(self.stmt(st));
         }
         self.with_open = None;
+        self.with_backend = None;
         let Some((backend, styx)) = chosen else {
             return Vec::new();
         };

@@ -120,6 +120,8 @@ pub(crate) struct Checker {
     settings_seen: HashMap<String, Span>,
     /// The `with backend` block being checked, if any (blocks do not nest).
     pub with_open: Option<Sp>,
+    /// The backend of the `with backend` block being checked, if it names one.
+    pub with_backend: Option<Backend>,
 }
 
 /// Source files: (name, text), indexed by `Span::file`.
@@ -183,6 +185,7 @@ pub(crate) fn check_fragments(
         dry: false,
         settings_seen: HashMap::default(),
         with_open: None,
+        with_backend: None,
     };
     for (i, input) in inputs.iter().enumerate() {
         c.file = i as u32;

@@ -255,6 +255,11 @@ impl Checker {
         if !ok || self.dry {
             return None;
         }
+        let spec = force.as_ref().map_or(&ForceSpec::MinNormal, |f| &f.0);
+        let what = format!("a move with `{}` forces", spec_word(spec));
+        if !self.slides_allowed(grasp, Some(spec), &what, m.kind.span) {
+            return None;
+        }
         let object = self.prog[grasp].object;
         Some(Move {
             kind,
@@ -765,6 +770,56 @@ impl Checker {
         }
     }
 
+    /// Whether the sliding contacts (`slips(velocity = …)`) of `grasp` can be
+    /// honoured where `what` uses them with forces `spec` (`None`: Montana's
+    /// stability analysis, which is for contacts at rest): only the kinematic world
+    /// integrates a slide, and only `min_normal` puts a sliding contact's force on
+    /// its cone's boundary (kinetic friction); the run refuses the rest with the
+    /// same code (`dexl::run::sliding`), so the checker does.
+    fn slides_allowed(
+        &mut self,
+        grasp: GraspId,
+        spec: Option<&ForceSpec>,
+        what: &str,
+        sp: Sp,
+    ) -> bool {
+        let Some(c) = self.prog[grasp].contacts.iter().find(|c| c.slide.is_some()) else {
+            return true;
+        };
+        let name = c.name.clone();
+        let backend = self.with_backend.unwrap_or(self.prog.settings.backend);
+        let (msg, help) = if backend != Backend::Kinematic {
+            (
+                format!(
+                    "contact `{name}` slides, and the {} backend cannot prescribe a slide",
+                    backend.name()
+                ),
+                "run sliding contacts on the kinematic world (the default backend)",
+            )
+        } else if spec.is_none() {
+            (
+                format!("contact `{name}` slides, and Montana's stability analysis (`report grasp`) is for contacts that do not slide"),
+                "report the grasp before a sliding grasp, or without `slips(velocity = …)`",
+            )
+        } else if !matches!(spec, Some(ForceSpec::MinNormal)) {
+            (
+                format!("contact `{name}` slides, and {what} cannot hold its force on the friction cone's boundary (kinetic friction)"),
+                "use `force min_normal` (the default) with sliding contacts",
+            )
+        } else {
+            return true;
+        };
+        let d = Diagnostic::new(
+            crate::run_error::RunCode::Sliding.as_str(),
+            msg,
+            self.sp(sp),
+        )
+        .label("a sliding contact here")
+        .help(help);
+        self.err(d);
+        false
+    }
+
     /// Barkat's model is the paper's gripper (Barkat & Lallemand 1994 §4): a grasp
     /// with another hand is refused rather than analysed with a hand it ignores.
     fn barkat_hand(&mut self, sp: Sp) -> Option<()> {
@@ -978,6 +1033,20 @@ impl Checker {
         if self.dry {
             return None;
         }
+        if let Some(g) = grasp {
+            let refused = match &kind {
+                ReportKind::Grasp => !self.slides_allowed(g, None, "", r.span),
+                ReportKind::Forces { method } => {
+                    let spec = method.as_ref().unwrap_or(&ForceSpec::MinNormal);
+                    let what = format!("`report forces with {}`", spec_word(spec));
+                    !self.slides_allowed(g, Some(spec), &what, r.span)
+                }
+                _ => false,
+            };
+            if refused {
+                return None;
+            }
+        }
         Some(Report {
             kind,
             grasp,
@@ -1033,5 +1102,18 @@ impl Checker {
             call_stack: self.call_stack.clone(),
             span: self.sp(e.span),
         })
+    }
+}
+
+/// The script word of a force spec, for messages.
+fn spec_word(spec: &ForceSpec) -> &'static str {
+    match spec {
+        ForceSpec::Internal { .. } => "internal",
+        ForceSpec::MinNormal => "min_normal",
+        ForceSpec::MaxMargin { .. } => "max_margin",
+        ForceSpec::Stable { .. } => "stable",
+        ForceSpec::Secure { .. } => "secure",
+        ForceSpec::OptimalOver { .. } => "optimal over",
+        ForceSpec::Barkat { .. } => "barkat",
     }
 }

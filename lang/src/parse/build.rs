@@ -382,6 +382,7 @@ impl Builder<'_> {
             let mut mus = Vec::new();
             let mut modes = Vec::new();
             let mut tips = Vec::new();
+            let mut slides = Vec::new();
             for opt in ci {
                 if opt.as_rule() == Rule::tip_def {
                     let tspan = sp(&opt);
@@ -397,6 +398,11 @@ impl Builder<'_> {
                     let n = name(oi.next().expect("grammar: mu"));
                     let e = self.expr(oi.next().expect("grammar: mu value"));
                     mus.push((n, e));
+                } else if opt.as_rule() == Rule::contact_slide {
+                    let sspan = sp(&opt);
+                    let mut si = opt.into_inner();
+                    modes.push(name(si.next().expect("grammar: slips")));
+                    slides.push((sspan, self.args(si.next().expect("grammar: slide args"))));
                 } else {
                     modes.push(name(opt));
                 }
@@ -407,6 +413,7 @@ impl Builder<'_> {
                 location,
                 mus,
                 modes,
+                slides,
                 tips,
                 span: cspan,
             });

@@ -602,6 +602,10 @@ pub struct GraspContact {
     pub mu_torsion_m: f64,
     /// Rolling / slipping / fixed.
     pub mode: ContactMode,
+    /// The prescribed slide of a `slips(velocity = …)` contact: it slides over the
+    /// object during moves, with kinetic friction (docs/math/contact_kinematics.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slide: Option<Slide>,
     /// Per-contact normal force bounds (override the grasp's), N.
     pub normal_force_n: Option<Bounds>,
     /// Coefficient of rolling resistance κ_f of the fingertip (Montana §3, eq. 7:
@@ -613,6 +617,16 @@ pub struct GraspContact {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip: Option<ContactTip>,
     /// Definition span.
+    pub span: Span,
+}
+
+/// The prescribed slide of a sliding contact (`slips(velocity = (5, 0) mm/s)`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Slide {
+    /// Velocity of the fingertip over the object surface at the contact, in the
+    /// contact frame's tangent axes (x, y), m/s; never zero.
+    pub velocity_m_s: [f64; 2],
+    /// Span of the `slips(…)`.
     pub span: Span,
 }
 

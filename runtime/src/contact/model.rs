@@ -217,6 +217,11 @@ pub struct Contact {
     pub mu: f64,
     /// Torsional friction coefficient γ (m) for SF: |m_n| ≤ γ f_n.
     pub mu_torsion: f64,
+    /// A sliding contact: the unit direction ŝ (contact-frame x, y) in which the
+    /// object slides relative to the finger at the contact. Its force is kinetic
+    /// friction on the cone's boundary, f_t = −μ f_n ŝ (and no torsion); `None`: a
+    /// sticking contact anywhere in its cone.
+    pub sliding: Option<nalgebra::Vector2<f64>>,
 }
 
 impl Contact {
@@ -235,6 +240,7 @@ impl Contact {
             model,
             mu,
             mu_torsion: 0.0,
+            sliding: None,
         }
     }
 

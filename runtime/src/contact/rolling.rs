@@ -112,6 +112,12 @@ pub struct FingerMotion {
     /// Sliding velocity (m/s) of the object relative to the tip at the contact, in
     /// the tip's contact frame L_f (x, y); zero = rolling without slipping.
     pub slip: Vector2<f64>,
+    /// Sliding velocity (m/s) of the tip over the object at the contact, in the
+    /// object's contact frame C_o = the Gauss frame F_o at η_o (x, y; the Karlsruhe
+    /// paper §3.4): a slide that keeps its direction on the object's surface
+    /// coordinates while L_f turns. It is turned into L_f with the state's ψ at each
+    /// stage and adds −(it) to `slip` (object relative to tip).
+    pub slide_o: Vector2<f64>,
 }
 
 impl FingerMotion {
@@ -120,7 +126,26 @@ impl FingerMotion {
         Self {
             tip,
             slip: Vector2::zeros(),
+            slide_o: Vector2::zeros(),
         }
+    }
+
+    /// Sliding over the object at `slide_o` (C_o axes, tip relative to object) under `tip`.
+    pub fn sliding(tip: TipConstraint, slide_o: Vector2<f64>) -> Self {
+        Self {
+            tip,
+            slip: Vector2::zeros(),
+            slide_o,
+        }
+    }
+
+    /// The slip (object relative to tip, L_f axes) at contact angle ψ: `slip`
+    /// minus `slide_o` turned from C_o into L_f (x_Lf = x_o cos ψ − y_o sin ψ,
+    /// y_Lf = −x_o sin ψ − y_o cos ψ).
+    pub fn slip_at(&self, psi: f64) -> Vector2<f64> {
+        let (sn, cs) = psi.sin_cos();
+        let u = self.slide_o;
+        self.slip - Vector2::new(u.x * cs - u.y * sn, -u.x * sn - u.y * cs)
     }
 }
 
@@ -248,7 +273,8 @@ fn rolling_rates_at(
         let pc = obj.rot * go.point + obj.origin;
         // Object material point at the contact, and the tip's (object minus slip).
         let v_obj_c = twist.point_velocity(&(pc - obj.origin));
-        let slip3 = Vector3::new(finger.motion.slip.x, finger.motion.slip.y, 0.0);
+        let slip = finger.motion.slip_at(s.psi);
+        let slip3 = Vector3::new(slip.x, slip.y, 0.0);
         let v_tip_c = v_obj_c - r_lf * slip3;
         // r = tip origin − contact point = −R_tip c_f = −R_Lf (F_fᵀ c_f).
         let r = -(r_lf * (gf.frame.transpose() * gf.point));
@@ -278,7 +304,7 @@ fn rolling_rates_at(
     let rates = if with_rates {
         // Montana's (v, ω): the tip's twist relative to the object, in L_f.
         let w_m = r_lf.transpose() * (w_tip - twist.angular);
-        let v_m = -finger.motion.slip;
+        let v_m = -finger.motion.slip_at(s.psi);
         let r2 = nalgebra::Matrix2::new(cs, -sn, -sn, -cs);
         montana_rates_r(gf, go, &r2, &v_m, &w_m)?
     } else {

@@ -379,6 +379,7 @@ fn coupled_tip_and_slip_satisfy_their_conditions() {
         tip: &tip,
         object: &side,
         motion: FingerMotion {
+            slide_o: Vector2::zeros(),
             tip: TipConstraint::Coupled(a),
             slip,
         },
@@ -479,5 +480,101 @@ fn fixed_tips_follow_a_screw_motion_rigidly() {
         let (_, v) = traj.at(0.5);
         let want = v.point_velocity(&(got.translation.vector - p_end.translation.vector));
         assert!((out[i].tip_twist.linear - want).norm() <= 1e-12);
+    }
+}
+
+/// Integrates a tip of radius `r_tip` sliding at `slide_o` (C_o axes) over `obj`
+/// at rest, the tip keeping its orientation (`TipConstraint::Fixed`: no rolling),
+/// from `s0` for `n` steps of `h`; the last step's output.
+fn slide_at_rest(
+    obj: &dyn Surface,
+    r_tip: f64,
+    s0: ContactState,
+    slide_o: Vector2<f64>,
+    n: usize,
+    h: f64,
+) -> (FingerStep, Pose) {
+    let tip = Sphere::new(r_tip).unwrap();
+    let fingers = [Finger {
+        tip: &tip,
+        object: obj,
+        motion: FingerMotion::sliding(TipConstraint::Fixed, slide_o),
+    }];
+    let start = fingertip_pose(&tip, obj, &Pose::identity(), &s0).unwrap();
+    let mut states = [s0];
+    let mut out = [FingerStep::default()];
+    let rest = AtRest(Pose::identity());
+    for k in 0..n {
+        rk4_rolling_step(&fingers, &mut states, &rest, k as f64 * h, h, &mut out).unwrap();
+    }
+    (out[0], start)
+}
+
+/// A fingertip (R = 10 mm) sliding without rolling along a generator of a cylinder
+/// (radius 20 mm) at 5 mm/s for 2 s: the contact moves 10 mm along z and nowhere
+/// else, the tip point and ψ stay (the generator is straight, K_o = 0 along it, and
+/// T = 0: the Karlsruhe paper §3.4, Montana §2). Closed form, tolerance 1e-9 m.
+#[test]
+fn slide_along_a_cylinder_generator_goes_speed_times_time() {
+    let side = CylinderSide::new(0.02, 0.1, false).unwrap();
+    let s0 = ContactState {
+        eta_f: Vector2::new(0.2, 0.1),
+        eta_o: Vector2::new(0.3, -0.01),
+        psi: 0.4,
+    };
+    let (o, start) = slide_at_rest(&side, 0.01, s0, Vector2::new(0.0, 0.005), 200, 0.01);
+    assert!(
+        (o.state.eta_o.y - (-0.01 + 0.010)).abs() <= 1e-9,
+        "{:?}",
+        o.state
+    );
+    assert!((o.state.eta_o.x - 0.3).abs() <= 1e-12);
+    assert!((o.state.eta_f - s0.eta_f).norm() <= 1e-12);
+    assert!((o.state.psi - 0.4).abs() <= 1e-12);
+    let moved = o.tip_pose.translation.vector - start.translation.vector;
+    assert!(
+        (moved - Vector3::new(0.0, 0.0, 0.010)).norm() <= 1e-9,
+        "{moved}"
+    );
+    assert!(o.residual <= 1e-12);
+}
+
+/// A fingertip (R = 10 mm) sliding east without rolling along the equator of a
+/// sphere (ρ = 30 mm) at 4 mm/s for 3 s: its centre goes round the circle of radius
+/// ρ + R, so the contact's longitude is v t / (ρ + R) = 0.3 rad, its latitude stays
+/// 0, and ψ stays (T_o = T_f = 0 on both equators). Closed form, tolerance 1e-9 m.
+#[test]
+fn slide_round_a_sphere_equator_follows_the_circle() {
+    let (rho, r, v, t) = (0.03, 0.01, 0.004, 3.0);
+    let ball = Sphere::new(rho).unwrap();
+    let s0 = ContactState {
+        eta_f: Vector2::new(0.0, 0.0),
+        eta_o: Vector2::new(0.0, 0.0),
+        psi: 0.0,
+    };
+    let (o, start) = slide_at_rest(&ball, r, s0, Vector2::new(v, 0.0), 300, 0.01);
+    let phi = v * t / (rho + r);
+    assert!((o.state.eta_o.x - phi).abs() * rho <= 1e-9, "{:?}", o.state);
+    assert!(o.state.eta_o.y.abs() * rho <= 1e-9);
+    assert!((o.state.psi - s0.psi).abs() <= 1e-9);
+    let p = rho * Vector3::new(phi.cos(), phi.sin(), 0.0);
+    assert!((o.point - p).norm() <= 1e-9, "{} vs {p}", o.point);
+    let centre = (rho + r) * Vector3::new(phi.cos(), phi.sin(), 0.0);
+    assert!((o.tip_pose.translation.vector - centre).norm() <= 1e-9);
+    // No rolling: the tip keeps its orientation.
+    assert!(o.tip_pose.rotation.angle_to(&start.rotation) <= 1e-9);
+}
+
+/// `slide_o` given in C_o is the slip −R(ψ)ᵀ… of L_f: the same step as the
+/// equivalent `slip`, at any ψ (the two frames' relation, the Karlsruhe paper §3.4).
+#[test]
+fn slide_in_object_frame_is_the_equivalent_tip_frame_slip() {
+    let m = FingerMotion::sliding(TipConstraint::Fixed, Vector2::new(0.003, -0.001));
+    for psi in [0.0, 0.7, -2.1, 3.0] {
+        let s = m.slip_at(psi);
+        // Back to C_o: the object relative to the tip is −slide_o there.
+        let (sn, cs) = f64::sin_cos(psi);
+        let back = Vector2::new(s.x * cs - s.y * sn, -s.x * sn - s.y * cs);
+        assert!((back + m.slide_o).norm() <= 1e-15, "{psi}: {back}");
     }
 }

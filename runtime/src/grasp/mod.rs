@@ -13,6 +13,7 @@ pub mod barrier;
 pub mod closure;
 pub mod gfo;
 pub mod hooke_jeeves;
+pub mod kinetic;
 pub mod lp;
 pub mod max_margin;
 pub mod min_normal;

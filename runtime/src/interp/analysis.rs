@@ -120,6 +120,12 @@ impl GraspState<'_> {
             wrench: self.wrench,
         };
         match spec {
+            ForceSpec::MinNormal if crate::grasp::kinetic::has_sliding(&problem) => {
+                match crate::grasp::kinetic::min_normal_kinetic(&problem) {
+                    Ok(s) => self.forces_value(name, s.f.clone(), true, false, Some(&s)),
+                    Err(e) => self.infeasible(name, gfo_error(&e, self.contacts).message),
+                }
+            }
             ForceSpec::MinNormal => {
                 match MinNormalSolver::new(MinNormalMethod::Auto).solve(&problem) {
                     Ok(s) => self.forces_value(name, s.f.clone(), true, false, Some(&s)),

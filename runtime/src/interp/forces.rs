@@ -11,6 +11,7 @@
 use super::error::RunError;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::barkat::{self, BarkatContact, BarkatProblem};
+use crate::grasp::kinetic;
 use crate::grasp::{
     confirm_with_exact_cones, grip_map, hooke_jeeves, interval_search, min_norm_force,
     pair_squeezes, security_search, squeeze_basis, stability_search, ConeShape, ContactLimits,
@@ -209,6 +210,7 @@ impl ForcePlan {
         gripper: &Pose,
         span: Span,
     ) -> Result<Self, RunError> {
+        refuse_sliding(contacts, Some(spec), span)?;
         match spec {
             ForceSpec::Internal { lambda_n } => {
                 let (pairs, _) = squeeze_basis(contacts);
@@ -398,6 +400,10 @@ impl ForcePlan {
             wrench: *w,
         };
         let f = match self {
+            // Sliding contacts: kinetic friction fixes their forces' directions.
+            ForcePlan::MinNormal(_) if kinetic::has_sliding(&problem) => {
+                kinetic::min_normal_kinetic(&problem).map_err(gfo)?.f
+            }
             ForcePlan::MinNormal(s) => s.solve(&problem).map_err(gfo)?.f,
             ForcePlan::MaxMargin(s) => match s.solve(&problem) {
                 Ok(x) => x.f,
@@ -447,6 +453,39 @@ impl ForcePlan {
         let r = grip.residual(&f, w);
         equilibrium(contacts, f, &r, w, span)
     }
+}
+
+/// Refuses a grasp with a sliding contact (its force is kinetic friction on its
+/// cone's boundary) where `spec` cannot hold it there: every force spec but
+/// `min_normal`, and Montana's analysis (`spec` None), which is for contacts at
+/// rest. The checker refuses the same with the same code.
+pub fn refuse_sliding(
+    contacts: &[Contact],
+    spec: Option<&ForceSpec>,
+    span: Span,
+) -> Result<(), RunError> {
+    let Some(c) = contacts.iter().find(|c| c.sliding.is_some()) else {
+        return Ok(());
+    };
+    let (msg, help) = match spec {
+        Some(ForceSpec::MinNormal) => return Ok(()),
+        Some(other) => (
+            format!(
+                "contact `{}` slides, and `{}` cannot hold its force on the friction cone's boundary (kinetic friction)",
+                c.name,
+                spec_name(other)
+            ),
+            "use `force min_normal` (the default) with sliding contacts",
+        ),
+        None => (
+            format!(
+                "contact `{}` slides, and Montana's stability analysis (`report grasp`) is for contacts that do not slide",
+                c.name
+            ),
+            "report the grasp before a sliding grasp, or without `slips(velocity = …)`",
+        ),
+    };
+    Err(RunError::new(RunCode::Sliding, msg, help).at(span))
 }
 
 /// Accepts `f` when its equilibrium residual `r` is within the tolerances of

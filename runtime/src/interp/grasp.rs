@@ -24,7 +24,7 @@ use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions,
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, GraspId, HandId, Span};
 use dexl_lang::run_error::RunCode;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
 use std::rc::Rc;
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
@@ -54,6 +54,9 @@ pub(super) struct GraspContact {
     pub(super) world_normal: Vector3<f64>,
     pub(super) tip_normal: Vector3<f64>,
     pub(super) bounds: program::Bounds,
+    /// A sliding contact's velocity of the tip over the object, in the object's
+    /// contact frame C_o (the patch's Gauss frame at η_o; x, y), m/s.
+    pub(super) slide: Option<Vector2<f64>>,
 }
 
 pub(super) struct ActiveGrasp {
@@ -202,6 +205,23 @@ impl Interpreter {
                     )
                     .at(c.span)
                 })?;
+            let slide = match (c.slide, patch) {
+                (None, _) => None,
+                (Some(sl), Some((pi, eta))) if tip.is_some() && finger.is_some() => Some(
+                    slide_in_patch(&body, pi, &eta, point, normal_in, sl.velocity_m_s),
+                ),
+                (Some(sl), _) => {
+                    return Err(RunError::new(
+                        RunCode::Sliding,
+                        format!(
+                            "contact `{}` cannot slide: it lies on no smooth surface patch of the object (an edge or a vertex), or no fingertip surface makes it",
+                            c.name
+                        ),
+                        "put a sliding contact on a face of the object, made by a finger with `tip hemisphere(…)`",
+                    )
+                    .at(sl.span));
+                }
+            };
             let mode = if patch.is_none() || tip.is_none() || finger.is_none() {
                 // Without a surface chart on both sides the contact cannot roll.
                 if c.mode == ContactMode::Rolls {
@@ -238,6 +258,7 @@ impl Interpreter {
                 world_normal: pose.rotation * -normal_in,
                 tip_normal: pose.rotation * normal_in,
                 bounds: c.normal_force_n.unwrap_or(g.normal_force_n),
+                slide,
             });
         }
         let mut ag = ActiveGrasp {
@@ -274,6 +295,7 @@ impl Interpreter {
                 let (p, n_in) = contact_in_object(g, c);
                 let mut k = Contact::new(c.name.clone(), p, n_in, c.model, c.mu);
                 k.mu_torsion = c.mu_torsion;
+                k.sliding = sliding_direction(g, c, &k);
                 k
             })
             .collect()
@@ -306,7 +328,7 @@ impl Interpreter {
         let mut fingers = Vec::new();
         let mut states = Vec::new();
         for (i, c) in g.contacts.iter().enumerate() {
-            if c.mode != ContactMode::Rolls {
+            if c.mode != ContactMode::Rolls && c.slide.is_none() {
                 continue;
             }
             let (Some(fi), Some(pi), Some(tip)) = (c.finger, c.patch, c.tip.as_ref()) else {
@@ -333,7 +355,10 @@ impl Interpreter {
             fingers.push(Finger {
                 tip: tip as &dyn Surface,
                 object: &g.body.shape.patches()[pi].surface as &dyn Surface,
-                motion: FingerMotion::rolling(constraint),
+                motion: match c.slide {
+                    Some(u) => FingerMotion::sliding(constraint, u),
+                    None => FingerMotion::rolling(constraint),
+                },
             });
             states.push(c.state);
         }
@@ -514,7 +539,7 @@ impl Interpreter {
 /// Contact point and inward normal of a contact in the object's script frame.
 pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f64>, Vector3<f64>) {
     match c.patch {
-        Some(pi) if c.mode == ContactMode::Rolls => {
+        Some(pi) if c.mode == ContactMode::Rolls || c.slide.is_some() => {
             let s = &g.body.shape.patches()[pi].surface;
             match s.geometry(&c.state.eta_o) {
                 Ok(geo) => (
@@ -526,6 +551,48 @@ pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f
         }
         _ => (c.point, c.normal_in),
     }
+}
+
+/// The tip's velocity over the object `v` (contact-frame x, y at the declared
+/// `point` with inward normal `normal_in`, the frame of `Contact::new`) in the
+/// patch's Gauss frame C_o at `eta` (x, y): the components the slide keeps while
+/// it goes (the Karlsruhe paper §3.4).
+fn slide_in_patch(
+    body: &Body,
+    pi: usize,
+    eta: &nalgebra::Vector2<f64>,
+    point: Vector3<f64>,
+    normal_in: Vector3<f64>,
+    v: [f64; 2],
+) -> Vector2<f64> {
+    let frame = crate::contact::frame_from_normal(point, normal_in).rotation;
+    let u_obj = frame * Vector3::new(v[0], v[1], 0.0);
+    let u_solid = body.offset.rotation.inverse() * u_obj;
+    match body.shape.patches()[pi].surface.geometry(eta) {
+        Ok(go) => {
+            let t = go.frame.transpose() * u_solid;
+            Vector2::new(t.x, t.y)
+        }
+        Err(_) => Vector2::new(v[0], v[1]),
+    }
+}
+
+/// The unit direction ŝ in which the object slides relative to the finger at a
+/// sliding contact, in the axes of its force frame `k` (x, y): minus the tip's
+/// slide, turned from C_o at the contact's η_o; `None` for a contact that sticks.
+fn sliding_direction(g: &ActiveGrasp, c: &GraspContact, k: &Contact) -> Option<Vector2<f64>> {
+    let u = c.slide?;
+    let pi = c.patch?;
+    let go = g.body.shape.patches()[pi]
+        .surface
+        .geometry(&c.state.eta_o)
+        .ok()?;
+    let u_solid = go.frame * Vector3::new(u.x, u.y, 0.0);
+    let u_obj = g.body.offset.rotation * u_solid;
+    let t = k.frame.rotation.inverse() * u_obj;
+    let s = -Vector2::new(t.x, t.y);
+    let n = s.norm();
+    (n > 0.0).then(|| s / n)
 }
 
 /// World points of contacts without fingers (analysis grasps).

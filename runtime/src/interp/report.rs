@@ -704,6 +704,7 @@ pub fn report(
         ReportKind::Grasp => {
             let state = grasp.ok_or_else(need_grasp)?;
             let (gi, contacts) = (state.grasp, state.contacts);
+            super::forces::refuse_sliding(contacts, None, r.span)?;
             // Only the rank and dim ker G are reported: the basis does not matter.
             let grip = GripMatrix::new_qr(contacts);
             let closure = force_closure(contacts).map_err(|e| {
@@ -735,6 +736,7 @@ pub fn report(
         ReportKind::Forces { method } => {
             let state = grasp.ok_or_else(need_grasp)?;
             let spec = method.clone().unwrap_or(ForceSpec::MinNormal);
+            super::forces::refuse_sliding(state.contacts, Some(&spec), r.span)?;
             Ok(state.forces(&spec))
         }
         ReportKind::Pose { body } => {

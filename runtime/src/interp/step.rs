@@ -84,6 +84,25 @@ impl Interpreter {
         if self.grasp.as_ref().map(|g| g.index) != Some(m.grasp.index()) {
             self.establish(m.grasp, m.span)?;
         }
+        let backend_kind = self.backend();
+        if backend_kind != program::Backend::Kinematic {
+            let sliding = self
+                .grasp
+                .as_ref()
+                .and_then(|g| g.contacts.iter().find(|c| c.slide.is_some()));
+            if let Some(c) = sliding {
+                return Err(RunError::new(
+                    RunCode::Sliding,
+                    format!(
+                        "contact `{}` slides, and the {} backend cannot prescribe a slide",
+                        c.name,
+                        backend_kind.name()
+                    ),
+                    "run sliding contacts on the kinematic world (the default backend)",
+                )
+                .at(m.span));
+            }
+        }
         let g = self.grasp.as_mut().expect("established above");
         if g.fixtures.fixtures.len() != self.program.fixtures.len() {
             // Fixtures a later fragment of a session defined join the grasp's world.

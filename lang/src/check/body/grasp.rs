@@ -300,6 +300,7 @@ impl Checker {
             }
         };
         let tip = self.contact_tip(c, finger.is_some(), normal, &mut ok);
+        let slide = self.slide(c, finger, &mut ok);
         ok.then(|| GraspContact {
             name: c.name.text.clone(),
             finger,
@@ -310,10 +311,78 @@ impl Checker {
             mu: mu.unwrap_or(0.0),
             mu_torsion_m: mu_t.unwrap_or(0.0),
             mode,
+            slide,
             normal_force_n: None,
             rolling_resistance_m_s: kappa,
             tip,
             span: self.sp(c.span),
+        })
+    }
+
+    /// `slips(velocity = (vx, vy) mm/s)`: the fingertip slides over the object at
+    /// that velocity in the contact frame (the Karlsruhe paper §3.4, Montana §2).
+    /// Only a hand's finger with a hemisphere tip slides: the contact kinematics
+    /// need the fingertip's surface.
+    fn slide(&mut self, c: &ContactDef, finger: Option<FingerRef>, ok: &mut bool) -> Option<Slide> {
+        if let Some((second, _)) = c.slides.get(1) {
+            let d = Diagnostic::new(
+                "dexl::arg::duplicate",
+                format!("contact `{}` has two sliding velocities", c.name.text),
+                self.sp(*second),
+            )
+            .label("second `slips(…)`");
+            self.err(d);
+            *ok = false;
+        }
+        let (sp, args) = c.slides.first()?;
+        let a = self.bind_args(args, &["velocity"], "a sliding contact");
+        let Some(e) = a.get("velocity") else {
+            self.missing("a sliding contact", "velocity", "(5, 0) mm/s", *sp);
+            *ok = false;
+            return None;
+        };
+        let Some(v) = self.vecn(e, 2, Dimension::VELOCITY, "the sliding velocity") else {
+            *ok = false;
+            return None;
+        };
+        if v[0] == 0.0 && v[1] == 0.0 {
+            let d = Diagnostic::new(
+                "dexl::range::zero",
+                "a sliding velocity of zero has no sliding direction",
+                self.sp(e.span),
+            )
+            .label("zero velocity")
+            .help("give the contact a velocity to slide at, or write `slips` alone (a contact that may slip) or `rolls`");
+            self.err(d);
+            *ok = false;
+            return None;
+        }
+        let hemisphere = finger.is_some_and(|f| {
+            matches!(
+                self.prog[f.hand].fingers[f.finger as usize].tip,
+                Tip::Hemisphere { .. }
+            )
+        });
+        if !hemisphere {
+            let why = if finger.is_some() {
+                "its finger has a point tip"
+            } else {
+                "no hand's finger makes it"
+            };
+            let d = Diagnostic::new(
+                "dexl::grasp::slide",
+                format!("contact `{}` cannot slide: {why}", c.name.text),
+                self.sp(*sp),
+            )
+            .label("a slide without a fingertip surface")
+            .help("sliding is integrated on a hand finger's `tip hemisphere(radius = …)`: grasp `with` such a hand, or drop the velocity (`slips` alone)");
+            self.err(d);
+            *ok = false;
+            return None;
+        }
+        Some(Slide {
+            velocity_m_s: [v[0], v[1]],
+            span: self.sp(*sp),
         })
     }
 
