@@ -185,3 +185,23 @@ fn check_refuses_what_run_refuses() {
         assert!(c.contains(code) && r.contains(code), "{src}: {c}\n{r}");
     }
 }
+
+/// A sliding contact on a backend chosen on the command line, which the checker
+/// cannot see: the run refuses it with the checker's code, `dexl::run::sliding`,
+/// before any step (issue 10, sliding contacts).
+#[test]
+fn run_refuses_a_slide_on_rapier_chosen_by_flag() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scripts/run/sliding_contact.dex");
+    let out = dexl()
+        .args(["run", "--backend", "rapier"])
+        .arg(&p)
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("dexl::run::sliding") && err.contains("rapier backend"),
+        "{err}"
+    );
+}

@@ -12,6 +12,7 @@
 //! | moment equilibrium Σ (object_pointᵢ − position) × fᵢ + mᵢ + external_moment = 0 (mᵢ the SF torsional moment) | 1e-9 · (1 + \|external wrench\|) N·m |
 //! | friction cone μ f_n ≥ \|f_t\| − 1e-9, f_n = −f·n (f on the object, n outward); in the last record of a move stopped by `slip(c)`, c is outside it and the others are not checked | 1e-9 N |
 //! | `margin` is μ f_n − \|f_t\| | 1e-9 N |
+//! | a sliding contact (`slide` present): the slide a unit tangent, and its force kinetic friction on the cone's boundary along it, f_t = μ f_n · slide (the finger drags the object along its slide) | 1e-9, 1e-9 N |
 //! | the joint values put the fingertip there: forward kinematics' tip centre at tip_point − r · tip_normal | 1e-9 m |
 //! | the contact on the fingertip's hemisphere: tip_normal · pole ≥ 0 | 1e-9 |
 //! | each move's records: as many as its steps, after its start, the last at its end | 1e-12 s |
@@ -229,6 +230,22 @@ fn check_record(
                 "{at}: `{}` margin {:.9e} N, but μ f_n − |f_t| = {margin:.9e} N",
                 f.name, f.margin
             ));
+        }
+        if let Some(s) = f.slide.map(v) {
+            if (s.norm() - 1.0).abs() > NORMAL_TOL || s.dot(&n).abs() > NORMAL_TOL {
+                bad.push(format!(
+                    "{at}: `{}` slide {s:?} is not a unit tangent",
+                    f.name
+                ));
+            }
+            let ft = force + n * f_n;
+            let off = (ft - s * (f.mu * f_n)).norm();
+            if off > CONE_TOL_N * (1.0 + force.norm()) {
+                bad.push(format!(
+                    "{at}: `{}` slides, but its tangential force is {off:.3e} N from μ f_n along the slide",
+                    f.name
+                ));
+            }
         }
         sum_f += force;
         sum_m += (v(f.object_point) - position).cross(&force) + v(f.moment);

@@ -182,3 +182,103 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
         other => Err(other.gfo_error()),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::ContactModel;
+    use crate::grasp::gfo::ContactLimits;
+    use crate::grasp::testutil::{opposed_pair, tripod};
+    use crate::grasp::{GripMatrix, MinNormalMethod, MinNormalSolver};
+    use crate::math::Wrench;
+    use nalgebra::{Vector2, Vector3};
+
+    /// ŝ of contact `c` for an object sliding along `dir` (object axes) under it.
+    fn s_hat(c: &crate::contact::Contact, dir: Vector3<f64>) -> Vector2<f64> {
+        let t = c.frame.rotation.inverse() * dir;
+        Vector2::new(t.x, t.y).normalize()
+    }
+
+    /// Two opposed PF fingers (μ = 0.5, ±30 mm on x) hold a 1 N weight while the
+    /// object slides down under `a` (ŝ = −z; the finger slides up over it): a's
+    /// kinetic friction f_t = −μ f_n ŝ holds μ f_a up, b's cone the rest, and the
+    /// least total normal force is f_a = f_b = W / (2μ) = 1 N, both tangential
+    /// forces W/2 up. Closed form, tolerance 1e-7 N (clarabel, then exact
+    /// equilibrium).
+    #[test]
+    fn sliding_force_is_on_the_cone_boundary_opposite_the_slide() {
+        let mut cs = opposed_pair(ContactModel::PF, 0.5, ["a", "b"]);
+        cs[0].sliding = Some(s_hat(&cs[0], -Vector3::z()));
+        let grip = GripMatrix::new(&cs);
+        let limits = vec![ContactLimits::default(); 2];
+        let w = Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros());
+        let p = GfoProblem {
+            contacts: &cs,
+            grip: &grip,
+            limits: &limits,
+            wrench: w,
+        };
+        let sol = min_normal_kinetic(&p).unwrap();
+        let f = &sol.f;
+        // Contact a: (f_x, f_y) = −μ f_n ŝ exactly, on the cone's boundary.
+        let s = cs[0].sliding.unwrap();
+        assert!((f[0] + 0.5 * f[2] * s.x).abs() <= 1e-12);
+        assert!((f[1] + 0.5 * f[2] * s.y).abs() <= 1e-12);
+        assert!((f[2] - 1.0).abs() <= 1e-7, "{f}");
+        assert!((f[5] - 1.0).abs() <= 1e-7, "{f}");
+        // Its force on the object, object axes: 0.5 N up, against the slide (−z).
+        let fa = cs[0].force_vector(&f.as_slice()[0..3]);
+        assert!((fa.z - 0.5).abs() <= 1e-7, "{fa}");
+        let fb = cs[1].force_vector(&f.as_slice()[3..6]);
+        assert!((fb.z - 0.5).abs() <= 1e-7, "{fb}");
+        assert!(cs[1].friction_margin(&f.as_slice()[3..6]) >= -1e-9);
+        let r = grip.residual(f, &w);
+        assert!(r.force.norm() <= 1e-12 && r.moment.norm() <= 1e-12, "{r:?}");
+    }
+
+    /// The same grasp with the object sliding up under `a` (ŝ = +z): a's friction
+    /// pulls the weight down, and b's cone cannot hold W + μ f_a with μ f_b = μ f_a:
+    /// no forces exist, and the solver says so rather than letting `a` stick.
+    #[test]
+    fn sliding_against_the_load_is_infeasible() {
+        let mut cs = opposed_pair(ContactModel::PF, 0.5, ["a", "b"]);
+        cs[0].sliding = Some(s_hat(&cs[0], Vector3::z()));
+        let grip = GripMatrix::new(&cs);
+        let limits = vec![ContactLimits::default(); 2];
+        let w = Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros());
+        let p = GfoProblem {
+            contacts: &cs,
+            grip: &grip,
+            limits: &limits,
+            wrench: w,
+        };
+        let e = min_normal_kinetic(&p).unwrap_err();
+        assert!(format!("{e:?}").contains("`a`"), "{e:?}");
+    }
+
+    /// Without sliding contacts the reduced problem is min_normal's own: the same
+    /// least total normal force on the tripod under a load (tolerance 1e-6 N).
+    #[test]
+    fn without_sliding_it_is_min_normal() {
+        let cs = tripod();
+        let grip = GripMatrix::new(&cs);
+        let limits = vec![ContactLimits::default(); 3];
+        let w = Wrench::new(Vector3::new(0.1, 0.0, -1.0), Vector3::new(0.0, 0.0, 0.004));
+        let p = GfoProblem {
+            contacts: &cs,
+            grip: &grip,
+            limits: &limits,
+            wrench: w,
+        };
+        let a = min_normal_kinetic(&p).unwrap();
+        let b = MinNormalSolver::new(MinNormalMethod::Clarabel)
+            .solve(&p)
+            .unwrap();
+        assert!(
+            (a.objective - b.objective).abs() <= 1e-6,
+            "{} vs {}",
+            a.objective,
+            b.objective
+        );
+    }
+}

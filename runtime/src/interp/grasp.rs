@@ -577,19 +577,26 @@ fn slide_in_patch(
     }
 }
 
-/// The unit direction ŝ in which the object slides relative to the finger at a
-/// sliding contact, in the axes of its force frame `k` (x, y): minus the tip's
-/// slide, turned from C_o at the contact's η_o; `None` for a contact that sticks.
-fn sliding_direction(g: &ActiveGrasp, c: &GraspContact, k: &Contact) -> Option<Vector2<f64>> {
+/// The unit direction (object's script frame) in which the tip of a sliding
+/// contact slides over the object now: its slide turned from C_o at η_o; `None`
+/// for a contact that sticks.
+pub(super) fn slide_in_object(g: &ActiveGrasp, c: &GraspContact) -> Option<Vector3<f64>> {
     let u = c.slide?;
     let pi = c.patch?;
     let go = g.body.shape.patches()[pi]
         .surface
         .geometry(&c.state.eta_o)
         .ok()?;
-    let u_solid = go.frame * Vector3::new(u.x, u.y, 0.0);
-    let u_obj = g.body.offset.rotation * u_solid;
-    let t = k.frame.rotation.inverse() * u_obj;
+    let u_obj = g.body.offset.rotation * (go.frame * Vector3::new(u.x, u.y, 0.0));
+    let n = u_obj.norm();
+    (n > 0.0).then(|| u_obj / n)
+}
+
+/// The unit direction ŝ in which the object slides relative to the finger at a
+/// sliding contact, in the axes of its force frame `k` (x, y): minus the tip's
+/// slide ([`slide_in_object`]); `None` for a contact that sticks.
+fn sliding_direction(g: &ActiveGrasp, c: &GraspContact, k: &Contact) -> Option<Vector2<f64>> {
+    let t = k.frame.rotation.inverse() * slide_in_object(g, c)?;
     let s = -Vector2::new(t.x, t.y);
     let n = s.norm();
     (n > 0.0).then(|| s / n)

@@ -668,6 +668,8 @@ impl Interpreter {
                             ContactMode::Fixed => "fixed",
                         },
                         margin: g.forces.as_ref().map_or(0.0, |f| f.margin[i]),
+                        slide: super::grasp::slide_in_object(g, c)
+                            .map(|u| (pose.rotation * u).into()),
                     })
                     .collect()
             })

@@ -43,6 +43,10 @@ pub struct FingerRecord {
     pub mode: &'static str,
     /// Distance of the force to its friction cone's boundary (N); negative outside.
     pub margin: f64,
+    /// A sliding contact's direction of slide: the unit vector (world) along which
+    /// the fingertip slides over the object (JSON only; absent for other contacts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slide: Option<[f64; 3]>,
 }
 
 /// One step of a run.
@@ -293,6 +297,7 @@ mod tests {
                 psi: 0.0,
                 mode: "rolling",
                 margin: 2.5,
+                slide: None,
             }],
         }
     }
