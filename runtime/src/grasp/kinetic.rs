@@ -86,8 +86,9 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
         lin.push((a, r.g));
     }
     let mut col = 0;
-    let mut cone_cols: Vec<(usize, [[(usize, f64); 2]; 3])> = Vec::new();
-    for (i, c) in p.contacts.iter().enumerate() {
+    // Per sticking friction contact, its three cone rows as (column, coefficient).
+    let mut cone_cols: Vec<[[(usize, f64); 2]; 3]> = Vec::new();
+    for c in p.contacts {
         if c.sliding.is_some() {
             let mut a = DVector::zeros(ny);
             a[col] = 1.0;
@@ -102,7 +103,7 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
                     rows3[t][e] = (col + k, v);
                 }
             }
-            cone_cols.push((i, rows3));
+            cone_cols.push(rows3);
         }
         col += c.model.dof();
     }
@@ -118,7 +119,7 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
         a.row_mut(r + k).copy_from(&(-h.transpose()));
         b[r + k] = -g;
     }
-    for (q, (_, rows3)) in cone_cols.iter().enumerate() {
+    for (q, rows3) in cone_cols.iter().enumerate() {
         for (t, row) in rows3.iter().enumerate() {
             for &(j, v) in row {
                 a[(r + lin.len() + 3 * q + t, j)] -= v;
