@@ -167,8 +167,8 @@ fn bench_set(c: &mut Criterion) {
             );
         }
     }
-    // The barrier stops at a duality gap of about 1e-6 relative (issue 13's
-    // target of 1e-7 is not met yet): the bound asserted is what it achieves.
+    // The primal–dual path (the default) meets clarabel's objective to 1e-6
+    // relative, 1e-7 on all but two problems (tests/problem_set.rs).
     assert!(
         worst <= 1e-6,
         "min_normal off clarabel's objective by {worst:e} (relative)"
@@ -184,12 +184,98 @@ fn bench_set(c: &mut Criterion) {
         k = (k + 1) % n;
         k
     };
-    group.bench_function("min_normal Auto (barrier), feasible problems", |b| {
+    group.bench_function("min_normal Auto (primal-dual), feasible problems", |b| {
         b.iter(|| {
             let (g, _) = feasible[next(feasible.len())];
             black_box(barrier.solve(black_box(&g.problem())).unwrap())
         })
     });
+    // The primal–dual path over the whole set, with and without joint-torque
+    // limits: every problem's verdict, no allocation after the first solve.
+    let torque: Vec<problem_set::Gfo> = set
+        .problems
+        .iter()
+        .map(|p| {
+            let mut g = problem_set::Gfo::of(p);
+            g.limits = problem_set::torque_limits(g.contacts.len());
+            g
+        })
+        .collect();
+    let mut pd = MinNormalSolver::new(MinNormalMethod::PrimalDual);
+    let mut out = GfoSolution::empty();
+    let _ = pd.solve_into(&all[0].problem(), &mut out);
+    let pd_allocs = allocations(|| {
+        for g in all.iter().chain(&torque) {
+            if let Err(e) = pd.solve_into(&g.problem(), &mut out) {
+                assert!(
+                    matches!(e, dexl_runtime::grasp::GfoError::Infeasible { .. }),
+                    "primal-dual: {e}"
+                );
+            }
+        }
+    });
+    let feasible_pd = all
+        .iter()
+        .filter(|g| pd.solve_into(&g.problem(), &mut out).is_ok())
+        .count();
+    assert_eq!(feasible_pd, feasible.len(), "primal-dual verdicts");
+    let feasible_torque: Vec<&problem_set::Gfo> = torque
+        .iter()
+        .filter(|g| pd.solve_into(&g.problem(), &mut out).is_ok())
+        .collect();
+    eprintln!(
+        "primal-dual over the set: {pd_allocs} heap allocations over all 2000 problems (an infeasible one allocates its diagnosis, the error naming the finger); {} of {} feasible with torque limits",
+        feasible_torque.len(),
+        torque.len()
+    );
+    let mut pd_ok = MinNormalSolver::new(MinNormalMethod::PrimalDual);
+    pd_ok
+        .solve_into(&feasible[0].0.problem(), &mut out)
+        .unwrap();
+    let ok_allocs = allocations(|| {
+        for (g, _) in &feasible {
+            pd_ok.solve_into(&g.problem(), &mut out).unwrap();
+        }
+        for g in &feasible_torque {
+            pd_ok.solve_into(&g.problem(), &mut out).unwrap();
+        }
+    });
+    assert_eq!(ok_allocs, 0, "primal-dual min_normal allocated");
+    eprintln!("allocations in primal-dual min_normal over the feasible problems (both variants) after the first: 0");
+    group.bench_function("min_normal primal-dual, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(pd.solve_into(black_box(&g.problem()), &mut out).ok())
+        })
+    });
+    group.bench_function(
+        "min_normal primal-dual + torque limits, feasible problems",
+        |b| {
+            b.iter(|| {
+                let g = feasible_torque[next(feasible_torque.len())];
+                black_box(pd.solve_into(black_box(&g.problem()), &mut out).ok())
+            })
+        },
+    );
+    group.bench_function(
+        "min_normal primal-dual + torque limits, all problems",
+        |b| {
+            b.iter(|| {
+                let g = &torque[next(torque.len())];
+                black_box(pd.solve_into(black_box(&g.problem()), &mut out).ok())
+            })
+        },
+    );
+    let mut barrier_only = MinNormalSolver::new(MinNormalMethod::Barrier);
+    group.bench_function(
+        "min_normal barrier alone (the previous default), feasible problems",
+        |b| {
+            b.iter(|| {
+                let (g, _) = feasible[next(feasible.len())];
+                black_box(barrier_only.solve(black_box(&g.problem())).ok())
+            })
+        },
+    );
     group.bench_function(
         "min_normal clarabel kept and updated, feasible problems",
         |b| {

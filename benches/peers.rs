@@ -71,16 +71,23 @@ fn main() {
             serde_json::json!({ "times_s": times, "objective": answers }),
         );
     }
-    // How many feasible problems the barrier alone cannot solve (`Auto` then
-    // falls back to clarabel).
-    let mut barrier = MinNormalSolver::new(MinNormalMethod::Barrier);
+    // How many problems the primal–dual path alone gives no verified answer
+    // for (`Auto` then falls back to clarabel): a feasible problem it does not
+    // solve, or an infeasible one it does not prove infeasible.
+    let mut pd = MinNormalSolver::new(MinNormalMethod::PrimalDual);
     let fallbacks = gfo
         .iter()
-        .zip(&set.problems)
-        .filter(|(g, p)| p.feasible && barrier.solve(&g.problem()).is_err())
+        .filter(|g| {
+            !matches!(
+                pd.solve(&g.problem()),
+                Ok(_) | Err(dexl_runtime::grasp::GfoError::Infeasible { .. })
+            )
+        })
         .count();
-    let feasible = set.problems.iter().filter(|p| p.feasible).count();
-    eprintln!("min_normal: {fallbacks} of {feasible} feasible problems fall back to clarabel");
+    eprintln!(
+        "min_normal: {fallbacks} of {} problems fall back to clarabel",
+        gfo.len()
+    );
     let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/peers");
     std::fs::create_dir_all(&out).expect("target/peers");
     let doc = serde_json::json!({ "passes": PASSES, "fallbacks": fallbacks, "methods": methods });

@@ -6,10 +6,10 @@
 
 use dexl_runtime::contact::{Contact, ContactModel};
 use dexl_runtime::grasp::{
-    ContactLimits, GfoProblem, GripMatrix, MinNormalMethod, MinNormalSolver,
+    ContactLimits, GfoProblem, GripMatrix, MinNormalMethod, MinNormalSolver, TorqueLimit,
 };
 use dexl_runtime::math::Wrench;
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The file, relative to the repository.
@@ -55,10 +55,10 @@ pub struct ProblemSet {
 
 /// SplitMix64 (Steele, Lea and Flood 2014): written out here so that the set
 /// does not change with a random-number crate's version.
-struct SplitMix64(u64);
+pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
-    fn next(&mut self) -> u64 {
+    pub fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -66,11 +66,11 @@ impl SplitMix64 {
         z ^ (z >> 31)
     }
     /// Uniform in [lo, hi): the top 53 bits.
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
     }
     /// A uniformly random unit vector (z uniform in [-1, 1], azimuth uniform).
-    fn direction(&mut self) -> Vector3<f64> {
+    pub fn direction(&mut self) -> Vector3<f64> {
         let z = self.uniform(-1.0, 1.0);
         let a = self.uniform(0.0, std::f64::consts::TAU);
         let r = (1.0 - z * z).sqrt();
@@ -203,3 +203,24 @@ impl Gfo {
         }
     }
 }
+
+/// The joint-torque variant of the set's limits: every finger gets a 3-joint
+/// `J_iᵀ` (entries 0.05 sin(1.3 (3r + c + i)) + 0.03 δ_rc m, the fixture of
+/// `benches/gfo.rs`) and |τ_j| ≤ [`TAU_MAX_N_M`], on top of 0 ≤ f_n ≤ [`F_MAX_N`].
+pub fn torque_limits(contacts: usize) -> Vec<ContactLimits> {
+    (0..contacts)
+        .map(|i| ContactLimits {
+            f_min: 0.0,
+            f_max: F_MAX_N,
+            torque: Some(TorqueLimit {
+                jt: DMatrix::from_fn(3, 3, |r, c| {
+                    0.05 * ((r * 3 + c + i) as f64 * 1.3).sin() + if r == c { 0.03 } else { 0.0 }
+                }),
+                tau_max: DVector::from_element(3, TAU_MAX_N_M),
+            }),
+        })
+        .collect()
+}
+
+/// The joint torque bound of [`torque_limits`] (N·m).
+pub const TAU_MAX_N_M: f64 = 0.08;

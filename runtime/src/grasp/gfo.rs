@@ -190,8 +190,10 @@ impl std::error::Error for GfoError {}
 /// Which method produced a [`GfoSolution`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GfoMethod {
-    /// min Σ f_n, exact cones, barrier method in λ-space (fast path).
+    /// min Σ f_n, exact cones, barrier method in λ-space.
     MinNormalBarrier,
+    /// min Σ f_n, exact cones, primal–dual interior point in λ-space (fast path).
+    MinNormalPrimalDual,
     /// min Σ f_n, exact cones, clarabel SOCP.
     MinNormalClarabel,
     /// max margin, Chebyshev-centre LP by the dense simplex.

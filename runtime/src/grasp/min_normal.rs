@@ -7,9 +7,11 @@
 //! Two solvers: the general one is a clarabel SOCP in f whose solver object is kept
 //! between steps and updated in place (`update_A`, `update_b`) as long as the
 //! problem structure (contact models, which bounds exist, joint counts) is
-//! unchanged; the fast path ([`BarrierMinNormal`]) works in λ-space
-//! (f = G⁺(−w) + N λ). [`MinNormalMethod::Auto`] takes the fast path and falls back
-//! to clarabel when it cannot start (no strictly interior pyramid point) or fails.
+//! unchanged; the fast paths work in λ-space (f = G⁺(−w) + N λ): the primal–dual
+//! interior point ([`PrimalDualMinNormal`], the default) and the log barrier
+//! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the primal–dual path
+//! where it applies and falls back to clarabel when it does not, or when its
+//! answer fails its checks.
 //! Symbols: G, N, λ, μ, γ, τ = Jᵀ f.
 
 use crate::contact::ContactModel;
@@ -20,14 +22,18 @@ use crate::grasp::gfo::{
     GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::max_margin::MaxMarginSolver;
+use crate::grasp::primal_dual::{PrimalDualFailure, PrimalDualMinNormal, PrimalDualOutcome};
 use clarabel::algebra::CscMatrix;
 use nalgebra::DVector;
 
 /// Which solver [`MinNormalSolver`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MinNormalMethod {
-    /// The λ-space barrier method, clarabel when it cannot be used.
+    /// The λ-space primal–dual method, clarabel when it does not apply or
+    /// gives no verified answer.
     Auto,
+    /// The λ-space primal–dual method only (errors if it gives no verified answer).
+    PrimalDual,
     /// The λ-space barrier method only (errors if it cannot start).
     Barrier,
     /// clarabel only.
@@ -54,6 +60,7 @@ pub struct MinNormalSolver {
     /// Solver choice.
     pub method: MinNormalMethod,
     fast: BarrierMinNormal,
+    pd: PrimalDualMinNormal,
     socp: Option<Socp>,
     rows: Vec<Row>,
     f0: Vec<f64>,
@@ -81,6 +88,7 @@ impl MinNormalSolver {
         Self {
             method,
             fast: BarrierMinNormal::new(),
+            pd: PrimalDualMinNormal::new(),
             socp: None,
             rows: Vec::new(),
             f0: Vec::new(),
@@ -91,9 +99,14 @@ impl MinNormalSolver {
         }
     }
 
-    /// The fast-path workspace (its last λ, f and objective).
+    /// The barrier workspace (its last λ, f and objective).
     pub fn barrier(&self) -> &BarrierMinNormal {
         &self.fast
+    }
+
+    /// The primal–dual workspace (its last λ, f, objective and iterations).
+    pub fn primal_dual(&self) -> &PrimalDualMinNormal {
+        &self.pd
     }
 
     /// Minimises Σ f_n for `p`.
@@ -111,7 +124,33 @@ impl MinNormalSolver {
         out: &mut GfoSolution,
     ) -> Result<(), GfoError> {
         validate(p)?;
-        if self.method != MinNormalMethod::Clarabel {
+        if matches!(
+            self.method,
+            MinNormalMethod::Auto | MinNormalMethod::PrimalDual
+        ) {
+            match self.pd.solve(p) {
+                Ok(PrimalDualOutcome::Optimal(obj)) => {
+                    out.fill(
+                        p,
+                        self.pd.force(),
+                        self.pd.lambda(),
+                        obj,
+                        GfoMethod::MinNormalPrimalDual,
+                        SolveStatus::Optimal,
+                    );
+                    return Ok(());
+                }
+                Ok(PrimalDualOutcome::Infeasible) => return Err(diagnose(p)),
+                Err(PrimalDualFailure::Problem(e)) => return Err(e),
+                Err(e) if self.method == MinNormalMethod::PrimalDual => {
+                    return Err(GfoError::Solver {
+                        status: format!("primal-dual: {e:?}"),
+                    })
+                }
+                Err(_) => {}
+            }
+        }
+        if self.method == MinNormalMethod::Barrier {
             match self.fast.solve(p) {
                 Ok(obj) => {
                     out.fill(
@@ -125,7 +164,7 @@ impl MinNormalSolver {
                     return Ok(());
                 }
                 Err(BarrierFailure::Problem(e)) => return Err(e),
-                Err(e) if self.method == MinNormalMethod::Barrier => {
+                Err(e) => {
                     return Err(match e {
                         BarrierFailure::NoInteriorStart => diagnose(p),
                         _ => GfoError::Solver {
@@ -133,7 +172,6 @@ impl MinNormalSolver {
                         },
                     })
                 }
-                Err(_) => {}
             }
         }
         *out = self.solve_clarabel(p)?;

@@ -17,6 +17,7 @@ pub mod lp;
 pub mod max_margin;
 pub mod min_normal;
 pub mod montana;
+pub mod primal_dual;
 
 #[cfg(test)]
 mod gfo_tests;
@@ -43,6 +44,7 @@ pub use lp::{DenseLp, LpError, LpStatus};
 pub use max_margin::{confirm_with_exact_cones, max_margin_clarabel, MaxMarginSolver};
 pub use min_normal::{MinNormalMethod, MinNormalSolver};
 pub use montana::{MontanaContact, MontanaError, MontanaGrasp, MontanaReport};
+pub use primal_dual::{PrimalDualFailure, PrimalDualMinNormal, PrimalDualOutcome};
 pub use stability::{
     pair_squeezes, security_search, stability_search, ConeShape, GraspCones, GraspForce,
     PairSqueeze, Stability, StabilityError, TruncatedCone,
