@@ -14,6 +14,8 @@
 //! answer is `Optimal` only after equilibrium, every cone, bound and torque row
 //! and the duality gap have been measured on the returned force; buffers are sized
 //! on the first solve, afterwards a solve does not allocate.
+// Index loops mirror the block algebra of the derivation (rows of G, 3 × 3 blocks).
+#![allow(clippy::needless_range_loop)]
 
 use crate::contact::ContactModel;
 use crate::grasp::gfo::{build_rows, lambda_rows, null_row_major, particular_checked};
@@ -452,7 +454,7 @@ impl PrimalDualMinNormal {
             self.apply_w_to_t2_into_ds();
             let dkappa = (dk - kappa * dtau) / tau;
             let alpha = (STEP * self.max_step(m, dtau, dkappa, tau, kappa)).min(1.0);
-            if !(alpha > 0.0) {
+            if alpha.is_nan() || alpha <= 0.0 {
                 return Err(PrimalDualFailure::Numerical);
             }
             for i in 0..l {
@@ -702,7 +704,7 @@ impl PrimalDualMinNormal {
             let dof = p.contacts[r.contact].model.dof();
             let v: f64 = (0..dof).map(|j| r.h[j] * self.f[off + j]).sum::<f64>() - r.g;
             let hn = r.h[..dof].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            if !(v >= -tol * hn.max(1e-300)) {
+            if v.is_nan() || v < -tol * hn.max(1e-300) {
                 return Err(PrimalDualFailure::Numerical);
             }
         }
@@ -712,7 +714,7 @@ impl PrimalDualMinNormal {
             }
             let off = p.grip.offsets[i];
             let margin = ct.mu * self.f[off + 2] - self.f[off].hypot(self.f[off + 1]);
-            if !(margin >= -tol) {
+            if margin.is_nan() || margin < -tol {
                 return Err(PrimalDualFailure::Numerical);
             }
         }
