@@ -167,8 +167,7 @@ fn bench_set(c: &mut Criterion) {
             );
         }
     }
-    // The primal–dual path (the default) meets clarabel's objective to 1e-6
-    // relative, 1e-7 on all but two problems (tests/problem_set.rs).
+    // The barrier (Auto) stops at a duality gap of about 1e-6 relative.
     assert!(
         worst <= 1e-6,
         "min_normal off clarabel's objective by {worst:e} (relative)"
@@ -184,7 +183,7 @@ fn bench_set(c: &mut Criterion) {
         k = (k + 1) % n;
         k
     };
-    group.bench_function("min_normal Auto (primal-dual), feasible problems", |b| {
+    group.bench_function("min_normal Auto (barrier), feasible problems", |b| {
         b.iter(|| {
             let (g, _) = feasible[next(feasible.len())];
             black_box(barrier.solve(black_box(&g.problem())).unwrap())
@@ -267,15 +266,12 @@ fn bench_set(c: &mut Criterion) {
         },
     );
     let mut barrier_only = MinNormalSolver::new(MinNormalMethod::Barrier);
-    group.bench_function(
-        "min_normal barrier alone (the previous default), feasible problems",
-        |b| {
-            b.iter(|| {
-                let (g, _) = feasible[next(feasible.len())];
-                black_box(barrier_only.solve(black_box(&g.problem())).ok())
-            })
-        },
-    );
+    group.bench_function("min_normal barrier alone, feasible problems", |b| {
+        b.iter(|| {
+            let (g, _) = feasible[next(feasible.len())];
+            black_box(barrier_only.solve(black_box(&g.problem())).ok())
+        })
+    });
     group.bench_function(
         "min_normal clarabel kept and updated, feasible problems",
         |b| {

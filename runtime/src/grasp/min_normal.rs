@@ -8,10 +8,10 @@
 //! between steps and updated in place (`update_A`, `update_b`) as long as the
 //! problem structure (contact models, which bounds exist, joint counts) is
 //! unchanged; the fast paths work in λ-space (f = G⁺(−w) + N λ): the primal–dual
-//! interior point ([`PrimalDualMinNormal`], the default) and the log barrier
-//! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the primal–dual path
-//! where it applies and falls back to clarabel when it does not, or when its
-//! answer fails its checks.
+//! interior point ([`PrimalDualMinNormal`]) and the log barrier
+//! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the barrier and falls
+//! back to clarabel when it cannot start or fails; [`MinNormalMethod::PrimalDual`]
+//! is the primal–dual path alone (an error where it gives no verified answer).
 //! Symbols: G, N, λ, μ, γ, τ = Jᵀ f.
 
 use crate::contact::ContactModel;
@@ -29,8 +29,9 @@ use nalgebra::DVector;
 /// Which solver [`MinNormalSolver`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MinNormalMethod {
-    /// The λ-space primal–dual method, clarabel when it does not apply or
-    /// gives no verified answer.
+    /// The λ-space barrier method, clarabel when it cannot be used (the
+    /// default until the golden outputs are reviewed under the primal–dual
+    /// method: ties among zero margins name another finger).
     Auto,
     /// The λ-space primal–dual method only (errors if it gives no verified answer).
     PrimalDual,
@@ -124,10 +125,7 @@ impl MinNormalSolver {
         out: &mut GfoSolution,
     ) -> Result<(), GfoError> {
         validate(p)?;
-        if matches!(
-            self.method,
-            MinNormalMethod::Auto | MinNormalMethod::PrimalDual
-        ) {
+        if self.method == MinNormalMethod::PrimalDual {
             match self.pd.solve(p) {
                 Ok(PrimalDualOutcome::Optimal(obj)) => {
                     out.fill(
@@ -142,15 +140,14 @@ impl MinNormalSolver {
                 }
                 Ok(PrimalDualOutcome::Infeasible) => return Err(diagnose(p)),
                 Err(PrimalDualFailure::Problem(e)) => return Err(e),
-                Err(e) if self.method == MinNormalMethod::PrimalDual => {
+                Err(e) => {
                     return Err(GfoError::Solver {
                         status: format!("primal-dual: {e:?}"),
                     })
                 }
-                Err(_) => {}
             }
         }
-        if self.method == MinNormalMethod::Barrier {
+        if self.method != MinNormalMethod::Clarabel {
             match self.fast.solve(p) {
                 Ok(obj) => {
                     out.fill(
@@ -164,7 +161,7 @@ impl MinNormalSolver {
                     return Ok(());
                 }
                 Err(BarrierFailure::Problem(e)) => return Err(e),
-                Err(e) => {
+                Err(e) if self.method == MinNormalMethod::Barrier => {
                     return Err(match e {
                         BarrierFailure::NoInteriorStart => diagnose(p),
                         _ => GfoError::Solver {
@@ -172,6 +169,7 @@ impl MinNormalSolver {
                         },
                     })
                 }
+                Err(_) => {}
             }
         }
         *out = self.solve_clarabel(p)?;
