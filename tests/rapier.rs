@@ -230,3 +230,72 @@ fn the_chamfer_guides_an_offset_peg_into_the_hole() {
     stopped_on(&r.moves[2].stop, &["contact(peg, table)"]);
     in_the_hole(sink.records.last().expect("a trace"));
 }
+
+/// `use backend rapier(fingers = …)` is checked: `chains` and `tips` are the models,
+/// anything else is refused with a code.
+#[test]
+fn the_finger_model_is_a_checked_setting() {
+    let text = std::fs::read_to_string(format!(
+        "{}/tests/scripts/run/rapier_hold.dex",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for (opt, want) in [
+        (
+            "fingers = chains",
+            Some(dexl_lang::program::RapierFingers::Chains),
+        ),
+        (
+            "fingers = tips",
+            Some(dexl_lang::program::RapierFingers::Tips),
+        ),
+        ("fingers = bones", None),
+        ("stiffness = 3", None),
+    ] {
+        let src = text.replace("use backend rapier", &format!("use backend rapier({opt})"));
+        match (dexl_lang::check_source("hold.dex", &src), want) {
+            (Ok(p), Some(w)) => assert_eq!(p.settings.rapier.fingers, w),
+            (Err(d), None) => assert!(
+                d.codes()
+                    .iter()
+                    .all(|c| *c == "dexl::arg::value" || *c == "dexl::arg::unknown"),
+                "{:?}",
+                d.codes()
+            ),
+            (r, w) => panic!("{opt}: {:?} for {w:?}", r.map(|p| p.settings.rapier)),
+        }
+    }
+}
+
+/// The peg of `rapier_hold.dex` with the fingers as multibody chains: the run
+/// builds the chains and measures the joints (positions, velocities and applied
+/// torques in the trace, every torque within the Karlsruhe hand's 1 N·m), but the
+/// chains do not yet hold the peg: it turns past the 5° tolerance within the
+/// first steps after the settle (docs/running.md "The fingers as chains"), and the
+/// run ends with `dexl::run::off_plan`.
+#[test]
+fn chain_fingers_measure_their_joints_but_do_not_yet_hold_the_peg() {
+    let path = format!(
+        "{}/tests/scripts/run/rapier_hold.dex",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("use backend rapier", "use backend rapier(fingers = chains)");
+    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
+    let mut sink = Keep::default();
+    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    let e = r.error.expect("the chains lose the peg");
+    assert_eq!(e.code.as_str(), "dexl::run::off_plan", "{}", e.message);
+    let measured: Vec<_> = sink
+        .records
+        .iter()
+        .flat_map(|rec| rec.fingers.iter())
+        .filter(|f| !f.tau.is_empty())
+        .collect();
+    assert!(!measured.is_empty(), "no measured joints in the trace");
+    for f in measured {
+        assert_eq!((f.q.len(), f.qdot.len(), f.tau.len()), (3, 3, 3));
+        assert!(f.tau.iter().all(|t| t.abs() <= 1.0 + 1e-12), "{:?}", f.tau);
+    }
+}

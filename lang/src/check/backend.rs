@@ -1,6 +1,7 @@
 //! Checking of backend options: `use backend styx(controller = …, gains = …,
 //! update_rate = …, control_rate = …, radius_estimate = …, internal = …,
-//! design_mu = …, min_squeeze = …)` into [`StyxSettings`] (Murray 1989 §3–4).
+//! design_mu = …, min_squeeze = …)` into [`StyxSettings`] (Murray 1989 §3–4), and
+//! `use backend rapier(fingers = tips | chains)` into [`RapierSettings`].
 
 use super::Checker;
 use crate::ast::*;
@@ -19,6 +20,9 @@ pub(super) const STYX_OPTIONS: &[&str] = &[
     "design_mu",
     "min_squeeze",
 ];
+
+/// The options `use backend rapier(…)` takes.
+pub(super) const RAPIER_OPTIONS: &[&str] = &["fingers"];
 
 /// The largest loop rate accepted (Hz): a 10 kHz loop is beyond any hardware of
 /// the paper and would make a 10 s run a hundred thousand control ticks.
@@ -90,7 +94,7 @@ impl Checker {
             inner.extend(self.stmt(st));
         }
         self.with_open = None;
-        let Some((backend, styx)) = chosen else {
+        let Some((backend, (styx, rapier))) = chosen else {
             return Vec::new();
         };
         let sp = self.sp(span);
@@ -98,6 +102,7 @@ impl Checker {
         out.push(Statement::With {
             backend,
             styx: Box::new(styx),
+            rapier,
             span: sp,
         });
         out.extend(inner);
@@ -105,15 +110,30 @@ impl Checker {
         out
     }
 
-    /// The options of `use backend NAME(…)`: the Styx settings for `styx`; every
-    /// other backend takes none. `None` when an option is wrong (reported).
+    /// The options of `use backend NAME(…)`: the Styx settings for `styx`, the
+    /// rapier settings for `rapier`; the kinematic backend takes none. `None` when
+    /// an option is wrong (reported).
     pub(super) fn backend_options(
         &mut self,
         backend: Backend,
         name: &Name,
         opts: &[Arg],
         opts_span: Option<Sp>,
-    ) -> Option<StyxSettings> {
+    ) -> Option<(StyxSettings, RapierSettings)> {
+        if backend == Backend::Rapier {
+            let errors = self.diags.len();
+            let bound = self.bind_args(opts, RAPIER_OPTIONS, "the rapier backend");
+            let mut r = RapierSettings::default();
+            if let Some(e) = bound.get("fingers") {
+                let names: Vec<&str> = RapierFingers::ALL.iter().map(|(_, n)| *n).collect();
+                if let Some(w) = self.word(e, &names, "rapier finger model") {
+                    if let Some((f, _)) = RapierFingers::ALL.iter().find(|(_, n)| *n == w) {
+                        r.fingers = *f;
+                    }
+                }
+            }
+            return (self.diags.len() == errors).then_some((StyxSettings::default(), r));
+        }
         if backend != Backend::Styx {
             if let Some(osp) = opts_span {
                 let d = Diagnostic::new(
@@ -123,14 +143,14 @@ impl Checker {
                 )
                 .label("no options here")
                 .help(format!(
-                    "write `use backend {}`; only `styx` takes options ({})",
+                    "write `use backend {}`; `styx` takes options ({}), `rapier` takes `fingers`",
                     name.text,
                     STYX_OPTIONS.join(", ")
                 ));
                 self.err(d);
                 return None;
             }
-            return Some(StyxSettings::default());
+            return Some((StyxSettings::default(), RapierSettings::default()));
         }
         let what = "the styx backend";
         let bound = self.bind_args(opts, STYX_OPTIONS, what);
@@ -260,6 +280,6 @@ impl Checker {
         if minimum {
             s.internal = StyxInternal::Minimum { design_mu, min_n };
         }
-        (self.diags.len() == errors).then_some(s)
+        (self.diags.len() == errors).then_some((s, RapierSettings::default()))
     }
 }

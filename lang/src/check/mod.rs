@@ -408,9 +408,10 @@ impl Checker {
                 let Some(b) = self.backend_named(name) else {
                     return;
                 };
-                if let Some(styx) = self.backend_options(b, name, opts, opts_span) {
+                if let Some((styx, rapier)) = self.backend_options(b, name, opts, opts_span) {
                     self.prog.settings.backend = b;
                     self.prog.settings.styx = styx;
+                    self.prog.settings.rapier = rapier;
                 }
             }
             k => {

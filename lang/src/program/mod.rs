@@ -119,6 +119,9 @@ pub struct Settings {
     /// The Styx backend's settings (`use backend styx(…)`, Murray 1989 §4).
     #[serde(default)]
     pub styx: StyxSettings,
+    /// The rapier backend's settings (`use backend rapier(…)`).
+    #[serde(default)]
+    pub rapier: RapierSettings,
 }
 
 impl Default for Settings {
@@ -128,8 +131,36 @@ impl Default for Settings {
             backend: Backend::Kinematic,
             gravity_m_s2: [0.0, 0.0, -9.81],
             styx: StyxSettings::default(),
+            rapier: RapierSettings::default(),
         }
     }
+}
+
+/// `use backend rapier(fingers = …)`: how the rapier backend models a finger of
+/// the hand (docs/running.md "The physical model").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RapierSettings {
+    /// The finger model (default: a force-controlled ball at the tip).
+    pub fingers: RapierFingers,
+}
+
+/// The rapier backend's finger models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RapierFingers {
+    /// Each finger a force-controlled ball at its tip, its joint torques checked.
+    #[default]
+    Tips,
+    /// Each finger a torque-controlled multibody chain of the hand's links (not yet
+    /// able to hold the peg: docs/running.md "The fingers as chains").
+    Chains,
+}
+
+impl RapierFingers {
+    /// Both, with their script names.
+    pub const ALL: [(RapierFingers, &'static str); 2] = [
+        (RapierFingers::Tips, "tips"),
+        (RapierFingers::Chains, "chains"),
+    ];
 }
 
 /// The world a program runs on (docs/design.md §5).

@@ -35,6 +35,8 @@ pub enum Statement {
         /// Its Styx settings (the defaults on another backend; boxed: they are
         /// larger than every other statement).
         styx: Box<super::StyxSettings>,
+        /// Its rapier settings (the defaults on another backend).
+        rapier: super::RapierSettings,
         /// Span of the whole block.
         span: Span,
     },

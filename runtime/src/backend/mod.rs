@@ -18,6 +18,7 @@
 pub mod fixtures;
 pub mod kinematic;
 pub mod rapier;
+pub mod rapier_chains;
 pub mod rapier_manifolds;
 pub mod styx;
 
@@ -165,6 +166,9 @@ pub struct JointSensor {
     pub q: Vec<f64>,
     /// Joint velocities.
     pub qdot: Vec<f64>,
+    /// Joint torques applied in the step (N·m or N); empty when the backend does
+    /// not drive the joints (only rapier's chains do).
+    pub tau: Vec<f64>,
 }
 
 /// What a backend sensed at the end of a step: the value stop conditions read.
@@ -241,6 +245,10 @@ pub enum BackendError {
         finger: usize,
         /// Steps in a row at the limit.
         steps: usize,
+        /// Index of the joint most over its limit in the last step.
+        joint: usize,
+        /// By how much the torque asked of it exceeded its limit (N·m or N).
+        excess: f64,
     },
     /// A contact of the plant lost: its force pulled (the tip left the object) or
     /// stayed outside its friction cone for `ticks` control ticks.
@@ -275,10 +283,17 @@ impl std::fmt::Display for BackendError {
                 write!(f, "the {backend} backend failed at t = {t} s: {reason}")
             }
             BackendError::Unsupported { reason, .. } => f.write_str(reason),
-            BackendError::Saturated { t, finger, steps } => write!(
+            BackendError::Saturated {
+                t,
+                finger,
+                steps,
+                joint,
+                excess,
+            } => write!(
                 f,
-                "finger {} stayed at its joint torque limits for {steps} steps (until t = {t:.4} s)",
-                finger + 1
+                "finger {} stayed at its joint torque limits for {steps} steps (until t = {t:.4} s): joint {} asked for {excess:.4} N·m (N) more than its limit",
+                finger + 1,
+                joint + 1
             ),
             BackendError::ContactLost {
                 t,
@@ -375,13 +390,20 @@ pub use dexl_lang::program::Backend as Choice;
 
 /// Builds the chosen backend from the world as a move begins.
 pub fn build(choice: Choice, world: &World) -> Result<Box<dyn Backend>, BackendError> {
-    build_with(choice, &dexl_lang::program::StyxSettings::default(), world)
+    build_with(
+        choice,
+        &dexl_lang::program::StyxSettings::default(),
+        &dexl_lang::program::RapierSettings::default(),
+        world,
+    )
 }
 
-/// [`build`] with the Styx backend's settings (`use backend styx(…)`).
+/// [`build`] with the Styx and rapier backends' settings (`use backend styx(…)`,
+/// `use backend rapier(…)`).
 pub fn build_with(
     choice: Choice,
     styx: &dexl_lang::program::StyxSettings,
+    rapier_settings: &dexl_lang::program::RapierSettings,
     world: &World,
 ) -> Result<Box<dyn Backend>, BackendError> {
     if !choice.available() {
@@ -392,7 +414,16 @@ pub fn build_with(
     match choice {
         Choice::Kinematic => Ok(Box::new(kinematic::KinematicBackend::from_world(world))),
         Choice::Styx => Ok(Box::new(styx::StyxBackend::from_world_with(world, styx)?)),
-        Choice::Rapier => Ok(Box::new(rapier::RapierBackend::from_world(world)?)),
+        Choice::Rapier => Ok(Box::new(rapier::RapierBackend::with_params(
+            world,
+            rapier::RapierParams {
+                fingers: match rapier_settings.fingers {
+                    dexl_lang::program::RapierFingers::Tips => rapier::Fingers::Tips,
+                    dexl_lang::program::RapierFingers::Chains => rapier::Fingers::Chains,
+                },
+                ..rapier::RapierParams::default()
+            },
+        )?)),
     }
 }
 

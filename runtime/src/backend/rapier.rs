@@ -40,6 +40,7 @@ use rapier3d_f64::prelude::{
     RigidBodyHandle, RigidBodyType, SharedShape, SpringCoefficients,
 };
 
+use super::rapier_chains::{self, Chain};
 use super::{
     Backend, BackendError, BackendKind, ContactSensor, JointSensor, Sensors, Settle, StepCommand,
     World,
@@ -81,6 +82,18 @@ pub struct RapierParams {
     /// Time constant of the sliding-speed filter (s): a contact slips when it slides
     /// for several of these, not on one step's transient.
     pub slip_s: f64,
+    /// How a finger of the hand is modelled.
+    pub fingers: Fingers,
+}
+
+/// How the rapier backend models a finger of the hand (a contact without a finger
+/// is always a force-controlled ball).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fingers {
+    /// A force-controlled ball at the fingertip, its torques τ = J_pᵀ F checked.
+    Tips,
+    /// A torque-controlled multibody chain of the hand's links (`rapier_chains`).
+    Chains,
 }
 
 impl Default for RapierParams {
@@ -99,6 +112,7 @@ impl Default for RapierParams {
             release_s: 0.03,
             slip_speed: 1e-3,
             slip_s: 0.005,
+            fingers: Fingers::Tips,
         }
     }
 }
@@ -122,6 +136,10 @@ struct Tip {
     applied: Vector3<f64>,
     /// Steps in a row at a torque limit.
     saturated: usize,
+    /// The joint most over its limit in the last saturated step and by how much.
+    worst: (usize, f64),
+    /// The finger's multibody chain (an index into `chains`), when it has one.
+    chain: Option<usize>,
 }
 
 /// The rapier world.
@@ -132,6 +150,7 @@ pub struct RapierBackend {
     object_collider: ColliderHandle,
     fixtures: Vec<ColliderHandle>,
     tips: Vec<Tip>,
+    chains: Vec<Chain>,
     hand: Option<HandModel>,
     gravity: Vector3<f64>,
     dt: f64,
@@ -162,6 +181,10 @@ fn from_rapier(p: &RPose) -> Pose {
     )
 }
 
+fn xd_of(p: &Pose) -> Vector3<f64> {
+    p.translation.vector
+}
+
 fn finite(p: &Pose) -> bool {
     p.translation.vector.iter().all(|x| x.is_finite())
         && p.rotation.coords.iter().all(|x| x.is_finite())
@@ -189,7 +212,7 @@ fn give_back(cmd: &StepCommand<'_>, com: &Vector3<f64>, w: &Vector6<f64>) -> Vec
 }
 
 /// The points of a manifold the solver used this step (the others keep stale impulses).
-fn solved(
+pub(super) fn solved(
     m: &rapier3d_f64::geometry::ContactManifold,
 ) -> impl Iterator<Item = &rapier3d_f64::parry::query::TrackedContact<rapier3d_f64::geometry::ContactData>>
 {
@@ -293,6 +316,7 @@ impl RapierBackend {
         }
         let inv = o.pose.inverse();
         let mut tips = Vec::new();
+        let mut chains: Vec<Chain> = Vec::new();
         for c in &world.contacts {
             let radius = match (&world.hand, c.finger) {
                 (Some(h), Some(fi)) => h.model.fingers()[fi].tip.radius,
@@ -308,6 +332,51 @@ impl RapierBackend {
                 }
                 _ => UnitQuaternion::identity(),
             };
+            let tip_collider = || {
+                ColliderBuilder::new(SharedShape::ball(radius))
+                    .density(0.0)
+                    .friction(c.mu)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        TIPS,
+                        OBJECT,
+                        InteractionTestMode::And,
+                    ))
+            };
+            if let (Fingers::Chains, Some(h), Some(fi)) = (params.fingers, &world.hand, c.finger) {
+                let fm = &h.model.fingers()[fi];
+                let q = h.q.get(fi).filter(|q| q.len() == fm.dof());
+                let (Some(q), true, false) =
+                    (q, radius > 0.0, chains.iter().any(|ch| ch.finger == fi))
+                else {
+                    return Err(BackendError::Unsupported {
+                        reason: format!(
+                            "finger `{}` cannot be a multibody chain: it needs a fingertip radius, its joint positions and one contact of its own",
+                            fm.name
+                        ),
+                        help: "give the finger a hemispherical tip and one contact, or run with `use backend rapier(fingers = tips)`".into(),
+                    });
+                };
+                let (ch, collider) = Chain::build(&mut pw, fi, fm, q, tip_collider())?;
+                let body = *ch.links.last().expect("a finger has joints");
+                let turned = rapier_chains::tip_rotation(&ch, q);
+                tips.push(Tip {
+                    body,
+                    collider,
+                    finger: c.finger,
+                    centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
+                    rot_obj: inv.rotation * turned,
+                    sliding: 0.0,
+                    vel_before: Vector3::zeros(),
+                    applied: Vector3::zeros(),
+                    saturated: 0,
+                    worst: (0, 0.0),
+                    chain: Some(chains.len()),
+                });
+                chains.push(ch);
+                continue;
+            }
             let body = pw.insert_body(
                 RigidBodyBuilder::dynamic()
                     .pose(to_parry(&Pose::from_parts(
@@ -325,19 +394,7 @@ impl RapierBackend {
                     .gyroscopic_forces_enabled(false)
                     .can_sleep(false),
             );
-            let collider = pw.insert_collider(
-                ColliderBuilder::new(SharedShape::ball(radius))
-                    .density(0.0)
-                    .friction(c.mu)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(0.0)
-                    .collision_groups(InteractionGroups::new(
-                        TIPS,
-                        OBJECT,
-                        InteractionTestMode::And,
-                    )),
-                Some(body),
-            );
+            let collider = pw.insert_collider(tip_collider(), Some(body));
             tips.push(Tip {
                 body,
                 collider,
@@ -348,6 +405,8 @@ impl RapierBackend {
                 vel_before: Vector3::zeros(),
                 applied: Vector3::zeros(),
                 saturated: 0,
+                worst: (0, 0.0),
+                chain: None,
             });
         }
         Ok(Self {
@@ -357,6 +416,7 @@ impl RapierBackend {
             object_collider,
             fixtures,
             tips,
+            chains,
             hand: world.hand.as_ref().map(|h| h.model.clone()),
             gravity: world.gravity,
             dt: world.dt,
@@ -389,6 +449,43 @@ impl RapierBackend {
                 Translation3::from((pose * nalgebra::Point3::from(tip.centre_obj)).coords),
                 pose.rotation * tip.rot_obj,
             );
+            let extra = self
+                .give_back
+                .get(i)
+                .copied()
+                .unwrap_or_else(Vector3::zeros);
+            if let (Some(ci), Some(fi)) = (tip.chain, tip.finger) {
+                let ch = &mut self.chains[ci];
+                let n = ch.model.dof();
+                let (q_plan, qd_plan, tau_plan) = match cmd.joints.get(fi) {
+                    Some(j) if j.q.len() == n && j.qdot.len() == n => (
+                        nalgebra::DVector::from_column_slice(&j.q),
+                        nalgebra::DVector::from_column_slice(&j.qdot),
+                        j.tau.as_slice(),
+                    ),
+                    _ => {
+                        let (q, _) = ch.state(&self.world);
+                        (q, nalgebra::DVector::zeros(n), &[][..])
+                    }
+                };
+                // The tip's place on the commanded object less its place on the
+                // planned one: zero but in a compliant move and the settle.
+                let planned = cmd.object_pose * nalgebra::Point3::from(tip.centre_obj);
+                let dq = ch.joint_shift(&q_plan, &(xd_of(&goal) - planned.coords));
+                ch.drive(
+                    &mut self.world,
+                    &q_plan,
+                    &qd_plan,
+                    tau_plan,
+                    &dq,
+                    &extra,
+                    &self.gravity,
+                    h,
+                );
+                tip.saturated = ch.saturated;
+                tip.worst = ch.worst;
+                continue;
+            }
             let rb = &mut self.world.bodies[tip.body];
             let x = nv(rb.translation());
             let v = nv(rb.linvel());
@@ -400,12 +497,7 @@ impl RapierBackend {
             let now = UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z));
             let turn = (goal.rotation * now.inverse()).scaled_axis() / h;
             rb.set_angvel(rv(&turn), true);
-            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force)
-                + self
-                    .give_back
-                    .get(i)
-                    .copied()
-                    .unwrap_or_else(Vector3::zeros);
+            let target = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| c.force) + extra;
             let mut f =
                 target + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
             let mut at_limit = false;
@@ -419,14 +511,17 @@ impl RapierBackend {
                     let q = nalgebra::DVector::from_column_slice(&j.q);
                     if let Ok(jac) = point_jacobian(fm, &q, &Vector3::zeros()) {
                         let tau = jac.tr_mul(&f);
-                        let s = tau
-                            .iter()
-                            .zip(fm.joints.iter())
-                            .map(|(t, jt)| t.abs() / jt.effort_max)
-                            .fold(0.0, f64::max);
+                        let (mut s, mut worst) = (0.0, (0, 0.0));
+                        for (k, (t, jt)) in tau.iter().zip(fm.joints.iter()).enumerate() {
+                            if t.abs() / jt.effort_max > s {
+                                s = t.abs() / jt.effort_max;
+                                worst = (k, t.abs() - jt.effort_max);
+                            }
+                        }
                         if s > 1.0 {
                             f /= s;
                             at_limit = true;
+                            tip.worst = worst;
                         }
                     }
                 }
@@ -494,15 +589,26 @@ impl RapierBackend {
     fn tip_stiffness(&self, com: &Vector3<f64>) -> Matrix6<f64> {
         let mut kf = Matrix6::zeros();
         for tip in &self.tips {
-            let r = nv(self.world.bodies[tip.body].translation()) - com;
-            let rx = r.cross_matrix() * self.params.kp;
+            let (centre, kt) = match tip.chain {
+                Some(ci) => {
+                    let ch = &self.chains[ci];
+                    let (q, _) = ch.state(&self.world);
+                    (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q))
+                }
+                None => (
+                    nv(self.world.bodies[tip.body].translation()),
+                    Matrix3::identity() * self.params.kp,
+                ),
+            };
+            // The tip's spring K_t at r from the centre of mass, as an object
+            // stiffness: [K_t, −K_t [r]×; [r]× K_t, −[r]× K_t [r]×].
+            let r = centre - com;
+            let rx = r.cross_matrix();
             let mut k = Matrix6::zeros();
-            k.fixed_view_mut::<3, 3>(0, 0)
-                .copy_from(&(Matrix3::identity() * self.params.kp));
-            k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-rx);
-            k.fixed_view_mut::<3, 3>(3, 0).copy_from(&rx);
-            k.fixed_view_mut::<3, 3>(3, 3)
-                .copy_from(&(-r.cross_matrix() * rx));
+            k.fixed_view_mut::<3, 3>(0, 0).copy_from(&kt);
+            k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-(kt * rx));
+            k.fixed_view_mut::<3, 3>(3, 0).copy_from(&(rx * kt));
+            k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-(rx * kt) * rx));
             kf += k;
         }
         kf
@@ -558,16 +664,18 @@ impl RapierBackend {
         for i in 0..self.tips.len() {
             let tip = &self.tips[i];
             let rb = &self.world.bodies[tip.body];
-            let vt = nv(rb.linvel());
-            let wt = nv(rb.angvel());
             let xt = nv(rb.translation());
-            // Momentum balance of the tip: what the object pushed on it, reversed.
-            let force = tip.applied + self.gravity * self.params.tip_mass
-                - (vt - tip.vel_before) * (self.params.tip_mass / dt);
+            // Momentum balance of a ball tip: what the object pushed on it, reversed.
+            // A chain's tip: the manifold's impulses.
+            let mut force = tip.applied + self.gravity * self.params.tip_mass
+                - (nv(rb.linvel()) - tip.vel_before) * (self.params.tip_mass / dt);
             let mut normal_n = 0.0;
             let mut normal = Vector3::zeros();
             let mut point = None;
-            if let Some(pair) = self
+            if tip.chain.is_some() {
+                (force, normal_n, normal, point) =
+                    rapier_chains::tip_force(&self.world, tip.collider, self.object_collider, dt);
+            } else if let Some(pair) = self
                 .world
                 .narrow_phase
                 .contact_pair(tip.collider, self.object_collider)
@@ -592,7 +700,7 @@ impl RapierBackend {
             let tangential = force - n * force.dot(&n);
             let cp = point.unwrap_or(xt);
             let v_obj = v + w.cross(&(cp - com));
-            let rel = vt + wt.cross(&(cp - xt)) - v_obj;
+            let rel = nv(rb.velocity_at_point(rv(&cp))) - v_obj;
             let slip_velocity = rel - n * rel.dot(&n);
             // Slip is sustained sliding: the sliding speed filtered over `slip_s`
             // above `slip_speed` (one step's transient is not a slip).
@@ -646,14 +754,24 @@ impl RapierBackend {
         }
         let env = fixture_wrenches.iter().fold(Wrench::zero(), |a, b| a + *b);
         self.env = env;
-        let joints = cmd
+        // A chain's joints as measured; the others as commanded.
+        let mut joints: Vec<JointSensor> = cmd
             .joints
             .iter()
             .map(|j| JointSensor {
                 q: j.q.clone(),
                 qdot: j.qdot.clone(),
+                tau: Vec::new(),
             })
             .collect();
+        for ch in &self.chains {
+            if let Some(j) = joints.get_mut(ch.finger) {
+                let (q, qd) = ch.state(&self.world);
+                j.q = q.iter().copied().collect();
+                j.qdot = qd.iter().copied().collect();
+                j.tau = ch.tau.iter().copied().collect();
+            }
+        }
         Sensors {
             t: self.t,
             object_pose: pose,
@@ -677,6 +795,8 @@ impl RapierBackend {
             t: self.t,
             finger: tip.finger.unwrap_or(0),
             steps: tip.saturated,
+            joint: tip.worst.0,
+            excess: tip.worst.1,
         })
     }
 }

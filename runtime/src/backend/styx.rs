@@ -419,6 +419,7 @@ impl Backend for StyxBackend {
             .map(|i| JointSensor {
                 q: vec![q[2 * i], q[2 * i + 1]],
                 qdot: Vec::new(),
+                tau: Vec::new(),
             })
             .collect();
         Ok(Sensors {

@@ -6,7 +6,8 @@
 //! velocities and kinematics workspace. One algorithm per file:
 //! [`kinematics`] (FK), [`jacobian`] (spatial, body and point Jacobians),
 //! [`ik`] (damped least squares with limits), [`dynamics`] (RNEA, CRBA);
-//! [`presets`] holds the papers' hands (`karlsruhe`, `styx`, `barkat`).
+//! [`presets`] holds the papers' hands (`karlsruhe`, `styx`, `barkat`); [`servo`] the
+//! joint gains and default link masses a physics backend drives a finger with.
 
 pub mod dynamics;
 pub mod ik;
@@ -14,6 +15,7 @@ pub mod jacobian;
 pub mod kinematics;
 mod model;
 pub mod presets;
+pub mod servo;
 #[cfg(test)]
 mod testutil;
 

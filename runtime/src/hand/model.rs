@@ -275,6 +275,9 @@ pub struct Joint {
     /// Reflected rotor inertia added to the diagonal of the mass matrix
     /// (kg·m² or kg), Pinocchio's `armature`.
     pub armature: f64,
+    /// Servo gains of a physics backend's joint PD; `None`: the default of
+    /// [`servo`](super::servo).
+    pub gains: Option<super::servo::JointGains>,
 }
 
 impl Joint {
@@ -289,6 +292,7 @@ impl Joint {
             effort_max: tau_max,
             inertia: LinkInertia::zero(),
             armature: 0.0,
+            gains: None,
         }
     }
 

@@ -314,7 +314,12 @@ impl Interpreter {
                             rep.expects.push(o)
                         }),
                         Statement::Load(l) => self.load(l),
-                        Statement::With { backend, styx, .. } => self.begin_with(*backend, **styx),
+                        Statement::With {
+                            backend,
+                            styx,
+                            rapier,
+                            ..
+                        } => self.begin_with(*backend, **styx, *rapier),
                         Statement::EndWith { .. } => self.end_with(),
                     }
                 }

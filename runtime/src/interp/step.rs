@@ -127,8 +127,13 @@ impl Interpreter {
         // from the world as each move begins.
         let backend = match self.live.take() {
             Some((gi, b)) if gi == m.grasp.index() => b,
-            _ => backend::build_with(self.backend(), &self.styx_settings(), &self.world(m))
-                .map_err(|e| backend_error(e, m.span))?,
+            _ => backend::build_with(
+                self.backend(),
+                &self.styx_settings(),
+                &self.rapier_settings(),
+                &self.world(m),
+            )
+            .map_err(|e| backend_error(e, m.span))?,
         };
         let settled_before = backend.settle().is_some();
         let physical = backend.is_physical();
@@ -606,6 +611,12 @@ impl Interpreter {
         let ext = Wrench::new(pose.rotation * w.force, pose.rotation * w.moment);
         let q = pose.rotation.quaternion();
         let hand = self.active_hand();
+        // A finger's joints as the backend measured them, where it simulates them.
+        let measured_joint = |finger: Option<usize>| {
+            sensed
+                .and_then(|s| s.joints.get(finger?))
+                .filter(|j| !j.tau.is_empty())
+        };
         let fingers = g
             .map(|g| {
                 g.contacts
@@ -613,10 +624,13 @@ impl Interpreter {
                     .enumerate()
                     .map(|(i, c)| FingerRecord {
                         name: c.name.clone(),
-                        q: match (hand, c.finger) {
-                            (Some(h), Some(fi)) => h.state.q[fi].iter().copied().collect(),
+                        q: match (hand, c.finger, measured_joint(c.finger)) {
+                            (_, _, Some(j)) => j.q.clone(),
+                            (Some(h), Some(fi), None) => h.state.q[fi].iter().copied().collect(),
                             _ => Vec::new(),
                         },
+                        qdot: measured_joint(c.finger).map_or_else(Vec::new, |j| j.qdot.clone()),
+                        tau: measured_joint(c.finger).map_or_else(Vec::new, |j| j.tau.clone()),
                         tip_point: c.tip_point.into(),
                         object_point: c.world_point.into(),
                         normal: c.world_normal.into(),

@@ -12,8 +12,16 @@ use std::path::Path;
 pub struct FingerRecord {
     /// Finger name.
     pub name: String,
-    /// Joint positions (rad, or m for prismatic joints).
+    /// Joint positions (rad, or m for prismatic joints): measured where the
+    /// backend simulates the finger's joints (docs/trace.md).
     pub q: Vec<f64>,
+    /// Measured joint velocities (rad/s or m/s); absent where the joints are not
+    /// simulated.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub qdot: Vec<f64>,
+    /// Joint torques applied (N·m or N); absent where the joints are not simulated.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tau: Vec<f64>,
     /// Contact point on the fingertip surface, from forward kinematics (m).
     pub tip_point: [f64; 3],
     /// Contact point on the object surface, from the object pose and η_o (m).
@@ -168,6 +176,12 @@ impl<W: Write> StreamSink<W> {
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
             }
+            for (i, _) in f.qdot.iter().enumerate() {
+                h.push(format!("{n}.qdot{}", i + 1));
+            }
+            for (i, _) in f.tau.iter().enumerate() {
+                h.push(format!("{n}.tau{}", i + 1));
+            }
             for key in [
                 "tip",
                 "obj",
@@ -199,6 +213,8 @@ impl<W: Write> StreamSink<W> {
         v.extend(r.external_moment.iter().map(|x| fmt_f(*x)));
         for f in &r.fingers {
             v.extend(f.q.iter().map(|x| fmt_f(*x)));
+            v.extend(f.qdot.iter().map(|x| fmt_f(*x)));
+            v.extend(f.tau.iter().map(|x| fmt_f(*x)));
             for a in [
                 f.tip_point,
                 f.object_point,
@@ -280,6 +296,8 @@ mod tests {
             fingers: vec![FingerRecord {
                 name: "f1".into(),
                 q: vec![0.1, 0.2, 0.3],
+                qdot: Vec::new(),
+                tau: Vec::new(),
                 tip_point: [0.006, 0.0, -0.14],
                 object_point: [0.006, 0.0, -0.14],
                 normal: [1.0, 0.0, 0.0],

@@ -12,7 +12,7 @@ use super::error::RunError;
 use super::grasp::HandRuntime;
 use super::run::Interpreter;
 use crate::math::{Pose, Wrench};
-use dexl_lang::program::{Backend, Statement, StyxSettings};
+use dexl_lang::program::{Backend, RapierSettings, Statement, StyxSettings};
 use dexl_lang::run_error::RunCode;
 use serde_json::{json, Value};
 
@@ -33,6 +33,7 @@ pub(super) fn ends_trial(e: &RunError) -> bool {
 pub(super) struct Trial {
     pub(super) backend: Backend,
     pub(super) styx: StyxSettings,
+    pub(super) rapier: RapierSettings,
     poses: Vec<Pose>,
     loads: Vec<Wrench>,
     hands: Vec<Option<HandRuntime>>,
@@ -47,15 +48,24 @@ impl Interpreter {
             .map_or(self.program.settings.styx, |t| t.styx)
     }
 
+    /// The rapier settings the next move runs with: its block's, else the program's.
+    pub(super) fn rapier_settings(&self) -> RapierSettings {
+        self.trial
+            .as_ref()
+            .map_or(self.program.settings.rapier, |t| t.rapier)
+    }
+
     /// Enters a `with backend` block: the world as it is now is kept for its end.
     pub(super) fn begin_with(
         &mut self,
         backend: Backend,
         styx: StyxSettings,
+        rapier: RapierSettings,
     ) -> Result<(), RunError> {
         self.trial = Some(Trial {
             backend,
             styx,
+            rapier,
             poses: self.poses.clone(),
             loads: self.loads.clone(),
             hands: self.hands.clone(),

@@ -1,0 +1,447 @@
+//! The rapier backend's fingers as multibody chains (docs/running.md "The physical
+//! model", "The fingers"): each finger of the hand a rapier multibody rooted at a
+//! fixed body at its base, one link body per joint with the link's mass, centre of
+//! mass and inertia ([`servo::with_default_masses`] where the hand gives none), one
+//! revolute or prismatic multibody joint per joint with the hand's axis and limits,
+//! and the fingertip a ball collider of the hand's tip radius on the last link.
+//!
+//! Joints are torque-controlled: each step
+//! τ = τ_plan + RNEA(q_d, q̇_d, q̈_d) + K_p (q_d − q) + K_d (q̇_d − q̇), saturated at
+//! each joint's torque limit, where τ_plan = Jᵀ f_planned is the interpreter's (the
+//! planned contact forces at the planned contact points), q_d and q̇_d the plan's
+//! joint trajectory (q̈_d its difference quotient), the RNEA the hand's
+//! ([`rnea`]: gravity and the links' own dynamics as feed-forward) and the gains
+//! the hand's ([`servo::gains`]). Multibody joints have no torque setter: a joint
+//! torque is applied as equal and opposite torques on the two links it joins (a
+//! prismatic joint's force as equal and opposite forces at the child's centre of
+//! mass), which is exact. Rapier's default joint damping is removed (its PD is the
+//! only damping), the hand's armature is the multibody's.
+//!
+//! Measured: the joint positions and velocities are the multibody's coordinates;
+//! the applied torques are the saturated τ; the fingertip's force on the object is
+//! read from the tip–object manifold, the step's total normal impulse and total
+//! friction impulse (the solver's tangent impulses in its own tangent basis, which
+//! is a function of the normal, rebuilt here) per dt.
+
+use nalgebra::{DVector, Matrix3, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::math::Vector as RVec;
+use rapier3d_f64::prelude::{
+    ColliderBuilder, ColliderHandle, GenericJointBuilder, JointAxesMask, JointAxis, MassProperties,
+    MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+};
+
+use super::BackendError;
+use crate::geometry::to_parry;
+use crate::hand::kinematics::chain;
+use crate::hand::servo::{self, JointGains};
+use crate::hand::{point_jacobian, rnea, FingerModel, JointKind};
+use crate::math::Pose;
+
+/// Smallest principal inertia of a link body (kg·m² per kg of its mass): a thin
+/// rod has none about its own axis, which the multibody cannot invert.
+const MIN_GYRATION_M2: f64 = 1e-6;
+
+/// One finger as a multibody.
+pub(super) struct Chain {
+    /// The finger's index in the hand.
+    pub(super) finger: usize,
+    /// The finger as simulated (masses filled in): the RNEA's model.
+    pub(super) model: FingerModel,
+    /// Its joint gains.
+    pub(super) gains: Vec<JointGains>,
+    /// Link bodies, base outwards.
+    pub(super) links: Vec<RigidBodyHandle>,
+    joints: Vec<MultibodyJointHandle>,
+    /// Joint positions at which the chain was built: its coordinates' origin.
+    q0: DVector<f64>,
+    /// Torques applied in the last step (N·m or N).
+    pub(super) tau: DVector<f64>,
+    /// The plan's joint velocities of the last step, for q̈_d.
+    qd_plan_prev: Option<DVector<f64>>,
+    /// Steps in a row with a joint at its torque limit.
+    pub(super) saturated: usize,
+    /// The joint most over its limit in the last saturated step, and by how much
+    /// the torque asked for exceeded it (N·m or N).
+    pub(super) worst: (usize, f64),
+}
+
+fn rv(v: &Vector3<f64>) -> RVec {
+    RVec::new(v.x, v.y, v.z)
+}
+
+fn nv(v: RVec) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// The rotation that takes +x to `axis` (a unit vector).
+fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+    })
+}
+
+/// The motion of a joint along or about +x.
+fn along_x(kind: JointKind, q: f64) -> Pose {
+    match kind {
+        JointKind::Revolute => Pose::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), q),
+        ),
+        JointKind::Prismatic => Pose::translation(q, 0.0, 0.0),
+    }
+}
+
+impl Chain {
+    /// Builds finger `finger` of the hand at joint positions `q` into `pw`, its
+    /// fingertip the collider `tip` on the last link; returns the chain and the
+    /// tip's collider.
+    pub(super) fn build(
+        pw: &mut PhysicsWorld,
+        finger: usize,
+        fm: &FingerModel,
+        q: &DVector<f64>,
+        tip: ColliderBuilder,
+    ) -> Result<(Self, ColliderHandle), BackendError> {
+        let mut model = servo::with_default_masses(fm);
+        for j in &mut model.joints {
+            let floor = j.inertia.mass * MIN_GYRATION_M2;
+            j.inertia.inertia += Matrix3::identity() * floor;
+        }
+        let gains = servo::gains(&model);
+        let k = chain(&model, q);
+        let base = pw.insert_body(RigidBodyBuilder::fixed().pose(to_parry(&model.base)));
+        let mut parent = base;
+        let mut links = Vec::with_capacity(model.dof());
+        let mut joints = Vec::with_capacity(model.dof());
+        for (i, j) in model.joints.iter().enumerate() {
+            let li = &j.inertia;
+            let body = pw.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(to_parry(&k.links[i]))
+                    .additional_mass_properties(MassProperties::with_inertia_matrix(
+                        rv(&li.com),
+                        li.mass,
+                        rapier3d_f64::math::Matrix::from_cols(
+                            rv(&li.inertia.column(0).into()),
+                            rv(&li.inertia.column(1).into()),
+                            rv(&li.inertia.column(2).into()),
+                        ),
+                    ))
+                    .can_sleep(false),
+            );
+            let ra = x_to(&j.axis);
+            let ra_pose = Pose::from_parts(Translation3::identity(), ra);
+            let frame1 = j.offset * ra_pose * along_x(j.kind, q[i]);
+            let (mask, axis) = match j.kind {
+                JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+                JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+            };
+            let mut joint = GenericJointBuilder::new(mask)
+                .local_frame1(to_parry(&frame1))
+                .local_frame2(to_parry(&ra_pose));
+            if j.limits.lo.is_finite() && j.limits.hi.is_finite() {
+                joint = joint.limits(axis, [j.limits.lo - q[i], j.limits.hi - q[i]]);
+            }
+            let handle = pw
+                .insert_multibody_joint(parent, body, joint.build())
+                .ok_or_else(|| BackendError::Unsupported {
+                    reason: format!(
+                        "finger `{}`: rapier refused joint {} of its chain",
+                        model.name,
+                        i + 1
+                    ),
+                    help: "run with `use backend rapier(fingers = tips)`".into(),
+                })?;
+            links.push(body);
+            joints.push(handle);
+            parent = body;
+        }
+        // No damping but the PD's; the hand's rotor inertias.
+        if let Some((mb, _)) = joints.first().and_then(|h| pw.multibody_joints.get_mut(*h)) {
+            mb.damping_mut().fill(0.0);
+            for (a, j) in mb.armature_mut().iter_mut().zip(model.joints.iter()) {
+                *a = j.armature;
+            }
+        }
+        let collider = pw.insert_collider(
+            tip.position(to_parry(&model.tip.offset)),
+            Some(*links.last().expect("a finger has joints")),
+        );
+        let n = model.dof();
+        Ok((
+            Self {
+                finger,
+                model,
+                gains,
+                links,
+                joints,
+                q0: q.clone(),
+                tau: DVector::zeros(n),
+                qd_plan_prev: None,
+                saturated: 0,
+                worst: (0, 0.0),
+            },
+            collider,
+        ))
+    }
+
+    /// The measured joint positions and velocities.
+    pub(super) fn state(&self, pw: &PhysicsWorld) -> (DVector<f64>, DVector<f64>) {
+        let n = self.joints.len();
+        let mut q = self.q0.clone();
+        let mut qd = DVector::zeros(n);
+        for (i, h) in self.joints.iter().enumerate() {
+            if let Some((mb, id)) = pw.multibody_joints.get(*h) {
+                if let Some(link) = mb.link(id) {
+                    let c = link.joint().coords();
+                    q[i] += match self.model.joints[i].kind {
+                        JointKind::Revolute => c[3],
+                        JointKind::Prismatic => c[0],
+                    };
+                    qd[i] = mb.joint_velocity(link)[0];
+                }
+            }
+        }
+        (q, qd)
+    }
+
+    /// Applies this step's joint torques: the plan's `tau_plan` (Jᵀ f_planned, may be
+    /// empty) and `extra` (a force at the tip centre, N) fed forward with the
+    /// RNEA of the planned motion, a PD towards `q_plan + dq` and `qd_plan`,
+    /// saturated at the limits. `gravity` in the world (= hand) frame.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn drive(
+        &mut self,
+        pw: &mut PhysicsWorld,
+        q_plan: &DVector<f64>,
+        qd_plan: &DVector<f64>,
+        tau_plan: &[f64],
+        dq: &DVector<f64>,
+        extra: &Vector3<f64>,
+        gravity: &Vector3<f64>,
+        dt: f64,
+    ) {
+        let (q, qd) = self.state(pw);
+        let n = q.len();
+        let qdd = match &self.qd_plan_prev {
+            Some(prev) if dt > 0.0 => (qd_plan - prev) / dt,
+            _ => DVector::zeros(n),
+        };
+        self.qd_plan_prev = Some(qd_plan.clone());
+        let ff =
+            rnea(&self.model, q_plan, qd_plan, &qdd, gravity).unwrap_or_else(|_| DVector::zeros(n));
+        let extra_tau = if extra.norm() > 0.0 {
+            point_jacobian(&self.model, q_plan, &Vector3::zeros())
+                .map(|j| j.tr_mul(extra))
+                .unwrap_or_else(|_| DVector::zeros(n))
+        } else {
+            DVector::zeros(n)
+        };
+        let mut worst: Option<(usize, f64)> = None;
+        for i in 0..n {
+            let g = self.gains[i];
+            let plan = tau_plan.get(i).copied().unwrap_or(0.0);
+            let want = plan
+                + extra_tau[i]
+                + ff[i]
+                + g.kp * (q_plan[i] + dq[i] - q[i])
+                + g.kd * (qd_plan[i] - qd[i]);
+            let max = self.model.joints[i].effort_max;
+            let over = want.abs() - max;
+            if over > 0.0 && worst.is_none_or(|(_, w)| over > w) {
+                worst = Some((i, over));
+            }
+            self.tau[i] = want.clamp(-max, max);
+        }
+        match worst {
+            Some(w) => {
+                self.saturated += 1;
+                self.worst = w;
+            }
+            None => self.saturated = 0,
+        }
+        // The torques as equal and opposite pairs on the links each joint joins, about
+        // (along) the joint's axis at the measured configuration.
+        let k = chain(&self.model, &q);
+        for &l in &self.links {
+            pw.bodies[l].reset_forces(false);
+            pw.bodies[l].reset_torques(false);
+        }
+        for i in 0..n {
+            let a = k.axes[i] * self.tau[i];
+            let child = self.links[i];
+            match self.model.joints[i].kind {
+                JointKind::Revolute => {
+                    pw.bodies[child].add_torque(rv(&a), true);
+                    if i > 0 {
+                        pw.bodies[self.links[i - 1]].add_torque(rv(&-a), true);
+                    }
+                }
+                JointKind::Prismatic => {
+                    let at = pw.bodies[child].center_of_mass();
+                    pw.bodies[child].add_force(rv(&a), true);
+                    if i > 0 {
+                        pw.bodies[self.links[i - 1]].add_force_at_point(rv(&-a), at, true);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The joint displacement that moves the tip centre by `dx` at `q` (least
+    /// squares, damped).
+    pub(super) fn joint_shift(&self, q: &DVector<f64>, dx: &Vector3<f64>) -> DVector<f64> {
+        let n = q.len();
+        let Ok(j) = point_jacobian(&self.model, q, &Vector3::zeros()) else {
+            return DVector::zeros(n);
+        };
+        let jjt = &j * j.transpose() + Matrix3::identity() * 1e-12;
+        match jjt.try_inverse() {
+            Some(inv) => j.transpose() * (inv * dx),
+            None => DVector::zeros(n),
+        }
+    }
+
+    /// The tip's stiffness (world axes, N/m) of the joint gains at `q`:
+    /// (J K_p⁻¹ Jᵀ)⁻¹.
+    pub(super) fn tip_stiffness(&self, q: &DVector<f64>) -> Matrix3<f64> {
+        let Ok(j) = point_jacobian(&self.model, q, &Vector3::zeros()) else {
+            return Matrix3::zeros();
+        };
+        let kinv = DVector::from_iterator(self.gains.len(), self.gains.iter().map(|g| 1.0 / g.kp));
+        let c = &j * DMatrix::from_diagonal(&kinv) * j.transpose();
+        c.try_inverse().unwrap_or_else(Matrix3::zeros)
+    }
+}
+
+type DMatrix = nalgebra::DMatrix<f64>;
+
+/// The world-space contact force on `object` of `tip` from their manifolds in the
+/// last step (N), its normal magnitude (N), the unit normal (from the tip into the
+/// object) and a solved contact point; zeros when they do not touch.
+pub(super) fn tip_force(
+    pw: &PhysicsWorld,
+    tip: ColliderHandle,
+    object: ColliderHandle,
+    dt: f64,
+) -> (Vector3<f64>, f64, Vector3<f64>, Option<Vector3<f64>>) {
+    let mut force = Vector3::zeros();
+    let mut normal_n = 0.0;
+    let mut normal = Vector3::zeros();
+    let mut point = None;
+    let Some(pair) = pw.narrow_phase.contact_pair(tip, object) else {
+        return (force, normal_n, normal, point);
+    };
+    // The solver's forces act along force_dir1 = −n on the first collider's body;
+    // on the object, the second's or the first's.
+    let sign = if pair.collider2 == object { 1.0 } else { -1.0 };
+    let c1 = &pw.colliders[pair.collider1];
+    for m in pair.manifolds() {
+        let n = nv(m.data.normal);
+        let dir1 = -n;
+        let t1 = orthonormal_vector(&dir1);
+        let t2 = dir1.cross(&t1);
+        let mut any = false;
+        for p in super::rapier::solved(m) {
+            let d = &p.data;
+            // On the first body: −n·λ_n + t1 λ_1 + t2 λ_2 (dir1 = −n); on the second
+            // the opposite.
+            let on1 = dir1 * d.impulse + t1 * d.tangent_impulse.x + t2 * d.tangent_impulse.y;
+            force -= on1 * (sign / dt);
+            if d.impulse > 0.0 {
+                normal_n += d.impulse / dt;
+                any = true;
+            }
+            if point.is_none() {
+                point = Some(nv(c1.position().transform_point(p.local_p1)));
+            }
+        }
+        if any {
+            normal = n * sign;
+        }
+    }
+    (force, normal_n, normal, point)
+}
+
+/// Rapier's `OrthonormalBasis::orthonormal_vector` (Pixar's branchless basis): the
+/// first tangent of its contact constraints, rebuilt to read their friction
+/// impulses in world axes.
+fn orthonormal_vector(v: &Vector3<f64>) -> Vector3<f64> {
+    let sign = 1f64.copysign(v.z);
+    let a = -1.0 / (sign + v.z);
+    let b = v.x * v.y * a;
+    Vector3::new(b, sign + v.y * v.y * a, -v.y)
+}
+
+/// The tip centre of `c` at joint positions `q` (world).
+pub(super) fn tip_centre(c: &Chain, q: &DVector<f64>) -> Vector3<f64> {
+    chain(&c.model, q).tip.translation.vector
+}
+
+/// The orientation of the fingertip frame of `c` at joint positions `q` (world).
+pub(super) fn tip_rotation(c: &Chain, q: &DVector<f64>) -> UnitQuaternion<f64> {
+    chain(&c.model, q).tip.rotation
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::HandModel;
+    use rapier3d_f64::prelude::SharedShape;
+
+    fn finger_world(q: &DVector<f64>, g: Vector3<f64>) -> (PhysicsWorld, Chain) {
+        let hand = HandModel::karlsruhe();
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = rv(&g);
+        pw.integration_parameters.dt = 1e-3;
+        let (ch, _) = Chain::build(
+            &mut pw,
+            0,
+            &hand.fingers()[0],
+            q,
+            ColliderBuilder::new(SharedShape::ball(0.01)).density(0.0),
+        )
+        .unwrap();
+        (pw, ch)
+    }
+
+    /// Built at q, the links sit on the hand's forward kinematics and the chain
+    /// reads q back.
+    #[test]
+    fn a_chain_is_built_where_the_hand_model_puts_it() {
+        let q = DVector::from_vec(vec![0.2, 0.5, 0.9]);
+        let (pw, ch) = finger_world(&q, Vector3::zeros());
+        let k = chain(&ch.model, &q);
+        for (l, pose) in ch.links.iter().zip(&k.links) {
+            let p = nv(pw.bodies[*l].translation());
+            assert!((p - pose.translation.vector).norm() < 1e-12, "{p} {pose}");
+        }
+        let (qm, qd) = ch.state(&pw);
+        assert!((&qm - &q).norm() < 1e-12, "{qm}");
+        assert!(qd.norm() < 1e-12);
+    }
+
+    /// Under gravity, the RNEA feed-forward and the PD hold the finger where it is:
+    /// after 0.5 s every joint is within 1e-3 rad of its place.
+    #[test]
+    fn gravity_compensation_holds_a_finger() {
+        let q = DVector::from_vec(vec![0.2, 0.5, 0.9]);
+        let (mut pw, mut ch) = finger_world(&q, Vector3::new(0.0, 0.0, -9.81));
+        let z = DVector::zeros(3);
+        for _ in 0..500 {
+            ch.drive(
+                &mut pw,
+                &q,
+                &z,
+                &[],
+                &z,
+                &Vector3::zeros(),
+                &Vector3::new(0.0, 0.0, -9.81),
+                1e-3,
+            );
+            pw.step();
+        }
+        let (qm, _) = ch.state(&pw);
+        assert!((&qm - &q).amax() < 1e-3, "{qm}");
+    }
+}
