@@ -468,10 +468,13 @@ impl RapierBackend {
                         (q, nalgebra::DVector::zeros(n), &[][..])
                     }
                 };
-                // The tip's place on the commanded object less its place on the
-                // planned one: zero but in a compliant move and the settle.
-                let planned = cmd.object_pose * nalgebra::Point3::from(tip.centre_obj);
-                let dq = ch.joint_shift(&q_plan, &(xd_of(&goal) - planned.coords));
+                // The interpreter's joint positions project the fingers onto the
+                // *measured* object: a PD on them alone would hold the object
+                // wherever it is. The joints are commanded to put the tip centre at
+                // its place on the commanded object (one Gauss–Newton step from
+                // the interpreter's positions, which are near).
+                let here = rapier_chains::tip_centre(ch, &q_plan);
+                let dq = ch.joint_shift(&q_plan, &(xd_of(&goal) - here));
                 ch.drive(
                     &mut self.world,
                     &q_plan,
@@ -589,17 +592,22 @@ impl RapierBackend {
     fn tip_stiffness(&self, com: &Vector3<f64>) -> Matrix6<f64> {
         let mut kf = Matrix6::zeros();
         for tip in &self.tips {
-            let (centre, kt) = match tip.chain {
-                Some(ci) => {
-                    let ch = &self.chains[ci];
-                    let (q, _) = ch.state(&self.world);
-                    (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q))
-                }
-                None => (
-                    nv(self.world.bodies[tip.body].translation()),
-                    Matrix3::identity() * self.params.kp,
-                ),
+            let Some(ci) = tip.chain else {
+                let r = nv(self.world.bodies[tip.body].translation()) - com;
+                let rx = r.cross_matrix() * self.params.kp;
+                let mut k = Matrix6::zeros();
+                k.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&(Matrix3::identity() * self.params.kp));
+                k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-rx);
+                k.fixed_view_mut::<3, 3>(3, 0).copy_from(&rx);
+                k.fixed_view_mut::<3, 3>(3, 3)
+                    .copy_from(&(-r.cross_matrix() * rx));
+                kf += k;
+                continue;
             };
+            let ch = &self.chains[ci];
+            let (q, _) = ch.state(&self.world);
+            let (centre, kt) = (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q));
             // The tip's spring K_t at r from the centre of mass, as an object
             // stiffness: [K_t, −K_t [r]×; [r]× K_t, −[r]× K_t [r]×].
             let r = centre - com;
@@ -700,7 +708,11 @@ impl RapierBackend {
             let tangential = force - n * force.dot(&n);
             let cp = point.unwrap_or(xt);
             let v_obj = v + w.cross(&(cp - com));
-            let rel = nv(rb.velocity_at_point(rv(&cp))) - v_obj;
+            let rel = if tip.chain.is_some() {
+                nv(rb.velocity_at_point(rv(&cp)))
+            } else {
+                nv(rb.linvel()) + nv(rb.angvel()).cross(&(cp - xt))
+            } - v_obj;
             let slip_velocity = rel - n * rel.dot(&n);
             // Slip is sustained sliding: the sliding speed filtered over `slip_s`
             // above `slip_speed` (one step's transient is not a slip).
