@@ -444,4 +444,49 @@ mod tests {
         let (qm, _) = ch.state(&pw);
         assert!((&qm - &q).amax() < 1e-3, "{qm}");
     }
+
+    /// A torque asked beyond a joint's limit is applied at the limit, and the chain
+    /// counts the steps and names the joint most over and by how much: 2 N·m asked
+    /// of joint 2 (limit 1 N·m) plus its gravity feed-forward.
+    #[test]
+    fn torques_saturate_at_the_limits_and_say_by_how_much() {
+        let q = DVector::from_vec(vec![0.2, 0.5, 0.9]);
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let (mut pw, mut ch) = finger_world(&q, g);
+        let z = DVector::zeros(3);
+        let ff = rnea(&ch.model, &q, &z, &z, &g).unwrap();
+        ch.drive(
+            &mut pw,
+            &q,
+            &z,
+            &[0.0, 2.0, 0.0],
+            &z,
+            &Vector3::zeros(),
+            &g,
+            1e-3,
+        );
+        assert_eq!(ch.saturated, 1);
+        assert_eq!(ch.worst.0, 1);
+        assert!(
+            (ch.worst.1 - (2.0 + ff[1] - 1.0)).abs() < 1e-9,
+            "{:?}",
+            ch.worst
+        );
+        assert!((ch.tau[1] - 1.0).abs() < 1e-12);
+        assert!((ch.tau[0] - ff[0]).abs() < 1e-12 && (ch.tau[2] - ff[2]).abs() < 1e-12);
+        ch.drive(
+            &mut pw,
+            &q,
+            &z,
+            &[0.0, 2.0, 0.0],
+            &z,
+            &Vector3::zeros(),
+            &g,
+            1e-3,
+        );
+        assert_eq!(ch.saturated, 2);
+        let (mut pw, mut fresh) = finger_world(&q, g);
+        fresh.drive(&mut pw, &q, &z, &[], &z, &Vector3::zeros(), &g, 1e-3);
+        assert_eq!(fresh.saturated, 0);
+    }
 }
