@@ -228,8 +228,12 @@ fn bench_set(c: &mut Criterion) {
         torque.len()
     );
     let mut pd_ok = MinNormalSolver::new(MinNormalMethod::PrimalDual);
+    // One solve of each size (with and without the torque rows) sizes the buffers.
     pd_ok
         .solve_into(&feasible[0].0.problem(), &mut out)
+        .unwrap();
+    pd_ok
+        .solve_into(&feasible_torque[0].problem(), &mut out)
         .unwrap();
     let ok_allocs = allocations(|| {
         for (g, _) in &feasible {
@@ -240,7 +244,7 @@ fn bench_set(c: &mut Criterion) {
         }
     });
     assert_eq!(ok_allocs, 0, "primal-dual min_normal allocated");
-    eprintln!("allocations in primal-dual min_normal over the feasible problems (both variants) after the first: 0");
+    eprintln!("allocations in primal-dual min_normal over the feasible problems (both variants) after one of each size: 0");
     group.bench_function("min_normal primal-dual, all problems", |b| {
         b.iter(|| {
             let g = &all[next(all.len())];

@@ -30,8 +30,8 @@ use nalgebra::DVector;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MinNormalMethod {
     /// The λ-space barrier method, clarabel when it cannot be used (the
-    /// default until the golden outputs are reviewed under the primal–dual
-    /// method: ties among zero margins name another finger).
+    /// default: over the problem set about three times faster than the
+    /// primal–dual method, docs/performance.md).
     Auto,
     /// The λ-space primal–dual method only (errors if it gives no verified answer).
     PrimalDual,
