@@ -110,6 +110,13 @@ fn a_compliant_twist_in_free_space_follows_its_plan() {
         "{physics:?}"
     );
     assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
+    // The interpreter keeps the contacts where the balls hold the peg (the tip
+    // model's balls do not roll): the measured forces stay near the planned ones.
+    // Measured: 0.19 N (2.25 N while the plan rolled the contacts over the peg and
+    // its forces were planned at points the balls never reached).
+    for (finger, dev) in &physics.max_force_dev_n {
+        assert!(*dev < 0.5, "{finger}: {dev} N off the planned force");
+    }
 }
 
 #[test]

@@ -56,6 +56,43 @@ fn swept_bound_is_the_hand_computed_stiffness_force() {
     }
 }
 
+/// Known answer on rapier: the table is rigid, so in equilibrium it pushes back
+/// with the compliant move's stiffness alone, k = 0.2 N/mm times the depth of the
+/// commanded pose under its top: 0.8 mm at the higher table (sample 1), 160 mN;
+/// 0.55 mm at the lower (sample 0), 110 mN. Tolerance 5 mN (3 %); measured
+/// 157.6 and 109.5 mN (the 1.5 % and 0.4 % short are not explained). No run
+/// fails, nothing pushes sideways (|fx|, |fy| < 5 mN). Before the interpreter kept
+/// the contacts where the tip model's balls hold the ball (they rolled in the plan
+/// and the forces planned at the rolled points pushed up), the bound was 21 mN.
+#[test]
+fn on_rapier_the_swept_bound_is_the_stiffness_force() {
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/scripts/sweep/press_ball_rapier.dex");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let program = dexl_lang::check_source(&p.display().to_string(), &text).unwrap();
+    let id = ForceAreaId::of(0);
+    assert_eq!(
+        program.force_areas[0].sweep.as_ref().unwrap().backend,
+        Backend::Rapier
+    );
+    let runs = sweep::run_samples(&program, id, &Shard::ALL.indices(2), 1, None, &|_| {});
+    assert!(runs.results.iter().all(|r| r.failure.is_none()), "{runs:?}");
+    let d = sweep::reduce(&runs).unwrap();
+    let [lo, hi] = d.bounds[2];
+    assert!((hi.value - 0.160).abs() < 5e-3, "fz high {}", hi.value);
+    assert_eq!(hi.sample, 1, "the higher table sets the upper bound");
+    assert!(lo.value.abs() < 1e-9, "fz low {}", lo.value);
+    let s0 = runs.results[0].extremes.as_ref().unwrap();
+    assert!((s0.hi[2] - 0.110).abs() < 5e-3, "sample 0 fz {}", s0.hi[2]);
+    for k in [0, 1] {
+        assert!(
+            d.bounds[k][0].value.abs() < 5e-3 && d.bounds[k][1].value.abs() < 5e-3,
+            "sideways {:?}",
+            d.bounds[k]
+        );
+    }
+}
+
 /// 8 samples on rapier: one thread, two threads, and shards 1/2 + 2/2 merged after
 /// a round trip through their JSON files give the same runs and area, bit for bit.
 #[test]

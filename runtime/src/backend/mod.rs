@@ -362,6 +362,15 @@ pub trait Backend {
         false
     }
 
+    /// Whether a contact declared `rolls` rolls in this world. Rapier's tip model
+    /// holds each fingertip ball at a point fixed on the object it holds, so the
+    /// interpreter keeps such a contact at its grasped point there (its forces are
+    /// then planned at the point where the ball touches); the kinematic world and
+    /// rapier's chains (real fingers) roll them by Montana's equations.
+    fn contacts_roll(&self) -> bool {
+        true
+    }
+
     /// The contact forces the backend's own controller planned this step, per
     /// grasp contact in world axes (N); `None` when the plan is the interpreter's
     /// (Styx plans its own, Murray 1989 §3).

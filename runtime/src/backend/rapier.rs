@@ -850,6 +850,10 @@ impl Backend for RapierBackend {
         true
     }
 
+    fn contacts_roll(&self) -> bool {
+        !self.chains.is_empty()
+    }
+
     fn kind(&self) -> BackendKind {
         BackendKind::Dynamic
     }

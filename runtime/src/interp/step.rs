@@ -293,7 +293,9 @@ impl Interpreter {
                 }
             }
             let h = tl - *t_prev;
-            self.roll_contacts(motion, *t_prev, h, steps_out, m.span)?;
+            if backend.contacts_roll() {
+                self.roll_contacts(motion, *t_prev, h, steps_out, m.span)?;
+            }
             let (planned, twist) = motion.at(tl);
             self.commands_into(contact_cmds, joint_cmds);
             let mut sensed = backend
