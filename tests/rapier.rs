@@ -290,14 +290,15 @@ fn the_finger_model_is_a_checked_setting() {
     }
 }
 
-/// The peg of `rapier_hold.dex` with the fingers as multibody chains: the run
-/// builds the chains and measures the joints (positions, velocities and applied
-/// torques in the trace, every torque within the Karlsruhe hand's 1 N·m), but the
-/// chains do not yet hold the peg: it turns past the 5° tolerance within the
-/// first steps after the settle (docs/running.md "The fingers as chains"), and the
-/// run ends with `dexl::run::off_plan`.
+/// The peg of `rapier_hold.dex` with the fingers as multibody chains: the chains
+/// hold it through the 2 s move (measured: 0.13 mm and 0.25° off its plan, every
+/// finger's force within 0.45 N of the planned 7 N), and the run measures the joints
+/// (positions, velocities and applied torques in the trace, every torque within
+/// the Karlsruhe hand's 1 N·m). Before the joints were commanded with the commanded
+/// object's velocity and the rolled tip centre, the peg turned 8° off its plan
+/// 6 ms after the settle (`dexl::run::off_plan`).
 #[test]
-fn chain_fingers_measure_their_joints_but_do_not_yet_hold_the_peg() {
+fn chain_fingers_hold_the_peg_and_measure_their_joints() {
     let path = format!(
         "{}/tests/scripts/run/rapier_hold.dex",
         env!("CARGO_MANIFEST_DIR")
@@ -308,8 +309,16 @@ fn chain_fingers_measure_their_joints_but_do_not_yet_hold_the_peg() {
     let program = dexl_lang::check_source(&path, &text).expect("the script checks");
     let mut sink = Keep::default();
     let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
-    let e = r.error.expect("the chains lose the peg");
-    assert_eq!(e.code.as_str(), "dexl::run::off_plan", "{}", e.message);
+    assert!(r.ok(), "{:?}", r.error);
+    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
+    assert!(physics.max_position_dev_m < 0.5e-3, "{physics:?}");
+    assert!(
+        physics.max_rotation_dev_rad < 1f64.to_radians(),
+        "{physics:?}"
+    );
+    for (finger, dev) in &physics.max_force_dev_n {
+        assert!(*dev < 0.7, "{finger}: {dev} N off the planned force");
+    }
     let measured: Vec<_> = sink
         .records
         .iter()

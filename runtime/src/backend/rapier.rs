@@ -467,24 +467,45 @@ impl RapierBackend {
             if let (Some(ci), Some(fi)) = (tip.chain, tip.finger) {
                 let ch = &mut self.chains[ci];
                 let n = ch.model.dof();
-                let (q_plan, qd_plan, tau_plan) = match cmd.joints.get(fi) {
-                    Some(j) if j.q.len() == n && j.qdot.len() == n => (
-                        nalgebra::DVector::from_column_slice(&j.q),
-                        nalgebra::DVector::from_column_slice(&j.qdot),
-                        j.tau.as_slice(),
-                    ),
-                    _ => {
-                        let (q, _) = ch.state(&self.world);
-                        (q, nalgebra::DVector::zeros(n), &[][..])
+                let (q_plan, tau_plan) = match cmd.joints.get(fi) {
+                    Some(j) if j.q.len() == n => {
+                        (nalgebra::DVector::from_column_slice(&j.q), j.tau.as_slice())
                     }
+                    _ => (ch.state(&self.world).0, &[][..]),
                 };
                 // The interpreter's joint positions project the fingers onto the
                 // *measured* object: a PD on them alone would hold the object
                 // wherever it is. The joints are commanded to put the tip centre at
                 // its place on the commanded object (one Gauss–Newton step from
-                // the interpreter's positions, which are near).
+                // the interpreter's positions, which are near), and to move it with
+                // the commanded object's velocity there, through the same Jacobian.
+                // (The interpreter's joint velocities are those of its projection:
+                // they follow the measured object, and as the desired velocity and
+                // the difference quotient of the dynamics feed-forward they closed
+                // a loop that turned all three base joints the same way: the peg
+                // 8° off its plan 6 ms into a hold.)
+                // A chain's ball is fixed on its link and rolls over the object as
+                // the finger turns: its centre's place on the object is the one the
+                // interpreter's rolling contact gives (contact point plus the tip
+                // radius along the normal, on the object as held), carried with
+                // the commanded object. (Kept at the grasped place, the fingers
+                // pushed the rolling peg 2 mm ahead of its plan in a 10 mm move.)
+                let radius = self.world.colliders[tip.collider]
+                    .shape()
+                    .as_ball()
+                    .map_or(0.0, |b| b.radius);
+                let centre = match cmd.contacts.get(i) {
+                    Some(c) => {
+                        let on_held = held.inverse()
+                            * nalgebra::Point3::from(c.point + c.normal.normalize() * radius);
+                        (pose * on_held).coords
+                    }
+                    None => xd_of(&goal),
+                };
                 let here = rapier_chains::tip_centre(ch, &q_plan);
-                let dq = ch.joint_shift(&q_plan, &(xd_of(&goal) - here));
+                let dq = ch.joint_shift(&q_plan, &(centre - here));
+                let vd = twist.linear + twist.angular.cross(&(centre - com.coords));
+                let qd_plan = ch.joint_shift(&(&q_plan + &dq), &vd);
                 ch.drive(
                     &mut self.world,
                     &q_plan,

@@ -180,11 +180,13 @@ impl<W: Write> StreamSink<W> {
             for (i, _) in f.q.iter().enumerate() {
                 h.push(format!("{n}.q{}", i + 1));
             }
-            for (i, _) in f.qdot.iter().enumerate() {
-                h.push(format!("{n}.qdot{}", i + 1));
-            }
-            for (i, _) in f.tau.iter().enumerate() {
-                h.push(format!("{n}.tau{}", i + 1));
+            // Every row has the header's columns: a finger's joint velocities and
+            // torques have a column each whether or not this record measured them
+            // (empty where not: the kinematic world, a move's first record).
+            for key in ["qdot", "tau"] {
+                for i in 0..f.q.len() {
+                    h.push(format!("{n}.{key}{}", i + 1));
+                }
             }
             for key in [
                 "tip",
@@ -217,8 +219,13 @@ impl<W: Write> StreamSink<W> {
         v.extend(r.external_moment.iter().map(|x| fmt_f(*x)));
         for f in &r.fingers {
             v.extend(f.q.iter().map(|x| fmt_f(*x)));
-            v.extend(f.qdot.iter().map(|x| fmt_f(*x)));
-            v.extend(f.tau.iter().map(|x| fmt_f(*x)));
+            for measured in [&f.qdot, &f.tau] {
+                if measured.len() == f.q.len() {
+                    v.extend(measured.iter().map(|x| fmt_f(*x)));
+                } else {
+                    v.extend(std::iter::repeat_n(String::new(), f.q.len()));
+                }
+            }
             for a in [
                 f.tip_point,
                 f.object_point,
@@ -335,17 +342,32 @@ mod tests {
 
     #[test]
     fn csv_header_matches_row_width() {
+        // The first record has no measured joint velocities and torques (a move's
+        // first record, or the kinematic world), the second has them (rapier's
+        // chains): the columns are the same. (The header was once written from the
+        // first record alone and the measured rows ran six columns past it.)
         let mut s = StreamSink::new(Vec::new(), TraceFormat::Csv);
         s.record(&record()).unwrap();
-        s.record(&record()).unwrap();
+        let mut measured = record();
+        measured.fingers[0].qdot = vec![0.5, 0.25, 0.125];
+        measured.fingers[0].tau = vec![0.01, 0.02, 0.03];
+        s.record(&measured).unwrap();
         let text = String::from_utf8(std::mem::take(&mut s.out)).unwrap();
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         let width = lines[0].split(',').count();
-        assert_eq!(width, 18 + 3 + 21 + 8);
+        assert_eq!(width, 18 + 3 + 6 + 21 + 8);
         assert!(lines.iter().all(|l| l.split(',').count() == width));
         let x: f64 = lines[1].split(',').nth(4).unwrap().parse().unwrap();
         assert_eq!(x, -0.15);
+        let header: Vec<_> = lines[0].split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let row1: Vec<_> = lines[1].split(',').collect();
+        let row2: Vec<_> = lines[2].split(',').collect();
+        assert_eq!(row1[col("f1.qdot1")], "");
+        assert_eq!(row2[col("f1.qdot3")], "0.125");
+        assert_eq!(row2[col("f1.tau2")], "0.02");
+        assert_eq!(row1[col("f1.tip_x")], row2[col("f1.tip_x")]);
     }
 
     #[test]
