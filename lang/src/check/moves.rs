@@ -256,7 +256,7 @@ impl Checker {
             return None;
         }
         let spec = force.as_ref().map_or(&ForceSpec::MinNormal, |f| &f.0);
-        let what = format!("a move with `{}` forces", spec_word(spec));
+        let what = format!("a move with `{}` forces", spec.word());
         if !self.slides_allowed(grasp, Some(spec), &what, m.kind.span) {
             return None;
         }
@@ -1038,7 +1038,7 @@ impl Checker {
                 ReportKind::Grasp => !self.slides_allowed(g, None, "", r.span),
                 ReportKind::Forces { method } => {
                     let spec = method.as_ref().unwrap_or(&ForceSpec::MinNormal);
-                    let what = format!("`report forces with {}`", spec_word(spec));
+                    let what = format!("`report forces with {}`", spec.word());
                     !self.slides_allowed(g, Some(spec), &what, r.span)
                 }
                 _ => false,
@@ -1102,18 +1102,5 @@ impl Checker {
             call_stack: self.call_stack.clone(),
             span: self.sp(e.span),
         })
-    }
-}
-
-/// The script word of a force spec, for messages.
-fn spec_word(spec: &ForceSpec) -> &'static str {
-    match spec {
-        ForceSpec::Internal { .. } => "internal",
-        ForceSpec::MinNormal => "min_normal",
-        ForceSpec::MaxMargin { .. } => "max_margin",
-        ForceSpec::Stable { .. } => "stable",
-        ForceSpec::Secure { .. } => "secure",
-        ForceSpec::OptimalOver { .. } => "optimal over",
-        ForceSpec::Barkat { .. } => "barkat",
     }
 }

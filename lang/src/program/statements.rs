@@ -266,6 +266,21 @@ pub enum ForceSpec {
     },
 }
 
+impl ForceSpec {
+    /// The spec's word in a script (`min_normal`, `optimal over`, …), for messages.
+    pub fn word(&self) -> &'static str {
+        match self {
+            ForceSpec::Internal { .. } => "internal",
+            ForceSpec::MinNormal => "min_normal",
+            ForceSpec::MaxMargin { .. } => "max_margin",
+            ForceSpec::Stable { .. } => "stable",
+            ForceSpec::Secure { .. } => "secure",
+            ForceSpec::OptimalOver { .. } => "optimal over",
+            ForceSpec::Barkat { .. } => "barkat",
+        }
+    }
+}
+
 /// A bound on a joint's securing effort (Barkat & Lallemand 1994 eq. 26), in the
 /// dimension of the joint it bounds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -146,6 +146,33 @@ struct Tip {
     chain: Option<usize>,
 }
 
+impl Tip {
+    /// A tip at rest, its centre and orientation fixed on the object.
+    fn new(
+        body: RigidBodyHandle,
+        collider: ColliderHandle,
+        finger: Option<usize>,
+        centre_obj: Vector3<f64>,
+        rot_obj: UnitQuaternion<f64>,
+        chain: Option<usize>,
+    ) -> Self {
+        Self {
+            body,
+            collider,
+            finger,
+            centre_obj,
+            rot_obj,
+            sliding: 0.0,
+            vel_before: Vector3::zeros(),
+            applied: Vector3::zeros(),
+            saturated: 0,
+            normal: None,
+            worst: (0, 0.0),
+            chain,
+        }
+    }
+}
+
 /// The rapier world.
 pub struct RapierBackend {
     world: PhysicsWorld,
@@ -365,20 +392,14 @@ impl RapierBackend {
                 let (ch, collider) = Chain::build(&mut pw, fi, fm, q, tip_collider())?;
                 let body = *ch.links.last().expect("a finger has joints");
                 let turned = rapier_chains::tip_rotation(&ch, q);
-                tips.push(Tip {
+                tips.push(Tip::new(
                     body,
                     collider,
-                    finger: c.finger,
-                    centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
-                    rot_obj: inv.rotation * turned,
-                    sliding: 0.0,
-                    vel_before: Vector3::zeros(),
-                    applied: Vector3::zeros(),
-                    saturated: 0,
-                    worst: (0, 0.0),
-                    chain: Some(chains.len()),
-                    normal: None,
-                });
+                    c.finger,
+                    (inv * nalgebra::Point3::from(centre)).coords,
+                    inv.rotation * turned,
+                    Some(chains.len()),
+                ));
                 chains.push(ch);
                 continue;
             }
@@ -400,20 +421,14 @@ impl RapierBackend {
                     .can_sleep(false),
             );
             let collider = pw.insert_collider(tip_collider(), Some(body));
-            tips.push(Tip {
+            tips.push(Tip::new(
                 body,
                 collider,
-                finger: c.finger,
-                centre_obj: (inv * nalgebra::Point3::from(centre)).coords,
-                rot_obj: inv.rotation * turned,
-                sliding: 0.0,
-                vel_before: Vector3::zeros(),
-                applied: Vector3::zeros(),
-                saturated: 0,
-                normal: None,
-                worst: (0, 0.0),
-                chain: None,
-            });
+                c.finger,
+                (inv * nalgebra::Point3::from(centre)).coords,
+                inv.rotation * turned,
+                None,
+            ));
         }
         Ok(Self {
             world: pw,

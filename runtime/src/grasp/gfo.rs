@@ -60,6 +60,17 @@ pub struct GfoProblem<'a> {
     pub wrench: Wrench,
 }
 
+impl GfoProblem<'_> {
+    /// Σ f_n of the stacked contact force `f` (the `min_normal` objective).
+    pub fn normal_sum(&self, f: &[f64]) -> f64 {
+        self.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| f[self.grip.offsets[i] + c.model.normal_index()])
+            .sum()
+    }
+}
+
 /// Which constraint a row of `H f ≥ g` (or an exact cone) stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConstraintKind {

@@ -152,12 +152,7 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
                     status: format!("projection: {e}"),
                 })?;
             let f = &s * (y - dy);
-            let obj = p
-                .contacts
-                .iter()
-                .enumerate()
-                .map(|(i, c)| f[p.grip.offsets[i] + c.model.normal_index()])
-                .sum();
+            let obj = p.normal_sum(f.as_slice());
             Ok(GfoSolution::from_force(
                 p,
                 f,

@@ -283,12 +283,7 @@ impl MinNormalSolver {
                 let f0 = DVector::from_column_slice(&self.f0);
                 let lambda = p.grip.null.transpose() * (&raw - &f0);
                 let f = f0 + &p.grip.null * lambda;
-                let obj = p
-                    .contacts
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| f[p.grip.offsets[i] + c.model.normal_index()])
-                    .sum();
+                let obj = p.normal_sum(f.as_slice());
                 Ok(GfoSolution::from_force(
                     p,
                     f,

@@ -718,12 +718,7 @@ impl PrimalDualMinNormal {
                 return Err(PrimalDualFailure::Numerical);
             }
         }
-        self.objective = p
-            .contacts
-            .iter()
-            .enumerate()
-            .map(|(i, ct)| self.f[p.grip.offsets[i] + ct.model.normal_index()])
-            .sum();
+        self.objective = p.normal_sum(&self.f);
         Ok(())
     }
 }

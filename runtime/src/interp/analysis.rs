@@ -6,7 +6,7 @@
 //! describes ([`super::verdict`]): a force that cannot be applied is never reported
 //! as optimal, and a stability verdict is never computed from such forces.
 
-use super::forces::{barkat_problem, gfo_error, spec_name, ForcePlan, ForceSolution};
+use super::forces::{barkat_problem, gfo_error, ForcePlan, ForceSolution};
 use super::verdict::{wrench_json, Verdict};
 use crate::contact::Contact;
 use crate::geometry::Surface;
@@ -111,7 +111,7 @@ impl GraspState<'_> {
 
     /// `report forces with METHOD`: infeasibility is a report, not a failure.
     pub fn forces(&self, spec: &ForceSpec) -> Value {
-        let name = spec_name(spec);
+        let name = spec.word();
         let grip = GripMatrix::new(self.contacts);
         let problem = GfoProblem {
             contacts: self.contacts,

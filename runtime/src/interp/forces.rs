@@ -473,7 +473,7 @@ pub fn refuse_sliding(
             format!(
                 "contact `{}` slides, and `{}` cannot hold its force on the friction cone's boundary (kinetic friction)",
                 c.name,
-                spec_name(other)
+                other.word()
             ),
             "use `force min_normal` (the default) with sliding contacts",
         ),
@@ -627,19 +627,6 @@ fn sig(v: f64) -> String {
         format!("{v:.d$}")
     } else {
         format!("{v:.3e}")
-    }
-}
-
-/// The script name of a force spec, for messages.
-pub fn spec_name(spec: &ForceSpec) -> &'static str {
-    match spec {
-        ForceSpec::Internal { .. } => "internal",
-        ForceSpec::MinNormal => "min_normal",
-        ForceSpec::MaxMargin { .. } => "max_margin",
-        ForceSpec::Stable { .. } => "stable",
-        ForceSpec::Secure { .. } => "secure",
-        ForceSpec::OptimalOver { .. } => "optimal over",
-        ForceSpec::Barkat { .. } => "barkat",
     }
 }
 
