@@ -25,7 +25,15 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Heap allocations made so far by the whole process: for a bench that counts
+/// between two points it does not enclose in one closure (two trace records).
+#[allow(dead_code)] // the benches that count closures only do not read it
+pub fn allocated() -> usize {
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
 /// Heap allocations made by `f`.
+#[allow(dead_code)] // the benches that count between trace records do not call it
 pub fn allocations(mut f: impl FnMut()) -> usize {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     f();
