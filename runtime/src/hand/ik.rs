@@ -11,8 +11,8 @@
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
 use super::jacobian::{point_jacobian_of, spatial_jacobian_of};
-use super::kinematics::chain;
-use super::model::{FingerModel, HandError};
+use super::kinematics::{chain, chain_into, FingerKinematics};
+use super::model::{FingerModel, HandError, JointKind};
 use crate::math::{Pose, Twist};
 
 /// Why an inverse-kinematics problem has no solution.
@@ -155,57 +155,99 @@ pub struct IkSolution {
     pub orientation_error_rad: f64,
 }
 
+/// Makes `v` a vector of `n` entries, reallocating only when its length differs
+/// (its entries are then overwritten by the caller).
+fn sized(v: &mut DVector<f64>, n: usize) {
+    if v.len() != n {
+        *v = DVector::zeros(n);
+    }
+}
+
+/// The residual at one iterate, with the finger's kinematics there: the chain the
+/// solution's caller keeps, so that a solve costs no forward-kinematics pass of
+/// its own after the last iterate.
+#[derive(Debug, Clone)]
 struct Residual {
     e: DVector<f64>,
     j: DMatrix<f64>,
     pos: f64,
     rot: f64,
+    k: FingerKinematics,
 }
 
-fn residual(
-    finger: &FingerModel,
-    q: &DVector<f64>,
-    p_tip: &Vector3<f64>,
-    target: &IkTarget,
-    opts: &IkOptions,
-) -> Residual {
-    let k = chain(finger, q);
-    let jp = point_jacobian_of(finger, &k, p_tip);
-    let x = k.tip_point(p_tip);
-    match target {
-        IkTarget::Position(t) => {
-            let e = t - x;
-            Residual {
-                pos: e.norm(),
-                rot: 0.0,
-                e: DVector::from_column_slice(e.as_slice()),
-                j: DMatrix::from_column_slice(3, finger.dof(), jp.as_slice()),
-            }
+impl Residual {
+    fn empty() -> Self {
+        Self {
+            e: DVector::zeros(0),
+            j: DMatrix::zeros(0, 0),
+            pos: 0.0,
+            rot: 0.0,
+            k: FingerKinematics {
+                links: Vec::new(),
+                axes: Vec::new(),
+                origins: Vec::new(),
+                tip: Pose::identity(),
+            },
         }
-        IkTarget::Pose(t) => {
-            let ep = t.translation.vector - x.coords;
-            // Rotation error in the hand frame: log(R_t R⁻¹), consistent with ω.
-            let er = (t.rotation * k.tip.rotation.inverse()).scaled_axis();
-            let js = spatial_jacobian_of(finger, &k);
-            let l = opts.orientation_length_m;
-            let n = finger.dof();
-            let mut j = DMatrix::zeros(6, n);
-            let mut e = DVector::zeros(6);
-            for c in 0..n {
-                for r in 0..3 {
-                    j[(r, c)] = jp[(r, c)];
-                    j[(r + 3, c)] = js[(r + 3, c)] * l;
+    }
+
+    /// The residual at `q`, written into `self` (its buffers reused).
+    fn compute(
+        &mut self,
+        finger: &FingerModel,
+        q: &DVector<f64>,
+        p_tip: &Vector3<f64>,
+        target: &IkTarget,
+        opts: &IkOptions,
+    ) {
+        chain_into(finger, q, &mut self.k);
+        let k = &self.k;
+        let x = k.tip_point(p_tip);
+        match target {
+            IkTarget::Position(t) => {
+                let e = t - x;
+                self.pos = e.norm();
+                self.rot = 0.0;
+                sized(&mut self.e, 3);
+                self.e.copy_from_slice(e.as_slice());
+                // The point Jacobian's columns (`point_jacobian_of`) straight into J.
+                let n = finger.dof();
+                if self.j.shape() != (3, n) {
+                    self.j = DMatrix::zeros(3, n);
+                }
+                for (i, joint) in finger.joints.iter().enumerate() {
+                    let a = k.axes[i];
+                    let col = match joint.kind {
+                        JointKind::Revolute => a.cross(&(x.coords - k.origins[i])),
+                        JointKind::Prismatic => a,
+                    };
+                    self.j.set_column(i, &col);
                 }
             }
-            for r in 0..3 {
-                e[r] = ep[r];
-                e[r + 3] = er[r] * l;
-            }
-            Residual {
-                pos: ep.norm(),
-                rot: er.norm(),
-                e,
-                j,
+            IkTarget::Pose(t) => {
+                let jp = point_jacobian_of(finger, k, p_tip);
+                let ep = t.translation.vector - x.coords;
+                // Rotation error in the hand frame: log(R_t R⁻¹), consistent with ω.
+                let er = (t.rotation * k.tip.rotation.inverse()).scaled_axis();
+                let js = spatial_jacobian_of(finger, k);
+                let l = opts.orientation_length_m;
+                let n = finger.dof();
+                let mut j = DMatrix::zeros(6, n);
+                let mut e = DVector::zeros(6);
+                for c in 0..n {
+                    for r in 0..3 {
+                        j[(r, c)] = jp[(r, c)];
+                        j[(r + 3, c)] = js[(r + 3, c)] * l;
+                    }
+                }
+                for r in 0..3 {
+                    e[r] = ep[r];
+                    e[r + 3] = er[r] * l;
+                }
+                self.pos = ep.norm();
+                self.rot = er.norm();
+                self.e = e;
+                self.j = j;
             }
         }
     }
@@ -215,23 +257,35 @@ fn converged(r: &Residual, opts: &IkOptions) -> bool {
     r.pos <= opts.tolerance_m && r.rot <= opts.tolerance_rad
 }
 
-/// Joints at a limit whose descent direction `g = Jᵀe` pushes them outward.
-fn active_set(finger: &FingerModel, q: &DVector<f64>, g: &DVector<f64>, limits: bool) -> Vec<bool> {
-    finger
-        .joints
-        .iter()
-        .enumerate()
-        .map(|(i, j)| {
-            limits && ((q[i] <= j.limits.lo && g[i] < 0.0) || (q[i] >= j.limits.hi && g[i] > 0.0))
-        })
-        .collect()
+/// Joints at a limit whose descent direction `g = Jᵀe` pushes them outward,
+/// written into `active`.
+fn active_set_into(
+    finger: &FingerModel,
+    q: &DVector<f64>,
+    g: &DVector<f64>,
+    limits: bool,
+    active: &mut Vec<bool>,
+) {
+    active.clear();
+    active.extend(finger.joints.iter().enumerate().map(|(i, j)| {
+        limits && ((q[i] <= j.limits.lo && g[i] < 0.0) || (q[i] >= j.limits.hi && g[i] > 0.0))
+    }));
 }
 
-fn project(finger: &FingerModel, q: DVector<f64>, limits: bool) -> DVector<f64> {
+/// Joints at a limit whose descent direction `g = Jᵀe` pushes them outward.
+fn active_set(finger: &FingerModel, q: &DVector<f64>, g: &DVector<f64>, limits: bool) -> Vec<bool> {
+    let mut active = Vec::new();
+    active_set_into(finger, q, g, limits, &mut active);
+    active
+}
+
+/// Clamps `q` into the joint limits in place, when `limits` (the value
+/// [`FingerModel::clamp`] gives).
+fn project(finger: &FingerModel, q: &mut DVector<f64>, limits: bool) {
     if limits {
-        finger.clamp(&q)
-    } else {
-        q
+        for (x, j) in q.iter_mut().zip(&finger.joints) {
+            *x = j.limits.clamp(*x);
+        }
     }
 }
 
@@ -254,27 +308,114 @@ fn halton_start(finger: &FingerModel, k: usize) -> DVector<f64> {
     )
 }
 
-/// Levenberg–Marquardt with projection; returns the final q, residual and iterations.
+/// The buffers of the inverse kinematics, kept by a caller that solves every step
+/// (the projection of the fingers onto the contact constraint): a warm-started
+/// solve allocates nothing once they are sized, and leaves its solution here, q
+/// and the finger's kinematics at q ([`IkWorkspace::q`], [`IkWorkspace::kinematics`]).
+#[derive(Debug, Clone)]
+pub struct IkWorkspace {
+    q: DVector<f64>,
+    q_new: DVector<f64>,
+    dq: DVector<f64>,
+    g: DVector<f64>,
+    rhs: DVector<f64>,
+    jt: DMatrix<f64>,
+    jtj: DMatrix<f64>,
+    /// JᵀJ + μI, factorised in place (None after a failed factorisation).
+    a: Option<DMatrix<f64>>,
+    active: Vec<bool>,
+    r: Residual,
+    r_new: Residual,
+}
+
+impl Default for IkWorkspace {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl IkWorkspace {
+    /// Empty buffers, sized by the first solve.
+    pub fn new() -> Self {
+        Self {
+            q: DVector::zeros(0),
+            q_new: DVector::zeros(0),
+            dq: DVector::zeros(0),
+            g: DVector::zeros(0),
+            rhs: DVector::zeros(0),
+            jt: DMatrix::zeros(0, 0),
+            jtj: DMatrix::zeros(0, 0),
+            a: None,
+            active: Vec::new(),
+            r: Residual::empty(),
+            r_new: Residual::empty(),
+        }
+    }
+
+    /// The joint positions of the last solve (its solution when it converged).
+    pub fn q(&self) -> &DVector<f64> {
+        &self.q
+    }
+
+    /// The finger's kinematics at [`IkWorkspace::q`]: bit for bit
+    /// `forward_kinematics(finger, q)`.
+    pub fn kinematics(&self) -> &FingerKinematics {
+        &self.r.k
+    }
+
+    /// Swaps the kinematics at [`IkWorkspace::q`] with `k` (the caller keeps them;
+    /// the workspace keeps `k`'s vectors for the next solve).
+    pub fn swap_kinematics(&mut self, k: &mut FingerKinematics) {
+        std::mem::swap(&mut self.r.k, k);
+    }
+}
+
+/// Levenberg–Marquardt with projection from `ws.q`; leaves the final q and its
+/// residual in `ws.q`, `ws.r` and returns the iterations.
 fn lm(
+    ws: &mut IkWorkspace,
     finger: &FingerModel,
     target: &IkTarget,
     p_tip: &Vector3<f64>,
-    q0: DVector<f64>,
     opts: &IkOptions,
     limits: bool,
-) -> (DVector<f64>, Residual, usize) {
+) -> usize {
     let n = finger.dof();
-    let mut q = project(finger, q0, limits);
-    let mut r = residual(finger, &q, p_tip, target, opts);
+    let IkWorkspace {
+        q,
+        q_new,
+        dq,
+        g,
+        rhs,
+        jt,
+        jtj,
+        a,
+        active,
+        r,
+        r_new,
+    } = ws;
+    project(finger, q, limits);
+    r.compute(finger, q, p_tip, target, opts);
     let mut cost = r.e.norm_squared();
     let mut mu = -1.0;
     let mut it = 0;
-    while it < opts.max_iterations && !converged(&r, opts) {
+    while it < opts.max_iterations && !converged(r, opts) {
         it += 1;
-        let g = r.j.transpose() * &r.e;
-        let active = active_set(finger, &q, &g, limits);
-        let mut jtj = r.j.transpose() * &r.j;
-        let mut rhs = g.clone();
+        // g = Jᵀe and JᵀJ, the products of `r.j.transpose() * …` written in place.
+        let (rows, cols) = r.j.shape();
+        if jt.shape() != (cols, rows) {
+            *jt = DMatrix::zeros(cols, rows);
+        }
+        r.j.transpose_to(jt);
+        sized(g, cols);
+        jt.mul_to(&r.e, g);
+        active_set_into(finger, q, g, limits, active);
+        if jtj.shape() != (cols, cols) {
+            *jtj = DMatrix::zeros(cols, cols);
+        }
+        jt.mul_to(&r.j, jtj);
+        sized(rhs, cols);
+        rhs.copy_from(g);
         for i in (0..n).filter(|&i| active[i]) {
             jtj.row_mut(i).fill(0.0);
             jtj.column_mut(i).fill(0.0);
@@ -287,30 +428,43 @@ fn lm(
         }
         let mut accepted = false;
         while mu <= 1e12 * scale {
-            let mut a = jtj.clone();
+            let mut m = match a.take() {
+                Some(m) if m.shape() == jtj.shape() => m,
+                _ => DMatrix::zeros(cols, cols),
+            };
+            m.copy_from(jtj);
             for i in 0..n {
-                a[(i, i)] += mu;
+                m[(i, i)] += mu;
             }
             // A = JᵀJ + μI with μ > 0 is symmetric positive definite.
-            let Some(ch) = a.cholesky() else {
+            let Some(ch) = m.cholesky() else {
                 mu *= 4.0;
                 continue;
             };
-            let dq = ch.solve(&rhs);
-            let q_new = project(finger, &q + &dq, limits);
-            let r_new = residual(finger, &q_new, p_tip, target, opts);
+            sized(dq, cols);
+            dq.copy_from(rhs);
+            ch.solve_mut(dq);
+            *a = Some(ch.unpack());
+            sized(q_new, cols);
+            q_new.copy_from(q);
+            *q_new += &*dq;
+            project(finger, q_new, limits);
+            r_new.compute(finger, q_new, p_tip, target, opts);
             let c_new = r_new.e.norm_squared();
             if c_new < cost {
-                let step = (&q_new - &q).norm();
-                q = q_new;
-                r = r_new;
+                // The step q_new − q, in dq (no longer needed).
+                dq.copy_from(q_new);
+                *dq -= &*q;
+                let step = dq.norm();
+                std::mem::swap(q, q_new);
+                std::mem::swap(r, r_new);
                 let gain = cost - c_new;
                 cost = c_new;
                 mu = (mu / 3.0).max(1e-15 * scale);
                 accepted = true;
                 // Stagnation: the step no longer changes q or the cost.
                 if step <= 1e-15 * (1.0 + q.norm()) || gain <= 1e-30 {
-                    return (q, r, it);
+                    return it;
                 }
                 break;
             }
@@ -320,13 +474,35 @@ fn lm(
             break;
         }
     }
-    (q, r, it)
+    it
 }
 
 /// Solves for joint positions that bring the point `p_tip` (tip-frame
 /// coordinates; zero = hemisphere centre) to `target`, starting from `q0`
 /// (warm start: pass the previous q). Joint limits hold in the result.
 pub fn solve(
+    finger: &FingerModel,
+    target: &IkTarget,
+    p_tip: &Vector3<f64>,
+    q0: &DVector<f64>,
+    opts: &IkOptions,
+) -> Result<IkSolution, IkError> {
+    let mut ws = IkWorkspace::new();
+    let s = solve_in(&mut ws, finger, target, p_tip, q0, opts)?;
+    Ok(IkSolution {
+        q: ws.q,
+        iterations: s.iterations,
+        position_error_m: s.position_error_m,
+        orientation_error_rad: s.orientation_error_rad,
+    })
+}
+
+/// [`solve`] in the buffers of `ws`: the solution's q and the finger's kinematics
+/// there stay in `ws` ([`IkWorkspace::q`], [`IkWorkspace::kinematics`]); the `q`
+/// of the returned value is empty. A warm start that converges allocates nothing
+/// once `ws` is sized.
+pub fn solve_in(
+    ws: &mut IkWorkspace,
     finger: &FingerModel,
     target: &IkTarget,
     p_tip: &Vector3<f64>,
@@ -360,21 +536,25 @@ pub fn solve(
     // over the joint ranges; the best failure is the one reported.
     let mut iterations = 0;
     let mut best: Option<(DVector<f64>, Residual)> = None;
-    for start in
-        std::iter::once(q0.clone()).chain((1..=opts.restarts).map(|k| halton_start(finger, k)))
-    {
-        let (q, r, it) = lm(finger, target, p_tip, start, opts, true);
-        iterations += it;
-        if converged(&r, opts) {
+    for k in 0..=opts.restarts {
+        if k == 0 {
+            sized(&mut ws.q, q0.len());
+            ws.q.copy_from(q0);
+        } else {
+            ws.q = halton_start(finger, k);
+        }
+        iterations += lm(ws, finger, target, p_tip, opts, true);
+        let r = &ws.r;
+        if converged(r, opts) {
             return Ok(IkSolution {
-                q,
+                q: DVector::zeros(0),
                 iterations,
                 position_error_m: r.pos,
                 orientation_error_rad: r.rot,
             });
         }
         if best.as_ref().is_none_or(|(_, b)| r.e.norm() < b.e.norm()) {
-            best = Some((q, r));
+            best = Some((ws.q.clone(), r.clone()));
         }
     }
     // The loop ran at least once (the warm start).
@@ -383,8 +563,10 @@ pub fn solve(
     // Is a limit the reason? Retry without limits from the constrained optimum.
     let g = r.j.transpose() * &r.e;
     if active_set(finger, &q, &g, true).iter().any(|&a| a) {
-        let (qf, rf, _) = lm(finger, target, p_tip, q.clone(), opts, false);
-        if converged(&rf, opts) {
+        ws.q = q.clone();
+        lm(ws, finger, target, p_tip, opts, false);
+        let (qf, rf) = (&ws.q, &ws.r);
+        if converged(rf, opts) {
             let worst = finger
                 .joints
                 .iter()

@@ -52,23 +52,31 @@ pub(crate) fn joint_motion(kind: JointKind, axis: &Vector3<f64>, q: f64) -> Pose
 /// The chain for a checked `q` (length = dof, finite). Internal: callers check.
 pub(crate) fn chain(finger: &FingerModel, q: &DVector<f64>) -> FingerKinematics {
     let n = finger.dof();
-    let mut links = Vec::with_capacity(n);
-    let mut axes = Vec::with_capacity(n);
-    let mut origins = Vec::with_capacity(n);
+    let mut k = FingerKinematics {
+        links: Vec::with_capacity(n),
+        axes: Vec::with_capacity(n),
+        origins: Vec::with_capacity(n),
+        tip: Pose::identity(),
+    };
+    chain_into(finger, q, &mut k);
+    k
+}
+
+/// [`chain`] written into `k`, whose vectors are reused: the per-step inverse
+/// kinematics evaluates it at every iterate without allocating.
+pub(crate) fn chain_into(finger: &FingerModel, q: &DVector<f64>, k: &mut FingerKinematics) {
+    k.links.clear();
+    k.axes.clear();
+    k.origins.clear();
     let mut prev = finger.base;
     for (j, qi) in finger.joints.iter().zip(q.iter()) {
         let before = prev * j.offset;
-        axes.push(before.rotation * j.axis);
-        origins.push(before.translation.vector);
+        k.axes.push(before.rotation * j.axis);
+        k.origins.push(before.translation.vector);
         prev = before * joint_motion(j.kind, &j.axis, *qi);
-        links.push(prev);
+        k.links.push(prev);
     }
-    FingerKinematics {
-        links,
-        axes,
-        origins,
-        tip: prev * finger.tip.offset,
-    }
+    k.tip = prev * finger.tip.offset;
 }
 
 /// All link frames and the tip frame of `finger` at `q` (hand frame).

@@ -21,7 +21,8 @@ mod testutil;
 
 pub use dynamics::{crba, gravity_torques, nonlinear_effects, potential_energy, rnea};
 pub use ik::{
-    solve as solve_ik, twist_step, velocity_step, IkError, IkOptions, IkSolution, IkTarget,
+    solve as solve_ik, solve_in as solve_ik_in, twist_step, velocity_step, IkError, IkOptions,
+    IkSolution, IkTarget, IkWorkspace,
 };
 pub use jacobian::{
     body_jacobian, hand_point_jacobian, point_force_torques, point_jacobian, spatial_jacobian,

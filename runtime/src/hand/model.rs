@@ -606,6 +606,27 @@ impl HandState {
         Ok(())
     }
 
+    /// Sets the joint positions of finger `i` to an inverse-kinematics solution and
+    /// takes its kinematics from the solve (computed at exactly that q, so bit for
+    /// bit what [`HandState::set_q`] would compute): no second forward-kinematics
+    /// pass, and no allocation once the vectors are sized.
+    pub fn set_q_solved(
+        &mut self,
+        model: &HandModel,
+        i: usize,
+        ik: &mut crate::hand::IkWorkspace,
+    ) -> Result<(), HandError> {
+        let f = model.finger(i)?;
+        f.check_q(ik.q(), "joint positions")?;
+        if self.q[i].len() == ik.q().len() {
+            self.q[i].copy_from(ik.q());
+        } else {
+            self.q[i] = ik.q().clone();
+        }
+        ik.swap_kinematics(&mut self.kinematics[i]);
+        Ok(())
+    }
+
     /// Recomputes the link and tip frames of every finger from `q`.
     pub fn update_kinematics(&mut self, model: &HandModel) -> Result<(), HandError> {
         for (i, f) in model.fingers.iter().enumerate() {

@@ -20,7 +20,9 @@ use crate::geometry::body::Body;
 use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
-use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions, IkTarget};
+use crate::hand::{
+    solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
+};
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, GraspId, HandId, Span};
 use dexl_lang::run_error::RunCode;
@@ -81,6 +83,8 @@ pub(super) struct HandRuntime {
     pub(super) model: HandModel,
     pub(super) name: String,
     pub(super) state: HandState,
+    /// The inverse kinematics' buffers, kept from step to step.
+    pub(super) ik: IkWorkspace,
 }
 
 pub(super) fn ik_error(e: IkError, span: Span, fm: &crate::hand::FingerModel) -> RunError {
@@ -144,6 +148,7 @@ impl Interpreter {
                 model,
                 name: ph.name.clone(),
                 state,
+                ik: IkWorkspace::new(),
             });
         }
         Ok(hi)
@@ -646,7 +651,8 @@ pub(super) fn project_fingers(
         };
         let fm = &hr.model.fingers()[fi];
         let target = p_w + n_out * c.tip_radius;
-        let sol = solve_ik(
+        solve_ik_in(
+            &mut hr.ik,
             fm,
             &IkTarget::Position(target.into()),
             &Vector3::zeros(),
@@ -654,14 +660,22 @@ pub(super) fn project_fingers(
             &opts,
         )
         .map_err(|e| ik_error(e, span, fm))?;
-        hr.state.qd[fi] = match step {
-            Some(h) if h > 0.0 => (&sol.q - &hr.state.q[fi]) / h,
-            _ => DVector::zeros(sol.q.len()),
-        };
-        // The step's one forward-kinematics pass for this finger: the rolling
-        // contacts, the torque maps and the trace read it until the next projection.
+        let qd = &mut hr.state.qd[fi];
+        match step {
+            // (q_new − q) / h, in place.
+            Some(h) if h > 0.0 && qd.len() == hr.ik.q().len() => {
+                qd.copy_from(hr.ik.q());
+                *qd -= &hr.state.q[fi];
+                *qd /= h;
+            }
+            Some(h) if h > 0.0 => *qd = (hr.ik.q() - &hr.state.q[fi]) / h,
+            _ => *qd = DVector::zeros(hr.ik.q().len()),
+        }
+        // The step's one forward-kinematics pass for this finger, the solve's last
+        // iterate: the rolling contacts, the torque maps and the trace read it
+        // until the next projection.
         hr.state
-            .set_q(&hr.model, fi, sol.q)
+            .set_q_solved(&hr.model, fi, &mut hr.ik)
             .map_err(|e| hand_error(e, span))?;
         let kin = &hr.state.kinematics[fi];
         let centre = kin.tip.translation.vector;
