@@ -189,7 +189,7 @@ fn model_columns(model: ContactModel) -> &'static [usize] {
 /// Writes G into `g` (6 × n, already sized) and pushes each block's first column:
 /// block i is `Ad*_i Q_i`, the columns of the wrench matrix that Q_i selects
 /// ([`ContactModel::wrench_basis`]: the force columns, and the normal moment for SF).
-fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<usize>) {
+pub fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<usize>) {
     let mut col = 0;
     for c in contacts {
         offsets.push(col);
@@ -227,29 +227,44 @@ pub fn squeeze_basis(contacts: &[Contact]) -> (Vec<(usize, usize)>, DMatrix<f64>
     let pairs: Vec<(usize, usize)> = (0..m)
         .flat_map(|a| (a + 1..m).map(move |b| (a, b)))
         .collect();
-    let mut offsets = Vec::with_capacity(m);
-    let mut n = 0;
-    for c in contacts {
-        offsets.push(n);
-        n += c.model.dof();
+    let mut e = DMatrix::zeros(0, 0);
+    fill_squeeze_basis(contacts, &mut e);
+    (pairs, e)
+}
+
+/// [`squeeze_basis`]'s E written into `e` (reallocated only when its shape
+/// changes), for the step loop that rebuilds it every step.
+pub fn fill_squeeze_basis(contacts: &[Contact], e: &mut DMatrix<f64>) {
+    let m = contacts.len();
+    let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+    let np = m * m.saturating_sub(1) / 2;
+    if e.shape() == (n, np) {
+        e.fill(0.0);
+    } else {
+        *e = DMatrix::zeros(n, np);
     }
-    let mut e = DMatrix::zeros(n, pairs.len());
-    for (k, &(a, b)) in pairs.iter().enumerate() {
-        let d = contacts[b].point() - contacts[a].point();
-        let u = d / d.norm().max(f64::MIN_POSITIVE);
-        for (i, dir) in [(a, u), (b, -u)] {
-            let local = contacts[i].frame.rotation.inverse() * dir;
-            match contacts[i].model {
-                crate::contact::ContactModel::P => e[(offsets[i], k)] = local.z,
-                _ => {
-                    for r in 0..3 {
-                        e[(offsets[i] + r, k)] = local[r];
+    // The first row of contact i's block.
+    let offset = |i: usize| -> usize { contacts[..i].iter().map(|c| c.model.dof()).sum() };
+    let mut k = 0;
+    for a in 0..m {
+        for b in a + 1..m {
+            let d = contacts[b].point() - contacts[a].point();
+            let u = d / d.norm().max(f64::MIN_POSITIVE);
+            for (i, dir) in [(a, u), (b, -u)] {
+                let local = contacts[i].frame.rotation.inverse() * dir;
+                let o = offset(i);
+                match contacts[i].model {
+                    crate::contact::ContactModel::P => e[(o, k)] = local.z,
+                    _ => {
+                        for r in 0..3 {
+                            e[(o + r, k)] = local[r];
+                        }
                     }
                 }
             }
+            k += 1;
         }
     }
-    (pairs, e)
 }
 
 /// The stack QR path: `Gᵀ = Q R` by six Householder reflections H_k = I − β_k v_k v_kᵀ

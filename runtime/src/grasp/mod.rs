@@ -36,7 +36,10 @@ pub use gfo::{
     ConstraintKind, ContactLimits, ContactSolution, GfoError, GfoMethod, GfoProblem, GfoSolution,
     SolveStatus, TorqueLimit,
 };
-pub use grip::{grip_map, min_norm_force, squeeze_basis, GripMatrix, MAX_FAST_COLS};
+pub use grip::{
+    fill_grip_map, fill_squeeze_basis, grip_map, min_norm_force, squeeze_basis, GripMatrix,
+    MAX_FAST_COLS,
+};
 pub use hooke_jeeves::{hooke_jeeves, HookeJeevesReport, HookeJeevesSettings};
 pub use interval_search::{
     interval_search, AreaGraspForce, BisectionOracle, FirstRun, IntervalSearchParams,

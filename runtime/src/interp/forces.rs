@@ -13,16 +13,15 @@ use crate::contact::{Contact, ContactModel};
 use crate::grasp::barkat::{self, BarkatContact, BarkatProblem};
 use crate::grasp::kinetic;
 use crate::grasp::{
-    confirm_with_exact_cones, grip_map, hooke_jeeves, interval_search, min_norm_force,
-    pair_squeezes, security_search, squeeze_basis, stability_search, ConeShape, ContactLimits,
-    ForceArea, GfoError, GfoProblem, GraspCones, GripMatrix, HookeJeevesSettings,
-    IntervalSearchParams, MaxMarginSolver, MinNormalMethod, MinNormalSolver, StabilityError,
-    TaskPolytope, WrenchComponent,
+    confirm_with_exact_cones, hooke_jeeves, interval_search, pair_squeezes, security_search,
+    squeeze_basis, stability_search, ConeShape, ContactLimits, ForceArea, GfoError, GfoProblem,
+    GraspCones, GripMatrix, HookeJeevesSettings, IntervalSearchParams, MaxMarginSolver,
+    MinNormalMethod, MinNormalSolver, StabilityError, TaskPolytope, WrenchComponent,
 };
 use crate::math::{Pose, Wrench};
 use dexl_lang::program::{self, Bounds, Effort, ForceSpec, Span};
 use dexl_lang::run_error::RunCode;
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// Relative equilibrium residual every solution must reach: the unbalanced force
 /// |(G f + w)_force| against the load W (the larger of |w_force| and
@@ -78,40 +77,159 @@ pub struct ForceSolution {
 impl ForceSolution {
     /// Splits `f` per contact and measures it against each contact's cone.
     pub fn new(contacts: &[Contact], f: DVector<f64>) -> Self {
-        let mut forces = Vec::with_capacity(contacts.len());
-        let mut moments = Vec::with_capacity(contacts.len());
-        let mut normal = Vec::with_capacity(contacts.len());
-        let mut tangential = Vec::with_capacity(contacts.len());
-        let mut margin = Vec::with_capacity(contacts.len());
+        let mut s = Self::measured(contacts, f, None);
+        s.squeeze = squeeze_of(contacts, &s.f);
+        s
+    }
+
+    /// [`ForceSolution::new`] without the squeezes (left empty), its vectors those
+    /// of `reuse` when given: the step loop's form, which allocates nothing once
+    /// sized (no step reads a solution's squeezes; the plans and reports that do
+    /// take [`ForceSolution::new`]'s).
+    fn measured(contacts: &[Contact], f: DVector<f64>, reuse: Option<Self>) -> Self {
+        let mut s = reuse.unwrap_or_else(|| Self {
+            f: DVector::zeros(0),
+            forces: Vec::with_capacity(contacts.len()),
+            moments: Vec::with_capacity(contacts.len()),
+            normal: Vec::with_capacity(contacts.len()),
+            tangential: Vec::with_capacity(contacts.len()),
+            margin: Vec::with_capacity(contacts.len()),
+            squeeze: Vec::new(),
+        });
+        s.forces.clear();
+        s.moments.clear();
+        s.normal.clear();
+        s.tangential.clear();
+        s.margin.clear();
+        s.squeeze.clear();
         let mut k = 0;
         for c in contacts {
             let fi = &f.as_slice()[k..k + c.model.dof()];
             let (fn_, ft, _) = c.model.split(fi);
-            forces.push(c.force_vector(fi));
-            moments.push(match c.model {
+            s.forces.push(c.force_vector(fi));
+            s.moments.push(match c.model {
                 ContactModel::SF => c.frame.rotation * Vector3::new(0.0, 0.0, fi[3]),
                 _ => Vector3::zeros(),
             });
-            normal.push(fn_);
-            tangential.push(ft);
-            margin.push(c.friction_margin(fi));
+            s.normal.push(fn_);
+            s.tangential.push(ft);
+            s.margin.push(c.friction_margin(fi));
             k += c.model.dof();
         }
-        let (_, e) = squeeze_basis(contacts);
-        let squeeze = e
-            .svd(true, true)
-            .solve(&f, 1e-12)
-            .map(|x| x.iter().copied().collect())
-            .unwrap_or_default();
-        Self {
-            f,
-            forces,
-            moments,
-            normal,
-            tangential,
-            margin,
-            squeeze,
+        s.f = f;
+        s
+    }
+}
+
+/// The internal part of `f` as pairwise squeezes (N), pairs (1,2), (1,3), …:
+/// the least-squares solution of E s = f ([`squeeze_basis`]).
+fn squeeze_of(contacts: &[Contact], f: &DVector<f64>) -> Vec<f64> {
+    let (_, e) = squeeze_basis(contacts);
+    e.svd(true, true)
+        .solve(f, 1e-12)
+        .map(|x| x.iter().copied().collect())
+        .unwrap_or_default()
+}
+
+/// The buffers of the step loop's force solutions, kept from step to step: the
+/// grip matrix ([`GripMatrix::update`]), and G, E and the vectors of a planned
+/// squeeze's f = G⁺(−w) + E s, so that a step allocates nothing once sized.
+#[derive(Default)]
+pub struct StepBuffers {
+    /// The grip matrix of the last step, rebuilt only when G changes.
+    pub grip: Option<GripMatrix>,
+    /// The last step's solution, whose vectors the next one reuses.
+    pub spare: Option<ForceSolution>,
+    g: DMatrix<f64>,
+    gt: DMatrix<f64>,
+    ggt: Option<DMatrix<f64>>,
+    e: DMatrix<f64>,
+    offsets: Vec<usize>,
+    y: DVector<f64>,
+    s: DVector<f64>,
+    es: DVector<f64>,
+    gf: DVector<f64>,
+}
+
+/// Makes `m` an `r × c` matrix of zeros, reallocating only when its shape differs.
+fn zeroed(m: &mut DMatrix<f64>, r: usize, c: usize) {
+    if m.shape() == (r, c) {
+        m.fill(0.0);
+    } else {
+        *m = DMatrix::zeros(r, c);
+    }
+}
+
+/// Makes `v` a vector of `n` entries, reallocating only when its length differs.
+fn sized(v: &mut DVector<f64>, n: usize) {
+    if v.len() != n {
+        *v = DVector::zeros(n);
+    }
+}
+
+impl StepBuffers {
+    /// f = G⁺(−w) + E s for a planned squeeze `sq`, and the residual G f (the
+    /// operations of `grip_map`, `squeeze_basis` and `min_norm_force`, in place).
+    fn squeeze_force(
+        &mut self,
+        contacts: &[Contact],
+        w: &Wrench,
+        sq: &[f64],
+        f: &mut DVector<f64>,
+    ) -> Wrench {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        zeroed(&mut self.g, 6, n);
+        self.offsets.clear();
+        crate::grasp::fill_grip_map(contacts, &mut self.g, &mut self.offsets);
+        crate::grasp::fill_squeeze_basis(contacts, &mut self.e);
+        sized(f, n);
+        if !self.min_norm_into(w, f) {
+            f.copy_from(&GripMatrix::new(contacts).particular(w));
         }
+        sized(&mut self.s, sq.len());
+        self.s.copy_from_slice(sq);
+        sized(&mut self.es, n);
+        self.e.mul_to(&self.s, &mut self.es);
+        *f += &self.es;
+        sized(&mut self.gf, 6);
+        self.g.mul_to(f, &mut self.gf);
+        Wrench::from_vector(&nalgebra::Vector6::from_column_slice(self.gf.as_slice())) + *w
+    }
+
+    /// `min_norm_force(G, w)` into `out`; false where it would give None.
+    fn min_norm_into(&mut self, w: &Wrench, out: &mut DVector<f64>) -> bool {
+        let (rows, n) = self.g.shape();
+        if self.gt.shape() != (n, rows) {
+            self.gt = DMatrix::zeros(n, rows);
+        }
+        self.g.transpose_to(&mut self.gt);
+        let mut a = match self.ggt.take() {
+            Some(a) if a.shape() == (rows, rows) => a,
+            _ => DMatrix::zeros(rows, rows),
+        };
+        self.g.mul_to(&self.gt, &mut a);
+        let scale = (0..rows)
+            .map(|i| a[(i, i)])
+            .fold(f64::NEG_INFINITY, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let Some(chol) = nalgebra::Cholesky::new(a) else {
+            return false;
+        };
+        // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
+        let l = chol.l_dirty();
+        if (0..rows).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
+            self.ggt = Some(chol.unpack_dirty());
+            return false;
+        }
+        sized(&mut self.y, rows);
+        let wv = w.to_vector();
+        for i in 0..rows {
+            self.y[i] = -wv[i];
+        }
+        chol.solve_mut(&mut self.y);
+        self.ggt = Some(chol.unpack_dirty());
+        self.gt.mul_to(&self.y, out);
+        true
     }
 }
 
@@ -359,32 +477,42 @@ impl ForcePlan {
         limits: &[ContactLimits],
         span: Span,
     ) -> Result<ForceSolution, RunError> {
-        self.solve_in(&mut None, contacts, w, bounds, limits, span)
+        let mut s = self.solve_in(
+            &mut StepBuffers::default(),
+            contacts,
+            w,
+            bounds,
+            limits,
+            span,
+        )?;
+        s.squeeze = squeeze_of(contacts, &s.f);
+        Ok(s)
     }
 
-    /// [`ForcePlan::solve`] with the grip matrix kept in `grip` from one call to
-    /// the next ([`GripMatrix::update`]: the same result, rebuilt only when G
-    /// changes), as the step loop calls it.
+    /// [`ForcePlan::solve`] in the step loop's buffers `buf`, kept from one call to
+    /// the next (the grip matrix by [`GripMatrix::update`]: the same result,
+    /// rebuilt only when G changes; the last solution's vectors, `buf.spare`,
+    /// refilled). The solution's squeezes are left empty.
     pub fn solve_in(
         &mut self,
-        grip: &mut Option<GripMatrix>,
+        buf: &mut StepBuffers,
         contacts: &[Contact],
         w: &Wrench,
         bounds: &Bounds,
         limits: &[ContactLimits],
         span: Span,
     ) -> Result<ForceSolution, RunError> {
+        let mut reuse = buf.spare.take();
         if let ForcePlan::Squeeze(sq) = self {
             // The common case of a planned internal force: G⁺(−w) by a 6 × 6 solve.
-            let (g, _) = grip_map(contacts);
-            let (_, e) = squeeze_basis(contacts);
-            let particular =
-                min_norm_force(&g, w).unwrap_or_else(|| GripMatrix::new(contacts).particular(w));
-            let f = particular + e * DVector::from_column_slice(sq);
-            let gf = &g * &f;
-            let r = Wrench::from_vector(&nalgebra::Vector6::from_column_slice(gf.as_slice())) + *w;
-            return equilibrium(contacts, f, &r, w, span);
+            let mut f = reuse.as_mut().map_or_else(
+                || DVector::zeros(0),
+                |s| std::mem::replace(&mut s.f, DVector::zeros(0)),
+            );
+            let r = buf.squeeze_force(contacts, w, sq, &mut f);
+            return equilibrium(contacts, f, &r, w, span, reuse);
         }
+        let grip = &mut buf.grip;
         let grip: &GripMatrix = match grip {
             Some(g) => {
                 g.update(contacts);
@@ -451,7 +579,7 @@ impl ForcePlan {
             }
         };
         let r = grip.residual(&f, w);
-        equilibrium(contacts, f, &r, w, span)
+        equilibrium(contacts, f, &r, w, span, reuse)
     }
 }
 
@@ -496,6 +624,7 @@ fn equilibrium(
     r: &Wrench,
     w: &Wrench,
     span: Span,
+    reuse: Option<ForceSolution>,
 ) -> Result<ForceSolution, RunError> {
     if !balanced(contacts, r, w) {
         let rank = GripMatrix::new_qr(contacts).rank;
@@ -530,7 +659,7 @@ fn equilibrium(
             )
             .at(span));
     }
-    Ok(ForceSolution::new(contacts, f))
+    Ok(ForceSolution::measured(contacts, f, reuse))
 }
 
 /// A force optimiser's failure in the script's terms: a plain sentence first

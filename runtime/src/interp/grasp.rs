@@ -291,19 +291,37 @@ impl Interpreter {
 
     /// Contacts of the active grasp in the object frame, for the grip matrix.
     pub(super) fn contacts_obj(&self) -> Vec<Contact> {
+        let mut out = Vec::new();
+        self.contacts_obj_into(&mut out);
+        out
+    }
+
+    /// [`Interpreter::contacts_obj`] written into `out`, its contacts' names
+    /// reused: the step loop rebuilds the contacts every step without allocating.
+    pub(super) fn contacts_obj_into(&self, out: &mut Vec<Contact>) {
         let Some(g) = &self.grasp else {
-            return Vec::new();
+            out.clear();
+            return;
         };
-        g.contacts
-            .iter()
-            .map(|c| {
-                let (p, n_in) = contact_in_object(g, c);
-                let mut k = Contact::new(c.name.clone(), p, n_in, c.model, c.mu);
-                k.mu_torsion = c.mu_torsion;
-                k.sliding = sliding_direction(g, c, &k);
-                k
-            })
-            .collect()
+        out.truncate(g.contacts.len());
+        for (i, c) in g.contacts.iter().enumerate() {
+            let (p, n_in) = contact_in_object(g, c);
+            let name = match out.get_mut(i) {
+                Some(old) => {
+                    let mut name = std::mem::take(&mut old.name);
+                    name.clone_from(&c.name);
+                    name
+                }
+                None => c.name.clone(),
+            };
+            let mut k = Contact::new(name, p, n_in, c.model, c.mu);
+            k.mu_torsion = c.mu_torsion;
+            k.sliding = sliding_direction(g, c, &k);
+            match out.get_mut(i) {
+                Some(old) => *old = k,
+                None => out.push(k),
+            }
+        }
     }
 
     /// Advances the rolling contacts of the active grasp by Montana's equations.
@@ -397,44 +415,54 @@ impl Interpreter {
         &self,
         contacts: &[Contact],
     ) -> Result<Vec<ContactLimits>, RunError> {
+        let mut out = Vec::new();
+        self.contact_limits_into(contacts, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Interpreter::contact_limits`] written into `out` (reused from step to step).
+    pub(super) fn contact_limits_into(
+        &self,
+        contacts: &[Contact],
+        out: &mut Vec<ContactLimits>,
+    ) -> Result<(), RunError> {
         let g = self.grasp.as_ref().expect("active grasp");
         let pose = self.poses[g.object];
         let hand = self.active_hand();
-        g.contacts
-            .iter()
-            .zip(contacts)
-            .map(|(c, k)| {
-                let mut l = ContactLimits {
-                    f_min: c.bounds.min,
-                    f_max: c.bounds.max,
-                    torque: None,
-                };
-                if let (Some(hr), Some(fi)) = (hand, c.finger) {
-                    let fm = &hr.model.fingers()[fi];
+        out.clear();
+        for (c, k) in g.contacts.iter().zip(contacts) {
+            let mut l = ContactLimits {
+                f_min: c.bounds.min,
+                f_max: c.bounds.max,
+                torque: None,
+            };
+            if let (Some(hr), Some(fi)) = (hand, c.finger) {
+                let fm = &hr.model.fingers()[fi];
+                // Torque maps only for a finger with a finite effort limit.
+                if fm.joints.iter().any(|j| j.effort_max.is_finite()) {
                     let lim = fm.effort_limits();
-                    if lim.iter().any(|x| x.is_finite()) {
-                        let kin = &hr.state.kinematics[fi];
-                        let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-                        let jp = point_jacobian_of(fm, kin, &p_tip);
-                        let r = (pose.rotation * k.frame.rotation)
-                            .to_rotation_matrix()
-                            .into_inner();
-                        let jr = jp.transpose() * r;
-                        let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
-                        match k.model {
-                            ContactModel::P => jt.set_column(0, &jr.column(2)),
-                            _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
-                        }
-                        let tau_max = DVector::from_iterator(
-                            lim.len(),
-                            lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
-                        );
-                        l.torque = Some(TorqueLimit { jt, tau_max });
+                    let kin = &hr.state.kinematics[fi];
+                    let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+                    let jp = point_jacobian_of(fm, kin, &p_tip);
+                    let r = (pose.rotation * k.frame.rotation)
+                        .to_rotation_matrix()
+                        .into_inner();
+                    let jr = jp.transpose() * r;
+                    let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
+                    match k.model {
+                        ContactModel::P => jt.set_column(0, &jr.column(2)),
+                        _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
                     }
+                    let tau_max = DVector::from_iterator(
+                        lim.len(),
+                        lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
+                    );
+                    l.torque = Some(TorqueLimit { jt, tau_max });
                 }
-                Ok(l)
-            })
-            .collect()
+            }
+            out.push(l);
+        }
+        Ok(())
     }
 
     /// This step's commands, written into `contacts` and `joints` (reused from step

@@ -8,7 +8,7 @@
 
 use super::checks::{scale_of, slips};
 use super::error::RunError;
-use super::forces::ForcePlan;
+use super::forces::{ForcePlan, StepBuffers};
 use super::motion::PlannedMotion;
 use super::physics::Observer;
 use super::report::{Held, MoveSummary, StopReason};
@@ -19,8 +19,9 @@ use crate::backend::{
     self, Backend, BackendError, BackendKind, ContactCommand, ContactSensor, JointCommand,
     JointSensor, Sensors, StepCommand,
 };
+use crate::contact::Contact;
 use crate::contact::{FingerStep, Trajectory};
-use crate::grasp::GripMatrix;
+use crate::grasp::ContactLimits;
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, MoveKind};
 use dexl_lang::run_error::RunCode;
@@ -40,8 +41,15 @@ pub(super) struct MoveRun {
     planned_once: bool,
     bounds: program::Bounds,
     plan: ForcePlan,
-    /// The grip matrix of the last step, rebuilt only when G changes.
-    grip: Option<GripMatrix>,
+    /// The force solutions' buffers: the grip matrix of the last step, rebuilt
+    /// only when G changes, and the vectors of the last solution.
+    buffers: StepBuffers,
+    /// The contacts (object frame) and limits of a step, reused by the next: the
+    /// grasp keeps the last step's contacts, this the ones before.
+    spare_contacts: Vec<Contact>,
+    limits: Vec<ContactLimits>,
+    /// The trace record, refilled every step.
+    record: TraceRecord,
     backend: Box<dyn Backend>,
     watch: Option<Watch>,
     summary: MoveSummary,
@@ -199,7 +207,10 @@ impl Interpreter {
             planned_once,
             bounds,
             plan,
-            grip: None,
+            buffers: StepBuffers::default(),
+            spare_contacts: Vec::new(),
+            limits: Vec::new(),
+            record: TraceRecord::empty(),
             backend,
             watch,
             summary,
@@ -243,7 +254,10 @@ impl Interpreter {
             planned_once,
             bounds,
             plan,
-            grip,
+            buffers,
+            spare_contacts,
+            limits,
+            record,
             backend,
             watch,
             summary,
@@ -329,12 +343,13 @@ impl Interpreter {
                     None => super::grasp::update_fixed(g, &pose),
                 }
             }
-            // Forces for the load as sensed.
-            let contacts = self.contacts_obj();
+            // Forces for the load as sensed, in the last step but one's vectors.
+            let mut contacts = std::mem::take(spare_contacts);
+            self.contacts_obj_into(&mut contacts);
             let w = self.external_wrench(m.load.as_ref());
-            let limits = self.contact_limits(&contacts)?;
+            self.contact_limits_into(&contacts, limits)?;
             let mut sol = plan
-                .solve_in(grip, &contacts, &w, bounds, &limits, m.span)
+                .solve_in(buffers, &contacts, &w, bounds, limits, m.span)
                 .map_err(|e| e.when(self.t))?;
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
@@ -343,32 +358,35 @@ impl Interpreter {
                     &contacts,
                     &w,
                     bounds,
-                    &limits,
+                    limits,
                     &self.program.force_areas,
                     &self.program[self.program[m.grasp].object].pose.to_pose(),
                     m.span,
                 )
                 .map_err(|e| e.when(self.t))?;
+                buffers.spare = Some(sol);
                 sol = plan
-                    .solve_in(grip, &contacts, &w, bounds, &limits, m.span)
+                    .solve_in(buffers, &contacts, &w, bounds, limits, m.span)
                     .map_err(|e| e.when(self.t))?;
             }
-            let slipped = self.check_forces(&sol, &limits, m.span, watched)?;
-            if let Some((name, margin)) = sol
+            let slipped = self.check_forces(&sol, limits, m.span, watched)?;
+            if let Some((i, margin)) = sol
                 .margin
                 .iter()
+                .copied()
                 .enumerate()
-                .map(|(i, mg)| (contacts[i].name.clone(), *mg))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
             {
                 if summary.worst_margin_n.is_none_or(|w| margin < w) {
                     summary.worst_margin_n = Some(margin);
-                    summary.worst_margin_contact = Some(name);
+                    summary.worst_margin_contact = Some(contacts[i].name.clone());
                 }
             }
             let g = self.grasp.as_mut().expect("established");
-            g.forces = Some(sol);
-            g.forces_for = Some((contacts, w));
+            buffers.spare = g.forces.replace(sol);
+            if let Some((last, _)) = g.forces_for.replace((contacts, w)) {
+                *spare_contacts = last;
+            }
             if backend.kind() == BackendKind::Kinematic {
                 // Reuse the last snapshot's vectors: no allocation per step.
                 if let Some(last) = self.sensors.take() {
@@ -400,14 +418,14 @@ impl Interpreter {
                 return Err(e);
             }
             let measured = backend.kind() == BackendKind::Dynamic;
-            let mut record = self.trace_record(self.moves_done, m.load.as_ref(), measured);
+            self.trace_record_into(record, self.moves_done, m.load.as_ref(), measured);
             if let Some(planned) = backend.planned_forces() {
                 // The backend's controller plans its own forces (Styx).
                 for (f, p) in record.fingers.iter_mut().zip(planned) {
                     f.planned_force = (*p).into();
                 }
             }
-            sink.record(&record).map_err(|e| {
+            sink.record(record).map_err(|e| {
                 RunError::new(
                     RunCode::Trace,
                     format!("cannot write the trace: {e}"),
@@ -622,6 +640,20 @@ impl Interpreter {
         load: Option<&program::WrenchSi>,
         measured: bool,
     ) -> TraceRecord {
+        let mut r = TraceRecord::empty();
+        self.trace_record_into(&mut r, step_move, load, measured);
+        r
+    }
+
+    /// [`Interpreter::trace_record`] written into `rec`, its fingers' names and
+    /// joint vectors reused: the step loop's record allocates nothing once sized.
+    pub(super) fn trace_record_into(
+        &self,
+        rec: &mut TraceRecord,
+        step_move: usize,
+        load: Option<&program::WrenchSi>,
+        measured: bool,
+    ) {
         let sensed = self.sensors.as_ref().filter(|_| measured);
         let g = self.grasp.as_ref();
         let pose = g
@@ -638,67 +670,69 @@ impl Interpreter {
                 .and_then(|s| s.joints.get(finger?))
                 .filter(|j| !j.tau.is_empty())
         };
-        let fingers = g
-            .map(|g| {
-                g.contacts
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| FingerRecord {
-                        name: c.name.clone(),
-                        q: match (hand, c.finger, measured_joint(c.finger)) {
-                            (_, _, Some(j)) => j.q.clone(),
-                            (Some(h), Some(fi), None) => h.state.q[fi].iter().copied().collect(),
-                            _ => Vec::new(),
-                        },
-                        qdot: measured_joint(c.finger).map_or_else(Vec::new, |j| j.qdot.clone()),
-                        tau: measured_joint(c.finger).map_or_else(Vec::new, |j| j.tau.clone()),
-                        tip_point: c.tip_point.into(),
-                        object_point: c.world_point.into(),
-                        normal: c.world_normal.into(),
-                        tip_normal: c.tip_normal.into(),
-                        force: match sensed.and_then(|s| s.contacts.get(i)) {
-                            Some(c) => c.force.into(),
-                            None => g
-                                .forces
-                                .as_ref()
-                                .map(|f| (pose.rotation * f.forces[i]).into())
-                                .unwrap_or([0.0; 3]),
-                        },
-                        planned_force: g
-                            .forces
-                            .as_ref()
-                            .map(|f| (pose.rotation * f.forces[i]).into())
-                            .unwrap_or([0.0; 3]),
-                        moment: g
-                            .forces
-                            .as_ref()
-                            .map(|f| (pose.rotation * f.moments[i]).into())
-                            .unwrap_or([0.0; 3]),
-                        mu: c.mu,
-                        eta_finger: [c.state.eta_f.x, c.state.eta_f.y],
-                        eta_object: [c.state.eta_o.x, c.state.eta_o.y],
-                        psi: c.state.psi,
-                        mode: match c.mode {
-                            ContactMode::Rolls => "rolling",
-                            ContactMode::Slips => "slipping",
-                            ContactMode::Fixed => "fixed",
-                        },
-                        margin: g.forces.as_ref().map_or(0.0, |f| f.margin[i]),
-                        slide: super::grasp::slide_in_object(g, c)
-                            .map(|u| (pose.rotation * u).into()),
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        TraceRecord {
-            t: self.t,
-            step_move,
-            position: pose.translation.vector.into(),
-            quaternion: [q.w, q.i, q.j, q.k],
-            env_force: self.env_wrench.force.into(),
-            external_force: ext.force.into(),
-            external_moment: ext.moment.into(),
-            fingers,
+        rec.t = self.t;
+        rec.step_move = step_move;
+        rec.position = pose.translation.vector.into();
+        rec.quaternion = [q.w, q.i, q.j, q.k];
+        rec.env_force = self.env_wrench.force.into();
+        rec.external_force = ext.force.into();
+        rec.external_moment = ext.moment.into();
+        let Some(g) = g else {
+            rec.fingers.clear();
+            return;
+        };
+        rec.fingers.truncate(g.contacts.len());
+        while rec.fingers.len() < g.contacts.len() {
+            rec.fingers.push(FingerRecord::empty());
+        }
+        for (i, (c, f)) in g.contacts.iter().zip(rec.fingers.iter_mut()).enumerate() {
+            let joint = measured_joint(c.finger);
+            f.name.clone_from(&c.name);
+            f.q.clear();
+            match (hand, c.finger, joint) {
+                (_, _, Some(j)) => f.q.extend_from_slice(&j.q),
+                (Some(h), Some(fi), None) => f.q.extend(h.state.q[fi].iter().copied()),
+                _ => {}
+            }
+            f.qdot.clear();
+            f.tau.clear();
+            if let Some(j) = joint {
+                f.qdot.extend_from_slice(&j.qdot);
+                f.tau.extend_from_slice(&j.tau);
+            }
+            f.tip_point = c.tip_point.into();
+            f.object_point = c.world_point.into();
+            f.normal = c.world_normal.into();
+            f.tip_normal = c.tip_normal.into();
+            f.force = match sensed.and_then(|s| s.contacts.get(i)) {
+                Some(c) => c.force.into(),
+                None => g
+                    .forces
+                    .as_ref()
+                    .map(|f| (pose.rotation * f.forces[i]).into())
+                    .unwrap_or([0.0; 3]),
+            };
+            f.planned_force = g
+                .forces
+                .as_ref()
+                .map(|f| (pose.rotation * f.forces[i]).into())
+                .unwrap_or([0.0; 3]);
+            f.moment = g
+                .forces
+                .as_ref()
+                .map(|f| (pose.rotation * f.moments[i]).into())
+                .unwrap_or([0.0; 3]);
+            f.mu = c.mu;
+            f.eta_finger = [c.state.eta_f.x, c.state.eta_f.y];
+            f.eta_object = [c.state.eta_o.x, c.state.eta_o.y];
+            f.psi = c.state.psi;
+            f.mode = match c.mode {
+                ContactMode::Rolls => "rolling",
+                ContactMode::Slips => "slipping",
+                ContactMode::Fixed => "fixed",
+            };
+            f.margin = g.forces.as_ref().map_or(0.0, |f| f.margin[i]);
+            f.slide = super::grasp::slide_in_object(g, c).map(|u| (pose.rotation * u).into());
         }
     }
 }

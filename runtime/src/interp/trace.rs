@@ -79,6 +79,49 @@ pub struct TraceRecord {
     pub fingers: Vec<FingerRecord>,
 }
 
+impl FingerRecord {
+    /// A record with no name, joints or forces, to be filled in.
+    pub fn empty() -> Self {
+        Self {
+            name: String::new(),
+            q: Vec::new(),
+            qdot: Vec::new(),
+            tau: Vec::new(),
+            tip_point: [0.0; 3],
+            object_point: [0.0; 3],
+            normal: [0.0; 3],
+            tip_normal: [0.0; 3],
+            force: [0.0; 3],
+            planned_force: [0.0; 3],
+            moment: [0.0; 3],
+            mu: 0.0,
+            eta_finger: [0.0; 2],
+            eta_object: [0.0; 2],
+            psi: 0.0,
+            mode: "fixed",
+            margin: 0.0,
+            slide: None,
+        }
+    }
+}
+
+impl TraceRecord {
+    /// A record of no step and no fingers, to be filled in (the step loop keeps
+    /// one and refills it every step).
+    pub fn empty() -> Self {
+        Self {
+            t: 0.0,
+            step_move: 0,
+            position: [0.0; 3],
+            quaternion: [0.0; 4],
+            env_force: [0.0; 3],
+            external_force: [0.0; 3],
+            external_moment: [0.0; 3],
+            fingers: Vec::new(),
+        }
+    }
+}
+
 /// The file formats a trace can be written in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TraceFormat {
