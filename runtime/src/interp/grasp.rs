@@ -19,14 +19,15 @@ use crate::contact::{
 use crate::geometry::body::Body;
 use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
-use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
+use crate::hand::jacobian::point_jacobian_of;
 use crate::hand::{
     solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
+    JointKind,
 };
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, GraspId, HandId, Span};
 use dexl_lang::run_error::RunCode;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Vector2, Vector3};
 use std::rc::Rc;
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
@@ -74,6 +75,17 @@ pub(super) struct ActiveGrasp {
     pub(super) forces: Option<ForceSolution>,
     /// The contacts (object frame) and the external wrench those forces balance.
     pub(super) forces_for: Option<(Vec<Contact>, Wrench)>,
+    /// The rolling step's vectors, kept from step to step.
+    pub(super) roll: RollBuffers,
+}
+
+/// What [`Interpreter::roll_contacts`] reuses from one step to the next: the
+/// rolling contacts' indices and states, and a finger's angular Jacobian.
+#[derive(Default)]
+pub(super) struct RollBuffers {
+    idx: Vec<usize>,
+    states: Vec<ContactState>,
+    jw: Option<Matrix3xX<f64>>,
 }
 
 /// A hand of the program with its model (constant) and its state (per step): the
@@ -275,6 +287,7 @@ impl Interpreter {
             contacts,
             forces: None,
             forces_for: None,
+            roll: RollBuffers::default(),
         };
         if let Some(hi) = hi {
             let hr = self.hands[hi].as_mut().expect("built");
@@ -347,9 +360,10 @@ impl Interpreter {
             let r = ps.translation.vector - p.translation.vector;
             (ps, Twist::new(tw.linear + tw.angular.cross(&r), tw.angular))
         };
-        let mut idx = Vec::new();
-        let mut fingers = Vec::new();
-        let mut states = Vec::new();
+        let RollBuffers { idx, states, jw } = &mut g.roll;
+        idx.clear();
+        states.clear();
+        let mut fingers = Vec::with_capacity(g.contacts.len());
         for (i, c) in g.contacts.iter().enumerate() {
             if c.mode != ContactMode::Rolls && c.slide.is_none() {
                 continue;
@@ -359,14 +373,30 @@ impl Interpreter {
             };
             let fm = &hr.model.fingers()[fi];
             let kin = &hr.state.kinematics[fi];
-            let js = spatial_jacobian_of(fm, kin);
-            let jv = point_jacobian_of(fm, kin, &Vector3::zeros());
-            let jw = js.rows(3, 3).into_owned();
-            let w_tip = jw.clone() * &hr.state.qd[fi];
-            let w_tip = Vector3::new(w_tip[0], w_tip[1], w_tip[2]);
-            let constraint = if fm.dof() == 3 {
-                let jv3 = Matrix3::from_iterator(jv.iter().copied());
-                let jw3 = Matrix3::from_iterator(jw.iter().copied());
+            // The angular rows of the spatial Jacobian (`spatial_jacobian_of`):
+            // column i the axis of revolute joint i, zero for a prismatic one.
+            let n = fm.dof();
+            let jw = match jw.take() {
+                Some(m) if m.ncols() == n => jw.insert(m),
+                _ => jw.insert(Matrix3xX::zeros(n)),
+            };
+            for (j, joint) in fm.joints.iter().enumerate() {
+                let col = match joint.kind {
+                    JointKind::Revolute => kin.axes[j],
+                    JointKind::Prismatic => Vector3::zeros(),
+                };
+                jw.set_column(j, &col);
+            }
+            let w_tip: Vector3<f64> = &*jw * &hr.state.qd[fi];
+            let constraint = if n == 3 {
+                // The tip centre's point Jacobian (`point_jacobian_of` at 0).
+                let x = kin.tip_point(&Vector3::zeros()).coords;
+                let col = |j: usize| match fm.joints[j].kind {
+                    JointKind::Revolute => kin.axes[j].cross(&(x - kin.origins[j])),
+                    JointKind::Prismatic => kin.axes[j],
+                };
+                let jv3 = Matrix3::from_columns(&[col(0), col(1), col(2)]);
+                let jw3: Matrix3<f64> = jw.fixed_columns::<3>(0).into_owned();
                 match jv3.try_inverse() {
                     Some(inv) => TipConstraint::Coupled(jw3 * inv),
                     None => TipConstraint::Angular(w_tip),
@@ -389,7 +419,7 @@ impl Interpreter {
             return Ok(());
         }
         let out = &mut out[..fingers.len()];
-        rk4_rolling_step(&fingers, &mut states, &traj, t, h, out).map_err(|e| {
+        rk4_rolling_step(&fingers, states, &traj, t, h, out).map_err(|e| {
             let who = e
                 .finger()
                 .and_then(|k| idx.get(k))
@@ -402,7 +432,7 @@ impl Interpreter {
             .at(span)
         })?;
         drop(fingers);
-        for (k, i) in idx.into_iter().enumerate() {
+        for (k, &i) in idx.iter().enumerate() {
             g.contacts[i].state = states[k];
         }
         Ok(())
@@ -510,9 +540,15 @@ impl Interpreter {
             let fm = &h.model.fingers()[fi];
             let kin = &h.state.kinematics[fi];
             let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-            let tau = point_jacobian_of(fm, kin, &p_tip).tr_mul(&cmd.force);
-            for (t, d) in joints[fi].tau.iter_mut().zip(tau.iter()) {
-                *t += d;
+            // τ = J_pᵀ f column by column (`point_jacobian_of(…).tr_mul(f)`).
+            let x = kin.tip_point(&p_tip).coords;
+            for (j, (t, joint)) in joints[fi].tau.iter_mut().zip(&fm.joints).enumerate() {
+                let a = kin.axes[j];
+                let col = match joint.kind {
+                    JointKind::Revolute => a.cross(&(x - kin.origins[j])),
+                    JointKind::Prismatic => a,
+                };
+                *t += col.dot(&cmd.force);
             }
         }
     }
