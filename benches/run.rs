@@ -28,6 +28,8 @@ struct StepAllocations {
     steps: usize,
     /// The most allocations of one step, and that step's move and time.
     worst: (usize, usize, f64),
+    /// Allocations and steps counted per move (the first eight moves).
+    per_move: [(usize, usize); 8],
 }
 
 impl TraceSink for StepAllocations {
@@ -41,6 +43,10 @@ impl TraceSink for StepAllocations {
                 let n = now - before;
                 self.allocations += n;
                 self.steps += 1;
+                if let Some(pm) = self.per_move.get_mut(mv) {
+                    pm.0 += n;
+                    pm.1 += 1;
+                }
                 if n > self.worst.0 {
                     self.worst = (n, r.step_move, r.t);
                 }
@@ -70,6 +76,12 @@ fn step_allocations() {
         sink.allocations,
         sink.steps,
     );
+    for (mv, (n, steps)) in sink.per_move.iter().enumerate().filter(|(_, m)| m.1 > 0) {
+        eprintln!(
+            "  move {mv}: {:.1} per step ({n} over {steps} steps)",
+            *n as f64 / *steps as f64
+        );
+    }
 }
 
 fn run_example(c: &mut Criterion, name: &str, file: &str) {

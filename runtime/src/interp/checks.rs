@@ -131,8 +131,10 @@ impl Interpreter {
             let fi = sol.f.rows(k, dof);
             k += dof;
             let Some(tl) = &l.torque else { continue };
-            let tau = &tl.jt * fi;
-            for (j, (t, lim)) in tau.iter().zip(tl.tau_max.iter()).enumerate() {
+            for (j, lim) in tl.tau_max.iter().enumerate() {
+                // τ_j = (J_pᵀ R f)_j, summed in the order `&tl.jt * fi` sums.
+                let row = tl.jt.row(j);
+                let t = (1..dof).fold(row[0] * fi[0], |acc, m| row[m] * fi[m] + acc);
                 if t.abs() > lim * (1.0 + CHECK_TOL) {
                     // The joint as the hand names it (`q2`), else its number.
                     let joint = self.program.grasps[g.index]

@@ -19,7 +19,6 @@ use crate::contact::{
 use crate::geometry::body::Body;
 use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
-use crate::hand::jacobian::point_jacobian_of;
 use crate::hand::{
     solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
     JointKind,
@@ -459,8 +458,11 @@ impl Interpreter {
         let g = self.grasp.as_ref().expect("active grasp");
         let pose = self.poses[g.object];
         let hand = self.active_hand();
-        out.clear();
-        for (c, k) in g.contacts.iter().zip(contacts) {
+        let n_contacts = g.contacts.len().min(contacts.len());
+        out.truncate(n_contacts);
+        for (ci, (c, k)) in g.contacts.iter().zip(contacts).enumerate() {
+            // The last step's torque map of this contact, refilled when it fits.
+            let old = out.get_mut(ci).and_then(|l| l.torque.take());
             let mut l = ContactLimits {
                 f_min: c.bounds.min,
                 f_max: c.bounds.max,
@@ -470,27 +472,49 @@ impl Interpreter {
                 let fm = &hr.model.fingers()[fi];
                 // Torque maps only for a finger with a finite effort limit.
                 if fm.joints.iter().any(|j| j.effort_max.is_finite()) {
-                    let lim = fm.effort_limits();
+                    let (n, dof) = (fm.dof(), k.model.dof());
+                    let mut tl = match old {
+                        Some(t) if t.jt.shape() == (n, dof) && t.tau_max.len() == n => t,
+                        _ => TorqueLimit {
+                            jt: DMatrix::zeros(n, dof),
+                            tau_max: DVector::zeros(n),
+                        },
+                    };
+                    tl.jt.fill(0.0);
                     let kin = &hr.state.kinematics[fi];
                     let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-                    let jp = point_jacobian_of(fm, kin, &p_tip);
+                    let x = kin.tip_point(&p_tip).coords;
                     let r = (pose.rotation * k.frame.rotation)
                         .to_rotation_matrix()
                         .into_inner();
-                    let jr = jp.transpose() * r;
-                    let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
-                    match k.model {
-                        ContactModel::P => jt.set_column(0, &jr.column(2)),
-                        _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
+                    for (i, joint) in fm.joints.iter().enumerate() {
+                        // Column i of the point Jacobian J_p (`point_jacobian_of`) …
+                        let a = kin.axes[i];
+                        let col = match joint.kind {
+                            JointKind::Revolute => a.cross(&(x - kin.origins[i])),
+                            JointKind::Prismatic => a,
+                        };
+                        // … is row i of J_pᵀ R, summed in the order `jp.transpose() * r` sums.
+                        let jr =
+                            |m: usize| col[0] * r[(0, m)] + col[1] * r[(1, m)] + col[2] * r[(2, m)];
+                        match k.model {
+                            ContactModel::P => tl.jt[(i, 0)] = jr(2),
+                            _ => {
+                                for m in 0..3 {
+                                    tl.jt[(i, m)] = jr(m);
+                                }
+                            }
+                        }
+                        let e = joint.effort_max;
+                        tl.tau_max[i] = if e.is_finite() { e } else { 1e12 };
                     }
-                    let tau_max = DVector::from_iterator(
-                        lim.len(),
-                        lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
-                    );
-                    l.torque = Some(TorqueLimit { jt, tau_max });
+                    l.torque = Some(tl);
                 }
             }
-            out.push(l);
+            match out.get_mut(ci) {
+                Some(slot) => *slot = l,
+                None => out.push(l),
+            }
         }
         Ok(())
     }

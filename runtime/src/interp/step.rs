@@ -379,7 +379,11 @@ impl Interpreter {
             {
                 if summary.worst_margin_n.is_none_or(|w| margin < w) {
                     summary.worst_margin_n = Some(margin);
-                    summary.worst_margin_contact = Some(contacts[i].name.clone());
+                    // The name is copied only when the worst contact changes.
+                    let name = &contacts[i].name;
+                    if summary.worst_margin_contact.as_ref() != Some(name) {
+                        summary.worst_margin_contact = Some(name.clone());
+                    }
                 }
             }
             let g = self.grasp.as_mut().expect("established");
