@@ -9,7 +9,7 @@
 use super::fixtures::Fixtures;
 use super::{Backend, BackendError, BackendKind, Sensors, StepCommand, World};
 use crate::control::stiffness::{comply, env_wrench, EnvContact};
-use crate::math::{Pose, Twist};
+use crate::math::{Pose, Twist, Wrench};
 use std::rc::Rc;
 
 /// Where the object touches the fixtures: penetrating contacts at an object pose.
@@ -62,6 +62,8 @@ const COMPLIANCE_TOL: f64 = 1e-9;
 pub struct KinematicBackend<E: Environment> {
     env: E,
     last_pose: Option<Pose>,
+    /// The fixture wrenches' vector of a snapshot given back ([`Backend::recycle`]).
+    spare: Vec<Wrench>,
 }
 
 impl<E: Environment> KinematicBackend<E> {
@@ -70,6 +72,7 @@ impl<E: Environment> KinematicBackend<E> {
         Self {
             env,
             last_pose: None,
+            spare: Vec::new(),
         }
     }
 
@@ -115,16 +118,18 @@ impl<E: Environment> KinematicBackend<E> {
         pose: Pose,
         twist: Twist,
         env_contacts: Vec<(usize, EnvContact)>,
+        mut fixture_wrenches: Vec<Wrench>,
     ) -> Sensors {
         let t = pose.translation.vector;
         let plain: Vec<EnvContact> = env_contacts.iter().map(|(_, c)| *c).collect();
         let env = env_wrench(&plain, &t);
+        Sensors::fixture_wrenches_into(self.env.count(), &env_contacts, &t, &mut fixture_wrenches);
         Sensors {
             t: cmd.t,
             object_pose: pose,
             object_twist: twist,
             env_wrench: env,
-            fixture_wrenches: Sensors::fixture_wrenches(self.env.count(), &env_contacts, &t),
+            fixture_wrenches,
             env_contacts,
             // The contact forces and joints of a kinematic world are the plan's:
             // the interpreter fills them in (`BackendKind::Kinematic`).
@@ -163,7 +168,12 @@ impl<E: Environment> Backend for KinematicBackend<E> {
             _ => cmd.object_twist,
         };
         self.last_pose = Some(pose);
-        Ok(self.sense(cmd, pose, twist, env_contacts))
+        let spare = std::mem::take(&mut self.spare);
+        Ok(self.sense(cmd, pose, twist, env_contacts, spare))
+    }
+
+    fn recycle(&mut self, spent: Sensors) {
+        self.spare = spent.fixture_wrenches;
     }
 
     fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
@@ -173,7 +183,7 @@ impl<E: Environment> Backend for KinematicBackend<E> {
         }
         Some(
             self.place(cmd)
-                .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env)),
+                .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env, Vec::new())),
         )
     }
 }

@@ -203,13 +203,25 @@ impl Sensors {
         contacts: &[(usize, EnvContact)],
         at: &Vector3<f64>,
     ) -> Vec<Wrench> {
-        let mut out = vec![Wrench::zero(); n];
+        let mut out = Vec::with_capacity(n);
+        Self::fixture_wrenches_into(n, contacts, at, &mut out);
+        out
+    }
+
+    /// [`Sensors::fixture_wrenches`] written into `out` (its vector reused).
+    pub fn fixture_wrenches_into(
+        n: usize,
+        contacts: &[(usize, EnvContact)],
+        at: &Vector3<f64>,
+        out: &mut Vec<Wrench>,
+    ) {
+        out.clear();
+        out.resize(n, Wrench::zero());
         for (i, c) in contacts {
             if let Some(w) = out.get_mut(*i) {
                 *w = *w + Wrench::force_at(c.force(), &(c.point - at));
             }
         }
-        out
     }
 }
 
@@ -347,6 +359,13 @@ pub trait Backend {
     fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
         let _ = cmd;
         None
+    }
+
+    /// A snapshot of an earlier step the interpreter no longer reads: a backend may
+    /// keep its vectors for the snapshots of its next steps (the kinematic world
+    /// does, so that its step allocates nothing).
+    fn recycle(&mut self, spent: Sensors) {
+        let _ = spent;
     }
 
     /// What settling the grasp did before the first step, for backends that settle.

@@ -397,6 +397,13 @@ impl Interpreter {
                     sensed.contacts = last.contacts;
                     sensed.joints = last.joints;
                     sensed.probes = last.probes;
+                    // The rest goes back to the backend for its next snapshot.
+                    backend.recycle(Sensors {
+                        contacts: Vec::new(),
+                        joints: Vec::new(),
+                        probes: Vec::new(),
+                        ..last
+                    });
                 }
                 self.sense_plan(&mut sensed);
             }
