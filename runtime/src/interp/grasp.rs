@@ -19,12 +19,14 @@ use crate::contact::{
 use crate::geometry::body::Body;
 use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
-use crate::hand::jacobian::{point_jacobian_of, spatial_jacobian_of};
-use crate::hand::{solve_ik, HandError, HandModel, HandState, IkError, IkOptions, IkTarget};
+use crate::hand::{
+    solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
+    JointKind,
+};
 use crate::math::{Pose, Twist, Wrench};
 use dexl_lang::program::{self, ContactMode, ForceSpec, GraspId, HandId, Span};
 use dexl_lang::run_error::RunCode;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Vector2, Vector3};
 use std::rc::Rc;
 
 /// Tolerance of the fingertip inverse kinematics (m): the contact invariant is 1e-9 m,
@@ -72,6 +74,17 @@ pub(super) struct ActiveGrasp {
     pub(super) forces: Option<ForceSolution>,
     /// The contacts (object frame) and the external wrench those forces balance.
     pub(super) forces_for: Option<(Vec<Contact>, Wrench)>,
+    /// The rolling step's vectors, kept from step to step.
+    pub(super) roll: RollBuffers,
+}
+
+/// What [`Interpreter::roll_contacts`] reuses from one step to the next: the
+/// rolling contacts' indices and states, and a finger's angular Jacobian.
+#[derive(Default)]
+pub(super) struct RollBuffers {
+    idx: Vec<usize>,
+    states: Vec<ContactState>,
+    jw: Option<Matrix3xX<f64>>,
 }
 
 /// A hand of the program with its model (constant) and its state (per step): the
@@ -81,6 +94,8 @@ pub(super) struct HandRuntime {
     pub(super) model: HandModel,
     pub(super) name: String,
     pub(super) state: HandState,
+    /// The inverse kinematics' buffers, kept from step to step.
+    pub(super) ik: IkWorkspace,
 }
 
 pub(super) fn ik_error(e: IkError, span: Span, fm: &crate::hand::FingerModel) -> RunError {
@@ -144,6 +159,7 @@ impl Interpreter {
                 model,
                 name: ph.name.clone(),
                 state,
+                ik: IkWorkspace::new(),
             });
         }
         Ok(hi)
@@ -270,6 +286,7 @@ impl Interpreter {
             contacts,
             forces: None,
             forces_for: None,
+            roll: RollBuffers::default(),
         };
         if let Some(hi) = hi {
             let hr = self.hands[hi].as_mut().expect("built");
@@ -286,19 +303,37 @@ impl Interpreter {
 
     /// Contacts of the active grasp in the object frame, for the grip matrix.
     pub(super) fn contacts_obj(&self) -> Vec<Contact> {
+        let mut out = Vec::new();
+        self.contacts_obj_into(&mut out);
+        out
+    }
+
+    /// [`Interpreter::contacts_obj`] written into `out`, its contacts' names
+    /// reused: the step loop rebuilds the contacts every step without allocating.
+    pub(super) fn contacts_obj_into(&self, out: &mut Vec<Contact>) {
         let Some(g) = &self.grasp else {
-            return Vec::new();
+            out.clear();
+            return;
         };
-        g.contacts
-            .iter()
-            .map(|c| {
-                let (p, n_in) = contact_in_object(g, c);
-                let mut k = Contact::new(c.name.clone(), p, n_in, c.model, c.mu);
-                k.mu_torsion = c.mu_torsion;
-                k.sliding = sliding_direction(g, c, &k);
-                k
-            })
-            .collect()
+        out.truncate(g.contacts.len());
+        for (i, c) in g.contacts.iter().enumerate() {
+            let (p, n_in) = contact_in_object(g, c);
+            let name = match out.get_mut(i) {
+                Some(old) => {
+                    let mut name = std::mem::take(&mut old.name);
+                    name.clone_from(&c.name);
+                    name
+                }
+                None => c.name.clone(),
+            };
+            let mut k = Contact::new(name, p, n_in, c.model, c.mu);
+            k.mu_torsion = c.mu_torsion;
+            k.sliding = sliding_direction(g, c, &k);
+            match out.get_mut(i) {
+                Some(old) => *old = k,
+                None => out.push(k),
+            }
+        }
     }
 
     /// Advances the rolling contacts of the active grasp by Montana's equations.
@@ -324,9 +359,10 @@ impl Interpreter {
             let r = ps.translation.vector - p.translation.vector;
             (ps, Twist::new(tw.linear + tw.angular.cross(&r), tw.angular))
         };
-        let mut idx = Vec::new();
-        let mut fingers = Vec::new();
-        let mut states = Vec::new();
+        let RollBuffers { idx, states, jw } = &mut g.roll;
+        idx.clear();
+        states.clear();
+        let mut fingers = Vec::with_capacity(g.contacts.len());
         for (i, c) in g.contacts.iter().enumerate() {
             if c.mode != ContactMode::Rolls && c.slide.is_none() {
                 continue;
@@ -336,14 +372,30 @@ impl Interpreter {
             };
             let fm = &hr.model.fingers()[fi];
             let kin = &hr.state.kinematics[fi];
-            let js = spatial_jacobian_of(fm, kin);
-            let jv = point_jacobian_of(fm, kin, &Vector3::zeros());
-            let jw = js.rows(3, 3).into_owned();
-            let w_tip = jw.clone() * &hr.state.qd[fi];
-            let w_tip = Vector3::new(w_tip[0], w_tip[1], w_tip[2]);
-            let constraint = if fm.dof() == 3 {
-                let jv3 = Matrix3::from_iterator(jv.iter().copied());
-                let jw3 = Matrix3::from_iterator(jw.iter().copied());
+            // The angular rows of the spatial Jacobian (`spatial_jacobian_of`):
+            // column i the axis of revolute joint i, zero for a prismatic one.
+            let n = fm.dof();
+            let jw = match jw.take() {
+                Some(m) if m.ncols() == n => jw.insert(m),
+                _ => jw.insert(Matrix3xX::zeros(n)),
+            };
+            for (j, joint) in fm.joints.iter().enumerate() {
+                let col = match joint.kind {
+                    JointKind::Revolute => kin.axes[j],
+                    JointKind::Prismatic => Vector3::zeros(),
+                };
+                jw.set_column(j, &col);
+            }
+            let w_tip: Vector3<f64> = &*jw * &hr.state.qd[fi];
+            let constraint = if n == 3 {
+                // The tip centre's point Jacobian (`point_jacobian_of` at 0).
+                let x = kin.tip_point(&Vector3::zeros()).coords;
+                let col = |j: usize| match fm.joints[j].kind {
+                    JointKind::Revolute => kin.axes[j].cross(&(x - kin.origins[j])),
+                    JointKind::Prismatic => kin.axes[j],
+                };
+                let jv3 = Matrix3::from_columns(&[col(0), col(1), col(2)]);
+                let jw3: Matrix3<f64> = jw.fixed_columns::<3>(0).into_owned();
                 match jv3.try_inverse() {
                     Some(inv) => TipConstraint::Coupled(jw3 * inv),
                     None => TipConstraint::Angular(w_tip),
@@ -366,7 +418,7 @@ impl Interpreter {
             return Ok(());
         }
         let out = &mut out[..fingers.len()];
-        rk4_rolling_step(&fingers, &mut states, &traj, t, h, out).map_err(|e| {
+        rk4_rolling_step(&fingers, states, &traj, t, h, out).map_err(|e| {
             let who = e
                 .finger()
                 .and_then(|k| idx.get(k))
@@ -379,7 +431,7 @@ impl Interpreter {
             .at(span)
         })?;
         drop(fingers);
-        for (k, i) in idx.into_iter().enumerate() {
+        for (k, &i) in idx.iter().enumerate() {
             g.contacts[i].state = states[k];
         }
         Ok(())
@@ -392,44 +444,79 @@ impl Interpreter {
         &self,
         contacts: &[Contact],
     ) -> Result<Vec<ContactLimits>, RunError> {
+        let mut out = Vec::new();
+        self.contact_limits_into(contacts, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Interpreter::contact_limits`] written into `out` (reused from step to step).
+    pub(super) fn contact_limits_into(
+        &self,
+        contacts: &[Contact],
+        out: &mut Vec<ContactLimits>,
+    ) -> Result<(), RunError> {
         let g = self.grasp.as_ref().expect("active grasp");
         let pose = self.poses[g.object];
         let hand = self.active_hand();
-        g.contacts
-            .iter()
-            .zip(contacts)
-            .map(|(c, k)| {
-                let mut l = ContactLimits {
-                    f_min: c.bounds.min,
-                    f_max: c.bounds.max,
-                    torque: None,
-                };
-                if let (Some(hr), Some(fi)) = (hand, c.finger) {
-                    let fm = &hr.model.fingers()[fi];
-                    let lim = fm.effort_limits();
-                    if lim.iter().any(|x| x.is_finite()) {
-                        let kin = &hr.state.kinematics[fi];
-                        let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-                        let jp = point_jacobian_of(fm, kin, &p_tip);
-                        let r = (pose.rotation * k.frame.rotation)
-                            .to_rotation_matrix()
-                            .into_inner();
-                        let jr = jp.transpose() * r;
-                        let mut jt = DMatrix::zeros(fm.dof(), k.model.dof());
+        let n_contacts = g.contacts.len().min(contacts.len());
+        out.truncate(n_contacts);
+        for (ci, (c, k)) in g.contacts.iter().zip(contacts).enumerate() {
+            // The last step's torque map of this contact, refilled when it fits.
+            let old = out.get_mut(ci).and_then(|l| l.torque.take());
+            let mut l = ContactLimits {
+                f_min: c.bounds.min,
+                f_max: c.bounds.max,
+                torque: None,
+            };
+            if let (Some(hr), Some(fi)) = (hand, c.finger) {
+                let fm = &hr.model.fingers()[fi];
+                // Torque maps only for a finger with a finite effort limit.
+                if fm.joints.iter().any(|j| j.effort_max.is_finite()) {
+                    let (n, dof) = (fm.dof(), k.model.dof());
+                    let mut tl = match old {
+                        Some(t) if t.jt.shape() == (n, dof) && t.tau_max.len() == n => t,
+                        _ => TorqueLimit {
+                            jt: DMatrix::zeros(n, dof),
+                            tau_max: DVector::zeros(n),
+                        },
+                    };
+                    tl.jt.fill(0.0);
+                    let kin = &hr.state.kinematics[fi];
+                    let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
+                    let x = kin.tip_point(&p_tip).coords;
+                    let r = (pose.rotation * k.frame.rotation)
+                        .to_rotation_matrix()
+                        .into_inner();
+                    for (i, joint) in fm.joints.iter().enumerate() {
+                        // Column i of the point Jacobian J_p (`point_jacobian_of`) …
+                        let a = kin.axes[i];
+                        let col = match joint.kind {
+                            JointKind::Revolute => a.cross(&(x - kin.origins[i])),
+                            JointKind::Prismatic => a,
+                        };
+                        // … is row i of J_pᵀ R, summed in the order `jp.transpose() * r` sums.
+                        let jr =
+                            |m: usize| col[0] * r[(0, m)] + col[1] * r[(1, m)] + col[2] * r[(2, m)];
                         match k.model {
-                            ContactModel::P => jt.set_column(0, &jr.column(2)),
-                            _ => jt.view_mut((0, 0), (fm.dof(), 3)).copy_from(&jr),
+                            ContactModel::P => tl.jt[(i, 0)] = jr(2),
+                            _ => {
+                                for m in 0..3 {
+                                    tl.jt[(i, m)] = jr(m);
+                                }
+                            }
                         }
-                        let tau_max = DVector::from_iterator(
-                            lim.len(),
-                            lim.iter().map(|x| if x.is_finite() { *x } else { 1e12 }),
-                        );
-                        l.torque = Some(TorqueLimit { jt, tau_max });
+                        let e = joint.effort_max;
+                        tl.tau_max[i] = if e.is_finite() { e } else { 1e12 };
                     }
+                    l.torque = Some(tl);
                 }
-                Ok(l)
-            })
-            .collect()
+            }
+            match out.get_mut(ci) {
+                Some(slot) => *slot = l,
+                None => out.push(l),
+            }
+        }
+        Ok(())
     }
 
     /// This step's commands, written into `contacts` and `joints` (reused from step
@@ -477,9 +564,15 @@ impl Interpreter {
             let fm = &h.model.fingers()[fi];
             let kin = &h.state.kinematics[fi];
             let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
-            let tau = point_jacobian_of(fm, kin, &p_tip).tr_mul(&cmd.force);
-            for (t, d) in joints[fi].tau.iter_mut().zip(tau.iter()) {
-                *t += d;
+            // τ = J_pᵀ f column by column (`point_jacobian_of(…).tr_mul(f)`).
+            let x = kin.tip_point(&p_tip).coords;
+            for (j, (t, joint)) in joints[fi].tau.iter_mut().zip(&fm.joints).enumerate() {
+                let a = kin.axes[j];
+                let col = match joint.kind {
+                    JointKind::Revolute => a.cross(&(x - kin.origins[j])),
+                    JointKind::Prismatic => a,
+                };
+                *t += col.dot(&cmd.force);
             }
         }
     }
@@ -646,7 +739,8 @@ pub(super) fn project_fingers(
         };
         let fm = &hr.model.fingers()[fi];
         let target = p_w + n_out * c.tip_radius;
-        let sol = solve_ik(
+        solve_ik_in(
+            &mut hr.ik,
             fm,
             &IkTarget::Position(target.into()),
             &Vector3::zeros(),
@@ -654,14 +748,22 @@ pub(super) fn project_fingers(
             &opts,
         )
         .map_err(|e| ik_error(e, span, fm))?;
-        hr.state.qd[fi] = match step {
-            Some(h) if h > 0.0 => (&sol.q - &hr.state.q[fi]) / h,
-            _ => DVector::zeros(sol.q.len()),
-        };
-        // The step's one forward-kinematics pass for this finger: the rolling
-        // contacts, the torque maps and the trace read it until the next projection.
+        let qd = &mut hr.state.qd[fi];
+        match step {
+            // (q_new − q) / h, in place.
+            Some(h) if h > 0.0 && qd.len() == hr.ik.q().len() => {
+                qd.copy_from(hr.ik.q());
+                *qd -= &hr.state.q[fi];
+                *qd /= h;
+            }
+            Some(h) if h > 0.0 => *qd = (hr.ik.q() - &hr.state.q[fi]) / h,
+            _ => *qd = DVector::zeros(hr.ik.q().len()),
+        }
+        // The step's one forward-kinematics pass for this finger, the solve's last
+        // iterate: the rolling contacts, the torque maps and the trace read it
+        // until the next projection.
         hr.state
-            .set_q(&hr.model, fi, sol.q)
+            .set_q_solved(&hr.model, fi, &mut hr.ik)
             .map_err(|e| hand_error(e, span))?;
         let kin = &hr.state.kinematics[fi];
         let centre = kin.tip.translation.vector;
