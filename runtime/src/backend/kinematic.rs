@@ -140,6 +140,24 @@ impl<E: Environment> KinematicBackend<E> {
     }
 }
 
+impl<E: Environment> KinematicBackend<E> {
+    /// The preview of `cmd`, its fixture wrenches written into `fixture_wrenches`.
+    fn preview_fill(
+        &self,
+        cmd: &StepCommand<'_>,
+        fixture_wrenches: Vec<Wrench>,
+    ) -> Option<Result<Sensors, BackendError>> {
+        // A compliant step depends on where the last one ended; a rigid one does not.
+        if cmd.stiffness.is_some() {
+            return None;
+        }
+        Some(
+            self.place(cmd)
+                .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env, fixture_wrenches)),
+        )
+    }
+}
+
 impl KinematicBackend<Rc<Fixtures>> {
     /// The kinematic world of `world`: its fixtures.
     pub fn from_world(world: &World) -> Self {
@@ -177,14 +195,15 @@ impl<E: Environment> Backend for KinematicBackend<E> {
     }
 
     fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
-        // A compliant step depends on where the last one ended; a rigid one does not.
-        if cmd.stiffness.is_some() {
-            return None;
-        }
-        Some(
-            self.place(cmd)
-                .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env, Vec::new())),
-        )
+        self.preview_fill(cmd, Vec::new())
+    }
+
+    fn preview_with(
+        &self,
+        cmd: &StepCommand<'_>,
+        spare: Sensors,
+    ) -> Option<Result<Sensors, BackendError>> {
+        self.preview_fill(cmd, spare.fixture_wrenches)
     }
 }
 

@@ -361,6 +361,17 @@ pub trait Backend {
         None
     }
 
+    /// [`Backend::preview`] given a spent snapshot `spare` whose vectors the
+    /// preview may fill instead of allocating its own (the kinematic world's does).
+    fn preview_with(
+        &self,
+        cmd: &StepCommand<'_>,
+        spare: Sensors,
+    ) -> Option<Result<Sensors, BackendError>> {
+        let _ = spare;
+        self.preview(cmd)
+    }
+
     /// A snapshot of an earlier step the interpreter no longer reads: a backend may
     /// keep its vectors for the snapshots of its next steps (the kinematic world
     /// does, so that its step allocates nothing).

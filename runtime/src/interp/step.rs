@@ -231,6 +231,7 @@ impl Interpreter {
                 contacts: Vec::new(),
                 joints: Vec::new(),
                 probes: Vec::new(),
+                fixture_wrenches: Vec::new(),
             },
             observer,
             settled_before,
@@ -533,7 +534,19 @@ impl Interpreter {
             contacts: &[],
             joints: &[],
         };
-        let Some(seen) = backend.preview(&cmd) else {
+        // The last preview's fixture wrenches' vector, filled again.
+        let spare = Sensors {
+            t: 0.0,
+            object_pose: Pose::identity(),
+            object_twist: Twist::zero(),
+            env_wrench: Wrench::zero(),
+            fixture_wrenches: std::mem::take(&mut scratch.fixture_wrenches),
+            env_contacts: Vec::new(),
+            contacts: Vec::new(),
+            joints: Vec::new(),
+            probes: Vec::new(),
+        };
+        let Some(seen) = backend.preview_with(&cmd, spare) else {
             return Ok(None);
         };
         let mut seen = seen.map_err(|e| backend_error(e, span))?;
@@ -548,6 +561,7 @@ impl Interpreter {
         scratch.contacts = seen.contacts;
         scratch.joints = seen.joints;
         scratch.probes = seen.probes;
+        scratch.fixture_wrenches = seen.fixture_wrenches;
         Ok(Some(holds))
     }
 
@@ -757,6 +771,7 @@ struct Scratch {
     contacts: Vec<ContactSensor>,
     joints: Vec<JointSensor>,
     probes: Vec<f64>,
+    fixture_wrenches: Vec<Wrench>,
 }
 
 /// A backend failure as a run error at the move.
