@@ -652,31 +652,28 @@ impl RapierBackend {
     fn tip_stiffness(&self, com: &Vector3<f64>) -> Matrix6<f64> {
         let mut kf = Matrix6::zeros();
         for tip in &self.tips {
-            let Some(ci) = tip.chain else {
-                let r = nv(self.world.bodies[tip.body].translation()) - com;
-                let rx = r.cross_matrix() * self.params.kp;
-                let mut k = Matrix6::zeros();
-                k.fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&(Matrix3::identity() * self.params.kp));
-                k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-rx);
-                k.fixed_view_mut::<3, 3>(3, 0).copy_from(&rx);
-                k.fixed_view_mut::<3, 3>(3, 3)
-                    .copy_from(&(-r.cross_matrix() * rx));
-                kf += k;
-                continue;
+            // The tip's spring K_t (world axes) and its centre: a ball's position
+            // gain, or a chain's (J K_p⁻¹ Jᵀ)⁻¹ at its measured joints.
+            let (centre, kt) = match tip.chain {
+                None => (
+                    nv(self.world.bodies[tip.body].translation()),
+                    Matrix3::identity() * self.params.kp,
+                ),
+                Some(ci) => {
+                    let ch = &self.chains[ci];
+                    let (q, _) = ch.state(&self.world);
+                    (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q))
+                }
             };
-            let ch = &self.chains[ci];
-            let (q, _) = ch.state(&self.world);
-            let (centre, kt) = (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q));
-            // The tip's spring K_t at r from the centre of mass, as an object
-            // stiffness: [K_t, −K_t [r]×; [r]× K_t, −[r]× K_t [r]×].
-            let r = centre - com;
-            let rx = r.cross_matrix();
+            // K_t at r from the centre of mass, as an object stiffness:
+            // [K_t, −K_t [r]×; [r]× K_t, −[r]× K_t [r]×].
+            let rx = (centre - com).cross_matrix();
+            let k_rx = kt * rx;
             let mut k = Matrix6::zeros();
             k.fixed_view_mut::<3, 3>(0, 0).copy_from(&kt);
-            k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-(kt * rx));
+            k.fixed_view_mut::<3, 3>(0, 3).copy_from(&-k_rx);
             k.fixed_view_mut::<3, 3>(3, 0).copy_from(&(rx * kt));
-            k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-(rx * kt) * rx));
+            k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-rx * k_rx));
             kf += k;
         }
         kf
@@ -733,33 +730,35 @@ impl RapierBackend {
             let tip = &self.tips[i];
             let rb = &self.world.bodies[tip.body];
             let xt = nv(rb.translation());
-            // Momentum balance of a ball tip: what the object pushed on it, reversed.
-            // A chain's tip: the manifold's impulses.
-            let mut force = tip.applied + self.gravity * self.params.tip_mass
-                - (nv(rb.linvel()) - tip.vel_before) * (self.params.tip_mass / dt);
-            let mut normal_n = 0.0;
-            let mut normal = Vector3::zeros();
-            let mut point = None;
-            if tip.chain.is_some() {
-                (force, normal_n, normal, point) =
-                    rapier_chains::tip_force(&self.world, tip.collider, self.object_collider, dt);
-            } else if let Some(pair) = self
-                .world
-                .narrow_phase
-                .contact_pair(tip.collider, self.object_collider)
-            {
-                for m in pair.manifolds() {
-                    let imp: f64 = solved(m).map(|p| p.data.impulse).sum();
-                    if imp > 0.0 {
-                        normal_n += imp / dt;
-                        normal = nv(m.data.normal);
-                        let c1 = &self.world.colliders[pair.collider1];
-                        if let Some(p) = solved(m).next() {
-                            point = Some(nv(c1.position().transform_point(p.local_p1)));
+            // A chain's tip: the manifold's impulses. A ball tip: its momentum
+            // balance, what the object pushed on it, reversed.
+            let (force, normal_n, normal, point) = if tip.chain.is_some() {
+                rapier_chains::tip_force(&self.world, tip.collider, self.object_collider, dt)
+            } else {
+                let force = tip.applied + self.gravity * self.params.tip_mass
+                    - (nv(rb.linvel()) - tip.vel_before) * (self.params.tip_mass / dt);
+                let mut normal_n = 0.0;
+                let mut normal = Vector3::zeros();
+                let mut point = None;
+                if let Some(pair) = self
+                    .world
+                    .narrow_phase
+                    .contact_pair(tip.collider, self.object_collider)
+                {
+                    for m in pair.manifolds() {
+                        let imp: f64 = solved(m).map(|p| p.data.impulse).sum();
+                        if imp > 0.0 {
+                            normal_n += imp / dt;
+                            normal = nv(m.data.normal);
+                            let c1 = &self.world.colliders[pair.collider1];
+                            if let Some(p) = solved(m).next() {
+                                point = Some(nv(c1.position().transform_point(p.local_p1)));
+                            }
                         }
                     }
                 }
-            }
+                (force, normal_n, normal, point)
+            };
             let n = if normal.norm() > 0.0 {
                 normal.normalize()
             } else {
@@ -771,11 +770,7 @@ impl RapierBackend {
             // the pair's order; the contact point and the centre do not).
             let measured_normal = point.and_then(|p| (xt - p).try_normalize(1e-12));
             let v_obj = v + w.cross(&(cp - com));
-            let rel = if tip.chain.is_some() {
-                nv(rb.velocity_at_point(rv(&cp)))
-            } else {
-                nv(rb.linvel()) + nv(rb.angvel()).cross(&(cp - xt))
-            } - v_obj;
+            let rel = nv(rb.velocity_at_point(rv(&cp))) - v_obj;
             let slip_velocity = rel - n * rel.dot(&n);
             // Slip is sustained sliding: the sliding speed filtered over `slip_s`
             // above `slip_speed` (one step's transient is not a slip).
