@@ -26,6 +26,7 @@
 //! internal-force dimension of reports).
 
 use crate::contact::{Contact, ContactModel};
+use crate::math::buffers::{shaped, sized, zeroed};
 use crate::math::{wrench_matrix, Wrench};
 use nalgebra::{DMatrix, DVector};
 
@@ -205,15 +206,57 @@ pub fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut V
 /// row rank (a Cholesky factorisation of the 6 × 6 G Gᵀ); `None` when it has not,
 /// and [`GripMatrix::particular`] must be used.
 pub fn min_norm_force(g: &DMatrix<f64>, w: &Wrench) -> Option<DVector<f64>> {
-    let a = g * g.transpose();
-    let scale = a.diagonal().max().max(f64::MIN_POSITIVE);
-    let chol = nalgebra::Cholesky::new(a)?;
+    let mut f = DVector::zeros(0);
+    min_norm_force_into(g, w, &mut MinNormBuffers::default(), &mut f).then_some(f)
+}
+
+/// The buffers of [`min_norm_force_into`], kept from one call to the next.
+#[derive(Debug, Default)]
+pub struct MinNormBuffers {
+    gt: DMatrix<f64>,
+    ggt: Option<DMatrix<f64>>,
+    y: DVector<f64>,
+}
+
+/// [`min_norm_force`] into `out` in the buffers `buf`: false where it gives `None`.
+/// Nothing is allocated once the buffers have G's size (the step loop's form).
+pub fn min_norm_force_into(
+    g: &DMatrix<f64>,
+    w: &Wrench,
+    buf: &mut MinNormBuffers,
+    out: &mut DVector<f64>,
+) -> bool {
+    let (rows, n) = g.shape();
+    shaped(&mut buf.gt, n, rows);
+    g.transpose_to(&mut buf.gt);
+    let mut a = match buf.ggt.take() {
+        Some(a) if a.shape() == (rows, rows) => a,
+        _ => DMatrix::zeros(rows, rows),
+    };
+    g.mul_to(&buf.gt, &mut a);
+    let scale = (0..rows)
+        .map(|i| a[(i, i)])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let Some(chol) = nalgebra::Cholesky::new(a) else {
+        return false;
+    };
     // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
-    if chol.l().diagonal().iter().any(|d| d * d < 1e-12 * scale) {
-        return None;
+    let l = chol.l_dirty();
+    if (0..rows).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
+        buf.ggt = Some(chol.unpack_dirty());
+        return false;
     }
-    let y = chol.solve(&-DVector::from_column_slice(w.to_vector().as_slice()));
-    Some(g.transpose() * y)
+    sized(&mut buf.y, rows);
+    let wv = w.to_vector();
+    for i in 0..rows {
+        buf.y[i] = -wv[i];
+    }
+    chol.solve_mut(&mut buf.y);
+    buf.ggt = Some(chol.unpack_dirty());
+    sized(out, n);
+    buf.gt.mul_to(&buf.y, out);
+    true
 }
 
 /// The pairwise squeeze basis E (n × m(m−1)/2): column k holds unit forces along
@@ -238,11 +281,7 @@ pub fn fill_squeeze_basis(contacts: &[Contact], e: &mut DMatrix<f64>) {
     let m = contacts.len();
     let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
     let np = m * m.saturating_sub(1) / 2;
-    if e.shape() == (n, np) {
-        e.fill(0.0);
-    } else {
-        *e = DMatrix::zeros(n, np);
-    }
+    zeroed(e, n, np);
     // The first row of contact i's block.
     let offset = |i: usize| -> usize { contacts[..i].iter().map(|c| c.model.dof()).sum() };
     let mut k = 0;
@@ -356,15 +395,11 @@ fn stack_qr<const N: usize>(
             reflect(&v[k], beta[k], xj);
         }
     }
-    if null.shape() != (N, N - 6) {
-        *null = DMatrix::zeros(N, N - 6);
-    }
+    shaped(null, N, N - 6);
     for (mut col, xq) in null.column_iter_mut().zip(&x[..N - 6]) {
         col.as_mut_slice().copy_from_slice(xq);
     }
-    if pinv.shape() != (N, 6) {
-        *pinv = DMatrix::zeros(N, 6);
-    }
+    shaped(pinv, N, 6);
     for (mut col, xj) in pinv.column_iter_mut().zip(&x[N - 6..]) {
         col.as_mut_slice().copy_from_slice(xj);
     }

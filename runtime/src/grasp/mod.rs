@@ -37,8 +37,8 @@ pub use gfo::{
     SolveStatus, TorqueLimit,
 };
 pub use grip::{
-    fill_grip_map, fill_squeeze_basis, grip_map, min_norm_force, squeeze_basis, GripMatrix,
-    MAX_FAST_COLS,
+    fill_grip_map, fill_squeeze_basis, grip_map, min_norm_force, min_norm_force_into,
+    squeeze_basis, GripMatrix, MinNormBuffers, MAX_FAST_COLS,
 };
 pub use hooke_jeeves::{hooke_jeeves, HookeJeevesReport, HookeJeevesSettings};
 pub use interval_search::{

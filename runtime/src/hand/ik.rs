@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Point3, Vector3};
 use super::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use super::kinematics::{chain, chain_into, FingerKinematics};
 use super::model::{FingerModel, HandError, JointKind};
+use crate::math::buffers::{shaped, sized};
 use crate::math::{Pose, Twist};
 
 /// Why an inverse-kinematics problem has no solution.
@@ -155,14 +156,6 @@ pub struct IkSolution {
     pub orientation_error_rad: f64,
 }
 
-/// Makes `v` a vector of `n` entries, reallocating only when its length differs
-/// (its entries are then overwritten by the caller).
-fn sized(v: &mut DVector<f64>, n: usize) {
-    if v.len() != n {
-        *v = DVector::zeros(n);
-    }
-}
-
 /// The residual at one iterate, with the finger's kinematics there: the chain the
 /// solution's caller keeps, so that a solve costs no forward-kinematics pass of
 /// its own after the last iterate.
@@ -212,9 +205,7 @@ impl Residual {
                 self.e.copy_from_slice(e.as_slice());
                 // The point Jacobian's columns (`point_jacobian_of`) straight into J.
                 let n = finger.dof();
-                if self.j.shape() != (3, n) {
-                    self.j = DMatrix::zeros(3, n);
-                }
+                shaped(&mut self.j, 3, n);
                 for (i, joint) in finger.joints.iter().enumerate() {
                     let a = k.axes[i];
                     let col = match joint.kind {
@@ -403,16 +394,12 @@ fn lm(
         it += 1;
         // g = Jᵀe and JᵀJ, the products of `r.j.transpose() * …` written in place.
         let (rows, cols) = r.j.shape();
-        if jt.shape() != (cols, rows) {
-            *jt = DMatrix::zeros(cols, rows);
-        }
+        shaped(jt, cols, rows);
         r.j.transpose_to(jt);
         sized(g, cols);
         jt.mul_to(&r.e, g);
         active_set_into(finger, q, g, limits, active);
-        if jtj.shape() != (cols, cols) {
-            *jtj = DMatrix::zeros(cols, cols);
-        }
+        shaped(jtj, cols, cols);
         jt.mul_to(&r.j, jtj);
         sized(rhs, cols);
         rhs.copy_from(g);

@@ -18,6 +18,7 @@ use crate::grasp::{
     GraspCones, GripMatrix, HookeJeevesSettings, IntervalSearchParams, MaxMarginSolver,
     MinNormalMethod, MinNormalSolver, StabilityError, TaskPolytope, WrenchComponent,
 };
+use crate::math::buffers::{sized, zeroed};
 use crate::math::{Pose, Wrench};
 use dexl_lang::program::{self, Bounds, Effort, ForceSpec, Span};
 use dexl_lang::run_error::RunCode;
@@ -141,30 +142,12 @@ pub struct StepBuffers {
     /// The last step's solution, whose vectors the next one reuses.
     pub spare: Option<ForceSolution>,
     g: DMatrix<f64>,
-    gt: DMatrix<f64>,
-    ggt: Option<DMatrix<f64>>,
+    min_norm: crate::grasp::MinNormBuffers,
     e: DMatrix<f64>,
     offsets: Vec<usize>,
-    y: DVector<f64>,
     s: DVector<f64>,
     es: DVector<f64>,
     gf: DVector<f64>,
-}
-
-/// Makes `m` an `r × c` matrix of zeros, reallocating only when its shape differs.
-fn zeroed(m: &mut DMatrix<f64>, r: usize, c: usize) {
-    if m.shape() == (r, c) {
-        m.fill(0.0);
-    } else {
-        *m = DMatrix::zeros(r, c);
-    }
-}
-
-/// Makes `v` a vector of `n` entries, reallocating only when its length differs.
-fn sized(v: &mut DVector<f64>, n: usize) {
-    if v.len() != n {
-        *v = DVector::zeros(n);
-    }
 }
 
 impl StepBuffers {
@@ -183,7 +166,7 @@ impl StepBuffers {
         crate::grasp::fill_grip_map(contacts, &mut self.g, &mut self.offsets);
         crate::grasp::fill_squeeze_basis(contacts, &mut self.e);
         sized(f, n);
-        if !self.min_norm_into(w, f) {
+        if !crate::grasp::min_norm_force_into(&self.g, w, &mut self.min_norm, f) {
             f.copy_from(&GripMatrix::new(contacts).particular(w));
         }
         sized(&mut self.s, sq.len());
@@ -194,42 +177,6 @@ impl StepBuffers {
         sized(&mut self.gf, 6);
         self.g.mul_to(f, &mut self.gf);
         Wrench::from_vector(&nalgebra::Vector6::from_column_slice(self.gf.as_slice())) + *w
-    }
-
-    /// `min_norm_force(G, w)` into `out`; false where it would give None.
-    fn min_norm_into(&mut self, w: &Wrench, out: &mut DVector<f64>) -> bool {
-        let (rows, n) = self.g.shape();
-        if self.gt.shape() != (n, rows) {
-            self.gt = DMatrix::zeros(n, rows);
-        }
-        self.g.transpose_to(&mut self.gt);
-        let mut a = match self.ggt.take() {
-            Some(a) if a.shape() == (rows, rows) => a,
-            _ => DMatrix::zeros(rows, rows),
-        };
-        self.g.mul_to(&self.gt, &mut a);
-        let scale = (0..rows)
-            .map(|i| a[(i, i)])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .max(f64::MIN_POSITIVE);
-        let Some(chol) = nalgebra::Cholesky::new(a) else {
-            return false;
-        };
-        // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
-        let l = chol.l_dirty();
-        if (0..rows).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
-            self.ggt = Some(chol.unpack_dirty());
-            return false;
-        }
-        sized(&mut self.y, rows);
-        let wv = w.to_vector();
-        for i in 0..rows {
-            self.y[i] = -wv[i];
-        }
-        chol.solve_mut(&mut self.y);
-        self.ggt = Some(chol.unpack_dirty());
-        self.gt.mul_to(&self.y, out);
-        true
     }
 }
 

@@ -1,6 +1,7 @@
 //! Rigid-body mathematics: SE(3) poses, twists, wrenches and their adjoints,
 //! screw motions (the Karlsruhe paper §3.1) and velocity profiles. SI units, `f64`, nalgebra.
 
+pub(crate) mod buffers;
 mod profile;
 mod screw;
 mod se3;
