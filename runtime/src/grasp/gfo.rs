@@ -11,6 +11,7 @@
 
 use crate::contact::{Contact, ContactForce, ContactModel};
 use crate::grasp::GripMatrix;
+use crate::math::buffers::sized;
 use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector};
 
@@ -300,13 +301,9 @@ impl GfoSolution {
         method: GfoMethod,
         status: SolveStatus,
     ) {
-        if self.f.len() != f.len() {
-            self.f = DVector::zeros(f.len());
-        }
+        sized(&mut self.f, f.len());
         self.f.copy_from_slice(f);
-        if self.lambda.len() != lambda.len() {
-            self.lambda = DVector::zeros(lambda.len());
-        }
+        sized(&mut self.lambda, lambda.len());
         self.lambda.copy_from_slice(lambda);
         self.contacts.truncate(p.contacts.len());
         let mut cone_margin = f64::INFINITY;
