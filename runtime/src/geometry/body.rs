@@ -48,7 +48,7 @@ pub struct FixtureBody {
 /// rim). That is the radial clearance while the peg is level with the wall, else
 /// the distance from its end face's rim to the hole's rim or chamfer. `None` in
 /// every other configuration, which the colliders answer. Exact for the true
-/// circular hole, where the collider's 128-gon is smaller by up to r (1 − cos(π/128)).
+/// circular hole, where the collider's 64-gon is smaller by up to r (1 − cos(π/64)).
 pub fn peg_in_hole_distance(object: &Body, pose: &Pose, fixture: &FixtureBody) -> Option<f64> {
     let Solid::Cylinder {
         radius: rp,

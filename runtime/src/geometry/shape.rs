@@ -18,10 +18,11 @@
 //! 1.2·10⁻³ (R + r) around the axis and r(1 − cos(π/32)) ≈ 4.8·10⁻³ r around the
 //! tube; on the inner, saddle-shaped side the mesh bulges slightly out of the
 //! torus); plate with a hole →
-//! compound of 128 convex prisms between a regular 128-gon inscribed in the hole and
-//! the outer rectangle (the hole is made smaller by at most R(1 − cos(π/128)) ≈
-//! 3·10⁻⁴ R, so reported peg–hole clearances are conservative); a chamfer cuts each
-//! prism's inner top edge at 45°.
+//! compound of 64 convex prisms between a regular 64-gon inscribed in the hole and
+//! the outer rectangle (the hole is made smaller by at most R(1 − cos(π/64)) ≈
+//! 1.2·10⁻³ R — 7.5 µm for the 6.2 mm hole of peg-in-hole, under 4 % of its 0.2 mm
+//! clearance — so reported peg–hole clearances are conservative); a chamfer cuts
+//! each prism's inner top edge at 45°.
 
 use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rot3 as PRot, Vector as PVec};
@@ -35,8 +36,11 @@ use super::surfaces::{
 };
 use crate::math::Pose;
 
-/// Number of prisms around the hole of a plate.
-pub const HOLE_SEGMENTS: usize = 128;
+/// Number of prisms around the hole of a plate. With a peg in the hole every prism's
+/// inner edge lies within the peg's bounding box, so a physics world queries them
+/// all each step: 128 prisms made the rapier peg-in-hole 0.23 s, 64 make it 0.14 s,
+/// for a wall that departs from the circle by 1.2·10⁻³ R instead of 3·10⁻⁴ R.
+pub const HOLE_SEGMENTS: usize = 64;
 
 /// The solids dexl knows, with their dimensions (m). Each is centred at its origin
 /// with its axis along z.

@@ -327,7 +327,7 @@ fn patches_are_outward_and_lie_on_the_collider() {
 }
 
 /// Distances: two balls (exact), a peg in a plate's hole (clearance within the
-/// inscribed-polygon bound R(1 − cos(π/128)), plus parry's GJK tolerance `GJK` for
+/// inscribed-polygon bound R(1 − cos(π/HOLE_SEGMENTS)), plus parry's GJK tolerance `GJK` for
 /// the compound), and penetration of a ball into a table.
 #[test]
 fn distances_between_solids() {

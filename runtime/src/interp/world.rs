@@ -177,9 +177,10 @@ pub fn hand_model(hand: &program::Hand) -> Result<HandModel, RunError> {
 mod tests {
     use super::*;
     use crate::geometry::body::{distance, peg_in_hole_distance};
+    use crate::geometry::HOLE_SEGMENTS;
     use dexl_lang::program::Shape as S;
 
-    /// The analytic peg-in-hole distance agrees with the colliders' to the 128-gon's
+    /// The analytic peg-in-hole distance agrees with the colliders' to the 64-gon's
     /// inscription error plus GJK's tolerance, level with the plate and above it.
     #[test]
     fn peg_in_hole_distance_matches_the_colliders() {
@@ -209,7 +210,8 @@ mod tests {
                 stiffness: DEFAULT_FIXTURE_STIFFNESS,
             };
             // The collider's polygons are inside the true circles by at most this.
-            let polygon = (0.0062 + chamfer) * (1.0 - (std::f64::consts::PI / 128.0).cos());
+            let polygon =
+                (0.0062 + chamfer) * (1.0 - (std::f64::consts::PI / HOLE_SEGMENTS as f64).cos());
             // GJK between a curved cylinder and a prism converges to a few µm when
             // the gap is a fraction of a millimetre.
             let gjk = 5e-6;
