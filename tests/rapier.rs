@@ -192,9 +192,12 @@ fn the_peg_goes_into_the_hole_on_rapier() {
     // the guarded move, when the force plan jumps by up to 2.2 N per finger and
     // the solver's substeps make the second difference of the positions differ
     // from the step's mean acceleration. Where a fixture pushes, the tolerance
-    // grows by 0.6 times its measured force: the fixtures' friction is the last
-    // substep's impulse times the substeps, exact for a steady contact but not for
-    // the impact on the table (t = 3.269 s: 1.10 N measured, 0.58 N residual).
+    // grows by the largest measured fixture force over the three records of the
+    // second difference: the fixtures' friction is the last substep's impulse times
+    // the substeps, exact for a steady contact but not for an impact. The peg lands
+    // on the table at t = 3.269 s (1.09 N measured) and rattles on it in the
+    // compliant move: the residual is 0.44 N at 3.271 s, two records after the
+    // landing, and 0.11 N at 3.279 s against a 0.11 N touch.
     const MASS_KG: f64 = 0.040; // `mass = 40 g` in peg_in_hole.dex
     let rec = &sink.records;
     assert!(rec.len() > 3000);
@@ -205,14 +208,16 @@ fn the_peg_goes_into_the_hole_on_rapier() {
             continue; // a guarded move that stopped at its start: no motion
         }
         let residual = newton_residual(a, b, c, MASS_KG);
-        let env = Vector3::from(b.env_force)
-            .norm()
-            .max(Vector3::from(c.env_force).norm());
+        // The fixtures' force over the three records the second difference spans.
+        let env = [a, b, c]
+            .iter()
+            .map(|r| Vector3::from(r.env_force).norm())
+            .fold(0.0, f64::max);
         if env == 0.0 {
             quiet = quiet.max(residual);
         }
         assert!(
-            residual < 0.020 + 0.6 * env,
+            residual < 0.020 + env,
             "t = {}: the forces miss m·a by {:.3} mN (fixtures {:.3} N)",
             c.t,
             residual * 1e3,
@@ -220,6 +225,39 @@ fn the_peg_goes_into_the_hole_on_rapier() {
         );
     }
     assert!(quiet > 0.0, "no record without a fixture's force");
+}
+
+/// The fingers as multibody chains insert the peg too: the guarded move stops on
+/// the measured contact or force, and the peg ends in the hole within the
+/// tolerances of the tip model's run. Before a new force plan's step was blended in
+/// (the squeeze steps from 6.7 to 8.4 N between the approach and the guarded
+/// move), the guarded move stopped on `slip(f2)` in its first step; before the
+/// joints' PD was the multibody's implicit motor with its 10 ms damping, the peg
+/// rocked ±0.4° on its fingertips and met the hole's rim.
+#[test]
+fn chain_fingers_insert_the_peg() {
+    let path = format!("{}/examples/peg_in_hole.dex", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "use backend kinematic",
+        "use backend rapier(fingers = chains)",
+    );
+    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
+    let mut sink = Keep::default();
+    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    assert!(r.ok(), "{:?}", r.error);
+    stopped_on(&r.moves[1].stop, &["contact(", "fz"]);
+    in_the_hole(sink.records.last().expect("a trace"));
+    let physics = r.moves[1].physics.as_ref().expect("plan versus physics");
+    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
+    assert!(
+        physics.max_rotation_dev_rad < 0.5f64.to_radians(),
+        "{physics:?}"
+    );
+    for rec in &sink.records {
+        for f in rec.fingers.iter().filter(|f| !f.tau.is_empty()) {
+            assert!(f.tau.iter().all(|t| t.abs() <= 1.0 + 1e-12), "{:?}", f.tau);
+        }
+    }
 }
 
 /// |Σ f_finger + f_external − m a| at record `c` (N), a the second difference of

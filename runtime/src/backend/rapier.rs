@@ -212,6 +212,17 @@ fn from_rapier(p: &RPose) -> Pose {
     )
 }
 
+/// A contact's planned force turned from its planned normal onto the normal sensed
+/// in the last step (the finger's force control acts in the contact frame it senses).
+fn sensed_frame_force(sensed: Option<Vector3<f64>>, c: &super::ContactCommand) -> Vector3<f64> {
+    match (sensed, c.normal.try_normalize(1e-12)) {
+        (Some(nm), Some(np)) => {
+            UnitQuaternion::rotation_between(&np, &nm).map_or(c.force, |r| r * c.force)
+        }
+        _ => c.force,
+    }
+}
+
 fn xd_of(p: &Pose) -> Vector3<f64> {
     p.translation.vector
 }
@@ -552,14 +563,10 @@ impl RapierBackend {
             // planned point pushes the tip on around a convex object: on the peg,
             // 3 × 7 N of squeeze make a negative yaw stiffness of N ρ per tip,
             // 0.28 N·m/rad, which a compliant move's 0.05 N·m/rad cannot hold.)
-            let planned = cmd.contacts.get(i).map_or(Vector3::zeros(), |c| {
-                match (tip.normal, c.normal.try_normalize(1e-12)) {
-                    (Some(nm), Some(np)) => {
-                        UnitQuaternion::rotation_between(&np, &nm).map_or(c.force, |r| r * c.force)
-                    }
-                    _ => c.force,
-                }
-            });
+            let planned = cmd
+                .contacts
+                .get(i)
+                .map_or(Vector3::zeros(), |c| sensed_frame_force(tip.normal, c));
             let target = planned + extra;
             let mut f =
                 target + (xd.coords - x) * p.kp + (vd - v) * p.kd - self.gravity * p.tip_mass;
@@ -729,7 +736,8 @@ impl RapierBackend {
         for i in 0..self.tips.len() {
             let tip = &self.tips[i];
             let rb = &self.world.bodies[tip.body];
-            let xt = nv(rb.translation());
+            // The ball's centre (a chain's ball sits on its last link, off the body origin).
+            let xt = nv(self.world.colliders[tip.collider].position().translation);
             // A chain's tip: the manifold's impulses. A ball tip: its momentum
             // balance, what the object pushed on it, reversed.
             let (force, normal_n, normal, point) = if tip.chain.is_some() {
@@ -840,7 +848,7 @@ impl RapierBackend {
                 let (q, qd) = ch.state(&self.world);
                 j.q = q.iter().copied().collect();
                 j.qdot = qd.iter().copied().collect();
-                j.tau = ch.tau.iter().copied().collect();
+                j.tau = ch.applied(&self.world).iter().copied().collect();
             }
         }
         Sensors {

@@ -11,14 +11,20 @@
 //! planned contact forces at the planned contact points), q_d and q̇_d the plan's
 //! joint trajectory (q̈_d its difference quotient), the RNEA the hand's
 //! ([`rnea`]: gravity and the links' own dynamics as feed-forward) and the gains
-//! the hand's ([`servo::gains`]). Multibody joints have no torque setter: a joint
-//! torque is applied as equal and opposite torques on the two links it joins (a
-//! prismatic joint's force as equal and opposite forces at the child's centre of
-//! mass), which is exact. Rapier's default joint damping is removed (its PD is the
+//! the hand's ([`servo::gains`]). The feed-forward is applied explicitly: multibody
+//! joints have no torque setter, and a joint torque is applied as equal and opposite
+//! torques on the two links it joins (a prismatic joint's force as equal and
+//! opposite forces at the child's centre of mass), which is exact. The PD is each
+//! joint's multibody motor (force-based, limited to the torque the feed-forward
+//! leaves under the limit), which rapier's solver integrates implicitly: no gain is
+//! too high for the step. A new force plan's step of τ_plan (more than
+//! [`PLAN_JUMP`] of a joint's limit in one step) is blended in over
+//! [`PLAN_BLEND_S`]. Rapier's default joint damping is removed (the PD's is the
 //! only damping), the hand's armature is the multibody's.
 //!
 //! Measured: the joint positions and velocities are the multibody's coordinates;
-//! the applied torques are the saturated τ; the fingertip's force on the object is
+//! the applied torques are the saturated feed-forward plus the motor's PD at the
+//! step's end, within its share of the limit; the fingertip's force on the object is
 //! read from the tip–object manifold, the step's total normal impulse and total
 //! friction impulse (the solver's tangent impulses in its own tangent basis, which
 //! is a function of the normal, rebuilt here) per dt.
@@ -27,7 +33,7 @@ use nalgebra::{DVector, Matrix3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::Vector as RVec;
 use rapier3d_f64::prelude::{
     ColliderBuilder, ColliderHandle, GenericJointBuilder, JointAxesMask, JointAxis, MassProperties,
-    MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+    MotorModel, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
 };
 
 use super::BackendError;
@@ -36,6 +42,18 @@ use crate::hand::kinematics::chain;
 use crate::hand::servo::{self, JointGains};
 use crate::hand::{point_jacobian, rnea, FingerModel, JointKind};
 use crate::math::Pose;
+
+/// A step of a joint's planned torque (Jᵀ f_planned) larger than this fraction of
+/// its torque limit is a new force plan, not the plan's own motion: a move's first
+/// plan or a re-plan. A plan that changed this fast for real (10 torque limits a
+/// second at 1 ms) would not be trackable anyway.
+const PLAN_JUMP: f64 = 0.01;
+/// Time constant with which a new plan's step is blended in (s). The fingers
+/// respond to a step with their own dynamics, each at its own pace: stepped at once,
+/// the squeeze of `examples/peg_in_hole.dex` going from 6.7 to 8.4 N between its
+/// approach and its guarded move pushed the peg sideways at 5 mm/s in one step and
+/// slid a fingertip over it.
+const PLAN_BLEND_S: f64 = 0.03;
 
 /// Smallest principal inertia of a link body (kg·m² per kg of its mass): a thin
 /// rod has none about its own axis, which the multibody cannot invert.
@@ -54,10 +72,18 @@ pub(super) struct Chain {
     joints: Vec<MultibodyJointHandle>,
     /// Joint positions at which the chain was built: its coordinates' origin.
     q0: DVector<f64>,
-    /// Torques applied in the last step (N·m or N).
-    pub(super) tau: DVector<f64>,
+    /// The feed-forward torques applied in the last step (N·m or N), saturated.
+    ff: DVector<f64>,
+    /// The torque each joint's motor had left under its limit in the last step.
+    room: DVector<f64>,
+    /// The motors' targets in the last step: joint position and velocity.
+    target: Vec<(f64, f64)>,
     /// The plan's joint velocities of the last step, for q̈_d.
     qd_plan_prev: Option<DVector<f64>>,
+    /// The plan's torques (Jᵀ f_planned) of the last step, to see a new plan's step.
+    plan_prev: Option<DVector<f64>>,
+    /// What is left of the steps of new plans, blended out over [`PLAN_BLEND_S`].
+    blend: DVector<f64>,
     /// Steps in a row with a joint at its torque limit.
     pub(super) saturated: usize,
     /// The joint most over its limit in the last saturated step, and by how much
@@ -176,8 +202,12 @@ impl Chain {
                 links,
                 joints,
                 q0: q.clone(),
-                tau: DVector::zeros(n),
                 qd_plan_prev: None,
+                plan_prev: None,
+                blend: DVector::zeros(n),
+                ff: DVector::zeros(n),
+                room: DVector::zeros(n),
+                target: vec![(0.0, 0.0); n],
                 saturated: 0,
                 worst: (0, 0.0),
             },
@@ -237,21 +267,51 @@ impl Chain {
         } else {
             DVector::zeros(n)
         };
+        // A new force plan (a move's first, a re-plan) may step the planned torques:
+        // the step is blended in (the last applied plus a decaying difference), the
+        // plan's own continuous change passes at once.
+        let target =
+            DVector::from_iterator(n, (0..n).map(|i| tau_plan.get(i).copied().unwrap_or(0.0)));
+        if let Some(prev) = self.plan_prev.as_ref().filter(|p| p.len() == n) {
+            for i in 0..n {
+                let jump = target[i] - prev[i];
+                if !tau_plan.is_empty() && jump.abs() > PLAN_JUMP * self.model.joints[i].effort_max
+                {
+                    self.blend[i] -= jump;
+                }
+            }
+        }
+        self.blend *= (-dt / PLAN_BLEND_S).exp();
+        self.plan_prev = Some(target.clone());
         let mut worst: Option<(usize, f64)> = None;
         for i in 0..n {
             let g = self.gains[i];
-            let plan = tau_plan.get(i).copied().unwrap_or(0.0);
-            let want = plan
-                + extra_tau[i]
-                + ff[i]
-                + g.kp * (q_plan[i] + dq[i] - q[i])
-                + g.kd * (qd_plan[i] - qd[i]);
             let max = self.model.joints[i].effort_max;
+            let ffi = target[i] + self.blend[i] + extra_tau[i] + ff[i];
+            self.target[i] = (q_plan[i] + dq[i], qd_plan[i]);
+            let want = ffi + g.kp * (q_plan[i] + dq[i] - q[i]) + g.kd * (qd_plan[i] - qd[i]);
             let over = want.abs() - max;
             if over > 0.0 && worst.is_none_or(|(_, w)| over > w) {
                 worst = Some((i, over));
             }
-            self.tau[i] = want.clamp(-max, max);
+            // The PD is the joint's motor, which the solver integrates implicitly
+            // (stable at any gains), with the torque the feed-forward leaves it.
+            self.ff[i] = ffi.clamp(-max, max);
+            self.room[i] = (max - ffi.abs()).max(0.0);
+            let axis = match self.model.joints[i].kind {
+                JointKind::Revolute => JointAxis::AngX,
+                JointKind::Prismatic => JointAxis::LinX,
+            };
+            if let Some(link) = pw
+                .multibody_joints
+                .get_mut(self.joints[i])
+                .and_then(|(mb, id)| mb.link_mut(id))
+            {
+                let d = &mut link.joint.data;
+                d.set_motor_model(axis, MotorModel::ForceBased);
+                d.set_motor(axis, q_plan[i] + dq[i] - self.q0[i], qd_plan[i], g.kp, g.kd);
+                d.set_motor_max_force(axis, self.room[i]);
+            }
         }
         match worst {
             Some(w) => {
@@ -268,7 +328,7 @@ impl Chain {
             pw.bodies[l].reset_torques(false);
         }
         for i in 0..n {
-            let a = k.axes[i] * self.tau[i];
+            let a = k.axes[i] * self.ff[i];
             let child = self.links[i];
             match self.model.joints[i].kind {
                 JointKind::Revolute => {
@@ -286,6 +346,22 @@ impl Chain {
                 }
             }
         }
+    }
+
+    /// The joint torques applied in the last step: the feed-forward plus what the
+    /// motor's implicit PD gave at the step's end (its spring and damper at the
+    /// joints as they ended), within the torque the feed-forward left it.
+    pub(super) fn applied(&self, pw: &PhysicsWorld) -> DVector<f64> {
+        let (q, qd) = self.state(pw);
+        DVector::from_iterator(
+            q.len(),
+            (0..q.len()).map(|i| {
+                let g = self.gains[i];
+                let (qt, qdt) = self.target[i];
+                let pd = g.kp * (qt - q[i]) + g.kd * (qdt - qd[i]);
+                self.ff[i] + pd.clamp(-self.room[i], self.room[i])
+            }),
+        )
     }
 
     /// The joint displacement that moves the tip centre by `dx` at `q` (least
@@ -445,6 +521,40 @@ mod tests {
         assert!((&qm - &q).amax() < 1e-3, "{qm}");
     }
 
+    /// A new plan's step of the planned torques is blended in with the time constant
+    /// [`PLAN_BLEND_S`]; the plan's own small changes pass at once.
+    #[test]
+    fn a_new_plans_step_is_blended_in() {
+        let q = DVector::from_vec(vec![0.2, 0.5, 0.9]);
+        let (mut pw, mut ch) = finger_world(&q, Vector3::zeros());
+        let z = DVector::zeros(3);
+        let drive = |ch: &mut Chain, pw: &mut PhysicsWorld, tau: &[f64]| {
+            ch.drive(
+                pw,
+                &q,
+                &z,
+                tau,
+                &z,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                1e-3,
+            );
+        };
+        drive(&mut ch, &mut pw, &[0.0, 0.0, 0.0]);
+        drive(&mut ch, &mut pw, &[0.0, 0.5, 0.0]);
+        let first = 0.5 * (1.0 - (-1e-3 / PLAN_BLEND_S).exp());
+        assert!((ch.ff[1] - first).abs() < 1e-12, "{}", ch.ff[1]);
+        for _ in 1..30 {
+            drive(&mut ch, &mut pw, &[0.0, 0.5, 0.0]);
+        }
+        let after = 0.5 * (1.0 - (-30e-3 / PLAN_BLEND_S).exp());
+        assert!((ch.ff[1] - after).abs() < 1e-12, "{}", ch.ff[1]);
+        // A change below PLAN_JUMP of the 1 N·m limit is the plan's own: at once.
+        let before = ch.ff[0];
+        drive(&mut ch, &mut pw, &[0.005, 0.5, 0.0]);
+        assert!((ch.ff[0] - before - 0.005).abs() < 1e-12, "{}", ch.ff[0]);
+    }
+
     /// A torque asked beyond a joint's limit is applied at the limit, and the chain
     /// counts the steps and names the joint most over and by how much: 2 N·m asked
     /// of joint 2 (limit 1 N·m) plus its gravity feed-forward.
@@ -472,8 +582,10 @@ mod tests {
             "{:?}",
             ch.worst
         );
-        assert!((ch.tau[1] - 1.0).abs() < 1e-12);
-        assert!((ch.tau[0] - ff[0]).abs() < 1e-12 && (ch.tau[2] - ff[2]).abs() < 1e-12);
+        // The feed-forward at the limit leaves joint 2's motor nothing.
+        assert!((ch.ff[1] - 1.0).abs() < 1e-12 && ch.room[1] == 0.0);
+        assert!((ch.ff[0] - ff[0]).abs() < 1e-12 && (ch.ff[2] - ff[2]).abs() < 1e-12);
+        assert!((ch.applied(&pw)[1] - 1.0).abs() < 1e-12);
         ch.drive(
             &mut pw,
             &q,

@@ -7,12 +7,12 @@
 //! as the rapier backend's fingertip spring, [`TIP_STIFFNESS_N_M`]: for a revolute
 //! joint `kp = k_tip · d²`, `d` the distance of the tip centre from the joint's axis
 //! with the finger in its neutral configuration (a prismatic joint: `kp = k_tip`),
-//! and `kd` the critical damping of that spring on the joint's effective inertia
-//! there, `m_i = 1 / (M⁻¹)_ii` (the inertia the joint feels with the others free),
-//! `kd = 2 √(kp m_i)`, capped so that the joint's damping time `m_i / kd` is never
-//! shorter than [`MIN_DAMPING_TIME_S`]: an explicit velocity gain on a coupled
-//! chain is stable only while dt·λ_max(M⁻¹ K_d) < 2, and the cap keeps each joint's
-//! share at 0.2 for a 1 ms step.
+//! and `kd = kp · T_d` with the damping time [`DAMPING_TIME_S`]: the tip's spring
+//! damped as a dashpot of k_tip · T_d = 20 N·s/m. The physics backend integrates
+//! the PD implicitly (a multibody joint motor), so no gain is too high for its step;
+//! the damping is what keeps a held object's rocking on its fingertips from ringing
+//! (the peg of `examples/peg_in_hole.dex` rocked ±0.4° at 4 Hz on critically damped
+//! joints, more than its hole's 0.2 mm clearance allows).
 //!
 //! Masses. A link without mass (script hands carry none) becomes a uniform rod from
 //! its joint to the next joint (the last link: to the tip centre) of
@@ -23,14 +23,13 @@
 
 use nalgebra::Vector3;
 
-use super::dynamics::crba;
 use super::kinematics::chain;
 use super::model::{FingerModel, JointKind, LinkInertia};
 
 /// The fingertip stiffness the default gains aim at (N/m).
 pub const TIP_STIFFNESS_N_M: f64 = 2000.0;
-/// The shortest damping time `M_ii / kd` the default gains allow (s).
-pub const MIN_DAMPING_TIME_S: f64 = 0.005;
+/// The default gains' `kd / kp` (s).
+pub const DAMPING_TIME_S: f64 = 0.01;
 /// Linear density of a link that has no mass (kg/m).
 pub const ROD_KG_PER_M: f64 = 1.1;
 /// Smallest mass of a link that has no mass (kg).
@@ -74,13 +73,8 @@ pub fn with_default_masses(finger: &FingerModel) -> FingerModel {
 /// The gains of each joint of `finger` (its own, or the default of the module doc;
 /// `finger` should carry masses, see [`with_default_masses`]).
 pub fn gains(finger: &FingerModel) -> Vec<JointGains> {
-    let q0 = finger.neutral();
-    let k = chain(finger, &q0);
+    let k = chain(finger, &finger.neutral());
     let tip = k.tip.translation.vector;
-    let m = crba(finger, &q0)
-        .ok()
-        .and_then(|m| m.try_inverse())
-        .unwrap_or_else(|| nalgebra::DMatrix::zeros(0, 0));
     finger
         .joints
         .iter()
@@ -97,14 +91,10 @@ pub fn gains(finger: &FingerModel) -> Vec<JointGains> {
                 }
                 JointKind::Prismatic => TIP_STIFFNESS_N_M,
             };
-            // The effective inertia 1 / (M⁻¹)_ii.
-            let mii = if m.nrows() > i && m[(i, i)] > 0.0 {
-                1.0 / m[(i, i)]
-            } else {
-                0.0
-            };
-            let kd = (2.0 * (kp * mii).sqrt()).min(mii / MIN_DAMPING_TIME_S);
-            JointGains { kp, kd }
+            JointGains {
+                kp,
+                kd: kp * DAMPING_TIME_S,
+            }
         })
         .collect()
 }
@@ -123,7 +113,7 @@ mod tests {
         let d = [0.129, 0.109, 0.054];
         for (gi, di) in g.iter().zip(d) {
             assert!((gi.kp - 2000.0 * di * di).abs() < 1e-6, "{g:?}");
-            assert!(gi.kd > 0.0);
+            assert!((gi.kd - gi.kp * 0.01).abs() < 1e-9, "{g:?}");
         }
     }
 

@@ -468,6 +468,20 @@ impl Interpreter {
         let Some(g) = &self.grasp else {
             return Wrench::zero();
         };
+        let pose = &self.poses[g.object];
+        let rinv = pose.rotation.inverse();
+        self.own_load(extra)
+            + Wrench::new(rinv * self.env_wrench.force, rinv * self.env_wrench.moment)
+    }
+
+    /// The grasped object's load without the environment's wrench: gravity, the
+    /// script's loads and the move's `load` (object frame). A force plan `optimal over`
+    /// a task force area adds the area to this: the area is the environment's wrench,
+    /// and adding the one measured as the move begins would count it twice.
+    pub(super) fn own_load(&self, extra: Option<&program::WrenchSi>) -> Wrench {
+        let Some(g) = &self.grasp else {
+            return Wrench::zero();
+        };
         let obj = &self.program.objects[g.object];
         let pose = &self.poses[g.object];
         let grav = Vector3::from(self.program.settings.gravity_m_s2);
@@ -475,8 +489,7 @@ impl Interpreter {
         if let Some(l) = extra {
             w = w + Wrench::new(Vector3::from(l.force_n), Vector3::from(l.moment_n_m));
         }
-        let rinv = pose.rotation.inverse();
-        w + Wrench::new(rinv * self.env_wrench.force, rinv * self.env_wrench.moment)
+        w
     }
 
     fn expect(&mut self, e: &program::Expect) -> Result<ExpectOutcome, RunError> {

@@ -86,6 +86,16 @@ impl MoveRun {
 }
 
 impl Interpreter {
+    /// The load a move's force plan is made for: the object's own load for a plan
+    /// `optimal over` a task force area (the area is the environment's wrench), the
+    /// whole external wrench as sensed for the others.
+    fn planning_load(&self, spec: &ForceSpec, extra: Option<&program::WrenchSi>) -> Wrench {
+        match spec {
+            ForceSpec::OptimalOver { .. } => self.own_load(extra),
+            _ => self.external_wrench(extra),
+        }
+    }
+
     /// Plans a move from the world as it is: its motion, force plan, backend and
     /// stop condition; no step is taken.
     pub(super) fn begin_move(&mut self, m: &program::Move) -> Result<MoveRun, RunError> {
@@ -138,7 +148,7 @@ impl Interpreter {
         let contacts = self.contacts_obj();
         let bounds = self.program[m.grasp].normal_force_n;
         let gripper = self.program[self.program[m.grasp].object].pose.to_pose();
-        let w0 = self.external_wrench(m.load.as_ref());
+        let w0 = self.planning_load(&spec, m.load.as_ref());
         let limits0 = self.contact_limits(&contacts)?;
         let mut plan = ForcePlan::new(
             &spec,
@@ -354,10 +364,11 @@ impl Interpreter {
                 .map_err(|e| e.when(self.t))?;
             if planned_once && sol.margin.iter().any(|mg| *mg < 0.0) {
                 // The planned internal forces no longer hold the object here: re-plan.
+                let w_plan = self.planning_load(spec, m.load.as_ref());
                 *plan = ForcePlan::new(
                     spec,
                     &contacts,
-                    &w,
+                    &w_plan,
                     bounds,
                     limits,
                     &self.program.force_areas,
