@@ -260,6 +260,35 @@ fn chain_fingers_insert_the_peg() {
     }
 }
 
+/// On chains the free-space twist follows its plan too: a chain hand yields by the
+/// measured environment's wrench (none here), filtered. With the tip model's law
+/// (the pose yields from where the object is, assuming the tips turn with it) the
+/// peg ran 5° off its plan in 38 ms. Measured: 0.06 mm, 0.60°, forces within
+/// 0.46 N of the plan.
+#[test]
+fn chain_fingers_follow_a_compliant_twist() {
+    let path = format!(
+        "{}/tests/scripts/run/rapier_compliant_twist.dex",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("use backend rapier", "use backend rapier(fingers = chains)");
+    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
+    let mut sink = Keep::default();
+    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    assert!(r.ok(), "{:?}", r.error);
+    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
+    assert!(
+        physics.max_rotation_dev_rad < 1f64.to_radians(),
+        "{physics:?}"
+    );
+    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
+    for (finger, dev) in &physics.max_force_dev_n {
+        assert!(*dev < 0.7, "{finger}: {dev} N off the planned force");
+    }
+}
+
 /// |Σ f_finger + f_external − m a| at record `c` (N), a the second difference of
 /// the measured positions of records `a`, `b`, `c` over their own steps.
 fn newton_residual(a: &TraceRecord, b: &TraceRecord, c: &TraceRecord, mass_kg: f64) -> f64 {

@@ -85,6 +85,9 @@ pub struct RapierParams {
     pub slip_s: f64,
     /// How a finger of the hand is modelled.
     pub fingers: Fingers,
+    /// Time constant of the low-pass filter on a chain hand's yield K⁻¹ w_env in
+    /// a compliant move (s).
+    pub chain_yield_s: f64,
 }
 
 /// How the rapier backend models a finger of the hand (a contact without a finger
@@ -114,6 +117,7 @@ impl Default for RapierParams {
             slip_speed: 1e-3,
             slip_s: 0.005,
             fingers: Fingers::Tips,
+            chain_yield_s: 0.05,
         }
     }
 }
@@ -191,6 +195,8 @@ pub struct RapierBackend {
     /// Per tip, in a compliant move: the force that gives back the planned forces'
     /// share of the environment's wrench (see `RapierBackend::commanded`).
     give_back: Vec<Vector3<f64>>,
+    /// A chain hand's yield from the plan in a compliant move (filtered K⁻¹ w_env).
+    yielded: Vector6<f64>,
 }
 
 /// Steps in a row at a torque limit that make a saturation failure.
@@ -456,6 +462,7 @@ impl RapierBackend {
             settle: None,
             env: Wrench::zero(),
             give_back: Vec::new(),
+            yielded: Vector6::zeros(),
         })
     }
 
@@ -646,6 +653,25 @@ impl RapierBackend {
         let m_com = w.moment - (com - now.translation.vector).cross(&w.force);
         let w_env = Vector6::new(w.force.x, w.force.y, w.force.z, m_com.x, m_com.y, m_com.z);
         self.give_back = give_back(cmd, &com, &w_env);
+        if !self.chains.is_empty() {
+            // Chains yield by the measured environment's wrench, K⁻¹ w_env low-pass
+            // filtered over `chain_yield_s`, from the plan (admittance). The tips'
+            // law below assumes that a tip turns with the object it holds, as a
+            // tip model's ball does; a chain's ball is fixed on its link, and a
+            // finger that follows the object's turn moves its ball by (r + ρ)/r
+            // times the object's surface, dragging the object further round: a
+            // free-space twist under 50 N·mm/rad turned the peg 5° off its plan
+            // in 38 ms.
+            let a = cmd.dt / (self.params.chain_yield_s + cmd.dt);
+            let target = k.try_inverse().map_or(Vector6::zeros(), |ki| ki * w_env);
+            self.yielded += (target - self.yielded) * a;
+            self.give_back.clear();
+            let d = self.yielded;
+            let rot =
+                UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * plan.rotation;
+            let origin = com_plan + Vector3::new(d[0], d[1], d[2]) - rot * local_com;
+            return Pose::from_parts(Translation3::from(origin), rot);
+        }
         let d = kf_inv * (k * dev);
         let rot = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * now.rotation;
         // The commanded centre of mass, and the origin placed from it.
