@@ -32,6 +32,8 @@ const VERIFY_TOL: f64 = 5e-8;
 const MAX_ITER: usize = 60;
 /// Fraction of the step to the boundary taken.
 const STEP: f64 = 0.99;
+/// Steps of iterative refinement of each Newton solve on the full KKT system.
+const REFINE: usize = 1;
 
 /// Why the primal–dual path gave no verified answer.
 #[derive(Debug, Clone, PartialEq)]
@@ -259,9 +261,29 @@ impl PrimalDualMinNormal {
         self.f.resize(n, 0.0);
     }
 
-    /// The homogeneous self-dual iteration; leaves λ = x/τ in `lambda`.
+    /// The homogeneous self-dual iteration; leaves λ = x/τ in `lambda`. The
+    /// common sizes (L ≤ 6: up to four PF or three SF contacts) get a copy of
+    /// [`Self::iterate_in`] compiled for their L, every loop over λ unrolled.
     fn iterate(&mut self) -> Result<PrimalDualOutcome, PrimalDualFailure> {
-        let l = self.c.len();
+        match self.c.len() {
+            1 => self.iterate_in(1),
+            2 => self.iterate_in(2),
+            3 => self.iterate_in(3),
+            4 => self.iterate_in(4),
+            5 => self.iterate_in(5),
+            6 => self.iterate_in(6),
+            l => self.iterate_dyn(l),
+        }
+    }
+
+    #[inline(never)]
+    fn iterate_dyn(&mut self, l: usize) -> Result<PrimalDualOutcome, PrimalDualFailure> {
+        self.iterate_in(l)
+    }
+
+    /// [`Self::iterate`] for L = `l` (inlined, so that a constant `l` specialises it).
+    #[inline(always)]
+    fn iterate_in(&mut self, l: usize) -> Result<PrimalDualOutcome, PrimalDualFailure> {
         let mm = self.h.len();
         let m = self.nlin;
         let nu = (m + self.cone_off.len()) as f64;
@@ -396,7 +418,7 @@ impl PrimalDualMinNormal {
                 self.x2[i] = -self.c[i];
             }
             self.z2.copy_from_slice(&self.h);
-            self.kkt_solve(true);
+            self.kkt_solve(true, l);
             let denom = dot(&self.c, &self.x2) + dot(&self.h, &self.z2) - kappa / tau;
 
             // Affine (predictor) step: d_s = −λ∘λ, so W(λ\d_s) = −s.
@@ -406,7 +428,7 @@ impl PrimalDualMinNormal {
             for r in 0..mm {
                 self.z1[r] = -self.rz[r] + self.s[r];
             }
-            self.kkt_solve(false);
+            self.kkt_solve(false, l);
             let dk_aff = -kappa * tau;
             let dtau_a =
                 (-rt - dk_aff / tau - dot(&self.c, &self.x1) - dot(&self.h, &self.z1)) / denom;
@@ -436,7 +458,7 @@ impl PrimalDualMinNormal {
             for r in 0..mm {
                 self.z1[r] = -om * self.rz[r] - self.t1[r];
             }
-            self.kkt_solve(false);
+            self.kkt_solve(false, l);
             let dk = -kappa * tau - dkappa_a * dtau_a + sigma * mu;
             let dtau =
                 (-om * rt - dk / tau - dot(&self.c, &self.x1) - dot(&self.h, &self.z1)) / denom;
@@ -610,11 +632,13 @@ impl PrimalDualMinNormal {
     }
 
     /// Solves [0 Gᵀ; G −W²] [dx; dz] = [bx; bz] in place: (x2, z2) if `second`,
-    /// else (x1, z1), with two steps of iterative refinement on the full system
-    /// (the reduced one loses accuracy as W⁻² grows near the boundary). H's
-    /// Cholesky factor is in `hm`.
-    fn kkt_solve(&mut self, second: bool) {
-        let l = self.c.len();
+    /// else (x1, z1), with `REFINE` steps of iterative refinement on the full
+    /// system (the reduced one loses accuracy as W⁻² grows near the boundary:
+    /// without refinement 610 verdicts of the problem set's 2,000 are lost; one
+    /// step keeps every verdict and iteration count of two). H's Cholesky
+    /// factor is in `hm`.
+    #[inline(always)]
+    fn kkt_solve(&mut self, second: bool, l: usize) {
         let m = self.nlin;
         let (bx, bz) = if second {
             (&mut self.x2, &mut self.z2)
@@ -633,7 +657,7 @@ impl PrimalDualMinNormal {
         self.rbx.copy_from_slice(bx);
         self.rbz.copy_from_slice(bz);
         k.reduced(bx, bz, &mut self.t3, &mut self.tl);
-        for _ in 0..2 {
+        for _ in 0..REFINE {
             // e = rhs − K (dx, dz).
             gt_mul(&self.g, bz, l, &mut self.ex);
             for i in 0..l {
@@ -736,6 +760,7 @@ struct Kkt<'a> {
 
 impl Kkt<'_> {
     /// out = W⁻² v (`inv`) or W² v.
+    #[inline(always)]
     fn scale2(&self, v: &[f64], out: &mut [f64], inv: bool) {
         let m = self.m;
         for r in 0..m {
@@ -756,12 +781,14 @@ impl Kkt<'_> {
         }
     }
 
+    #[inline(always)]
     fn w2(&self, v: &[f64], out: &mut [f64]) {
         self.scale2(v, out, false);
     }
 
     /// (bx, bz) ← the solution of [0 Gᵀ; G −W²] [dx; dz] = [bx; bz]:
     /// dx = H⁻¹(bx + GᵀW⁻²bz), dz = W⁻²(G dx − bz).
+    #[inline(always)]
     fn reduced(&self, bx: &mut [f64], bz: &mut [f64], t3: &mut [f64], tl: &mut [f64]) {
         let l = self.l;
         self.scale2(bz, t3, true);
@@ -778,10 +805,12 @@ impl Kkt<'_> {
     }
 }
 
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+#[inline(always)]
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
@@ -792,6 +821,7 @@ fn jdet(u: &[f64; 3]) -> f64 {
 }
 
 /// out = G x (G row-major M × L).
+#[inline(always)]
 fn g_mul(g: &[f64], x: &[f64], l: usize, out: &mut [f64]) {
     for (o, gr) in out.iter_mut().zip(g.chunks_exact(l)) {
         *o = dot(gr, x);
@@ -799,6 +829,7 @@ fn g_mul(g: &[f64], x: &[f64], l: usize, out: &mut [f64]) {
 }
 
 /// out = Gᵀ y.
+#[inline(always)]
 fn gt_mul(g: &[f64], y: &[f64], l: usize, out: &mut [f64]) {
     out[..l].fill(0.0);
     for (gr, &yr) in g.chunks_exact(l).zip(y) {
@@ -878,6 +909,7 @@ fn soc_step(x: &[f64], d: &[f64]) -> f64 {
 
 /// In-place Cholesky factor (lower triangle) of the L × L SPD matrix whose
 /// lower triangle is in `h` (row-major). False if not positive definite.
+#[inline(always)]
 fn chol(h: &mut [f64], l: usize) -> bool {
     for j in 0..l {
         let mut d = h[j * l + j];
@@ -901,6 +933,7 @@ fn chol(h: &mut [f64], l: usize) -> bool {
 }
 
 /// x ← H⁻¹ x from the factor of [`chol`].
+#[inline(always)]
 fn chol_solve(h: &[f64], l: usize, x: &mut [f64]) {
     for i in 0..l {
         let mut s = x[i];
