@@ -147,18 +147,30 @@ fn bench_set(c: &mut Criterion) {
         .collect();
     let mut barrier = MinNormalSolver::new(MinNormalMethod::Auto);
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
-    let mut gaps: Vec<f64> = feasible
+    // Against the stored objective (clarabel kept and updated through the set
+    // in the generator's order) and against clarabel solved afresh on each
+    // problem: the stored one is off the fresh one by up to 9.5e-7 relative
+    // (problem 573, where clarabel's answer depends on the solver's history).
+    let mut gaps: Vec<(f64, f64)> = feasible
         .iter()
         .map(|(g, sum)| {
             let s = barrier
                 .solve(&g.problem())
                 .expect("a feasible problem solves");
-            (s.objective - sum).abs() / sum.abs().max(1e-9)
+            let fresh = MinNormalSolver::new(MinNormalMethod::Clarabel)
+                .solve(&g.problem())
+                .expect("clarabel solves a feasible problem")
+                .objective;
+            (
+                (s.objective - fresh).abs() / fresh.abs().max(1e-9),
+                (s.objective - sum).abs() / sum.abs().max(1e-9),
+            )
         })
         .collect();
-    gaps.sort_by(f64::total_cmp);
-    let worst = gaps.last().copied().unwrap_or(0.0);
-    let median = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
+    gaps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let worst = gaps.last().map_or(0.0, |g| g.0);
+    let median = gaps.get(gaps.len() / 2).map_or(0.0, |g| g.0);
+    let worst_stored = gaps.iter().map(|g| g.1).fold(0.0, f64::max);
     for (g, p) in all.iter().zip(&set.problems) {
         if !p.feasible {
             assert!(
@@ -167,13 +179,17 @@ fn bench_set(c: &mut Criterion) {
             );
         }
     }
-    // The barrier (Auto) stops at a duality gap of about 1e-6 relative.
+    // Issue 13: the same objective as clarabel to 1e-7 relative.
     assert!(
-        worst <= 1e-6,
+        worst <= 1e-7,
         "min_normal off clarabel's objective by {worst:e} (relative)"
     );
+    assert!(
+        worst_stored <= 1e-6,
+        "min_normal off the stored objective by {worst_stored:e} (relative)"
+    );
     eprintln!(
-        "problem set: {} of {} feasible; min_normal (Auto) off clarabel's objective by {median:.1e} (median), {worst:.1e} (worst), relative",
+        "problem set: {} of {} feasible; min_normal (Auto) off clarabel's objective (solved afresh) by {median:.1e} (median), {worst:.1e} (worst), off the stored one by {worst_stored:.1e} (worst), relative",
         feasible.len(),
         all.len()
     );

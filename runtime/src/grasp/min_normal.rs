@@ -10,7 +10,7 @@
 //! unchanged; the fast paths work in λ-space (f = G⁺(−w) + N λ): the primal–dual
 //! interior point ([`PrimalDualMinNormal`]) and the log barrier
 //! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the barrier and falls
-//! back to clarabel when it cannot start or fails; [`MinNormalMethod::PrimalDual`]
+//! back to the primal–dual path when it cannot start or fails, then to clarabel; [`MinNormalMethod::PrimalDual`]
 //! is the primal–dual path alone (an error where it gives no verified answer).
 //! Symbols: G, N, λ, μ, γ, τ = Jᵀ f.
 
@@ -29,9 +29,10 @@ use nalgebra::DVector;
 /// Which solver [`MinNormalSolver`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MinNormalMethod {
-    /// The λ-space barrier method, clarabel when it cannot be used (the
-    /// default: over the problem set about three times faster than the
-    /// primal–dual method, docs/performance.md).
+    /// The λ-space barrier method (the default: over the problem set about
+    /// twice as fast as the primal–dual method, docs/performance.md); where it
+    /// cannot start or fails, the primal–dual method (an optimum or a checked
+    /// certificate of infeasibility), and clarabel where that gives neither.
     Auto,
     /// The λ-space primal–dual method only (errors if it gives no verified answer).
     PrimalDual,
@@ -169,6 +170,28 @@ impl MinNormalSolver {
                         },
                     })
                 }
+                Err(_) => {}
+            }
+        }
+        if self.method == MinNormalMethod::Auto {
+            // The barrier could not start (no interior point of the pyramids,
+            // every infeasible problem among them) or failed: the primal–dual
+            // path needs no interior start, and says infeasible only with a
+            // checked Farkas certificate; clarabel decides what it leaves open.
+            match self.pd.solve(p) {
+                Ok(PrimalDualOutcome::Optimal(obj)) => {
+                    out.fill(
+                        p,
+                        self.pd.force(),
+                        self.pd.lambda(),
+                        obj,
+                        GfoMethod::MinNormalPrimalDual,
+                        SolveStatus::Optimal,
+                    );
+                    return Ok(());
+                }
+                Ok(PrimalDualOutcome::Infeasible) => return Err(diagnose(p)),
+                Err(PrimalDualFailure::Problem(e)) => return Err(e),
                 Err(_) => {}
             }
         }
