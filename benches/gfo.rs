@@ -1,8 +1,10 @@
 //! Grasp force optimisation benchmarks (docs/design.md §7): `min_normal` with exact cones
 //! (λ-space barrier fast path, and clarabel kept and updated), the max-margin
 //! Chebyshev LP by the dense simplex (8-facet pyramids + joint torque limits),
-//! on three PF contacts; `GripMatrix` by the eigen path (`new`) and the stack QR
-//! (`new_qr`, and `update_qr` reusing its buffers, asserted allocation-free).
+//! on three PF contacts; `GripMatrix` by the eigen path (`new`), the squeeze path
+//! (`new_squeeze`, allocating only its results, and `update_squeeze` in place,
+//! asserted allocation-free) and the stack QR (`new_qr`, and `update_qr` reusing
+//! its buffers, asserted allocation-free).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
@@ -296,6 +298,43 @@ fn bench_set(c: &mut Criterion) {
         b.iter(|| {
             let g = &all[next(all.len())];
             black_box(GripMatrix::new(black_box(&g.contacts)))
+        })
+    });
+    // The squeeze path takes every problem of the set: no allocation but its four
+    // results (G, N, G⁺ and the block offsets), and none at all in place.
+    let squeeze_allocs = allocations(|| {
+        for g in &all {
+            let gm = GripMatrix::new_squeeze(&g.contacts);
+            assert_eq!(gm.rank, 6, "a problem of the set is rank-deficient");
+            black_box(gm);
+        }
+    });
+    assert_eq!(
+        squeeze_allocs,
+        4 * all.len(),
+        "GripMatrix::new_squeeze allocated beyond its four results"
+    );
+    let mut moving = GripMatrix::new_squeeze(&all[0].contacts);
+    let moving_allocs = allocations(|| {
+        for g in &all {
+            moving.update_squeeze(&g.contacts);
+        }
+    });
+    assert_eq!(moving_allocs, 0, "GripMatrix::update_squeeze allocated");
+    eprintln!(
+        "allocations in GripMatrix::new_squeeze over the set: 4 per call (its G, N, G⁺ and offsets); in GripMatrix::update_squeeze, contacts changing every call: 0"
+    );
+    group.bench_function("GripMatrix::new_squeeze, 3 PF, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(GripMatrix::new_squeeze(black_box(&g.contacts)))
+        })
+    });
+    group.bench_function("GripMatrix::update_squeeze, 3 PF, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            moving.update_squeeze(black_box(&g.contacts));
+            black_box(&moving);
         })
     });
     // The stack QR path: every problem of the set is certified full rank, and

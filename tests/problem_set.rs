@@ -109,3 +109,58 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     assert!(checked.iter().all(|&n| n > 0), "{checked:?}");
     eprintln!("primal-dual against clarabel: worst {worst:e}, {beyond} beyond 1e-7; {checked:?} (feasible, infeasible; with torque limits)");
 }
+
+/// Issue 13: `GripMatrix::new_squeeze` takes the squeeze path on every problem of the set
+/// (three PF contacts, never collinear) and its N spans the eigen path's ker G:
+/// the singular values of N_newᵀ N_eig are 1 to 1e-12, NᵀN = I, G N = 0,
+/// G G⁺ = I and G⁺ G + N Nᵀ = I to 1e-12 κ, G⁺ the eigen path's to 1e-12 κ²
+/// relative (both paths square G: G⁺ from G Gᵀ, the eigen path from GᵀG;
+/// κ = σ_max / σ_min of G, up to about 400 on the set).
+#[test]
+fn the_squeeze_null_basis_spans_the_eigen_paths_on_every_problem_of_the_set() {
+    use dexl_runtime::grasp::GripMatrix;
+    use nalgebra::DMatrix;
+    let set = problem_set::load();
+    let mut worst = [0.0f64; 6];
+    for (i, p) in set.problems.iter().enumerate() {
+        let g = problem_set::Gfo::of(p);
+        let sq = GripMatrix::new_squeeze(&g.contacts);
+        let eig = GripMatrix::new(&g.contacts);
+        assert_eq!(sq.g, eig.g, "problem {i}");
+        assert_eq!(
+            (sq.rank, eig.rank, sq.internal_dim()),
+            (6, 6, 3),
+            "problem {i}"
+        );
+        let id = |k| DMatrix::<f64>::identity(k, k);
+        let gn = sq.g.norm();
+        let span = (sq.null.transpose() * &eig.null)
+            .singular_values()
+            .iter()
+            .map(|s| (s - 1.0).abs())
+            .fold(0.0, f64::max);
+        let d = [
+            span,
+            (sq.null.transpose() * &sq.null - id(3)).norm(),
+            (&sq.g * &sq.null).norm() / gn,
+            (&sq.g * &sq.pinv - id(6)).norm(),
+            (&sq.pinv * &sq.g + &sq.null * sq.null.transpose() - id(9)).norm(),
+            (&sq.pinv - &eig.pinv).norm() / eig.pinv.norm(),
+        ];
+        let sv = sq.g.singular_values();
+        let kappa = sv.max() / sv.min();
+        let tol = [
+            1e-12,
+            1e-12,
+            1e-12,
+            1e-12 * kappa,
+            1e-12 * kappa,
+            1e-12 * kappa * kappa,
+        ];
+        for ((w, x), t) in worst.iter_mut().zip(d).zip(tol) {
+            assert!(x < t, "problem {i}: {d:?}, κ {kappa:e}");
+            *w = w.max(x);
+        }
+    }
+    eprintln!("worst over the set: span, NᵀN, G N, G G⁺, completeness, G⁺ (relative): {worst:?}");
+}

@@ -5,7 +5,7 @@
 //! `w` is the external wrench on the object (gravity and load) about the object
 //! origin, in object coordinates; equilibrium is `G f + w = 0`.
 //!
-//! Two exact paths compute N, G⁺ and the rank. [`GripMatrix::new`] takes the
+//! Three exact paths compute N, G⁺ and the rank. [`GripMatrix::new`] takes the
 //! eigen-decomposition of GᵀG, whose singular values decide the rank against
 //! RANK_TOL; its N is the basis every solver and report works in. The
 //! interpreter's results depend on that basis where an optimum is not unique or a
@@ -14,16 +14,30 @@
 //! the step loop calls, gives `new`'s result bit for bit and keeps it, allocating
 //! nothing, while G does not change (contacts fixed on the object).
 //!
+//! [`GripMatrix::new_squeeze`] (and [`GripMatrix::update_squeeze`], in place) is
+//! the squeeze path for 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts, on the stack
+//! and without SVD or eigen-decomposition: G Gᵀ = L Lᵀ (a 6 × 6 Cholesky; for PF
+//! contacts G Gᵀ depends on the contact points alone, read back from G) certifies
+//! rank 6 when `‖L⁻¹‖_F² tr(G Gᵀ) < 1 / (FAST_MARGIN · RANK_TOL)²` (then
+//! `σ_min > FAST_MARGIN · RANK_TOL · σ_max`), `G⁺ = Gᵀ (G Gᵀ)⁻¹`, and N is the
+//! Gram–Schmidt orthonormalisation of the pairwise squeezes (equal and opposite
+//! unit forces along `p_j − p_i`, pairs in lexicographic order), which lie in
+//! ker G and span it when n − 6 of them are independent (three non-collinear
+//! contacts; four or more not in one plane). Anything else (collinear, coplanar
+//! or two contacts, P or SF contacts, whose ker G the squeezes do not span, more
+//! contacts, rank < 6 or nearly so) takes `new`'s eigen path. Rank, G⁺ and N Nᵀ
+//! agree with `new` to rounding; N is another orthonormal basis of ker G, in
+//! which the goldens' Hooke–Jeeves search ends at a worse point (docs/performance.md),
+//! so it serves where no result depends on the basis.
+//!
 //! [`GripMatrix::new_qr`] (and [`GripMatrix::update_qr`], which reuses its buffers)
-//! is the fast path, for up to [`MAX_FAST_COLS`] force components (8 contacts of
-//! any model): a Householder QR `Gᵀ = Q R` in fixed-size arrays on the stack.
-//! When `‖R⁻¹‖_F ‖G‖_F` certifies `σ_min(G) > 10 · RANK_TOL · σ_max(G)` the rank is
-//! 6 whatever rounding does, N is the trailing n − 6 columns of Q and
-//! `G⁺ = Q₁ R⁻ᵀ`; anything else (rank-deficient or nearly so, such as collinear or
-//! two contacts, or more columns) falls back to the eigen path. Rank, G⁺ and
-//! N Nᵀ agree with `new` to rounding, but N is a different orthonormal basis of
-//! ker G, so it serves where only basis-free quantities are used (the rank and
-//! internal-force dimension of reports).
+//! is the stack Householder path for up to [`MAX_FAST_COLS`] force components (8
+//! contacts of any model): `Gᵀ = Q R` in fixed-size arrays. When `‖R⁻¹‖_F ‖G‖_F`
+//! certifies `σ_min(G) > 10 · RANK_TOL · σ_max(G)` the rank is 6 whatever rounding
+//! does, N is the trailing n − 6 columns of Q and `G⁺ = Q₁ R⁻ᵀ`; anything else
+//! falls back to the eigen path. Rank, G⁺ and N Nᵀ agree with `new` to rounding,
+//! but N is a different orthonormal basis of ker G, so it serves where only
+//! basis-free quantities are used (the rank and internal-force dimension of reports).
 
 use crate::contact::{Contact, ContactModel};
 use crate::math::buffers::{shaped, sized, zeroed};
@@ -42,6 +56,14 @@ pub const MAX_FAST_COLS: usize = 32;
 /// enough from the threshold that the eigenvalue path, which resolves σ to about
 /// 1.5e-8 σ_max, would count rank 6 too.
 const FAST_MARGIN: f64 = 10.0;
+
+/// Most contacts the squeeze path of [`GripMatrix::new`] takes (all PF).
+pub const MAX_SQUEEZE_CONTACTS: usize = 8;
+
+/// A squeeze joins N only if Gram–Schmidt leaves this fraction of its length: far
+/// from dependent, so that the normalised remainder is in ker G to rounding (its
+/// residual is G's rounding divided by this fraction at worst).
+const SQUEEZE_INDEPENDENCE: f64 = 1e-4;
 
 /// G, N and G⁺ of one set of contacts.
 #[derive(Debug, Clone)]
@@ -104,6 +126,40 @@ impl GripMatrix {
             }
         }
         *self = Self::new(contacts);
+    }
+
+    /// Builds G, N and G⁺ by the squeeze path where the contacts allow it, else as
+    /// [`GripMatrix::new`] (see the module doc). The rank, G⁺ and the space ker G
+    /// are `new`'s to rounding, N another orthonormal basis of it. On the squeeze
+    /// path it allocates only its four results (G, N, G⁺, offsets).
+    pub fn new_squeeze(contacts: &[Contact]) -> Self {
+        let mut gm = Self {
+            g: DMatrix::zeros(6, 0),
+            null: DMatrix::zeros(0, 0),
+            pinv: DMatrix::zeros(0, 6),
+            rank: 0,
+            offsets: Vec::with_capacity(contacts.len()),
+        };
+        gm.update_squeeze(contacts);
+        gm
+    }
+
+    /// [`GripMatrix::new_squeeze`] for `contacts` in place, reusing the buffers: on
+    /// the squeeze path with the shapes unchanged it allocates nothing.
+    pub fn update_squeeze(&mut self, contacts: &[Contact]) {
+        let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
+        shaped(&mut self.g, 6, n);
+        self.offsets.clear();
+        fill_grip_map(contacts, &mut self.g, &mut self.offsets);
+        let models = contacts.iter().map(|c| c.model);
+        if squeeze_null_and_pinv(models, &self.g, &mut self.null, &mut self.pinv) {
+            self.rank = 6;
+        } else {
+            let (null, pinv, rank) = null_and_pinv(&self.g);
+            self.null = null;
+            self.pinv = pinv;
+            self.rank = rank;
+        }
     }
 
     /// Builds G, N and G⁺ by the stack QR where it is certified (see the module
@@ -229,6 +285,9 @@ pub fn min_norm_force_into(
     let (rows, n) = g.shape();
     shaped(&mut buf.gt, n, rows);
     g.transpose_to(&mut buf.gt);
+    if rows == 6 {
+        return min_norm_force_6(g, w, buf, out);
+    }
     let mut a = match buf.ggt.take() {
         Some(a) if a.shape() == (rows, rows) => a,
         _ => DMatrix::zeros(rows, rows),
@@ -255,6 +314,43 @@ pub fn min_norm_force_into(
     chol.solve_mut(&mut buf.y);
     buf.ggt = Some(chol.unpack_dirty());
     sized(out, n);
+    buf.gt.mul_to(&buf.y, out);
+    true
+}
+
+/// [`min_norm_force_into`] for the 6 rows of a grip matrix, G Gᵀ and its Cholesky
+/// factor on the stack (G Gᵀ's entries are the dot products of G's rows, in column
+/// order, mirrored so that the matrix is exactly symmetric); `buf.gt` holds Gᵀ.
+fn min_norm_force_6(
+    g: &DMatrix<f64>,
+    w: &Wrench,
+    buf: &mut MinNormBuffers,
+    out: &mut DVector<f64>,
+) -> bool {
+    let mut a = nalgebra::Matrix6::<f64>::zeros();
+    for r in 0..6 {
+        for s in 0..=r {
+            let x = g.row(r).dot(&g.row(s));
+            a[(r, s)] = x;
+            a[(s, r)] = x;
+        }
+    }
+    let scale = (0..6)
+        .map(|i| a[(i, i)])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let Some(chol) = nalgebra::Cholesky::new(a) else {
+        return false;
+    };
+    // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
+    let l = chol.l_dirty();
+    if (0..6).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
+        return false;
+    }
+    let y = chol.solve(&(-w.to_vector()));
+    sized(out, g.ncols());
+    sized(&mut buf.y, 6);
+    buf.y.copy_from_slice(y.as_slice());
     buf.gt.mul_to(&buf.y, out);
     true
 }
@@ -304,6 +400,207 @@ pub fn fill_squeeze_basis(contacts: &[Contact], e: &mut DMatrix<f64>) {
             k += 1;
         }
     }
+}
+
+/// The squeeze path of [`GripMatrix::new_squeeze`] (see the module doc) for G of the
+/// contacts of `models`: when they are 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts,
+/// G Gᵀ certifies rank 6 and n − 6 of the pairwise squeezes are independent, writes
+/// N (n × (n − 6), orthonormal) and `G⁺ = Gᵀ (G Gᵀ)⁻¹` into `null` and `pinv`
+/// (resized only if their shapes differ) and returns true; otherwise leaves them
+/// alone and returns false. Everything else is on the stack.
+fn squeeze_null_and_pinv(
+    mut models: impl ExactSizeIterator<Item = ContactModel>,
+    g: &DMatrix<f64>,
+    null: &mut DMatrix<f64>,
+    pinv: &mut DMatrix<f64>,
+) -> bool {
+    let m = models.len();
+    if !(3..=MAX_SQUEEZE_CONTACTS).contains(&m)
+        || !models.all(|c| c == ContactModel::PF)
+        || g.shape() != (6, 3 * m)
+    {
+        return false;
+    }
+    // One copy per contact count (n = 3m force components, n − 6 internal forces),
+    // so that every loop has a constant length.
+    macro_rules! by_contacts {
+        ($(($m:literal, $n:literal, $l:literal))*) => {
+            match m {
+                $($m => squeezes::<$m, $n, $l>(g.as_slice(), null, pinv),)*
+                _ => false,
+            }
+        };
+    }
+    by_contacts!((3, 9, 3)(4, 12, 6)(5, 15, 9)(6, 18, 12)(7, 21, 15)(
+        8, 24, 18
+    ))
+}
+
+/// [`squeeze_null_and_pinv`] for `M` PF contacts, G's columns in `gs` (6 × N,
+/// column-major, N = 3M, L = N − 6).
+fn squeezes<const M: usize, const N: usize, const L: usize>(
+    gs: &[f64],
+    null: &mut DMatrix<f64>,
+    pinv: &mut DMatrix<f64>,
+) -> bool {
+    let mut gc = [[0.0_f64; 6]; N];
+    for (c, s) in gc.iter_mut().zip(gs.chunks_exact(6)) {
+        c.copy_from_slice(s);
+    }
+    // The contact points from G: block i is [R_i; [p_i]× R_i], its columns r_k and
+    // m_k = p_i × r_k, and Σ_k r_k × (p × r_k) = 3 p − Σ_k r_k (r_k · p) = 2 p.
+    let mut p = [[0.0_f64; 3]; M];
+    for (i, pi) in p.iter_mut().enumerate() {
+        let mut s = [0.0_f64; 3];
+        for c in &gc[3 * i..3 * i + 3] {
+            s[0] += c[1] * c[5] - c[2] * c[4];
+            s[1] += c[2] * c[3] - c[0] * c[5];
+            s[2] += c[0] * c[4] - c[1] * c[3];
+        }
+        *pi = [0.5 * s[0], 0.5 * s[1], 0.5 * s[2]];
+    }
+    // A = G Gᵀ (lower triangle): with R_i R_iᵀ = I, block i adds
+    // [[I, [p_i]×ᵀ], [[p_i]×, |p_i|² I − p_i p_iᵀ]], so A depends on the points alone:
+    // [[M I, ·], [[Σ p_i]×, Σ (|p_i|² I − p_i p_iᵀ)]].
+    let mut a = [[0.0_f64; 6]; 6];
+    let mut sum = [0.0_f64; 3];
+    for pi in &p {
+        let pp = pi[0] * pi[0] + pi[1] * pi[1] + pi[2] * pi[2];
+        for r in 0..3 {
+            sum[r] += pi[r];
+            for t in 0..=r {
+                a[3 + r][3 + t] -= pi[r] * pi[t];
+            }
+            a[3 + r][3 + r] += pp;
+        }
+    }
+    for r in 0..3 {
+        a[r][r] = M as f64;
+    }
+    // [Σ p]× in rows 3..6, columns 0..3.
+    a[4][0] = sum[2];
+    a[5][0] = -sum[1];
+    a[3][1] = -sum[2];
+    a[5][1] = sum[0];
+    a[3][2] = sum[1];
+    a[4][2] = -sum[0];
+    let trace: f64 = (0..6).map(|i| a[i][i]).sum();
+    // The reciprocals of L's diagonal are kept: one division per pivot.
+    let mut l = [[0.0_f64; 6]; 6];
+    let mut inv = [0.0_f64; 6];
+    for j in 0..6 {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        // Zero, negative or not a number: not of full rank, or not for this path.
+        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return false;
+        }
+        l[j][j] = d.sqrt();
+        inv[j] = 1.0 / l[j][j];
+        for i in j + 1..6 {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv[j];
+        }
+    }
+    // L⁻¹ (lower triangular), column c solving L x = e_c.
+    let mut li = [[0.0_f64; 6]; 6];
+    let mut li_fro2 = 0.0;
+    for c in 0..6 {
+        for i in c..6 {
+            let mut s = if i == c { 1.0 } else { 0.0 };
+            for k in c..i {
+                s -= l[i][k] * li[k][c];
+            }
+            li[i][c] = s * inv[i];
+            li_fro2 += li[i][c] * li[i][c];
+        }
+    }
+    // ‖(G Gᵀ)⁻¹‖₂ ≤ ‖L⁻¹‖_F² bounds 1/σ_min², tr(G Gᵀ) = ‖G‖_F² bounds σ_max²; NaN fails.
+    let bound = 1.0 / (FAST_MARGIN * RANK_TOL);
+    if (li_fro2 * trace).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
+        return false;
+    }
+    // N: the squeezes of pairs (a, b) in lexicographic order, Gram–Schmidt against
+    // the accepted ones (a second pass where the first cancelled much of the
+    // vector, "twice is enough"), until L are in.
+    let mut q = [[0.0_f64; N]; L];
+    let mut found = 0;
+    'pairs: for a in 0..M {
+        for b in a + 1..M {
+            let d = [p[b][0] - p[a][0], p[b][1] - p[a][1], p[b][2] - p[a][2]];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if len.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                continue;
+            }
+            let il = 1.0 / len;
+            let u = [d[0] * il, d[1] * il, d[2] * il];
+            // Contact-frame components: Rᵀ u at a (towards b), −Rᵀ u at b.
+            let mut v = [0.0_f64; N];
+            for k in 0..3 {
+                let (ca, cb) = (&gc[3 * a + k], &gc[3 * b + k]);
+                v[3 * a + k] = ca[0] * u[0] + ca[1] * u[1] + ca[2] * u[2];
+                v[3 * b + k] = -(cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
+            }
+            let norm0 = dot(&v, &v).sqrt();
+            let mut before = norm0;
+            let mut norm = before;
+            for _ in 0..2 {
+                for qk in &q[..found] {
+                    let s = dot(qk, &v);
+                    for (vi, qi) in v.iter_mut().zip(qk) {
+                        *vi -= s * qi;
+                    }
+                }
+                norm = dot(&v, &v).sqrt();
+                if norm > 0.5 * before {
+                    break;
+                }
+                before = norm;
+            }
+            if norm > SQUEEZE_INDEPENDENCE * norm0 {
+                let inorm = 1.0 / norm;
+                for (qi, vi) in q[found].iter_mut().zip(&v) {
+                    *qi = vi * inorm;
+                }
+                found += 1;
+                if found == L {
+                    break 'pairs;
+                }
+            }
+        }
+    }
+    if found < L {
+        return false;
+    }
+    shaped(null, N, L);
+    for (c, qk) in null.as_mut_slice().chunks_exact_mut(N).zip(&q) {
+        c.copy_from_slice(qk);
+    }
+    // G⁺ = Gᵀ A⁻¹ with A⁻¹ = L⁻ᵀ L⁻¹: column r of G⁺ is G ᵀ (A⁻¹ e_r).
+    let mut ainv = [[0.0_f64; 6]; 6];
+    for r in 0..6 {
+        for s in 0..6 {
+            let mut t = 0.0;
+            for k in r.max(s)..6 {
+                t += li[k][r] * li[k][s];
+            }
+            ainv[r][s] = t;
+        }
+    }
+    shaped(pinv, N, 6);
+    for (col, ar) in pinv.as_mut_slice().chunks_exact_mut(N).zip(&ainv) {
+        for (x, c) in col.iter_mut().zip(&gc) {
+            *x = (ar[0] * c[0] + ar[1] * c[1])
+                + (ar[2] * c[2] + ar[3] * c[3])
+                + (ar[4] * c[4] + ar[5] * c[5]);
+        }
+    }
+    true
 }
 
 /// The stack QR path: `Gᵀ = Q R` by six Householder reflections H_k = I − β_k v_k v_kᵀ
@@ -647,6 +944,204 @@ mod tests {
             let k2 = kappa * kappa;
             prop_assert!(d_eig.0 <= 1e-12 * k2, "N Nᵀ off the eigen path's by {:e}, κ {kappa:e}", d_eig.0);
             prop_assert!(d_eig.1 <= 1e-12 * k2, "G⁺ off the eigen path's by {:e}, κ {kappa:e}", d_eig.1);
+        }
+    }
+
+    /// Largest distance from 1 of the singular values of `aᵀ b`: zero when the
+    /// orthonormal columns of `a` and `b` span the same space.
+    fn span_gap(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+        assert_eq!(a.shape(), b.shape());
+        if a.ncols() == 0 {
+            return 0.0;
+        }
+        let s = (a.transpose() * b).singular_values();
+        s.iter().map(|x| (x - 1.0).abs()).fold(0.0, f64::max)
+    }
+
+    /// Whether `new_squeeze` takes the squeeze path for these contacts.
+    fn took_squeezes(contacts: &[Contact]) -> bool {
+        let (g, _) = grip_map(contacts);
+        let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        squeeze_null_and_pinv(contacts.iter().map(|c| c.model), &g, &mut null, &mut pinv)
+    }
+
+    /// The squeeze path's N and G⁺ against the eigen path's, and the algebra they
+    /// satisfy without any reference: NᵀN = I, G N = 0, G G⁺ = I, G⁺ G + N Nᵀ = I (the
+    /// row space of G and ker G complete each other), N's first column the squeeze of
+    /// the first pair. `tol` scales with the accuracy of the eigen path (1e-12 κ²).
+    pub(crate) fn check_squeeze_path(contacts: &[Contact], tol: f64) {
+        let sq = GripMatrix::new_squeeze(contacts);
+        let eig = GripMatrix::new(contacts);
+        assert_eq!(sq.g, eig.g);
+        assert_eq!((sq.rank, eig.rank), (6, 6));
+        let n = sq.ncols();
+        let l = n - 6;
+        assert_eq!(sq.null.shape(), (n, l));
+        let gn = sq.g.norm();
+        let id = |k| DMatrix::<f64>::identity(k, k);
+        assert!(
+            (sq.null.transpose() * &sq.null - id(l)).norm() < 1e-12,
+            "NᵀN ≠ I"
+        );
+        assert!((&sq.g * &sq.null).norm() < 1e-12 * gn, "G N ≠ 0");
+        let ggp = &sq.g * &sq.pinv;
+        assert!((ggp - id(6)).norm() < tol, "G G⁺ ≠ I");
+        let complete = &sq.pinv * &sq.g + &sq.null * sq.null.transpose();
+        assert!((complete - id(n)).norm() < tol, "G⁺ G + N Nᵀ ≠ I");
+        let gap = span_gap(&sq.null, &eig.null);
+        assert!(
+            gap < tol,
+            "N_newᵀ N_eig has a singular value {gap:e} from 1"
+        );
+        let dp = (&sq.pinv - &eig.pinv).norm() / eig.pinv.norm();
+        assert!(dp < tol, "G⁺ off the eigen path's by {dp:e}");
+        // The first column is the squeeze of contacts 1 and 2, normalised.
+        let (_, e) = squeeze_basis(contacts);
+        let e0 = e.column(0) / e.column(0).norm();
+        assert!((sq.null.column(0) - e0).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_tripod_takes_the_squeeze_path() {
+        assert!(took_squeezes(&tripod()));
+        check_squeeze_path(&tripod(), 1e-12);
+    }
+
+    /// Four and eight PF contacts not in one plane take the squeeze path (n − 6 of
+    /// the 6 or 28 squeezes independent).
+    #[test]
+    fn more_contacts_in_general_position_take_the_squeeze_path() {
+        let on_sphere = |m: usize| -> Vec<Contact> {
+            (0..m)
+                .map(|i| {
+                    let z = -0.8 + 1.6 * i as f64 / (m - 1) as f64;
+                    let a = 2.4 * i as f64;
+                    let r = (1.0 - z * z).sqrt();
+                    let p = Vector3::new(r * a.cos(), r * a.sin(), z) * 0.03;
+                    Contact::new(format!("c{i}"), p, -p, ContactModel::PF, 0.5)
+                })
+                .collect()
+        };
+        for m in [4, 5, 8] {
+            let c = on_sphere(m);
+            assert!(took_squeezes(&c), "{m} contacts");
+            check_squeeze_path(&c, 1e-11);
+        }
+        // Nine contacts are beyond the stack buffers: the eigen path.
+        assert!(!took_squeezes(&on_sphere(9)));
+    }
+
+    /// Grasps whose ker G the squeezes do not span, or whose G is not of full rank,
+    /// take the eigen path: `new_squeeze` is `new` bit for bit.
+    #[test]
+    fn degenerate_grasps_take_the_eigen_path() {
+        let pf =
+            |p: Vector3<f64>, nrm: Vector3<f64>| Contact::new("c", p, nrm, ContactModel::PF, 0.5);
+        let collinear: Vec<Contact> = (0..3)
+            .map(|i| pf(Vector3::x() * (0.01 * i as f64), Vector3::y()))
+            .collect();
+        let two = tripod()[..2].to_vec();
+        let mut sf = tripod();
+        sf.iter_mut().for_each(|c| c.model = ContactModel::SF);
+        let mut p = tripod();
+        p.iter_mut().for_each(|c| c.model = ContactModel::P);
+        let mut mixed = tripod();
+        mixed[0].model = ContactModel::SF;
+        // Four contacts in one plane: the squeezes span 5 of ker G's 6 dimensions
+        // (the plane's out-of-plane flex), G has full rank.
+        let square: Vec<Contact> = (0..4)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::FRAC_PI_2 + 0.3;
+                let q = Vector3::new(a.cos(), a.sin(), 0.0) * 0.03;
+                pf(q, -q + Vector3::z() * 0.2)
+            })
+            .collect();
+        assert_eq!(GripMatrix::new(&square).rank, 6);
+        for (name, c) in [
+            ("collinear", collinear),
+            ("two contacts", two),
+            ("SF", sf),
+            ("P", p),
+            ("mixed SF and PF", mixed),
+            ("coplanar four", square),
+            ("frictionless pair", frictionless_pair()),
+        ] {
+            assert!(!took_squeezes(&c), "{name}");
+            let (a, b) = (GripMatrix::new_squeeze(&c), GripMatrix::new(&c));
+            assert_eq!((&a.g, &a.null, &a.pinv), (&b.g, &b.null, &b.pinv), "{name}");
+            assert_eq!((a.rank, &a.offsets), (b.rank, &b.offsets), "{name}");
+        }
+    }
+
+    /// Three contacts close to a line: the squeeze path while G is well enough
+    /// conditioned and its squeezes independent, the eigen path beyond.
+    #[test]
+    fn nearly_collinear_tripods_hand_over_to_the_eigen_path() {
+        let mut taken = Vec::new();
+        for off in [1e-1, 1e-2, 1e-3, 1e-5, 1e-7, 1e-9] {
+            let c: Vec<Contact> = (0..3)
+                .map(|i| {
+                    let p =
+                        Vector3::new(0.01 * i as f64, if i == 1 { off * 0.01 } else { 0.0 }, 0.0);
+                    Contact::new(
+                        "c",
+                        p,
+                        Vector3::y() + Vector3::z() * 0.1 * i as f64,
+                        ContactModel::PF,
+                        0.5,
+                    )
+                })
+                .collect();
+            if took_squeezes(&c) {
+                let (kappa, _, _) = svd_reference(&grip_map(&c).0, 6);
+                check_squeeze_path(&c, 1e-12 * kappa * kappa);
+            } else {
+                let (a, b) = (GripMatrix::new_squeeze(&c), GripMatrix::new(&c));
+                assert_eq!((&a.null, &a.pinv, a.rank), (&b.null, &b.pinv, b.rank));
+            }
+            taken.push(took_squeezes(&c));
+        }
+        eprintln!("squeeze path taken: {taken:?}");
+        assert!(taken[0] && !taken[5], "{taken:?}");
+    }
+
+    proptest! {
+        #![proptest_config(grip_config())]
+        /// `new_squeeze` on random grasps: where it takes the squeeze path, the checks of
+        /// `check_squeeze_path` to the eigen path's accuracy (1e-12 κ²); elsewhere it
+        /// is `new` bit for bit.
+        #[test]
+        fn new_squeeze_agrees_with_the_eigen_path(contacts in random_contacts()) {
+            let eig = GripMatrix::new(&contacts);
+            if took_squeezes(&contacts) {
+                let (kappa, _, _) = svd_reference(&eig.g, 6);
+                check_squeeze_path(&contacts, 1e-12 * kappa * kappa);
+            } else {
+                let new = GripMatrix::new_squeeze(&contacts);
+                prop_assert_eq!(&new.null, &eig.null);
+                prop_assert_eq!(&new.pinv, &eig.pinv);
+                prop_assert_eq!(new.rank, eig.rank);
+            }
+        }
+    }
+
+    /// `update_squeeze` through contacts that change every call and shapes that
+    /// change, bit for bit `new_squeeze`.
+    #[test]
+    fn update_squeeze_through_changing_contacts_is_new_squeeze() {
+        let mut gm = GripMatrix::new_squeeze(&tripod());
+        let mut sf = tripod();
+        sf[0].model = ContactModel::SF;
+        for k in 0..6 {
+            let mut c = if k == 3 { sf.clone() } else { tripod() };
+            c[k % 3].frame.translation.vector.z += 1e-3 * k as f64;
+            gm.update_squeeze(&c);
+            let fresh = GripMatrix::new_squeeze(&c);
+            assert_eq!(
+                (&gm.g, &gm.null, &gm.pinv),
+                (&fresh.g, &fresh.null, &fresh.pinv)
+            );
+            assert_eq!((gm.rank, &gm.offsets), (fresh.rank, &fresh.offsets));
         }
     }
 
