@@ -108,9 +108,9 @@ impl Environment for Fixtures {
         self.failed.borrow_mut().take()
     }
 
-    fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
+    fn contacts_into(&self, object_pose: &Pose, out: &mut Vec<(usize, EnvContact)>) {
         let po = self.object.solid_pose(object_pose);
-        let mut out = Vec::new();
+        out.clear();
         for (i, f) in self.fixtures.iter().enumerate() {
             if self.lower_bound(i, object_pose) > 0.0 {
                 continue;
@@ -152,7 +152,6 @@ impl Environment for Fixtures {
                 },
             ));
         }
-        out
     }
 }
 

@@ -8,14 +8,22 @@
 
 use super::fixtures::Fixtures;
 use super::{Backend, BackendError, BackendKind, Sensors, StepCommand, World};
-use crate::control::stiffness::{comply, env_wrench, EnvContact};
+use crate::control::stiffness::{comply_into, env_wrench_of, EnvContact};
 use crate::math::{Pose, Twist, Wrench};
 use std::rc::Rc;
 
 /// Where the object touches the fixtures: penetrating contacts at an object pose.
 pub trait Environment {
-    /// Penetrating contacts (fixture index, contact) of the object at `object_pose`.
-    fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)>;
+    /// Penetrating contacts (fixture index, contact) of the object at `object_pose`,
+    /// written into `out` (cleared first): the step loop's form, which reuses it.
+    fn contacts_into(&self, object_pose: &Pose, out: &mut Vec<(usize, EnvContact)>);
+
+    /// [`Environment::contacts_into`] into a new vector.
+    fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
+        let mut out = Vec::new();
+        self.contacts_into(object_pose, &mut out);
+        out
+    }
 
     /// How many fixtures there are.
     fn count(&self) -> usize;
@@ -28,8 +36,8 @@ pub trait Environment {
 }
 
 impl<E: Environment + ?Sized> Environment for Rc<E> {
-    fn contacts(&self, object_pose: &Pose) -> Vec<(usize, EnvContact)> {
-        (**self).contacts(object_pose)
+    fn contacts_into(&self, object_pose: &Pose, out: &mut Vec<(usize, EnvContact)>) {
+        (**self).contacts_into(object_pose, out)
     }
 
     fn count(&self) -> usize {
@@ -46,8 +54,8 @@ impl<E: Environment + ?Sized> Environment for Rc<E> {
 pub struct FreeSpace;
 
 impl Environment for FreeSpace {
-    fn contacts(&self, _: &Pose) -> Vec<(usize, EnvContact)> {
-        Vec::new()
+    fn contacts_into(&self, _: &Pose, out: &mut Vec<(usize, EnvContact)>) {
+        out.clear();
     }
 
     fn count(&self) -> usize {
@@ -64,6 +72,18 @@ pub struct KinematicBackend<E: Environment> {
     last_pose: Option<Pose>,
     /// The fixture wrenches' vector of a snapshot given back ([`Backend::recycle`]).
     spare: Vec<Wrench>,
+    /// The penetrating contacts' vector of a snapshot given back.
+    spare_contacts: Vec<(usize, EnvContact)>,
+    /// The compliance solve's buffers, kept from step to step.
+    scratch: Scratch,
+}
+
+/// The buffers of a compliant step's iterates: the contacts with and without
+/// their fixture indices.
+#[derive(Debug, Default)]
+struct Scratch {
+    plain: Vec<EnvContact>,
+    indexed: Vec<(usize, EnvContact)>,
 }
 
 impl<E: Environment> KinematicBackend<E> {
@@ -73,6 +93,8 @@ impl<E: Environment> KinematicBackend<E> {
             env,
             last_pose: None,
             spare: Vec::new(),
+            spare_contacts: Vec::new(),
+            scratch: Scratch::default(),
         }
     }
 
@@ -81,21 +103,29 @@ impl<E: Environment> KinematicBackend<E> {
         &self.env
     }
 
-    /// Where the object is at the end of the step, and its penetrating contacts.
+    /// Where the object is at the end of the step, and its penetrating contacts
+    /// (written into `contacts`); a compliant step iterates in `scratch`.
     fn place(
         &self,
         cmd: &StepCommand<'_>,
+        scratch: &mut Scratch,
+        mut contacts: Vec<(usize, EnvContact)>,
     ) -> Result<(Pose, Vec<(usize, EnvContact)>), BackendError> {
-        let (pose, env_contacts) = match cmd.stiffness {
+        let pose = match cmd.stiffness {
             Some(k) => {
-                let c = comply(&cmd.object_pose, k, COMPLIANCE_TOL, |p| {
-                    self.env.contacts(p).into_iter().map(|(_, c)| c).collect()
-                });
-                let contacts = self.env.contacts(&c.pose);
-                (c.pose, contacts)
+                let Scratch { plain, indexed } = scratch;
+                let at = |p: &Pose, out: &mut Vec<EnvContact>| {
+                    self.env.contacts_into(p, indexed);
+                    out.clear();
+                    out.extend(indexed.iter().map(|(_, c)| *c));
+                };
+                let c = comply_into(&cmd.object_pose, k, COMPLIANCE_TOL, at, plain);
+                c.pose
             }
-            None => (cmd.object_pose, self.env.contacts(&cmd.object_pose)),
+            None => cmd.object_pose,
         };
+        self.env.contacts_into(&pose, &mut contacts);
+        let env_contacts = contacts;
         if let Some(reason) = self.env.failure() {
             return Err(BackendError::Model {
                 backend: "kinematic",
@@ -121,8 +151,7 @@ impl<E: Environment> KinematicBackend<E> {
         mut fixture_wrenches: Vec<Wrench>,
     ) -> Sensors {
         let t = pose.translation.vector;
-        let plain: Vec<EnvContact> = env_contacts.iter().map(|(_, c)| *c).collect();
-        let env = env_wrench(&plain, &t);
+        let env = env_wrench_of(env_contacts.iter().map(|(_, c)| c), &t);
         Sensors::fixture_wrenches_into(self.env.count(), &env_contacts, &t, &mut fixture_wrenches);
         Sensors {
             t: cmd.t,
@@ -146,13 +175,15 @@ impl<E: Environment> KinematicBackend<E> {
         &self,
         cmd: &StepCommand<'_>,
         fixture_wrenches: Vec<Wrench>,
+        contacts: Vec<(usize, EnvContact)>,
     ) -> Option<Result<Sensors, BackendError>> {
-        // A compliant step depends on where the last one ended; a rigid one does not.
+        // A compliant step depends on where the last one ended; a rigid one does not
+        // (and needs no scratch).
         if cmd.stiffness.is_some() {
             return None;
         }
         Some(
-            self.place(cmd)
+            self.place(cmd, &mut Scratch::default(), contacts)
                 .map(|(pose, env)| self.sense(cmd, pose, cmd.object_twist, env, fixture_wrenches)),
         )
     }
@@ -175,7 +206,11 @@ impl<E: Environment> Backend for KinematicBackend<E> {
     }
 
     fn step(&mut self, cmd: &StepCommand<'_>) -> Result<Sensors, BackendError> {
-        let (pose, env_contacts) = self.place(cmd)?;
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let contacts = std::mem::take(&mut self.spare_contacts);
+        let placed = self.place(cmd, &mut scratch, contacts);
+        self.scratch = scratch;
+        let (pose, env_contacts) = placed?;
         let t = pose.translation.vector;
         // Velocity: the plan's, or the finite difference when compliance moved the pose.
         let twist = match (&self.last_pose, cmd.stiffness) {
@@ -192,10 +227,11 @@ impl<E: Environment> Backend for KinematicBackend<E> {
 
     fn recycle(&mut self, spent: Sensors) {
         self.spare = spent.fixture_wrenches;
+        self.spare_contacts = spent.env_contacts;
     }
 
     fn preview(&self, cmd: &StepCommand<'_>) -> Option<Result<Sensors, BackendError>> {
-        self.preview_fill(cmd, Vec::new())
+        self.preview_fill(cmd, Vec::new(), Vec::new())
     }
 
     fn preview_with(
@@ -203,7 +239,7 @@ impl<E: Environment> Backend for KinematicBackend<E> {
         cmd: &StepCommand<'_>,
         spare: Sensors,
     ) -> Option<Result<Sensors, BackendError>> {
-        self.preview_fill(cmd, spare.fixture_wrenches)
+        self.preview_fill(cmd, spare.fixture_wrenches, spare.env_contacts)
     }
 }
 
@@ -214,12 +250,13 @@ mod tests {
 
     struct Floor;
     impl Environment for Floor {
-        fn contacts(&self, p: &Pose) -> Vec<(usize, EnvContact)> {
+        fn contacts_into(&self, p: &Pose, out: &mut Vec<(usize, EnvContact)>) {
+            out.clear();
             let z = p.translation.vector.z;
             if z >= 0.0 {
-                return vec![];
+                return;
             }
-            vec![(
+            out.push((
                 0,
                 EnvContact {
                     point: Vector3::new(0.0, 0.0, 0.0),
@@ -227,7 +264,7 @@ mod tests {
                     depth: -z,
                     stiffness: 1e5,
                 },
-            )]
+            ));
         }
 
         fn count(&self) -> usize {

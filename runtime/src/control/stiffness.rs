@@ -33,7 +33,15 @@ impl EnvContact {
 /// The total environment wrench on an object whose centre of mass is at `centre`,
 /// about the centre, world axes.
 pub fn env_wrench(contacts: &[EnvContact], centre: &Vector3<f64>) -> Wrench {
-    contacts.iter().fold(Wrench::zero(), |acc, c| {
+    env_wrench_of(contacts, centre)
+}
+
+/// [`env_wrench`] of contacts in any container (the same sum in the same order).
+pub fn env_wrench_of<'a>(
+    contacts: impl IntoIterator<Item = &'a EnvContact>,
+    centre: &Vector3<f64>,
+) -> Wrench {
+    contacts.into_iter().fold(Wrench::zero(), |acc, c| {
         acc + Wrench::force_at(c.force(), &(c.point - centre))
     })
 }
@@ -79,14 +87,33 @@ pub fn comply(
     tol: f64,
     mut contacts_at: impl FnMut(&Pose) -> Vec<EnvContact>,
 ) -> Compliance {
+    comply_into(
+        planned,
+        k,
+        tol,
+        |p, out| *out = contacts_at(p),
+        &mut Vec::new(),
+    )
+}
+
+/// [`comply`] with `contacts_at(pose, out)` writing the contacts into `out`, a
+/// buffer kept by the caller (`contacts`): no allocation once it has grown to the
+/// largest contact count, the same iterates as `comply`.
+pub fn comply_into(
+    planned: &Pose,
+    k: &Matrix6<f64>,
+    tol: f64,
+    mut contacts_at: impl FnMut(&Pose, &mut Vec<EnvContact>),
+    contacts: &mut Vec<EnvContact>,
+) -> Compliance {
     let mut delta = Vector6::zeros();
     let mut best: Option<(f64, Compliance)> = None;
     let mut stalled = 0;
     for it in 0..50 {
         let pose = displace(planned, &delta);
         let centre = pose.translation.vector;
-        let contacts = contacts_at(&pose);
-        let env = env_wrench(&contacts, &centre);
+        contacts_at(&pose, contacts);
+        let env = env_wrench(contacts, &centre);
         let residual = env.to_vector() - k * delta;
         let rnorm = residual.norm();
         let candidate = Compliance {

@@ -79,12 +79,23 @@ pub(super) struct ActiveGrasp {
 }
 
 /// What [`Interpreter::roll_contacts`] reuses from one step to the next: the
-/// rolling contacts' indices and states, and a finger's angular Jacobian.
+/// rolling contacts' indices and states, a finger's angular Jacobian, and the
+/// fingers' vector (kept empty: a step's fingers borrow its surfaces).
 #[derive(Default)]
 pub(super) struct RollBuffers {
     idx: Vec<usize>,
     states: Vec<ContactState>,
     jw: Option<Matrix3xX<f64>>,
+    fingers: Vec<Finger<'static>>,
+}
+
+/// `v` emptied, as a vector of fingers of any lifetime with its allocation: the
+/// standard library collects a vector's `into_iter` in place when the element
+/// types have one layout, as `Finger<'a>` and `Finger<'b>` have (no element is
+/// left to convert, so nothing outlives its borrow).
+fn recycle<'b>(mut v: Vec<Finger<'_>>) -> Vec<Finger<'b>> {
+    v.clear();
+    v.into_iter().filter_map(|_| None).collect()
 }
 
 /// A hand of the program with its model (constant) and its state (per step): the
@@ -359,10 +370,15 @@ impl Interpreter {
             let r = ps.translation.vector - p.translation.vector;
             (ps, Twist::new(tw.linear + tw.angular.cross(&r), tw.angular))
         };
-        let RollBuffers { idx, states, jw } = &mut g.roll;
+        let RollBuffers {
+            idx,
+            states,
+            jw,
+            fingers: kept,
+        } = &mut g.roll;
         idx.clear();
         states.clear();
-        let mut fingers = Vec::with_capacity(g.contacts.len());
+        let mut fingers = recycle(std::mem::take(kept));
         for (i, c) in g.contacts.iter().enumerate() {
             if c.mode != ContactMode::Rolls && c.slide.is_none() {
                 continue;
@@ -415,10 +431,13 @@ impl Interpreter {
             states.push(c.state);
         }
         if fingers.is_empty() {
+            *kept = recycle(fingers);
             return Ok(());
         }
         let out = &mut out[..fingers.len()];
-        rk4_rolling_step(&fingers, states, &traj, t, h, out).map_err(|e| {
+        let stepped = rk4_rolling_step(&fingers, states, &traj, t, h, out);
+        *kept = recycle(fingers);
+        stepped.map_err(|e| {
             let who = e
                 .finger()
                 .and_then(|k| idx.get(k))
@@ -430,7 +449,6 @@ impl Interpreter {
             )
             .at(span)
         })?;
-        drop(fingers);
         for (k, &i) in idx.iter().enumerate() {
             g.contacts[i].state = states[k];
         }
