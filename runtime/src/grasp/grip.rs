@@ -438,6 +438,8 @@ fn squeeze_null_and_pinv(
 
 /// [`squeeze_null_and_pinv`] for `M` PF contacts, G's columns in `gs` (6 × N,
 /// column-major, N = 3M, L = N − 6).
+// Triangular factorisations read best with the indices of the formulas.
+#[allow(clippy::needless_range_loop)]
 fn squeezes<const M: usize, const N: usize, const L: usize>(
     gs: &[f64],
     null: &mut DMatrix<f64>,

@@ -93,6 +93,7 @@ pub(super) struct RollBuffers {
 /// standard library collects a vector's `into_iter` in place when the element
 /// types have one layout, as `Finger<'a>` and `Finger<'b>` have (no element is
 /// left to convert, so nothing outlives its borrow).
+#[allow(clippy::unnecessary_filter_map)] // `filter` would keep the lifetime
 fn recycle<'b>(mut v: Vec<Finger<'_>>) -> Vec<Finger<'b>> {
     v.clear();
     v.into_iter().filter_map(|_| None).collect()
