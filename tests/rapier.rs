@@ -138,6 +138,19 @@ fn run_on_rapier(file: &str) -> (RunReport, Keep) {
     (r, sink)
 }
 
+/// Runs `file` with its `use backend …` line (`uses`) replaced by the multibody
+/// chains.
+fn run_on_chains(file: &str, uses: &str) -> (RunReport, Keep) {
+    let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(uses, "use backend rapier(fingers = chains)");
+    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
+    let mut sink = Keep::default();
+    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    (r, sink)
+}
+
 /// The move stopped on its condition, on atoms that start with one of `allowed`.
 fn stopped_on(stop: &StopReason, allowed: &[&str]) {
     match stop {
@@ -236,14 +249,7 @@ fn the_peg_goes_into_the_hole_on_rapier() {
 /// rocked ±0.4° on its fingertips and met the hole's rim.
 #[test]
 fn chain_fingers_insert_the_peg() {
-    let path = format!("{}/examples/peg_in_hole.dex", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap().replace(
-        "use backend kinematic",
-        "use backend rapier(fingers = chains)",
-    );
-    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
-    let mut sink = Keep::default();
-    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    let (r, sink) = run_on_chains("examples/peg_in_hole.dex", "use backend kinematic");
     assert!(r.ok(), "{:?}", r.error);
     stopped_on(&r.moves[1].stop, &["contact(", "fz"]);
     in_the_hole(sink.records.last().expect("a trace"));
@@ -267,16 +273,10 @@ fn chain_fingers_insert_the_peg() {
 /// 0.46 N of the plan.
 #[test]
 fn chain_fingers_follow_a_compliant_twist() {
-    let path = format!(
-        "{}/tests/scripts/run/rapier_compliant_twist.dex",
-        env!("CARGO_MANIFEST_DIR")
+    let (r, _) = run_on_chains(
+        "tests/scripts/run/rapier_compliant_twist.dex",
+        "use backend rapier",
     );
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("use backend rapier", "use backend rapier(fingers = chains)");
-    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
-    let mut sink = Keep::default();
-    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
     assert!(r.ok(), "{:?}", r.error);
     let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
     assert!(
@@ -366,16 +366,7 @@ fn the_finger_model_is_a_checked_setting() {
 /// 6 ms after the settle (`dexl::run::off_plan`).
 #[test]
 fn chain_fingers_hold_the_peg_and_measure_their_joints() {
-    let path = format!(
-        "{}/tests/scripts/run/rapier_hold.dex",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("use backend rapier", "use backend rapier(fingers = chains)");
-    let program = dexl_lang::check_source(&path, &text).expect("the script checks");
-    let mut sink = Keep::default();
-    let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
+    let (r, sink) = run_on_chains("tests/scripts/run/rapier_hold.dex", "use backend rapier");
     assert!(r.ok(), "{:?}", r.error);
     let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
     assert!(physics.max_position_dev_m < 0.5e-3, "{physics:?}");

@@ -127,26 +127,12 @@ impl MinNormalSolver {
     ) -> Result<(), GfoError> {
         validate(p)?;
         if self.method == MinNormalMethod::PrimalDual {
-            match self.pd.solve(p) {
-                Ok(PrimalDualOutcome::Optimal(obj)) => {
-                    out.fill(
-                        p,
-                        self.pd.force(),
-                        self.pd.lambda(),
-                        obj,
-                        GfoMethod::MinNormalPrimalDual,
-                        SolveStatus::Optimal,
-                    );
-                    return Ok(());
-                }
-                Ok(PrimalDualOutcome::Infeasible) => return Err(diagnose(p)),
-                Err(PrimalDualFailure::Problem(e)) => return Err(e),
-                Err(e) => {
-                    return Err(GfoError::Solver {
-                        status: format!("primal-dual: {e:?}"),
-                    })
-                }
-            }
+            return match self.primal_dual(p, out)? {
+                Ok(()) => Ok(()),
+                Err(e) => Err(GfoError::Solver {
+                    status: format!("primal-dual: {e:?}"),
+                }),
+            };
         }
         if self.method != MinNormalMethod::Clarabel {
             match self.fast.solve(p) {
@@ -178,25 +164,38 @@ impl MinNormalSolver {
             // every infeasible problem among them) or failed: the primal–dual
             // path needs no interior start, and says infeasible only with a
             // checked Farkas certificate; clarabel decides what it leaves open.
-            match self.pd.solve(p) {
-                Ok(PrimalDualOutcome::Optimal(obj)) => {
-                    out.fill(
-                        p,
-                        self.pd.force(),
-                        self.pd.lambda(),
-                        obj,
-                        GfoMethod::MinNormalPrimalDual,
-                        SolveStatus::Optimal,
-                    );
-                    return Ok(());
-                }
-                Ok(PrimalDualOutcome::Infeasible) => return Err(diagnose(p)),
-                Err(PrimalDualFailure::Problem(e)) => return Err(e),
-                Err(_) => {}
+            if self.primal_dual(p, out)?.is_ok() {
+                return Ok(());
             }
         }
         *out = self.solve_clarabel(p)?;
         Ok(())
+    }
+
+    /// The primal–dual path: its optimum into `out`, or infeasible with the
+    /// diagnosis (it says infeasible only with a checked Farkas certificate);
+    /// `Ok(Err(…))` when it failed without deciding.
+    fn primal_dual(
+        &mut self,
+        p: &GfoProblem<'_>,
+        out: &mut GfoSolution,
+    ) -> Result<Result<(), PrimalDualFailure>, GfoError> {
+        match self.pd.solve(p) {
+            Ok(PrimalDualOutcome::Optimal(obj)) => {
+                out.fill(
+                    p,
+                    self.pd.force(),
+                    self.pd.lambda(),
+                    obj,
+                    GfoMethod::MinNormalPrimalDual,
+                    SolveStatus::Optimal,
+                );
+                Ok(Ok(()))
+            }
+            Ok(PrimalDualOutcome::Infeasible) => Err(diagnose(p)),
+            Err(PrimalDualFailure::Problem(e)) => Err(e),
+            Err(e) => Ok(Err(e)),
+        }
     }
 
     /// The clarabel SOCP (general contact models), kept and updated in place.
