@@ -127,7 +127,7 @@ impl MinNormalSolver {
     ) -> Result<(), GfoError> {
         validate(p)?;
         if self.method == MinNormalMethod::PrimalDual {
-            return match self.primal_dual(p, out)? {
+            return match self.try_primal_dual(p, out)? {
                 Ok(()) => Ok(()),
                 Err(e) => Err(GfoError::Solver {
                     status: format!("primal-dual: {e:?}"),
@@ -164,7 +164,7 @@ impl MinNormalSolver {
             // every infeasible problem among them) or failed: the primal–dual
             // path needs no interior start, and says infeasible only with a
             // checked Farkas certificate; clarabel decides what it leaves open.
-            if self.primal_dual(p, out)?.is_ok() {
+            if self.try_primal_dual(p, out)?.is_ok() {
                 return Ok(());
             }
         }
@@ -175,7 +175,7 @@ impl MinNormalSolver {
     /// The primal–dual path: its optimum into `out`, or infeasible with the
     /// diagnosis (it says infeasible only with a checked Farkas certificate);
     /// `Ok(Err(…))` when it failed without deciding.
-    fn primal_dual(
+    fn try_primal_dual(
         &mut self,
         p: &GfoProblem<'_>,
         out: &mut GfoSolution,

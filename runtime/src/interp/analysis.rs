@@ -33,6 +33,9 @@ pub struct GraspState<'a> {
     /// The external wrench on the object (object frame, about its origin): gravity
     /// and every load, as a move sees it.
     pub wrench: Wrench,
+    /// The same without the environment's wrench: what a plan `optimal over` a
+    /// task force area is made for, as a move makes it (`Interpreter::own_load`).
+    pub own_load: Wrench,
     /// Normal bounds and torque limits of each contact, as a move is held to them.
     pub limits: &'a [ContactLimits],
     /// The forces the last move applied, if a move ran on this grasp.
@@ -187,10 +190,14 @@ impl GraspState<'_> {
             } => self.barkat(s_max, *iterations, start.as_deref()),
             other => {
                 let b = self.program.grasps[self.grasp].normal_force_n;
+                let plan_load = match other {
+                    ForceSpec::OptimalOver { .. } => &self.own_load,
+                    _ => &self.wrench,
+                };
                 let r = ForcePlan::new(
                     other,
                     self.contacts,
-                    &self.wrench,
+                    plan_load,
                     &b,
                     self.limits,
                     &self.program.force_areas,
