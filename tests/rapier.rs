@@ -48,13 +48,8 @@ fn a_held_peg_stays_on_its_plan_and_its_forces_on_theirs() {
     let (r, trace) = run("tests/scripts/run/rapier_hold.dex");
     assert!(r.ok(), "{:?}", r.error);
     assert_eq!(r.backend, "rapier");
-    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
     // The plan lifts the peg by 1 mm in 2 s; the physics stays within 1 mm and 1°.
-    assert!(physics.max_position_dev_m < 1e-3, "{physics:?}");
-    assert!(
-        physics.max_rotation_dev_rad < 1f64.to_radians(),
-        "{physics:?}"
-    );
+    off_plan_within(&r, 0, 1e-3, 1.0, None);
     let start = UnitQuaternion::identity();
     let mut worst: f64 = 0.0;
     for rec in &trace.records {
@@ -103,20 +98,12 @@ fn a_compliant_twist_in_free_space_follows_its_plan() {
     // the plan 0.345 s into it (`dexl::run::off_plan`).
     let (r, _) = run("tests/scripts/run/rapier_compliant_twist.dex");
     assert!(r.ok(), "{:?}", r.error);
-    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
-    // Measured: 0.39°, 0.06 mm.
-    assert!(
-        physics.max_rotation_dev_rad < 1f64.to_radians(),
-        "{physics:?}"
-    );
-    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
-    // The interpreter keeps the contacts where the balls hold the peg (the tip
-    // model's balls do not roll): the measured forces stay near the planned ones.
-    // Measured: 0.19 N (2.25 N while the plan rolled the contacts over the peg and
-    // its forces were planned at points the balls never reached).
-    for (finger, dev) in &physics.max_force_dev_n {
-        assert!(*dev < 0.5, "{finger}: {dev} N off the planned force");
-    }
+    // Measured: 0.39°, 0.06 mm. The interpreter keeps the contacts where the
+    // balls hold the peg (the tip model's balls do not roll): the measured forces
+    // stay near the planned ones. Measured: 0.19 N (2.25 N while the plan rolled
+    // the contacts over the peg and its forces were planned at points the balls
+    // never reached).
+    off_plan_within(&r, 0, 0.2e-3, 1.0, Some(0.5));
 }
 
 #[test]
@@ -149,6 +136,23 @@ fn run_on_chains(file: &str, uses: &str) -> (RunReport, Keep) {
     let mut sink = Keep::default();
     let r = Interpreter::new(program, RunOptions::default()).run(&mut sink);
     (r, sink)
+}
+
+/// Plan versus physics of move `mv` within `m` of the planned position, `deg`
+/// degrees of its orientation and, when given, `force_n` newtons of each finger's
+/// planned force.
+fn off_plan_within(r: &RunReport, mv: usize, m: f64, deg: f64, force_n: Option<f64>) {
+    let physics = r.moves[mv].physics.as_ref().expect("plan versus physics");
+    assert!(physics.max_position_dev_m < m, "{physics:?}");
+    assert!(
+        physics.max_rotation_dev_rad < deg.to_radians(),
+        "{physics:?}"
+    );
+    if let Some(limit) = force_n {
+        for (finger, dev) in &physics.max_force_dev_n {
+            assert!(*dev < limit, "{finger}: {dev} N off the planned force");
+        }
+    }
 }
 
 /// The move stopped on its condition, on atoms that start with one of `allowed`.
@@ -253,12 +257,7 @@ fn chain_fingers_insert_the_peg() {
     assert!(r.ok(), "{:?}", r.error);
     stopped_on(&r.moves[1].stop, &["contact(", "fz"]);
     in_the_hole(sink.records.last().expect("a trace"));
-    let physics = r.moves[1].physics.as_ref().expect("plan versus physics");
-    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
-    assert!(
-        physics.max_rotation_dev_rad < 0.5f64.to_radians(),
-        "{physics:?}"
-    );
+    off_plan_within(&r, 1, 0.2e-3, 0.5, None);
     for rec in &sink.records {
         for f in rec.fingers.iter().filter(|f| !f.tau.is_empty()) {
             assert!(f.tau.iter().all(|t| t.abs() <= 1.0 + 1e-12), "{:?}", f.tau);
@@ -278,15 +277,7 @@ fn chain_fingers_follow_a_compliant_twist() {
         "use backend rapier",
     );
     assert!(r.ok(), "{:?}", r.error);
-    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
-    assert!(
-        physics.max_rotation_dev_rad < 1f64.to_radians(),
-        "{physics:?}"
-    );
-    assert!(physics.max_position_dev_m < 0.2e-3, "{physics:?}");
-    for (finger, dev) in &physics.max_force_dev_n {
-        assert!(*dev < 0.7, "{finger}: {dev} N off the planned force");
-    }
+    off_plan_within(&r, 0, 0.2e-3, 1.0, Some(0.7));
 }
 
 /// |Σ f_finger + f_external − m a| at record `c` (N), a the second difference of
@@ -368,15 +359,7 @@ fn the_finger_model_is_a_checked_setting() {
 fn chain_fingers_hold_the_peg_and_measure_their_joints() {
     let (r, sink) = run_on_chains("tests/scripts/run/rapier_hold.dex", "use backend rapier");
     assert!(r.ok(), "{:?}", r.error);
-    let physics = r.moves[0].physics.as_ref().expect("plan versus physics");
-    assert!(physics.max_position_dev_m < 0.5e-3, "{physics:?}");
-    assert!(
-        physics.max_rotation_dev_rad < 1f64.to_radians(),
-        "{physics:?}"
-    );
-    for (finger, dev) in &physics.max_force_dev_n {
-        assert!(*dev < 0.7, "{finger}: {dev} N off the planned force");
-    }
+    off_plan_within(&r, 0, 0.5e-3, 1.0, Some(0.7));
     let measured: Vec<_> = sink
         .records
         .iter()

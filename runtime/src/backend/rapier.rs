@@ -626,12 +626,33 @@ impl RapierBackend {
         let ob = &self.world.bodies[self.object];
         let now = from_rapier(ob.position());
         let com = nv(ob.center_of_mass());
-        let Some(kf_inv) = self.tip_stiffness(&com).try_inverse() else {
-            return cmd.object_pose;
-        };
         let plan = cmd.object_pose;
         let local_com = (now.inverse() * nalgebra::Point3::from(com)).coords;
         let com_plan = (plan * nalgebra::Point3::from(local_com)).coords;
+        let w = &self.env;
+        let m_com = w.moment - (com - now.translation.vector).cross(&w.force);
+        let w_env = Vector6::new(w.force.x, w.force.y, w.force.z, m_com.x, m_com.y, m_com.z);
+        if !self.chains.is_empty() {
+            // Chains yield by the measured environment's wrench, K⁻¹ w_env low-pass
+            // filtered over `chain_yield_s`, from the plan (admittance), and give
+            // nothing back. The tips' law below assumes that a tip turns with the
+            // object it holds, as a tip model's ball does; a chain's ball is fixed
+            // on its link, and a finger that follows the object's turn moves its
+            // ball by (r + ρ)/r times the object's surface, dragging the object
+            // further round: a free-space twist under 50 N·mm/rad turned the peg 5°
+            // off its plan in 38 ms.
+            let a = cmd.dt / (self.params.chain_yield_s + cmd.dt);
+            let target = k.try_inverse().map_or(Vector6::zeros(), |ki| ki * w_env);
+            self.yielded += (target - self.yielded) * a;
+            let d = self.yielded;
+            let rot =
+                UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * plan.rotation;
+            let origin = com_plan + Vector3::new(d[0], d[1], d[2]) - rot * local_com;
+            return Pose::from_parts(Translation3::from(origin), rot);
+        }
+        let Some(kf_inv) = self.tip_stiffness(&com).try_inverse() else {
+            return cmd.object_pose;
+        };
         let turn = (plan.rotation * now.rotation.inverse()).scaled_axis();
         let dev = Vector6::new(
             com_plan.x - com.x,
@@ -649,29 +670,7 @@ impl RapierBackend {
         // (Given back through the tips' springs, by moving the commanded pose, the
         // impulses of a contact, which alternate from step to step, turned the balls
         // by up to 0.5° a step and slid them over the object.)
-        let w = &self.env;
-        let m_com = w.moment - (com - now.translation.vector).cross(&w.force);
-        let w_env = Vector6::new(w.force.x, w.force.y, w.force.z, m_com.x, m_com.y, m_com.z);
         self.give_back = give_back(cmd, &com, &w_env);
-        if !self.chains.is_empty() {
-            // Chains yield by the measured environment's wrench, K⁻¹ w_env low-pass
-            // filtered over `chain_yield_s`, from the plan (admittance). The tips'
-            // law below assumes that a tip turns with the object it holds, as a
-            // tip model's ball does; a chain's ball is fixed on its link, and a
-            // finger that follows the object's turn moves its ball by (r + ρ)/r
-            // times the object's surface, dragging the object further round: a
-            // free-space twist under 50 N·mm/rad turned the peg 5° off its plan
-            // in 38 ms.
-            let a = cmd.dt / (self.params.chain_yield_s + cmd.dt);
-            let target = k.try_inverse().map_or(Vector6::zeros(), |ki| ki * w_env);
-            self.yielded += (target - self.yielded) * a;
-            self.give_back.clear();
-            let d = self.yielded;
-            let rot =
-                UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * plan.rotation;
-            let origin = com_plan + Vector3::new(d[0], d[1], d[2]) - rot * local_com;
-            return Pose::from_parts(Translation3::from(origin), rot);
-        }
         let d = kf_inv * (k * dev);
         let rot = UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5])) * now.rotation;
         // The commanded centre of mass, and the origin placed from it.
@@ -681,26 +680,15 @@ impl RapierBackend {
     }
 
     /// The object stiffness (about `com`, world axes) of the tips' position gains,
-    /// each tip held at a point fixed on the commanded object.
+    /// each ball tip held at a point fixed on the commanded object (a hand of
+    /// chains yields otherwise, see [`RapierBackend::commanded`]).
     fn tip_stiffness(&self, com: &Vector3<f64>) -> Matrix6<f64> {
         let mut kf = Matrix6::zeros();
+        let kt = Matrix3::identity() * self.params.kp;
         for tip in &self.tips {
-            // The tip's spring K_t (world axes) and its centre: a ball's position
-            // gain, or a chain's (J K_p⁻¹ Jᵀ)⁻¹ at its measured joints.
-            let (centre, kt) = match tip.chain {
-                None => (
-                    nv(self.world.bodies[tip.body].translation()),
-                    Matrix3::identity() * self.params.kp,
-                ),
-                Some(ci) => {
-                    let ch = &self.chains[ci];
-                    let (q, _) = ch.state(&self.world);
-                    (rapier_chains::tip_centre(ch, &q), ch.tip_stiffness(&q))
-                }
-            };
             // K_t at r from the centre of mass, as an object stiffness:
             // [K_t, −K_t [r]×; [r]× K_t, −[r]× K_t [r]×].
-            let rx = (centre - com).cross_matrix();
+            let rx = (nv(self.world.bodies[tip.body].translation()) - com).cross_matrix();
             let k_rx = kt * rx;
             let mut k = Matrix6::zeros();
             k.fixed_view_mut::<3, 3>(0, 0).copy_from(&kt);

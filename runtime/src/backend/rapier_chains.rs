@@ -106,6 +106,14 @@ fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
+/// The locked axes of a joint moving along or about +x, and its free axis.
+fn joint_axes(kind: JointKind) -> (JointAxesMask, JointAxis) {
+    match kind {
+        JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+        JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+    }
+}
+
 /// The motion of a joint along or about +x.
 fn along_x(kind: JointKind, q: f64) -> Pose {
     match kind {
@@ -158,13 +166,12 @@ impl Chain {
             let ra = x_to(&j.axis);
             let ra_pose = Pose::from_parts(Translation3::identity(), ra);
             let frame1 = j.offset * ra_pose * along_x(j.kind, q[i]);
-            let (mask, axis) = match j.kind {
-                JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
-                JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
-            };
+            let (mask, axis) = joint_axes(j.kind);
+            // The joint's PD is its motor, in physical units (`Chain::drive`).
             let mut joint = GenericJointBuilder::new(mask)
                 .local_frame1(to_parry(&frame1))
-                .local_frame2(to_parry(&ra_pose));
+                .local_frame2(to_parry(&ra_pose))
+                .motor_model(axis, MotorModel::ForceBased);
             if j.limits.lo.is_finite() && j.limits.hi.is_finite() {
                 joint = joint.limits(axis, [j.limits.lo - q[i], j.limits.hi - q[i]]);
             }
@@ -282,7 +289,6 @@ impl Chain {
             }
         }
         self.blend *= (-dt / PLAN_BLEND_S).exp();
-        self.plan_prev = Some(target.clone());
         let mut worst: Option<(usize, f64)> = None;
         for i in 0..n {
             let g = self.gains[i];
@@ -298,21 +304,18 @@ impl Chain {
             // (stable at any gains), with the torque the feed-forward leaves it.
             self.ff[i] = ffi.clamp(-max, max);
             self.room[i] = (max - ffi.abs()).max(0.0);
-            let axis = match self.model.joints[i].kind {
-                JointKind::Revolute => JointAxis::AngX,
-                JointKind::Prismatic => JointAxis::LinX,
-            };
+            let (_, axis) = joint_axes(self.model.joints[i].kind);
             if let Some(link) = pw
                 .multibody_joints
                 .get_mut(self.joints[i])
                 .and_then(|(mb, id)| mb.link_mut(id))
             {
                 let d = &mut link.joint.data;
-                d.set_motor_model(axis, MotorModel::ForceBased);
                 d.set_motor(axis, q_plan[i] + dq[i] - self.q0[i], qd_plan[i], g.kp, g.kd);
                 d.set_motor_max_force(axis, self.room[i]);
             }
         }
+        self.plan_prev = Some(target);
         match worst {
             Some(w) => {
                 self.saturated += 1;
@@ -377,20 +380,7 @@ impl Chain {
             None => DVector::zeros(n),
         }
     }
-
-    /// The tip's stiffness (world axes, N/m) of the joint gains at `q`:
-    /// (J K_p⁻¹ Jᵀ)⁻¹.
-    pub(super) fn tip_stiffness(&self, q: &DVector<f64>) -> Matrix3<f64> {
-        let Ok(j) = point_jacobian(&self.model, q, &Vector3::zeros()) else {
-            return Matrix3::zeros();
-        };
-        let kinv = DVector::from_iterator(self.gains.len(), self.gains.iter().map(|g| 1.0 / g.kp));
-        let c = &j * DMatrix::from_diagonal(&kinv) * j.transpose();
-        c.try_inverse().unwrap_or_else(Matrix3::zeros)
-    }
 }
-
-type DMatrix = nalgebra::DMatrix<f64>;
 
 /// The world-space contact force on `object` of `tip` from their manifolds in the
 /// last step (N), its normal magnitude (N), the unit normal (from the tip into the

@@ -293,16 +293,12 @@ pub fn min_norm_force_into(
         _ => DMatrix::zeros(rows, rows),
     };
     g.mul_to(&buf.gt, &mut a);
-    let scale = (0..rows)
-        .map(|i| a[(i, i)])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .max(f64::MIN_POSITIVE);
+    let scale = pivot_scale((0..rows).map(|i| a[(i, i)]));
     let Some(chol) = nalgebra::Cholesky::new(a) else {
         return false;
     };
-    // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
     let l = chol.l_dirty();
-    if (0..rows).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
+    if !full_rank_pivots((0..rows).map(|i| l[(i, i)]), scale) {
         buf.ggt = Some(chol.unpack_dirty());
         return false;
     }
@@ -316,6 +312,19 @@ pub fn min_norm_force_into(
     sized(out, n);
     buf.gt.mul_to(&buf.y, out);
     true
+}
+
+/// The scale of G Gᵀ's Cholesky pivots: its largest diagonal entry (`diag`).
+fn pivot_scale(diag: impl Iterator<Item = f64>) -> f64 {
+    diag.fold(f64::NEG_INFINITY, f64::max)
+        .max(f64::MIN_POSITIVE)
+}
+
+/// Whether the pivots `l_ii` of G Gᵀ's Cholesky factor certify a G of full row
+/// rank: none squared below 1e-12 of `scale`. A tiny pivot means a rank-deficient G,
+/// left to the eigen-decomposition.
+fn full_rank_pivots(mut l_diag: impl Iterator<Item = f64>, scale: f64) -> bool {
+    !l_diag.any(|l| l * l < 1e-12 * scale)
 }
 
 /// [`min_norm_force_into`] for the 6 rows of a grip matrix, G Gᵀ and its Cholesky
@@ -335,16 +344,12 @@ fn min_norm_force_6(
             a[(s, r)] = x;
         }
     }
-    let scale = (0..6)
-        .map(|i| a[(i, i)])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .max(f64::MIN_POSITIVE);
+    let scale = pivot_scale((0..6).map(|i| a[(i, i)]));
     let Some(chol) = nalgebra::Cholesky::new(a) else {
         return false;
     };
-    // A tiny pivot means a rank-deficient G: leave it to the eigen-decomposition.
     let l = chol.l_dirty();
-    if (0..6).any(|i| l[(i, i)] * l[(i, i)] < 1e-12 * scale) {
+    if !full_rank_pivots((0..6).map(|i| l[(i, i)]), scale) {
         return false;
     }
     let y = chol.solve(&(-w.to_vector()));

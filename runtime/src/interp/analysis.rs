@@ -6,7 +6,7 @@
 //! describes ([`super::verdict`]): a force that cannot be applied is never reported
 //! as optimal, and a stability verdict is never computed from such forces.
 
-use super::forces::{barkat_problem, gfo_error, ForcePlan, ForceSolution};
+use super::forces::{barkat_problem, gfo_error, planning_load, ForcePlan, ForceSolution};
 use super::verdict::{wrench_json, Verdict};
 use crate::contact::Contact;
 use crate::geometry::Surface;
@@ -190,14 +190,10 @@ impl GraspState<'_> {
             } => self.barkat(s_max, *iterations, start.as_deref()),
             other => {
                 let b = self.program.grasps[self.grasp].normal_force_n;
-                let plan_load = match other {
-                    ForceSpec::OptimalOver { .. } => &self.own_load,
-                    _ => &self.wrench,
-                };
                 let r = ForcePlan::new(
                     other,
                     self.contacts,
-                    plan_load,
+                    planning_load(other, &self.own_load, &self.wrench),
                     &b,
                     self.limits,
                     &self.program.force_areas,

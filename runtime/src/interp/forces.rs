@@ -180,6 +180,17 @@ impl StepBuffers {
     }
 }
 
+/// The load a force plan of `spec` is made for: the object's own load `own`
+/// (gravity and loads, no environment) for a plan `optimal over` a task force
+/// area, which is the environment's wrench already; the wrench as sensed,
+/// `sensed`, for the others.
+pub fn planning_load<'a>(spec: &ForceSpec, own: &'a Wrench, sensed: &'a Wrench) -> &'a Wrench {
+    match spec {
+        ForceSpec::OptimalOver { .. } => own,
+        _ => sensed,
+    }
+}
+
 /// Converts a checked force area to the grasp module's (SI, object frame).
 pub fn force_area(area: &program::ForceArea) -> Result<ForceArea, RunError> {
     let mut fa = ForceArea::zero();

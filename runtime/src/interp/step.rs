@@ -86,14 +86,10 @@ impl MoveRun {
 }
 
 impl Interpreter {
-    /// The load a move's force plan is made for: the object's own load for a plan
-    /// `optimal over` a task force area (the area is the environment's wrench), the
-    /// whole external wrench as sensed for the others.
+    /// The load a move's force plan is made for, as it is now
+    /// ([`super::forces::planning_load`]).
     fn planning_load(&self, spec: &ForceSpec, extra: Option<&program::WrenchSi>) -> Wrench {
-        match spec {
-            ForceSpec::OptimalOver { .. } => self.own_load(extra),
-            _ => self.external_wrench(extra),
-        }
+        *super::forces::planning_load(spec, &self.own_load(extra), &self.external_wrench(extra))
     }
 
     /// Plans a move from the world as it is: its motion, force plan, backend and
