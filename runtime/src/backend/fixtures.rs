@@ -48,6 +48,8 @@ impl Fixtures {
             .fold(0.0_f64, f64::max)
             * 3f64.sqrt();
         let n = fixtures.len();
+        // The contact queries' kept workspace is made here, not in a step.
+        crate::geometry::prepare_contact_queries();
         Self {
             object,
             fixtures,
@@ -111,6 +113,8 @@ impl Environment for Fixtures {
     fn contacts_into(&self, object_pose: &Pose, out: &mut Vec<(usize, EnvContact)>) {
         let po = self.object.solid_pose(object_pose);
         out.clear();
+        // At most one contact a fixture: sized once, at the vector's first use.
+        out.reserve(self.fixtures.len());
         for (i, f) in self.fixtures.iter().enumerate() {
             if self.lower_bound(i, object_pose) > 0.0 {
                 continue;

@@ -117,6 +117,7 @@ impl<E: Environment> KinematicBackend<E> {
                 let at = |p: &Pose, out: &mut Vec<EnvContact>| {
                     self.env.contacts_into(p, indexed);
                     out.clear();
+                    out.reserve(self.env.count());
                     out.extend(indexed.iter().map(|(_, c)| *c));
                 };
                 let c = comply_into(&cmd.object_pose, k, COMPLIANCE_TOL, at, plain);

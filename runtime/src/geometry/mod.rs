@@ -22,7 +22,8 @@ mod surfaces;
 mod tests;
 
 pub use shape::{
-    contact, distance, penetration_depth, to_parry, Patch, Shape, Solid, HOLE_SEGMENTS,
+    contact, distance, penetration_depth, prepare_contact_queries, to_parry, Patch, Shape, Solid,
+    HOLE_SEGMENTS,
 };
 pub use surface::{
     closest_by_newton, local_geometry, ChartDerivatives, ChartDomain, Coords, GeometryError,

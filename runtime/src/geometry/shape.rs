@@ -26,8 +26,10 @@
 
 use nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rot3 as PRot, Vector as PVec};
+use parry3d_f64::query::epa::EPA as Epa;
+use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::query::Contact;
-use parry3d_f64::shape::{HalfSpace, Shape as PShape, SharedShape};
+use parry3d_f64::shape::{HalfSpace, Shape as PShape, SharedShape, SupportMap};
 use std::f64::consts::PI;
 
 use super::surface::{Coords, GeometryError, Placed, Region, Surface};
@@ -601,15 +603,91 @@ fn contact_unguarded(
         (Some(h), None) => {
             halfspace_contact(&pa, h, &pb, b.collider.as_ref(), prediction).ok_or_else(unsupported)
         }
-        _ => parry3d_f64::query::contact(
-            &pa,
-            a.collider.as_ref(),
-            &pb,
-            b.collider.as_ref(),
-            prediction,
-        )
-        .map_err(|_| unsupported()),
+        _ => match support_maps(a.collider.as_ref(), b.collider.as_ref()) {
+            Some((sa, sb)) => Ok(support_maps_contact(&pa, sa, &pb, sb, prediction)),
+            None => parry3d_f64::query::contact(
+                &pa,
+                a.collider.as_ref(),
+                &pb,
+                b.collider.as_ref(),
+                prediction,
+            )
+            .map_err(|_| unsupported()),
+        },
     }
+}
+
+/// The two colliders as support maps, where parry's dispatcher would take them
+/// as such (it gives balls their own contact functions first).
+fn support_maps<'a>(
+    a: &'a dyn PShape,
+    b: &'a dyn PShape,
+) -> Option<(&'a dyn SupportMap, &'a dyn SupportMap)> {
+    if a.as_ball().is_some() || b.as_ball().is_some() {
+        return None;
+    }
+    Some((a.as_support_map()?, b.as_support_map()?))
+}
+
+thread_local! {
+    /// The expanding-polytope workspace of [`support_maps_contact`], kept so that
+    /// a penetrating contact (a peg pressed into the table) allocates nothing:
+    /// parry's own contact query builds a new one each call.
+    static EPA_WORKSPACE: std::cell::RefCell<Epa> = std::cell::RefCell::new(grown_epa());
+}
+
+/// Makes this thread's contact-query workspace now (its polytope buffers grown),
+/// so that the first penetrating contact of a run does not: a world calls it when
+/// it is built.
+pub fn prepare_contact_queries() {
+    EPA_WORKSPACE.with(|_| ());
+}
+
+/// A polytope workspace whose buffers have grown on one deep query, two balls
+/// overlapping by half their radius: a curved pair, which takes the polytope to
+/// many more faces than the flat-sided colliders of a task do, so that these
+/// never grow it again.
+fn grown_epa() -> Epa {
+    let mut epa = Epa::new();
+    let ball = parry3d_f64::shape::Ball::new(1.0);
+    let pos12 = PPose::from_parts(PVec::new(1.5, 0.2, 0.1), PRot::IDENTITY);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(&pos12, &ball, &ball, PVec::X));
+    if gjk::closest_points(&pos12, &ball, &ball, 0.0, true, &mut simplex) == GJKResult::Intersection
+    {
+        let _ = epa.closest_points(&pos12, &ball, &ball, &simplex);
+    }
+    epa
+}
+
+/// The contact of two support-mapped colliders, world coordinates, as parry's
+/// contact query computes it (GJK from the direction between the poses; the
+/// expanding polytope when they overlap), with a kept polytope workspace.
+fn support_maps_contact(
+    pa: &PPose,
+    a: &dyn SupportMap,
+    pb: &PPose,
+    b: &dyn SupportMap,
+    prediction: f64,
+) -> Option<Contact> {
+    let pos12 = pa.inv_mul(pb);
+    let dir = pos12.translation.try_normalize().unwrap_or(PVec::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(&pos12, a, b, dir));
+    let closest = match gjk::closest_points(&pos12, a, b, prediction, true, &mut simplex) {
+        GJKResult::Intersection => {
+            EPA_WORKSPACE.with_borrow_mut(|epa| epa.closest_points(&pos12, a, b, &simplex))
+        }
+        GJKResult::ClosestPoints(p1, p2, n) => Some((p1, p2, n)),
+        GJKResult::NoIntersection(_) | GJKResult::Proximity(_) => None,
+    };
+    let (p1, p2_1, n1) = closest?;
+    let dist = (p2_1 - p1).dot(n1);
+    let p2 = pos12.inverse_transform_point(p2_1);
+    let n2 = pos12.rotation.inverse() * -n1;
+    let mut c = Contact::new(p1, p2, n1, n2, dist);
+    c.transform_by_mut(pa, pb);
+    Some(c)
 }
 
 /// The contact of a half-space at `ph` (first shape) with the collider `other` at

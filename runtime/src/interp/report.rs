@@ -76,7 +76,7 @@ pub enum Held {
     /// `slip(…)`: this contact slipped.
     Slip {
         /// The contact's name.
-        contact: String,
+        contact: std::sync::Arc<str>,
     },
     /// `timeout T`: the move lasted T.
     Timeout {
@@ -85,7 +85,7 @@ pub enum Held {
     },
     /// Any other atom, as written with its threshold: `contact(peg, table)`,
     /// `fz > 300 mN`.
-    Atom(String),
+    Atom(std::sync::Arc<str>),
 }
 
 impl StopReason {
@@ -95,7 +95,7 @@ impl StopReason {
             StopReason::Held(atoms) => atoms
                 .iter()
                 .filter_map(|a| match a {
-                    Held::Slip { contact } => Some(contact.as_str()),
+                    Held::Slip { contact } => Some(&**contact),
                     _ => None,
                 })
                 .collect(),

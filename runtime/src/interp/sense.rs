@@ -18,6 +18,7 @@ use dexl_lang::program::{
     SensorTest, Span, WrenchComponent,
 };
 use dexl_lang::run_error::RunCode;
+use std::sync::Arc;
 
 /// Where a body's pose comes from during a move.
 #[derive(Clone, Copy)]
@@ -122,11 +123,11 @@ pub(super) enum Cond {
     /// Every term holds.
     And(Vec<Cond>),
     /// Holds always: `contact(f1, peg)` for a contact of the grasp on its object.
-    Always(String),
+    Always(Arc<str>),
     /// `contact(a, b)` through a probe: holds when it is within [`CONTACT_DISTANCE`].
-    Touch(usize, String),
+    Touch(usize, Arc<str>),
     /// A comparison of a quantity with a threshold.
-    Compare(Quantity, CompareOp, f64, String),
+    Compare(Quantity, CompareOp, f64, Arc<str>),
     /// A grasp contact slips, or (`None`) any contact does.
     Slip(Option<usize>),
     /// The move has lasted this long (s).
@@ -142,7 +143,7 @@ pub(super) struct Watch {
     /// contact whose force leaves its cone is a sensed slip, not an error.
     pub(super) slip: Vec<bool>,
     /// The contacts' names, for the slip reasons.
-    names: Vec<String>,
+    names: Vec<Arc<str>>,
     /// Whether the condition reads contact forces or slip (which a preview before
     /// the move's first plan cannot know).
     pub(super) reads_forces: bool,
@@ -151,44 +152,75 @@ pub(super) struct Watch {
 impl Watch {
     /// The atoms that make the condition hold in `s` after `elapsed` seconds of
     /// the move; `None` while it does not.
+    #[cfg(test)]
     pub(super) fn holds(&self, s: &Sensors, elapsed: f64) -> Option<Vec<Held>> {
         let mut held = Vec::new();
-        self.eval(&self.cond, s, elapsed, &mut held).then_some(held)
+        self.holds_into(s, elapsed, &mut held).then_some(held)
     }
 
-    fn eval(&self, c: &Cond, s: &Sensors, elapsed: f64, held: &mut Vec<Held>) -> bool {
-        let mut atom = |h: Option<Held>| match h {
-            Some(h) => {
-                held.push(h);
-                true
+    /// [`Watch::holds`] into `held` (cleared first): nothing is allocated when
+    /// `held` has room for [`Watch::atoms`] atoms.
+    pub(super) fn holds_into(&self, s: &Sensors, elapsed: f64, held: &mut Vec<Held>) -> bool {
+        held.clear();
+        self.eval(&self.cond, s, elapsed, &mut Some(held))
+    }
+
+    /// How many atoms the condition has: the most that can hold at once.
+    pub(super) fn atoms(&self) -> usize {
+        fn count(c: &Cond) -> usize {
+            match c {
+                Cond::Or(t) | Cond::And(t) => t.iter().map(count).sum(),
+                _ => 1,
             }
-            None => false,
+        }
+        count(&self.cond)
+    }
+
+    /// Whether the condition holds in `s` after `elapsed` seconds, without naming
+    /// the atoms: the step loop's and the stop search's test, which allocates nothing.
+    pub(super) fn met(&self, s: &Sensors, elapsed: f64) -> bool {
+        self.eval(&self.cond, s, elapsed, &mut None)
+    }
+
+    /// Evaluates `c`; the atoms that hold are pushed to `held` when it is given
+    /// (they are built only then).
+    fn eval(&self, c: &Cond, s: &Sensors, elapsed: f64, held: &mut Option<&mut Vec<Held>>) -> bool {
+        // An atom that holds: named only when the atoms are wanted.
+        fn atom(holds: bool, held: &mut Option<&mut Vec<Held>>, h: impl FnOnce() -> Held) -> bool {
+            if let (true, Some(v)) = (holds, held.as_deref_mut()) {
+                v.push(h());
+            }
+            holds
+        }
+        let mark = held.as_deref().map_or(0, Vec::len);
+        let truncate = |held: &mut Option<&mut Vec<Held>>| {
+            if let Some(v) = held.as_deref_mut() {
+                v.truncate(mark);
+            }
         };
         match c {
             Cond::Or(terms) => {
-                let mark = held.len();
                 for t in terms {
                     if self.eval(t, s, elapsed, held) {
                         return true;
                     }
-                    held.truncate(mark);
+                    truncate(held);
                 }
                 false
             }
             Cond::And(terms) => {
-                let mark = held.len();
                 let all = terms.iter().all(|t| self.eval(t, s, elapsed, held));
                 if !all {
-                    held.truncate(mark);
+                    truncate(held);
                 }
                 all
             }
-            Cond::Always(why) => atom(Some(Held::Atom(why.clone()))),
-            Cond::Touch(i, why) => {
-                atom((s.probes[*i] <= CONTACT_DISTANCE).then(|| Held::Atom(why.clone())))
-            }
+            Cond::Always(why) => atom(true, held, || Held::Atom(why.clone())),
+            Cond::Touch(i, why) => atom(s.probes[*i] <= CONTACT_DISTANCE, held, || {
+                Held::Atom(why.clone())
+            }),
             Cond::Compare(q, op, v, why) => {
-                atom(op.holds(q.value(s), *v).then(|| Held::Atom(why.clone())))
+                atom(op.holds(q.value(s), *v), held, || Held::Atom(why.clone()))
             }
             Cond::Slip(which) => {
                 let slips = |i: &usize| s.contacts.get(*i).is_some_and(|c| c.slipping);
@@ -196,13 +228,13 @@ impl Watch {
                     Some(i) => slips(i).then_some(*i),
                     None => (0..s.contacts.len()).find(slips),
                 };
-                atom(i.map(|i| Held::Slip {
-                    contact: self.names[i].clone(),
-                }))
+                atom(i.is_some(), held, || Held::Slip {
+                    contact: self.names[i.unwrap_or(0)].clone(),
+                })
             }
-            Cond::Timeout(d) => {
-                atom((elapsed >= *d - 1e-12).then_some(Held::Timeout { duration_s: *d }))
-            }
+            Cond::Timeout(d) => atom(elapsed >= *d - 1e-12, held, || Held::Timeout {
+                duration_s: *d,
+            }),
         }
     }
 
@@ -270,13 +302,18 @@ impl Interpreter {
     pub(super) fn watch(&mut self, c: &Condition) -> Result<Watch, RunError> {
         let n = self.grasp.as_ref().map_or(0, |g| g.contacts.len());
         let mut w = Watch {
-            cond: Cond::Always(String::new()),
+            cond: Cond::Always(Arc::from("")),
             probes: Vec::new(),
             slip: vec![false; n],
             names: self
                 .grasp
                 .as_ref()
-                .map(|g| g.contacts.iter().map(|c| c.name.clone()).collect())
+                .map(|g| {
+                    g.contacts
+                        .iter()
+                        .map(|c| Arc::from(c.name.as_str()))
+                        .collect()
+                })
                 .unwrap_or_default(),
             reads_forces: false,
         };
@@ -314,7 +351,8 @@ impl Interpreter {
                         report::measured_name(&self.program, quantity),
                         op_str(*op),
                         report::si_in(&self.program, *value_si, quantity)
-                    ),
+                    )
+                    .into(),
                 ),
                 SensorTest::Slip { contact: None } => {
                     w.slip.iter_mut().for_each(|s| *s = true);
@@ -348,7 +386,7 @@ impl Interpreter {
         );
         if let (BodyRef::Contact(c), _) | (_, BodyRef::Contact(c)) = (x, y) {
             self.contact_of(c, span)?;
-            return Ok(Cond::Always(why));
+            return Ok(Cond::Always(why.into()));
         }
         if let Some(g) = &self.grasp {
             let obj = BodyRef::Object(ObjectId::of(g.object));
@@ -362,13 +400,13 @@ impl Interpreter {
             if let Some(BodyRef::Fixture(f)) = other {
                 if f.index() < g.fixtures.fixtures.len() {
                     w.probes.push(Probe::Touch(f.index(), span));
-                    return Ok(Cond::Touch(w.probes.len() - 1, why));
+                    return Ok(Cond::Touch(w.probes.len() - 1, why.into()));
                 }
             }
         }
         let (a, b) = (self.locate(x, span)?, self.locate(y, span)?);
         w.probes.push(Probe::Distance(a, b, span));
-        Ok(Cond::Touch(w.probes.len() - 1, why))
+        Ok(Cond::Touch(w.probes.len() - 1, why.into()))
     }
 
     /// The active grasp's index of contact `c`.
@@ -539,7 +577,7 @@ mod tests {
             Quantity::EnvWrench(WrenchComponent::Fz),
             CompareOp::Gt,
             v,
-            format!("fz > {v} N"),
+            format!("fz > {v} N").into(),
         )
     }
 

@@ -58,6 +58,9 @@ pub(super) struct MoveRun {
     k: usize,
     t_prev: f64,
     stop: Option<Vec<Held>>,
+    /// The stop's atoms are written here, sized for all of them when the move
+    /// begins, so that the step that stops allocates nothing either.
+    held: Vec<Held>,
     steps_out: Vec<FingerStep>,
     contact_cmds: Vec<ContactCommand>,
     joint_cmds: Vec<JointCommand>,
@@ -205,6 +208,7 @@ impl Interpreter {
             )
             .at(m.span));
         }
+        let atoms = watch.as_ref().map_or(0, Watch::atoms);
         Ok(MoveRun {
             m: m.clone(),
             oi,
@@ -224,6 +228,7 @@ impl Interpreter {
             k: 1,
             t_prev: 0.0,
             stop: None,
+            held: Vec::with_capacity(atoms),
             steps_out: vec![
                 FingerStep::default();
                 self.grasp.as_ref().map_or(0, |g| g.contacts.len())
@@ -238,6 +243,7 @@ impl Interpreter {
                 joints: Vec::new(),
                 probes: Vec::new(),
                 fixture_wrenches: Vec::new(),
+                env_contacts: Vec::new(),
             },
             observer,
             settled_before,
@@ -272,6 +278,7 @@ impl Interpreter {
             k,
             t_prev,
             stop,
+            held,
             steps_out,
             contact_cmds,
             joint_cmds,
@@ -387,18 +394,31 @@ impl Interpreter {
             {
                 if summary.worst_margin_n.is_none_or(|w| margin < w) {
                     summary.worst_margin_n = Some(margin);
-                    // The name is copied only when the worst contact changes.
+                    // The name is copied only when the worst contact changes, into
+                    // the last one's string.
                     let name = &contacts[i].name;
-                    if summary.worst_margin_contact.as_ref() != Some(name) {
-                        summary.worst_margin_contact = Some(name.clone());
+                    match &mut summary.worst_margin_contact {
+                        Some(worst) => {
+                            if worst != name {
+                                worst.clone_from(name);
+                            }
+                        }
+                        None => summary.worst_margin_contact = Some(name.clone()),
                     }
                 }
             }
             let g = self.grasp.as_mut().expect("established");
-            buffers.spare = g.forces.replace(sol);
-            if let Some((last, _)) = g.forces_for.replace((contacts, w)) {
-                *spare_contacts = last;
-            }
+            // The next step writes into this step's spare vectors; where there were
+            // none (the grasp's first step), into a copy of this step's, so that
+            // only a move's first step allocates them.
+            buffers.spare = g.forces.replace(sol).or_else(|| g.forces.clone());
+            *spare_contacts = match g.forces_for.replace((contacts, w)) {
+                Some((last, _)) => last,
+                None => g
+                    .forces_for
+                    .as_ref()
+                    .map_or_else(Vec::new, |(c, _)| c.clone()),
+            };
             if backend.kind() == BackendKind::Kinematic {
                 // Reuse the last snapshot's vectors: no allocation per step.
                 if let Some(last) = self.sensors.take() {
@@ -411,6 +431,17 @@ impl Interpreter {
                         joints: Vec::new(),
                         probes: Vec::new(),
                         ..last
+                    });
+                } else {
+                    // No snapshot yet (the run's first step): the backend's next
+                    // snapshot gets vectors of this one's size, made in this step.
+                    backend.recycle(Sensors {
+                        fixture_wrenches: Vec::with_capacity(sensed.fixture_wrenches.len()),
+                        env_contacts: Vec::with_capacity(sensed.env_contacts.capacity()),
+                        contacts: Vec::new(),
+                        joints: Vec::new(),
+                        probes: Vec::new(),
+                        ..sensed.clone()
                     });
                 }
                 self.sense_plan(&mut sensed);
@@ -428,7 +459,10 @@ impl Interpreter {
             }
             if let Some(w) = &watch {
                 measure_probes(&w.probes, self, &mut sensed)?;
-                *stop = w.holds(&sensed, self.t - t0);
+                // The stop's atoms are named only at the step that stops.
+                if w.met(&sensed, self.t - t0) && w.holds_into(&sensed, self.t - t0, held) {
+                    *stop = Some(std::mem::take(held));
+                }
             }
             self.sensors = Some(sensed);
             if let (Some(e), None) = (slipped, &stop) {
@@ -541,14 +575,14 @@ impl Interpreter {
             contacts: &[],
             joints: &[],
         };
-        // The last preview's fixture wrenches' vector, filled again.
+        // The last preview's vectors, filled again.
         let spare = Sensors {
             t: 0.0,
             object_pose: Pose::identity(),
             object_twist: Twist::zero(),
             env_wrench: Wrench::zero(),
             fixture_wrenches: std::mem::take(&mut scratch.fixture_wrenches),
-            env_contacts: Vec::new(),
+            env_contacts: std::mem::take(&mut scratch.env_contacts),
             contacts: Vec::new(),
             joints: Vec::new(),
             probes: Vec::new(),
@@ -564,11 +598,12 @@ impl Interpreter {
         }
         seen.probes = std::mem::take(&mut scratch.probes);
         measure_probes(&w.probes, self, &mut seen)?;
-        let holds = w.holds(&seen, tl).is_some();
+        let holds = w.met(&seen, tl);
         scratch.contacts = seen.contacts;
         scratch.joints = seen.joints;
         scratch.probes = seen.probes;
         scratch.fixture_wrenches = seen.fixture_wrenches;
+        scratch.env_contacts = seen.env_contacts;
         Ok(Some(holds))
     }
 
@@ -779,6 +814,7 @@ struct Scratch {
     joints: Vec<JointSensor>,
     probes: Vec<f64>,
     fixture_wrenches: Vec<Wrench>,
+    env_contacts: Vec<(usize, crate::control::stiffness::EnvContact)>,
 }
 
 /// A backend failure as a run error at the move.
