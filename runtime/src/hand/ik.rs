@@ -310,10 +310,10 @@ pub struct IkWorkspace {
     dq: DVector<f64>,
     g: DVector<f64>,
     rhs: DVector<f64>,
-    jt: DMatrix<f64>,
-    jtj: DMatrix<f64>,
-    /// JᵀJ + μI, factorised in place (None after a failed factorisation).
-    a: Option<DMatrix<f64>>,
+    /// JᵀJ (column-major n × n).
+    jtj: Vec<f64>,
+    /// JᵀJ + μI, factorised in place (its lower triangle).
+    a: Vec<f64>,
     active: Vec<bool>,
     r: Residual,
     r_new: Residual,
@@ -334,9 +334,8 @@ impl IkWorkspace {
             dq: DVector::zeros(0),
             g: DVector::zeros(0),
             rhs: DVector::zeros(0),
-            jt: DMatrix::zeros(0, 0),
-            jtj: DMatrix::zeros(0, 0),
-            a: None,
+            jtj: Vec::new(),
+            a: Vec::new(),
             active: Vec::new(),
             r: Residual::empty(),
             r_new: Residual::empty(),
@@ -378,7 +377,6 @@ fn lm(
         dq,
         g,
         rhs,
-        jt,
         jtj,
         a,
         active,
@@ -392,46 +390,57 @@ fn lm(
     let mut it = 0;
     while it < opts.max_iterations && !converged(r, opts) {
         it += 1;
-        // g = Jᵀe and JᵀJ, the products of `r.j.transpose() * …` written in place.
-        let (rows, cols) = r.j.shape();
-        shaped(jt, cols, rows);
-        r.j.transpose_to(jt);
+        // g = Jᵀe and JᵀJ by columns of J (n is a finger's few joints: plain
+        // loops over the kept storage, no matrix temporaries).
+        let rows = r.j.nrows();
+        let cols = r.j.ncols();
+        let jm = r.j.as_slice();
+        let col = |i: usize| &jm[i * rows..(i + 1) * rows];
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(u, v)| u * v).sum::<f64>();
         sized(g, cols);
-        jt.mul_to(&r.e, g);
+        for i in 0..cols {
+            g[i] = dot(col(i), r.e.as_slice());
+        }
+        jtj.resize(cols * cols, 0.0);
+        for i in 0..cols {
+            for j in 0..=i {
+                let v = dot(col(i), col(j));
+                jtj[i * cols + j] = v;
+                jtj[j * cols + i] = v;
+            }
+        }
         active_set_into(finger, q, g, limits, active);
-        shaped(jtj, cols, cols);
-        jt.mul_to(&r.j, jtj);
         sized(rhs, cols);
         rhs.copy_from(g);
         for i in (0..n).filter(|&i| active[i]) {
-            jtj.row_mut(i).fill(0.0);
-            jtj.column_mut(i).fill(0.0);
-            jtj[(i, i)] = 1.0;
+            for k in 0..cols {
+                jtj[i * cols + k] = 0.0;
+                jtj[k * cols + i] = 0.0;
+            }
+            jtj[i * cols + i] = 1.0;
             rhs[i] = 0.0;
         }
-        let scale = (0..n).map(|i| jtj[(i, i)]).fold(0.0, f64::max).max(1e-30);
+        let scale = (0..n)
+            .map(|i| jtj[i * cols + i])
+            .fold(0.0, f64::max)
+            .max(1e-30);
         if mu < 0.0 {
             mu = opts.initial_damping * scale;
         }
         let mut accepted = false;
         while mu <= 1e12 * scale {
-            let mut m = match a.take() {
-                Some(m) if m.shape() == jtj.shape() => m,
-                _ => DMatrix::zeros(cols, cols),
-            };
-            m.copy_from(jtj);
-            for i in 0..n {
-                m[(i, i)] += mu;
-            }
             // A = JᵀJ + μI with μ > 0 is symmetric positive definite.
-            let Some(ch) = m.cholesky() else {
-                mu *= 4.0;
-                continue;
-            };
+            a.clear();
+            a.extend_from_slice(jtj);
+            for i in 0..n {
+                a[i * cols + i] += mu;
+            }
             sized(dq, cols);
             dq.copy_from(rhs);
-            ch.solve_mut(dq);
-            *a = Some(ch.unpack());
+            if !cholesky_solve(a, cols, dq.as_mut_slice()) {
+                mu *= 4.0;
+                continue;
+            }
             sized(q_new, cols);
             q_new.copy_from(q);
             *q_new += &*dq;
@@ -462,6 +471,47 @@ fn lm(
         }
     }
     it
+}
+
+/// Solves A x = b in place for the symmetric positive definite n × n matrix `a`
+/// (column-major; overwritten by its Cholesky factor in the lower triangle);
+/// false if A is not numerically positive definite.
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
+fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[k * n + j] * a[k * n + j];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[j * n + i];
+            for k in 0..j {
+                v -= a[k * n + i] * a[k * n + j];
+            }
+            a[j * n + i] = v / d;
+        }
+    }
+    // L y = b, then Lᵀ x = y (L(i, k) = a[k n + i]).
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[k * n + i] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= a[i * n + k] * b[k];
+        }
+        b[i] = v / a[i * n + i];
+    }
+    true
 }
 
 /// Solves for joint positions that bring the point `p_tip` (tip-frame
