@@ -83,10 +83,9 @@ impl SplitMix64 {
 /// to its centre, μ uniform in [0.3, 1]; the external force of magnitude uniform
 /// in [0.2, 2] N and the moment of magnitude uniform in [0, 0.01] N·m, each
 /// in a uniformly random direction. Feasible and infeasible problems are both
-/// kept, with their verdict.
+/// kept, with their verdict and optimum from clarabel solved afresh on each.
 pub fn generate() -> ProblemSet {
     let mut rng = SplitMix64(SEED);
-    let mut solver = MinNormalSolver::new(MinNormalMethod::Clarabel);
     let problems = (0..COUNT)
         .map(|_| {
             let contacts: Vec<PfContact> = (0..3)
@@ -111,7 +110,9 @@ pub fn generate() -> ProblemSet {
                 sum_normal_n: None,
             };
             let g = Gfo::of(&p);
-            if let Ok(s) = solver.solve(&g.problem()) {
+            // A fresh solver per problem: one kept through the set would make a
+            // problem's stored answer depend on the problems before it.
+            if let Ok(s) = MinNormalSolver::new(MinNormalMethod::Clarabel).solve(&g.problem()) {
                 p.feasible = true;
                 p.sum_normal_n = Some(s.objective);
             }
