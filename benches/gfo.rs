@@ -149,10 +149,9 @@ fn bench_set(c: &mut Criterion) {
         .collect();
     let mut barrier = MinNormalSolver::new(MinNormalMethod::Auto);
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
-    // Against the stored objective (clarabel kept and updated through the set
-    // in the generator's order) and against clarabel solved afresh on each
-    // problem: the stored one is off the fresh one by up to 9.5e-7 relative
-    // (problem 573, where clarabel's answer depends on the solver's history).
+    // Against the stored objective (clarabel solved afresh on each problem by
+    // the generator) and against clarabel solved afresh here: the two agree,
+    // so both bounds are issue 13's 1e-7 relative.
     let mut gaps: Vec<(f64, f64)> = feasible
         .iter()
         .map(|(g, sum)| {
@@ -187,13 +186,38 @@ fn bench_set(c: &mut Criterion) {
         "min_normal off clarabel's objective by {worst:e} (relative)"
     );
     assert!(
-        worst_stored <= 1e-6,
+        worst_stored <= 1e-7,
         "min_normal off the stored objective by {worst_stored:e} (relative)"
     );
     eprintln!(
         "problem set: {} of {} feasible; min_normal (Auto) off clarabel's objective (solved afresh) by {median:.1e} (median), {worst:.1e} (worst), off the stored one by {worst_stored:.1e} (worst), relative",
         feasible.len(),
         all.len()
+    );
+    // Auto over the feasible problems: one pass sizes every buffer (the start's
+    // LPs run on some problems only), the second allocates nothing.
+    let mut auto_out = GfoSolution::empty();
+    for (g, _) in &feasible {
+        barrier.solve_into(&g.problem(), &mut auto_out).unwrap();
+    }
+    let auto_allocs = allocations(|| {
+        for (g, _) in &feasible {
+            barrier.solve_into(&g.problem(), &mut auto_out).unwrap();
+        }
+    });
+    assert_eq!(auto_allocs, 0, "min_normal Auto allocated");
+    let n = start_counts(
+        &mut barrier,
+        feasible.iter().map(|(g, _)| *g),
+        &mut auto_out,
+    );
+    eprintln!(
+        "min_normal Auto over the {} feasible problems: 0 allocations after one pass; barrier started by the squeeze on {}, by the shrunk-pyramid LP on {}, by the Chebyshev centre on {}, other paths on {}",
+        feasible.len(),
+        n[0],
+        n[1],
+        n[3],
+        n[2]
     );
     let mut group = c.benchmark_group("problem set");
     let mut k = 0usize;
@@ -244,6 +268,67 @@ fn bench_set(c: &mut Criterion) {
         "primal-dual over the set: {pd_allocs} heap allocations over all 2000 problems (an infeasible one allocates its diagnosis, the error naming the finger); {} of {} feasible with torque limits",
         feasible_torque.len(),
         torque.len()
+    );
+    // Auto (the barrier, which takes the torque rows as linear rows) with
+    // joint-torque limits: the primal–dual path's verdict on every problem,
+    // clarabel's objective (solved afresh) to 1e-7 on every feasible one, and
+    // no allocation in a second pass over the feasible ones.
+    let mut auto_t = MinNormalSolver::new(MinNormalMethod::Auto);
+    let mut worst_t = 0.0f64;
+    for g in &torque {
+        let pd_ok = pd.solve_into(&g.problem(), &mut out).is_ok();
+        match auto_t.solve_into(&g.problem(), &mut auto_out) {
+            Ok(()) => {
+                assert!(pd_ok, "Auto solved a problem primal-dual finds infeasible");
+                let fresh = MinNormalSolver::new(MinNormalMethod::Clarabel)
+                    .solve(&g.problem())
+                    .expect("clarabel solves a feasible problem")
+                    .objective;
+                worst_t = worst_t.max((auto_out.objective - fresh).abs() / fresh.abs().max(1e-9));
+            }
+            Err(e) => {
+                assert!(!pd_ok, "Auto failed on a feasible problem: {e}");
+                assert!(
+                    matches!(e, dexl_runtime::grasp::GfoError::Infeasible { .. }),
+                    "Auto: {e}"
+                );
+            }
+        }
+    }
+    assert!(
+        worst_t <= 1e-7,
+        "min_normal Auto + torque limits off clarabel's objective by {worst_t:e} (relative)"
+    );
+    let auto_t_allocs = allocations(|| {
+        for g in &feasible_torque {
+            auto_t.solve_into(&g.problem(), &mut auto_out).unwrap();
+        }
+    });
+    assert_eq!(
+        auto_t_allocs, 0,
+        "min_normal Auto + torque limits allocated"
+    );
+    let n = start_counts(&mut auto_t, feasible_torque.iter().copied(), &mut auto_out);
+    eprintln!(
+        "min_normal Auto + torque limits: the primal-dual verdict on all {} problems, off clarabel's objective (solved afresh) by {worst_t:.1e} (worst, relative) on the {} feasible ones, 0 allocations in a second pass; barrier started by the squeeze on {}, by the shrunk-pyramid LP on {}, by the Chebyshev centre on {}, other paths on {}",
+        torque.len(),
+        feasible_torque.len(),
+        n[0],
+        n[1],
+        n[3],
+        n[2]
+    );
+    group.bench_function(
+        "min_normal Auto (barrier) + torque limits, feasible problems",
+        |b| {
+            b.iter(|| {
+                let g = feasible_torque[next(feasible_torque.len())];
+                auto_t
+                    .solve_into(black_box(&g.problem()), &mut auto_out)
+                    .unwrap();
+                black_box(auto_out.objective)
+            })
+        },
     );
     let mut pd_ok = MinNormalSolver::new(MinNormalMethod::PrimalDual);
     // One solve of each size (with and without the torque rows) sizes the buffers.
@@ -397,6 +482,27 @@ fn bench_set(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// How Auto's solves of `gs` went: [barrier started by the squeeze, by the
+/// shrunk-pyramid LP, another path (primal–dual or clarabel), barrier started
+/// by the Chebyshev centre].
+fn start_counts<'a>(
+    s: &mut MinNormalSolver,
+    gs: impl Iterator<Item = &'a problem_set::Gfo>,
+    out: &mut GfoSolution,
+) -> [usize; 4] {
+    let mut n = [0usize; 4];
+    for g in gs {
+        if s.solve_into(&g.problem(), out).is_ok()
+            && out.method == dexl_runtime::grasp::GfoMethod::MinNormalBarrier
+        {
+            n[s.barrier().start_lps.min(3)] += 1;
+        } else {
+            n[2] += 1;
+        }
+    }
+    n
 }
 
 criterion_group!(benches, bench, bench_set);

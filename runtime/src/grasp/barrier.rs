@@ -7,18 +7,36 @@
 //! Barrier: `F_t(λ) = t Σ f_n − Σ_cones log(μ² f_n² − f_x² − f_y²) − Σ_rows log(h·f − g)`,
 //! self-concordant with parameter ν = 2·#cones + #rows, so the damped step
 //! `1/(1 + δ)` (δ the Newton decrement) stays inside the domain and no line search
-//! with logarithms is needed; the duality gap of a centred point is ν/t. The warm
-//! start is the Chebyshev centre λ_c of the 8-facet pyramid LP ([`MaxMarginSolver`]),
-//! strictly inside every inscribed pyramid and hence strictly inside every cone,
-//! moved 98 % of the way to the vertex λ_v that minimises Σ f_n over the same
-//! pyramids (a second dense LP): still strictly interior, and within a few percent
-//! of the optimum. t grows ×30 per stage with a predictor step along the central
+//! with logarithms is needed; the duality gap of a centred point is ν/t.
+//!
+//! Start (strictly inside every cone and row; checked before the first Newton
+//! step). First without an LP, along the squeeze: d = Nᵀ n̂ with n̂ the stacked
+//! unit normals, so that N d is the internal force nearest to pressing every
+//! contact along its normal and Σ f_n = Σ f₀,n + s ‖d‖² grows with s on the line
+//! λ = s d. Where N d lies strictly inside every cone, μ f_n − ‖f_t‖ is concave
+//! and increasing in s, so each cone holds exactly above the larger root of a
+//! quadratic, and each row is a half-line in s; λ₀ is 5 % of the way into the
+//! interval they leave, with the first gap estimated as Σ f_n(λ₀). Where N d
+//! is not inside every cone or the interval is empty (about a fifth of the
+//! problem set), one dense LP ([`DenseLp`]): the vertex minimising Σ f_n over
+//! the 8-facet pyramids (inscribed in the cones, the Karlsruhe paper §6.1)
+//! with every facet moved inwards by 1 % of the force scale, strictly interior
+//! and within a few percent of the optimum (gap estimate 0.1 Σ f_n). Only where
+//! that LP is infeasible is the Chebyshev centre λ_c of the pyramids
+//! ([`MaxMarginSolver`]) solved: it decides that no interior start exists
+//! ([`BarrierFailure::NoInteriorStart`], every infeasible problem), and
+//! otherwise the start is λ_c moved 98 % of the way to the pyramids' vertex.
+//!
+//! t grows ×30 per stage with a predictor step along the central
 //! path; λ, the Hessian and its Cholesky factor are fixed-size arrays of the const
 //! dimension L ≤ 12 (up to six PF contacts). Buffers are sized on the first solve;
 //! afterwards a solve does not allocate. See `docs/math/grasp_forces.md`.
 
 use crate::contact::ContactModel;
-use crate::grasp::gfo::{ConstraintKind, GfoError, GfoProblem, Row};
+use crate::grasp::gfo::{
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoProblem,
+    Row,
+};
 use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::max_margin::MaxMarginSolver;
 
@@ -35,6 +53,11 @@ const FINAL_TOL: f64 = 1e-3;
 const START_THETA: f64 = 0.02;
 /// Newton iterations per centring at most.
 const MAX_NEWTON: usize = 60;
+/// Margin by which the pyramids' facets are moved inwards for the one-LP start,
+/// as a fraction of the force scale (N).
+const VERTEX_MARGIN: f64 = 0.01;
+/// Fraction of the way into the squeeze interval at which the barrier starts.
+const SQUEEZE_THETA: f64 = 0.05;
 
 /// Why the fast path did not return an optimum.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +77,9 @@ pub enum BarrierFailure {
 #[derive(Debug, Clone)]
 pub struct BarrierMinNormal {
     warm: MaxMarginSolver,
+    f0: Vec<f64>,
+    /// N row-major (n × L).
+    null_rm: Vec<f64>,
     rows: Vec<Row>,
     a: Vec<f64>,
     c: Vec<f64>,
@@ -71,6 +97,8 @@ pub struct BarrierMinNormal {
     df: Vec<f64>,
     slack: Vec<f64>,
     trial_slack: Vec<f64>,
+    /// Per cone, the constant Hessian of its quadratic in λ (L × L).
+    cone_hess: Vec<f64>,
     lp: DenseLp,
     lp_a: Vec<f64>,
     lp_b: Vec<f64>,
@@ -79,6 +107,10 @@ pub struct BarrierMinNormal {
     pub objective: f64,
     /// Newton steps of the last solve.
     pub newton_steps: usize,
+    /// Dense LPs the last solve's start needed: 0 (the squeeze start), 1 (the
+    /// shrunk pyramids' vertex) or 3 (that LP infeasible: the Chebyshev centre
+    /// and the pyramids' vertex).
+    pub start_lps: usize,
 }
 
 impl Default for BarrierMinNormal {
@@ -92,6 +124,8 @@ impl BarrierMinNormal {
     pub fn new() -> Self {
         Self {
             warm: MaxMarginSolver::new(8),
+            f0: Vec::new(),
+            null_rm: Vec::new(),
             rows: Vec::new(),
             a: Vec::new(),
             c: Vec::new(),
@@ -108,12 +142,14 @@ impl BarrierMinNormal {
             df: Vec::new(),
             slack: Vec::new(),
             trial_slack: Vec::new(),
+            cone_hess: Vec::new(),
             lp: DenseLp::new(0, 0),
             lp_a: Vec::new(),
             lp_b: Vec::new(),
             lp_c: Vec::new(),
             objective: f64::NAN,
             newton_steps: 0,
+            start_lps: 0,
         }
     }
 
@@ -129,40 +165,27 @@ impl BarrierMinNormal {
 
     /// Minimises Σ f_n; returns it.
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
-        // Warm start: the Chebyshev centre of the 8-facet pyramids (capped so it
-        // exists when the margin is unbounded).
+        validate(p).map_err(BarrierFailure::Problem)?;
+        particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
         let wscale = p.wrench.force.norm() + p.wrench.moment.norm() / 0.05;
         let cap = (wscale + fmin_sum).max(1e-3);
-        match self.warm.solve_lambda(p, Some(cap)) {
-            Ok(d) if d > 0.0 => {}
-            Ok(_) => return Err(BarrierFailure::NoInteriorStart),
-            Err(GfoError::Infeasible { .. }) => return Err(BarrierFailure::NoInteriorStart),
-            Err(e) => return Err(BarrierFailure::Problem(e)),
-        }
         let l = p.grip.internal_dim();
         let n = p.grip.ncols();
-        // Problem data in λ-space.
-        // The linear rows (all but the pyramid faces, and but f_n ≥ 0 where the
-        // cone implies it), taken from the warm-start LP's λ-space rows.
-        self.rows.clear();
-        self.a.clear();
-        self.c.clear();
-        for (k, r) in self.warm.rows.iter().enumerate() {
-            let keep = match r.kind {
-                ConstraintKind::FrictionFace(_) => false,
-                ConstraintKind::MinNormal => {
-                    p.contacts[r.contact].model == ContactModel::P
-                        || p.limits[r.contact].f_min > 0.0
-                }
-                _ => true,
-            };
-            if keep {
-                self.rows.push(*r);
-                self.a.extend_from_slice(&self.warm.a[k * l..(k + 1) * l]);
-                self.c.push(self.warm.c[k]);
-            }
-        }
+        // Problem data in λ-space: the linear rows (torsion, normal bounds, joint
+        // torques; f_n ≥ 0 only where no cone implies it), a_k · λ + c_k ≥ 0.
+        build_rows(p, self.warm.facets, false, &mut self.rows);
+        self.a.resize(self.rows.len() * l, 0.0);
+        self.c.resize(self.rows.len(), 0.0);
+        null_row_major(p, &mut self.null_rm);
+        lambda_rows(
+            p,
+            &self.rows,
+            &self.f0,
+            &self.null_rm,
+            &mut self.a,
+            &mut self.c,
+        );
         let m = self.rows.len();
         self.cones.clear();
         self.obj.clear();
@@ -174,22 +197,26 @@ impl BarrierMinNormal {
             if ct.model != ContactModel::P {
                 self.cones.push((off, ct.mu));
             }
-            self.obj0 += self.warm.f0[ni];
+            self.obj0 += self.f0[ni];
             for q in 0..l {
                 self.obj[q] += p.grip.null[(ni, q)];
             }
         }
-        self.lambda.clear();
-        self.lambda.extend_from_slice(self.warm.lambda());
-        let start_gap = self.pyramid_start(l);
         for v in [&mut self.trial, &mut self.grad, &mut self.dir, &mut self.gq] {
             v.resize(l, 0.0);
         }
+        self.lambda.resize(l, 0.0);
         self.hess.resize(l * l, 0.0);
         self.f.resize(n, 0.0);
         self.df.resize(n, 0.0);
         self.slack.resize(m, 0.0);
         self.trial_slack.resize(m, 0.0);
+        self.cone_hess.resize(self.cones.len() * l * l, 0.0);
+        self.start_lps = 0;
+        let start_gap = match self.squeeze_start(l, cap) {
+            Some(gap) => Some(gap),
+            None => self.lp_start(p, l, cap)?,
+        };
         self.newton_steps = 0;
 
         if l > 0 {
@@ -198,8 +225,8 @@ impl BarrierMinNormal {
             let obj = self.obj0 + dot(&self.obj, &self.lambda);
             let t0 = nu / start_gap.unwrap_or(obj.abs()).max(abs_tol);
             let mut path = Path {
-                f0: &self.warm.f0,
-                null: &self.warm.null_rm,
+                f0: &self.f0,
+                null: &self.null_rm,
                 a: &self.a,
                 c: &self.c,
                 cones: &self.cones,
@@ -209,6 +236,7 @@ impl BarrierMinNormal {
                 df: &mut self.df,
                 slack: &mut self.slack,
                 trial_slack: &mut self.trial_slack,
+                cone_hess: &mut self.cone_hess,
                 steps: 0,
             };
             let lam = &mut self.lambda;
@@ -232,18 +260,124 @@ impl BarrierMinNormal {
         }
         if l == 0 {
             // No internal force: the particular solution is the only one.
-            self.f.copy_from_slice(&self.warm.f0);
+            self.f.copy_from_slice(&self.f0);
         }
         self.objective = self.obj0 + dot(&self.obj, &self.lambda);
         Ok(self.objective)
     }
 
-    /// Moves the start from the Chebyshev centre λ_c towards the vertex λ_v that
-    /// minimises Σ f_n over the same inscribed pyramids (a second dense LP):
-    /// λ₀ = λ_v + θ (λ_c − λ_v), strictly interior by convexity, with Σ f_n within
-    /// about 1 − cos(π/8) ≈ 8 % of the cone optimum. Returns the gap estimate for
-    /// the first centring parameter, or `None` (start stays at λ_c).
-    fn pyramid_start(&mut self, l: usize) -> Option<f64> {
+    /// The start without an LP: along the squeeze λ = s d, d = Nᵀ n̂ (n̂ the
+    /// stacked unit normals, so N d is the internal force closest to pressing
+    /// every contact along its normal, and Σ f_n = obj₀ + s ‖d‖² grows with s).
+    /// When N d lies strictly inside every cone, each cone holds exactly for s
+    /// above one root of a quadratic and each row is a half-line in s; λ₀ is
+    /// taken a fraction of the way into the interval they leave. Returns the gap
+    /// estimate for the first centring parameter, or `None` (no such interval:
+    /// the LPs decide).
+    fn squeeze_start(&mut self, l: usize, cap: f64) -> Option<f64> {
+        let (lo, hi) = self.squeeze_interval(l)?;
+        let dd = dot(&self.obj, &self.obj);
+        let width = if hi.is_finite() {
+            hi - lo
+        } else {
+            lo.abs() + cap / dd.sqrt()
+        };
+        let s = lo + SQUEEZE_THETA * width;
+        if !(s > lo && s < hi) {
+            return None;
+        }
+        for (x, d) in self.lambda.iter_mut().zip(&self.obj) {
+            *x = s * d;
+        }
+        // Strictly inside every cone and row at λ₀ (checked, not assumed).
+        if !self.strictly_inside(l) {
+            return None;
+        }
+        let obj = self.obj0 + s * dd;
+        Some(obj.abs())
+    }
+
+    /// The open interval of s for which f₀ + s N d is strictly inside every cone
+    /// and row ([`BarrierMinNormal::squeeze_start`]); `None` if N d is not strictly
+    /// inside every cone or the interval is empty.
+    fn squeeze_interval(&mut self, l: usize) -> Option<(f64, f64)> {
+        if l == 0 {
+            return None;
+        }
+        let n = self.f0.len();
+        for i in 0..n {
+            self.df[i] = dot(&self.null_rm[i * l..(i + 1) * l], &self.obj);
+        }
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for &(off, mu) in &self.cones {
+            let (vx, vy, vn) = (self.df[off], self.df[off + 1], mu * self.df[off + 2]);
+            let (fx, fy, fnn) = (self.f0[off], self.f0[off + 1], mu * self.f0[off + 2]);
+            // q(s) = a s² + 2 b s + c = (μ f_n)² − f_x² − f_y² along the line.
+            let a = vn * vn - vx * vx - vy * vy;
+            if !(vn > 0.0 && a > 1e-9 * vn * vn) {
+                return None;
+            }
+            let b = fnn * vn - fx * vx - fy * vy;
+            let c = fnn * fnn - fx * fx - fy * fy;
+            // With N d inside the cone, μ f_n − ‖f_t‖ is concave and increasing
+            // in s: the cone holds above the larger root of q.
+            let disc = (b * b - a * c).max(0.0);
+            let root = if b <= 0.0 {
+                (-b + disc.sqrt()) / a
+            } else {
+                c / (-b - disc.sqrt())
+            };
+            lo = lo.max(root);
+        }
+        for (ak, &ck) in self.a.chunks_exact(l).zip(&self.c) {
+            let ad = dot(ak, &self.obj);
+            if ad > 0.0 {
+                lo = lo.max(-ck / ad);
+            } else if ad < 0.0 {
+                hi = hi.min(ck / -ad);
+            } else if ck.is_nan() || ck <= 0.0 {
+                return None;
+            }
+        }
+        (lo.is_finite() && lo < hi).then_some((lo, hi))
+    }
+
+    /// The start by LPs where the squeeze start has none: first the vertex of the
+    /// 8-facet pyramids shrunk by [`VERTEX_MARGIN`] of the force scale (one LP);
+    /// where that LP is infeasible, the Chebyshev centre of the pyramids, which
+    /// also decides that there is no interior start at all, moved towards the
+    /// pyramids' vertex (two more LPs). Returns the gap estimate.
+    fn lp_start(
+        &mut self,
+        p: &GfoProblem<'_>,
+        l: usize,
+        cap: f64,
+    ) -> Result<Option<f64>, BarrierFailure> {
+        self.warm.build(p).map_err(BarrierFailure::Problem)?;
+        self.start_lps = 1;
+        if let Some(gap) = self.shrunk_vertex_start(l, VERTEX_MARGIN * cap) {
+            return Ok(Some(gap));
+        }
+        self.start_lps = 3;
+        // Capped so that the centre exists when the margin is unbounded.
+        // (Without the infeasibility error, which would allocate its finger's
+        // name: the caller diagnoses.)
+        match self.warm.chebyshev(p, Some(cap)) {
+            Ok(Ok(d)) if d > 0.0 => {}
+            Ok(_) => return Err(BarrierFailure::NoInteriorStart),
+            Err(GfoError::Infeasible { .. }) => return Err(BarrierFailure::NoInteriorStart),
+            Err(e) => return Err(BarrierFailure::Problem(e)),
+        }
+        self.lambda.clear();
+        self.lambda.extend_from_slice(self.warm.lambda());
+        Ok(self.pyramid_start(l))
+    }
+
+    /// The vertex λ_v minimising Σ f_n over the 8-facet pyramids of the last
+    /// [`MaxMarginSolver::build`], every facet moved inwards by `margin` (N, in
+    /// λ-space: a_k · λ + c_k ≥ margin ‖a_k‖), into `lp.x()`; false if that LP
+    /// has no optimum.
+    fn pyramid_vertex(&mut self, l: usize, margin: f64) -> bool {
         let w = &self.warm;
         self.lp_a.clear();
         self.lp_b.clear();
@@ -252,7 +386,7 @@ impl BarrierMinNormal {
             if norm > 0.0 {
                 self.lp_a
                     .extend(w.a[k * l..(k + 1) * l].iter().map(|v| -v / norm));
-                self.lp_b.push(w.c[k] / norm);
+                self.lp_b.push(w.c[k] / norm - margin);
             }
         }
         self.lp_c.clear();
@@ -260,9 +394,36 @@ impl BarrierMinNormal {
         if self.lp.capacity().0 < self.lp_b.len() || self.lp.capacity().1 < l {
             self.lp = DenseLp::new(self.lp_b.len(), l);
         }
-        match self.lp.solve(&self.lp_a, &self.lp_b, &self.lp_c) {
-            Ok(LpStatus::Optimal) => {}
-            _ => return None,
+        matches!(
+            self.lp.solve(&self.lp_a, &self.lp_b, &self.lp_c),
+            Ok(LpStatus::Optimal)
+        )
+    }
+
+    /// One LP: the vertex of the pyramids shrunk by `margin` (strictly inside
+    /// every pyramid, hence every cone, and within a few percent of the cone
+    /// optimum). Returns the gap estimate, or `None` if that LP has no optimum
+    /// or its vertex is not strictly inside every row.
+    fn shrunk_vertex_start(&mut self, l: usize, margin: f64) -> Option<f64> {
+        if l == 0 || !self.pyramid_vertex(l, margin) {
+            return None;
+        }
+        self.lambda.copy_from_slice(self.lp.x());
+        if !self.strictly_inside(l) {
+            return None;
+        }
+        let obj = self.obj0 + dot(&self.obj, &self.lambda);
+        Some(0.1 * obj.abs())
+    }
+
+    /// Moves the start from the Chebyshev centre λ_c towards the vertex λ_v that
+    /// minimises Σ f_n over the same inscribed pyramids (a second dense LP):
+    /// λ₀ = λ_v + θ (λ_c − λ_v), strictly interior by convexity, with Σ f_n within
+    /// about 1 − cos(π/8) ≈ 8 % of the cone optimum. Returns the gap estimate for
+    /// the first centring parameter, or `None` (start stays at λ_c).
+    fn pyramid_start(&mut self, l: usize) -> Option<f64> {
+        if !self.pyramid_vertex(l, 0.0) {
+            return None;
         }
         let obj_c = self.obj0 + dot(&self.obj, &self.lambda);
         let obj_v = self.obj0 - self.lp.objective();
@@ -272,6 +433,24 @@ impl BarrierMinNormal {
         }
         let obj0 = obj_v + theta * (obj_c - obj_v);
         Some(0.1 * obj0.abs())
+    }
+
+    /// Whether f₀ + N λ is strictly inside every cone and row (f left at it).
+    fn strictly_inside(&mut self, l: usize) -> bool {
+        for (i, fi) in self.f.iter_mut().enumerate() {
+            *fi = self.f0[i] + dot(&self.null_rm[i * l..(i + 1) * l], &self.lambda);
+        }
+        let cones = self.cones.iter().all(|&(off, mu)| {
+            let u = mu * self.f[off + 2];
+            let (fx, fy) = (self.f[off], self.f[off + 1]);
+            u > 0.0 && u * u - fx * fx - fy * fy > 0.0
+        });
+        cones
+            && self
+                .a
+                .chunks_exact(l)
+                .zip(&self.c)
+                .all(|(ak, ck)| dot(ak, &self.lambda) + ck > 0.0)
     }
 }
 
@@ -297,6 +476,9 @@ struct Path<'a> {
     df: &'a mut [f64],
     slack: &'a mut [f64],
     trial_slack: &'a mut [f64],
+    /// Per cone, ∇²q = 2 (μ² n_n n_nᵀ − n_x n_xᵀ − n_y n_yᵀ) for the rows n of N
+    /// at its block (q = μ² f_n² − f_x² − f_y², quadratic in λ).
+    cone_hess: &'a mut [f64],
     steps: usize,
 }
 
@@ -325,6 +507,21 @@ impl Path<'_> {
     ) -> Result<(), BarrierFailure> {
         let mut lam: [f64; L] = *arr::<L>(lambda);
         let obj: [f64; L] = *arr::<L>(self.obj);
+        for (&(off, mu), hq) in self
+            .cones
+            .iter()
+            .zip(self.cone_hess.chunks_exact_mut(L * L))
+        {
+            let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
+            let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
+            let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+            let mu2 = mu * mu;
+            for r in 0..L {
+                for q in 0..=r {
+                    hq[r * L + q] = 2.0 * (mu2 * nn[r] * nn[q] - nx[r] * nx[q] - ny[r] * ny[q]);
+                }
+            }
+        }
         let mut hess = [[0.0; L]; L];
         let mut t = t0;
         loop {
@@ -444,7 +641,7 @@ impl Path<'_> {
                 grad[q] = t * obj[q];
             }
             *hess = [[0.0; L]; L];
-            for &(off, mu) in self.cones {
+            for (&(off, mu), hq) in self.cones.iter().zip(self.cone_hess.chunks_exact(L * L)) {
                 let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
                 let u = mu * fnn;
                 let qv = u * u - fx * fx - fy * fy;
@@ -455,13 +652,13 @@ impl Path<'_> {
                 for r in 0..L {
                     gq[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
                 }
-                let (iq, iq2) = (1.0 / qv, 1.0 / (qv * qv));
-                let mu2 = mu * mu;
+                let iq = 1.0 / qv;
                 for r in 0..L {
-                    grad[r] -= gq[r] * iq;
+                    let gr = gq[r] * iq;
+                    let hr = arr::<L>(&hq[r * L..(r + 1) * L]);
+                    grad[r] -= gr;
                     for s in 0..=r {
-                        let hq = 2.0 * (mu2 * nn[r] * nn[s] - nx[r] * nx[s] - ny[r] * ny[s]);
-                        hess[r][s] += gq[r] * gq[s] * iq2 - hq * iq;
+                        hess[r][s] += (gr * gq[s] - hr[s]) * iq;
                     }
                 }
             }

@@ -143,6 +143,20 @@ impl MaxMarginSolver {
         p: &GfoProblem<'_>,
         d_cap: Option<f64>,
     ) -> Result<f64, GfoError> {
+        match self.chebyshev(p, d_cap)? {
+            Ok(d) => Ok(d),
+            Err((k, violation)) => Err(infeasible(p, &self.rows[k], violation)),
+        }
+    }
+
+    /// [`MaxMarginSolver::solve_lambda`] without building its error: an
+    /// infeasible LP is `Ok(Err((row, violation)))`, the row violated most (so
+    /// that a caller which only needs the verdict allocates nothing).
+    pub(crate) fn chebyshev(
+        &mut self,
+        p: &GfoProblem<'_>,
+        d_cap: Option<f64>,
+    ) -> Result<Result<f64, (usize, f64)>, GfoError> {
         self.build(p)?;
         let l = p.grip.internal_dim();
         let m = self.rows.len();
@@ -160,7 +174,7 @@ impl MaxMarginSolver {
             let norm = self.norms[k];
             if norm == 0.0 {
                 if self.c[k] < -1e-12 * scale {
-                    return Err(infeasible(p, &self.rows[k], -self.c[k]));
+                    return Ok(Err((k, -self.c[k])));
                 }
                 continue;
             }
@@ -181,7 +195,7 @@ impl MaxMarginSolver {
                 .map(|(r, c)| c / r.h.iter().map(|v| v * v).sum::<f64>().sqrt())
                 .fold(f64::INFINITY, f64::min);
             self.margin = d.min(d_cap.unwrap_or(f64::INFINITY));
-            return Ok(self.margin);
+            return Ok(Ok(self.margin));
         }
         if let Some(cap) = d_cap {
             self.lp_a.extend(std::iter::repeat_n(0.0, l));
@@ -226,9 +240,9 @@ impl MaxMarginSolver {
                     break;
                 }
             }
-            return Err(infeasible(p, &self.rows[worst.0], worst.1));
+            return Ok(Err(worst));
         }
-        Ok(d)
+        Ok(Ok(d))
     }
 
     /// d(λ) = min_k d_k(λ) for the rows of the last [`MaxMarginSolver::build`].
