@@ -48,10 +48,10 @@ fn the_problem_set_file_is_what_the_generator_gives() {
 }
 
 /// Issue 13: the primal–dual `min_normal` (alone, no fallback) gives clarabel's
-/// objective to 1e-6 relative on every feasible problem of the set (1e-7 on
-/// all but those it prints) and proves
-/// every infeasible one infeasible; the same with joint-torque limits added,
-/// against clarabel solved here.
+/// objective to 1e-7 relative on every feasible problem of the set (the stored
+/// objective, clarabel solved afresh by the generator) and proves every
+/// infeasible one infeasible; the same with joint-torque limits added, against
+/// clarabel solved here.
 #[test]
 fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     use dexl_runtime::grasp::{GfoError, GfoMethod, MinNormalMethod, MinNormalSolver};
@@ -60,10 +60,6 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
     let mut worst = 0.0f64;
     let mut checked = [0usize; 4];
-    // Problems further than 1e-7 from clarabel (issue 13's target): 2 of the
-    // set on 2026-12-17, where the primal–dual objective is the larger (its
-    // force is measured feasible before it is returned).
-    let mut beyond = 0;
     for (i, p) in set.problems.iter().enumerate() {
         let mut g = problem_set::Gfo::of(p);
         for torque in [false, true] {
@@ -81,17 +77,10 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
                     assert_eq!(s.method, GfoMethod::MinNormalPrimalDual);
                     let rel = (s.objective - e).abs() / e.abs().max(1e-9);
                     assert!(
-                        rel <= 1e-6,
+                        rel <= 1e-7,
                         "problem {i} (torque limits {torque}): Σ f_n {} against clarabel's {e} ({rel:e})",
                         s.objective
                     );
-                    if rel > 1e-7 {
-                        eprintln!(
-                            "problem {i} (torque limits {torque}): Σ f_n {} against clarabel's {e} ({rel:.1e})",
-                            s.objective
-                        );
-                        beyond += 1;
-                    }
                     worst = worst.max(rel);
                     checked[usize::from(torque) * 2] += 1;
                 }
@@ -107,7 +96,7 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     }
     // Both verdicts occur in both variants.
     assert!(checked.iter().all(|&n| n > 0), "{checked:?}");
-    eprintln!("primal-dual against clarabel: worst {worst:e}, {beyond} beyond 1e-7; {checked:?} (feasible, infeasible; with torque limits)");
+    eprintln!("primal-dual against clarabel: worst {worst:e}; {checked:?} (feasible, infeasible; with torque limits)");
 }
 
 /// Issue 13: `GripMatrix::new_squeeze` takes the squeeze path on every problem of the set
