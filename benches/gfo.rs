@@ -1,9 +1,9 @@
 //! Grasp force optimisation benchmarks (docs/design.md §7): `min_normal` with exact cones
 //! (λ-space barrier fast path, and clarabel kept and updated), the max-margin
 //! Chebyshev LP by the dense simplex (8-facet pyramids + joint torque limits),
-//! on three PF contacts; `GripMatrix` by the eigen path (`new`), the squeeze path
-//! (`new_squeeze`, allocating only its results, and `update_squeeze` in place,
-//! asserted allocation-free) and the stack QR (`new_qr`, and `update_qr` reusing
+//! on three PF contacts; `GripMatrix` by the squeeze path (`new`, asserted to
+//! allocate only its results, and `update_squeeze` in place, asserted
+//! allocation-free), the eigen path it falls back on (`new_eigen`) and the stack QR (`new_qr`, and `update_qr` reusing
 //! its buffers, asserted allocation-free).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -310,17 +310,17 @@ fn bench_set(c: &mut Criterion) {
             black_box(mm.solve_lambda(black_box(&g.problem()), None).ok())
         })
     });
-    group.bench_function("GripMatrix::new, 3 PF, all problems", |b| {
+    group.bench_function("GripMatrix::new_eigen, 3 PF, all problems", |b| {
         b.iter(|| {
             let g = &all[next(all.len())];
-            black_box(GripMatrix::new(black_box(&g.contacts)))
+            black_box(GripMatrix::new_eigen(black_box(&g.contacts)))
         })
     });
     // The squeeze path takes every problem of the set: no allocation but its four
     // results (G, N, G⁺ and the block offsets), and none at all in place.
     let squeeze_allocs = allocations(|| {
         for g in &all {
-            let gm = GripMatrix::new_squeeze(&g.contacts);
+            let gm = GripMatrix::new(&g.contacts);
             assert_eq!(gm.rank, 6, "a problem of the set is rank-deficient");
             black_box(gm);
         }
@@ -328,9 +328,9 @@ fn bench_set(c: &mut Criterion) {
     assert_eq!(
         squeeze_allocs,
         4 * all.len(),
-        "GripMatrix::new_squeeze allocated beyond its four results"
+        "GripMatrix::new allocated beyond its four results"
     );
-    let mut moving = GripMatrix::new_squeeze(&all[0].contacts);
+    let mut moving = GripMatrix::new(&all[0].contacts);
     let moving_allocs = allocations(|| {
         for g in &all {
             moving.update_squeeze(&g.contacts);
@@ -338,12 +338,12 @@ fn bench_set(c: &mut Criterion) {
     });
     assert_eq!(moving_allocs, 0, "GripMatrix::update_squeeze allocated");
     eprintln!(
-        "allocations in GripMatrix::new_squeeze over the set: 4 per call (its G, N, G⁺ and offsets); in GripMatrix::update_squeeze, contacts changing every call: 0"
+        "allocations in GripMatrix::new over the set: 4 per call (its G, N, G⁺ and offsets); in GripMatrix::update_squeeze, contacts changing every call: 0"
     );
-    group.bench_function("GripMatrix::new_squeeze, 3 PF, all problems", |b| {
+    group.bench_function("GripMatrix::new, 3 PF, all problems", |b| {
         b.iter(|| {
             let g = &all[next(all.len())];
-            black_box(GripMatrix::new_squeeze(black_box(&g.contacts)))
+            black_box(GripMatrix::new(black_box(&g.contacts)))
         })
     });
     group.bench_function("GripMatrix::update_squeeze, 3 PF, all problems", |b| {

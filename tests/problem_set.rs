@@ -110,7 +110,7 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     eprintln!("primal-dual against clarabel: worst {worst:e}, {beyond} beyond 1e-7; {checked:?} (feasible, infeasible; with torque limits)");
 }
 
-/// Issue 13: `GripMatrix::new_squeeze` takes the squeeze path on every problem of the set
+/// Issue 13: `GripMatrix::new` takes the squeeze path on every problem of the set
 /// (three PF contacts, never collinear) and its N spans the eigen path's ker G:
 /// the singular values of N_newᵀ N_eig are 1 to 1e-12, NᵀN = I, G N = 0,
 /// G G⁺ = I and G⁺ G + N Nᵀ = I to 1e-12 κ, G⁺ the eigen path's to 1e-12 κ²
@@ -124,8 +124,8 @@ fn the_squeeze_null_basis_spans_the_eigen_paths_on_every_problem_of_the_set() {
     let mut worst = [0.0f64; 6];
     for (i, p) in set.problems.iter().enumerate() {
         let g = problem_set::Gfo::of(p);
-        let sq = GripMatrix::new_squeeze(&g.contacts);
-        let eig = GripMatrix::new(&g.contacts);
+        let sq = GripMatrix::new(&g.contacts);
+        let eig = GripMatrix::new_eigen(&g.contacts);
         assert_eq!(sq.g, eig.g, "problem {i}");
         assert_eq!(
             (sq.rank, eig.rank, sq.internal_dim()),

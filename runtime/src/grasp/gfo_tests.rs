@@ -537,6 +537,58 @@ fn hooke_jeeves_reports_when_it_stops_short() {
     assert!(short > 0);
 }
 
+/// Hooke–Jeeves searches along the pairwise squeezes (the Karlsruhe paper §4's λ), not along
+/// the columns of N: on random 3- and 4-contact PF grasps (and the 3-contact ones
+/// as SF contacts, where unit forces cover the torsions the squeezes leave out),
+/// replacing N by N Q for an orthogonal Q (another orthonormal basis of ker G)
+/// changes neither the end force nor the evaluations, bit for bit.
+#[test]
+fn hooke_jeeves_does_not_depend_on_the_null_basis() {
+    let mut runner = TestRunner::new(config(0x4b));
+    let mut compared = 0;
+    for (m, sf) in [(3, false), (4, false), (3, true)] {
+        for _ in 0..12 {
+            let mut g = random_grasp(m, false)
+                .new_tree(&mut runner)
+                .unwrap()
+                .current();
+            if sf {
+                for c in &mut g.contacts {
+                    c.model = ContactModel::SF;
+                    c.mu_torsion = 0.002;
+                }
+                g.limits = limits(m, 20.0);
+            }
+            let grip = GripMatrix::new(&g.contacts);
+            let l = grip.internal_dim();
+            // Q: the orthonormal factor of a fixed well-conditioned matrix.
+            let q = DMatrix::from_fn(l, l, |i, j| {
+                if i == j {
+                    2.0
+                } else {
+                    ((3 * i + 7 * j) % 5) as f64 * 0.3 - 0.6
+                }
+            })
+            .qr()
+            .q();
+            let mut rotated = grip.clone();
+            rotated.null = &grip.null * &q;
+            let settings = HookeJeevesSettings::default();
+            let (Ok(a), Ok(b)) = (
+                hooke_jeeves(&g.problem(&grip), 8, &settings),
+                hooke_jeeves(&g.problem(&rotated), 8, &settings),
+            ) else {
+                continue;
+            };
+            assert_eq!(a.solution.f, b.solution.f, "{m} contacts, SF {sf}");
+            assert_eq!(a.evaluations, b.evaluations);
+            assert_eq!(a.solution.objective, b.solution.objective);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 24, "{compared}");
+}
+
 /// On harsh random grasps (many infeasible), `Auto` and clarabel agree: both
 /// solve with the same Σ f_n (1e-6 relative) — `Auto` falls back to clarabel
 /// where the 8-facet pyramids are infeasible but the exact cones are not (about

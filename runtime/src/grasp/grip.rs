@@ -81,10 +81,25 @@ pub struct GripMatrix {
 }
 
 impl GripMatrix {
-    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates) by the
-    /// eigen-decomposition of GᵀG: the basis N every solver and report of the
-    /// interpreter works in.
+    /// Builds G, N and G⁺ for `contacts` (frames in object coordinates): the squeeze
+    /// path for 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts where it is certified (on
+    /// the stack, no SVD; it allocates only its four results), else the
+    /// eigen-decomposition of [`GripMatrix::new_eigen`] (see the module doc).
     pub fn new(contacts: &[Contact]) -> Self {
+        let mut gm = Self {
+            g: DMatrix::zeros(6, 0),
+            null: DMatrix::zeros(0, 0),
+            pinv: DMatrix::zeros(0, 6),
+            rank: 0,
+            offsets: Vec::with_capacity(contacts.len()),
+        };
+        gm.update_squeeze(contacts);
+        gm
+    }
+
+    /// Builds G, N and G⁺ by the eigen-decomposition of GᵀG whatever the contacts:
+    /// the fallback of [`GripMatrix::new`] and the reference its tests compare with.
+    pub fn new_eigen(contacts: &[Contact]) -> Self {
         let (g, offsets) = grip_map(contacts);
         // The eigenvectors of GᵀG (n × n) give all of V: its trailing columns span ker G.
         let (null, pinv, rank) = null_and_pinv(&g);
@@ -100,7 +115,7 @@ impl GripMatrix {
     /// [`GripMatrix::new`] for `contacts` in place, with the same result bit for bit.
     /// When the new G is the one it holds (a grasp whose contacts have not moved
     /// on the object), N, G⁺ and the rank are kept, being functions of G alone, and
-    /// nothing is allocated; otherwise it is `new`'s eigen-decomposition.
+    /// nothing is allocated; otherwise it is [`GripMatrix::update_squeeze`].
     pub fn update(&mut self, contacts: &[Contact]) {
         let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
         if n == self.g.ncols() && n <= MAX_FAST_COLS && self.null.nrows() == n {
@@ -125,34 +140,17 @@ impl GripMatrix {
                 return;
             }
         }
-        *self = Self::new(contacts);
+        self.update_squeeze(contacts);
     }
 
-    /// Builds G, N and G⁺ by the squeeze path where the contacts allow it, else as
-    /// [`GripMatrix::new`] (see the module doc). The rank, G⁺ and the space ker G
-    /// are `new`'s to rounding, N another orthonormal basis of it. On the squeeze
-    /// path it allocates only its four results (G, N, G⁺, offsets).
-    pub fn new_squeeze(contacts: &[Contact]) -> Self {
-        let mut gm = Self {
-            g: DMatrix::zeros(6, 0),
-            null: DMatrix::zeros(0, 0),
-            pinv: DMatrix::zeros(0, 6),
-            rank: 0,
-            offsets: Vec::with_capacity(contacts.len()),
-        };
-        gm.update_squeeze(contacts);
-        gm
-    }
-
-    /// [`GripMatrix::new_squeeze`] for `contacts` in place, reusing the buffers: on
-    /// the squeeze path with the shapes unchanged it allocates nothing.
+    /// [`GripMatrix::new`] for `contacts` in place, reusing the buffers: on the
+    /// squeeze path with the shapes unchanged it allocates nothing.
     pub fn update_squeeze(&mut self, contacts: &[Contact]) {
         let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
         shaped(&mut self.g, 6, n);
         self.offsets.clear();
         fill_grip_map(contacts, &mut self.g, &mut self.offsets);
-        let models = contacts.iter().map(|c| c.model);
-        if squeeze_null_and_pinv(models, &self.g, &mut self.null, &mut self.pinv) {
+        if squeeze_null_and_pinv(contacts, &self.g, &mut self.null, &mut self.pinv) {
             self.rank = 6;
         } else {
             let (null, pinv, rank) = null_and_pinv(&self.g);
@@ -407,21 +405,21 @@ pub fn fill_squeeze_basis(contacts: &[Contact], e: &mut DMatrix<f64>) {
     }
 }
 
-/// The squeeze path of [`GripMatrix::new_squeeze`] (see the module doc) for G of the
-/// contacts of `models`: when they are 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts,
-/// G Gᵀ certifies rank 6 and n − 6 of the pairwise squeezes are independent, writes
+/// The squeeze path of [`GripMatrix::new`] (see the module doc) for G of
+/// `contacts`: when they are 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts, G Gᵀ
+/// certifies rank 6 and n − 6 of the pairwise squeezes are independent, writes
 /// N (n × (n − 6), orthonormal) and `G⁺ = Gᵀ (G Gᵀ)⁻¹` into `null` and `pinv`
 /// (resized only if their shapes differ) and returns true; otherwise leaves them
 /// alone and returns false. Everything else is on the stack.
 fn squeeze_null_and_pinv(
-    mut models: impl ExactSizeIterator<Item = ContactModel>,
+    contacts: &[Contact],
     g: &DMatrix<f64>,
     null: &mut DMatrix<f64>,
     pinv: &mut DMatrix<f64>,
 ) -> bool {
-    let m = models.len();
+    let m = contacts.len();
     if !(3..=MAX_SQUEEZE_CONTACTS).contains(&m)
-        || !models.all(|c| c == ContactModel::PF)
+        || !contacts.iter().all(|c| c.model == ContactModel::PF)
         || g.shape() != (6, 3 * m)
     {
         return false;
@@ -431,7 +429,7 @@ fn squeeze_null_and_pinv(
     macro_rules! by_contacts {
         ($(($m:literal, $n:literal, $l:literal))*) => {
             match m {
-                $($m => squeezes::<$m, $n, $l>(g.as_slice(), null, pinv),)*
+                $($m => squeezes::<$m, $n, $l>(contacts, g.as_slice(), null, pinv),)*
                 _ => false,
             }
         };
@@ -441,123 +439,131 @@ fn squeeze_null_and_pinv(
     ))
 }
 
+/// `[a]× b = a × b`.
+#[inline(always)]
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 /// [`squeeze_null_and_pinv`] for `M` PF contacts, G's columns in `gs` (6 × N,
 /// column-major, N = 3M, L = N − 6).
-// Triangular factorisations read best with the indices of the formulas.
+///
+/// G Gᵀ is not factorised: with R_i R_iᵀ = I, block i of G (`[R_i; [p_i]× R_i]`)
+/// adds `[[I, [p_i]×ᵀ], [[p_i]×, |p_i|² I − p_i p_iᵀ]]`, and about the centroid
+/// c = Σ p_i / M (q_i = p_i − c, Σ q_i = 0) this is
+/// `G Gᵀ = T diag(M I, J) Tᵀ` with `T = [[I, 0], [[c]×, I]]` and the points' inertia
+/// J = Σ (|q_i|² I − q_i q_iᵀ), positive definite unless the points are collinear.
+/// So `(G Gᵀ)⁻¹ = [[I/M − C K C, C K], [−K C, K]]` (C = [c]×, K = J⁻¹, a 3 × 3
+/// adjugate) and block i of `G⁺ = Gᵀ (G Gᵀ)⁻¹` is
+/// `R_iᵀ [I/M + Q_i K C, −Q_i K]` (Q_i = [q_i]×): the load split evenly, and the
+/// moment about the centroid as a rigid rotation ω = K (τ − c × F), f_i = F/M − q_i × ω.
+// The formulas read best with their indices.
 #[allow(clippy::needless_range_loop)]
 fn squeezes<const M: usize, const N: usize, const L: usize>(
+    contacts: &[Contact],
     gs: &[f64],
     null: &mut DMatrix<f64>,
     pinv: &mut DMatrix<f64>,
 ) -> bool {
-    let mut gc = [[0.0_f64; 6]; N];
-    for (c, s) in gc.iter_mut().zip(gs.chunks_exact(6)) {
-        c.copy_from_slice(s);
-    }
-    // The contact points from G: block i is [R_i; [p_i]× R_i], its columns r_k and
-    // m_k = p_i × r_k, and Σ_k r_k × (p × r_k) = 3 p − Σ_k r_k (r_k · p) = 2 p.
+    // r[i][k]: column k of R_i (the force rows of G's column 3i + k); the points.
+    let mut r = [[[0.0_f64; 3]; 3]; M];
     let mut p = [[0.0_f64; 3]; M];
-    for (i, pi) in p.iter_mut().enumerate() {
-        let mut s = [0.0_f64; 3];
-        for c in &gc[3 * i..3 * i + 3] {
-            s[0] += c[1] * c[5] - c[2] * c[4];
-            s[1] += c[2] * c[3] - c[0] * c[5];
-            s[2] += c[0] * c[4] - c[1] * c[3];
+    let mut c = [0.0_f64; 3];
+    let mut pp_sum = 0.0;
+    for i in 0..M {
+        for k in 0..3 {
+            let col = 6 * (3 * i + k);
+            r[i][k] = [gs[col], gs[col + 1], gs[col + 2]];
         }
-        *pi = [0.5 * s[0], 0.5 * s[1], 0.5 * s[2]];
-    }
-    // A = G Gᵀ (lower triangle): with R_i R_iᵀ = I, block i adds
-    // [[I, [p_i]×ᵀ], [[p_i]×, |p_i|² I − p_i p_iᵀ]], so A depends on the points alone:
-    // [[M I, ·], [[Σ p_i]×, Σ (|p_i|² I − p_i p_iᵀ)]].
-    let mut a = [[0.0_f64; 6]; 6];
-    let mut sum = [0.0_f64; 3];
-    for pi in &p {
-        let pp = pi[0] * pi[0] + pi[1] * pi[1] + pi[2] * pi[2];
-        for r in 0..3 {
-            sum[r] += pi[r];
-            for t in 0..=r {
-                a[3 + r][3 + t] -= pi[r] * pi[t];
-            }
-            a[3 + r][3 + r] += pp;
+        let v = contacts[i].point();
+        p[i] = [v.x, v.y, v.z];
+        pp_sum += v.x * v.x + v.y * v.y + v.z * v.z;
+        for t in 0..3 {
+            c[t] += p[i][t];
         }
     }
-    for r in 0..3 {
-        a[r][r] = M as f64;
+    let inv_m = 1.0 / M as f64;
+    c = [c[0] * inv_m, c[1] * inv_m, c[2] * inv_m];
+    // J = Σ (|q|² I − q qᵀ), upper triangle.
+    let mut q = [[0.0_f64; 3]; M];
+    let (mut j00, mut j11, mut j22, mut j01, mut j02, mut j12) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..M {
+        let qi = [p[i][0] - c[0], p[i][1] - c[1], p[i][2] - c[2]];
+        let (x2, y2, z2) = (qi[0] * qi[0], qi[1] * qi[1], qi[2] * qi[2]);
+        j00 += y2 + z2;
+        j11 += x2 + z2;
+        j22 += x2 + y2;
+        j01 -= qi[0] * qi[1];
+        j02 -= qi[0] * qi[2];
+        j12 -= qi[1] * qi[2];
+        q[i] = qi;
     }
-    // [Σ p]× in rows 3..6, columns 0..3.
-    a[4][0] = sum[2];
-    a[5][0] = -sum[1];
-    a[3][1] = -sum[2];
-    a[5][1] = sum[0];
-    a[3][2] = sum[1];
-    a[4][2] = -sum[0];
-    let trace: f64 = (0..6).map(|i| a[i][i]).sum();
-    // The reciprocals of L's diagonal are kept: one division per pivot.
-    let mut l = [[0.0_f64; 6]; 6];
-    let mut inv = [0.0_f64; 6];
-    for j in 0..6 {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        // Zero, negative or not a number: not of full rank, or not for this path.
-        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return false;
-        }
-        l[j][j] = d.sqrt();
-        inv[j] = 1.0 / l[j][j];
-        for i in j + 1..6 {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
-            l[i][j] = s * inv[j];
-        }
+    // K = adj(J) / det J; Sylvester's criterion (leading minors positive) says J
+    // is positive definite. Zero, negative or not a number: not for this path.
+    let a00 = j11 * j22 - j12 * j12;
+    let a11 = j00 * j22 - j02 * j02;
+    let a22 = j00 * j11 - j01 * j01;
+    let a01 = j02 * j12 - j01 * j22;
+    let a02 = j01 * j12 - j02 * j11;
+    let a12 = j01 * j02 - j00 * j12;
+    let det = j00 * a00 + j01 * a01 + j02 * a02;
+    let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
+    if !(positive(j00) && positive(a22) && positive(det)) {
+        return false;
     }
-    // L⁻¹ (lower triangular), column c solving L x = e_c.
-    let mut li = [[0.0_f64; 6]; 6];
-    let mut li_fro2 = 0.0;
-    for c in 0..6 {
-        for i in c..6 {
-            let mut s = if i == c { 1.0 } else { 0.0 };
-            for k in c..i {
-                s -= l[i][k] * li[k][c];
-            }
-            li[i][c] = s * inv[i];
-            li_fro2 += li[i][c] * li[i][c];
-        }
-    }
-    // ‖(G Gᵀ)⁻¹‖₂ ≤ ‖L⁻¹‖_F² bounds 1/σ_min², tr(G Gᵀ) = ‖G‖_F² bounds σ_max²; NaN fails.
+    let id = 1.0 / det;
+    let k = [
+        [a00 * id, a01 * id, a02 * id],
+        [a01 * id, a11 * id, a12 * id],
+        [a02 * id, a12 * id, a22 * id],
+    ];
+    // The certificate: ‖(G Gᵀ)⁻¹‖₂ ≤ tr (G Gᵀ)⁻¹ bounds 1/σ_min², tr(G Gᵀ) = ‖G‖_F²
+    // bounds σ_max². tr (G Gᵀ)⁻¹ = 3/M + (1 + |c|²) tr K − cᵀ K c and
+    // tr(G Gᵀ) = 3M + 2 Σ |p_i|². NaN fails.
+    let tr_k = k[0][0] + k[1][1] + k[2][2];
+    let kc = [
+        k[0][0] * c[0] + k[0][1] * c[1] + k[0][2] * c[2],
+        k[1][0] * c[0] + k[1][1] * c[1] + k[1][2] * c[2],
+        k[2][0] * c[0] + k[2][1] * c[1] + k[2][2] * c[2],
+    ];
+    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let ckc = c[0] * kc[0] + c[1] * kc[1] + c[2] * kc[2];
+    let tr_inv = 3.0 * inv_m + (1.0 + cc) * tr_k - ckc;
+    let trace = 3.0 * M as f64 + 2.0 * pp_sum;
     let bound = 1.0 / (FAST_MARGIN * RANK_TOL);
-    if (li_fro2 * trace).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
+    if (tr_inv * trace).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
         return false;
     }
     // N: the squeezes of pairs (a, b) in lexicographic order, Gram–Schmidt against
     // the accepted ones (a second pass where the first cancelled much of the
     // vector, "twice is enough"), until L are in.
-    let mut q = [[0.0_f64; N]; L];
+    let mut nq = [[0.0_f64; N]; L];
     let mut found = 0;
     'pairs: for a in 0..M {
         for b in a + 1..M {
             let d = [p[b][0] - p[a][0], p[b][1] - p[a][1], p[b][2] - p[a][2]];
             let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if len.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            if !positive(len) {
                 continue;
             }
             let il = 1.0 / len;
             let u = [d[0] * il, d[1] * il, d[2] * il];
             // Contact-frame components: Rᵀ u at a (towards b), −Rᵀ u at b.
             let mut v = [0.0_f64; N];
-            for k in 0..3 {
-                let (ca, cb) = (&gc[3 * a + k], &gc[3 * b + k]);
-                v[3 * a + k] = ca[0] * u[0] + ca[1] * u[1] + ca[2] * u[2];
-                v[3 * b + k] = -(cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
+            for t in 0..3 {
+                let (ca, cb) = (&r[a][t], &r[b][t]);
+                v[3 * a + t] = ca[0] * u[0] + ca[1] * u[1] + ca[2] * u[2];
+                v[3 * b + t] = -(cb[0] * u[0] + cb[1] * u[1] + cb[2] * u[2]);
             }
             let norm0 = dot(&v, &v).sqrt();
             let mut before = norm0;
             let mut norm = before;
             for _ in 0..2 {
-                for qk in &q[..found] {
+                for qk in &nq[..found] {
                     let s = dot(qk, &v);
                     for (vi, qi) in v.iter_mut().zip(qk) {
                         *vi -= s * qi;
@@ -571,7 +577,7 @@ fn squeezes<const M: usize, const N: usize, const L: usize>(
             }
             if norm > SQUEEZE_INDEPENDENCE * norm0 {
                 let inorm = 1.0 / norm;
-                for (qi, vi) in q[found].iter_mut().zip(&v) {
+                for (qi, vi) in nq[found].iter_mut().zip(&v) {
                     *qi = vi * inorm;
                 }
                 found += 1;
@@ -585,26 +591,35 @@ fn squeezes<const M: usize, const N: usize, const L: usize>(
         return false;
     }
     shaped(null, N, L);
-    for (c, qk) in null.as_mut_slice().chunks_exact_mut(N).zip(&q) {
-        c.copy_from_slice(qk);
+    for (col, qk) in null.as_mut_slice().chunks_exact_mut(N).zip(&nq) {
+        col.copy_from_slice(qk);
     }
-    // G⁺ = Gᵀ A⁻¹ with A⁻¹ = L⁻ᵀ L⁻¹: column r of G⁺ is G ᵀ (A⁻¹ e_r).
-    let mut ainv = [[0.0_f64; 6]; 6];
-    for r in 0..6 {
-        for s in 0..6 {
-            let mut t = 0.0;
-            for k in r.max(s)..6 {
-                t += li[k][r] * li[k][s];
-            }
-            ainv[r][s] = t;
-        }
-    }
+    // G⁺ block by block: X_i = [I/M + W C, −W] with W = Q_i K (row t of Q_i K is
+    // −(q_i × column t of K)ᵀ... computed as W[t][s] = (q_i × K e_s)[t]), then R_iᵀ X_i.
     shaped(pinv, N, 6);
-    for (col, ar) in pinv.as_mut_slice().chunks_exact_mut(N).zip(&ainv) {
-        for (x, c) in col.iter_mut().zip(&gc) {
-            *x = (ar[0] * c[0] + ar[1] * c[1])
-                + (ar[2] * c[2] + ar[3] * c[3])
-                + (ar[4] * c[4] + ar[5] * c[5]);
+    let out = pinv.as_mut_slice();
+    for i in 0..M {
+        let qi = &q[i];
+        // Columns of W = [q_i]× K: q_i × (column s of K) (K symmetric: its rows).
+        let w_cols = [cross(qi, &k[0]), cross(qi, &k[1]), cross(qi, &k[2])];
+        // X = [I/M + W C, −W] column by column; column s of W C is W (c × e_s)...
+        // C e_0 = (0, c2, −c1), C e_1 = (−c2, 0, c0), C e_2 = (c1, −c0, 0).
+        let ce = [[0.0, c[2], -c[1]], [-c[2], 0.0, c[0]], [c[1], -c[0], 0.0]];
+        let mut x = [[0.0_f64; 3]; 6];
+        for s in 0..3 {
+            for t in 0..3 {
+                x[s][t] =
+                    w_cols[0][t] * ce[s][0] + w_cols[1][t] * ce[s][1] + w_cols[2][t] * ce[s][2];
+                x[3 + s][t] = -w_cols[s][t];
+            }
+            x[s][s] += inv_m;
+        }
+        // Rows 3i..3i+3 of G⁺: (R_iᵀ x_col)[t] = r_t · x_col.
+        for (col, xc) in x.iter().enumerate() {
+            for t in 0..3 {
+                let rt = &r[i][t];
+                out[col * N + 3 * i + t] = rt[0] * xc[0] + rt[1] * xc[1] + rt[2] * xc[2];
+            }
         }
     }
     true
@@ -812,7 +827,7 @@ mod tests {
         let c = tripod();
         let (g, _) = grip_map(&c);
         let fast = min_norm_force(&g, &w).expect("a tripod has full rank");
-        let gm = GripMatrix::new(&c);
+        let gm = GripMatrix::new_eigen(&c);
         assert!((&fast - gm.particular(&w)).norm() < 1e-12 * (1.0 + fast.norm()));
         // Rank-deficient grasps are left to the eigen-decomposition.
         let (g2, _) = grip_map(&frictionless_pair());
@@ -917,7 +932,7 @@ mod tests {
         #[test]
         fn the_fast_grip_matrix_agrees_with_the_svd(contacts in random_contacts()) {
             let fast = GripMatrix::new_qr(&contacts);
-            let eig = GripMatrix::new(&contacts);
+            let eig = GripMatrix::new_eigen(&contacts);
             prop_assert_eq!(&fast.g, &eig.g);
             prop_assert_eq!(&fast.offsets, &eig.offsets);
             prop_assert_eq!(fast.rank, eig.rank);
@@ -965,11 +980,11 @@ mod tests {
         s.iter().map(|x| (x - 1.0).abs()).fold(0.0, f64::max)
     }
 
-    /// Whether `new_squeeze` takes the squeeze path for these contacts.
+    /// Whether `new` takes the squeeze path for these contacts.
     fn took_squeezes(contacts: &[Contact]) -> bool {
         let (g, _) = grip_map(contacts);
         let (mut null, mut pinv) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
-        squeeze_null_and_pinv(contacts.iter().map(|c| c.model), &g, &mut null, &mut pinv)
+        squeeze_null_and_pinv(contacts, &g, &mut null, &mut pinv)
     }
 
     /// The squeeze path's N and G⁺ against the eigen path's, and the algebra they
@@ -977,8 +992,8 @@ mod tests {
     /// row space of G and ker G complete each other), N's first column the squeeze of
     /// the first pair. `tol` scales with the accuracy of the eigen path (1e-12 κ²).
     pub(crate) fn check_squeeze_path(contacts: &[Contact], tol: f64) {
-        let sq = GripMatrix::new_squeeze(contacts);
-        let eig = GripMatrix::new(contacts);
+        let sq = GripMatrix::new(contacts);
+        let eig = GripMatrix::new_eigen(contacts);
         assert_eq!(sq.g, eig.g);
         assert_eq!((sq.rank, eig.rank), (6, 6));
         let n = sq.ncols();
@@ -1039,7 +1054,7 @@ mod tests {
     }
 
     /// Grasps whose ker G the squeezes do not span, or whose G is not of full rank,
-    /// take the eigen path: `new_squeeze` is `new` bit for bit.
+    /// take the eigen path: `new` is `new_eigen` bit for bit.
     #[test]
     fn degenerate_grasps_take_the_eigen_path() {
         let pf =
@@ -1063,7 +1078,7 @@ mod tests {
                 pf(q, -q + Vector3::z() * 0.2)
             })
             .collect();
-        assert_eq!(GripMatrix::new(&square).rank, 6);
+        assert_eq!(GripMatrix::new_eigen(&square).rank, 6);
         for (name, c) in [
             ("collinear", collinear),
             ("two contacts", two),
@@ -1074,7 +1089,7 @@ mod tests {
             ("frictionless pair", frictionless_pair()),
         ] {
             assert!(!took_squeezes(&c), "{name}");
-            let (a, b) = (GripMatrix::new_squeeze(&c), GripMatrix::new(&c));
+            let (a, b) = (GripMatrix::new(&c), GripMatrix::new_eigen(&c));
             assert_eq!((&a.g, &a.null, &a.pinv), (&b.g, &b.null, &b.pinv), "{name}");
             assert_eq!((a.rank, &a.offsets), (b.rank, &b.offsets), "{name}");
         }
@@ -1103,7 +1118,7 @@ mod tests {
                 let (kappa, _, _) = svd_reference(&grip_map(&c).0, 6);
                 check_squeeze_path(&c, 1e-12 * kappa * kappa);
             } else {
-                let (a, b) = (GripMatrix::new_squeeze(&c), GripMatrix::new(&c));
+                let (a, b) = (GripMatrix::new(&c), GripMatrix::new_eigen(&c));
                 assert_eq!((&a.null, &a.pinv, a.rank), (&b.null, &b.pinv, b.rank));
             }
             taken.push(took_squeezes(&c));
@@ -1114,17 +1129,17 @@ mod tests {
 
     proptest! {
         #![proptest_config(grip_config())]
-        /// `new_squeeze` on random grasps: where it takes the squeeze path, the checks of
+        /// `new` on random grasps: where it takes the squeeze path, the checks of
         /// `check_squeeze_path` to the eigen path's accuracy (1e-12 κ²); elsewhere it
-        /// is `new` bit for bit.
+        /// is `new_eigen` bit for bit.
         #[test]
-        fn new_squeeze_agrees_with_the_eigen_path(contacts in random_contacts()) {
-            let eig = GripMatrix::new(&contacts);
+        fn new_agrees_with_the_eigen_path(contacts in random_contacts()) {
+            let eig = GripMatrix::new_eigen(&contacts);
             if took_squeezes(&contacts) {
                 let (kappa, _, _) = svd_reference(&eig.g, 6);
                 check_squeeze_path(&contacts, 1e-12 * kappa * kappa);
             } else {
-                let new = GripMatrix::new_squeeze(&contacts);
+                let new = GripMatrix::new(&contacts);
                 prop_assert_eq!(&new.null, &eig.null);
                 prop_assert_eq!(&new.pinv, &eig.pinv);
                 prop_assert_eq!(new.rank, eig.rank);
@@ -1133,17 +1148,17 @@ mod tests {
     }
 
     /// `update_squeeze` through contacts that change every call and shapes that
-    /// change, bit for bit `new_squeeze`.
+    /// change, bit for bit `new`.
     #[test]
-    fn update_squeeze_through_changing_contacts_is_new_squeeze() {
-        let mut gm = GripMatrix::new_squeeze(&tripod());
+    fn update_squeeze_through_changing_contacts_is_new() {
+        let mut gm = GripMatrix::new(&tripod());
         let mut sf = tripod();
         sf[0].model = ContactModel::SF;
         for k in 0..6 {
             let mut c = if k == 3 { sf.clone() } else { tripod() };
             c[k % 3].frame.translation.vector.z += 1e-3 * k as f64;
             gm.update_squeeze(&c);
-            let fresh = GripMatrix::new_squeeze(&c);
+            let fresh = GripMatrix::new(&c);
             assert_eq!(
                 (&gm.g, &gm.null, &gm.pinv),
                 (&fresh.g, &fresh.null, &fresh.pinv)

@@ -495,7 +495,7 @@ mod tests {
         assert_eq!(r.iterations, 17);
         // The internal force as pair squeezes (mN).
         let sq = pair_squeezes(&gm, &c, &r.lambda).unwrap();
-        let ours = [5_097.175_233_524, 5_049.278_042_785, 5_097.175_706_072];
+        let ours = [5_097.175_233_524, 5_049.285_368_760, 5_097.175_706_072];
         let paper = [5400.0, 6300.0, 5200.0];
         for ((s, o), p) in sq.iter().zip(ours).zip(paper) {
             let mn = s.force * 1e3;

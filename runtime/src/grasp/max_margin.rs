@@ -230,18 +230,6 @@ impl MaxMarginSolver {
         }
         Ok(d)
     }
-
-    /// d(λ) = min_k d_k(λ) for the rows of the last [`MaxMarginSolver::build`].
-    pub(crate) fn margin_at(&self, l: usize, lambda: &[f64]) -> f64 {
-        let mut d = f64::INFINITY;
-        for k in 0..self.rows.len() {
-            let norm = self.norms[k];
-            if norm > 0.0 {
-                d = d.min((dot(&self.a[k * l..(k + 1) * l], lambda) + self.c[k]) / norm);
-            }
-        }
-        d
-    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
