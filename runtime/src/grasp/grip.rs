@@ -5,30 +5,45 @@
 //! `w` is the external wrench on the object (gravity and load) about the object
 //! origin, in object coordinates; equilibrium is `G f + w = 0`.
 //!
-//! Three exact paths compute N, G⁺ and the rank. [`GripMatrix::new`] takes the
-//! eigen-decomposition of GᵀG, whose singular values decide the rank against
-//! RANK_TOL; its N is the basis every solver and report works in. The
-//! interpreter's results depend on that basis where an optimum is not unique or a
-//! search is not basis-free (Hooke–Jeeves' pattern, the finger named among equal
-//! margins), so it stays the one the solvers use. [`GripMatrix::update`], which
-//! the step loop calls, gives `new`'s result bit for bit and keeps it, allocating
-//! nothing, while G does not change (contacts fixed on the object).
+//! Three exact paths compute N, G⁺ and the rank.
 //!
-//! [`GripMatrix::new_squeeze`] (and [`GripMatrix::update_squeeze`], in place) is
-//! the squeeze path for 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts, on the stack
-//! and without SVD or eigen-decomposition: G Gᵀ = L Lᵀ (a 6 × 6 Cholesky; for PF
-//! contacts G Gᵀ depends on the contact points alone, read back from G) certifies
-//! rank 6 when `‖L⁻¹‖_F² tr(G Gᵀ) < 1 / (FAST_MARGIN · RANK_TOL)²` (then
-//! `σ_min > FAST_MARGIN · RANK_TOL · σ_max`), `G⁺ = Gᵀ (G Gᵀ)⁻¹`, and N is the
-//! Gram–Schmidt orthonormalisation of the pairwise squeezes (equal and opposite
-//! unit forces along `p_j − p_i`, pairs in lexicographic order), which lie in
-//! ker G and span it when n − 6 of them are independent (three non-collinear
-//! contacts; four or more not in one plane). Anything else (collinear, coplanar
-//! or two contacts, P or SF contacts, whose ker G the squeezes do not span, more
-//! contacts, rank < 6 or nearly so) takes `new`'s eigen path. Rank, G⁺ and N Nᵀ
-//! agree with `new` to rounding; N is another orthonormal basis of ker G, in
-//! which the goldens' Hooke–Jeeves search ends at a worse point (docs/performance.md),
-//! so it serves where no result depends on the basis.
+//! [`GripMatrix::new`] (and [`GripMatrix::update_squeeze`], in place, allocating
+//! nothing) takes the squeeze path for 3 to [`MAX_SQUEEZE_CONTACTS`] PF contacts,
+//! on the stack and without SVD, eigen-decomposition or factorisation. N is the
+//! Gram–Schmidt orthonormalisation of the pairwise squeezes, the Karlsruhe paper §4's
+//! "internal grip forces (forces acting crosswise between the contact points)":
+//! equal and opposite unit forces along `p_b − p_a`, pairs in lexicographic
+//! order, which lie in ker G and span it when n − 6 of them are independent
+//! (three non-collinear contacts; four or more not in one plane). Its first
+//! column is the squeeze of contacts 1 and 2. For PF contacts G Gᵀ depends on the
+//! contact points alone, and about their centroid it is block diagonal, so
+//! `(G Gᵀ)⁻¹` and `G⁺ = Gᵀ (G Gᵀ)⁻¹` are written out with one 3 × 3 inverse, that
+//! of the points' inertia J = Σ (|q_i|² I − q_i q_iᵀ) (see `squeezes`); the rank
+//! is certified 6 when `tr(G Gᵀ) · tr (G Gᵀ)⁻¹ < 1 / (FAST_MARGIN · RANK_TOL)²`
+//! (then `σ_min > FAST_MARGIN · RANK_TOL · σ_max`, far from where the eigen path
+//! would count another rank). For three contacts the Gram–Schmidt is written
+//! out with the squeezes' inner products (`tripod_null`), the general loop
+//! serving a nearly collinear triangle.
+//!
+//! What the squeeze path cannot do falls back to the eigen-decomposition of GᵀG
+//! ([`GripMatrix::new_eigen`]), whose singular values decide the rank against
+//! RANK_TOL: P and SF contacts (whose ker G the squeezes do not span: SF adds the
+//! torsions, P forces are normal only), two contacts, three in a line or four or
+//! more in a plane (the squeezes span too little), more than
+//! [`MAX_SQUEEZE_CONTACTS`] contacts, and G of rank < 6 or nearly so (the
+//! certificate fails). Where both apply they agree on the rank, G⁺ and N Nᵀ to
+//! rounding; their N are different orthonormal bases of ker G.
+//!
+//! No solver's answer depends on which orthonormal N is stored: the LP, barrier,
+//! primal–dual and clarabel optimise over f = G⁺(−w) + N λ, which does not depend
+//! on it where the optimum is unique, and the Hooke–Jeeves search
+//! ([`crate::grasp::hooke_jeeves`]) runs in the paper's squeeze coordinates, not in
+//! N's. What still moves with N is rounding: which finger is named among equal
+//! margins, and where a flat optimum stops.
+//!
+//! [`GripMatrix::update`], which the step loop calls, gives `new`'s result bit for
+//! bit and keeps it, allocating nothing, while G does not change (contacts fixed
+//! on the object).
 //!
 //! [`GripMatrix::new_qr`] (and [`GripMatrix::update_qr`], which reuses its buffers)
 //! is the stack Householder path for up to [`MAX_FAST_COLS`] force components (8
@@ -36,12 +51,12 @@
 //! certifies `σ_min(G) > 10 · RANK_TOL · σ_max(G)` the rank is 6 whatever rounding
 //! does, N is the trailing n − 6 columns of Q and `G⁺ = Q₁ R⁻ᵀ`; anything else
 //! falls back to the eigen path. Rank, G⁺ and N Nᵀ agree with `new` to rounding,
-//! but N is a different orthonormal basis of ker G, so it serves where only
-//! basis-free quantities are used (the rank and internal-force dimension of reports).
+//! but N is a different orthonormal basis of ker G; it serves the reports' rank
+//! and internal-force dimension, for any contact model.
 
 use crate::contact::{Contact, ContactModel};
 use crate::math::buffers::{shaped, sized, zeroed};
-use crate::math::{wrench_matrix, Wrench};
+use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector};
 
 /// Relative singular-value threshold below which a direction counts as null. The
@@ -124,11 +139,9 @@ impl GripMatrix {
             let mut same_blocks = contacts.len() == self.offsets.len();
             for (i, c) in contacts.iter().enumerate() {
                 same_blocks &= self.offsets.get(i) == Some(&col);
-                let w = wrench_matrix(&c.frame);
-                for &j in model_columns(c.model) {
-                    next[6 * col..6 * col + 6].copy_from_slice(w.column(j).as_slice());
-                    col += 1;
-                }
+                let d = c.model.dof();
+                grip_block(c, &mut next[6 * col..6 * (col + d)]);
+                col += d;
             }
             let held = self.g.as_slice();
             if same_blocks
@@ -245,14 +258,38 @@ fn model_columns(model: ContactModel) -> &'static [usize] {
 /// block i is `Ad*_i Q_i`, the columns of the wrench matrix that Q_i selects
 /// ([`ContactModel::wrench_basis`]: the force columns, and the normal moment for SF).
 pub fn fill_grip_map(contacts: &[Contact], g: &mut DMatrix<f64>, offsets: &mut Vec<usize>) {
+    let gs = g.as_mut_slice();
     let mut col = 0;
     for c in contacts {
         offsets.push(col);
-        let w = wrench_matrix(&c.frame);
-        for (k, &j) in model_columns(c.model).iter().enumerate() {
-            g.column_mut(col + k).copy_from(&w.column(j));
+        let d = c.model.dof();
+        grip_block(c, &mut gs[6 * col..6 * (col + d)]);
+        col += d;
+    }
+}
+
+/// Contact `c`'s block of G, `dof` columns of 6 (column-major) into `out`: the
+/// columns j of [`crate::math::wrench_matrix`] that Q_i selects, `[r_j; p × r_j]`
+/// for a force direction r_j (column j of R) and `[0; r_z]` for the normal
+/// moment. [`GripMatrix::update`] compares with these same operations.
+#[inline]
+fn grip_block(c: &Contact, out: &mut [f64]) {
+    let r = c.frame.rotation.to_rotation_matrix().into_inner();
+    let p = c.frame.translation.vector;
+    for (col, &j) in out.chunks_exact_mut(6).zip(model_columns(c.model)) {
+        if j < 3 {
+            let rj = r.column(j);
+            let m = [
+                p.y * rj.z - p.z * rj.y,
+                p.z * rj.x - p.x * rj.z,
+                p.x * rj.y - p.y * rj.x,
+            ];
+            col[..3].copy_from_slice(rj.as_slice());
+            col[3..].copy_from_slice(&m);
+        } else {
+            col[..3].fill(0.0);
+            col[3..].copy_from_slice(r.column(j - 3).as_slice());
         }
-        col += c.model.dof();
     }
 }
 
@@ -474,11 +511,12 @@ fn squeezes<const M: usize, const N: usize, const L: usize>(
     let mut p = [[0.0_f64; 3]; M];
     let mut c = [0.0_f64; 3];
     let mut pp_sum = 0.0;
-    for i in 0..M {
-        for k in 0..3 {
-            let col = 6 * (3 * i + k);
-            r[i][k] = [gs[col], gs[col + 1], gs[col + 2]];
+    for (ri, cols) in r.iter_mut().zip(gs.chunks_exact(18)) {
+        for (rk, col) in ri.iter_mut().zip(cols.chunks_exact(6)) {
+            *rk = [col[0], col[1], col[2]];
         }
+    }
+    for i in 0..M {
         let v = contacts[i].point();
         p[i] = [v.x, v.y, v.z];
         pp_sum += v.x * v.x + v.y * v.y + v.z * v.z;
@@ -538,6 +576,10 @@ fn squeezes<const M: usize, const N: usize, const L: usize>(
     if (tr_inv * trace).partial_cmp(&(bound * bound)) != Some(std::cmp::Ordering::Less) {
         return false;
     }
+    if M == 3 && tripod_null(&p, &r, null) {
+        pinv_blocks::<M, N>(&q, &r, &k, &c, inv_m, pinv);
+        return true;
+    }
     // N: the squeezes of pairs (a, b) in lexicographic order, Gram–Schmidt against
     // the accepted ones (a second pass where the first cancelled much of the
     // vector, "twice is enough"), until L are in.
@@ -594,33 +636,121 @@ fn squeezes<const M: usize, const N: usize, const L: usize>(
     for (col, qk) in null.as_mut_slice().chunks_exact_mut(N).zip(&nq) {
         col.copy_from_slice(qk);
     }
-    // G⁺ block by block: X_i = [I/M + W C, −W] with W = Q_i K (row t of Q_i K is
-    // −(q_i × column t of K)ᵀ... computed as W[t][s] = (q_i × K e_s)[t]), then R_iᵀ X_i.
+    pinv_blocks::<M, N>(&q, &r, &k, &c, inv_m, pinv);
+    true
+}
+
+/// `G⁺ = Gᵀ (G Gᵀ)⁻¹` of [`squeezes`] into `pinv` (n × 6), block i (rows 3i..3i+3)
+/// `R_iᵀ [I/M + Q_i K C, −Q_i K]` from the centred points `q`, the columns `r` of
+/// the R_i, K = J⁻¹ and the centroid `c`.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn pinv_blocks<const M: usize, const N: usize>(
+    q: &[[f64; 3]; M],
+    r: &[[[f64; 3]; 3]; M],
+    k: &[[f64; 3]; 3],
+    c: &[f64; 3],
+    inv_m: f64,
+    pinv: &mut DMatrix<f64>,
+) {
+    let mut out = [[0.0_f64; N]; 6];
+    for (i, (qi, ri)) in q.iter().zip(r).enumerate() {
+        // W = [q_i]× K column by column: q_i × (column s of K; K is symmetric).
+        let w = [cross(qi, &k[0]), cross(qi, &k[1]), cross(qi, &k[2])];
+        for t in 0..3 {
+            let rt = &ri[t];
+            // Row t of Y = R_iᵀ W, and of Y C: yᵀ [c]× = (y × c)ᵀ.
+            let y = [
+                rt[0] * w[0][0] + rt[1] * w[0][1] + rt[2] * w[0][2],
+                rt[0] * w[1][0] + rt[1] * w[1][1] + rt[2] * w[1][2],
+                rt[0] * w[2][0] + rt[1] * w[2][1] + rt[2] * w[2][2],
+            ];
+            let yc = cross(&y, c);
+            // Row t of R_iᵀ [I/M + W C, −W] = [r_tᵀ/M + (y × c)ᵀ, −yᵀ].
+            let row = 3 * i + t;
+            for s in 0..3 {
+                out[s][row] = rt[s] * inv_m + yc[s];
+                out[3 + s][row] = -y[s];
+            }
+        }
+    }
     shaped(pinv, N, 6);
-    let out = pinv.as_mut_slice();
-    for i in 0..M {
-        let qi = &q[i];
-        // Columns of W = [q_i]× K: q_i × (column s of K) (K symmetric: its rows).
-        let w_cols = [cross(qi, &k[0]), cross(qi, &k[1]), cross(qi, &k[2])];
-        // X = [I/M + W C, −W] column by column; column s of W C is W (c × e_s)...
-        // C e_0 = (0, c2, −c1), C e_1 = (−c2, 0, c0), C e_2 = (c1, −c0, 0).
-        let ce = [[0.0, c[2], -c[1]], [-c[2], 0.0, c[0]], [c[1], -c[0], 0.0]];
-        let mut x = [[0.0_f64; 3]; 6];
-        for s in 0..3 {
-            for t in 0..3 {
-                x[s][t] =
-                    w_cols[0][t] * ce[s][0] + w_cols[1][t] * ce[s][1] + w_cols[2][t] * ce[s][2];
-                x[3 + s][t] = -w_cols[s][t];
-            }
-            x[s][s] += inv_m;
+    for (dst, src) in pinv.as_mut_slice().chunks_exact_mut(N).zip(&out) {
+        dst.copy_from_slice(src);
+    }
+}
+
+/// N of three PF contacts (points `p`, the columns `r` of the R_i) by classical
+/// Gram–Schmidt of the three squeezes e_12, e_13, e_23 with their inner products
+/// written out (|e|² = 2, e_12·e_13 = u_12·u_13, e_12·e_23 = −u_12·u_23,
+/// e_13·e_23 = u_13·u_23 for the unit directions u_ab from a to b), in world
+/// components, then turned into each contact's frame: mathematically the modified
+/// Gram–Schmidt of [`squeezes`], without its chain of dependent square roots.
+/// e_13 keeps at least √¾ of its length whatever the triangle; the third squeeze
+/// must keep half of its own (else false, and the general loop decides), so that
+/// classical Gram–Schmidt loses no orthogonality worth the name.
+#[inline(always)]
+fn tripod_null(p: &[[f64; 3]], r: &[[[f64; 3]; 3]], null: &mut DMatrix<f64>) -> bool {
+    let sub = |a: &[f64; 3], b: &[f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let dot3 = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let d = [sub(&p[0], &p[1]), sub(&p[0], &p[2]), sub(&p[1], &p[2])];
+    let mut u = [[0.0_f64; 3]; 3];
+    for (uk, dk) in u.iter_mut().zip(&d) {
+        let len = dot3(dk, dk).sqrt();
+        if len.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return false;
         }
-        // Rows 3i..3i+3 of G⁺: (R_iᵀ x_col)[t] = r_t · x_col.
-        for (col, xc) in x.iter().enumerate() {
+        let il = 1.0 / len;
+        *uk = [dk[0] * il, dk[1] * il, dk[2] * il];
+    }
+    let s00 = 2.0 * dot3(&u[0], &u[0]);
+    let s11 = 2.0 * dot3(&u[1], &u[1]);
+    let s22 = 2.0 * dot3(&u[2], &u[2]);
+    let s01 = dot3(&u[0], &u[1]);
+    let s02 = -dot3(&u[0], &u[2]);
+    let s12 = dot3(&u[1], &u[2]);
+    let r00 = s00.sqrt();
+    let (r01, r02) = (s01 / r00, s02 / r00);
+    let t11 = s11 - r01 * r01;
+    let r11 = t11.sqrt();
+    let r12 = (s12 - r01 * r02) / r11;
+    let t22 = s22 - r02 * r02 - r12 * r12;
+    // Not a number fails too.
+    if t22.partial_cmp(&(0.25 * s22)) != Some(std::cmp::Ordering::Greater) {
+        return false;
+    }
+    let r22 = t22.sqrt();
+    // World blocks (contact 1, 2, 3) of e_12 = (u, −u, 0), e_13 = (u', 0, −u'),
+    // e_23 = (0, u'', −u''); n_1 = e_12/r00, n_2 = (e_13 − r01 n_1)/r11,
+    // n_3 = (e_23 − r02 n_1 − r12 n_2)/r22.
+    let e = [
+        [u[0], u[0].map(|x| -x), [0.0; 3]],
+        [u[1], [0.0; 3], u[1].map(|x| -x)],
+        [[0.0; 3], u[2], u[2].map(|x| -x)],
+    ];
+    let mut n = [[[0.0_f64; 3]; 3]; 3];
+    let (i0, i1, i2) = (1.0 / r00, 1.0 / r11, 1.0 / r22);
+    for b in 0..3 {
+        for t in 0..3 {
+            let n0 = e[0][b][t] * i0;
+            let n1 = (e[1][b][t] - r01 * n0) * i1;
+            let n2 = (e[2][b][t] - r02 * n0 - r12 * n1) * i2;
+            n[0][b][t] = n0;
+            n[1][b][t] = n1;
+            n[2][b][t] = n2;
+        }
+    }
+    let mut out = [[0.0_f64; 9]; 3];
+    for (oj, nj) in out.iter_mut().zip(&n) {
+        for (b, blk) in nj.iter().enumerate() {
             for t in 0..3 {
-                let rt = &r[i][t];
-                out[col * N + 3 * i + t] = rt[0] * xc[0] + rt[1] * xc[1] + rt[2] * xc[2];
+                oj[3 * b + t] = dot3(&r[b][t], blk);
             }
         }
+    }
+    shaped(null, 9, 3);
+    for (dst, src) in null.as_mut_slice().chunks_exact_mut(9).zip(&out) {
+        dst.copy_from_slice(src);
     }
     true
 }
@@ -1130,14 +1260,21 @@ mod tests {
     proptest! {
         #![proptest_config(grip_config())]
         /// `new` on random grasps: where it takes the squeeze path, the checks of
-        /// `check_squeeze_path` to the eigen path's accuracy (1e-12 κ²); elsewhere it
-        /// is `new_eigen` bit for bit.
+        /// `check_squeeze_path` to the eigen path's accuracy (1e-12 κ²) and N Nᵀ and
+        /// G⁺ against the SVD's; elsewhere it is `new_eigen` bit for bit.
         #[test]
         fn new_agrees_with_the_eigen_path(contacts in random_contacts()) {
             let eig = GripMatrix::new_eigen(&contacts);
             if took_squeezes(&contacts) {
-                let (kappa, _, _) = svd_reference(&eig.g, 6);
+                let (kappa, proj, pinv) = svd_reference(&eig.g, 6);
                 check_squeeze_path(&contacts, 1e-12 * kappa * kappa);
+                // Against the SVD: N Nᵀ (N from exact kernel vectors) to 1e-12 κ,
+                // G⁺ (from G Gᵀ, which squares G) to 1e-12 κ² relative.
+                let new = GripMatrix::new(&contacts);
+                let d_proj = (&new.null * new.null.transpose() - &proj).norm();
+                let d_pinv = (&new.pinv - &pinv).norm() / pinv.norm();
+                prop_assert!(d_proj <= 1e-12 * kappa, "N Nᵀ off the SVD's by {d_proj:e}, κ {kappa:e}");
+                prop_assert!(d_pinv <= 1e-12 * kappa * kappa, "G⁺ off the SVD's by {d_pinv:e}, κ {kappa:e}");
             } else {
                 let new = GripMatrix::new(&contacts);
                 prop_assert_eq!(&new.null, &eig.null);

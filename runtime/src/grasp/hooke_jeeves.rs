@@ -22,13 +22,22 @@
 //! squeeze is one more direction it tries). Pairs with a P contact (whose
 //! squeeze is not an equilibrium force) are left out, and what the squeezes do
 //! not span (SF torsion, contacts in a line or four or more in a plane,
-//! frictionless grasps) is searched along unit forces: the projections onto
-//! ker G of the force components e_1, e_2, … in contact order, each kept for
-//! the part the coordinates before it do not span (Gram–Schmidt, dropped below
-//! [`COMPLEMENT_TOL`]). All of it depends on N only through N Nᵀ, the projector onto
-//! ker G, so the end point is the same for every orthonormal N to rounding. The
-//! force reported is mapped back, f = G⁺(−w) + N (Nᵀ D μ) for the coordinates μ
-//! and directions D. Symbols: λ, μ, d(λ), N, D, H, g.
+//! frictionless grasps) is searched along unit forces: the projections
+//! `(I − G⁺G) e_j` onto ker G of the force components e_1, e_2, … in contact
+//! order, each kept for the part the directions before it do not span
+//! (Gram–Schmidt, dropped below [`COMPLEMENT_TOL`]).
+//!
+//! The margin is evaluated in these coordinates without N: the LP's row distance
+//! `d_k = (h_k f − g_k) / ‖(H N)_k‖` at f = f₀ + D μ is `(h_k D μ + c_k) / (h_k P h_kᵀ)^½` with
+//! D the directions, f₀ = G⁺(−w), c_k = h_k f₀ − g_k and `P = I − G⁺G = N Nᵀ` the projector
+//! onto ker G, which G⁺ gives whatever N is stored. So the search, its end point
+//! and the force reported, f = G⁺(−w) + D μ, are the same for every orthonormal N,
+//! bit for bit; the solution's λ = Nᵀ(f − G⁺(−w)) is that force in the stored N.
+//! A squeeze leaves the rows of the contacts it does not touch exactly as they
+//! were (their coefficients are exact zeros), so on a grasp symmetric under a
+//! permutation of its fingers, whose margins at λ = 0 are equal, whether a single
+//! squeeze improves the minimum hangs on rounding-level differences between them.
+//! Symbols: λ, μ, d(λ), N, D, P, H, g.
 
 use crate::contact::ContactModel;
 use crate::grasp::gfo::{GfoError, GfoMethod, GfoProblem, GfoSolution, SolveStatus};
@@ -179,7 +188,7 @@ impl Margin {
 /// Settings of the pattern search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HookeJeevesSettings {
-    /// Initial step (N of λ); `None` = a quarter of the force scale of the problem.
+    /// Initial step (N of squeeze, μ); `None` = a quarter of the force scale of the problem.
     pub step: Option<f64>,
     /// The search stops when the step falls below `step · shrink_to`.
     pub shrink_to: f64,

@@ -13,6 +13,7 @@ pub(crate) fn sized(v: &mut DVector<f64>, n: usize) {
 
 /// Makes `m` an `r × c` matrix, reallocating only when its shape differs (its
 /// entries are then overwritten by the caller).
+#[inline]
 pub(crate) fn shaped(m: &mut DMatrix<f64>, r: usize, c: usize) {
     if m.shape() != (r, c) {
         *m = DMatrix::zeros(r, c);
