@@ -385,14 +385,15 @@ impl Interpreter {
                     .map_err(|e| e.when(self.t))?;
             }
             let slipped = self.check_forces(&sol, limits, m.span, watched)?;
-            if let Some((i, margin)) = sol
-                .margin
-                .iter()
-                .copied()
-                .enumerate()
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-            {
-                if summary.worst_margin_n.is_none_or(|w| margin < w) {
+            // The worst margin of the move, and the contact that has it: margins
+            // within rounding of each other (MARGIN_TIE) are a tie, which names the
+            // first such contact of the first such step, not whichever rounding
+            // favours.
+            let lowest = sol.margin.iter().copied().fold(f64::INFINITY, f64::min);
+            let tie = MARGIN_TIE * (1.0 + lowest.abs());
+            if let Some(i) = sol.margin.iter().position(|mg| *mg <= lowest + tie) {
+                let margin = lowest;
+                if summary.worst_margin_n.is_none_or(|w| margin < w - tie) {
                     summary.worst_margin_n = Some(margin);
                     // The name is copied only when the worst contact changes, into
                     // the last one's string.
@@ -816,6 +817,10 @@ struct Scratch {
     fixture_wrenches: Vec<Wrench>,
     env_contacts: Vec<(usize, crate::control::stiffness::EnvContact)>,
 }
+
+/// Margins (N) closer than this, relative to 1 N plus their size, are a tie for
+/// the move's worst: far below the 1 mN a summary prints, far above rounding.
+const MARGIN_TIE: f64 = 1e-9;
 
 /// A backend failure as a run error at the move.
 fn backend_error(e: BackendError, span: dexl_lang::program::Span) -> RunError {
