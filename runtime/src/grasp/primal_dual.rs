@@ -20,6 +20,7 @@
 use crate::contact::ContactModel;
 use crate::grasp::gfo::{build_rows, lambda_rows, null_row_major, particular_checked};
 use crate::grasp::gfo::{GfoError, GfoProblem, Row};
+use crate::math::dense::{chol, chol_solve};
 
 /// Primal and dual residual tolerance (relative to max(1, ‖h‖), max(1, ‖c‖)).
 const FEAS_TOL: f64 = 1e-8;
@@ -905,50 +906,6 @@ fn soc_step(x: &[f64], d: &[f64]) -> f64 {
         }
     }
     best
-}
-
-/// In-place Cholesky factor (lower triangle) of the L × L SPD matrix whose
-/// lower triangle is in `h` (row-major). False if not positive definite.
-#[inline(always)]
-fn chol(h: &mut [f64], l: usize) -> bool {
-    for j in 0..l {
-        let mut d = h[j * l + j];
-        for k in 0..j {
-            d -= h[j * l + k] * h[j * l + k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        h[j * l + j] = d;
-        for i in j + 1..l {
-            let mut s = h[i * l + j];
-            for k in 0..j {
-                s -= h[i * l + k] * h[j * l + k];
-            }
-            h[i * l + j] = s / d;
-        }
-    }
-    true
-}
-
-/// x ← H⁻¹ x from the factor of [`chol`].
-#[inline(always)]
-fn chol_solve(h: &[f64], l: usize, x: &mut [f64]) {
-    for i in 0..l {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= h[i * l + k] * x[k];
-        }
-        x[i] = s / h[i * l + i];
-    }
-    for i in (0..l).rev() {
-        let mut s = x[i];
-        for k in i + 1..l {
-            s -= h[k * l + i] * x[k];
-        }
-        x[i] = s / h[i * l + i];
-    }
 }
 
 #[cfg(test)]

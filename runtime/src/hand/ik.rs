@@ -14,6 +14,7 @@ use super::jacobian::{point_jacobian_of, spatial_jacobian_of};
 use super::kinematics::{chain, chain_into, FingerKinematics};
 use super::model::{FingerModel, HandError, JointKind};
 use crate::math::buffers::{shaped, sized};
+use crate::math::dense::{chol, chol_solve};
 use crate::math::{Pose, Twist};
 
 /// Why an inverse-kinematics problem has no solution.
@@ -312,7 +313,7 @@ pub struct IkWorkspace {
     rhs: DVector<f64>,
     /// JᵀJ (column-major n × n).
     jtj: Vec<f64>,
-    /// JᵀJ + μI, factorised in place (its lower triangle).
+    /// JᵀJ + μI, factorised in place ([`chol`]).
     a: Vec<f64>,
     active: Vec<bool>,
     r: Residual,
@@ -437,10 +438,12 @@ fn lm(
             }
             sized(dq, cols);
             dq.copy_from(rhs);
-            if !cholesky_solve(a, cols, dq.as_mut_slice()) {
+            // A is symmetric: its row-major and column-major forms agree.
+            if !chol(a, cols) {
                 mu *= 4.0;
                 continue;
             }
+            chol_solve(a, cols, dq.as_mut_slice());
             sized(q_new, cols);
             q_new.copy_from(q);
             *q_new += &*dq;
@@ -471,47 +474,6 @@ fn lm(
         }
     }
     it
-}
-
-/// Solves A x = b in place for the symmetric positive definite n × n matrix `a`
-/// (column-major; overwritten by its Cholesky factor in the lower triangle);
-/// false if A is not numerically positive definite.
-#[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
-fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[k * n + j] * a[k * n + j];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = a[j * n + i];
-            for k in 0..j {
-                v -= a[k * n + i] * a[k * n + j];
-            }
-            a[j * n + i] = v / d;
-        }
-    }
-    // L y = b, then Lᵀ x = y (L(i, k) = a[k n + i]).
-    for i in 0..n {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= a[k * n + i] * b[k];
-        }
-        b[i] = v / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i];
-        for k in i + 1..n {
-            v -= a[i * n + k] * b[k];
-        }
-        b[i] = v / a[i * n + i];
-    }
-    true
 }
 
 /// Solves for joint positions that bring the point `p_tip` (tip-frame

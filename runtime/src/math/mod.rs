@@ -2,6 +2,7 @@
 //! screw motions (the Karlsruhe paper §3.1) and velocity profiles. SI units, `f64`, nalgebra.
 
 pub(crate) mod buffers;
+pub(crate) mod dense;
 mod profile;
 mod screw;
 mod se3;
