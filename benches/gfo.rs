@@ -231,6 +231,14 @@ fn bench_set(c: &mut Criterion) {
             black_box(barrier.solve(black_box(&g.problem())).unwrap())
         })
     });
+    // Infeasible problems too: their verdict comes from the primal–dual path's
+    // certificate, after the barrier's start has found no interior point.
+    group.bench_function("min_normal Auto, all problems", |b| {
+        b.iter(|| {
+            let g = &all[next(all.len())];
+            black_box(barrier.solve(black_box(&g.problem())).ok())
+        })
+    });
     // The primal–dual path over the whole set, with and without joint-torque
     // limits: every problem's verdict, no allocation after the first solve.
     let torque: Vec<problem_set::Gfo> = set

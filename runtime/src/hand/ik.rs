@@ -112,7 +112,8 @@ pub enum IkTarget {
 }
 
 /// Solver settings. Defaults: 1e-10 m and 1e-10 rad, 500 iterations per start,
-/// initial damping 1e-3 of the largest diagonal entry of JᵀJ, orientation
+/// initial damping 1e-9 of the largest diagonal entry of JᵀJ (a warm start's
+/// first step is Gauss–Newton's; a rejected step grows it fourfold), orientation
 /// weighted by a 50 mm length (rad → m), 8 restarts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkOptions {
@@ -137,7 +138,7 @@ impl Default for IkOptions {
             tolerance_m: 1e-10,
             tolerance_rad: 1e-10,
             max_iterations: 500,
-            initial_damping: 1e-3,
+            initial_damping: 1e-9,
             orientation_length_m: 0.05,
             restarts: 8,
         }
