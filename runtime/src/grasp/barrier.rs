@@ -175,8 +175,6 @@ impl BarrierMinNormal {
         // Problem data in λ-space: the linear rows (torsion, normal bounds, joint
         // torques; f_n ≥ 0 only where no cone implies it), a_k · λ + c_k ≥ 0.
         build_rows(p, self.warm.facets, false, &mut self.rows);
-        self.a.resize(self.rows.len() * l, 0.0);
-        self.c.resize(self.rows.len(), 0.0);
         null_row_major(p, &mut self.null_rm);
         lambda_rows(
             p,

@@ -521,16 +521,18 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
 /// The λ-space form of the rows: `a_k · λ + c_k ≥ 0` with
 /// `a_k = h_k N_i` and `c_k = h_k f₀,i − g_k` (row k of `H N λ ≥ g − H f₀`).
 /// `null_rm` is N row-major (n × L, see [`null_row_major`]). Writes `a`
-/// row-major (rows × L) and `c`.
+/// row-major (rows × L) and `c`, sized here.
 pub(crate) fn lambda_rows(
     p: &GfoProblem<'_>,
     rows: &[Row],
     f0: &[f64],
     null_rm: &[f64],
-    a: &mut [f64],
-    c: &mut [f64],
+    a: &mut Vec<f64>,
+    c: &mut Vec<f64>,
 ) {
     let l = p.grip.null.ncols();
+    a.resize(rows.len() * l, 0.0);
+    c.resize(rows.len(), 0.0);
     for (k, (r, ck)) in rows.iter().zip(c.iter_mut()).enumerate() {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();

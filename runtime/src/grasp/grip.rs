@@ -166,10 +166,7 @@ impl GripMatrix {
         if squeeze_null_and_pinv(contacts, &self.g, &mut self.null, &mut self.pinv) {
             self.rank = 6;
         } else {
-            let (null, pinv, rank) = null_and_pinv(&self.g);
-            self.null = null;
-            self.pinv = pinv;
-            self.rank = rank;
+            self.set_eigen();
         }
     }
 
@@ -194,19 +191,23 @@ impl GripMatrix {
     /// as before, it allocates nothing.
     pub fn update_qr(&mut self, contacts: &[Contact]) {
         let n: usize = contacts.iter().map(|c| c.model.dof()).sum();
-        if self.g.ncols() != n {
-            self.g = DMatrix::zeros(6, n);
-        }
+        shaped(&mut self.g, 6, n);
         self.offsets.clear();
         fill_grip_map(contacts, &mut self.g, &mut self.offsets);
         if fast_null_and_pinv(&self.g, &mut self.null, &mut self.pinv) {
             self.rank = 6;
         } else {
-            let (null, pinv, rank) = null_and_pinv(&self.g);
-            self.null = null;
-            self.pinv = pinv;
-            self.rank = rank;
+            self.set_eigen();
         }
+    }
+
+    /// N, G⁺ and the rank of the G held, by the eigen path (the fast paths'
+    /// fallback where they cannot certify G).
+    fn set_eigen(&mut self) {
+        let (null, pinv, rank) = null_and_pinv(&self.g);
+        self.null = null;
+        self.pinv = pinv;
+        self.rank = rank;
     }
 
     /// Number of force components n.

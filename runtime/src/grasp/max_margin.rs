@@ -112,8 +112,6 @@ impl MaxMarginSolver {
         build_rows(p, self.facets, true, &mut self.rows);
         let l = p.grip.internal_dim();
         let m = self.rows.len();
-        self.a.resize(m * l, 0.0);
-        self.c.resize(m, 0.0);
         null_row_major(p, &mut self.null_rm);
         lambda_rows(
             p,

@@ -157,8 +157,6 @@ impl PrimalDualMinNormal {
         null_row_major(p, &mut self.null_rm);
         build_rows(p, 8, false, &mut self.rows);
         let m = self.rows.len();
-        self.la.resize(m * l, 0.0);
-        self.lc.resize(m, 0.0);
         lambda_rows(
             p,
             &self.rows,

@@ -228,9 +228,12 @@ impl Watch {
                     Some(i) => slips(i).then_some(*i),
                     None => (0..s.contacts.len()).find(slips),
                 };
-                atom(i.is_some(), held, || Held::Slip {
-                    contact: self.names[i.unwrap_or(0)].clone(),
-                })
+                match i {
+                    Some(i) => atom(true, held, || Held::Slip {
+                        contact: self.names[i].clone(),
+                    }),
+                    None => false,
+                }
             }
             Cond::Timeout(d) => atom(elapsed >= *d - 1e-12, held, || Held::Timeout {
                 duration_s: *d,

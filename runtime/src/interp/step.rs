@@ -437,12 +437,15 @@ impl Interpreter {
                     // No snapshot yet (the run's first step): the backend's next
                     // snapshot gets vectors of this one's size, made in this step.
                     backend.recycle(Sensors {
+                        t: sensed.t,
+                        object_pose: sensed.object_pose,
+                        object_twist: sensed.object_twist,
+                        env_wrench: sensed.env_wrench,
                         fixture_wrenches: Vec::with_capacity(sensed.fixture_wrenches.len()),
                         env_contacts: Vec::with_capacity(sensed.env_contacts.capacity()),
                         contacts: Vec::new(),
                         joints: Vec::new(),
                         probes: Vec::new(),
-                        ..sensed.clone()
                     });
                 }
                 self.sense_plan(&mut sensed);
