@@ -28,7 +28,12 @@
 //! otherwise the start is λ_c moved 98 % of the way to the pyramids' vertex.
 //!
 //! t grows ×30 per stage with a predictor step along the central
-//! path; λ, the Hessian and its Cholesky factor are fixed-size arrays of the const
+//! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
+//! ([`Path::polish`]) takes the constraints the barrier's multipliers name as
+//! active and solves their KKT conditions by Newton's method; its point is
+//! accepted only as a checked KKT point of the whole problem (so optimal), and
+//! otherwise the path goes on to ν/t ≤ 1e-8 Σ f_n. λ, the Hessian and its
+//! Cholesky factor are fixed-size arrays of the const
 //! dimension L ≤ 12 (up to six PF contacts). Buffers are sized on the first solve;
 //! afterwards a solve does not allocate. See `docs/math/grasp_forces.md`.
 
@@ -58,6 +63,23 @@ const MAX_NEWTON: usize = 60;
 const VERTEX_MARGIN: f64 = 0.01;
 /// Fraction of the way into the squeeze interval at which the barrier starts.
 const SQUEEZE_THETA: f64 = 0.05;
+/// Relative duality gap ν/t at which the path stops to try the active-set
+/// polish ([`Path::polish`]).
+const POLISH_GAP: f64 = 1e-1;
+/// A constraint is taken as active by the polish where its barrier multiplier
+/// estimate contributes at least this fraction of ‖c‖ to the gradient.
+const ACTIVE_RATIO: f64 = 0.2;
+/// Newton iterations of the polish at most, per active set.
+const POLISH_ITERS: usize = 8;
+/// Active sets the polish tries at most (each change adds a violated
+/// constraint or drops one with a negative multiplier).
+const POLISH_TRIES: usize = 3;
+/// Fraction of the way from the polished optimum back to the barrier's
+/// interior point at which the answer is taken (strictly inside every cone),
+/// at most.
+const POLISH_PULL: f64 = 1e-6;
+/// Σ f_n the pull back may add, relative to the optimum, at most.
+const POLISH_EXCESS: f64 = 1e-11;
 
 /// Why the fast path did not return an optimum.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,6 +133,9 @@ pub struct BarrierMinNormal {
     /// shrunk pyramids' vertex) or 3 (that LP infeasible: the Chebyshev centre
     /// and the pyramids' vertex).
     pub start_lps: usize,
+    /// Whether the last solve ended by the active-set polish (otherwise by
+    /// following the path to the final gap).
+    pub polished: bool,
 }
 
 impl Default for BarrierMinNormal {
@@ -150,6 +175,7 @@ impl BarrierMinNormal {
             objective: f64::NAN,
             newton_steps: 0,
             start_lps: 0,
+            polished: false,
         }
     }
 
@@ -211,6 +237,7 @@ impl BarrierMinNormal {
         self.trial_slack.resize(m, 0.0);
         self.cone_hess.resize(self.cones.len() * l * l, 0.0);
         self.start_lps = 0;
+        self.polished = false;
         let start_gap = match self.squeeze_start(l, cap) {
             Some(gap) => Some(gap),
             None => self.lp_start(p, l, cap)?,
@@ -236,6 +263,7 @@ impl BarrierMinNormal {
                 trial_slack: &mut self.trial_slack,
                 cone_hess: &mut self.cone_hess,
                 steps: 0,
+                polished: false,
             };
             let lam = &mut self.lambda;
             let r = match l {
@@ -254,6 +282,7 @@ impl BarrierMinNormal {
                 _ => Err(BarrierFailure::Capacity),
             };
             self.newton_steps = path.steps;
+            self.polished = path.polished;
             r?;
         }
         if l == 0 {
@@ -477,7 +506,10 @@ struct Path<'a> {
     /// Per cone, ∇²q = 2 (μ² n_n n_nᵀ − n_x n_xᵀ − n_y n_yᵀ) for the rows n of N
     /// at its block (q = μ² f_n² − f_x² − f_y², quadratic in λ).
     cone_hess: &'a mut [f64],
+    /// Newton steps so far (the polish's iterations included).
     steps: usize,
+    /// Whether the run ended by the polish.
+    polished: bool,
 }
 
 fn arr<const L: usize>(x: &[f64]) -> &[f64; L] {
@@ -522,6 +554,7 @@ impl Path<'_> {
         }
         let mut hess = [[0.0; L]; L];
         let mut t = t0;
+        let mut polish_tried = false;
         loop {
             let objv = self.obj0 + dotl(&obj, &lam);
             let last = nu / t <= GAP_REL * objv.abs() + abs_tol;
@@ -534,6 +567,15 @@ impl Path<'_> {
             )?;
             if last {
                 break;
+            }
+            if !polish_tried && nu / t <= POLISH_GAP * objv.abs() + abs_tol {
+                polish_tried = true;
+                if self.polish::<L>(&mut lam, &obj, t) {
+                    self.polished = true;
+                    break;
+                }
+                // f back at λ for the predictor (the polish evaluated it elsewhere).
+                self.eval_force::<L>(&lam);
             }
             self.predict::<L>(&mut lam, &obj, &hess, t, T_GROWTH);
             t *= T_GROWTH;
@@ -707,6 +749,393 @@ impl Path<'_> {
         // The last centring may stall at rounding level: accept it.
         Ok(())
     }
+
+    /// The active-set polish (docs/math/grasp_forces.md): from the point λ_b the
+    /// path has centred at relative gap ν/t ≤ [`POLISH_GAP`], the constraints whose
+    /// barrier multiplier estimates (1/(t q) for a cone's q = μ² f_n² − ‖f_t‖²,
+    /// 1/(t s) for a row's slack s) give at least [`ACTIVE_RATIO`] of ‖c‖ to the
+    /// gradient are taken as active, and Newton's method ([`Path::kkt_newton`])
+    /// solves the KKT conditions of the active set, `c = Σ y_j ∇g_j(λ)`,
+    /// `g_j(λ) = 0`, for λ and the multipliers y. The answer is accepted only if it
+    /// is a KKT point of the whole problem: every y_j ≥ 0, every cone on its upper
+    /// nappe (f_n > 0; there ∇q = 2 μ f_n ∇(μ f_n − ‖f_t‖), so these are the KKT
+    /// conditions of the convex problem and prove λ optimal), every other cone
+    /// and row satisfied. A multiplier below zero takes its constraint out of the
+    /// set, a violated constraint joins it, up to [`POLISH_TRIES`] sets. λ is then
+    /// moved back towards λ_b by θ ≤ [`POLISH_PULL`] with θ (c·λ_b − c·λ) ≤
+    /// [`POLISH_EXCESS`] |c·λ| — strictly inside every cone (μ f_n − ‖f_t‖ is
+    /// concave) and row, checked. Returns false (λ unchanged, f not) where any of
+    /// this fails: the caller follows the path on.
+    fn polish<const L: usize>(&mut self, lam: &mut [f64; L], obj: &[f64; L], t: f64) -> bool {
+        let cn = dotl(obj, obj).sqrt();
+        // Active constraints: (is a cone, index into cones or rows), ≤ L of them.
+        let mut act = [(false, 0usize); L];
+        let mut na = 0;
+        self.eval_force::<L>(lam);
+        for (j, &(off, mu)) in self.cones.iter().enumerate() {
+            let (q, g) = self.cone_q::<L>(off, mu);
+            if dotl(&g, &g).sqrt() >= ACTIVE_RATIO * cn * t * q {
+                if na == L {
+                    return false;
+                }
+                act[na] = (true, j);
+                na += 1;
+            }
+        }
+        for (k, ak) in self.a.chunks_exact(L).enumerate() {
+            let ak = arr::<L>(ak);
+            let s = dotl(ak, lam) + self.c[k];
+            if dotl(ak, ak).sqrt() >= ACTIVE_RATIO * cn * t * s {
+                if na == L {
+                    return false;
+                }
+                act[na] = (false, k);
+                na += 1;
+            }
+        }
+        for _ in 0..POLISH_TRIES {
+            if na == 0 {
+                return false;
+            }
+            // The multipliers' estimates at λ_b: 1/(t q), 1/(t s).
+            self.eval_force::<L>(lam);
+            let mut y = [0.0; L];
+            for (yi, &(is_cone, j)) in y.iter_mut().zip(&act[..na]) {
+                *yi = if is_cone {
+                    let (off, mu) = self.cones[j];
+                    1.0 / (t * self.cone_q::<L>(off, mu).0)
+                } else {
+                    1.0 / (t * (dotl(arr::<L>(&self.a[j * L..(j + 1) * L]), lam) + self.c[j]))
+                };
+            }
+            let mut x = *lam;
+            let mut grads = [[0.0; L]; L];
+            if !self.kkt_newton::<L>(&act[..na], &mut x, &mut y, &mut grads, obj, cn) {
+                return false;
+            }
+            // A KKT point of the whole problem? (Stationarity and the active
+            // constraints hold to rounding: kkt_newton converged, f is at x.)
+            let negative = (0..na).find(|&i| y[i] * dotl(&grads[i], &grads[i]).sqrt() < -1e-9 * cn);
+            if let Some(i) = negative {
+                act.copy_within(i + 1..na, i);
+                na -= 1;
+                continue;
+            }
+            let mut violated = None;
+            for (j, &(off, mu)) in self.cones.iter().enumerate() {
+                let u = mu * self.f[off + 2];
+                if u <= 0.0 {
+                    return false;
+                }
+                let qv = u * u - self.f[off] * self.f[off] - self.f[off + 1] * self.f[off + 1];
+                if qv <= 0.0 && !act[..na].contains(&(true, j)) {
+                    violated = Some((true, j));
+                    break;
+                }
+            }
+            if violated.is_none() {
+                violated = (0..self.c.len())
+                    .find(|&k| {
+                        dotl(arr::<L>(&self.a[k * L..(k + 1) * L]), &x) + self.c[k] <= 0.0
+                            && !act[..na].contains(&(false, k))
+                    })
+                    .map(|k| (false, k));
+            }
+            if let Some(v) = violated {
+                if na == L {
+                    return false;
+                }
+                act[na] = v;
+                na += 1;
+                continue;
+            }
+            // The optimum cannot lie above the interior point λ_b.
+            let (ox, ob) = (self.obj0 + dotl(obj, &x), self.obj0 + dotl(obj, lam));
+            if ox > ob + 1e-12 * ob.abs() {
+                return false;
+            }
+            let theta = if ob > ox {
+                (POLISH_EXCESS * ox.abs().max(f64::MIN_POSITIVE) / (ob - ox)).min(POLISH_PULL)
+            } else {
+                POLISH_PULL
+            };
+            let mut out = [0.0; L];
+            for q in 0..L {
+                out[q] = x[q] + theta * (lam[q] - x[q]);
+            }
+            if !self.strictly_feasible::<L>(&out) {
+                return false;
+            }
+            *lam = out;
+            return true;
+        }
+        false
+    }
+
+    /// Whether f₀ + N x is strictly inside every cone and row (f left at x).
+    fn strictly_feasible<const L: usize>(&mut self, x: &[f64; L]) -> bool {
+        self.eval_force::<L>(x);
+        self.cones.iter().all(|&(off, mu)| {
+            let u = mu * self.f[off + 2];
+            u > 0.0 && u * u - self.f[off] * self.f[off] - self.f[off + 1] * self.f[off + 1] > 0.0
+        }) && self
+            .a
+            .chunks_exact(L)
+            .zip(self.c)
+            .all(|(ak, ck)| dotl(arr::<L>(ak), x) + ck > 0.0)
+    }
+
+    /// Newton's method on the KKT conditions of the active set `act`:
+    /// `c = Σ y_i ∇g_i(x)`, `g_i(x) = 0`, from (x, y); true once both hold to
+    /// rounding (f left at x, the active gradients in `grads`), false if the
+    /// KKT matrix is singular or [`POLISH_ITERS`] steps do not get there.
+    #[allow(clippy::needless_range_loop)] // index form mirrors the algebra
+    fn kkt_newton<const L: usize>(
+        &mut self,
+        act: &[(bool, usize)],
+        x: &mut [f64; L],
+        y: &mut [f64; L],
+        grads: &mut [[f64; L]; L],
+        obj: &[f64; L],
+        cn: f64,
+    ) -> bool {
+        let na = act.len();
+        for _ in 0..=POLISH_ITERS {
+            self.eval_force::<L>(x);
+            let mut gv = [0.0; L];
+            let mut r1 = *obj;
+            let mut small = true;
+            for (i, &(is_cone, j)) in act.iter().enumerate() {
+                let (v, g, scale) = if is_cone {
+                    let (off, mu) = self.cones[j];
+                    let (v, g) = self.cone_q::<L>(off, mu);
+                    let u = mu * self.f[off + 2];
+                    (v, g, 2.0 * u * u - v)
+                } else {
+                    let ak = arr::<L>(&self.a[j * L..(j + 1) * L]);
+                    let s = dotl(ak, x) + self.c[j];
+                    let scale = dotl(ak, ak).sqrt() * (1.0 + dotl(x, x).sqrt()) + self.c[j].abs();
+                    (s, *ak, scale)
+                };
+                grads[i] = g;
+                gv[i] = v;
+                small &= v.abs() <= 1e-13 * scale;
+                for q in 0..L {
+                    r1[q] -= y[i] * g[q];
+                }
+            }
+            if small && dotl(&r1, &r1).sqrt() <= 1e-12 * cn {
+                return true;
+            }
+            self.steps += 1;
+            // W = ∇²(Lagrangian) = −Σ y_i ∇²q_i (rows are linear).
+            let mut w = [[0.0; L]; L];
+            for (i, &(is_cone, j)) in act.iter().enumerate() {
+                if is_cone {
+                    let hq = &self.cone_hess[j * L * L..(j + 1) * L * L];
+                    for r in 0..L {
+                        for q in 0..=r {
+                            w[r][q] -= y[i] * hq[r * L + q];
+                        }
+                    }
+                }
+            }
+            for r in 0..L {
+                for q in 0..r {
+                    w[q][r] = w[r][q];
+                }
+            }
+            let Some((dx, dy)) = kkt_step::<L>(grads, na, &w, &r1, &gv) else {
+                return false;
+            };
+            for q in 0..L {
+                x[q] += dx[q];
+            }
+            for i in 0..na {
+                y[i] += dy[i];
+            }
+        }
+        false
+    }
+
+    /// A cone's q = μ² f_n² − f_x² − f_y² at the current f and its gradient in λ.
+    fn cone_q<const L: usize>(&self, off: usize, mu: f64) -> (f64, [f64; L]) {
+        let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+        let u = mu * fnn;
+        let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
+        let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
+        let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+        let mut g = [0.0; L];
+        for r in 0..L {
+            g[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
+        }
+        (u * u - fx * fx - fy * fy, g)
+    }
+}
+
+/// One Newton step of the active set's KKT system by the null-space method:
+/// `W dx − Aᵀ dy = −r₁`, `A dx = −g` with A the `na` active gradients (rows of
+/// `grads`). Aᵀ = Q R (Gram–Schmidt), Z an orthonormal basis of the rest;
+/// `dx = Q p_y + Z p_z` with `Rᵀ p_y = −g` and `(Zᵀ W Z) p_z = −Zᵀ (r₁ + W Q p_y)`,
+/// then `R dy = Qᵀ (W dx + r₁)`. `None` where the active gradients are
+/// dependent or the reduced Hessian Zᵀ W Z is not positive definite (no strict
+/// local minimum on the active set: not a point to polish to).
+#[allow(clippy::needless_range_loop)] // index form mirrors the algebra
+fn kkt_step<const L: usize>(
+    grads: &[[f64; L]; L],
+    na: usize,
+    w: &[[f64; L]; L],
+    r1: &[f64; L],
+    g: &[f64; L],
+) -> Option<([f64; L], [f64; L])> {
+    // Q (rows q_i) and R from the active gradients.
+    let mut q = [[0.0; L]; L];
+    let mut r = [[0.0; L]; L];
+    for j in 0..na {
+        let mut v = grads[j];
+        let gn = dotl(&v, &v).sqrt();
+        for i in 0..j {
+            let rij = dotl(&q[i], &v);
+            r[i][j] = rij;
+            for k in 0..L {
+                v[k] -= rij * q[i][k];
+            }
+        }
+        let vn = dotl(&v, &v).sqrt();
+        if vn.is_nan() || vn <= 1e-10 * gn {
+            return None;
+        }
+        r[j][j] = vn;
+        for k in 0..L {
+            q[j][k] = v[k] / vn;
+        }
+    }
+    // Z: the unit vectors' largest residuals against Q (and the Z so far).
+    let nz = L - na;
+    for z in na..L {
+        let mut best = ([0.0; L], 0.0);
+        for e in 0..L {
+            let mut v = [0.0; L];
+            v[e] = 1.0;
+            for i in 0..z {
+                let c = q[i][e];
+                for k in 0..L {
+                    v[k] -= c * q[i][k];
+                }
+            }
+            let vn = dotl(&v, &v);
+            if vn > best.1 {
+                best = (v, vn);
+            }
+        }
+        if best.1.is_nan() || best.1 <= 1e-6 {
+            return None;
+        }
+        let vn = best.1.sqrt();
+        for k in 0..L {
+            q[z][k] = best.0[k] / vn;
+        }
+    }
+    // p_y and the range-space part of dx.
+    let mut py = [0.0; L];
+    for i in 0..na {
+        let mut s = -g[i];
+        for k in 0..i {
+            s -= r[k][i] * py[k];
+        }
+        py[i] = s / r[i][i];
+    }
+    let mut dx = [0.0; L];
+    for i in 0..na {
+        for k in 0..L {
+            dx[k] += py[i] * q[i][k];
+        }
+    }
+    if nz > 0 {
+        // Reduced system (Zᵀ W Z) p_z = −Zᵀ (r₁ + W x_Y), by Cholesky.
+        let wx = matvec::<L>(w, &dx);
+        let mut t = [0.0; L];
+        for k in 0..L {
+            t[k] = r1[k] + wx[k];
+        }
+        let mut wz = [[0.0; L]; L];
+        for a in 0..nz {
+            wz[a] = matvec::<L>(w, &q[na + a]);
+        }
+        let mut h = [[0.0; L]; L];
+        let mut rhs = [0.0; L];
+        for a in 0..nz {
+            rhs[a] = -dotl(&q[na + a], &t);
+            for b in 0..=a {
+                h[a][b] = dotl(&q[na + a], &wz[b]);
+            }
+        }
+        for j in 0..nz {
+            let mut d = h[j][j];
+            for k in 0..j {
+                d -= h[j][k] * h[j][k];
+            }
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            let d = d.sqrt();
+            h[j][j] = d;
+            for i in j + 1..nz {
+                let mut s = h[i][j];
+                for k in 0..j {
+                    s -= h[i][k] * h[j][k];
+                }
+                h[i][j] = s / d;
+            }
+        }
+        let mut pz = [0.0; L];
+        for i in 0..nz {
+            let mut s = rhs[i];
+            for k in 0..i {
+                s -= h[i][k] * pz[k];
+            }
+            pz[i] = s / h[i][i];
+        }
+        for i in (0..nz).rev() {
+            let mut s = pz[i];
+            for k in i + 1..nz {
+                s -= h[k][i] * pz[k];
+            }
+            pz[i] = s / h[i][i];
+        }
+        for a in 0..nz {
+            for k in 0..L {
+                dx[k] += pz[a] * q[na + a][k];
+            }
+        }
+    }
+    // dy from R dy = Qᵀ (W dx + r₁).
+    let wdx = matvec::<L>(w, &dx);
+    let mut u = [0.0; L];
+    for i in 0..na {
+        let mut s = 0.0;
+        for k in 0..L {
+            s += q[i][k] * (wdx[k] + r1[k]);
+        }
+        u[i] = s;
+    }
+    let mut dy = [0.0; L];
+    for i in (0..na).rev() {
+        let mut s = u[i];
+        for k in i + 1..na {
+            s -= r[i][k] * dy[k];
+        }
+        dy[i] = s / r[i][i];
+    }
+    Some((dx, dy))
+}
+
+fn matvec<const L: usize>(m: &[[f64; L]; L], v: &[f64; L]) -> [f64; L] {
+    let mut out = [0.0; L];
+    for (o, row) in out.iter_mut().zip(m) {
+        *o = dotl(row, v);
+    }
+    out
 }
 
 /// In-place Cholesky factor of the SPD matrix given by its lower triangle.

@@ -5,9 +5,9 @@
 
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::{
-    hooke_jeeves, max_margin_clarabel, ConstraintKind, ContactLimits, GfoError, GfoMethod,
-    GfoProblem, GfoSolution, GripMatrix, HookeJeevesSettings, MaxMarginSolver, MinNormalMethod,
-    MinNormalSolver, TorqueLimit,
+    hooke_jeeves, max_margin_clarabel, BarrierMinNormal, ConstraintKind, ContactLimits, GfoError,
+    GfoMethod, GfoProblem, GfoSolution, GripMatrix, HookeJeevesSettings, MaxMarginSolver,
+    MinNormalMethod, MinNormalSolver, TorqueLimit,
 };
 use crate::math::Wrench;
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -70,6 +70,37 @@ fn tripod_holding_a_weight_needs_w_over_mu() {
                 "{method:?} {c:?}"
             );
         }
+    }
+}
+
+/// The barrier's active-set polish (barrier.rs, docs/math/grasp_forces.md) on the
+/// same tripod: it ends the solve, at the closed form W/μ = 2 N to 1e-10
+/// relative (the KKT point itself, pulled back by at most 1e-11 relative), with
+/// every force strictly inside its cone and within 1e-9 N of its boundary (all
+/// three cones are active at the optimum), in fewer Newton steps than the
+/// path to its own gap of 1e-8 takes (about 20).
+#[test]
+fn barrier_polish_ends_at_the_tripods_closed_form() {
+    let contacts = tripod(0.03, 0.5);
+    let grip = GripMatrix::new(&contacts);
+    let lim = limits(3, 20.0);
+    let p = GfoProblem {
+        contacts: &contacts,
+        grip: &grip,
+        limits: &lim,
+        wrench: Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros()),
+    };
+    let mut b = BarrierMinNormal::new();
+    let obj = b.solve(&p).unwrap();
+    assert!(b.polished, "the polish did not end the solve");
+    assert!((obj - 2.0).abs() <= 1e-10 * 2.0, "{obj}");
+    assert!(b.newton_steps < 15, "{} Newton steps", b.newton_steps);
+    for (i, f) in b.force().chunks_exact(3).enumerate() {
+        let margin = 0.5 * f[2] - f[0].hypot(f[1]);
+        assert!(
+            margin > 0.0 && margin < 1e-9,
+            "contact {i}: margin {margin}"
+        );
     }
 }
 
