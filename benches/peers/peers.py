@@ -167,6 +167,15 @@ def main():
             elif a is not None:
                 diff = max(diff, abs(a - r) / max(abs(r), 1e-9))
         print(f"{name:42} {med * 1e6:8.1f} µs {p99 * 1e6:8.1f} µs {med / ref_median:8.1f} {diff:11.1e} {verdicts:10d}")
+    # The same medians over the feasible and the infeasible problems apart.
+    for verdict in (True, False):
+        idx = [i for i, p in enumerate(problems) if p["feasible"] == verdict]
+        ref = float(np.median([reference["times_s"][i] for i in idx]))
+        label = "feasible" if verdict else "infeasible"
+        print(f"{len(idx)} {label} problems")
+        for name, t, _ in rows:
+            med = float(np.median([t[i] for i in idx]))
+            print(f"  {name:40} {med * 1e6:8.1f} µs {med / ref:8.1f} × dexl")
 
 
 if __name__ == "__main__":
