@@ -48,10 +48,18 @@ fn grasp_size(contacts: &[Contact]) -> f64 {
 /// Whether the residual `r = G f + w` of a load `w` is within the equilibrium
 /// tolerances ([`EQUILIBRIUM_TOL`], [`POSITION_TOL_M`]).
 pub fn balanced(contacts: &[Contact], r: &Wrench, w: &Wrench) -> bool {
+    let (force, moment) = balanced_parts(contacts, r, w);
+    force && moment
+}
+
+/// [`balanced`] for the force and the moment of the residual apart.
+fn balanced_parts(contacts: &[Contact], r: &Wrench, w: &Wrench) -> (bool, bool) {
     let l = grasp_size(contacts);
     let load = w.force.norm().max(w.moment.norm() / l).max(1e-12);
-    r.force.norm() <= EQUILIBRIUM_TOL * load + 1e-12
-        && r.moment.norm() <= (EQUILIBRIUM_TOL * load + 1e-12) * l + POSITION_TOL_M * load
+    (
+        r.force.norm() <= EQUILIBRIUM_TOL * load + 1e-12,
+        r.moment.norm() <= (EQUILIBRIUM_TOL * load + 1e-12) * l + POSITION_TOL_M * load,
+    )
 }
 
 /// The contact forces of one step.
@@ -584,7 +592,8 @@ fn equilibrium(
     span: Span,
     reuse: Option<ForceSolution>,
 ) -> Result<ForceSolution, RunError> {
-    if !balanced(contacts, r, w) {
+    let (force_ok, moment_ok) = balanced_parts(contacts, r, w);
+    if !(force_ok && moment_ok) {
         let rank = GripMatrix::new_qr(contacts).rank;
         let frictionless = contacts
             .iter()
@@ -607,9 +616,24 @@ fn equilibrium(
         return Err(RunError::new(
                 RunCode::GraspEquilibrium,
                 format!(
-                    "the contacts cannot balance the object's load: {} N of force and {} N·mm of moment stay unbalanced (the load is {} N, {} N·mm; the grasp resists {rank} of 6 directions)",
-                    sig(r.force.norm()),
-                    sig(r.moment.norm() * 1e3),
+                    "the contacts cannot balance the object's load: {} (the load is {} N, {} N·mm; the grasp resists {rank} of 6 directions)",
+                    // A part within its tolerance is balanced: its residual is
+                    // rounding, not worth a figure.
+                    match (force_ok, moment_ok) {
+                        (false, false) => format!(
+                            "{} N of force and {} N·mm of moment stay unbalanced",
+                            sig(r.force.norm()),
+                            sig(r.moment.norm() * 1e3)
+                        ),
+                        (false, true) => format!(
+                            "{} N of force stays unbalanced (the moment balances)",
+                            sig(r.force.norm())
+                        ),
+                        _ => format!(
+                            "{} N·mm of moment stays unbalanced (the force balances)",
+                            sig(r.moment.norm() * 1e3)
+                        ),
+                    },
                     sig(w.force.norm()),
                     sig(w.moment.norm() * 1e3),
                 ),
