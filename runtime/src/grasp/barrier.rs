@@ -22,10 +22,15 @@
 //! the 8-facet pyramids (inscribed in the cones, the Karlsruhe paper §6.1)
 //! with every facet moved inwards by 1 % of the force scale, strictly interior
 //! and within a few percent of the optimum (gap estimate 0.1 Σ f_n). Only where
-//! that LP is infeasible is the Chebyshev centre λ_c of the pyramids
-//! ([`MaxMarginSolver`]) solved: it decides that no interior start exists
-//! ([`BarrierFailure::NoInteriorStart`], every infeasible problem), and
-//! otherwise the start is λ_c moved 98 % of the way to the pyramids' vertex.
+//! that LP is infeasible, one LP over the circumscribed pyramids (which contain
+//! the cones, the Karlsruhe paper §6.1): where it is infeasible too and its Farkas
+//! certificate checks ([`crate::grasp::certificate`]), the problem is proved
+//! infeasible ([`BarrierFailure::Infeasible`]). Otherwise the Chebyshev centre
+//! λ_c of the inscribed pyramids ([`MaxMarginSolver`]) is solved: it decides
+//! that no interior start exists ([`BarrierFailure::NoInteriorStart`], the
+//! infeasible problems the certificate left and those feasible only outside
+//! the pyramids), and otherwise the start is λ_c moved 98 % of the way to the
+//! pyramids' vertex.
 //!
 //! t grows ×30 per stage with a predictor step along the central
 //! path; λ, the Hessian and its Cholesky factor are fixed-size arrays of the const
@@ -33,12 +38,13 @@
 //! afterwards a solve does not allocate. See `docs/math/grasp_forces.md`.
 
 use crate::contact::ContactModel;
+use crate::grasp::certificate::OuterPyramids;
 use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoProblem,
     Row,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
-use crate::grasp::max_margin::MaxMarginSolver;
+use crate::grasp::max_margin::{infeasible, MaxMarginSolver};
 
 /// Centring-parameter growth per outer iteration.
 const T_GROWTH: f64 = 30.0;
@@ -67,6 +73,9 @@ pub enum BarrierFailure {
     /// The fast path cannot start: the pyramid LP has no strictly interior point
     /// (the exact cones may still be feasible: use the general solver).
     NoInteriorStart,
+    /// Proved infeasible: the LP over the circumscribed pyramids (valid for the
+    /// exact cones) is infeasible, by a Farkas certificate checked on its rows.
+    Infeasible,
     /// Newton's method lost strict feasibility or did not converge.
     Numerical,
     /// More than 12 internal-force dimensions (the fixed-size capacity).
@@ -77,6 +86,9 @@ pub enum BarrierFailure {
 #[derive(Debug, Clone)]
 pub struct BarrierMinNormal {
     warm: MaxMarginSolver,
+    /// Whether `warm` holds the rows of the last solve's problem.
+    warm_built: bool,
+    outer: OuterPyramids,
     f0: Vec<f64>,
     /// N row-major (n × L).
     null_rm: Vec<f64>,
@@ -108,8 +120,9 @@ pub struct BarrierMinNormal {
     /// Newton steps of the last solve.
     pub newton_steps: usize,
     /// Dense LPs the last solve's start needed: 0 (the squeeze start), 1 (the
-    /// shrunk pyramids' vertex) or 3 (that LP infeasible: the Chebyshev centre
-    /// and the pyramids' vertex).
+    /// shrunk pyramids' vertex), 2 (that LP infeasible, and the circumscribed
+    /// pyramids' LP too: [`BarrierFailure::Infeasible`]) or 4 (the Chebyshev
+    /// centre and the pyramids' vertex after those two).
     pub start_lps: usize,
 }
 
@@ -124,6 +137,8 @@ impl BarrierMinNormal {
     pub fn new() -> Self {
         Self {
             warm: MaxMarginSolver::new(8),
+            warm_built: false,
+            outer: OuterPyramids::new(),
             f0: Vec::new(),
             null_rm: Vec::new(),
             rows: Vec::new(),
@@ -165,6 +180,7 @@ impl BarrierMinNormal {
 
     /// Minimises Σ f_n; returns it.
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
+        self.warm_built = false;
         validate(p).map_err(BarrierFailure::Problem)?;
         particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
@@ -342,9 +358,11 @@ impl BarrierMinNormal {
 
     /// The start by LPs where the squeeze start has none: first the vertex of the
     /// 8-facet pyramids shrunk by [`VERTEX_MARGIN`] of the force scale (one LP);
-    /// where that LP is infeasible, the Chebyshev centre of the pyramids, which
-    /// also decides that there is no interior start at all, moved towards the
-    /// pyramids' vertex (two more LPs). Returns the gap estimate.
+    /// where that LP is infeasible, the circumscribed pyramids' LP, whose checked
+    /// certificate proves the problem infeasible; where it proves nothing, the
+    /// Chebyshev centre of the pyramids, which also decides that there is no
+    /// interior start at all, moved towards the pyramids' vertex (two more
+    /// LPs). Returns the gap estimate.
     fn lp_start(
         &mut self,
         p: &GfoProblem<'_>,
@@ -352,15 +370,20 @@ impl BarrierMinNormal {
         cap: f64,
     ) -> Result<Option<f64>, BarrierFailure> {
         self.warm.build(p).map_err(BarrierFailure::Problem)?;
+        self.warm_built = true;
         self.start_lps = 1;
         if let Some(gap) = self.shrunk_vertex_start(l, VERTEX_MARGIN * cap) {
             return Ok(Some(gap));
         }
-        self.start_lps = 3;
+        self.start_lps = 2;
+        if self.outer.certify(p, &self.warm, &self.obj) {
+            return Err(BarrierFailure::Infeasible);
+        }
+        self.start_lps = 4;
         // Capped so that the centre exists when the margin is unbounded.
         // (Without the infeasibility error, which would allocate its finger's
-        // name: the caller diagnoses.)
-        match self.warm.chebyshev(p, Some(cap)) {
+        // name: the caller diagnoses.) On the rows just built.
+        match self.warm.chebyshev_built(p, Some(cap)) {
             Ok(Ok(d)) if d > 0.0 => {}
             Ok(_) => return Err(BarrierFailure::NoInteriorStart),
             Err(GfoError::Infeasible { .. }) => return Err(BarrierFailure::NoInteriorStart),
@@ -369,6 +392,32 @@ impl BarrierMinNormal {
         self.lambda.clear();
         self.lambda.extend_from_slice(self.warm.lambda());
         Ok(self.pyramid_start(l))
+    }
+
+    /// The diagnosis of an infeasible `p` ([`GfoError::Infeasible`]: the finger
+    /// and constraint most violated at the Chebyshev point of the 8-facet
+    /// pyramid LP with d capped at 1 N, and by how much), solved in the kept
+    /// [`MaxMarginSolver`] (no new solver; its name is the only allocation). With
+    /// `last`, `p` is the problem of the last [`BarrierMinNormal::solve`], whose
+    /// rows the solver holds if its start reached the LPs; otherwise they are
+    /// built. A pyramid LP that is feasible after all is a solver error.
+    pub(crate) fn diagnose(&mut self, p: &GfoProblem<'_>, last: bool) -> GfoError {
+        let built = if last && self.warm_built {
+            Ok(())
+        } else {
+            self.warm.build(p)
+        };
+        self.warm_built = last && built.is_ok();
+        let r = built.and_then(|()| self.warm.chebyshev_built(p, Some(1.0)));
+        match r {
+            Err(e) => e,
+            Ok(Err((k, violation))) => infeasible(p, &self.warm.rows[k], violation),
+            Ok(Ok(d)) => GfoError::Solver {
+                status: format!(
+                    "clarabel reports infeasible but the pyramid LP has margin {d:.3e}"
+                ),
+            },
+        }
     }
 
     /// The vertex λ_v minimising Σ f_n over the 8-facet pyramids of the last

@@ -435,6 +435,33 @@ pub(crate) fn particular_checked(p: &GfoProblem<'_>, f0: &mut Vec<f64>) -> Resul
     Ok(())
 }
 
+/// A bound B on ‖λ‖ over the feasible set, from the normal bounds: with N
+/// orthonormal, ‖λ‖ = ‖N λ‖ = ‖f − f₀‖ ≤ ‖f₀‖ + Σ_i ‖f_i‖, and in its cone (and
+/// torsion range) a contact's force has ‖f_i‖ ≤ f_max √(1 + μ² + γ²) (μ = 0 for
+/// P, γ = 0 but for SF). ∞ when some f_max is. The infeasibility certificates
+/// of the primal–dual path and of the circumscribed-pyramid LP need it.
+pub(crate) fn lambda_bound(p: &GfoProblem<'_>, f0: &[f64]) -> f64 {
+    let f0_norm = f0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    f0_norm
+        + p.contacts
+            .iter()
+            .zip(p.limits)
+            .map(|(ct, lim)| {
+                let g = if ct.model == ContactModel::SF {
+                    ct.mu_torsion
+                } else {
+                    0.0
+                };
+                let mu = if ct.model == ContactModel::P {
+                    0.0
+                } else {
+                    ct.mu
+                };
+                lim.f_max * (1.0 + mu * mu + g * g).sqrt()
+            })
+            .sum::<f64>()
+}
+
 /// One row `h · f_i ≥ g` of `H f ≥ g`, acting on the components of one contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Row {

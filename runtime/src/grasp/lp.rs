@@ -21,6 +21,12 @@
 //! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`, or
 //! grown by [`DenseLp::reserve`]) and never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
 //! Bland's rule (which cannot cycle) after `BLAND_AFTER` pivots.
+//!
+//! An infeasible `A x ≤ b` is found as an unbounded ray of the dual in phase 2:
+//! y ≥ 0 with Aᵀy = 0 and bᵀy < 0, a Farkas certificate (0 = yᵀA x ≤ yᵀb < 0
+//! for any feasible x), kept for [`DenseLp::farkas`]. It is read off the
+//! tableau as the simplex found it, to rounding: a caller that relies on it
+//! checks it on its own data.
 
 /// Pivots with Dantzig's rule before switching to Bland's anti-cycling rule.
 const BLAND_AFTER: usize = 64;
@@ -116,6 +122,9 @@ pub struct DenseLp {
     sign: Vec<f64>,
     x: Vec<f64>,
     y: Vec<f64>,
+    /// The dual ray of the last `Infeasible` solve (m entries), if it is one.
+    ray: Vec<f64>,
+    has_ray: bool,
     m: usize,
     n: usize,
     /// Tableau rows kept up to date: n + 2 in phase 1, n + 1 in phase 2.
@@ -136,6 +145,8 @@ impl DenseLp {
             sign: vec![1.0; max_vars],
             x: vec![0.0; max_vars],
             y: vec![0.0; max_rows],
+            ray: vec![0.0; max_rows],
+            has_ray: false,
             m: 0,
             n: 0,
             active_rows: 0,
@@ -184,6 +195,7 @@ impl DenseLp {
         self.n = n;
         self.pivots = 0;
         self.objective = f64::NAN;
+        self.has_ray = false;
         self.x[..n].fill(0.0);
         self.y[..m].fill(0.0);
         let cols = m + n + 1;
@@ -219,7 +231,7 @@ impl DenseLp {
         self.active_rows = n + 2;
         match self.run(n + 1, m + n, 1.0) {
             Phase::Optimal => {}
-            Phase::Unbounded => return Ok(LpStatus::IterationLimit),
+            Phase::Unbounded(_) => return Ok(LpStatus::IterationLimit),
             Phase::Limit => return Ok(LpStatus::IterationLimit),
         }
         let c_scale = 1.0 + c.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
@@ -247,7 +259,8 @@ impl DenseLp {
         // Phase 2: minimise bᵀy over the y columns only.
         match self.run(n, m, cost_scale) {
             Phase::Optimal => {}
-            Phase::Unbounded => {
+            Phase::Unbounded(enter) => {
+                self.fill_ray(enter);
                 return Ok(LpStatus::Infeasible);
             }
             Phase::Limit => return Ok(LpStatus::IterationLimit),
@@ -264,6 +277,30 @@ impl DenseLp {
         }
         self.objective = c.iter().zip(&self.x[..n]).map(|(c, x)| c * x).sum();
         Ok(LpStatus::Optimal)
+    }
+
+    /// The dual ray along the unbounded column `enter` of phase 2: y_enter = 1,
+    /// each basic y column decreases at the rate of its tableau entry (so
+    /// Aᵀy = 0 and bᵀy = the column's reduced cost < 0), every other y stays 0.
+    /// Entries the ratio test treated as zero (≤ `PIVOT_TOL`) are clamped to 0.
+    /// No ray of y alone if a basic artificial (left at zero after phase 1)
+    /// moves along it.
+    fn fill_ray(&mut self, enter: usize) {
+        let (m, n) = (self.m, self.n);
+        let cols = m + n + 1;
+        let ray = &mut self.ray[..m];
+        ray.fill(0.0);
+        ray[enter] = 1.0;
+        for i in 0..n {
+            let t = self.tab[i * cols + enter];
+            let bj = self.basis[i];
+            if bj < m {
+                ray[bj] = (-t).max(0.0);
+            } else if t != 0.0 {
+                return;
+            }
+        }
+        self.has_ray = true;
     }
 
     /// Runs simplex pivots minimising the cost row `cost_row` over columns
@@ -309,7 +346,7 @@ impl DenseLp {
                 }
             }
             if leave == usize::MAX {
-                return Phase::Unbounded;
+                return Phase::Unbounded(enter);
             }
             self.pivot(leave, enter);
             self.pivots += 1;
@@ -354,6 +391,15 @@ impl DenseLp {
         &self.y[..self.m]
     }
 
+    /// After an `Infeasible` solve, the Farkas ray y ≥ 0 (one entry per row of
+    /// `A x ≤ b`) with Aᵀy = 0 and bᵀy < 0 up to rounding, as the simplex found
+    /// it; `None` after any other status, or when the unbounded column moved
+    /// a basic artificial as well (then no ray of y alone was read off).
+    /// Unchecked: verify it on the problem's own data before relying on it.
+    pub fn farkas(&self) -> Option<&[f64]> {
+        self.has_ray.then(|| &self.ray[..self.m])
+    }
+
     /// The optimal objective cᵀx (NaN unless the last status was `Optimal`).
     pub fn objective(&self) -> f64 {
         self.objective
@@ -367,7 +413,8 @@ impl DenseLp {
 
 enum Phase {
     Optimal,
-    Unbounded,
+    /// No leaving row for this entering column.
+    Unbounded(usize),
     Limit,
 }
 
@@ -449,8 +496,12 @@ mod tests {
             lp.solve(&[1.0, -1.0], &[-1.0, -1.0], &[1.0]),
             Ok(LpStatus::Infeasible)
         );
+        // Its Farkas ray: y = (1, 1) up to scale (y₁ − y₂ = 0, −y₁ − y₂ < 0).
+        let y = lp.farkas().expect("a ray");
+        assert!(y[0] > 0.0 && (y[0] - y[1]).abs() < 1e-15, "{y:?}");
         // max x s.t. −x ≤ 0: unbounded.
         assert_eq!(lp.solve(&[-1.0], &[0.0], &[1.0]), Ok(LpStatus::Unbounded));
+        assert!(lp.farkas().is_none());
     }
 
     #[test]
@@ -535,7 +586,17 @@ mod tests {
                         }
                     }
                     LpStatus::Infeasible => {
-                        prop_assert!(cs == S::Infeasible, "{cs:?}")
+                        prop_assert!(cs == S::Infeasible, "{cs:?}");
+                        // The ray: y ≥ 0, Aᵀy = 0 and bᵀy < 0 (to rounding).
+                        let y = lp.farkas().expect("a Farkas ray");
+                        prop_assert!(y.iter().all(|v| *v >= 0.0));
+                        let ysum: f64 = y.iter().sum();
+                        for i in 0..n {
+                            let aty: f64 = (0..b.len()).map(|j| a[j * n + i] * y[j]).sum();
+                            prop_assert!(aty.abs() <= 1e-9 * ysum, "{aty}");
+                        }
+                        let by: f64 = b.iter().zip(y).map(|(b, y)| b * y).sum();
+                        prop_assert!(by < -1e-9 * ysum, "{by}");
                     }
                     other => prop_assert!(false, "{other:?} (clarabel {cs:?})"),
                 }

@@ -156,6 +156,18 @@ impl MaxMarginSolver {
         d_cap: Option<f64>,
     ) -> Result<Result<f64, (usize, f64)>, GfoError> {
         self.build(p)?;
+        self.chebyshev_built(p, d_cap)
+    }
+
+    /// [`MaxMarginSolver::chebyshev`] on the rows of the last
+    /// [`MaxMarginSolver::build`], which must have been for `p` (the barrier
+    /// builds them for its start and solves this LP on them without building
+    /// them again).
+    pub(crate) fn chebyshev_built(
+        &mut self,
+        p: &GfoProblem<'_>,
+        d_cap: Option<f64>,
+    ) -> Result<Result<f64, (usize, f64)>, GfoError> {
         let l = p.grip.internal_dim();
         let m = self.rows.len();
         let nv = l + 1;

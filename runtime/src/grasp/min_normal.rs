@@ -9,8 +9,10 @@
 //! problem structure (contact models, which bounds exist, joint counts) is
 //! unchanged; the fast paths work in λ-space (f = G⁺(−w) + N λ): the primal–dual
 //! interior point ([`PrimalDualMinNormal`]) and the log barrier
-//! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the barrier and falls
-//! back to the primal–dual path when it cannot start or fails, then to clarabel; [`MinNormalMethod::PrimalDual`]
+//! ([`BarrierMinNormal`]). [`MinNormalMethod::Auto`] takes the barrier (whose
+//! start also proves most infeasible problems infeasible, by a checked
+//! certificate over the circumscribed pyramids) and falls back to the primal–dual
+//! path when it cannot start or fails, then to clarabel; [`MinNormalMethod::PrimalDual`]
 //! is the primal–dual path alone (an error where it gives no verified answer).
 //! Symbols: G, N, λ, μ, γ, τ = Jᵀ f.
 
@@ -21,7 +23,6 @@ use crate::grasp::gfo::{
     build_rows, particular_checked, validate, ConstraintKind, GfoError, GfoMethod, GfoProblem,
     GfoSolution, Row, SolveStatus,
 };
-use crate::grasp::max_margin::MaxMarginSolver;
 use crate::grasp::primal_dual::{PrimalDualFailure, PrimalDualMinNormal, PrimalDualOutcome};
 use clarabel::algebra::CscMatrix;
 use nalgebra::DVector;
@@ -30,13 +31,19 @@ use nalgebra::DVector;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MinNormalMethod {
     /// The λ-space barrier method (the default: over the problem set about
-    /// twice as fast as the primal–dual method, docs/performance.md); where it
-    /// cannot start or fails, the primal–dual method (an optimum or a checked
-    /// certificate of infeasibility), and clarabel where that gives neither.
+    /// twice as fast as the primal–dual method, docs/performance.md), whose
+    /// start says infeasible where the circumscribed pyramids' LP proves it (a
+    /// checked Farkas certificate); where it cannot start otherwise or fails,
+    /// the primal–dual method (an optimum or a checked certificate of
+    /// infeasibility), and clarabel where that gives neither.
     Auto,
     /// The λ-space primal–dual method only (errors if it gives no verified answer).
     PrimalDual,
-    /// The λ-space barrier method only (errors if it cannot start).
+    /// The λ-space barrier method only: infeasible where its start proves it
+    /// (the circumscribed pyramids' certificate), and also where it cannot
+    /// start, which is not a proof (the inscribed pyramids have no interior
+    /// point; the exact cones may still admit a force); other failures are
+    /// errors.
     Barrier,
     /// clarabel only.
     Clarabel,
@@ -127,7 +134,7 @@ impl MinNormalSolver {
     ) -> Result<(), GfoError> {
         validate(p)?;
         if self.method == MinNormalMethod::PrimalDual {
-            return match self.try_primal_dual(p, out)? {
+            return match self.try_primal_dual(p, out, false)? {
                 Ok(()) => Ok(()),
                 Err(e) => Err(GfoError::Solver {
                     status: format!("primal-dual: {e:?}"),
@@ -148,9 +155,11 @@ impl MinNormalSolver {
                     return Ok(());
                 }
                 Err(BarrierFailure::Problem(e)) => return Err(e),
+                // Proved (the circumscribed pyramids' checked certificate).
+                Err(BarrierFailure::Infeasible) => return Err(self.fast.diagnose(p, true)),
                 Err(e) if self.method == MinNormalMethod::Barrier => {
                     return Err(match e {
-                        BarrierFailure::NoInteriorStart => diagnose(p),
+                        BarrierFailure::NoInteriorStart => self.fast.diagnose(p, true),
                         _ => GfoError::Solver {
                             status: format!("barrier: {e:?}"),
                         },
@@ -160,11 +169,12 @@ impl MinNormalSolver {
             }
         }
         if self.method == MinNormalMethod::Auto {
-            // The barrier could not start (no interior point of the pyramids,
-            // every infeasible problem among them) or failed: the primal–dual
-            // path needs no interior start, and says infeasible only with a
-            // checked Farkas certificate; clarabel decides what it leaves open.
-            if self.try_primal_dual(p, out)?.is_ok() {
+            // The barrier could not start (no interior point of the pyramids:
+            // the infeasible problems its certificate left, and those feasible
+            // only outside the pyramids) or failed: the primal–dual path needs
+            // no interior start, and says infeasible only with a checked Farkas
+            // certificate; clarabel decides what it leaves open.
+            if self.try_primal_dual(p, out, true)?.is_ok() {
                 return Ok(());
             }
         }
@@ -174,11 +184,14 @@ impl MinNormalSolver {
 
     /// The primal–dual path: its optimum into `out`, or infeasible with the
     /// diagnosis (it says infeasible only with a checked Farkas certificate);
-    /// `Ok(Err(…))` when it failed without deciding.
+    /// `Ok(Err(…))` when it failed without deciding. `after_barrier`: the
+    /// barrier has just been run on `p` (its kept pyramid rows serve the
+    /// diagnosis).
     fn try_primal_dual(
         &mut self,
         p: &GfoProblem<'_>,
         out: &mut GfoSolution,
+        after_barrier: bool,
     ) -> Result<Result<(), PrimalDualFailure>, GfoError> {
         match self.pd.solve(p) {
             Ok(PrimalDualOutcome::Optimal(obj)) => {
@@ -192,7 +205,7 @@ impl MinNormalSolver {
                 );
                 Ok(Ok(()))
             }
-            Ok(PrimalDualOutcome::Infeasible) => Err(diagnose(p)),
+            Ok(PrimalDualOutcome::Infeasible) => Err(self.fast.diagnose(p, after_barrier)),
             Err(PrimalDualFailure::Problem(e)) => Err(e),
             Err(e) => Ok(Err(e)),
         }
@@ -314,7 +327,7 @@ impl MinNormalSolver {
                     SolveStatus::Optimal,
                 ))
             }
-            Status::Infeasible => Err(diagnose(p)),
+            Status::Infeasible => Err(self.fast.diagnose(p, false)),
             other => Err(other.gfo_error()),
         }
     }
@@ -334,17 +347,4 @@ fn equality_rows(p: &GfoProblem<'_>) -> (nalgebra::DMatrix<f64>, DVector<f64>) {
     idx.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
     let ur = nalgebra::DMatrix::from_fn(g.nrows(), p.grip.rank, |i, k| u[(i, idx[k])]);
     (ur.transpose() * g, ur.transpose() * w)
-}
-
-/// Names the constraint that stays most violated at the Chebyshev point of the
-/// 8-facet pyramid LP (used when the exact problem is infeasible; pyramids are
-/// inscribed, so an infeasible cone problem has an infeasible pyramid LP).
-fn diagnose(p: &GfoProblem<'_>) -> GfoError {
-    let mut mm = MaxMarginSolver::new(8);
-    match mm.solve_lambda(p, Some(1.0)) {
-        Err(e) => e,
-        Ok(d) => GfoError::Solver {
-            status: format!("clarabel reports infeasible but the pyramid LP has margin {d:.3e}"),
-        },
-    }
 }

@@ -2,6 +2,7 @@
 //! force closure and prehensility, grasp force optimisation (the Karlsruhe paper §5–6),
 //! Barkat's hyperstatic grasp (Barkat & Lallemand 1994) and Montana's contact stability (Montana §3–§6).
 
+mod certificate;
 mod conic;
 mod grip;
 mod interval_search;

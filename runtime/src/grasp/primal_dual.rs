@@ -18,7 +18,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::contact::ContactModel;
-use crate::grasp::gfo::{build_rows, lambda_rows, null_row_major, particular_checked};
+use crate::grasp::gfo::{
+    build_rows, lambda_bound, lambda_rows, null_row_major, particular_checked,
+};
 use crate::grasp::gfo::{GfoError, GfoProblem, Row};
 use crate::math::dense::{chol, chol_solve};
 
@@ -195,25 +197,7 @@ impl PrimalDualMinNormal {
             }
             let _ = q;
         }
-        // ‖λ‖ = ‖N λ‖ = ‖f − f₀‖ ≤ ‖f₀‖ + Σ_i ‖f_i‖, ‖f_i‖ ≤ f_max √(1 + μ² + γ²).
-        self.lambda_bound = norm(&self.f0)
-            + p.contacts
-                .iter()
-                .zip(p.limits)
-                .map(|(ct, lim)| {
-                    let g = if ct.model == ContactModel::SF {
-                        ct.mu_torsion
-                    } else {
-                        0.0
-                    };
-                    let mu = if ct.model == ContactModel::P {
-                        0.0
-                    } else {
-                        ct.mu
-                    };
-                    lim.f_max * (1.0 + mu * mu + g * g).sqrt()
-                })
-                .sum::<f64>();
+        self.lambda_bound = lambda_bound(p, &self.f0);
         self.c.clear();
         self.c.resize(l, 0.0);
         self.obj0 = 0.0;
