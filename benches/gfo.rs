@@ -8,6 +8,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexl_runtime::contact::{Contact, ContactModel};
+use dexl_runtime::grasp::barrier::BarrierFailure;
 use dexl_runtime::grasp::{
     BarrierMinNormal, ContactLimits, GfoProblem, GfoSolution, GripMatrix, MaxMarginSolver,
     MinNormalMethod, MinNormalSolver, TorqueLimit,
@@ -172,14 +173,23 @@ fn bench_set(c: &mut Criterion) {
     let worst = gaps.last().map_or(0.0, |g| g.0);
     let median = gaps.get(gaps.len() / 2).map_or(0.0, |g| g.0);
     let worst_stored = gaps.iter().map(|g| g.1).fold(0.0, f64::max);
+    let mut certifier = BarrierMinNormal::new();
+    let mut certified = 0;
     for (g, p) in all.iter().zip(&set.problems) {
+        let proved = certifier.solve(&g.problem()) == Err(BarrierFailure::Infeasible);
+        assert!(!(proved && p.feasible), "a feasible problem certified");
         if !p.feasible {
+            certified += usize::from(proved);
             assert!(
                 barrier.solve(&g.problem()).is_err(),
                 "an infeasible problem solved"
             );
         }
     }
+    eprintln!(
+        "min_normal barrier: {certified} of the {} infeasible problems proved infeasible by the circumscribed pyramids' LP (its checked certificate), the others by the primal-dual path's",
+        all.len() - feasible.len()
+    );
     // Issue 13: the same objective as clarabel to 1e-7 relative.
     assert!(
         worst <= 1e-7,
@@ -231,8 +241,9 @@ fn bench_set(c: &mut Criterion) {
             black_box(barrier.solve(black_box(&g.problem())).unwrap())
         })
     });
-    // Infeasible problems too: their verdict comes from the primal–dual path's
-    // certificate, after the barrier's start has found no interior point.
+    // Infeasible problems too: their verdict comes from the circumscribed
+    // pyramids' certificate in the barrier's start, or, where that LP is
+    // feasible, from the primal–dual path's.
     group.bench_function("min_normal Auto, all problems", |b| {
         b.iter(|| {
             let g = &all[next(all.len())];

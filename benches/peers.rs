@@ -1,6 +1,7 @@
 //! dexl's side of the peer comparison (docs/performance.md, `benches/peers/run.sh`):
 //! solves every problem of the GFO problem set with dexl's `min_normal` (the
-//! λ-space barrier with its clarabel fallback) and with dexl's clarabel kept and
+//! λ-space barrier, whose start proves most infeasible problems infeasible,
+//! with its primal–dual and clarabel fallbacks) and with dexl's clarabel kept and
 //! updated, `PASSES` times in order (never the same problem twice in a row),
 //! and writes each problem's median time and answer to `target/peers/dexl.json`
 //! for `benches/peers/peers.py`. It checks the answers against the set's
@@ -88,8 +89,28 @@ fn main() {
         "min_normal: {fallbacks} of {} problems fall back to clarabel",
         gfo.len()
     );
+    // How many infeasible problems the barrier's start proves infeasible by
+    // the circumscribed pyramids' certificate (the rest go to the primal–dual
+    // path's).
+    let mut barrier = dexl_runtime::grasp::BarrierMinNormal::new();
+    let infeasible = set.problems.iter().filter(|p| !p.feasible).count();
+    let certified = gfo
+        .iter()
+        .filter(|g| {
+            barrier.solve(&g.problem())
+                == Err(dexl_runtime::grasp::barrier::BarrierFailure::Infeasible)
+        })
+        .count();
+    eprintln!(
+        "min_normal: {certified} of the {infeasible} infeasible problems certified by the circumscribed pyramids' LP"
+    );
     let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/peers");
     std::fs::create_dir_all(&out).expect("target/peers");
-    let doc = serde_json::json!({ "passes": PASSES, "fallbacks": fallbacks, "methods": methods });
+    let doc = serde_json::json!({
+        "passes": PASSES,
+        "fallbacks": fallbacks,
+        "certified": certified,
+        "methods": methods
+    });
     std::fs::write(out.join("dexl.json"), doc.to_string()).expect("writes dexl.json");
 }

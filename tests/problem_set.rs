@@ -99,6 +99,59 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     eprintln!("primal-dual against clarabel: worst {worst:e}; {checked:?} (feasible, infeasible; with torque limits)");
 }
 
+/// Issue 13: `min_normal` Auto decides every infeasible problem of the set (with
+/// and without joint-torque limits) with the diagnosis it gave before the
+/// circumscribed pyramids' certificate (the 8-facet pyramid LP's Chebyshev point
+/// with d ≤ 1 N, solved afresh), and the barrier's certificate is given to
+/// infeasible problems only: a feasible problem is never certified.
+#[test]
+fn the_certificate_proves_only_infeasible_problems_and_auto_names_as_before() {
+    use dexl_runtime::grasp::barrier::BarrierFailure;
+    use dexl_runtime::grasp::{
+        BarrierMinNormal, MaxMarginSolver, MinNormalMethod, MinNormalSolver,
+    };
+    let set = problem_set::load();
+    let mut auto = MinNormalSolver::new(MinNormalMethod::Auto);
+    let mut clar = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    let mut barrier = BarrierMinNormal::new();
+    let mut counts = [[0usize; 2]; 2];
+    for (i, p) in set.problems.iter().enumerate() {
+        let mut g = problem_set::Gfo::of(p);
+        for torque in [false, true] {
+            if torque {
+                g.limits = problem_set::torque_limits(g.contacts.len());
+            }
+            let feasible = if torque {
+                clar.solve(&g.problem()).is_ok()
+            } else {
+                p.feasible
+            };
+            let certified = barrier.solve(&g.problem()) == Err(BarrierFailure::Infeasible);
+            assert!(
+                !(feasible && certified),
+                "problem {i} (torque limits {torque}): feasible, but certified infeasible"
+            );
+            if feasible {
+                continue;
+            }
+            counts[usize::from(torque)][usize::from(certified)] += 1;
+            let before = MaxMarginSolver::new(8)
+                .solve_lambda(&g.problem(), Some(1.0))
+                .expect_err("the pyramid LP of an infeasible problem");
+            assert_eq!(
+                auto.solve(&g.problem()).expect_err("infeasible"),
+                before,
+                "problem {i} (torque limits {torque})"
+            );
+        }
+    }
+    // Most infeasible problems are certified (402 of the 416 without torque limits).
+    assert!(counts.iter().all(|c| c[1] > 10 * c[0]), "{counts:?}");
+    eprintln!(
+        "infeasible problems (not certified, certified): {counts:?} (without, with torque limits)"
+    );
+}
+
 /// Issue 13: `GripMatrix::new` takes the squeeze path on every problem of the set
 /// (three PF contacts, never collinear) and its N spans the eigen path's ker G:
 /// the singular values of N_newᵀ N_eig are 1 to 1e-12, NᵀN = I, G N = 0,
