@@ -222,11 +222,10 @@ fn bench_set(c: &mut Criterion) {
         &mut auto_out,
     );
     eprintln!(
-        "min_normal Auto over the {} feasible problems: 0 allocations after one pass; barrier started by the squeeze on {}, by the shrunk-pyramid LP on {}, by the Chebyshev centre on {}, other paths on {}",
+        "min_normal Auto over the {} feasible problems: 0 allocations after one pass; barrier started by the squeeze on {}, by the pyramids' Chebyshev centre on {}, other paths on {}",
         feasible.len(),
         n[0],
         n[1],
-        n[3],
         n[2]
     );
     let mut group = c.benchmark_group("problem set");
@@ -329,12 +328,11 @@ fn bench_set(c: &mut Criterion) {
     );
     let n = start_counts(&mut auto_t, feasible_torque.iter().copied(), &mut auto_out);
     eprintln!(
-        "min_normal Auto + torque limits: the primal-dual verdict on all {} problems, off clarabel's objective (solved afresh) by {worst_t:.1e} (worst, relative) on the {} feasible ones, 0 allocations in a second pass; barrier started by the squeeze on {}, by the shrunk-pyramid LP on {}, by the Chebyshev centre on {}, other paths on {}",
+        "min_normal Auto + torque limits: the primal-dual verdict on all {} problems, off clarabel's objective (solved afresh) by {worst_t:.1e} (worst, relative) on the {} feasible ones, 0 allocations in a second pass; barrier started by the squeeze on {}, by the pyramids' Chebyshev centre on {}, other paths on {}",
         torque.len(),
         feasible_torque.len(),
         n[0],
         n[1],
-        n[3],
         n[2]
     );
     group.bench_function(
@@ -504,19 +502,18 @@ fn bench_set(c: &mut Criterion) {
 }
 
 /// How Auto's solves of `gs` went: [barrier started by the squeeze, by the
-/// shrunk-pyramid LP, another path (primal–dual or clarabel), barrier started
-/// by the Chebyshev centre].
+/// pyramids' Chebyshev centre, another path (primal–dual or clarabel)].
 fn start_counts<'a>(
     s: &mut MinNormalSolver,
     gs: impl Iterator<Item = &'a problem_set::Gfo>,
     out: &mut GfoSolution,
-) -> [usize; 4] {
-    let mut n = [0usize; 4];
+) -> [usize; 3] {
+    let mut n = [0usize; 3];
     for g in gs {
         if s.solve_into(&g.problem(), out).is_ok()
             && out.method == dexl_runtime::grasp::GfoMethod::MinNormalBarrier
         {
-            n[s.barrier().start_lps.min(3)] += 1;
+            n[s.barrier().start_lps.min(1)] += 1;
         } else {
             n[2] += 1;
         }

@@ -18,19 +18,19 @@
 //! quadratic, and each row is a half-line in s; λ₀ is 5 % of the way into the
 //! interval they leave, with the first gap estimated as Σ f_n(λ₀). Where N d
 //! is not inside every cone or the interval is empty (about a fifth of the
-//! problem set), one dense LP ([`DenseLp`]): the vertex minimising Σ f_n over
-//! the 8-facet pyramids (inscribed in the cones, the Karlsruhe paper §6.1)
-//! with every facet moved inwards by 1 % of the force scale, strictly interior
-//! and within a few percent of the optimum (gap estimate 0.1 Σ f_n). Only where
-//! that LP is infeasible, one LP over the circumscribed pyramids (which contain
-//! the cones, the Karlsruhe paper §6.1): where it is infeasible too and its Farkas
-//! certificate checks ([`crate::grasp::certificate`]), the problem is proved
-//! infeasible ([`BarrierFailure::Infeasible`]). Otherwise the Chebyshev centre
-//! λ_c of the inscribed pyramids ([`MaxMarginSolver`]) is solved: it decides
-//! that no interior start exists ([`BarrierFailure::NoInteriorStart`], the
-//! infeasible problems the certificate left and those feasible only outside
-//! the pyramids), and otherwise the start is λ_c moved 98 % of the way to the
-//! pyramids' vertex.
+//! problem set), one dense LP ([`MaxMarginSolver`]): the Chebyshev centre λ_c
+//! of the 8-facet pyramids (inscribed in the cones, the Karlsruhe paper §6.1)
+//! with its margin d capped at 1 N, strictly inside every pyramid and row,
+//! the first gap estimated as Σ f_n(λ_c). Where the pyramids have no interior
+//! point (d ≤ 0), that LP is the one the diagnosis of an infeasible problem
+//! solves (the constraint violated most at λ_c, kept for
+//! [`BarrierMinNormal::diagnose`]), and one LP over the circumscribed pyramids
+//! (which contain the cones) decides: where it is infeasible too and its
+//! Farkas certificate checks ([`crate::grasp::certificate`]), the problem is
+//! proved infeasible ([`BarrierFailure::Infeasible`]); otherwise there is no
+//! interior start ([`BarrierFailure::NoInteriorStart`]: the infeasible
+//! problems the certificate leaves and those feasible only outside the
+//! pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
 //! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
@@ -48,7 +48,6 @@ use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoProblem,
     Row,
 };
-use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::max_margin::{infeasible, MaxMarginSolver};
 
 /// Centring-parameter growth per outer iteration.
@@ -59,14 +58,12 @@ const GAP_REL: f64 = 1e-8;
 const INNER_TOL: f64 = 1.0;
 /// Newton-decrement² / 2 at which the final centring stops.
 const FINAL_TOL: f64 = 1e-3;
-/// Fraction of the way from the pyramid-optimal vertex to the Chebyshev centre
-/// at which the barrier starts.
-const START_THETA: f64 = 0.02;
 /// Newton iterations per centring at most.
 const MAX_NEWTON: usize = 60;
-/// Margin by which the pyramids' facets are moved inwards for the one-LP start,
-/// as a fraction of the force scale (N).
-const VERTEX_MARGIN: f64 = 0.01;
+/// The cap on the margin d (N) of the Chebyshev LP that starts the barrier
+/// where the squeeze cannot, and names the violated constraint where the
+/// pyramids have no interior point (the diagnosis).
+const DIAGNOSIS_CAP: f64 = 1.0;
 /// Fraction of the way into the squeeze interval at which the barrier starts.
 const SQUEEZE_THETA: f64 = 0.05;
 /// Relative duality gap ν/t at which the path stops to try the active-set
@@ -110,6 +107,10 @@ pub struct BarrierMinNormal {
     warm: MaxMarginSolver,
     /// Whether `warm` holds the rows of the last solve's problem.
     warm_built: bool,
+    /// The diagnosis's Chebyshev LP (d ≤ [`DIAGNOSIS_CAP`]) as the last solve's
+    /// start solved it on `warm`'s rows, where it found the pyramids without an
+    /// interior point: (the row violated most, by how much).
+    diagnosis: Option<(usize, f64)>,
     outer: OuterPyramids,
     f0: Vec<f64>,
     /// N row-major (n × L).
@@ -133,18 +134,13 @@ pub struct BarrierMinNormal {
     trial_slack: Vec<f64>,
     /// Per cone, the constant Hessian of its quadratic in λ (L × L).
     cone_hess: Vec<f64>,
-    lp: DenseLp,
-    lp_a: Vec<f64>,
-    lp_b: Vec<f64>,
-    lp_c: Vec<f64>,
     /// Σ f_n at the last solution.
     pub objective: f64,
     /// Newton steps of the last solve.
     pub newton_steps: usize,
     /// Dense LPs the last solve's start needed: 0 (the squeeze start), 1 (the
-    /// shrunk pyramids' vertex), 2 (that LP infeasible, and the circumscribed
-    /// pyramids' LP too: [`BarrierFailure::Infeasible`]) or 4 (the Chebyshev
-    /// centre and the pyramids' vertex after those two).
+    /// pyramids' Chebyshev centre) or 2 (the pyramids without an interior
+    /// point, and the circumscribed pyramids' LP).
     pub start_lps: usize,
     /// Whether the last solve ended by the active-set polish (otherwise by
     /// following the path to the final gap).
@@ -163,6 +159,7 @@ impl BarrierMinNormal {
         Self {
             warm: MaxMarginSolver::new(8),
             warm_built: false,
+            diagnosis: None,
             outer: OuterPyramids::new(),
             f0: Vec::new(),
             null_rm: Vec::new(),
@@ -183,10 +180,6 @@ impl BarrierMinNormal {
             slack: Vec::new(),
             trial_slack: Vec::new(),
             cone_hess: Vec::new(),
-            lp: DenseLp::new(0, 0),
-            lp_a: Vec::new(),
-            lp_b: Vec::new(),
-            lp_c: Vec::new(),
             objective: f64::NAN,
             newton_steps: 0,
             start_lps: 0,
@@ -207,6 +200,7 @@ impl BarrierMinNormal {
     /// Minimises Σ f_n; returns it.
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
         self.warm_built = false;
+        self.diagnosis = None;
         validate(p).map_err(BarrierFailure::Problem)?;
         particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
@@ -256,7 +250,7 @@ impl BarrierMinNormal {
         self.polished = false;
         let start_gap = match self.squeeze_start(l, cap) {
             Some(gap) => Some(gap),
-            None => self.lp_start(p, l, cap)?,
+            None => self.lp_start(p, l)?,
         };
         self.newton_steps = 0;
 
@@ -385,42 +379,38 @@ impl BarrierMinNormal {
         (lo.is_finite() && lo < hi).then_some((lo, hi))
     }
 
-    /// The start by LPs where the squeeze start has none: first the vertex of the
-    /// 8-facet pyramids shrunk by [`VERTEX_MARGIN`] of the force scale (one LP);
-    /// where that LP is infeasible, the circumscribed pyramids' LP, whose checked
-    /// certificate proves the problem infeasible; where it proves nothing, the
-    /// Chebyshev centre of the pyramids, which also decides that there is no
-    /// interior start at all, moved towards the pyramids' vertex (two more
-    /// LPs). Returns the gap estimate.
-    fn lp_start(
-        &mut self,
-        p: &GfoProblem<'_>,
-        l: usize,
-        cap: f64,
-    ) -> Result<Option<f64>, BarrierFailure> {
+    /// The start by LPs where the squeeze start has none: the Chebyshev centre
+    /// λ_c of the 8-facet pyramids with d ≤ [`DIAGNOSIS_CAP`] (one LP), strictly
+    /// inside every pyramid and row by d > 0, the gap estimated as Σ f_n(λ_c).
+    /// Where the pyramids have no interior point, that LP is the diagnosis's
+    /// (kept for [`BarrierMinNormal::diagnose`]) and the circumscribed pyramids'
+    /// LP decides: its checked certificate proves the problem infeasible;
+    /// otherwise there is no interior start. Returns the gap estimate.
+    fn lp_start(&mut self, p: &GfoProblem<'_>, l: usize) -> Result<Option<f64>, BarrierFailure> {
         self.warm.build(p).map_err(BarrierFailure::Problem)?;
         self.warm_built = true;
         self.start_lps = 1;
-        if let Some(gap) = self.shrunk_vertex_start(l, VERTEX_MARGIN * cap) {
-            return Ok(Some(gap));
+        // The Chebyshev LP with d ≤ 1 N, the diagnosis's own: the pyramids'
+        // centre where they have an interior point, else the diagnosis.
+        match self.warm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
+            Ok(Ok(d)) if d > 0.0 => {
+                self.lambda.clear();
+                self.lambda.extend_from_slice(self.warm.lambda());
+                if self.strictly_inside(l) {
+                    let obj = self.obj0 + dot(&self.obj, &self.lambda);
+                    return Ok(Some(obj.abs()));
+                }
+                return Err(BarrierFailure::NoInteriorStart);
+            }
+            Ok(Ok(_)) => {}
+            Ok(Err(kv)) => self.diagnosis = Some(kv),
+            Err(e) => return Err(BarrierFailure::Problem(e)),
         }
         self.start_lps = 2;
         if self.outer.certify(p, &self.warm, &self.obj) {
             return Err(BarrierFailure::Infeasible);
         }
-        self.start_lps = 4;
-        // Capped so that the centre exists when the margin is unbounded.
-        // (Without the infeasibility error, which would allocate its finger's
-        // name: the caller diagnoses.) On the rows just built.
-        match self.warm.chebyshev_built(p, Some(cap)) {
-            Ok(Ok(d)) if d > 0.0 => {}
-            Ok(_) => return Err(BarrierFailure::NoInteriorStart),
-            Err(GfoError::Infeasible { .. }) => return Err(BarrierFailure::NoInteriorStart),
-            Err(e) => return Err(BarrierFailure::Problem(e)),
-        }
-        self.lambda.clear();
-        self.lambda.extend_from_slice(self.warm.lambda());
-        Ok(self.pyramid_start(l))
+        Err(BarrierFailure::NoInteriorStart)
     }
 
     /// The diagnosis of an infeasible `p` ([`GfoError::Infeasible`]: the finger
@@ -431,13 +421,16 @@ impl BarrierMinNormal {
     /// rows the solver holds if its start reached the LPs; otherwise they are
     /// built. A pyramid LP that is feasible after all is a solver error.
     pub(crate) fn diagnose(&mut self, p: &GfoProblem<'_>, last: bool) -> GfoError {
+        if let (true, Some((k, violation))) = (last, self.diagnosis) {
+            return infeasible(p, &self.warm.rows[k], violation);
+        }
         let built = if last && self.warm_built {
             Ok(())
         } else {
             self.warm.build(p)
         };
         self.warm_built = last && built.is_ok();
-        let r = built.and_then(|()| self.warm.chebyshev_built(p, Some(1.0)));
+        let r = built.and_then(|()| self.warm.chebyshev_built(p, Some(DIAGNOSIS_CAP)));
         match r {
             Err(e) => e,
             Ok(Err((k, violation))) => infeasible(p, &self.warm.rows[k], violation),
@@ -447,68 +440,6 @@ impl BarrierMinNormal {
                 ),
             },
         }
-    }
-
-    /// The vertex λ_v minimising Σ f_n over the 8-facet pyramids of the last
-    /// [`MaxMarginSolver::build`], every facet moved inwards by `margin` (N, in
-    /// λ-space: a_k · λ + c_k ≥ margin ‖a_k‖), into `lp.x()`; false if that LP
-    /// has no optimum.
-    fn pyramid_vertex(&mut self, l: usize, margin: f64) -> bool {
-        let w = &self.warm;
-        self.lp_a.clear();
-        self.lp_b.clear();
-        for k in 0..w.rows.len() {
-            let norm = w.norms[k];
-            if norm > 0.0 {
-                self.lp_a
-                    .extend(w.a[k * l..(k + 1) * l].iter().map(|v| -v / norm));
-                self.lp_b.push(w.c[k] / norm - margin);
-            }
-        }
-        self.lp_c.clear();
-        self.lp_c.extend(self.obj.iter().map(|v| -v));
-        if self.lp.capacity().0 < self.lp_b.len() || self.lp.capacity().1 < l {
-            self.lp = DenseLp::new(self.lp_b.len(), l);
-        }
-        matches!(
-            self.lp.solve(&self.lp_a, &self.lp_b, &self.lp_c),
-            Ok(LpStatus::Optimal)
-        )
-    }
-
-    /// One LP: the vertex of the pyramids shrunk by `margin` (strictly inside
-    /// every pyramid, hence every cone, and within a few percent of the cone
-    /// optimum). Returns the gap estimate, or `None` if that LP has no optimum
-    /// or its vertex is not strictly inside every row.
-    fn shrunk_vertex_start(&mut self, l: usize, margin: f64) -> Option<f64> {
-        if l == 0 || !self.pyramid_vertex(l, margin) {
-            return None;
-        }
-        self.lambda.copy_from_slice(self.lp.x());
-        if !self.strictly_inside(l) {
-            return None;
-        }
-        let obj = self.obj0 + dot(&self.obj, &self.lambda);
-        Some(0.1 * obj.abs())
-    }
-
-    /// Moves the start from the Chebyshev centre λ_c towards the vertex λ_v that
-    /// minimises Σ f_n over the same inscribed pyramids (a second dense LP):
-    /// λ₀ = λ_v + θ (λ_c − λ_v), strictly interior by convexity, with Σ f_n within
-    /// about 1 − cos(π/8) ≈ 8 % of the cone optimum. Returns the gap estimate for
-    /// the first centring parameter, or `None` (start stays at λ_c).
-    fn pyramid_start(&mut self, l: usize) -> Option<f64> {
-        if !self.pyramid_vertex(l, 0.0) {
-            return None;
-        }
-        let obj_c = self.obj0 + dot(&self.obj, &self.lambda);
-        let obj_v = self.obj0 - self.lp.objective();
-        let theta = START_THETA;
-        for q in 0..l {
-            self.lambda[q] = self.lp.x()[q] + theta * (self.lambda[q] - self.lp.x()[q]);
-        }
-        let obj0 = obj_v + theta * (obj_c - obj_v);
-        Some(0.1 * obj0.abs())
     }
 
     /// Whether f₀ + N λ is strictly inside every cone and row (f left at it).
@@ -521,12 +452,13 @@ impl BarrierMinNormal {
             let (fx, fy) = (self.f[off], self.f[off + 1]);
             u > 0.0 && u * u - fx * fx - fy * fy > 0.0
         });
+        // (Without internal forces, l = 0, a row holds by its constant alone.)
         cones
             && self
-                .a
-                .chunks_exact(l)
-                .zip(&self.c)
-                .all(|(ak, ck)| dot(ak, &self.lambda) + ck > 0.0)
+                .c
+                .iter()
+                .enumerate()
+                .all(|(k, ck)| dot(&self.a[k * l..(k + 1) * l], &self.lambda) + ck > 0.0)
     }
 }
 
