@@ -167,7 +167,10 @@ struct Residual {
     j: DMatrix<f64>,
     pos: f64,
     rot: f64,
+    /// The chain at `kq`, of the finger [`IkWorkspace`]'s key names.
     k: FingerKinematics,
+    /// The joint positions `k` was computed at (empty: none yet).
+    kq: DVector<f64>,
 }
 
 impl Residual {
@@ -183,10 +186,12 @@ impl Residual {
                 origins: Vec::new(),
                 tip: Pose::identity(),
             },
+            kq: DVector::zeros(0),
         }
     }
 
-    /// The residual at `q`, written into `self` (its buffers reused).
+    /// The residual at `q`, written into `self` (its buffers reused): one
+    /// forward-kinematics pass, then [`Residual::of_kept_chain`].
     fn compute(
         &mut self,
         finger: &FingerModel,
@@ -196,6 +201,20 @@ impl Residual {
         opts: &IkOptions,
     ) {
         chain_into(finger, q, &mut self.k);
+        sized(&mut self.kq, q.len());
+        self.kq.copy_from(q);
+        self.of_kept_chain(finger, p_tip, target, opts);
+    }
+
+    /// The residual and its Jacobian from the chain already in `self.k` (no
+    /// forward-kinematics pass): what [`Residual::compute`] gives at `self.kq`.
+    fn of_kept_chain(
+        &mut self,
+        finger: &FingerModel,
+        p_tip: &Vector3<f64>,
+        target: &IkTarget,
+        opts: &IkOptions,
+    ) {
         let k = &self.k;
         let x = k.tip_point(p_tip);
         match target {
@@ -244,6 +263,62 @@ impl Residual {
             }
         }
     }
+}
+
+/// The finger whose chains a workspace keeps, as the bits of every number its
+/// forward kinematics reads besides q, in this order: the base, then per joint its
+/// kind (0 revolute, 1 prismatic), axis and offset, then the tip offset (not the
+/// limits, the radius or the inertias, which the chain ignores); a pose as its
+/// translation, then its quaternion's coordinates. A kept chain is reused only
+/// for a finger equal to it bit for bit, so another finger, or the same finger
+/// changed, computes its chain afresh.
+#[derive(Debug, Clone, Default)]
+struct ChainKey(Vec<u64>);
+
+impl ChainKey {
+    /// Feeds the key's numbers of `finger` to `f`, a slice at a time.
+    fn walk(finger: &FingerModel, mut f: impl FnMut(&[f64]) -> bool) -> bool {
+        let pose = |p: &Pose, f: &mut dyn FnMut(&[f64]) -> bool| {
+            f(p.translation.vector.as_slice()) && f(p.rotation.coords.as_slice())
+        };
+        pose(&finger.base, &mut f)
+            && finger.joints.iter().all(|j| {
+                let kind = match j.kind {
+                    JointKind::Revolute => 0.0,
+                    JointKind::Prismatic => 1.0,
+                };
+                f(&[kind]) && f(j.axis.as_slice()) && pose(&j.offset, &mut f)
+            })
+            && pose(&finger.tip.offset, &mut f)
+    }
+
+    fn matches(&self, finger: &FingerModel) -> bool {
+        let mut rest = self.0.as_slice();
+        Self::walk(finger, |xs| {
+            if rest.len() < xs.len() {
+                return false;
+            }
+            let (head, tail) = rest.split_at(xs.len());
+            rest = tail;
+            head.iter().zip(xs).all(|(a, b)| *a == b.to_bits())
+        }) && rest.is_empty()
+    }
+
+    fn record(&mut self, finger: &FingerModel) {
+        self.0.clear();
+        Self::walk(finger, |xs| {
+            self.0.extend(xs.iter().map(|x| x.to_bits()));
+            true
+        });
+    }
+}
+
+/// `a` and `b` of one length and equal bit for bit (−0 ≠ +0).
+fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 fn converged(r: &Residual, opts: &IkOptions) -> bool {
@@ -302,9 +377,20 @@ fn halton_start(finger: &FingerModel, k: usize) -> DVector<f64> {
 }
 
 /// The buffers of the inverse kinematics, kept by a caller that solves every step
-/// (the projection of the fingers onto the contact constraint): a warm-started
-/// solve allocates nothing once they are sized, and leaves its solution here, q
-/// and the finger's kinematics at q ([`IkWorkspace::q`], [`IkWorkspace::kinematics`]).
+/// (the projection of the fingers onto the contact constraint, one workspace per
+/// finger): a warm-started solve allocates nothing once they are sized, and leaves
+/// its solution here, q and the finger's kinematics at q ([`IkWorkspace::q`],
+/// [`IkWorkspace::kinematics`]).
+///
+/// The workspace owns that chain and keeps it for the next solve: a solve whose
+/// start, once clamped into the limits, equals the q of the kept chain bit for
+/// bit, for a finger equal bit for bit to the one it was computed for (base,
+/// joints' kinds, axes and offsets, tip offset), takes its first residual and
+/// Jacobian from the kept chain instead of a forward-kinematics pass. Anything
+/// else (another q, another or a changed finger) computes it afresh; the target
+/// and the point `p_tip` never enter the chain, only the residual, which is
+/// always recomputed. Callers read the chain ([`IkWorkspace::kinematics`]) or copy
+/// it ([`IkWorkspace::copy_kinematics_into`]); none can change it.
 #[derive(Debug, Clone)]
 pub struct IkWorkspace {
     q: DVector<f64>,
@@ -319,6 +405,10 @@ pub struct IkWorkspace {
     active: Vec<bool>,
     r: Residual,
     r_new: Residual,
+    /// The finger of the chains in `r` and `r_new`.
+    key: ChainKey,
+    /// Forward-kinematics passes so far.
+    passes: u64,
 }
 
 impl Default for IkWorkspace {
@@ -341,6 +431,8 @@ impl IkWorkspace {
             active: Vec::new(),
             r: Residual::empty(),
             r_new: Residual::empty(),
+            key: ChainKey::default(),
+            passes: 0,
         }
     }
 
@@ -355,10 +447,17 @@ impl IkWorkspace {
         &self.r.k
     }
 
-    /// Swaps the kinematics at [`IkWorkspace::q`] with `k` (the caller keeps them;
-    /// the workspace keeps `k`'s vectors for the next solve).
-    pub fn swap_kinematics(&mut self, k: &mut FingerKinematics) {
-        std::mem::swap(&mut self.r.k, k);
+    /// Copies the kinematics at [`IkWorkspace::q`] into `k`, reusing its vectors
+    /// (no allocation once they are sized); the workspace keeps its own for the
+    /// next solve's warm start.
+    pub fn copy_kinematics_into(&self, k: &mut FingerKinematics) {
+        k.copy_from(&self.r.k);
+    }
+
+    /// The forward-kinematics passes of every solve in this workspace so far (one
+    /// per residual evaluated, less those taken from the kept chain).
+    pub fn forward_kinematics_passes(&self) -> u64 {
+        self.passes
     }
 }
 
@@ -384,9 +483,21 @@ fn lm(
         active,
         r,
         r_new,
+        key,
+        passes,
     } = ws;
     project(finger, q, limits);
-    r.compute(finger, q, p_tip, target, opts);
+    // The kept chain, when it is this finger's at this q (see `IkWorkspace`).
+    let same_finger = key.matches(finger);
+    if !same_finger {
+        key.record(finger);
+    }
+    if same_finger && same_bits(&r.kq, q) {
+        r.of_kept_chain(finger, p_tip, target, opts);
+    } else {
+        r.compute(finger, q, p_tip, target, opts);
+        *passes += 1;
+    }
     let mut cost = r.e.norm_squared();
     let mut mu = -1.0;
     let mut it = 0;
@@ -450,6 +561,7 @@ fn lm(
             *q_new += &*dq;
             project(finger, q_new, limits);
             r_new.compute(finger, q_new, p_tip, target, opts);
+            *passes += 1;
             let c_new = r_new.e.norm_squared();
             if c_new < cost {
                 // The step q_new − q, in dq (no longer needed).
@@ -1021,5 +1133,201 @@ mod tests {
             let dr: UnitQuaternion<f64> = got.rotation.inverse() * target.rotation;
             assert!(dr.angle() < 1e-9);
         }
+    }
+
+    /// Bits of a vector, for bit-for-bit comparisons.
+    fn bits(v: &DVector<f64>) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Bits of a chain: every link, axis, origin and the tip.
+    fn chain_bits(k: &FingerKinematics) -> Vec<u64> {
+        let pose = |p: &Pose| {
+            p.translation
+                .vector
+                .iter()
+                .chain(p.rotation.coords.iter())
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        };
+        let mut out = Vec::new();
+        for l in &k.links {
+            out.extend(pose(l));
+        }
+        for v in k.axes.iter().chain(&k.origins) {
+            out.extend(v.iter().map(|x| x.to_bits()));
+        }
+        out.extend(pose(&k.tip));
+        out
+    }
+
+    /// One solve in `ws` and the same solve in a fresh workspace: the same result
+    /// bit for bit (q, iterations, errors, the kinematics at q, or the same error).
+    /// Returns the forward-kinematics passes `ws` spent on it.
+    fn same_as_fresh(
+        ws: &mut IkWorkspace,
+        f: &FingerModel,
+        target: &IkTarget,
+        p: &Vector3<f64>,
+        q0: &DVector<f64>,
+    ) -> u64 {
+        let opts = IkOptions::default();
+        let before = ws.forward_kinematics_passes();
+        let kept = solve_in(ws, f, target, p, q0, &opts);
+        let mut fresh_ws = IkWorkspace::new();
+        let fresh = solve_in(&mut fresh_ws, f, target, p, q0, &opts);
+        match (&kept, &fresh) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!(a.iterations, b.iterations);
+                assert_eq!(a.position_error_m.to_bits(), b.position_error_m.to_bits());
+                assert_eq!(
+                    a.orientation_error_rad.to_bits(),
+                    b.orientation_error_rad.to_bits()
+                );
+            }
+            (a, b) => assert_eq!(a, b),
+        }
+        assert_eq!(bits(ws.q()), bits(fresh_ws.q()));
+        assert_eq!(
+            chain_bits(ws.kinematics()),
+            chain_bits(fresh_ws.kinematics())
+        );
+        // The kept chain is the forward kinematics at the kept q.
+        let fk = forward_kinematics(f, ws.q()).unwrap();
+        assert_eq!(chain_bits(ws.kinematics()), chain_bits(&fk));
+        ws.forward_kinematics_passes() - before
+    }
+
+    #[test]
+    fn a_warm_start_from_the_kept_chain_equals_a_fresh_solve_bit_for_bit() {
+        // Karlsruhe f1 tracking a target moving 2 µm a step (the rolling projection's
+        // case), each solve from the last solution: bit for bit a fresh workspace's
+        // solve, and one forward-kinematics pass fewer (the start's, from the chain
+        // kept). Also with a point off the tip centre and with a pose target
+        // (6-R chain), whose residual the kept chain gives too.
+        let hand = HandModel::karlsruhe();
+        let f = &hand.fingers()[0];
+        let mut ws = IkWorkspace::new();
+        let q_star = DVector::from_vec(vec![0.1, 0.3, 0.9]);
+        let p = Vector3::new(0.002, 0.0, 0.001);
+        let start = tip_at(f, &q_star, &p);
+        let mut q = q_star.clone();
+        let mut fresh_passes = 0;
+        let mut kept_passes = 0;
+        for k in 0..50 {
+            let x = start + Vector3::new(2e-6, -1e-6, 1.5e-6) * k as f64;
+            let target = IkTarget::Position(x);
+            kept_passes += same_as_fresh(&mut ws, f, &target, &p, &q);
+            let mut w = IkWorkspace::new();
+            solve_in(&mut w, f, &target, &p, &q, &IkOptions::default()).unwrap();
+            fresh_passes += w.forward_kinematics_passes();
+            q = ws.q().clone();
+        }
+        // The first solve starts from a q no chain was kept for.
+        assert_eq!(kept_passes, fresh_passes - 49);
+        // The same q with another point p_tip: the chain is reused, the residual not.
+        let x = tip_at(f, &q, &Vector3::zeros()) + Vector3::new(1e-5, 0.0, 0.0);
+        let passes = same_as_fresh(&mut ws, f, &IkTarget::Position(x), &Vector3::zeros(), &q);
+        assert!(passes >= 1);
+        // A pose target on a 6-R chain (axes z, y, y, x, y, x), moving 2 µm and
+        // 1 µrad a step.
+        let lim = JointLimits::degrees(-170.0, 170.0);
+        let t = |x: f64| Pose::translation(x, 0.0, 0.0);
+        let arm = FingerModel::new("arm", Pose::identity())
+            .joint(Joint::revolute(Vector3::z(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.05), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.04), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), t(0.03), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), Pose::identity(), lim, 1.0))
+            .tip(0.005, t(0.01));
+        let hand = HandModel::new("arm", vec![arm]).unwrap();
+        let f = &hand.fingers()[0];
+        let mut q = DVector::from_vec(vec![0.1, 0.2, -0.3, 0.4, 0.5, -0.6]);
+        let start = forward_kinematics(f, &q).unwrap().tip;
+        let mut ws = IkWorkspace::new();
+        for k in 1..10 {
+            let d = k as f64;
+            let target = Pose::translation(2e-6 * d, 0.0, -1e-6 * d)
+                * start
+                * Pose::from_parts(
+                    nalgebra::Translation3::identity(),
+                    UnitQuaternion::from_scaled_axis(Vector3::new(1e-6 * d, 0.0, 0.0)),
+                );
+            same_as_fresh(&mut ws, f, &IkTarget::Pose(target), &Vector3::zeros(), &q);
+            q = ws.q().clone();
+        }
+    }
+
+    #[test]
+    fn the_kept_chain_is_not_reused_for_another_q_finger_or_a_changed_finger() {
+        let hand = HandModel::karlsruhe();
+        let (f1, f2) = (&hand.fingers()[0], &hand.fingers()[1]);
+        let mut ws = IkWorkspace::new();
+        let q = DVector::from_vec(vec![0.1, 0.3, 0.9]);
+        let x1 = tip_at(f1, &q, &Vector3::zeros()) + Vector3::new(1e-4, 0.0, 0.0);
+        same_as_fresh(&mut ws, f1, &IkTarget::Position(x1), &Vector3::zeros(), &q);
+        let q1 = ws.q().clone();
+        // Another finger from the very q the chain was kept at: its own chain.
+        let x2 = tip_at(f2, &q1, &Vector3::zeros()) + Vector3::new(0.0, 1e-4, 0.0);
+        same_as_fresh(&mut ws, f2, &IkTarget::Position(x2), &Vector3::zeros(), &q1);
+        let q2 = ws.q().clone();
+        // The same finger changed (a link offset 1 mm longer), from the kept q.
+        let mut g = f2.clone();
+        g.joints[2].offset.translation.vector.x += 1e-3;
+        same_as_fresh(&mut ws, &g, &IkTarget::Position(x2), &Vector3::zeros(), &q2);
+        let q3 = ws.q().clone();
+        // A finger that differs only in the sign of a zero.
+        let mut g0 = g.clone();
+        g0.base.translation.vector.x = 0.0;
+        let mut g1 = g0.clone();
+        g1.base.translation.vector.x = -0.0;
+        same_as_fresh(
+            &mut ws,
+            &g0,
+            &IkTarget::Position(x2),
+            &Vector3::zeros(),
+            &q3,
+        );
+        let q3 = ws.q().clone();
+        same_as_fresh(
+            &mut ws,
+            &g1,
+            &IkTarget::Position(x2),
+            &Vector3::zeros(),
+            &q3,
+        );
+        // Another q (one joint moved by one ulp).
+        let mut q4 = ws.q().clone();
+        q4[1] = f64::from_bits(q4[1].to_bits() + 1);
+        same_as_fresh(
+            &mut ws,
+            &g1,
+            &IkTarget::Position(x2),
+            &Vector3::zeros(),
+            &q4,
+        );
+        // A start outside the limits, clamped before the chain is looked up.
+        let mut q5 = ws.q().clone();
+        q5[1] = g1.joints[1].limits.hi + 0.5;
+        same_as_fresh(
+            &mut ws,
+            &g1,
+            &IkTarget::Position(x2),
+            &Vector3::zeros(),
+            &q5,
+        );
+        // A failed solve (out of reach, then limits off) and a solve after it.
+        let far = Point3::new(0.0, 0.0, -1.0);
+        let q6 = ws.q().clone();
+        same_as_fresh(
+            &mut ws,
+            f1,
+            &IkTarget::Position(far),
+            &Vector3::zeros(),
+            &q6,
+        );
+        let q7 = ws.q().clone();
+        same_as_fresh(&mut ws, f1, &IkTarget::Position(x1), &Vector3::zeros(), &q7);
     }
 }

@@ -33,6 +33,15 @@ impl FingerKinematics {
     pub fn tip_point(&self, p_tip: &Vector3<f64>) -> Point3<f64> {
         self.tip * Point3::from(*p_tip)
     }
+
+    /// Becomes a copy of `other`, its vectors reused (no allocation once they
+    /// are long enough).
+    pub fn copy_from(&mut self, other: &FingerKinematics) {
+        self.links.clone_from(&other.links);
+        self.axes.clone_from(&other.axes);
+        self.origins.clone_from(&other.origins);
+        self.tip = other.tip;
+    }
 }
 
 /// The motion of one joint: rotation by `q` about `axis` or translation `q·axis`.

@@ -607,14 +607,15 @@ impl HandState {
     }
 
     /// Sets the joint positions of finger `i` to an inverse-kinematics solution and
-    /// takes its kinematics from the solve (computed at exactly that q, so bit for
+    /// copies its kinematics from the solve (computed at exactly that q, so bit for
     /// bit what [`HandState::set_q`] would compute): no second forward-kinematics
-    /// pass, and no allocation once the vectors are sized.
+    /// pass, and no allocation once the vectors are sized. The workspace keeps its
+    /// own chain, the next solve's warm start.
     pub fn set_q_solved(
         &mut self,
         model: &HandModel,
         i: usize,
-        ik: &mut crate::hand::IkWorkspace,
+        ik: &crate::hand::IkWorkspace,
     ) -> Result<(), HandError> {
         let f = model.finger(i)?;
         f.check_q(ik.q(), "joint positions")?;
@@ -623,7 +624,7 @@ impl HandState {
         } else {
             self.q[i] = ik.q().clone();
         }
-        ik.swap_kinematics(&mut self.kinematics[i]);
+        ik.copy_kinematics_into(&mut self.kinematics[i]);
         Ok(())
     }
 

@@ -106,8 +106,9 @@ pub(super) struct HandRuntime {
     pub(super) model: HandModel,
     pub(super) name: String,
     pub(super) state: HandState,
-    /// The inverse kinematics' buffers, kept from step to step.
-    pub(super) ik: IkWorkspace,
+    /// The inverse kinematics' buffers, one per finger, kept from step to step:
+    /// each keeps its finger's last solution and chain, the next step's warm start.
+    pub(super) ik: Vec<IkWorkspace>,
 }
 
 pub(super) fn ik_error(e: IkError, span: Span, fm: &crate::hand::FingerModel) -> RunError {
@@ -167,11 +168,12 @@ impl Interpreter {
                     .set_q(&model, fi, home)
                     .map_err(|e| hand_error(e, ph.span))?;
             }
+            let ik = model.fingers().iter().map(|_| IkWorkspace::new()).collect();
             self.hands[hi] = Some(HandRuntime {
                 model,
                 name: ph.name.clone(),
                 state,
-                ik: IkWorkspace::new(),
+                ik,
             });
         }
         Ok(hi)
@@ -758,8 +760,9 @@ pub(super) fn project_fingers(
         };
         let fm = &hr.model.fingers()[fi];
         let target = p_w + n_out * c.tip_radius;
+        let ik = &mut hr.ik[fi];
         solve_ik_in(
-            &mut hr.ik,
+            ik,
             fm,
             &IkTarget::Position(target.into()),
             &Vector3::zeros(),
@@ -770,19 +773,19 @@ pub(super) fn project_fingers(
         let qd = &mut hr.state.qd[fi];
         match step {
             // (q_new − q) / h, in place.
-            Some(h) if h > 0.0 && qd.len() == hr.ik.q().len() => {
-                qd.copy_from(hr.ik.q());
+            Some(h) if h > 0.0 && qd.len() == ik.q().len() => {
+                qd.copy_from(ik.q());
                 *qd -= &hr.state.q[fi];
                 *qd /= h;
             }
-            Some(h) if h > 0.0 => *qd = (hr.ik.q() - &hr.state.q[fi]) / h,
-            _ => *qd = DVector::zeros(hr.ik.q().len()),
+            Some(h) if h > 0.0 => *qd = (ik.q() - &hr.state.q[fi]) / h,
+            _ => *qd = DVector::zeros(ik.q().len()),
         }
-        // The step's one forward-kinematics pass for this finger, the solve's last
-        // iterate: the rolling contacts, the torque maps and the trace read it
-        // until the next projection.
+        // The finger's kinematics from the solve's last iterate (no pass of their
+        // own): the rolling contacts, the torque maps and the trace read them until
+        // the next projection, whose solve starts from the chain `ik` kept.
         hr.state
-            .set_q_solved(&hr.model, fi, &mut hr.ik)
+            .set_q_solved(&hr.model, fi, ik)
             .map_err(|e| hand_error(e, span))?;
         let kin = &hr.state.kinematics[fi];
         let centre = kin.tip.translation.vector;
