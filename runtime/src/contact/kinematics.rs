@@ -186,7 +186,11 @@ pub fn r_psi(psi: f64) -> Matrix2<f64> {
 
 /// The object's Gauss-frame axes expressed in L_f: diag(R_ψ, −1) (symmetric, involutive).
 pub fn r_psi3(psi: f64) -> Matrix3<f64> {
-    let (s, c) = psi.sin_cos();
+    r_psi3_sc(psi.sin_cos())
+}
+
+/// [`r_psi3`] from `(sin ψ, cos ψ)`.
+pub(crate) fn r_psi3_sc((s, c): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, -s, -c, 0.0, 0.0, 0.0, -1.0)
 }
 

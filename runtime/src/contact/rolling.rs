@@ -34,7 +34,8 @@
 use nalgebra::{Matrix3, Point3, Vector2, Vector3};
 
 use super::kinematics::{
-    geo, montana_rates_r, project, r_psi3, wrap_angle, ContactError, ContactRates, ContactState,
+    geo, montana_rates_r, project, r_psi3, r_psi3_sc, wrap_angle, ContactError, ContactRates,
+    ContactState,
 };
 use crate::geometry::Surface;
 use crate::math::{hat, Pose, ScrewMotion, Twist};
@@ -144,6 +145,11 @@ impl FingerMotion {
     /// y_Lf = −x_o sin ψ − y_o cos ψ).
     pub fn slip_at(&self, psi: f64) -> Vector2<f64> {
         let (sn, cs) = psi.sin_cos();
+        self.slip_at_sc(sn, cs)
+    }
+
+    /// [`FingerMotion::slip_at`] from `(sin ψ, cos ψ)`, for a caller that has them.
+    fn slip_at_sc(&self, sn: f64, cs: f64) -> Vector2<f64> {
         let u = self.slide_o;
         self.slip - Vector2::new(u.x * cs - u.y * sn, -u.x * sn - u.y * cs)
     }
@@ -248,14 +254,16 @@ fn rolling_rates(
 ) -> Result<ContactRates, ContactError> {
     let gf = finger.tip.geometry(&s.eta_f).map_err(geo)?;
     let go = finger.object.geometry(&s.eta_o).map_err(geo)?;
-    let (rates, _) = rolling_rates_at(finger, s, &gf, &go, obj, true)?;
+    let (rates, _) = rolling_rates_at(finger, s.psi.sin_cos(), &gf, &go, obj, true)?;
     Ok(rates)
 }
 
-/// Rates (if `with_rates`) and the tip twist from evaluated local geometries.
+/// Rates (if `with_rates`) and the tip twist from evaluated local geometries at
+/// a state whose ψ has `(sn, cs) = ψ.sin_cos()`, evaluated once by the caller for
+/// each use of ψ.
 fn rolling_rates_at(
     finger: &Finger<'_>,
-    s: &ContactState,
+    (sn, cs): (f64, f64),
     gf: &crate::geometry::LocalGeometry,
     go: &crate::geometry::LocalGeometry,
     obj: &ObjectAt,
@@ -264,7 +272,6 @@ fn rolling_rates_at(
     let twist = &obj.twist;
     // R_Lf = R_o F_o diag(R_ψ, −1), column by column.
     let ro_fo = obj.rot * go.frame;
-    let (sn, cs) = s.psi.sin_cos();
     let (xo, yo) = (ro_fo.column(0), ro_fo.column(1));
     let r_lf = Matrix3::from_columns(&[xo * cs - yo * sn, -(xo * sn) - yo * cs, -ro_fo.column(2)]);
     let coupled = matches!(finger.motion.tip, TipConstraint::Coupled(_));
@@ -273,7 +280,7 @@ fn rolling_rates_at(
         let pc = obj.rot * go.point + obj.origin;
         // Object material point at the contact, and the tip's (object minus slip).
         let v_obj_c = twist.point_velocity(&(pc - obj.origin));
-        let slip = finger.motion.slip_at(s.psi);
+        let slip = finger.motion.slip_at_sc(sn, cs);
         let slip3 = Vector3::new(slip.x, slip.y, 0.0);
         let v_tip_c = v_obj_c - r_lf * slip3;
         // r = tip origin − contact point = −R_tip c_f = −R_Lf (F_fᵀ c_f).
@@ -304,7 +311,7 @@ fn rolling_rates_at(
     let rates = if with_rates {
         // Montana's (v, ω): the tip's twist relative to the object, in L_f.
         let w_m = r_lf.transpose() * (w_tip - twist.angular);
-        let v_m = -finger.motion.slip_at(s.psi);
+        let v_m = -finger.motion.slip_at_sc(sn, cs);
         let r2 = nalgebra::Matrix2::new(cs, -sn, -sn, -cs);
         montana_rates_r(gf, go, &r2, &v_m, &w_m)?
     } else {
@@ -381,11 +388,12 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
             // Projection: rebuild the tip frame from the contact at t + h.
             let gf = f.tip.geometry(&next.eta_f).map_err(geo)?;
             let go = f.object.geometry(&next.eta_o).map_err(geo)?;
-            let r_lf = o1.rot * go.frame * r_psi3(next.psi);
+            let sc = next.psi.sin_cos();
+            let r_lf = o1.rot * go.frame * r_psi3_sc(sc);
             let rt = r_lf * gf.frame.transpose();
             let point = o1.rot * go.point + o1.origin;
             let pt = point - rt * gf.point;
-            let (_, tip_twist) = rolling_rates_at(f, &next, &gf, &go, &o1, false)?;
+            let (_, tip_twist) = rolling_rates_at(f, sc, &gf, &go, &o1, false)?;
             let tip_point = pt + rt * gf.point;
             Ok(FingerStep {
                 state: next,

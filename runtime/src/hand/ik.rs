@@ -471,20 +471,8 @@ fn lm(
     opts: &IkOptions,
     limits: bool,
 ) -> usize {
-    let n = finger.dof();
     let IkWorkspace {
-        q,
-        q_new,
-        dq,
-        g,
-        rhs,
-        jtj,
-        a,
-        active,
-        r,
-        r_new,
-        key,
-        passes,
+        q, r, key, passes, ..
     } = ws;
     project(finger, q, limits);
     // The kept chain, when it is this finger's at this q (see `IkWorkspace`).
@@ -498,6 +486,45 @@ fn lm(
         r.compute(finger, q, p_tip, target, opts);
         *passes += 1;
     }
+    // J's shape is the same at every iterate: the common 3 × 3 (a point on a
+    // three-joint finger) as constants, so that its loops are unrolled; the
+    // arithmetic is the same either way.
+    let shape = r.j.shape();
+    if shape == (3, 3) {
+        lm_iterations(ws, finger, target, p_tip, opts, limits, 3, 3)
+    } else {
+        lm_iterations(ws, finger, target, p_tip, opts, limits, shape.0, shape.1)
+    }
+}
+
+/// The iterations of [`lm`] from the residual in `ws.r`, J `rows × cols`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lm_iterations(
+    ws: &mut IkWorkspace,
+    finger: &FingerModel,
+    target: &IkTarget,
+    p_tip: &Vector3<f64>,
+    opts: &IkOptions,
+    limits: bool,
+    rows: usize,
+    cols: usize,
+) -> usize {
+    let n = cols;
+    let IkWorkspace {
+        q,
+        q_new,
+        dq,
+        g,
+        rhs,
+        jtj,
+        a,
+        active,
+        r,
+        r_new,
+        passes,
+        ..
+    } = ws;
     let mut cost = r.e.norm_squared();
     let mut mu = -1.0;
     let mut it = 0;
@@ -505,8 +532,6 @@ fn lm(
         it += 1;
         // g = Jᵀe and JᵀJ by columns of J (n is a finger's few joints: plain
         // loops over the kept storage, no matrix temporaries).
-        let rows = r.j.nrows();
-        let cols = r.j.ncols();
         let jm = r.j.as_slice();
         let col = |i: usize| &jm[i * rows..(i + 1) * rows];
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(u, v)| u * v).sum::<f64>();
