@@ -17,6 +17,7 @@ pub use kinematics::{
 };
 pub use model::{frame_from_normal, ConeRow, Contact, ContactModel, PyramidRows};
 pub use rolling::{
-    fingertip_pose, relative_twist, rk4_relative_step, rk4_rolling_step, AtRest, DrivenFinger,
-    Finger, FingerMotion, FingerStep, ScrewTrajectory, TipConstraint, Trajectory, DOMAIN_TOL,
+    fingertip_pose, relative_twist, rk4_relative_step, rk4_rolling_step, rk4_rolling_step_kept,
+    AtRest, DrivenFinger, Finger, FingerMotion, FingerStep, KeptGeometry, ScrewTrajectory,
+    TipConstraint, Trajectory, DOMAIN_TOL,
 };

@@ -37,7 +37,7 @@ use super::kinematics::{
     geo, montana_rates_r, project, r_psi3, r_psi3_sc, wrap_angle, ContactError, ContactRates,
     ContactState,
 };
-use crate::geometry::Surface;
+use crate::geometry::{Coords, LocalGeometry, Surface};
 use crate::math::{hat, Pose, ScrewMotion, Twist};
 
 /// A rigid-body motion: pose and twist (world axes; `linear` = velocity of the body
@@ -155,6 +155,40 @@ impl FingerMotion {
     }
 }
 
+/// A surface's local geometry at the coordinates η it was evaluated at, kept by a
+/// caller that evaluates the same surface at the same η again: the rolling step
+/// returns the geometry at each contact's end state ([`FingerStep::tip_geometry`],
+/// [`FingerStep::object_geometry`]) and takes it back for its next first stage
+/// ([`rk4_rolling_step_kept`]). It is used only at exactly its η (bit for bit),
+/// where it is what the surface's `geometry` gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeptGeometry {
+    /// Where it was evaluated.
+    pub eta: Coords,
+    /// `surface.geometry(&eta)`.
+    pub geometry: LocalGeometry,
+}
+
+impl KeptGeometry {
+    /// The kept geometry if it was evaluated at exactly `eta` (bit for bit).
+    pub fn at(&self, eta: &Coords) -> Option<&LocalGeometry> {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        (same(self.eta.x, eta.x) && same(self.eta.y, eta.y)).then_some(&self.geometry)
+    }
+}
+
+/// `surface`'s geometry at `eta`, from `kept` when it was evaluated there.
+fn geometry_or_kept(
+    surface: &dyn Surface,
+    kept: Option<&KeptGeometry>,
+    eta: &Coords,
+) -> Result<LocalGeometry, ContactError> {
+    match kept.and_then(|k| k.at(eta)) {
+        Some(g) => Ok(*g),
+        None => surface.geometry(eta).map_err(geo),
+    }
+}
+
 /// The outcome of a step for one finger.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FingerStep {
@@ -173,6 +207,11 @@ pub struct FingerStep {
     /// Signed normal gap (m): 0 by construction for rolling steps, from the poses for
     /// relative steps.
     pub gap: f64,
+    /// The tip surface's geometry at `state.eta_f` (rolling steps; `None` for
+    /// relative steps, which do not evaluate it).
+    pub tip_geometry: Option<KeptGeometry>,
+    /// The object patch's geometry at `state.eta_o`.
+    pub object_geometry: Option<KeptGeometry>,
 }
 
 impl Default for FingerStep {
@@ -185,6 +224,8 @@ impl Default for FingerStep {
             normal: Vector3::z(),
             residual: 0.0,
             gap: 0.0,
+            tip_geometry: None,
+            object_geometry: None,
         }
     }
 }
@@ -246,14 +287,16 @@ impl ObjectAt {
     }
 }
 
-/// Rates of one finger under object-driven rolling at one instant.
+/// Rates of one finger under object-driven rolling at one instant, its surfaces'
+/// geometry taken from `kept` where it was evaluated at `s`.
 fn rolling_rates(
     finger: &Finger<'_>,
     s: &ContactState,
     obj: &ObjectAt,
+    kept: (Option<&KeptGeometry>, Option<&KeptGeometry>),
 ) -> Result<ContactRates, ContactError> {
-    let gf = finger.tip.geometry(&s.eta_f).map_err(geo)?;
-    let go = finger.object.geometry(&s.eta_o).map_err(geo)?;
+    let gf = geometry_or_kept(finger.tip, kept.0, &s.eta_f)?;
+    let go = geometry_or_kept(finger.object, kept.1, &s.eta_o)?;
     let (rates, _) = rolling_rates_at(finger, s.psi.sin_cos(), &gf, &go, obj, true)?;
     Ok(rates)
 }
@@ -363,6 +406,24 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
     h: f64,
     out: &mut [FingerStep],
 ) -> Result<(), ContactError> {
+    rk4_rolling_step_kept(fingers, states, &[], object, t, h, out)
+}
+
+/// [`rk4_rolling_step`] with geometry kept from before: `kept[i]` is finger `i`'s
+/// (tip, object) geometry evaluated on its own two surfaces (a previous step's
+/// [`FingerStep::tip_geometry`] and [`FingerStep::object_geometry`], or the
+/// caller's own evaluation), used for the first stage where its η is the state's
+/// bit for bit, so that the result is the same as without it. `kept` may be
+/// shorter than `fingers` (empty: nothing kept).
+pub fn rk4_rolling_step_kept<T: Trajectory + ?Sized>(
+    fingers: &[Finger<'_>],
+    states: &mut [ContactState],
+    kept: &[(Option<KeptGeometry>, Option<KeptGeometry>)],
+    object: &T,
+    t: f64,
+    h: f64,
+    out: &mut [FingerStep],
+) -> Result<(), ContactError> {
     check_lengths(fingers.len(), states.len(), out.len())?;
     let (p0, v0) = object.at(t);
     let (pm, vm) = object.at(t + 0.5 * h);
@@ -375,10 +436,13 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
     for (i, f) in fingers.iter().enumerate() {
         let run = || -> Result<FingerStep, ContactError> {
             let s = states[i];
-            let k1 = rolling_rates(f, &s, &o0)?;
-            let k2 = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &om)?;
-            let k3 = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &om)?;
-            let k4 = rolling_rates(f, &s.advanced(&k3, h), &o1)?;
+            let k0 = kept
+                .get(i)
+                .map_or((None, None), |(a, b)| (a.as_ref(), b.as_ref()));
+            let k1 = rolling_rates(f, &s, &o0, k0)?;
+            let k2 = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &om, (None, None))?;
+            let k3 = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &om, (None, None))?;
+            let k4 = rolling_rates(f, &s.advanced(&k3, h), &o1, (None, None))?;
             let next = ContactState {
                 eta_f: s.eta_f + (k1.eta_f + 2.0 * (k2.eta_f + k3.eta_f) + k4.eta_f) * (h / 6.0),
                 eta_o: s.eta_o + (k1.eta_o + 2.0 * (k2.eta_o + k3.eta_o) + k4.eta_o) * (h / 6.0),
@@ -403,6 +467,14 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
                 normal: o1.rot * go.normal(),
                 residual: (tip_point - point).norm(),
                 gap: 0.0,
+                tip_geometry: Some(KeptGeometry {
+                    eta: next.eta_f,
+                    geometry: gf,
+                }),
+                object_geometry: Some(KeptGeometry {
+                    eta: next.eta_o,
+                    geometry: go,
+                }),
             })
         };
         out[i] = run().map_err(|e| e.at_finger(i))?;
@@ -490,6 +562,11 @@ pub fn rk4_relative_step<T: Trajectory + ?Sized>(
                 normal: ro * go.normal(),
                 residual: proj.residual,
                 gap: proj.gap,
+                tip_geometry: None,
+                object_geometry: Some(KeptGeometry {
+                    eta: next.eta_o,
+                    geometry: go,
+                }),
             })
         };
         out[i] = run().map_err(|e| e.at_finger(i))?;

@@ -578,3 +578,60 @@ fn slide_in_object_frame_is_the_equivalent_tip_frame_slip() {
         assert!((back + m.slide_o).norm() <= 1e-15, "{psi}: {back}");
     }
 }
+
+/// The rolling step with geometry kept from the step before (and, for one finger,
+/// kept at another η, which it must ignore) equals the step without, bit for bit:
+/// three hemisphere tips on a turning cylinder, 200 steps, the tip coordinates
+/// nudged by one ulp between steps on alternate steps (as the hand's projection
+/// moves them), so that the kept tip geometry is stale there.
+#[test]
+fn kept_geometry_gives_the_same_steps_bit_for_bit() {
+    let tip = Hemisphere::new(0.01).unwrap();
+    let side = CylinderSide::new(0.02, 0.05, false).unwrap();
+    let motion = FingerMotion::sliding(
+        TipConstraint::Angular(Vector3::new(0.0, 0.1, 0.0)),
+        Vector2::new(0.001, -0.002),
+    );
+    let fingers = [0, 1, 2].map(|_| Finger {
+        tip: &tip,
+        object: &side,
+        motion,
+    });
+    let start = [0.0, 2.0 * PI / 3.0, -2.0 * PI / 3.0].map(|a| ContactState {
+        eta_f: Vector2::new(0.01, -0.02),
+        eta_o: Vector2::new(a, 0.01),
+        psi: 0.3,
+    });
+    let obj = move |t: f64| {
+        (
+            pose(Vector3::new(0.0, 0.0, 0.01 * t), rot(Vector3::z(), 1.5 * t)),
+            Twist::new(Vector3::new(0.0, 0.0, 0.01), Vector3::new(0.0, 0.0, 1.5)),
+        )
+    };
+    let (mut plain, mut with) = (start, start);
+    let mut out_plain = [FingerStep::default(); 3];
+    let mut out_with = [FingerStep::default(); 3];
+    let mut kept = [(None, None); 3];
+    let h = 1e-3;
+    for k in 0..200 {
+        let t = k as f64 * h;
+        rk4_rolling_step(&fingers, &mut plain, &obj, t, h, &mut out_plain).unwrap();
+        rk4_rolling_step_kept(&fingers, &mut with, &kept, &obj, t, h, &mut out_with).unwrap();
+        assert_eq!(out_plain, out_with, "step {k}");
+        for (i, o) in out_with.iter().enumerate() {
+            // The kept geometry is the surfaces' at the end state.
+            let gf = tip.geometry(&o.state.eta_f).unwrap();
+            let go = side.geometry(&o.state.eta_o).unwrap();
+            assert_eq!(o.tip_geometry.unwrap().geometry, gf);
+            assert_eq!(o.object_geometry.unwrap().geometry, go);
+            kept[i] = (o.tip_geometry, o.object_geometry);
+        }
+        // Finger 1 keeps another finger's geometry: another η, ignored.
+        kept[1] = kept[2];
+        if k % 2 == 0 {
+            for s in plain.iter_mut().chain(with.iter_mut()) {
+                s.eta_f.x = f64::from_bits(s.eta_f.x.to_bits() + 1);
+            }
+        }
+    }
+}

@@ -13,11 +13,11 @@ use super::world;
 use crate::backend::fixtures::Fixtures;
 use crate::backend::{ContactCommand, JointCommand, World, WorldContact, WorldHand, WorldObject};
 use crate::contact::{
-    contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
-    FingerStep, TipConstraint, Trajectory,
+    contact_angle, rk4_rolling_step_kept, Contact, ContactModel, ContactState, Finger,
+    FingerMotion, FingerStep, KeptGeometry, TipConstraint, Trajectory,
 };
 use crate::geometry::body::Body;
-use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
+use crate::geometry::{Coords, LocalGeometry, Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::{
     solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
@@ -59,6 +59,34 @@ pub(super) struct GraspContact {
     /// A sliding contact's velocity of the tip over the object, in the object's
     /// contact frame C_o (the patch's Gauss frame at η_o; x, y), m/s.
     pub(super) slide: Option<Vector2<f64>>,
+    /// `tip`'s geometry where it was last evaluated, and patch `p`'s as `(p, it)`:
+    /// the rolling step, the projection and the contact lists evaluate them at the
+    /// same η several times a step, and reuse them where η is the same bit for bit.
+    pub(super) kept_tip: Option<KeptGeometry>,
+    pub(super) kept_object: Option<(usize, KeptGeometry)>,
+}
+
+impl GraspContact {
+    /// The geometry of the object's patch `pi` at `eta`, kept or evaluated.
+    fn object_geometry(
+        &self,
+        surface: &dyn Surface,
+        pi: usize,
+        eta: &Coords,
+    ) -> Result<LocalGeometry, crate::geometry::GeometryError> {
+        match self.kept_object_at(pi, eta) {
+            Some(g) => Ok(*g),
+            None => surface.geometry(eta),
+        }
+    }
+
+    /// The kept geometry of patch `pi` if it was evaluated at exactly `eta`.
+    fn kept_object_at(&self, pi: usize, eta: &Coords) -> Option<&LocalGeometry> {
+        match &self.kept_object {
+            Some((p, k)) if *p == pi => k.at(eta),
+            _ => None,
+        }
+    }
 }
 
 pub(super) struct ActiveGrasp {
@@ -85,6 +113,7 @@ pub(super) struct ActiveGrasp {
 pub(super) struct RollBuffers {
     idx: Vec<usize>,
     states: Vec<ContactState>,
+    kept: Vec<(Option<KeptGeometry>, Option<KeptGeometry>)>,
     jw: Option<Matrix3xX<f64>>,
     fingers: Vec<Finger<'static>>,
 }
@@ -289,6 +318,8 @@ impl Interpreter {
                 tip_normal: pose.rotation * normal_in,
                 bounds: c.normal_force_n.unwrap_or(g.normal_force_n),
                 slide,
+                kept_tip: None,
+                kept_object: None,
             });
         }
         let mut ag = ActiveGrasp {
@@ -376,11 +407,13 @@ impl Interpreter {
         let RollBuffers {
             idx,
             states,
+            kept: geometry,
             jw,
             fingers: kept,
         } = &mut g.roll;
         idx.clear();
         states.clear();
+        geometry.clear();
         let mut fingers = recycle(std::mem::take(kept));
         for (i, c) in g.contacts.iter().enumerate() {
             if c.mode != ContactMode::Rolls && c.slide.is_none() {
@@ -432,13 +465,17 @@ impl Interpreter {
                 },
             });
             states.push(c.state);
+            geometry.push((
+                c.kept_tip,
+                c.kept_object.filter(|(p, _)| *p == pi).map(|(_, k)| k),
+            ));
         }
         if fingers.is_empty() {
             *kept = recycle(fingers);
             return Ok(());
         }
         let out = &mut out[..fingers.len()];
-        let stepped = rk4_rolling_step(&fingers, states, &traj, t, h, out);
+        let stepped = rk4_rolling_step_kept(&fingers, states, geometry, &traj, t, h, out);
         *kept = recycle(fingers);
         stepped.map_err(|e| {
             let who = e
@@ -453,7 +490,12 @@ impl Interpreter {
             .at(span)
         })?;
         for (k, &i) in idx.iter().enumerate() {
-            g.contacts[i].state = states[k];
+            let c = &mut g.contacts[i];
+            c.state = states[k];
+            c.kept_tip = out[k].tip_geometry;
+            if let (Some(pi), Some(kg)) = (c.patch, out[k].object_geometry) {
+                c.kept_object = Some((pi, kg));
+            }
         }
         Ok(())
     }
@@ -656,7 +698,7 @@ pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f
     match c.patch {
         Some(pi) if c.mode == ContactMode::Rolls || c.slide.is_some() => {
             let s = &g.body.shape.patches()[pi].surface;
-            match s.geometry(&c.state.eta_o) {
+            match c.object_geometry(s, pi, &c.state.eta_o) {
                 Ok(geo) => (
                     (g.body.offset * nalgebra::Point3::from(geo.point)).coords,
                     -(g.body.offset.rotation * geo.normal()),
@@ -698,9 +740,8 @@ fn slide_in_patch(
 pub(super) fn slide_in_object(g: &ActiveGrasp, c: &GraspContact) -> Option<Vector3<f64>> {
     let u = c.slide?;
     let pi = c.patch?;
-    let go = g.body.shape.patches()[pi]
-        .surface
-        .geometry(&c.state.eta_o)
+    let go = c
+        .object_geometry(&g.body.shape.patches()[pi].surface, pi, &c.state.eta_o)
         .ok()?;
     let u_obj = g.body.offset.rotation * (go.frame * Vector3::new(u.x, u.y, 0.0));
     let n = u_obj.norm();
@@ -815,7 +856,13 @@ pub(super) fn project_fingers(
             })?;
             c.state.eta_f = eta_f;
             let gf = tip.geometry(&eta_f);
-            let go = g.body.shape.patches()[pi].surface.geometry(&c.state.eta_o);
+            if let Ok(geometry) = gf {
+                c.kept_tip = Some(KeptGeometry {
+                    eta: eta_f,
+                    geometry,
+                });
+            }
+            let go = c.object_geometry(&g.body.shape.patches()[pi].surface, pi, &c.state.eta_o);
             if let (Ok(gf), Ok(go)) = (gf, go) {
                 let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * gf.frame;
                 let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * go.frame;
