@@ -698,12 +698,18 @@ pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f
     match c.patch {
         Some(pi) if c.mode == ContactMode::Rolls || c.slide.is_some() => {
             let s = &g.body.shape.patches()[pi].surface;
-            match c.object_geometry(s, pi, &c.state.eta_o) {
-                Ok(geo) => (
+            let at = |geo: &LocalGeometry| {
+                (
                     (g.body.offset * nalgebra::Point3::from(geo.point)).coords,
                     -(g.body.offset.rotation * geo.normal()),
-                ),
-                Err(_) => (c.point, c.normal_in),
+                )
+            };
+            match c.kept_object_at(pi, &c.state.eta_o) {
+                Some(geo) => at(geo),
+                None => match s.geometry(&c.state.eta_o) {
+                    Ok(geo) => at(&geo),
+                    Err(_) => (c.point, c.normal_in),
+                },
             }
         }
         _ => (c.point, c.normal_in),
@@ -855,17 +861,21 @@ pub(super) fn project_fingers(
                 .at(span)
             })?;
             c.state.eta_f = eta_f;
-            let gf = tip.geometry(&eta_f);
-            if let Ok(geometry) = gf {
-                c.kept_tip = Some(KeptGeometry {
-                    eta: eta_f,
-                    geometry,
-                });
-            }
-            let go = c.object_geometry(&g.body.shape.patches()[pi].surface, pi, &c.state.eta_o);
-            if let (Ok(gf), Ok(go)) = (gf, go) {
-                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * gf.frame;
-                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * go.frame;
+            c.kept_tip = tip.geometry(&eta_f).ok().map(|geometry| KeptGeometry {
+                eta: eta_f,
+                geometry,
+            });
+            let fo = match c.kept_object_at(pi, &c.state.eta_o) {
+                Some(go) => Some(go.frame),
+                None => g.body.shape.patches()[pi]
+                    .surface
+                    .geometry(&c.state.eta_o)
+                    .ok()
+                    .map(|go| go.frame),
+            };
+            if let (Some(kf), Some(fo)) = (&c.kept_tip, fo) {
+                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * kf.geometry.frame;
+                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * fo;
                 c.state.psi = contact_angle(&rf, &ro);
             }
         }
