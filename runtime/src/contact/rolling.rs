@@ -34,9 +34,10 @@
 use nalgebra::{Matrix3, Point3, Vector2, Vector3};
 
 use super::kinematics::{
-    geo, montana_rates_r, project, r_psi3, wrap_angle, ContactError, ContactRates, ContactState,
+    geo, montana_rates_r, project, r_psi3, r_psi3_sc, wrap_angle, ContactError, ContactRates,
+    ContactState,
 };
-use crate::geometry::Surface;
+use crate::geometry::{Coords, LocalGeometry, Surface};
 use crate::math::{hat, Pose, ScrewMotion, Twist};
 
 /// A rigid-body motion: pose and twist (world axes; `linear` = velocity of the body
@@ -144,8 +145,47 @@ impl FingerMotion {
     /// y_Lf = −x_o sin ψ − y_o cos ψ).
     pub fn slip_at(&self, psi: f64) -> Vector2<f64> {
         let (sn, cs) = psi.sin_cos();
+        self.slip_at_sc(sn, cs)
+    }
+
+    /// [`FingerMotion::slip_at`] from `(sin ψ, cos ψ)`, for a caller that has them.
+    fn slip_at_sc(&self, sn: f64, cs: f64) -> Vector2<f64> {
         let u = self.slide_o;
         self.slip - Vector2::new(u.x * cs - u.y * sn, -u.x * sn - u.y * cs)
+    }
+}
+
+/// A surface's local geometry at the coordinates η it was evaluated at, kept by a
+/// caller that evaluates the same surface at the same η again: the rolling step
+/// returns the geometry at each contact's end state ([`FingerStep::tip_geometry`],
+/// [`FingerStep::object_geometry`]) and takes it back for its next first stage
+/// ([`rk4_rolling_step_kept`]). It is used only at exactly its η (bit for bit),
+/// where it is what the surface's `geometry` gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeptGeometry {
+    /// Where it was evaluated.
+    pub eta: Coords,
+    /// `surface.geometry(&eta)`.
+    pub geometry: LocalGeometry,
+}
+
+impl KeptGeometry {
+    /// The kept geometry if it was evaluated at exactly `eta` (bit for bit).
+    pub fn at(&self, eta: &Coords) -> Option<&LocalGeometry> {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        (same(self.eta.x, eta.x) && same(self.eta.y, eta.y)).then_some(&self.geometry)
+    }
+}
+
+/// `surface`'s geometry at `eta`, from `kept` when it was evaluated there.
+fn geometry_or_kept(
+    surface: &dyn Surface,
+    kept: Option<&KeptGeometry>,
+    eta: &Coords,
+) -> Result<LocalGeometry, ContactError> {
+    match kept.and_then(|k| k.at(eta)) {
+        Some(g) => Ok(*g),
+        None => surface.geometry(eta).map_err(geo),
     }
 }
 
@@ -167,6 +207,11 @@ pub struct FingerStep {
     /// Signed normal gap (m): 0 by construction for rolling steps, from the poses for
     /// relative steps.
     pub gap: f64,
+    /// The tip surface's geometry at `state.eta_f` (rolling steps; `None` for
+    /// relative steps, which do not evaluate it).
+    pub tip_geometry: Option<KeptGeometry>,
+    /// The object patch's geometry at `state.eta_o`.
+    pub object_geometry: Option<KeptGeometry>,
 }
 
 impl Default for FingerStep {
@@ -179,6 +224,8 @@ impl Default for FingerStep {
             normal: Vector3::z(),
             residual: 0.0,
             gap: 0.0,
+            tip_geometry: None,
+            object_geometry: None,
         }
     }
 }
@@ -240,22 +287,26 @@ impl ObjectAt {
     }
 }
 
-/// Rates of one finger under object-driven rolling at one instant.
+/// Rates of one finger under object-driven rolling at one instant, its surfaces'
+/// geometry taken from `kept` where it was evaluated at `s`.
 fn rolling_rates(
     finger: &Finger<'_>,
     s: &ContactState,
     obj: &ObjectAt,
+    kept: (Option<&KeptGeometry>, Option<&KeptGeometry>),
 ) -> Result<ContactRates, ContactError> {
-    let gf = finger.tip.geometry(&s.eta_f).map_err(geo)?;
-    let go = finger.object.geometry(&s.eta_o).map_err(geo)?;
-    let (rates, _) = rolling_rates_at(finger, s, &gf, &go, obj, true)?;
+    let gf = geometry_or_kept(finger.tip, kept.0, &s.eta_f)?;
+    let go = geometry_or_kept(finger.object, kept.1, &s.eta_o)?;
+    let (rates, _) = rolling_rates_at(finger, s.psi.sin_cos(), &gf, &go, obj, true)?;
     Ok(rates)
 }
 
-/// Rates (if `with_rates`) and the tip twist from evaluated local geometries.
+/// Rates (if `with_rates`) and the tip twist from evaluated local geometries at
+/// a state whose ψ has `(sn, cs) = ψ.sin_cos()`, evaluated once by the caller for
+/// each use of ψ.
 fn rolling_rates_at(
     finger: &Finger<'_>,
-    s: &ContactState,
+    (sn, cs): (f64, f64),
     gf: &crate::geometry::LocalGeometry,
     go: &crate::geometry::LocalGeometry,
     obj: &ObjectAt,
@@ -264,7 +315,6 @@ fn rolling_rates_at(
     let twist = &obj.twist;
     // R_Lf = R_o F_o diag(R_ψ, −1), column by column.
     let ro_fo = obj.rot * go.frame;
-    let (sn, cs) = s.psi.sin_cos();
     let (xo, yo) = (ro_fo.column(0), ro_fo.column(1));
     let r_lf = Matrix3::from_columns(&[xo * cs - yo * sn, -(xo * sn) - yo * cs, -ro_fo.column(2)]);
     let coupled = matches!(finger.motion.tip, TipConstraint::Coupled(_));
@@ -273,7 +323,7 @@ fn rolling_rates_at(
         let pc = obj.rot * go.point + obj.origin;
         // Object material point at the contact, and the tip's (object minus slip).
         let v_obj_c = twist.point_velocity(&(pc - obj.origin));
-        let slip = finger.motion.slip_at(s.psi);
+        let slip = finger.motion.slip_at_sc(sn, cs);
         let slip3 = Vector3::new(slip.x, slip.y, 0.0);
         let v_tip_c = v_obj_c - r_lf * slip3;
         // r = tip origin − contact point = −R_tip c_f = −R_Lf (F_fᵀ c_f).
@@ -304,7 +354,7 @@ fn rolling_rates_at(
     let rates = if with_rates {
         // Montana's (v, ω): the tip's twist relative to the object, in L_f.
         let w_m = r_lf.transpose() * (w_tip - twist.angular);
-        let v_m = -finger.motion.slip_at(s.psi);
+        let v_m = -finger.motion.slip_at_sc(sn, cs);
         let r2 = nalgebra::Matrix2::new(cs, -sn, -sn, -cs);
         montana_rates_r(gf, go, &r2, &v_m, &w_m)?
     } else {
@@ -356,6 +406,24 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
     h: f64,
     out: &mut [FingerStep],
 ) -> Result<(), ContactError> {
+    rk4_rolling_step_kept(fingers, states, &[], object, t, h, out)
+}
+
+/// [`rk4_rolling_step`] with geometry kept from before: `kept[i]` is finger `i`'s
+/// (tip, object) geometry evaluated on its own two surfaces (a previous step's
+/// [`FingerStep::tip_geometry`] and [`FingerStep::object_geometry`], or the
+/// caller's own evaluation), used for the first stage where its η is the state's
+/// bit for bit, so that the result is the same as without it. `kept` may be
+/// shorter than `fingers` (empty: nothing kept).
+pub fn rk4_rolling_step_kept<T: Trajectory + ?Sized>(
+    fingers: &[Finger<'_>],
+    states: &mut [ContactState],
+    kept: &[(Option<KeptGeometry>, Option<KeptGeometry>)],
+    object: &T,
+    t: f64,
+    h: f64,
+    out: &mut [FingerStep],
+) -> Result<(), ContactError> {
     check_lengths(fingers.len(), states.len(), out.len())?;
     let (p0, v0) = object.at(t);
     let (pm, vm) = object.at(t + 0.5 * h);
@@ -368,10 +436,13 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
     for (i, f) in fingers.iter().enumerate() {
         let run = || -> Result<FingerStep, ContactError> {
             let s = states[i];
-            let k1 = rolling_rates(f, &s, &o0)?;
-            let k2 = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &om)?;
-            let k3 = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &om)?;
-            let k4 = rolling_rates(f, &s.advanced(&k3, h), &o1)?;
+            let k0 = kept
+                .get(i)
+                .map_or((None, None), |(a, b)| (a.as_ref(), b.as_ref()));
+            let k1 = rolling_rates(f, &s, &o0, k0)?;
+            let k2 = rolling_rates(f, &s.advanced(&k1, 0.5 * h), &om, (None, None))?;
+            let k3 = rolling_rates(f, &s.advanced(&k2, 0.5 * h), &om, (None, None))?;
+            let k4 = rolling_rates(f, &s.advanced(&k3, h), &o1, (None, None))?;
             let next = ContactState {
                 eta_f: s.eta_f + (k1.eta_f + 2.0 * (k2.eta_f + k3.eta_f) + k4.eta_f) * (h / 6.0),
                 eta_o: s.eta_o + (k1.eta_o + 2.0 * (k2.eta_o + k3.eta_o) + k4.eta_o) * (h / 6.0),
@@ -381,11 +452,12 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
             // Projection: rebuild the tip frame from the contact at t + h.
             let gf = f.tip.geometry(&next.eta_f).map_err(geo)?;
             let go = f.object.geometry(&next.eta_o).map_err(geo)?;
-            let r_lf = o1.rot * go.frame * r_psi3(next.psi);
+            let sc = next.psi.sin_cos();
+            let r_lf = o1.rot * go.frame * r_psi3_sc(sc);
             let rt = r_lf * gf.frame.transpose();
             let point = o1.rot * go.point + o1.origin;
             let pt = point - rt * gf.point;
-            let (_, tip_twist) = rolling_rates_at(f, &next, &gf, &go, &o1, false)?;
+            let (_, tip_twist) = rolling_rates_at(f, sc, &gf, &go, &o1, false)?;
             let tip_point = pt + rt * gf.point;
             Ok(FingerStep {
                 state: next,
@@ -395,6 +467,14 @@ pub fn rk4_rolling_step<T: Trajectory + ?Sized>(
                 normal: o1.rot * go.normal(),
                 residual: (tip_point - point).norm(),
                 gap: 0.0,
+                tip_geometry: Some(KeptGeometry {
+                    eta: next.eta_f,
+                    geometry: gf,
+                }),
+                object_geometry: Some(KeptGeometry {
+                    eta: next.eta_o,
+                    geometry: go,
+                }),
             })
         };
         out[i] = run().map_err(|e| e.at_finger(i))?;
@@ -482,6 +562,11 @@ pub fn rk4_relative_step<T: Trajectory + ?Sized>(
                 normal: ro * go.normal(),
                 residual: proj.residual,
                 gap: proj.gap,
+                tip_geometry: None,
+                object_geometry: Some(KeptGeometry {
+                    eta: next.eta_o,
+                    geometry: go,
+                }),
             })
         };
         out[i] = run().map_err(|e| e.at_finger(i))?;

@@ -13,11 +13,11 @@ use super::world;
 use crate::backend::fixtures::Fixtures;
 use crate::backend::{ContactCommand, JointCommand, World, WorldContact, WorldHand, WorldObject};
 use crate::contact::{
-    contact_angle, rk4_rolling_step, Contact, ContactModel, ContactState, Finger, FingerMotion,
-    FingerStep, TipConstraint, Trajectory,
+    contact_angle, rk4_rolling_step_kept, Contact, ContactModel, ContactState, Finger,
+    FingerMotion, FingerStep, KeptGeometry, TipConstraint, Trajectory,
 };
 use crate::geometry::body::Body;
-use crate::geometry::{Placed, Sphere, Surface, SurfaceKind};
+use crate::geometry::{Coords, LocalGeometry, Placed, Sphere, Surface, SurfaceKind};
 use crate::grasp::{ContactLimits, TorqueLimit};
 use crate::hand::{
     solve_ik_in, HandError, HandModel, HandState, IkError, IkOptions, IkTarget, IkWorkspace,
@@ -59,6 +59,34 @@ pub(super) struct GraspContact {
     /// A sliding contact's velocity of the tip over the object, in the object's
     /// contact frame C_o (the patch's Gauss frame at η_o; x, y), m/s.
     pub(super) slide: Option<Vector2<f64>>,
+    /// `tip`'s geometry where it was last evaluated, and patch `p`'s as `(p, it)`:
+    /// the rolling step, the projection and the contact lists evaluate them at the
+    /// same η several times a step, and reuse them where η is the same bit for bit.
+    pub(super) kept_tip: Option<KeptGeometry>,
+    pub(super) kept_object: Option<(usize, KeptGeometry)>,
+}
+
+impl GraspContact {
+    /// The geometry of the object's patch `pi` at `eta`, kept or evaluated.
+    fn object_geometry(
+        &self,
+        surface: &dyn Surface,
+        pi: usize,
+        eta: &Coords,
+    ) -> Result<LocalGeometry, crate::geometry::GeometryError> {
+        match self.kept_object_at(pi, eta) {
+            Some(g) => Ok(*g),
+            None => surface.geometry(eta),
+        }
+    }
+
+    /// The kept geometry of patch `pi` if it was evaluated at exactly `eta`.
+    fn kept_object_at(&self, pi: usize, eta: &Coords) -> Option<&LocalGeometry> {
+        match &self.kept_object {
+            Some((p, k)) if *p == pi => k.at(eta),
+            _ => None,
+        }
+    }
 }
 
 pub(super) struct ActiveGrasp {
@@ -85,6 +113,7 @@ pub(super) struct ActiveGrasp {
 pub(super) struct RollBuffers {
     idx: Vec<usize>,
     states: Vec<ContactState>,
+    kept: Vec<(Option<KeptGeometry>, Option<KeptGeometry>)>,
     jw: Option<Matrix3xX<f64>>,
     fingers: Vec<Finger<'static>>,
 }
@@ -106,8 +135,9 @@ pub(super) struct HandRuntime {
     pub(super) model: HandModel,
     pub(super) name: String,
     pub(super) state: HandState,
-    /// The inverse kinematics' buffers, kept from step to step.
-    pub(super) ik: IkWorkspace,
+    /// The inverse kinematics' buffers, one per finger, kept from step to step:
+    /// each keeps its finger's last solution and chain, the next step's warm start.
+    pub(super) ik: Vec<IkWorkspace>,
 }
 
 pub(super) fn ik_error(e: IkError, span: Span, fm: &crate::hand::FingerModel) -> RunError {
@@ -167,11 +197,12 @@ impl Interpreter {
                     .set_q(&model, fi, home)
                     .map_err(|e| hand_error(e, ph.span))?;
             }
+            let ik = model.fingers().iter().map(|_| IkWorkspace::new()).collect();
             self.hands[hi] = Some(HandRuntime {
                 model,
                 name: ph.name.clone(),
                 state,
-                ik: IkWorkspace::new(),
+                ik,
             });
         }
         Ok(hi)
@@ -287,6 +318,8 @@ impl Interpreter {
                 tip_normal: pose.rotation * normal_in,
                 bounds: c.normal_force_n.unwrap_or(g.normal_force_n),
                 slide,
+                kept_tip: None,
+                kept_object: None,
             });
         }
         let mut ag = ActiveGrasp {
@@ -374,11 +407,13 @@ impl Interpreter {
         let RollBuffers {
             idx,
             states,
+            kept: geometry,
             jw,
             fingers: kept,
         } = &mut g.roll;
         idx.clear();
         states.clear();
+        geometry.clear();
         let mut fingers = recycle(std::mem::take(kept));
         for (i, c) in g.contacts.iter().enumerate() {
             if c.mode != ContactMode::Rolls && c.slide.is_none() {
@@ -430,13 +465,17 @@ impl Interpreter {
                 },
             });
             states.push(c.state);
+            geometry.push((
+                c.kept_tip,
+                c.kept_object.filter(|(p, _)| *p == pi).map(|(_, k)| k),
+            ));
         }
         if fingers.is_empty() {
             *kept = recycle(fingers);
             return Ok(());
         }
         let out = &mut out[..fingers.len()];
-        let stepped = rk4_rolling_step(&fingers, states, &traj, t, h, out);
+        let stepped = rk4_rolling_step_kept(&fingers, states, geometry, &traj, t, h, out);
         *kept = recycle(fingers);
         stepped.map_err(|e| {
             let who = e
@@ -451,7 +490,12 @@ impl Interpreter {
             .at(span)
         })?;
         for (k, &i) in idx.iter().enumerate() {
-            g.contacts[i].state = states[k];
+            let c = &mut g.contacts[i];
+            c.state = states[k];
+            c.kept_tip = out[k].tip_geometry;
+            if let (Some(pi), Some(kg)) = (c.patch, out[k].object_geometry) {
+                c.kept_object = Some((pi, kg));
+            }
         }
         Ok(())
     }
@@ -654,12 +698,18 @@ pub(super) fn contact_in_object(g: &ActiveGrasp, c: &GraspContact) -> (Vector3<f
     match c.patch {
         Some(pi) if c.mode == ContactMode::Rolls || c.slide.is_some() => {
             let s = &g.body.shape.patches()[pi].surface;
-            match s.geometry(&c.state.eta_o) {
-                Ok(geo) => (
+            let at = |geo: &LocalGeometry| {
+                (
                     (g.body.offset * nalgebra::Point3::from(geo.point)).coords,
                     -(g.body.offset.rotation * geo.normal()),
-                ),
-                Err(_) => (c.point, c.normal_in),
+                )
+            };
+            match c.kept_object_at(pi, &c.state.eta_o) {
+                Some(geo) => at(geo),
+                None => match s.geometry(&c.state.eta_o) {
+                    Ok(geo) => at(&geo),
+                    Err(_) => (c.point, c.normal_in),
+                },
             }
         }
         _ => (c.point, c.normal_in),
@@ -696,9 +746,8 @@ fn slide_in_patch(
 pub(super) fn slide_in_object(g: &ActiveGrasp, c: &GraspContact) -> Option<Vector3<f64>> {
     let u = c.slide?;
     let pi = c.patch?;
-    let go = g.body.shape.patches()[pi]
-        .surface
-        .geometry(&c.state.eta_o)
+    let go = c
+        .object_geometry(&g.body.shape.patches()[pi].surface, pi, &c.state.eta_o)
         .ok()?;
     let u_obj = g.body.offset.rotation * (go.frame * Vector3::new(u.x, u.y, 0.0));
     let n = u_obj.norm();
@@ -758,8 +807,9 @@ pub(super) fn project_fingers(
         };
         let fm = &hr.model.fingers()[fi];
         let target = p_w + n_out * c.tip_radius;
+        let ik = &mut hr.ik[fi];
         solve_ik_in(
-            &mut hr.ik,
+            ik,
             fm,
             &IkTarget::Position(target.into()),
             &Vector3::zeros(),
@@ -770,19 +820,19 @@ pub(super) fn project_fingers(
         let qd = &mut hr.state.qd[fi];
         match step {
             // (q_new − q) / h, in place.
-            Some(h) if h > 0.0 && qd.len() == hr.ik.q().len() => {
-                qd.copy_from(hr.ik.q());
+            Some(h) if h > 0.0 && qd.len() == ik.q().len() => {
+                qd.copy_from(ik.q());
                 *qd -= &hr.state.q[fi];
                 *qd /= h;
             }
-            Some(h) if h > 0.0 => *qd = (hr.ik.q() - &hr.state.q[fi]) / h,
-            _ => *qd = DVector::zeros(hr.ik.q().len()),
+            Some(h) if h > 0.0 => *qd = (ik.q() - &hr.state.q[fi]) / h,
+            _ => *qd = DVector::zeros(ik.q().len()),
         }
-        // The step's one forward-kinematics pass for this finger, the solve's last
-        // iterate: the rolling contacts, the torque maps and the trace read it
-        // until the next projection.
+        // The finger's kinematics from the solve's last iterate (no pass of their
+        // own): the rolling contacts, the torque maps and the trace read them until
+        // the next projection, whose solve starts from the chain `ik` kept.
         hr.state
-            .set_q_solved(&hr.model, fi, &mut hr.ik)
+            .set_q_solved(&hr.model, fi, ik)
             .map_err(|e| hand_error(e, span))?;
         let kin = &hr.state.kinematics[fi];
         let centre = kin.tip.translation.vector;
@@ -811,11 +861,21 @@ pub(super) fn project_fingers(
                 .at(span)
             })?;
             c.state.eta_f = eta_f;
-            let gf = tip.geometry(&eta_f);
-            let go = g.body.shape.patches()[pi].surface.geometry(&c.state.eta_o);
-            if let (Ok(gf), Ok(go)) = (gf, go) {
-                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * gf.frame;
-                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * go.frame;
+            c.kept_tip = tip.geometry(&eta_f).ok().map(|geometry| KeptGeometry {
+                eta: eta_f,
+                geometry,
+            });
+            let fo = match c.kept_object_at(pi, &c.state.eta_o) {
+                Some(go) => Some(go.frame),
+                None => g.body.shape.patches()[pi]
+                    .surface
+                    .geometry(&c.state.eta_o)
+                    .ok()
+                    .map(|go| go.frame),
+            };
+            if let (Some(kf), Some(fo)) = (&c.kept_tip, fo) {
+                let rf = kin.tip.rotation.to_rotation_matrix().into_inner() * kf.geometry.frame;
+                let ro = solid_pose.rotation.to_rotation_matrix().into_inner() * fo;
                 c.state.psi = contact_angle(&rf, &ro);
             }
         }
