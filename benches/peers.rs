@@ -72,6 +72,51 @@ fn main() {
             serde_json::json!({ "times_s": times, "objective": answers }),
         );
     }
+    // With joint-torque limits (`problem_set::torque_limits`, the gfo bench's
+    // fixture): Auto's medians, over the problems it solves and over all; not a
+    // peer comparison (the peers' script has no torque limits).
+    let torque: Vec<problem_set::Gfo> = set
+        .problems
+        .iter()
+        .map(|p| {
+            let mut g = problem_set::Gfo::of(p);
+            g.limits = problem_set::torque_limits(g.contacts.len());
+            g
+        })
+        .collect();
+    let (t_times, t_answers) = timed(MinNormalMethod::Auto, &torque);
+    let mut reference = MinNormalSolver::new(MinNormalMethod::Clarabel);
+    for (k, (g, a)) in torque.iter().zip(&t_answers).enumerate() {
+        let r = reference.solve(&g.problem()).ok().map(|s| s.objective);
+        assert_eq!(
+            a.is_some(),
+            r.is_some(),
+            "torque limits: verdict of problem {k}"
+        );
+        if let (Some(a), Some(r)) = (a, r) {
+            assert!(
+                (a - r).abs() <= 1e-6 * r.abs().max(1e-9),
+                "torque limits: problem {k}: {a} against clarabel's {r}"
+            );
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let solved: Vec<f64> = t_times
+        .iter()
+        .zip(&t_answers)
+        .filter(|(_, a)| a.is_some())
+        .map(|(t, _)| *t)
+        .collect();
+    eprintln!(
+        "dexl min_normal + torque limits: median {:.1} µs over the {} problems it solves, {:.1} µs over all {}",
+        median(solved.clone()) * 1e6,
+        solved.len(),
+        median(t_times.clone()) * 1e6,
+        t_times.len()
+    );
     // How many problems the primal–dual path alone gives no verified answer
     // for (`Auto` then falls back to clarabel): a feasible problem it does not
     // solve, or an infeasible one it does not prove infeasible.

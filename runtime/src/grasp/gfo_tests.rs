@@ -41,7 +41,12 @@ fn limits(m: usize, f_max: f64) -> Vec<ContactLimits> {
 /// The Karlsruhe paper §6 / docs/design.md §4, closed form: a symmetric tripod holding a weight W
 /// along its axis needs, per contact, |f_t| = W/3 and hence at least
 /// f_n = W/(3μ): Σ f_n = W/μ. W = 1 N, μ = 0.5 → 2 N. Tolerance 1e-6 relative
-/// (docs/design.md §7: the solvers agree to ~1e-7).
+/// (docs/design.md §7: the solvers agree to ~1e-7). The barrier ends by its
+/// active-set polish (barrier.rs, docs/math/grasp_forces.md) at the closed form
+/// to 1e-10 relative (the KKT point itself, pulled back by at most 1e-11), every
+/// force strictly inside its cone and within 1e-9 N of its boundary (all three
+/// cones are active), in fewer Newton steps than the path to its own gap of
+/// 1e-8 takes (about 20).
 #[test]
 fn tripod_holding_a_weight_needs_w_over_mu() {
     let contacts = tripod(0.03, 0.5);
@@ -71,25 +76,6 @@ fn tripod_holding_a_weight_needs_w_over_mu() {
             );
         }
     }
-}
-
-/// The barrier's active-set polish (barrier.rs, docs/math/grasp_forces.md) on the
-/// same tripod: it ends the solve, at the closed form W/μ = 2 N to 1e-10
-/// relative (the KKT point itself, pulled back by at most 1e-11 relative), with
-/// every force strictly inside its cone and within 1e-9 N of its boundary (all
-/// three cones are active at the optimum), in fewer Newton steps than the
-/// path to its own gap of 1e-8 takes (about 20).
-#[test]
-fn barrier_polish_ends_at_the_tripods_closed_form() {
-    let contacts = tripod(0.03, 0.5);
-    let grip = GripMatrix::new(&contacts);
-    let lim = limits(3, 20.0);
-    let p = GfoProblem {
-        contacts: &contacts,
-        grip: &grip,
-        limits: &lim,
-        wrench: Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros()),
-    };
     let mut b = BarrierMinNormal::new();
     let obj = b.solve(&p).unwrap();
     assert!(b.polished, "the polish did not end the solve");

@@ -876,6 +876,21 @@ mod tests {
     use crate::hand::testutil::{random_q, Rng};
     use nalgebra::UnitQuaternion;
 
+    /// A 6-R chain, axes z, y, y, x, y, x with 50/40/30 mm links and a 10 mm tip.
+    fn six_r_arm() -> HandModel {
+        let lim = JointLimits::degrees(-170.0, 170.0);
+        let t = |x: f64| Pose::translation(x, 0.0, 0.0);
+        let arm = FingerModel::new("arm", Pose::identity())
+            .joint(Joint::revolute(Vector3::z(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.05), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), t(0.04), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), t(0.03), lim, 1.0))
+            .joint(Joint::revolute(Vector3::y(), Pose::identity(), lim, 1.0))
+            .joint(Joint::revolute(Vector3::x(), Pose::identity(), lim, 1.0))
+            .tip(0.005, t(0.01));
+        HandModel::new("arm", vec![arm]).unwrap()
+    }
+
     fn tip_at(f: &FingerModel, q: &DVector<f64>, p: &Vector3<f64>) -> Point3<f64> {
         forward_kinematics(f, q).unwrap().tip_point(p)
     }
@@ -1128,17 +1143,7 @@ mod tests {
         ));
         // A 6-R chain (axes z, y, y, x, y, x with 50/40/30 mm links): pose round
         // trip to 1e-9 m and 1e-9 rad from a warm start 0.2 rad off.
-        let lim = JointLimits::degrees(-170.0, 170.0);
-        let t = |x: f64| Pose::translation(x, 0.0, 0.0);
-        let arm = FingerModel::new("arm", Pose::identity())
-            .joint(Joint::revolute(Vector3::z(), Pose::identity(), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), t(0.05), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), t(0.04), lim, 1.0))
-            .joint(Joint::revolute(Vector3::x(), t(0.03), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), Pose::identity(), lim, 1.0))
-            .joint(Joint::revolute(Vector3::x(), Pose::identity(), lim, 1.0))
-            .tip(0.005, t(0.01));
-        let hand = HandModel::new("arm", vec![arm]).unwrap();
+        let hand = six_r_arm();
         let f = &hand.fingers()[0];
         let mut rng = Rng::new(4);
         for _ in 0..20 {
@@ -1256,17 +1261,7 @@ mod tests {
         assert!(passes >= 1);
         // A pose target on a 6-R chain (axes z, y, y, x, y, x), moving 2 µm and
         // 1 µrad a step.
-        let lim = JointLimits::degrees(-170.0, 170.0);
-        let t = |x: f64| Pose::translation(x, 0.0, 0.0);
-        let arm = FingerModel::new("arm", Pose::identity())
-            .joint(Joint::revolute(Vector3::z(), Pose::identity(), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), t(0.05), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), t(0.04), lim, 1.0))
-            .joint(Joint::revolute(Vector3::x(), t(0.03), lim, 1.0))
-            .joint(Joint::revolute(Vector3::y(), Pose::identity(), lim, 1.0))
-            .joint(Joint::revolute(Vector3::x(), Pose::identity(), lim, 1.0))
-            .tip(0.005, t(0.01));
-        let hand = HandModel::new("arm", vec![arm]).unwrap();
+        let hand = six_r_arm();
         let f = &hand.fingers()[0];
         let mut q = DVector::from_vec(vec![0.1, 0.2, -0.3, 0.4, 0.5, -0.6]);
         let start = forward_kinematics(f, &q).unwrap().tip;
