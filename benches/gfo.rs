@@ -251,15 +251,7 @@ fn bench_set(c: &mut Criterion) {
     });
     // The primal–dual path over the whole set, with and without joint-torque
     // limits: every problem's verdict, no allocation after the first solve.
-    let torque: Vec<problem_set::Gfo> = set
-        .problems
-        .iter()
-        .map(|p| {
-            let mut g = problem_set::Gfo::of(p);
-            g.limits = problem_set::torque_limits(g.contacts.len());
-            g
-        })
-        .collect();
+    let torque = problem_set::torque_set(&set);
     let mut pd = MinNormalSolver::new(MinNormalMethod::PrimalDual);
     let mut out = GfoSolution::empty();
     let _ = pd.solve_into(&all[0].problem(), &mut out);

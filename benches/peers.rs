@@ -75,15 +75,7 @@ fn main() {
     // With joint-torque limits (`problem_set::torque_limits`, the gfo bench's
     // fixture): Auto's medians, over the problems it solves and over all; not a
     // peer comparison (the peers' script has no torque limits).
-    let torque: Vec<problem_set::Gfo> = set
-        .problems
-        .iter()
-        .map(|p| {
-            let mut g = problem_set::Gfo::of(p);
-            g.limits = problem_set::torque_limits(g.contacts.len());
-            g
-        })
-        .collect();
+    let torque = problem_set::torque_set(&set);
     let (t_times, t_answers) = timed(MinNormalMethod::Auto, &torque);
     let mut reference = MinNormalSolver::new(MinNormalMethod::Clarabel);
     for (k, (g, a)) in torque.iter().zip(&t_answers).enumerate() {

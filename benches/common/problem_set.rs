@@ -205,6 +205,18 @@ impl Gfo {
     }
 }
 
+/// Every problem of `set` with the joint-torque limits of [`torque_limits`].
+pub fn torque_set(set: &ProblemSet) -> Vec<Gfo> {
+    set.problems
+        .iter()
+        .map(|p| {
+            let mut g = Gfo::of(p);
+            g.limits = torque_limits(g.contacts.len());
+            g
+        })
+        .collect()
+}
+
 /// The joint-torque variant of the set's limits: every finger gets a 3-joint
 /// `J_iᵀ` (entries 0.05 sin(1.3 (3r + c + i)) + 0.03 δ_rc m, the fixture of
 /// `benches/gfo.rs`) and |τ_j| ≤ [`TAU_MAX_N_M`], on top of 0 ≤ f_n ≤ [`F_MAX_N`].

@@ -447,23 +447,33 @@ impl BarrierMinNormal {
         for (i, fi) in self.f.iter_mut().enumerate() {
             *fi = self.f0[i] + dot(&self.null_rm[i * l..(i + 1) * l], &self.lambda);
         }
-        let cones = self.cones.iter().all(|&(off, mu)| {
-            let u = mu * self.f[off + 2];
-            let (fx, fy) = (self.f[off], self.f[off + 1]);
-            u > 0.0 && u * u - fx * fx - fy * fy > 0.0
-        });
-        // (Without internal forces, l = 0, a row holds by its constant alone.)
-        cones
-            && self
-                .c
-                .iter()
-                .enumerate()
-                .all(|(k, ck)| dot(&self.a[k * l..(k + 1) * l], &self.lambda) + ck > 0.0)
+        strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda)
     }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Whether the contact forces `f` (= f₀ + N λ) are strictly inside every cone
+/// (`μ f_n > 0`, `(μ f_n)² − f_x² − f_y² > 0`) and λ strictly inside every row
+/// `a_k · λ + c_k > 0` (`a` row-major, λ.len() columns; without internal forces,
+/// λ empty, a row holds by its constant alone).
+fn strictly_feasible(
+    f: &[f64],
+    cones: &[(usize, f64)],
+    a: &[f64],
+    c: &[f64],
+    lambda: &[f64],
+) -> bool {
+    let l = lambda.len();
+    cones.iter().all(|&(off, mu)| {
+        let u = mu * f[off + 2];
+        u > 0.0 && u * u - f[off] * f[off] - f[off + 1] * f[off + 1] > 0.0
+    }) && c
+        .iter()
+        .enumerate()
+        .all(|(k, ck)| dot(&a[k * l..(k + 1) * l], lambda) + ck > 0.0)
 }
 
 /// The data of one path-following run, borrowed from the workspace; the λ-sized
@@ -856,14 +866,7 @@ impl Path<'_> {
     /// Whether f₀ + N x is strictly inside every cone and row (f left at x).
     fn strictly_feasible<const L: usize>(&mut self, x: &[f64; L]) -> bool {
         self.eval_force::<L>(x);
-        self.cones.iter().all(|&(off, mu)| {
-            let u = mu * self.f[off + 2];
-            u > 0.0 && u * u - self.f[off] * self.f[off] - self.f[off + 1] * self.f[off + 1] > 0.0
-        }) && self
-            .a
-            .chunks_exact(L)
-            .zip(self.c)
-            .all(|(ak, ck)| dotl(arr::<L>(ak), x) + ck > 0.0)
+        strictly_feasible(self.f, self.cones, self.a, self.c, x)
     }
 
     /// Newton's method on the KKT conditions of the active set `act`:
