@@ -1,4 +1,4 @@
-//! A checked certificate that a `min_normal` problem is infeasible, from one LP over the
+//! A checked certificate that a `min_normal` problem is infeasible, over the
 //! circumscribed friction pyramids (the Karlsruhe paper §6.1; derivation in
 //! docs/math/grasp_forces.md, "Infeasible by the circumscribed pyramids").
 //!
@@ -10,8 +10,17 @@
 //! torques, exact already) they are valid inequalities `a'_k·λ + c'_k ≥ 0` in
 //! λ-space (f = f₀ + N λ): if that LP is infeasible, so is the exact problem.
 //!
-//! The LP's verdict alone is not trusted. Its Farkas ray ([`DenseLp::farkas`])
-//! gives weights z ≥ 0 on the rows; [`verify`] recomputes r = Σ z_k a'_k and
+//! Weights z ≥ 0 on the rows are tried from three sources, cheapest first.
+//! Where the inscribed pyramids' Chebyshev LP (the barrier's start) ended with
+//! d* < 0, its multipliers y prove the inscribed rows infeasible; its active
+//! rows are most often those of the circumscribed LP's Farkas certificate, so
+//! the weights refitted to the circumscribed rows on them (least squares of
+//! Σ z_k a'_k = 0, Σ z_k = 1, exact where they are L + 1 rows) come first,
+//! then y/‖a_k‖ as it is. Only where neither passes does the circumscribed LP
+//! run, whose Farkas ray ([`DenseLp::farkas`]) gives the weights. (On the
+//! issue-13 problem set the first two prove 316 of the 416 infeasible problems.)
+//!
+//! No source is trusted: [`verify`] recomputes r = Σ z_k a'_k and
 //! v = Σ z_k c'_k on the rows themselves, scales to v = −1, and accepts only if
 //! ‖r‖ B < 1/2 with B a finite bound on ‖λ‖ over the feasible set
 //! ([`lambda_bound`]): any feasible λ would give 0 ≤ r·λ − 1 ≤ ‖r‖ B − 1 < 0.
@@ -22,6 +31,7 @@ use crate::contact::ContactModel;
 use crate::grasp::gfo::{lambda_bound, ConstraintKind, GfoProblem};
 use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::max_margin::MaxMarginSolver;
+use crate::math::dense::{chol, chol_solve};
 
 /// Largest Σ z_k E_k (E_k the size of row k's terms, see [`verify`]) per unit of
 /// |v| a certificate may have: the rows and the sums are computed to a few ulps
@@ -47,6 +57,10 @@ pub(crate) struct OuterPyramids {
     lp_row: Vec<(usize, f64)>,
     /// The certificate's weights z on the rows.
     z: Vec<f64>,
+    /// [`OuterPyramids::vertex_weights`]'s rows, matrix and right-hand side.
+    support: Vec<usize>,
+    m: Vec<f64>,
+    rhs: Vec<f64>,
     lp: DenseLp,
 }
 
@@ -68,6 +82,9 @@ impl OuterPyramids {
             lp_c: Vec::new(),
             lp_row: Vec::new(),
             z: Vec::new(),
+            support: Vec::new(),
+            m: Vec::new(),
+            rhs: Vec::new(),
             lp: DenseLp::new(0, 0),
         }
     }
@@ -90,6 +107,21 @@ impl OuterPyramids {
         }
         self.rows(p, mm, bound);
         let m = self.c.len();
+        // The inscribed pyramids' LP first, where it proved them infeasible:
+        // its multipliers refitted to these rows (its active rows, most often
+        // still the circumscribed LP's), then as they are. Only where neither
+        // passes does the circumscribed LP run.
+        self.z.resize(m, 0.0);
+        if mm.inner_weights(&mut self.z) {
+            if self.vertex_weights(l) && verify(&self.a, &self.c, &self.size, l, &self.z, bound) {
+                return true;
+            }
+            if mm.inner_weights(&mut self.z)
+                && verify(&self.a, &self.c, &self.size, l, &self.z, bound)
+            {
+                return true;
+            }
+        }
         self.lp_a.clear();
         self.lp_b.clear();
         self.lp_row.clear();
@@ -129,6 +161,50 @@ impl OuterPyramids {
             self.z[k] = yj * inv;
         }
         verify(&self.a, &self.c, &self.size, l, &self.z, bound)
+    }
+
+    /// The weights on the rows where `self.z` is non-zero (the Chebyshev
+    /// LP's active rows, at most L + 1), refitted to the circumscribed rows:
+    /// the least-squares solution of Σ z_k a'_k = 0, Σ z_k = 1 on them (exact
+    /// where they are L + 1 independent rows), if it is ≥ 0. False (z
+    /// unspecified) otherwise.
+    fn vertex_weights(&mut self, l: usize) -> bool {
+        self.support.clear();
+        self.support.extend(
+            self.z
+                .iter()
+                .enumerate()
+                .filter(|(_, z)| **z > 0.0)
+                .map(|(k, _)| k),
+        );
+        let w = self.support.len();
+        if w == 0 || w > l + 1 {
+            return false;
+        }
+        // Normal equations: (MᵀM) z = Mᵀ e_L = 1, M's columns (a'_k, 1).
+        self.m.clear();
+        self.m.resize(w * w, 0.0);
+        for (i, &ki) in self.support.iter().enumerate() {
+            for (j, &kj) in self.support.iter().enumerate().take(i + 1) {
+                let ai = &self.a[ki * l..(ki + 1) * l];
+                let aj = &self.a[kj * l..(kj + 1) * l];
+                self.m[i * w + j] = 1.0 + ai.iter().zip(aj).map(|(x, y)| x * y).sum::<f64>();
+            }
+        }
+        self.rhs.clear();
+        self.rhs.resize(w, 1.0);
+        if !chol(&mut self.m, w) {
+            return false;
+        }
+        chol_solve(&self.m, w, &mut self.rhs);
+        if self.rhs.iter().any(|v| v.is_nan() || *v < 0.0) {
+            return false;
+        }
+        self.z.fill(0.0);
+        for (&k, &zk) in self.support.iter().zip(&self.rhs) {
+            self.z[k] = zk;
+        }
+        true
     }
 
     /// The valid rows of the circumscribed pyramids from `mm`'s built rows: a
@@ -326,6 +402,45 @@ mod tests {
             assert_eq!(e, fresh, "{method:?}");
         }
         assert!(matches!(fresh, GfoError::Infeasible { .. }));
+    }
+
+    /// Where the inscribed pyramids' Chebyshev LP has already proved them
+    /// infeasible (as the barrier's start does), its multipliers refitted to
+    /// the circumscribed rows prove the problem without the second LP: the
+    /// same verdict, weights on the LP's L + 1 active rows only, Σ z a' = 0 to
+    /// rounding, and the weights check.
+    #[test]
+    fn the_inscribed_lps_multipliers_refitted_are_a_certificate() {
+        let (contacts, grip, limits, wrench) = tripod(40.0, 10.0);
+        let p = GfoProblem {
+            contacts: &contacts,
+            grip: &grip,
+            limits: &limits,
+            wrench,
+        };
+        let l = grip.internal_dim();
+        let mut mm = MaxMarginSolver::new(8);
+        mm.build(&p).unwrap();
+        assert!(matches!(mm.chebyshev_built(&p, Some(1.0)), Ok(Err(_))));
+        let mut y = vec![0.0; mm.rows.len()];
+        assert!(mm.inner_weights(&mut y));
+        let mut outer = OuterPyramids::new();
+        assert!(outer.certify(&p, &mm, &objective(&p)));
+        // No LP ran (its workspace was never sized): the weights sit on the
+        // inner LP's active rows.
+        assert_eq!(outer.lp.capacity(), (0, 0));
+        let z = outer.weights();
+        let active = y.iter().filter(|v| **v > 0.0).count();
+        assert_eq!(active, l + 1);
+        assert!(z.iter().zip(&y).all(|(z, y)| (*z > 0.0) == (*y > 0.0)));
+        let (a, c, size) = outer.valid_rows();
+        let bound = lambda_bound(&p, &mm.f0);
+        assert!(verify(a, c, size, l, z, bound));
+        let v: f64 = z.iter().zip(c).map(|(z, c)| z * c).sum();
+        for q in 0..l {
+            let rq: f64 = z.iter().enumerate().map(|(k, z)| z * a[k * l + q]).sum();
+            assert!(rq.abs() * bound < 1e-9 * -v, "{rq}");
+        }
     }
 
     /// A certificate altered in any of these ways fails the check: a weight

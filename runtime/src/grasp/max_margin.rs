@@ -45,6 +45,9 @@ pub struct MaxMarginSolver {
     lp_b: Vec<f64>,
     lp_c: Vec<f64>,
     lp_row: Vec<usize>,
+    /// Whether the LP's duals are those of an optimum with d < 0 on the rows
+    /// as built (see [`MaxMarginSolver::inner_weights`]).
+    infeasible_duals: bool,
     pub(crate) f0: Vec<f64>,
     pub(crate) norms: Vec<f64>,
     /// N row-major (n × L).
@@ -66,6 +69,7 @@ impl MaxMarginSolver {
             lp_b: Vec::new(),
             lp_c: Vec::new(),
             lp_row: Vec::new(),
+            infeasible_duals: false,
             f0: Vec::new(),
             norms: Vec::new(),
             null_rm: Vec::new(),
@@ -107,6 +111,7 @@ impl MaxMarginSolver {
 
     /// Builds `H N λ + c ≥ 0` (rows, `a`, `c`, f₀) for `p` into the buffers.
     pub(crate) fn build(&mut self, p: &GfoProblem<'_>) -> Result<(), GfoError> {
+        self.infeasible_duals = false;
         validate(p)?;
         particular_checked(p, &mut self.f0)?;
         build_rows(p, self.facets, true, &mut self.rows);
@@ -175,6 +180,7 @@ impl MaxMarginSolver {
         if self.lp.capacity().0 < cap_rows || self.lp.capacity().1 < nv {
             self.lp = DenseLp::new(cap_rows, nv);
         }
+        self.infeasible_duals = false;
         self.lp_a.clear();
         self.lp_b.clear();
         self.lp_row.clear();
@@ -236,6 +242,7 @@ impl MaxMarginSolver {
         let d = x[l];
         self.margin = d;
         if d < -1e-12 * scale {
+            self.infeasible_duals = true;
             // Name the active constraint violated most, in its own units.
             // (All rows if rounding left no active row with a positive multiplier.)
             let mut worst = (0, 0.0);
@@ -253,6 +260,23 @@ impl MaxMarginSolver {
             return Ok(Err(worst));
         }
         Ok(Ok(d))
+    }
+}
+
+impl MaxMarginSolver {
+    /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
+    /// y of the last Chebyshev LP, where it ended with d* < 0 on these rows:
+    /// z_k = y_j / ‖a_k‖ for LP row j of row k, so that Σ z_k a_k = 0 and
+    /// Σ z_k c_k = d* (Σ y_j = 1), to rounding. False (z untouched) otherwise.
+    pub(crate) fn inner_weights(&self, z: &mut [f64]) -> bool {
+        if !self.infeasible_duals || z.len() != self.rows.len() {
+            return false;
+        }
+        z.fill(0.0);
+        for (&yj, &k) in self.lp.duals().iter().zip(&self.lp_row) {
+            z[k] = yj / self.norms[k];
+        }
+        true
     }
 }
 
