@@ -387,7 +387,7 @@ impl BarrierMinNormal {
     /// LP decides: its checked certificate proves the problem infeasible;
     /// otherwise there is no interior start. Returns the gap estimate.
     fn lp_start(&mut self, p: &GfoProblem<'_>, l: usize) -> Result<Option<f64>, BarrierFailure> {
-        self.warm.build(p).map_err(BarrierFailure::Problem)?;
+        self.warm.build_shared(p, &self.f0, &self.null_rm);
         self.warm_built = true;
         self.start_lps = 1;
         // The Chebyshev LP with d ≤ 1 N, the diagnosis's own: the pyramids'

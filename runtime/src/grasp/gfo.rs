@@ -558,28 +558,35 @@ pub(crate) fn lambda_rows(
     c: &mut Vec<f64>,
 ) {
     let l = p.grip.null.ncols();
+    a.clear();
     a.resize(rows.len() * l, 0.0);
+    c.clear();
     c.resize(rows.len(), 0.0);
-    for (k, (r, ck)) in rows.iter().zip(c.iter_mut()).enumerate() {
+    if l == 0 {
+        for (r, ck) in rows.iter().zip(c.iter_mut()) {
+            let off = p.grip.offsets[r.contact];
+            let dof = p.contacts[r.contact].model.dof();
+            *ck = r.h[..dof]
+                .iter()
+                .zip(&f0[off..off + dof])
+                .fold(-r.g, |s, (h, f)| s + h * f);
+        }
+        return;
+    }
+    for ((r, ck), ak) in rows.iter().zip(c.iter_mut()).zip(a.chunks_exact_mut(l)) {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
-        let ak = &mut a[k * l..(k + 1) * l];
         let mut cv = -r.g;
-        for (j, &hj) in r.h[..dof].iter().enumerate() {
+        for ((&hj, &fj), nrow) in r.h[..dof]
+            .iter()
+            .zip(&f0[off..off + dof])
+            .zip(null_rm[off * l..(off + dof) * l].chunks_exact(l))
+        {
             if hj != 0.0 {
-                cv += hj * f0[off + j];
-                let nrow = &null_rm[(off + j) * l..(off + j + 1) * l];
-                if j == 0 {
-                    for (x, y) in ak.iter_mut().zip(nrow) {
-                        *x = hj * y;
-                    }
-                } else {
-                    for (x, y) in ak.iter_mut().zip(nrow) {
-                        *x += hj * y;
-                    }
+                cv += hj * fj;
+                for (x, y) in ak.iter_mut().zip(nrow) {
+                    *x += hj * y;
                 }
-            } else if j == 0 {
-                ak.fill(0.0);
             }
         }
         *ck = cv;

@@ -111,13 +111,30 @@ impl MaxMarginSolver {
 
     /// Builds `H N λ + c ≥ 0` (rows, `a`, `c`, f₀) for `p` into the buffers.
     pub(crate) fn build(&mut self, p: &GfoProblem<'_>) -> Result<(), GfoError> {
-        self.infeasible_duals = false;
         validate(p)?;
         particular_checked(p, &mut self.f0)?;
+        null_row_major(p, &mut self.null_rm);
+        self.fill_rows(p);
+        Ok(())
+    }
+
+    /// [`MaxMarginSolver::build`] for a `p` already validated, with its f₀
+    /// ([`particular_checked`]) and N row-major ([`null_row_major`]) as the
+    /// caller (the barrier) has them.
+    pub(crate) fn build_shared(&mut self, p: &GfoProblem<'_>, f0: &[f64], null_rm: &[f64]) {
+        self.f0.clear();
+        self.f0.extend_from_slice(f0);
+        self.null_rm.clear();
+        self.null_rm.extend_from_slice(null_rm);
+        self.fill_rows(p);
+    }
+
+    /// The rows and their λ-space form from `self.f0` and `self.null_rm`.
+    fn fill_rows(&mut self, p: &GfoProblem<'_>) {
+        self.infeasible_duals = false;
         build_rows(p, self.facets, true, &mut self.rows);
         let l = p.grip.internal_dim();
         let m = self.rows.len();
-        null_row_major(p, &mut self.null_rm);
         lambda_rows(
             p,
             &self.rows,
@@ -136,7 +153,6 @@ impl MaxMarginSolver {
             self.norms
                 .push(if norm2 <= tol2 { 0.0 } else { norm2.sqrt() });
         }
-        Ok(())
     }
 
     /// Solves the Chebyshev LP; the optional `d_cap` bounds d from above (used by
