@@ -99,6 +99,41 @@ fn primal_dual_min_normal_matches_clarabel_on_every_problem_of_the_set() {
     eprintln!("primal-dual against clarabel: worst {worst:e}; {checked:?} (feasible, infeasible; with torque limits)");
 }
 
+/// Issue 13: the barrier (alone) gives clarabel's objective (the stored one) to
+/// 1e-7 relative on every feasible problem it solves, and starts without an LP
+/// — along the normals' squeeze or a combination of the pairwise squeezes,
+/// strictly inside every cone and row (checked by the barrier) — on nearly
+/// all of them: 538 of the 574 it solves, of the 584 (457 by the normals'
+/// squeeze alone, before the pairwise squeezes).
+#[test]
+fn the_barrier_starts_without_an_lp_on_nearly_every_feasible_problem() {
+    use dexl_runtime::grasp::BarrierMinNormal;
+    let set = problem_set::load();
+    let mut barrier = BarrierMinNormal::new();
+    let (mut solved, mut without_lp, mut worst) = (0usize, 0usize, 0.0f64);
+    for (i, p) in set.problems.iter().enumerate() {
+        let Some(expected) = p.sum_normal_n else {
+            continue;
+        };
+        let g = problem_set::Gfo::of(p);
+        let Ok(objective) = barrier.solve(&g.problem()) else {
+            continue;
+        };
+        let rel = (objective - expected).abs() / expected.abs().max(1e-9);
+        assert!(
+            rel <= 1e-7,
+            "problem {i}: Σ f_n {objective} against clarabel's {expected} ({rel:e}), {} start LPs",
+            barrier.start_lps
+        );
+        worst = worst.max(rel);
+        solved += 1;
+        without_lp += usize::from(barrier.start_lps == 0);
+    }
+    eprintln!("barrier: {solved} feasible problems solved, {without_lp} started without an LP; worst {worst:e}");
+    assert!(solved >= 570, "{solved} solved");
+    assert!(without_lp >= 530, "{without_lp} started without an LP");
+}
+
 /// Issue 13: `min_normal` Auto decides every infeasible problem of the set (with
 /// and without joint-torque limits) with the diagnosis it gave before the
 /// circumscribed pyramids' certificate (the 8-facet pyramid LP's Chebyshev point

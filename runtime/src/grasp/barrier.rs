@@ -66,6 +66,17 @@ const MAX_NEWTON: usize = 60;
 const DIAGNOSIS_CAP: f64 = 1.0;
 /// Fraction of the way into the squeeze interval at which the barrier starts.
 const SQUEEZE_THETA: f64 = 0.05;
+/// Where the pairwise squeeze weights are taken in their feasible region (the
+/// fractions of the way along the ratio w₁₂/w₁₃ and then along w₁₂, in log
+/// scale), in the order tried: the middle first.
+const PAIR_SQUEEZE_SPLITS: [(f64, f64); 5] = [
+    (0.5, 0.5),
+    (0.85, 0.5),
+    (0.5, 0.85),
+    (0.15, 0.5),
+    (0.85, 0.15),
+];
+
 /// Relative duality gap ν/t at which the path stops to try the active-set
 /// polish ([`Path::polish`]).
 const POLISH_GAP: f64 = 1e-1;
@@ -115,6 +126,8 @@ pub struct BarrierMinNormal {
     f0: Vec<f64>,
     /// N row-major (n × L).
     null_rm: Vec<f64>,
+    /// Nᵀ of the three unit pairwise squeezes (3 × L, [`BarrierMinNormal::pair_squeezes`]).
+    pair_dirs: Vec<f64>,
     rows: Vec<Row>,
     a: Vec<f64>,
     c: Vec<f64>,
@@ -163,6 +176,7 @@ impl BarrierMinNormal {
             outer: OuterPyramids::new(),
             f0: Vec::new(),
             null_rm: Vec::new(),
+            pair_dirs: Vec::new(),
             rows: Vec::new(),
             a: Vec::new(),
             c: Vec::new(),
@@ -248,7 +262,7 @@ impl BarrierMinNormal {
         self.cone_hess.resize(self.cones.len() * l * l, 0.0);
         self.start_lps = 0;
         self.polished = false;
-        let start_gap = match self.squeeze_start(l, cap) {
+        let start_gap = match self.squeeze_start(p, l, cap) {
             Some(gap) => Some(gap),
             None => self.lp_start(p, l)?,
         };
@@ -303,17 +317,39 @@ impl BarrierMinNormal {
         Ok(self.objective)
     }
 
-    /// The start without an LP: along the squeeze λ = s d, d = Nᵀ n̂ (n̂ the
-    /// stacked unit normals, so N d is the internal force closest to pressing
-    /// every contact along its normal, and Σ f_n = obj₀ + s ‖d‖² grows with s).
-    /// When N d lies strictly inside every cone, each cone holds exactly for s
-    /// above one root of a quadratic and each row is a half-line in s; λ₀ is
-    /// taken a fraction of the way into the interval they leave. Returns the gap
-    /// estimate for the first centring parameter, or `None` (no such interval:
-    /// the LPs decide).
-    fn squeeze_start(&mut self, l: usize, cap: f64) -> Option<f64> {
+    /// The start without an LP: along a squeeze λ = s d. First d = Nᵀ n̂ (n̂
+    /// the stacked unit normals, so N d is the internal force closest to
+    /// pressing every contact along its normal, and Σ f_n = obj₀ + s ‖d‖²
+    /// grows with s); where that fails, for three contacts, up to five
+    /// combinations of the pairwise squeezes that lie strictly inside every
+    /// cone ([`BarrierMinNormal::pair_squeeze`]). When N d lies strictly
+    /// inside every cone, each cone holds exactly for s above one root of a
+    /// quadratic and each row is a half-line in s; λ₀ is taken a fraction of
+    /// the way into the interval they leave, and checked. Returns the gap
+    /// estimate for the first centring parameter, or `None` (no such
+    /// interval: the LPs decide).
+    fn squeeze_start(&mut self, p: &GfoProblem<'_>, l: usize, cap: f64) -> Option<f64> {
+        self.dir.copy_from_slice(&self.obj);
+        if let Some(gap) = self.squeeze_along(l, cap) {
+            return Some(gap);
+        }
+        let intervals = self.pair_squeezes(p, l)?;
+        for (fq, fw) in PAIR_SQUEEZE_SPLITS {
+            if !self.pair_squeeze(intervals, l, fq, fw) {
+                return None;
+            }
+            if let Some(gap) = self.squeeze_along(l, cap) {
+                return Some(gap);
+            }
+        }
+        None
+    }
+
+    /// The squeeze start along the direction d in `self.dir` (see
+    /// [`BarrierMinNormal::squeeze_start`]).
+    fn squeeze_along(&mut self, l: usize, cap: f64) -> Option<f64> {
         let (lo, hi) = self.squeeze_interval(l)?;
-        let dd = dot(&self.obj, &self.obj);
+        let dd = dot(&self.dir, &self.dir);
         let width = if hi.is_finite() {
             hi - lo
         } else {
@@ -323,15 +359,103 @@ impl BarrierMinNormal {
         if !(s > lo && s < hi) {
             return None;
         }
-        for (x, d) in self.lambda.iter_mut().zip(&self.obj) {
+        for (x, d) in self.lambda.iter_mut().zip(&self.dir) {
             *x = s * d;
         }
         // Strictly inside every cone and row at λ₀ (checked, not assumed).
         if !self.strictly_inside(l) {
             return None;
         }
-        let obj = self.obj0 + s * dd;
+        let obj = self.obj0 + s * dot(&self.obj, &self.dir);
         Some(obj.abs())
+    }
+
+    /// For three contacts with friction: the internal forces strictly inside
+    /// every cone made of the three pairwise squeezes. Squeeze (i, j) presses
+    /// the two contacts together along the line through them (no net force,
+    /// no moment); with weights w_ij > 0, contact i's force is
+    /// w_ij u_ij + w_ik u_ik, inside its cone exactly for the ratio w_ij / w_ik
+    /// in an open interval (the segment from u_ij to u_ik meets the convex cone
+    /// in a segment). Keeps Nᵀ of each unit squeeze in `self.pair_dirs` (pairs
+    /// 12, 13, 23) and returns the three intervals, of w₁₂/w₁₃, w₁₂/w₂₃ and
+    /// w₁₃/w₂₃; `None` where there are not three contacts with friction or a
+    /// contact's interval is empty.
+    fn pair_squeezes(&mut self, p: &GfoProblem<'_>, l: usize) -> Option<[(f64, f64); 3]> {
+        let [c1, c2, c3] = p.contacts else {
+            return None;
+        };
+        let cs = [c1, c2, c3];
+        if cs.iter().any(|c| c.model == ContactModel::P) {
+            return None;
+        }
+        // u[i][j]: contact i's force of the unit squeeze (i, j), its frame.
+        let mut u = [[nalgebra::Vector3::zeros(); 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                if i != j {
+                    let line = cs[j].frame.translation.vector - cs[i].frame.translation.vector;
+                    let len = line.norm();
+                    if len.is_nan() || len <= 0.0 {
+                        return None;
+                    }
+                    u[i][j] = cs[i].frame.rotation.inverse_transform_vector(&(line / len));
+                }
+            }
+        }
+        // The ratio w_ij / w_ik = (1 − t) / t for g(t) = u_ij + t (u_ik − u_ij)
+        // inside contact i's cone.
+        let ratio = |i: usize, j: usize, k: usize| -> Option<(f64, f64)> {
+            let (t_lo, t_hi) = cone_segment(&u[i][j], &u[i][k], cs[i].mu)?;
+            let r = |t: f64| {
+                if t <= 0.0 {
+                    f64::INFINITY
+                } else {
+                    (1.0 - t) / t
+                }
+            };
+            Some((r(t_hi), r(t_lo)))
+        };
+        let intervals = [ratio(0, 1, 2)?, ratio(1, 0, 2)?, ratio(2, 0, 1)?];
+        self.pair_dirs.clear();
+        self.pair_dirs.resize(3 * l, 0.0);
+        for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+            let dk = &mut self.pair_dirs[k * l..(k + 1) * l];
+            for (c, f) in [(i, u[i][j]), (j, u[j][i])] {
+                let off = p.grip.offsets[c];
+                for (fc, row) in f
+                    .iter()
+                    .zip(self.null_rm[off * l..(off + 3) * l].chunks_exact(l))
+                {
+                    for (d, nk) in dk.iter_mut().zip(row) {
+                        *d += fc * nk;
+                    }
+                }
+            }
+        }
+        Some(intervals)
+    }
+
+    /// d = Σ w_ij Nᵀ v_ij in `self.dir` for weights in the region the three
+    /// intervals of [`BarrierMinNormal::pair_squeezes`] leave: with w₂₃ = 1,
+    /// w₁₂/w₂₃ ∈ r₂, w₁₃/w₂₃ ∈ r₃ and w₁₂/w₁₃ ∈ r₁ — a box and a band in
+    /// (ln w₁₂, ln w₁₃) — the point a fraction `fq` of the way along q =
+    /// w₁₂/w₁₃ and then `fw` along w₁₂, in log scale. False where the region
+    /// is empty.
+    fn pair_squeeze(&mut self, [r1, r2, r3]: [(f64, f64); 3], l: usize, fq: f64, fw: f64) -> bool {
+        let Some(q) = geometric_point((r1.0.max(r2.0 / r3.1), r1.1.min(r2.1 / r3.0)), fq) else {
+            return false;
+        };
+        let Some(w12) = geometric_point((r2.0.max(q * r3.0), r2.1.min(q * r3.1)), fw) else {
+            return false;
+        };
+        let w = [w12, w12 / q, 1.0];
+        self.dir.fill(0.0);
+        for (wk, dk) in w.iter().zip(self.pair_dirs.chunks_exact(l)) {
+            for (d, v) in self.dir.iter_mut().zip(dk) {
+                *d += wk * v;
+            }
+        }
+        self.dir.iter().all(|d| d.is_finite())
     }
 
     /// The open interval of s for which f₀ + s N d is strictly inside every cone
@@ -343,7 +467,7 @@ impl BarrierMinNormal {
         }
         let n = self.f0.len();
         for i in 0..n {
-            self.df[i] = dot(&self.null_rm[i * l..(i + 1) * l], &self.obj);
+            self.df[i] = dot(&self.null_rm[i * l..(i + 1) * l], &self.dir);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for &(off, mu) in &self.cones {
@@ -367,7 +491,7 @@ impl BarrierMinNormal {
             lo = lo.max(root);
         }
         for (ak, &ck) in self.a.chunks_exact(l).zip(&self.c) {
-            let ad = dot(ak, &self.obj);
+            let ad = dot(ak, &self.dir);
             if ad > 0.0 {
                 lo = lo.max(-ck / ad);
             } else if ad < 0.0 {
@@ -449,6 +573,69 @@ impl BarrierMinNormal {
         }
         strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda)
     }
+}
+
+/// The open sub-interval of t ∈ [0, 1] where g(t) = a + t (b − a) is strictly
+/// inside the cone μ g_z > ‖(g_x, g_y)‖ (the segment meets the convex cone in a
+/// segment): where q(t) = (μ g_z)² − g_x² − g_y² > 0 with g_z > 0. `None` if
+/// empty.
+fn cone_segment(
+    a: &nalgebra::Vector3<f64>,
+    b: &nalgebra::Vector3<f64>,
+    mu: f64,
+) -> Option<(f64, f64)> {
+    let d = b - a;
+    // q(t) = qa t² + 2 qb t + qc.
+    let qa = mu * mu * d.z * d.z - d.x * d.x - d.y * d.y;
+    let qb = mu * mu * a.z * d.z - a.x * d.x - a.y * d.y;
+    let qc = mu * mu * a.z * a.z - a.x * a.x - a.y * a.y;
+    let inside = |t: f64| {
+        let g = a + t * d;
+        g.z > 0.0 && mu * g.z > (g.x * g.x + g.y * g.y).sqrt()
+    };
+    // The roots of q split [0, 1] into at most three pieces; the cone's part
+    // is the one whose midpoint is inside.
+    let mut cuts = [0.0, 1.0, 1.0, 1.0];
+    let mut n = 1;
+    let disc = qb * qb - qa * qc;
+    if qa != 0.0 && disc > 0.0 {
+        let sq = disc.sqrt();
+        for t in [(-qb - sq) / qa, (-qb + sq) / qa] {
+            if t > 0.0 && t < 1.0 {
+                cuts[n] = t;
+                n += 1;
+            }
+        }
+    } else if qa == 0.0 && qb != 0.0 {
+        let t = -qc / (2.0 * qb);
+        if t > 0.0 && t < 1.0 {
+            cuts[n] = t;
+            n += 1;
+        }
+    }
+    cuts[n] = 1.0;
+    cuts[1..n].sort_by(f64::total_cmp);
+    (0..n)
+        .map(|k| (cuts[k], cuts[k + 1]))
+        .find(|&(lo, hi)| hi > lo && inside(0.5 * (lo + hi)))
+}
+
+/// The point lo^(1−f) hi^f of an interval in (0, ∞] (f = ½: its geometric
+/// middle), with lo or hi taken as hi e⁻⁶ or lo e⁶ where it is 0 or infinite;
+/// `None` if the interval is empty or not positive.
+fn geometric_point((lo, hi): (f64, f64), f: f64) -> Option<f64> {
+    const SPAN: f64 = 6.0;
+    if lo.is_nan() || hi.is_nan() || lo >= hi || hi <= 0.0 {
+        return None;
+    }
+    let (a, b) = match (lo > 0.0, hi.is_finite()) {
+        (true, true) => (lo.ln(), hi.ln()),
+        (true, false) => (lo.ln(), lo.ln() + SPAN),
+        (false, true) => (hi.ln() - SPAN, hi.ln()),
+        (false, false) => (-0.5 * SPAN, 0.5 * SPAN),
+    };
+    let m = (a + f * (b - a)).exp();
+    (m.is_finite() && m > 0.0).then_some(m)
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -1165,4 +1352,72 @@ fn chol_apply<const L: usize>(h: &[[f64; L]; L], g: &[f64; L]) -> [f64; L] {
         x[i] = s / h[i][i];
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{cone_segment, geometric_point};
+    use nalgebra::Vector3;
+
+    /// `cone_segment` against the cone tested at 2001 points of random
+    /// segments: every point strictly inside the returned interval is
+    /// strictly inside the cone, and every point outside it is not (to 1e-9
+    /// of the segment); an empty answer only where no point is inside.
+    #[test]
+    fn the_cone_segment_is_where_the_segment_is_inside_the_cone() {
+        let mut seed = 0x5eed_u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let inside = |g: Vector3<f64>, mu: f64| g.z > 0.0 && mu * g.z > g.xy().norm();
+        let mut found = [0usize; 2];
+        for _ in 0..2000 {
+            let a = Vector3::new(next(), next(), next());
+            let b = Vector3::new(next(), next(), next());
+            let mu = 0.3 + 0.7 * next().abs();
+            let seg = cone_segment(&a, &b, mu);
+            found[usize::from(seg.is_some())] += 1;
+            for k in 0..=2000 {
+                let t = k as f64 / 2000.0;
+                let g = a + t * (b - a);
+                match seg {
+                    Some((lo, hi)) if t > lo + 1e-9 && t < hi - 1e-9 => {
+                        assert!(
+                            inside(g, mu),
+                            "t {t} in ({lo}, {hi}) is outside: {a:?} {b:?} {mu}"
+                        )
+                    }
+                    Some((lo, hi)) if t < lo - 1e-9 || t > hi + 1e-9 => {
+                        assert!(
+                            !inside(g, mu),
+                            "t {t} off ({lo}, {hi}) is inside: {a:?} {b:?} {mu}"
+                        )
+                    }
+                    None => assert!(!inside(g, mu), "t {t} inside, none found: {a:?} {b:?} {mu}"),
+                    _ => {}
+                }
+            }
+        }
+        // Both cases occur.
+        assert!(found.iter().all(|&n| n > 100), "{found:?}");
+    }
+
+    #[test]
+    fn geometric_points_lie_in_their_intervals() {
+        assert_eq!(geometric_point((1.0, 4.0), 0.5), Some(2.0));
+        for (iv, f) in [
+            ((1e-3, 1e3), 0.15),
+            ((0.0, 2.0), 0.85),
+            ((3.0, f64::INFINITY), 0.5),
+            ((0.0, f64::INFINITY), 0.2),
+        ] {
+            let m = geometric_point(iv, f).expect("a point");
+            assert!(m > iv.0 && m < iv.1, "{m} not in {iv:?}");
+        }
+        assert_eq!(geometric_point((2.0, 1.0), 0.5), None);
+        assert_eq!(geometric_point((f64::NAN, 1.0), 0.5), None);
+    }
 }
