@@ -380,13 +380,7 @@ mod tests {
             bound: b,
         } = certificate(&p).expect("certified");
         assert!(verify(&a, &c, &size, grip.internal_dim(), &z, b));
-        let l = grip.internal_dim();
-        let v: f64 = z.iter().zip(&c).map(|(z, c)| z * c).sum();
-        assert!(v < 0.0, "{v}");
-        for q in 0..l {
-            let rq: f64 = z.iter().enumerate().map(|(k, z)| z * a[k * l + q]).sum();
-            assert!(rq.abs() * b < 1e-9 * -v, "{rq}");
-        }
+        assert_farkas(&z, &a, &c, grip.internal_dim(), b);
         // The barrier says so, and names what the pyramid LP's Chebyshev point
         // names (the diagnosis of a fresh solver, as before the certificate).
         let mut fast = crate::grasp::BarrierMinNormal::new();
@@ -436,7 +430,13 @@ mod tests {
         let (a, c, size) = outer.valid_rows();
         let bound = lambda_bound(&p, &mm.f0);
         assert!(verify(a, c, size, l, z, bound));
+        assert_farkas(z, a, c, l, bound);
+    }
+
+    /// Σ z c' < 0 and Σ z a' = 0 to rounding (‖·‖ B below 1e-9 |Σ z c'|).
+    fn assert_farkas(z: &[f64], a: &[f64], c: &[f64], l: usize, bound: f64) {
         let v: f64 = z.iter().zip(c).map(|(z, c)| z * c).sum();
+        assert!(v < 0.0, "{v}");
         for q in 0..l {
             let rq: f64 = z.iter().enumerate().map(|(k, z)| z * a[k * l + q]).sum();
             assert!(rq.abs() * bound < 1e-9 * -v, "{rq}");
