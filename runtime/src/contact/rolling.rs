@@ -64,10 +64,7 @@ pub struct ScrewTrajectory<'a> {
 
 impl Trajectory for ScrewTrajectory<'_> {
     fn at(&self, t: f64) -> (Pose, Twist) {
-        (
-            self.motion.pose_at(&self.start, t),
-            self.motion.velocity_at(&self.start, t),
-        )
+        self.motion.motion_at(&self.start, t)
     }
 }
 

@@ -246,7 +246,7 @@ impl PlannedMotion {
 impl Trajectory for PlannedMotion {
     fn at(&self, t: f64) -> (Pose, Twist) {
         match &self.kind {
-            MotionKind::Screw(m) => (m.pose_at(&self.start, t), m.velocity_at(&self.start, t)),
+            MotionKind::Screw(m) => m.motion_at(&self.start, t),
             MotionKind::Circle {
                 center,
                 e1,
@@ -269,7 +269,7 @@ impl Trajectory for PlannedMotion {
             MotionKind::Path(segs) => {
                 let k = segs.iter().rposition(|(_, _, t0)| *t0 <= t).unwrap_or(0);
                 let (from, m, t0) = &segs[k];
-                (m.pose_at(from, t - t0), m.velocity_at(from, t - t0))
+                m.motion_at(from, t - t0)
             }
         }
     }

@@ -106,17 +106,24 @@ impl ScrewMotion {
     /// origin (centre of mass) and `angular` its angular velocity, both in world axes:
     /// `ω = φ̇ u`, `v = ω × (p_o − p) + ṡ a`.
     pub fn velocity_at(&self, start: &Pose, t: f64) -> Twist {
+        self.motion_at(start, t).1
+    }
+
+    /// [`ScrewMotion::pose_at`] and [`ScrewMotion::velocity_at`] at once, the pose
+    /// evaluated once for both.
+    pub fn motion_at(&self, start: &Pose, t: f64) -> (Pose, Twist) {
+        let pose = self.pose_at(start, t);
         if self.duration <= 0.0 {
-            return Twist::zero();
+            return (pose, Twist::zero());
         }
         let dsigma = self.profile.velocity(self.tau(t)) / self.duration;
         let w = self.axis.into_inner() * (self.angle * dsigma);
-        let pose = self.pose_at(start, t);
         let r = pose.translation.vector - self.axis_point.coords;
-        Twist::new(
+        let twist = Twist::new(
             w.cross(&r) + self.direction.into_inner() * (self.distance * dsigma),
             w,
-        )
+        );
+        (pose, twist)
     }
 
     /// The end pose of the motion.
