@@ -283,7 +283,7 @@ pub fn pose_from(p: Vector3<f64>, r: Matrix3<f64>) -> Pose {
 
 /// Wraps an angle into (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    let w = crate::math::rem_euclid(a + PI, 2.0 * PI) - PI;
     if w == -PI {
         PI
     } else {

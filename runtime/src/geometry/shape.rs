@@ -189,7 +189,7 @@ fn flipped(t: Vector3<f64>) -> Pose {
 fn patch(name: &'static str, pose: Pose, surface: SurfaceKind) -> Patch {
     Patch {
         name,
-        surface: Placed { pose, surface },
+        surface: Placed::new(pose, surface),
     }
 }
 

@@ -18,7 +18,7 @@
 use nalgebra::{Matrix2, Matrix3, RowVector2, Vector2, Vector3};
 use std::fmt;
 
-use crate::math::Pose;
+use crate::math::{rem_euclid, Pose};
 
 /// Chart coordinates η = (u, v) on a surface patch.
 pub type Coords = Vector2<f64>;
@@ -222,18 +222,20 @@ impl ChartDomain {
         let mut e = *eta;
         if let Region::Rect { u, v } = self.region {
             if let Some(p) = self.u_period {
-                e.x = u.0 + (e.x - u.0).rem_euclid(p);
+                e.x = u.0 + rem_euclid(e.x - u.0, p);
             }
             if let Some(p) = self.v_period {
-                e.y = v.0 + (e.y - v.0).rem_euclid(p);
+                e.y = v.0 + rem_euclid(e.y - v.0, p);
             }
         }
         e
     }
 
-    /// How far η lies outside the region (0 inside), after wrapping.
+    /// How far η lies outside the region (0 inside), after wrapping: a periodic
+    /// coordinate is never outside, and wrapping changes no other, so η is read
+    /// as it is.
     pub fn excess(&self, eta: &Coords) -> f64 {
-        let e = self.wrap(eta);
+        let e = eta;
         let out = |x: f64, (a, b): (f64, f64)| (a - x).max(x - b).max(0.0);
         match self.region {
             Region::Rect { u, v } => {
@@ -409,13 +411,35 @@ pub fn closest_by_newton<S: Surface + ?Sized>(
 }
 
 /// A surface placed in a body frame: `pose` maps the surface's own coordinates to
-/// the body's (`body_from_surface`).
+/// the body's (`body_from_surface`). The pose's rotation is converted to a matrix
+/// once, when the surface is placed ([`Placed::new`]), not at every evaluation;
+/// the identity pose leaves the surface in the body's coordinates, its geometry as
+/// the surface gives it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Placed<S> {
-    /// `body_from_surface`.
-    pub pose: Pose,
+    pose: Pose,
+    /// `pose`'s rotation as a matrix; `None` for the identity pose.
+    rotation: Option<Matrix3<f64>>,
     /// The surface in its own coordinates.
     pub surface: S,
+}
+
+impl<S> Placed<S> {
+    /// `surface` placed at `body_from_surface`.
+    pub fn new(body_from_surface: Pose, surface: S) -> Self {
+        let rotation = (body_from_surface != Pose::identity())
+            .then(|| body_from_surface.rotation.to_rotation_matrix().into_inner());
+        Self {
+            pose: body_from_surface,
+            rotation,
+            surface,
+        }
+    }
+
+    /// `body_from_surface`.
+    pub fn pose(&self) -> &Pose {
+        &self.pose
+    }
 }
 
 impl<S: Surface> Surface for Placed<S> {
@@ -423,27 +447,42 @@ impl<S: Surface> Surface for Placed<S> {
         self.surface.name()
     }
     fn point(&self, eta: &Coords) -> Vector3<f64> {
-        (self.pose * nalgebra::Point3::from(self.surface.point(eta))).coords
+        let p = self.surface.point(eta);
+        match self.rotation {
+            Some(_) => (self.pose * nalgebra::Point3::from(p)).coords,
+            None => p,
+        }
     }
     fn derivatives(&self, eta: &Coords) -> ChartDerivatives {
-        self.surface.derivatives(eta).transform(&self.pose)
+        let d = self.surface.derivatives(eta);
+        match self.rotation {
+            Some(_) => d.transform(&self.pose),
+            None => d,
+        }
     }
     fn domain(&self) -> ChartDomain {
         self.surface.domain()
     }
     fn geometry(&self, eta: &Coords) -> Result<LocalGeometry, GeometryError> {
         let g = self.surface.geometry(eta)?;
-        let r = self.pose.rotation.to_rotation_matrix().into_inner();
-        Ok(LocalGeometry {
-            point: (self.pose * nalgebra::Point3::from(g.point)).coords,
-            frame: r * g.frame,
-            ..g
+        Ok(match &self.rotation {
+            Some(r) => LocalGeometry {
+                point: (self.pose * nalgebra::Point3::from(g.point)).coords,
+                frame: r * g.frame,
+                ..g
+            },
+            None => g,
         })
     }
     fn coordinates(&self, p: &Vector3<f64>) -> Result<Coords, GeometryError> {
-        let local = self
-            .pose
-            .inverse_transform_point(&nalgebra::Point3::from(*p));
-        self.surface.coordinates(&local.coords)
+        match self.rotation {
+            Some(_) => {
+                let local = self
+                    .pose
+                    .inverse_transform_point(&nalgebra::Point3::from(*p));
+                self.surface.coordinates(&local.coords)
+            }
+            None => self.surface.coordinates(p),
+        }
     }
 }

@@ -593,3 +593,88 @@ fn distance_and_contact_agree_for_every_pair() {
         }
     }
 }
+
+/// `Placed` converts its pose's rotation once: its geometry, point, derivatives
+/// and inverse chart are bit for bit those of the pose applied afresh at every
+/// evaluation (the rotation converted there), and under the identity pose they are
+/// the surface's own.
+#[test]
+fn placed_surfaces_equal_the_pose_applied_afresh() {
+    let bits = |g: &LocalGeometry| -> Vec<u64> {
+        g.point
+            .iter()
+            .chain(g.frame.iter())
+            .chain(g.metric.iter())
+            .chain(g.curvature.iter())
+            .chain(g.torsion.iter())
+            .map(|x| x.to_bits())
+            .collect()
+    };
+    let v_bits = |v: &Vector3<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let pose = posed(
+        Vector3::new(0.01, -0.02, 0.03),
+        Vector3::new(0.3, -1.0, 0.5),
+        70.0,
+    );
+    for (s, _, etas) in cases() {
+        let placed = Placed::new(pose, s);
+        let unplaced = Placed::new(Pose::identity(), s);
+        assert_eq!(placed.pose(), &pose);
+        for e in &etas {
+            let g = s.geometry(e).unwrap();
+            let r = pose.rotation.to_rotation_matrix().into_inner();
+            let fresh = LocalGeometry {
+                point: (pose * nalgebra::Point3::from(g.point)).coords,
+                frame: r * g.frame,
+                ..g
+            };
+            assert_eq!(
+                bits(&placed.geometry(e).unwrap()),
+                bits(&fresh),
+                "{}",
+                s.name()
+            );
+            assert_eq!(
+                bits(&unplaced.geometry(e).unwrap()),
+                bits(&g),
+                "{}",
+                s.name()
+            );
+            let p = (pose * nalgebra::Point3::from(s.point(e))).coords;
+            assert_eq!(v_bits(&placed.point(e)), v_bits(&p));
+            assert_eq!(v_bits(&unplaced.point(e)), v_bits(&s.point(e)));
+            assert_eq!(placed.derivatives(e), s.derivatives(e).transform(&pose));
+            assert_eq!(unplaced.derivatives(e), s.derivatives(e));
+            let local = pose.inverse_transform_point(&nalgebra::Point3::from(p));
+            assert_eq!(
+                placed
+                    .coordinates(&p)
+                    .map(|c| [c.x.to_bits(), c.y.to_bits()]),
+                s.coordinates(&local.coords)
+                    .map(|c| [c.x.to_bits(), c.y.to_bits()]),
+            );
+        }
+    }
+}
+
+/// `ChartDomain::excess` reads η without wrapping it: the same bits as for η
+/// wrapped, inside and outside every patch's domain.
+#[test]
+fn excess_is_the_same_before_and_after_wrapping() {
+    for (s, scale, etas) in cases() {
+        let d = s.domain();
+        for e in &etas {
+            for k in [-3.0, -1.0, 0.0, 1.0, 7.0] {
+                for off in [0.0, 0.3 * scale, -2.0 * scale] {
+                    let x = Coords::new(e.x + k * 2.0 * std::f64::consts::PI + off, e.y + off);
+                    assert_eq!(
+                        d.excess(&x).to_bits(),
+                        d.excess(&d.wrap(&x)).to_bits(),
+                        "{} at {x:?}",
+                        s.name()
+                    );
+                }
+            }
+        }
+    }
+}

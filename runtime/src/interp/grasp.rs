@@ -250,10 +250,8 @@ impl Interpreter {
             // plane the finger bends in). The hemisphere's pole is +x, along the link.
             let tip = (tip_radius > 0.0)
                 .then(|| {
-                    Sphere::new(tip_radius).map(|h| Placed {
-                        pose: Pose::identity(),
-                        surface: SurfaceKind::Sphere(h),
-                    })
+                    Sphere::new(tip_radius)
+                        .map(|h| Placed::new(Pose::identity(), SurfaceKind::Sphere(h)))
                 })
                 .transpose()
                 .map_err(|e| {
