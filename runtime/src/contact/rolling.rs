@@ -174,15 +174,17 @@ impl KeptGeometry {
     }
 }
 
-/// `surface`'s geometry at `eta`, from `kept` when it was evaluated there.
-fn geometry_or_kept(
+/// `surface`'s geometry at `eta`: `kept`'s when it was evaluated there, else the
+/// surface's, evaluated into `fresh` and read there (not copied out).
+fn geometry_or_kept<'a>(
     surface: &dyn Surface,
-    kept: Option<&KeptGeometry>,
+    kept: Option<&'a KeptGeometry>,
     eta: &Coords,
-) -> Result<LocalGeometry, ContactError> {
+    fresh: &'a mut Option<LocalGeometry>,
+) -> Result<&'a LocalGeometry, ContactError> {
     match kept.and_then(|k| k.at(eta)) {
-        Some(g) => Ok(*g),
-        None => surface.geometry(eta).map_err(geo),
+        Some(g) => Ok(g),
+        None => Ok(fresh.insert(surface.geometry(eta).map_err(geo)?)),
     }
 }
 
@@ -292,9 +294,10 @@ fn rolling_rates(
     obj: &ObjectAt,
     kept: (Option<&KeptGeometry>, Option<&KeptGeometry>),
 ) -> Result<ContactRates, ContactError> {
-    let gf = geometry_or_kept(finger.tip, kept.0, &s.eta_f)?;
-    let go = geometry_or_kept(finger.object, kept.1, &s.eta_o)?;
-    let (rates, _) = rolling_rates_at(finger, s.psi.sin_cos(), &gf, &go, obj, true)?;
+    let (mut fresh_f, mut fresh_o) = (None, None);
+    let gf = geometry_or_kept(finger.tip, kept.0, &s.eta_f, &mut fresh_f)?;
+    let go = geometry_or_kept(finger.object, kept.1, &s.eta_o, &mut fresh_o)?;
+    let (rates, _) = rolling_rates_at(finger, s.psi.sin_cos(), gf, go, obj, true)?;
     Ok(rates)
 }
 
@@ -315,12 +318,12 @@ fn rolling_rates_at(
     let (xo, yo) = (ro_fo.column(0), ro_fo.column(1));
     let r_lf = Matrix3::from_columns(&[xo * cs - yo * sn, -(xo * sn) - yo * cs, -ro_fo.column(2)]);
     let coupled = matches!(finger.motion.tip, TipConstraint::Coupled(_));
+    let slip = finger.motion.slip_at_sc(sn, cs);
     // The tip's linear velocity is needed for the output twist and for the coupling.
     let (w_tip, v_tip) = if !with_rates || coupled {
         let pc = obj.rot * go.point + obj.origin;
         // Object material point at the contact, and the tip's (object minus slip).
         let v_obj_c = twist.point_velocity(&(pc - obj.origin));
-        let slip = finger.motion.slip_at_sc(sn, cs);
         let slip3 = Vector3::new(slip.x, slip.y, 0.0);
         let v_tip_c = v_obj_c - r_lf * slip3;
         // r = tip origin − contact point = −R_tip c_f = −R_Lf (F_fᵀ c_f).
@@ -331,10 +334,12 @@ fn rolling_rates_at(
             TipConstraint::Coupled(a) => {
                 // v = v_c + (A v) × r  ⇔  (I + [r]× A) v = v_c.
                 let m = Matrix3::identity() + hat(&r) * a;
-                let det = m.determinant();
                 let v = m
                     .try_inverse()
-                    .ok_or(ContactError::CouplingSingular { finger: 0, det })?
+                    .ok_or_else(|| ContactError::CouplingSingular {
+                        finger: 0,
+                        det: m.determinant(),
+                    })?
                     * v_tip_c;
                 (a * v, v)
             }
@@ -351,7 +356,7 @@ fn rolling_rates_at(
     let rates = if with_rates {
         // Montana's (v, ω): the tip's twist relative to the object, in L_f.
         let w_m = r_lf.transpose() * (w_tip - twist.angular);
-        let v_m = -finger.motion.slip_at_sc(sn, cs);
+        let v_m = -slip;
         let r2 = nalgebra::Matrix2::new(cs, -sn, -sn, -cs);
         montana_rates_r(gf, go, &r2, &v_m, &w_m)?
     } else {

@@ -464,14 +464,14 @@ impl<S: Surface> Surface for Placed<S> {
         self.surface.domain()
     }
     fn geometry(&self, eta: &Coords) -> Result<LocalGeometry, GeometryError> {
+        let Some(r) = &self.rotation else {
+            return self.surface.geometry(eta);
+        };
         let g = self.surface.geometry(eta)?;
-        Ok(match &self.rotation {
-            Some(r) => LocalGeometry {
-                point: (self.pose * nalgebra::Point3::from(g.point)).coords,
-                frame: r * g.frame,
-                ..g
-            },
-            None => g,
+        Ok(LocalGeometry {
+            point: (self.pose * nalgebra::Point3::from(g.point)).coords,
+            frame: r * g.frame,
+            ..g
         })
     }
     fn coordinates(&self, p: &Vector3<f64>) -> Result<Coords, GeometryError> {

@@ -227,13 +227,14 @@ impl Residual {
                 // The point Jacobian's columns (`point_jacobian_of`) straight into J.
                 let n = finger.dof();
                 shaped(&mut self.j, 3, n);
+                let jm = self.j.as_mut_slice();
                 for (i, joint) in finger.joints.iter().enumerate() {
                     let a = k.axes[i];
                     let col = match joint.kind {
                         JointKind::Revolute => a.cross(&(x.coords - k.origins[i])),
                         JointKind::Prismatic => a,
                     };
-                    self.j.set_column(i, &col);
+                    jm[3 * i..3 * i + 3].copy_from_slice(col.as_slice());
                 }
             }
             IkTarget::Pose(t) => {
@@ -316,8 +317,9 @@ impl ChainKey {
 /// `a` and `b` of one length and equal bit for bit (−0 ≠ +0).
 fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
     a.len() == b.len()
-        && a.iter()
-            .zip(b.iter())
+        && a.as_slice()
+            .iter()
+            .zip(b.as_slice())
             .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
@@ -351,7 +353,7 @@ fn active_set(finger: &FingerModel, q: &DVector<f64>, g: &DVector<f64>, limits: 
 /// [`FingerModel::clamp`] gives).
 fn project(finger: &FingerModel, q: &mut DVector<f64>, limits: bool) {
     if limits {
-        for (x, j) in q.iter_mut().zip(&finger.joints) {
+        for (x, j) in q.as_mut_slice().iter_mut().zip(&finger.joints) {
             *x = j.limits.clamp(*x);
         }
     }
@@ -583,7 +585,9 @@ fn lm_iterations(
             chol_solve(a, cols, dq.as_mut_slice());
             sized(q_new, cols);
             q_new.copy_from(q);
-            *q_new += &*dq;
+            for (x, d) in q_new.as_mut_slice().iter_mut().zip(dq.as_slice()) {
+                *x += d;
+            }
             project(finger, q_new, limits);
             r_new.compute(finger, q_new, p_tip, target, opts);
             *passes += 1;
@@ -591,7 +595,9 @@ fn lm_iterations(
             if c_new < cost {
                 // The step q_new − q, in dq (no longer needed).
                 dq.copy_from(q_new);
-                *dq -= &*q;
+                for (d, x) in dq.as_mut_slice().iter_mut().zip(q.as_slice()) {
+                    *d -= x;
+                }
                 let step = dq.norm();
                 std::mem::swap(q, q_new);
                 std::mem::swap(r, r_new);

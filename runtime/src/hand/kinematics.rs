@@ -78,7 +78,7 @@ pub(crate) fn chain_into(finger: &FingerModel, q: &DVector<f64>, k: &mut FingerK
     k.axes.clear();
     k.origins.clear();
     let mut prev = finger.base;
-    for (j, qi) in finger.joints.iter().zip(q.iter()) {
+    for (j, qi) in finger.joints.iter().zip(q.as_slice()) {
         let before = prev * j.offset;
         k.axes.push(before.rotation * j.axis);
         k.origins.push(before.translation.vector);
