@@ -387,7 +387,7 @@ impl FingerModel {
                 found: q.len(),
             });
         }
-        if q.iter().any(|x| !x.is_finite()) {
+        if q.as_slice().iter().any(|x| !x.is_finite()) {
             return Err(HandError::NonFinite {
                 finger: self.name.clone(),
                 what,

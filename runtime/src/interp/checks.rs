@@ -128,13 +128,15 @@ impl Interpreter {
         let mut k = 0;
         for (c, l) in g.contacts.iter().zip(limits) {
             let dof = c.model.dof();
-            let fi = sol.f.rows(k, dof);
+            let fi = &sol.f.as_slice()[k..k + dof];
             k += dof;
             let Some(tl) = &l.torque else { continue };
-            for (j, lim) in tl.tau_max.iter().enumerate() {
+            // J_pᵀ R column-major: row j's entry m at m·rows + j.
+            let (rows, jt) = (tl.jt.nrows(), tl.jt.as_slice());
+            for (j, lim) in tl.tau_max.as_slice().iter().enumerate() {
                 // τ_j = (J_pᵀ R f)_j, summed in the order `&tl.jt * fi` sums.
-                let row = tl.jt.row(j);
-                let t = (1..dof).fold(row[0] * fi[0], |acc, m| row[m] * fi[m] + acc);
+                let row = |m: usize| jt[m * rows + j];
+                let t = (1..dof).fold(row(0) * fi[0], |acc, m| row(m) * fi[m] + acc);
                 if t.abs() > lim * (1.0 + CHECK_TOL) {
                     // The joint as the hand names it (`q2`), else its number.
                     let joint = self.program.grasps[g.index]

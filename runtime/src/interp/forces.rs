@@ -181,7 +181,9 @@ impl StepBuffers {
         self.s.copy_from_slice(sq);
         sized(&mut self.es, n);
         self.e.mul_to(&self.s, &mut self.es);
-        *f += &self.es;
+        for (x, e) in f.as_mut_slice().iter_mut().zip(self.es.as_slice()) {
+            *x += e;
+        }
         sized(&mut self.gf, 6);
         self.g.mul_to(f, &mut self.gf);
         Wrench::from_vector(&nalgebra::Vector6::from_column_slice(self.gf.as_slice())) + *w

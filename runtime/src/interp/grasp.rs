@@ -425,18 +425,21 @@ impl Interpreter {
             // The angular rows of the spatial Jacobian (`spatial_jacobian_of`):
             // column i the axis of revolute joint i, zero for a prismatic one.
             let n = fm.dof();
-            let jw = match jw.take() {
-                Some(m) if m.ncols() == n => jw.insert(m),
-                _ => jw.insert(Matrix3xX::zeros(n)),
+            let jw_col = |j: usize| match fm.joints[j].kind {
+                JointKind::Revolute => kin.axes[j],
+                JointKind::Prismatic => Vector3::zeros(),
             };
-            for (j, joint) in fm.joints.iter().enumerate() {
-                let col = match joint.kind {
-                    JointKind::Revolute => kin.axes[j],
-                    JointKind::Prismatic => Vector3::zeros(),
+            // ω_tip = J_ω q̇, for a tip whose rotation is not coupled to its motion.
+            let mut angular = || {
+                let jw = match jw.take() {
+                    Some(m) if m.ncols() == n => jw.insert(m),
+                    _ => jw.insert(Matrix3xX::zeros(n)),
                 };
-                jw.set_column(j, &col);
-            }
-            let w_tip: Vector3<f64> = &*jw * &hr.state.qd[fi];
+                for j in 0..n {
+                    jw.set_column(j, &jw_col(j));
+                }
+                TipConstraint::Angular(&*jw * &hr.state.qd[fi])
+            };
             let constraint = if n == 3 {
                 // The tip centre's point Jacobian (`point_jacobian_of` at 0).
                 let x = kin.tip_point(&Vector3::zeros()).coords;
@@ -445,13 +448,13 @@ impl Interpreter {
                     JointKind::Prismatic => kin.axes[j],
                 };
                 let jv3 = Matrix3::from_columns(&[col(0), col(1), col(2)]);
-                let jw3: Matrix3<f64> = jw.fixed_columns::<3>(0).into_owned();
+                let jw3 = Matrix3::from_columns(&[jw_col(0), jw_col(1), jw_col(2)]);
                 match jv3.try_inverse() {
                     Some(inv) => TipConstraint::Coupled(jw3 * inv),
-                    None => TipConstraint::Angular(w_tip),
+                    None => angular(),
                 }
             } else {
-                TipConstraint::Angular(w_tip)
+                angular()
             };
             idx.push(i);
             fingers.push(Finger {
@@ -541,7 +544,7 @@ impl Interpreter {
                             tau_max: DVector::zeros(n),
                         },
                     };
-                    tl.jt.fill(0.0);
+                    tl.jt.as_mut_slice().fill(0.0);
                     let kin = &hr.state.kinematics[fi];
                     let p_tip = kin.tip.inverse_transform_point(&c.tip_point.into()).coords;
                     let x = kin.tip_point(&p_tip).coords;
@@ -611,9 +614,9 @@ impl Interpreter {
         joints.resize_with(h.state.q.len(), Default::default);
         for ((q, qd), cmd) in h.state.q.iter().zip(&h.state.qd).zip(joints.iter_mut()) {
             cmd.q.clear();
-            cmd.q.extend(q.iter());
+            cmd.q.extend_from_slice(q.as_slice());
             cmd.qdot.clear();
-            cmd.qdot.extend(qd.iter());
+            cmd.qdot.extend_from_slice(qd.as_slice());
             cmd.tau.clear();
             cmd.tau.resize(q.len(), 0.0);
         }
@@ -819,9 +822,10 @@ pub(super) fn project_fingers(
         match step {
             // (q_new − q) / h, in place.
             Some(h) if h > 0.0 && qd.len() == ik.q().len() => {
-                qd.copy_from(ik.q());
-                *qd -= &hr.state.q[fi];
-                *qd /= h;
+                let q = hr.state.q[fi].as_slice();
+                for ((v, q_new), q) in qd.as_mut_slice().iter_mut().zip(ik.q().as_slice()).zip(q) {
+                    *v = (q_new - q) / h;
+                }
             }
             Some(h) if h > 0.0 => *qd = (ik.q() - &hr.state.q[fi]) / h,
             _ => *qd = DVector::zeros(ik.q().len()),

@@ -637,9 +637,9 @@ impl Interpreter {
             s.joints.resize_with(h.state.q.len(), JointSensor::default);
             for ((q, qd), j) in h.state.q.iter().zip(&h.state.qd).zip(s.joints.iter_mut()) {
                 j.q.clear();
-                j.q.extend(q.iter());
+                j.q.extend_from_slice(q.as_slice());
                 j.qdot.clear();
-                j.qdot.extend(qd.iter());
+                j.qdot.extend_from_slice(qd.as_slice());
             }
         }
     }
@@ -762,7 +762,7 @@ impl Interpreter {
             f.q.clear();
             match (hand, c.finger, joint) {
                 (_, _, Some(j)) => f.q.extend_from_slice(&j.q),
-                (Some(h), Some(fi), None) => f.q.extend(h.state.q[fi].iter().copied()),
+                (Some(h), Some(fi), None) => f.q.extend_from_slice(h.state.q[fi].as_slice()),
                 _ => {}
             }
             f.qdot.clear();

@@ -23,7 +23,7 @@ pub(crate) fn shaped(m: &mut DMatrix<f64>, r: usize, c: usize) {
 /// Makes `m` an `r × c` matrix of zeros, reallocating only when its shape differs.
 pub(crate) fn zeroed(m: &mut DMatrix<f64>, r: usize, c: usize) {
     if m.shape() == (r, c) {
-        m.fill(0.0);
+        m.as_mut_slice().fill(0.0);
     } else {
         *m = DMatrix::zeros(r, c);
     }
