@@ -436,7 +436,9 @@ pub fn rk4_rolling_step_kept<T: Trajectory + ?Sized>(
         ObjectAt::new(&p1, v1),
     );
     for (i, f) in fingers.iter().enumerate() {
-        let run = || -> Result<FingerStep, ContactError> {
+        // Written into `out[i]` in place (its last statement: on error it is left
+        // as it was), not returned and copied there.
+        let run = |out: &mut FingerStep| -> Result<(), ContactError> {
             let s = states[i];
             let k0 = kept
                 .get(i)
@@ -461,7 +463,7 @@ pub fn rk4_rolling_step_kept<T: Trajectory + ?Sized>(
             let pt = point - rt * gf.point;
             let (_, tip_twist) = rolling_rates_at(f, sc, &gf, &go, &o1, false)?;
             let tip_point = pt + rt * gf.point;
-            Ok(FingerStep {
+            *out = FingerStep {
                 state: next,
                 tip_pose: super::kinematics::pose_from(pt, rt),
                 tip_twist,
@@ -477,9 +479,10 @@ pub fn rk4_rolling_step_kept<T: Trajectory + ?Sized>(
                     eta: next.eta_o,
                     geometry: go,
                 }),
-            })
+            };
+            Ok(())
         };
-        out[i] = run().map_err(|e| e.at_finger(i))?;
+        run(&mut out[i]).map_err(|e| e.at_finger(i))?;
     }
     for (s, o) in states.iter_mut().zip(out.iter()) {
         *s = o.state;
