@@ -384,6 +384,9 @@ impl BarrierMinNormal {
         let [c1, c2, c3] = p.contacts else {
             return None;
         };
+        if l == 0 || self.null_rm.len() != self.f0.len() * l {
+            return None;
+        }
         let cs = [c1, c2, c3];
         if cs.iter().any(|c| c.model == ContactModel::P) {
             return None;
