@@ -833,7 +833,7 @@ impl Path<'_> {
         t: f64,
         grow: f64,
     ) {
-        let mut dir = chol_apply::<L>(chol, obj);
+        let mut dir = chol_apply::<L>(chol, obj, L);
         for v in dir.iter_mut() {
             *v = -*v;
         }
@@ -898,10 +898,10 @@ impl Path<'_> {
                 }
             }
             // Newton direction by Cholesky of the lower triangle.
-            if !chol_factor::<L>(hess) {
+            if !chol_factor::<L>(hess, L) {
                 return Err(BarrierFailure::Numerical);
             }
-            let g_h = chol_apply::<L>(hess, &grad);
+            let g_h = chol_apply::<L>(hess, &grad, L);
             let dec2 = dotl(&grad, &g_h);
             self.steps += 1;
             if dec2.is_nan() || dec2 < 0.0 {
@@ -1244,39 +1244,10 @@ fn kkt_step<const L: usize>(
                 h[a][b] = dotl(&q[na + a], &wz[b]);
             }
         }
-        for j in 0..nz {
-            let mut d = h[j][j];
-            for k in 0..j {
-                d -= h[j][k] * h[j][k];
-            }
-            if d.is_nan() || d <= 0.0 {
-                return None;
-            }
-            let d = d.sqrt();
-            h[j][j] = d;
-            for i in j + 1..nz {
-                let mut s = h[i][j];
-                for k in 0..j {
-                    s -= h[i][k] * h[j][k];
-                }
-                h[i][j] = s / d;
-            }
+        if !chol_factor::<L>(&mut h, nz) {
+            return None;
         }
-        let mut pz = [0.0; L];
-        for i in 0..nz {
-            let mut s = rhs[i];
-            for k in 0..i {
-                s -= h[i][k] * pz[k];
-            }
-            pz[i] = s / h[i][i];
-        }
-        for i in (0..nz).rev() {
-            let mut s = pz[i];
-            for k in i + 1..nz {
-                s -= h[k][i] * pz[k];
-            }
-            pz[i] = s / h[i][i];
-        }
+        let pz = chol_apply::<L>(&h, &rhs, nz);
         for a in 0..nz {
             for k in 0..L {
                 dx[k] += pz[a] * q[na + a][k];
@@ -1312,10 +1283,11 @@ fn matvec<const L: usize>(m: &[[f64; L]; L], v: &[f64; L]) -> [f64; L] {
     out
 }
 
-/// In-place Cholesky factor of the SPD matrix given by its lower triangle.
+/// In-place Cholesky factor of the leading n × n block of the SPD matrix
+/// given by its lower triangle.
 #[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
-fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
-    for j in 0..L {
+fn chol_factor<const L: usize>(h: &mut [[f64; L]; L], n: usize) -> bool {
+    for j in 0..n {
         let mut d = h[j][j];
         for k in 0..j {
             d -= h[j][k] * h[j][k];
@@ -1325,7 +1297,7 @@ fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
         }
         let d = d.sqrt();
         h[j][j] = d;
-        for i in j + 1..L {
+        for i in j + 1..n {
             let mut s = h[i][j];
             for k in 0..j {
                 s -= h[i][k] * h[j][k];
@@ -1336,20 +1308,21 @@ fn chol_factor<const L: usize>(h: &mut [[f64; L]; L]) -> bool {
     true
 }
 
-/// H⁻¹ g from the factor of [`chol_factor`].
+/// H⁻¹ g on the leading n × n block, from the factor of [`chol_factor`]
+/// (entries from n on are 0).
 #[allow(clippy::needless_range_loop)] // index form mirrors the textbook algorithm
-fn chol_apply<const L: usize>(h: &[[f64; L]; L], g: &[f64; L]) -> [f64; L] {
+fn chol_apply<const L: usize>(h: &[[f64; L]; L], g: &[f64; L], n: usize) -> [f64; L] {
     let mut x = [0.0; L];
-    for i in 0..L {
+    for i in 0..n {
         let mut s = g[i];
         for k in 0..i {
             s -= h[i][k] * x[k];
         }
         x[i] = s / h[i][i];
     }
-    for i in (0..L).rev() {
+    for i in (0..n).rev() {
         let mut s = x[i];
-        for k in i + 1..L {
+        for k in i + 1..n {
             s -= h[k][i] * x[k];
         }
         x[i] = s / h[i][i];
