@@ -391,19 +391,18 @@ impl BarrierMinNormal {
         if cs.iter().any(|c| c.model == ContactModel::P) {
             return None;
         }
-        // u[i][j]: contact i's force of the unit squeeze (i, j), its frame.
+        // u[i][j]: contact i's force of the unit squeeze (i, j), its frame
+        // (the line from i to j; contact j's is its opposite).
         let mut u = [[nalgebra::Vector3::zeros(); 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                if i != j {
-                    let line = cs[j].frame.translation.vector - cs[i].frame.translation.vector;
-                    let len = line.norm();
-                    if len.is_nan() || len <= 0.0 {
-                        return None;
-                    }
-                    u[i][j] = cs[i].frame.rotation.inverse_transform_vector(&(line / len));
-                }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            let line = cs[j].frame.translation.vector - cs[i].frame.translation.vector;
+            let len = line.norm();
+            if len.is_nan() || len <= 0.0 {
+                return None;
             }
+            let e = line / len;
+            u[i][j] = cs[i].frame.rotation.inverse_transform_vector(&e);
+            u[j][i] = cs[j].frame.rotation.inverse_transform_vector(&-e);
         }
         // The ratio w_ij / w_ik = (1 − t) / t for g(t) = u_ij + t (u_ik − u_ij)
         // inside contact i's cone.
