@@ -302,7 +302,25 @@ mod tests {
 
     /// Three PF fingers 120° apart in the equator of a 30 mm sphere, μ = 0.5,
     /// 0 ≤ f_n ≤ `f_max`, holding `load` N along the axis.
-    fn tripod(load: f64, f_max: f64) -> (Vec<Contact>, GripMatrix, Vec<ContactLimits>, Wrench) {
+    struct Tripod {
+        contacts: Vec<Contact>,
+        grip: GripMatrix,
+        limits: Vec<ContactLimits>,
+        wrench: Wrench,
+    }
+
+    impl Tripod {
+        fn problem(&self) -> GfoProblem<'_> {
+            GfoProblem {
+                contacts: &self.contacts,
+                grip: &self.grip,
+                limits: &self.limits,
+                wrench: self.wrench,
+            }
+        }
+    }
+
+    fn tripod(load: f64, f_max: f64) -> Tripod {
         let contacts = crate::grasp::testutil::tripod();
         let grip = GripMatrix::new(&contacts);
         let limits = vec![
@@ -313,8 +331,13 @@ mod tests {
             };
             3
         ];
-        let w = Wrench::new(Vector3::new(0.0, 0.0, -load), Vector3::zeros());
-        (contacts, grip, limits, w)
+        let wrench = Wrench::new(Vector3::new(0.0, 0.0, -load), Vector3::zeros());
+        Tripod {
+            contacts,
+            grip,
+            limits,
+            wrench,
+        }
     }
 
     /// ∂(Σ f_n)/∂λ: the sum of N's normal rows.
@@ -365,13 +388,8 @@ mod tests {
     /// rounding on the rows themselves.
     #[test]
     fn an_infeasible_grasp_is_certified() {
-        let (contacts, grip, limits, wrench) = tripod(40.0, 10.0);
-        let p = GfoProblem {
-            contacts: &contacts,
-            grip: &grip,
-            limits: &limits,
-            wrench,
-        };
+        let tri = tripod(40.0, 10.0);
+        let p = tri.problem();
         let Cert {
             z,
             a,
@@ -379,8 +397,8 @@ mod tests {
             size,
             bound: b,
         } = certificate(&p).expect("certified");
-        assert!(verify(&a, &c, &size, grip.internal_dim(), &z, b));
-        assert_farkas(&z, &a, &c, grip.internal_dim(), b);
+        assert!(verify(&a, &c, &size, p.grip.internal_dim(), &z, b));
+        assert_farkas(&z, &a, &c, p.grip.internal_dim(), b);
         // The barrier says so, and names what the pyramid LP's Chebyshev point
         // names (the diagnosis of a fresh solver, as before the certificate).
         let mut fast = crate::grasp::BarrierMinNormal::new();
@@ -405,14 +423,9 @@ mod tests {
     /// rounding, and the weights check.
     #[test]
     fn the_inscribed_lps_multipliers_refitted_are_a_certificate() {
-        let (contacts, grip, limits, wrench) = tripod(40.0, 10.0);
-        let p = GfoProblem {
-            contacts: &contacts,
-            grip: &grip,
-            limits: &limits,
-            wrench,
-        };
-        let l = grip.internal_dim();
+        let tri = tripod(40.0, 10.0);
+        let p = tri.problem();
+        let l = p.grip.internal_dim();
         let mut mm = MaxMarginSolver::new(8);
         mm.build(&p).unwrap();
         assert!(matches!(mm.chebyshev_built(&p, Some(1.0)), Ok(Err(_))));
@@ -448,14 +461,9 @@ mod tests {
     /// a bound B that is not finite, or rows of another (feasible) problem.
     #[test]
     fn a_tampered_certificate_is_rejected() {
-        let (contacts, grip, limits, wrench) = tripod(40.0, 10.0);
-        let p = GfoProblem {
-            contacts: &contacts,
-            grip: &grip,
-            limits: &limits,
-            wrench,
-        };
-        let l = grip.internal_dim();
+        let tri = tripod(40.0, 10.0);
+        let p = tri.problem();
+        let l = p.grip.internal_dim();
         let Cert {
             z,
             a,
@@ -495,13 +503,8 @@ mod tests {
         assert!(!verify(&a, &c, &size, l, &z, f64::INFINITY), "B = ∞");
         assert!(!verify(&a, &c, &size, l, &vec![0.0; z.len()], b), "z = 0");
         // The same weights on the rows of the tripod holding 1 N (feasible).
-        let (contacts1, grip1, limits1, wrench1) = tripod(1.0, 10.0);
-        let p1 = GfoProblem {
-            contacts: &contacts1,
-            grip: &grip1,
-            limits: &limits1,
-            wrench: wrench1,
-        };
+        let tri1 = tripod(1.0, 10.0);
+        let p1 = tri1.problem();
         let mut mm = MaxMarginSolver::new(8);
         mm.build(&p1).unwrap();
         let mut outer = OuterPyramids::new();
