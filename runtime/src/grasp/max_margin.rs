@@ -277,9 +277,7 @@ impl MaxMarginSolver {
         }
         Ok(Ok(d))
     }
-}
 
-impl MaxMarginSolver {
     /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
     /// y of the last Chebyshev LP, where it ended with d* < 0 on these rows:
     /// z_k = y_j / ‖a_k‖ for LP row j of row k, so that Σ z_k a_k = 0 and
