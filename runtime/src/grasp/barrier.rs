@@ -48,7 +48,9 @@ use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoProblem,
     Row,
 };
+use crate::grasp::grip::fill_squeeze_basis;
 use crate::grasp::max_margin::{infeasible, MaxMarginSolver};
+use nalgebra::DMatrix;
 
 /// Centring-parameter growth per outer iteration.
 const T_GROWTH: f64 = 30.0;
@@ -126,7 +128,9 @@ pub struct BarrierMinNormal {
     f0: Vec<f64>,
     /// N row-major (n × L).
     null_rm: Vec<f64>,
-    /// Nᵀ of the three unit pairwise squeezes (3 × L, [`BarrierMinNormal::pair_squeezes`]).
+    /// The pairwise squeeze basis E ([`fill_squeeze_basis`]) and Nᵀ of its
+    /// three columns (3 × L), for [`BarrierMinNormal::pair_squeezes`].
+    squeeze_e: DMatrix<f64>,
     pair_dirs: Vec<f64>,
     rows: Vec<Row>,
     a: Vec<f64>,
@@ -176,6 +180,7 @@ impl BarrierMinNormal {
             outer: OuterPyramids::new(),
             f0: Vec::new(),
             null_rm: Vec::new(),
+            squeeze_e: DMatrix::zeros(0, 0),
             pair_dirs: Vec::new(),
             rows: Vec::new(),
             a: Vec::new(),
@@ -391,18 +396,17 @@ impl BarrierMinNormal {
         if cs.iter().any(|c| c.model == ContactModel::P) {
             return None;
         }
-        // u[i][j]: contact i's force of the unit squeeze (i, j), its frame
-        // (the line from i to j; contact j's is its opposite).
+        // The squeeze basis E: column k the unit squeeze of pair k (12, 13,
+        // 23), contact-frame components. u[i][j]: contact i's force of the
+        // squeeze (i, j) (zero for coincident contacts, which no cone holds).
+        fill_squeeze_basis(p.contacts, &mut self.squeeze_e);
+        let e = &self.squeeze_e;
         let mut u = [[nalgebra::Vector3::zeros(); 3]; 3];
-        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-            let line = cs[j].frame.translation.vector - cs[i].frame.translation.vector;
-            let len = line.norm();
-            if len.is_nan() || len <= 0.0 {
-                return None;
+        for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+            for (a, b) in [(i, j), (j, i)] {
+                let off = p.grip.offsets[a];
+                u[a][b] = nalgebra::Vector3::new(e[(off, k)], e[(off + 1, k)], e[(off + 2, k)]);
             }
-            let e = line / len;
-            u[i][j] = cs[i].frame.rotation.inverse_transform_vector(&e);
-            u[j][i] = cs[j].frame.rotation.inverse_transform_vector(&-e);
         }
         // The ratio w_ij / w_ik = (1 − t) / t for g(t) = u_ij + t (u_ik − u_ij)
         // inside contact i's cone.
@@ -418,18 +422,15 @@ impl BarrierMinNormal {
             Some((r(t_hi), r(t_lo)))
         };
         let intervals = [ratio(0, 1, 2)?, ratio(1, 0, 2)?, ratio(2, 0, 1)?];
+        // Nᵀ of each column of E.
         self.pair_dirs.clear();
         self.pair_dirs.resize(3 * l, 0.0);
-        for (k, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
-            let dk = &mut self.pair_dirs[k * l..(k + 1) * l];
-            for (c, f) in [(i, u[i][j]), (j, u[j][i])] {
-                let off = p.grip.offsets[c];
-                for (fc, row) in f
-                    .iter()
-                    .zip(self.null_rm[off * l..(off + 3) * l].chunks_exact(l))
-                {
+        for (k, dk) in self.pair_dirs.chunks_exact_mut(l).enumerate() {
+            for (r, row) in self.null_rm.chunks_exact(l).enumerate() {
+                let ek = e[(r, k)];
+                if ek != 0.0 {
                     for (d, nk) in dk.iter_mut().zip(row) {
-                        *d += fc * nk;
+                        *d += ek * nk;
                     }
                 }
             }
