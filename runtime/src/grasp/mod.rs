@@ -4,6 +4,7 @@
 
 mod certificate;
 mod conic;
+mod dense_conic;
 mod grip;
 mod interval_search;
 mod stability;

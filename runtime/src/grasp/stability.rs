@@ -10,12 +10,14 @@
 //!
 //! Only PF contacts have a friction cone in the paper's sense; the cone may be the
 //! exact circular cone or an inscribed n-sided friction pyramid (the Karlsruhe paper §6.1).
-//! The searches are conic programs in λ-space solved by clarabel behind the private
-//! [`solve`] function, so a dense solver can replace it later.
+//! The searches are conic programs in λ-space, solved behind the private [`solve`]
+//! function by the project's dense interior point, with clarabel where that gives
+//! no verdict.
 
 use super::GripMatrix;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::conic::{self, Profile, Status};
+use crate::grasp::dense_conic::{DenseConic, Numerical, Verdict};
 use crate::math::Wrench;
 use dexl_lang::run_error::RunCode;
 use nalgebra::{DVector, Vector3};
@@ -665,9 +667,38 @@ impl Program {
     }
 }
 
-/// Solves a [`Program`] with clarabel (through [`crate::grasp::conic`]): replace
-/// its body to use another solver.
+/// Solves a [`Program`]: by the dense interior point of
+/// [`crate::grasp::dense_conic`] first; where that ends without a verdict
+/// (it proves no infeasibility here, having no bound on x), by clarabel.
 pub(super) fn solve(p: &Program) -> Outcome {
+    let mut k = DenseConic::default();
+    k.begin(p.nvar);
+    k.objective_mut().copy_from_slice(&p.c);
+    // Linear rows b − a·x ≥ 0 scaled to ‖a‖ = 1 (the same half-space); a cone's
+    // rows keep their common scale.
+    for row in &p.lin {
+        let norm = row.a.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let sc = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+        k.push_row(row.a.iter().map(|v| v * sc), row.b * sc);
+    }
+    k.end_linear();
+    for blk in &p.soc {
+        for row in blk {
+            k.push_row(row.a.iter().copied(), row.b);
+        }
+        k.end_cone();
+    }
+    // `Almost` stands with `Optimal`, as clarabel's "almost solved" does below:
+    // every caller re-evaluates Ψ and Ω on the λ it gets, and the searches'
+    // bounds carry the padding `PAD_REL`.
+    match k.solve() {
+        Ok(Verdict::Optimal | Verdict::Almost) => Outcome::Optimal(k.solution().to_vec()),
+        Ok(Verdict::Infeasible) | Err(Numerical) => solve_clarabel(p),
+    }
+}
+
+/// Solves a [`Program`] with clarabel (through [`crate::grasp::conic`]).
+fn solve_clarabel(p: &Program) -> Outcome {
     let rows = p.lin.iter().chain(p.soc.iter().flatten());
     let mut trip = Vec::new();
     let mut b = Vec::new();
