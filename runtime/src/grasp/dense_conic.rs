@@ -38,6 +38,18 @@ const STEP: f64 = 0.99;
 /// Steps of iterative refinement of each Newton solve on the full KKT system.
 const REFINE: usize = 1;
 
+/// `kernel::<3>(…)` for a 3-dimensional cone, `kernel::<0>(…)` (any dimension)
+/// otherwise.
+macro_rules! by_dim {
+    ($n:expr, $f:ident($($a:expr),* $(,)?)) => {
+        if $n == 3 {
+            $f::<3>($($a),*)
+        } else {
+            $f::<0>($($a),*)
+        }
+    };
+}
+
 /// The NT scaling of a workspace, borrowing only its scaling fields (so that the
 /// other buffers stay writable).
 macro_rules! nt {
@@ -463,24 +475,12 @@ impl DenseConic {
         }
         for (q, &(b, n)) in self.soc.iter().enumerate() {
             let (s, z) = (&self.s[b..b + n], &self.z[b..b + n]);
-            let (ds, dz) = (jdet(s), jdet(z));
-            if !(s[0] > 0.0 && z[0] > 0.0 && ds > 0.0 && dz > 0.0) {
-                return false;
+            let (v, lam) = (&mut self.wv[b..b + n], &mut self.lam[b..b + n]);
+            let beta = by_dim!(n, scaling_cone(s, z, v, lam));
+            match beta {
+                Some(beta) => self.beta[q] = beta,
+                None => return false,
             }
-            let (ns, nz) = (ds.sqrt(), dz.sqrt());
-            // s̄ = s/√det s, z̄ = z/√det z; γ² = (1 + s̄·z̄)/2; the scaling point
-            // w̄ = (s̄ + J z̄)/2γ (Q_w̄ z̄ = s̄); W̄ = Q_v with v = w̄^½ =
-            // (w̄ + e)/√(2 (w̄₀ + 1)); W = β W̄, β = (det s / det z)^¼.
-            let gamma = ((1.0 + dot(s, z) / (ns * nz)) * 0.5).sqrt();
-            let w0 = (s[0] / ns + z[0] / nz) / (2.0 * gamma);
-            let d = (2.0 * (w0 + 1.0)).sqrt();
-            let v = &mut self.wv[b..b + n];
-            v[0] = (w0 + 1.0) / d;
-            for i in 1..n {
-                v[i] = (s[i] / ns - z[i] / nz) / (2.0 * gamma) / d;
-            }
-            self.beta[q] = (ns / nz).sqrt();
-            w_cone(v, self.beta[q], z, &mut self.lam[b..b + n]);
         }
         true
     }
@@ -501,28 +501,11 @@ impl DenseConic {
             }
         }
         for (q, &(b, n)) in self.soc.iter().enumerate() {
-            // U = W⁻¹ G_b: column j is (2 Jv (Jv·g_j) − J g_j)/β.
-            let v = &self.wv[b..b + n];
-            let ib = 1.0 / self.beta[q];
-            let gb = &self.g[b * l..(b + n) * l];
-            for j in 0..l {
-                let mut t = v[0] * gb[j];
-                for k in 1..n {
-                    t -= v[k] * gb[k * l + j];
-                }
-                self.u[j] = (2.0 * v[0] * t - gb[j]) * ib;
-                for k in 1..n {
-                    self.u[k * l + j] = (gb[k * l + j] - 2.0 * v[k] * t) * ib;
-                }
-            }
-            for k in 0..n {
-                let uk = &self.u[k * l..(k + 1) * l];
-                for i in 0..l {
-                    for j in 0..=i {
-                        self.hm[i * l + j] += uk[i] * uk[j];
-                    }
-                }
-            }
+            let (v, gb) = (&self.wv[b..b + n], &self.g[b * l..(b + n) * l]);
+            by_dim!(
+                n,
+                normal_cone(v, self.beta[q], gb, l, &mut self.u, &mut self.hm)
+            );
         }
     }
 
@@ -533,10 +516,7 @@ impl DenseConic {
         }
         for &(b, n) in &self.soc {
             let (la, a, c) = (&self.lam[b..b + n], &self.t2[b..b + n], &self.t1[b..b + n]);
-            self.t3[b] = -dot(la, la) - dot(a, c) + smu;
-            for i in 1..n {
-                self.t3[b + i] = -2.0 * la[0] * la[i] - (a[0] * c[i] + c[0] * a[i]);
-            }
+            by_dim!(n, corrector_cone(la, a, c, smu, &mut self.t3[b..b + n]));
         }
     }
 
@@ -547,11 +527,7 @@ impl DenseConic {
         }
         for &(b, n) in &self.soc {
             let (u, d) = (&self.lam[b..b + n], &self.t3[b..b + n]);
-            let x0 = (2.0 * u[0] * d[0] - dot(u, d)) / jdet(u);
-            self.t2[b] = x0;
-            for i in 1..n {
-                self.t2[b + i] = (d[i] - x0 * u[i]) / u[0];
-            }
+            by_dim!(n, div_cone(u, d, &mut self.t2[b..b + n]));
         }
     }
 
@@ -610,8 +586,8 @@ impl DenseConic {
             }
         }
         for &(b, n) in &self.soc {
-            a = a.min(soc_step(&self.s[b..b + n], &self.ds[b..b + n]));
-            a = a.min(soc_step(&self.z[b..b + n], &self.dz[b..b + n]));
+            a = a.min(by_dim!(n, soc_step(&self.s[b..b + n], &self.ds[b..b + n])));
+            a = a.min(by_dim!(n, soc_step(&self.z[b..b + n], &self.dz[b..b + n])));
         }
         if dtau < 0.0 {
             a = a.min(-tau / dtau);
@@ -640,12 +616,8 @@ impl Nt<'_> {
             out[r] = self.wl[r] * x[r];
         }
         for (q, &(b, n)) in self.soc.iter().enumerate() {
-            w_cone(
-                &self.wv[b..b + n],
-                self.beta[q],
-                &x[b..b + n],
-                &mut out[b..b + n],
-            );
+            let (v, xb) = (&self.wv[b..b + n], &x[b..b + n]);
+            by_dim!(n, w_cone(v, self.beta[q], xb, &mut out[b..b + n]));
         }
     }
 
@@ -660,23 +632,7 @@ impl Nt<'_> {
         }
         for (q, &(b, n)) in self.soc.iter().enumerate() {
             let (v, xb, ob) = (&self.wv[b..b + n], &x[b..b + n], &mut out[b..b + n]);
-            let vv = dot(v, v);
-            let a = dot(v, xb);
-            let jb = 2.0 * v[0] * xb[0] - a;
-            let beta2 = self.beta[q] * self.beta[q];
-            if inv {
-                let (p, r) = (2.0 * (2.0 * jb * vv - a), 2.0 * jb);
-                ob[0] = (p * v[0] - r * v[0] + xb[0]) / beta2;
-                for i in 1..n {
-                    ob[i] = (-p * v[i] - r * v[i] + xb[i]) / beta2;
-                }
-            } else {
-                let (p, r) = (2.0 * (2.0 * a * vv - jb), 2.0 * a);
-                ob[0] = beta2 * (p * v[0] - r * v[0] + xb[0]);
-                for i in 1..n {
-                    ob[i] = beta2 * (p * v[i] + r * v[i] + xb[i]);
-                }
-            }
+            by_dim!(n, square_cone(v, self.beta[q], xb, ob, inv));
         }
     }
 
@@ -686,13 +642,141 @@ impl Nt<'_> {
     }
 }
 
+// One cone's blocks. Each kernel takes the block's slices; `N` is its dimension
+// where the compiler should know it (the friction cones' 3, so that the loops
+// unroll), or 0 for the slices' own length.
+
+/// The block's dimension: N, or the slice's length for N = 0.
+#[inline(always)]
+fn dim<const N: usize>(x: &[f64]) -> usize {
+    if N > 0 {
+        N
+    } else {
+        x.len()
+    }
+}
+
+/// NT scaling of one cone (see [`DenseConic::scaling`]): v into `v`, λ = W z into
+/// `lam`; β, or `None` if s or z is not strictly inside.
+#[inline(always)]
+fn scaling_cone<const N: usize>(
+    s: &[f64],
+    z: &[f64],
+    v: &mut [f64],
+    lam: &mut [f64],
+) -> Option<f64> {
+    let n = dim::<N>(s);
+    let (s, z, v) = (&s[..n], &z[..n], &mut v[..n]);
+    let (ds, dz) = (jdet(s), jdet(z));
+    if !(s[0] > 0.0 && z[0] > 0.0 && ds > 0.0 && dz > 0.0) {
+        return None;
+    }
+    let (ns, nz) = (ds.sqrt(), dz.sqrt());
+    // s̄ = s/√det s, z̄ = z/√det z; γ² = (1 + s̄·z̄)/2; the scaling point
+    // w̄ = (s̄ + J z̄)/2γ (Q_w̄ z̄ = s̄); W̄ = Q_v with v = w̄^½ =
+    // (w̄ + e)/√(2 (w̄₀ + 1)); W = β W̄, β = (det s / det z)^¼.
+    let gamma = ((1.0 + dot(s, z) / (ns * nz)) * 0.5).sqrt();
+    let w0 = (s[0] / ns + z[0] / nz) / (2.0 * gamma);
+    let d = (2.0 * (w0 + 1.0)).sqrt();
+    v[0] = (w0 + 1.0) / d;
+    for i in 1..n {
+        v[i] = (s[i] / ns - z[i] / nz) / (2.0 * gamma) / d;
+    }
+    let beta = (ns / nz).sqrt();
+    w_cone::<N>(v, beta, z, lam);
+    Some(beta)
+}
+
 /// out = W x on one cone: β (2 v (v·x) − J x).
 #[inline(always)]
-fn w_cone(v: &[f64], beta: f64, x: &[f64], out: &mut [f64]) {
+fn w_cone<const N: usize>(v: &[f64], beta: f64, x: &[f64], out: &mut [f64]) {
+    let n = dim::<N>(v);
+    let (v, x, out) = (&v[..n], &x[..n], &mut out[..n]);
     let a = dot(v, x);
     out[0] = beta * (2.0 * v[0] * a - x[0]);
-    for i in 1..v.len() {
+    for i in 1..n {
         out[i] = beta * (2.0 * v[i] * a + x[i]);
+    }
+}
+
+/// out = W² x (`inv` false) or W⁻² x (`inv` true) on one cone (see [`Nt::square`]).
+#[inline(always)]
+fn square_cone<const N: usize>(v: &[f64], beta: f64, x: &[f64], out: &mut [f64], inv: bool) {
+    let n = dim::<N>(v);
+    let (v, x, out) = (&v[..n], &x[..n], &mut out[..n]);
+    let vv = dot(v, v);
+    let a = dot(v, x);
+    let jb = 2.0 * v[0] * x[0] - a;
+    let beta2 = beta * beta;
+    if inv {
+        let (p, r) = (2.0 * (2.0 * jb * vv - a), 2.0 * jb);
+        out[0] = (p * v[0] - r * v[0] + x[0]) / beta2;
+        for i in 1..n {
+            out[i] = (-p * v[i] - r * v[i] + x[i]) / beta2;
+        }
+    } else {
+        let (p, r) = (2.0 * (2.0 * a * vv - jb), 2.0 * a);
+        out[0] = beta2 * (p * v[0] - r * v[0] + x[0]);
+        for i in 1..n {
+            out[i] = beta2 * (p * v[i] + r * v[i] + x[i]);
+        }
+    }
+}
+
+/// H += (W⁻¹ G_b)ᵀ (W⁻¹ G_b) for one cone's rows G_b (n × l); U = W⁻¹ G_b in `u`,
+/// its column j (2 Jv (Jv·g_j) − J g_j)/β.
+#[inline(always)]
+fn normal_cone<const N: usize>(
+    v: &[f64],
+    beta: f64,
+    gb: &[f64],
+    l: usize,
+    u: &mut [f64],
+    hm: &mut [f64],
+) {
+    let n = dim::<N>(v);
+    let (v, gb, u) = (&v[..n], &gb[..n * l], &mut u[..n * l]);
+    let ib = 1.0 / beta;
+    for j in 0..l {
+        let mut t = v[0] * gb[j];
+        for k in 1..n {
+            t -= v[k] * gb[k * l + j];
+        }
+        u[j] = (2.0 * v[0] * t - gb[j]) * ib;
+        for k in 1..n {
+            u[k * l + j] = (gb[k * l + j] - 2.0 * v[k] * t) * ib;
+        }
+    }
+    for k in 0..n {
+        let uk = &u[k * l..(k + 1) * l];
+        for i in 0..l {
+            for j in 0..=i {
+                hm[i * l + j] += uk[i] * uk[j];
+            }
+        }
+    }
+}
+
+/// out = −λ∘λ − a∘c + σμ e on one cone, with u∘x = (u·x, u₀ x̄ + x₀ ū).
+#[inline(always)]
+fn corrector_cone<const N: usize>(la: &[f64], a: &[f64], c: &[f64], smu: f64, out: &mut [f64]) {
+    let n = dim::<N>(la);
+    let (la, a, c, out) = (&la[..n], &a[..n], &c[..n], &mut out[..n]);
+    out[0] = -dot(la, la) - dot(a, c) + smu;
+    for i in 1..n {
+        out[i] = -2.0 * la[0] * la[i] - (a[0] * c[i] + c[0] * a[i]);
+    }
+}
+
+/// out = u \ d on one cone (the inverse of the Jordan product by u).
+#[inline(always)]
+fn div_cone<const N: usize>(u: &[f64], d: &[f64], out: &mut [f64]) {
+    let n = dim::<N>(u);
+    let (u, d, out) = (&u[..n], &d[..n], &mut out[..n]);
+    let x0 = (2.0 * u[0] * d[0] - dot(u, d)) / jdet(u);
+    out[0] = x0;
+    for i in 1..n {
+        out[i] = (d[i] - x0 * u[i]) / u[0];
     }
 }
 
@@ -792,7 +876,10 @@ fn push_inside(u: &mut [f64], m: usize, soc: &[(usize, usize)]) {
 }
 
 /// Largest α with x + α d in SOC(n), x strictly inside (∞ if no bound).
-fn soc_step(x: &[f64], d: &[f64]) -> f64 {
+#[inline(always)]
+fn soc_step<const N: usize>(x: &[f64], d: &[f64]) -> f64 {
+    let n = dim::<N>(x);
+    let (x, d) = (&x[..n], &d[..n]);
     // det(x + αd) = A α² + 2B α + C, C > 0; the first positive root with
     // x₀ + α d₀ ≥ 0 is where the ray leaves the cone.
     let a = jdet(d);
@@ -891,13 +978,13 @@ mod tests {
     fn soc_step_stops_at_the_boundary() {
         let x = [1.0, 0.0, 0.0];
         let d = [0.0, 1.0, 0.0];
-        assert!((soc_step(&x, &d) - 1.0).abs() < 1e-12);
+        assert!((soc_step::<0>(&x, &d) - 1.0).abs() < 1e-12);
         let d = [1.0, 0.5, 0.0];
-        assert!(soc_step(&x, &d).is_infinite());
+        assert!(soc_step::<0>(&x, &d).is_infinite());
         let d = [-1.0, 0.0, 0.0];
-        assert!((soc_step(&x, &d) - 1.0).abs() < 1e-12);
+        assert!((soc_step::<0>(&x, &d) - 1.0).abs() < 1e-12);
         let (x, d) = ([2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]);
-        assert!((soc_step(&x, &d) - 2.0).abs() < 1e-12);
+        assert!((soc_step::<0>(&x, &d) - 2.0).abs() < 1e-12);
     }
 
     #[test]
