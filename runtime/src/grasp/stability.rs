@@ -671,6 +671,18 @@ impl Program {
 /// [`crate::grasp::dense_conic`] first; where that ends without a verdict
 /// (it proves no infeasibility here, having no bound on x), by clarabel.
 pub(super) fn solve(p: &Program) -> Outcome {
+    let mut k = dense_program(p);
+    // `Almost` stands with `Optimal`, as clarabel's "almost solved" does below:
+    // every caller re-evaluates Ψ and Ω on the λ it gets, and the searches'
+    // bounds carry the padding `PAD_REL`.
+    match k.solve() {
+        Ok(Verdict::Optimal | Verdict::Almost) => Outcome::Optimal(k.solution().to_vec()),
+        Ok(Verdict::Infeasible) | Err(Numerical) => solve_clarabel(p),
+    }
+}
+
+/// A [`Program`] in the dense interior point's form.
+fn dense_program(p: &Program) -> DenseConic {
     let mut k = DenseConic::default();
     k.begin(p.nvar);
     k.objective_mut().copy_from_slice(&p.c);
@@ -688,13 +700,7 @@ pub(super) fn solve(p: &Program) -> Outcome {
         }
         k.end_cone();
     }
-    // `Almost` stands with `Optimal`, as clarabel's "almost solved" does below:
-    // every caller re-evaluates Ψ and Ω on the λ it gets, and the searches'
-    // bounds carry the padding `PAD_REL`.
-    match k.solve() {
-        Ok(Verdict::Optimal | Verdict::Almost) => Outcome::Optimal(k.solution().to_vec()),
-        Ok(Verdict::Infeasible) | Err(Numerical) => solve_clarabel(p),
-    }
+    k
 }
 
 /// Solves a [`Program`] with clarabel (through [`crate::grasp::conic`]).

@@ -130,6 +130,61 @@ fn security_search_meets_minimum_stability() {
     }
 }
 
+/// The dense interior point and clarabel agree on every kind of program the
+/// searches build (the stability search with and without a security bound, the
+/// security search), on the circular cone and the 4-sided pyramid, for three
+/// loads; the dense path answers each to its full tolerance by itself.
+#[test]
+fn the_dense_interior_point_agrees_with_clarabel() {
+    let c = tripod();
+    let gm = GripMatrix::new(&c);
+    let loads = [
+        weight(),
+        Wrench::zero(),
+        Wrench::new(
+            Vector3::new(0.2, -0.1, -1.0),
+            Vector3::new(0.001, 0.002, 0.004),
+        ),
+    ];
+    let objective = |p: &Program, x: &[f64]| p.c.iter().zip(x).map(|(c, x)| c * x).sum::<f64>();
+    for shape in [ConeShape::Circular, ConeShape::Pyramid { facets: 4 }] {
+        let cs = GraspCones::uniform(&c, 10.0, shape).unwrap();
+        for w in &loads {
+            let free = stability_search(&gm, &cs, w, 0.0).unwrap();
+            let fp = gm.particular(w);
+            let (lf, ls) = (
+                Layout::new(gm.internal_dim(), cs.len(), false),
+                Layout::new(gm.internal_dim(), cs.len(), true),
+            );
+            let mut stable = Program::new(lf);
+            stable.maximise_psi(lf);
+            stable.cone_rows(lf, &cs, &gm.null, &fp);
+            // More security than the free optimum has: the bound is active.
+            let mut bounded = Program::new(ls);
+            bounded.maximise_psi(ls);
+            bounded.cone_rows(ls, &cs, &gm.null, &fp);
+            bounded.security_rows(ls, &gm.null, Some(cs.omega_max() - free.omega - 1.0));
+            let mut secure = Program::new(ls);
+            secure.minimise_grasp_length(ls);
+            secure.psi_at_least(ls, 0.5 * free.psi);
+            secure.cone_rows(ls, &cs, &gm.null, &fp);
+            secure.security_rows(ls, &gm.null, None);
+            for (name, p) in [("stable", stable), ("bounded", bounded), ("secure", secure)] {
+                let mut k = dense_program(&p);
+                assert_eq!(k.solve(), Ok(Verdict::Optimal), "{name} {shape:?} {w:?}");
+                let Outcome::Optimal(xc) = solve_clarabel(&p) else {
+                    panic!("clarabel: {name} {shape:?} {w:?}")
+                };
+                let (od, oc) = (objective(&p, k.solution()), objective(&p, &xc));
+                assert!(
+                    (od - oc).abs() <= 1e-7 * (1.0 + oc.abs()),
+                    "{name} {shape:?} {w:?}: {od} vs clarabel {oc}"
+                );
+            }
+        }
+    }
+}
+
 /// A load no grasp can hold (a huge tangential force) is reported with the contact
 /// and the deficit, never a panic.
 #[test]
