@@ -511,6 +511,9 @@ pub(super) struct Program {
     c: Vec<f64>,
     lin: Vec<Row>,
     soc: Vec<Vec<Row>>,
+    /// A bound on ‖x‖ that some feasible x meets if any x is feasible (∞ when
+    /// none is known): with it the dense interior point proves infeasibility.
+    x_bound: f64,
 }
 
 /// What the conic solver reports.
@@ -554,7 +557,14 @@ impl Program {
             c: vec![0.0; layout.nvar()],
             lin: Vec::new(),
             soc: Vec::new(),
+            x_bound: f64::INFINITY,
         }
+    }
+
+    /// Bounds x for a program with `ψ ≥ ψ₀ ≥ 0` (see [`psi_bound`]), with the
+    /// manipulation parts `fps` of its corners.
+    pub(super) fn bound_for_nonnegative_psi(&mut self, cones: &GraspCones, fps: &[&DVector<f64>]) {
+        self.x_bound = psi_bound(cones, fps);
     }
 
     fn row(&self) -> Vec<f64> {
@@ -677,14 +687,39 @@ pub(super) fn solve(p: &Program) -> Outcome {
     // bounds carry the padding `PAD_REL`.
     match k.solve() {
         Ok(Verdict::Optimal | Verdict::Almost) => Outcome::Optimal(k.solution().to_vec()),
-        Ok(Verdict::Infeasible) | Err(Numerical) => solve_clarabel(p),
+        Ok(Verdict::Infeasible) => Outcome::Infeasible,
+        Err(Numerical) => solve_clarabel(p),
     }
+}
+
+/// A bound on ‖x‖, x = (λ, ψ, s), that some feasible x meets whenever a program
+/// with `ψ ≥ ψ₀ ≥ 0` has one. Every corner's contact forces f = f_p + Nλ then lie
+/// in their truncated cones (Ψ_i ≥ ψ ≥ 0), so ‖f‖ ≤ F = √Σ_i f_max,i² (1 + μ_i²);
+/// N is orthonormal, so ‖λ‖ = ‖Nλ‖ ≤ F + ‖f_p‖ for any corner; ψ is at most the
+/// largest single-cone Ψ; and s_i = |f_hi| (smaller s keeps every row) gives
+/// ‖s‖ = ‖Nλ‖. Hence ‖x‖² ≤ 2 (F + min ‖f_p‖)² + Ψ_max².
+fn psi_bound(cones: &GraspCones, fps: &[&DVector<f64>]) -> f64 {
+    let f = cones
+        .cones
+        .iter()
+        .map(|c| c.max_length().powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let fp = fps.iter().map(|v| v.norm()).fold(f64::INFINITY, f64::min);
+    let psi = cones
+        .cones
+        .iter()
+        .map(TruncatedCone::max_stability)
+        .fold(0.0, f64::max);
+    let l = f + if fp.is_finite() { fp } else { 0.0 };
+    (2.0 * l * l + psi * psi).sqrt()
 }
 
 /// A [`Program`] in the dense interior point's form.
 fn dense_program(p: &Program) -> DenseConic {
     let mut k = DenseConic::default();
     k.begin(p.nvar);
+    k.set_x_bound(p.x_bound);
     k.objective_mut().copy_from_slice(&p.c);
     // Linear rows b − a·x ≥ 0 scaled to ‖a‖ = 1 (the same half-space); a cone's
     // rows keep their common scale.
@@ -866,8 +901,10 @@ pub fn security_search(
     let mut p = Program::new(l);
     p.minimise_grasp_length(l);
     p.psi_at_least(l, min_stability + pad);
-    p.cone_rows(l, cones, &grip.null, &grip.particular(w));
+    let fp = grip.particular(w);
+    p.cone_rows(l, cones, &grip.null, &fp);
     p.security_rows(l, &grip.null, None);
+    p.bound_for_nonnegative_psi(cones, &[&fp]);
     let unreachable = || -> StabilityError {
         match most_stable(grip, cones, w, None) {
             Ok(best) if best.psi < 0.0 => StabilityError::OutsideCone {
