@@ -133,7 +133,8 @@ fn security_search_meets_minimum_stability() {
 /// The dense interior point and clarabel agree on every kind of program the
 /// searches build (the stability search with and without a security bound, the
 /// security search), on the circular cone and the 4-sided pyramid, for three
-/// loads; the dense path answers each to its full tolerance by itself.
+/// loads; the dense path answers each to its full tolerance by itself, and proves
+/// a security search above the best stability infeasible by itself.
 #[test]
 fn the_dense_interior_point_agrees_with_clarabel() {
     let c = tripod();
@@ -169,6 +170,7 @@ fn the_dense_interior_point_agrees_with_clarabel() {
             secure.psi_at_least(ls, 0.5 * free.psi);
             secure.cone_rows(ls, &cs, &gm.null, &fp);
             secure.security_rows(ls, &gm.null, None);
+            secure.bound_for_nonnegative_psi(&cs, &[&fp]);
             for (name, p) in [("stable", stable), ("bounded", bounded), ("secure", secure)] {
                 let mut k = dense_program(&p);
                 assert_eq!(k.solve(), Ok(Verdict::Optimal), "{name} {shape:?} {w:?}");
@@ -180,7 +182,22 @@ fn the_dense_interior_point_agrees_with_clarabel() {
                     (od - oc).abs() <= 1e-7 * (1.0 + oc.abs()),
                     "{name} {shape:?} {w:?}: {od} vs clarabel {oc}"
                 );
+                // The optimum meets the bound the Farkas proof relies on.
+                if p.x_bound.is_finite() {
+                    let norm = k.solution().iter().map(|v| v * v).sum::<f64>().sqrt();
+                    assert!(norm <= p.x_bound, "{name}: ‖x‖ = {norm} > {}", p.x_bound);
+                }
             }
+            // More stability than the best: the dense path proves it infeasible
+            // by itself, as clarabel finds.
+            let mut beyond = Program::new(ls);
+            beyond.minimise_grasp_length(ls);
+            beyond.psi_at_least(ls, free.psi + 0.01);
+            beyond.cone_rows(ls, &cs, &gm.null, &fp);
+            beyond.security_rows(ls, &gm.null, None);
+            beyond.bound_for_nonnegative_psi(&cs, &[&fp]);
+            assert_eq!(dense_program(&beyond).solve(), Ok(Verdict::Infeasible));
+            assert!(matches!(solve_clarabel(&beyond), Outcome::Infeasible));
         }
     }
 }
