@@ -573,6 +573,30 @@ pub(crate) fn lambda_rows(
         }
         return;
     }
+    // The row loop with L a constant in each arm up to six (so the loops
+    // over λ unroll), as a run-time value beyond.
+    match l {
+        1 => lambda_rows_of(p, rows, f0, null_rm, 1, a, c),
+        2 => lambda_rows_of(p, rows, f0, null_rm, 2, a, c),
+        3 => lambda_rows_of(p, rows, f0, null_rm, 3, a, c),
+        4 => lambda_rows_of(p, rows, f0, null_rm, 4, a, c),
+        5 => lambda_rows_of(p, rows, f0, null_rm, 5, a, c),
+        6 => lambda_rows_of(p, rows, f0, null_rm, 6, a, c),
+        _ => lambda_rows_of(p, rows, f0, null_rm, l, a, c),
+    }
+}
+
+/// The rows of [`lambda_rows`] for L = `l` ≥ 1, `a` and `c` sized and zero.
+#[inline(always)]
+fn lambda_rows_of(
+    p: &GfoProblem<'_>,
+    rows: &[Row],
+    f0: &[f64],
+    null_rm: &[f64],
+    l: usize,
+    a: &mut [f64],
+    c: &mut [f64],
+) {
     for ((r, ck), ak) in rows.iter().zip(c.iter_mut()).zip(a.chunks_exact_mut(l)) {
         let off = p.grip.offsets[r.contact];
         let dof = p.contacts[r.contact].model.dof();
