@@ -27,10 +27,14 @@
 //! [`BarrierMinNormal::diagnose`]), and one LP over the circumscribed pyramids
 //! (which contain the cones) decides: where it is infeasible too and its
 //! Farkas certificate checks ([`crate::grasp::certificate`]), the problem is
-//! proved infeasible ([`BarrierFailure::Infeasible`]); otherwise there is no
+//! proved infeasible ([`BarrierFailure::Infeasible`]). Where it proves
+//! nothing, the problem lies between the cones and the pyramids, and the
+//! same two LPs are solved over 16-facet pyramids, closer to the cones from
+//! both sides: their Chebyshev centre starts the barrier, or their
+//! circumscribed certificate proves infeasibility; otherwise there is no
 //! interior start ([`BarrierFailure::NoInteriorStart`]: the infeasible
-//! problems the certificate leaves and those feasible only outside the
-//! pyramids go to the primal–dual path).
+//! problems the certificates leave and those feasible only outside the
+//! 16-facet pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
 //! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
@@ -66,6 +70,9 @@ const MAX_NEWTON: usize = 60;
 /// where the squeeze cannot, and names the violated constraint where the
 /// pyramids have no interior point (the diagnosis).
 const DIAGNOSIS_CAP: f64 = 1.0;
+/// Facets of the finer pyramids the LP start tries where the 8-facet ones
+/// have no interior point and their circumscribed certificate proves nothing.
+const FINE_FACETS: usize = 16;
 /// Fraction of the way into the squeeze interval at which the barrier starts.
 const SQUEEZE_THETA: f64 = 0.05;
 /// Where the pairwise squeeze weights are taken in their feasible region (the
@@ -102,8 +109,9 @@ const POLISH_EXCESS: f64 = 1e-11;
 pub enum BarrierFailure {
     /// The problem itself is wrong (bad input, wrench out of range, …).
     Problem(GfoError),
-    /// The fast path cannot start: the pyramid LP has no strictly interior point
-    /// (the exact cones may still be feasible: use the general solver).
+    /// The fast path cannot start: the pyramid LPs (8 and 16 facets) have no
+    /// strictly interior point (the exact cones may still be feasible: use the
+    /// general solver).
     NoInteriorStart,
     /// Proved infeasible: the LP over the circumscribed pyramids (valid for the
     /// exact cones) is infeasible, by a Farkas certificate checked on its rows.
@@ -118,6 +126,9 @@ pub enum BarrierFailure {
 #[derive(Debug, Clone)]
 pub struct BarrierMinNormal {
     warm: MaxMarginSolver,
+    /// The [`FINE_FACETS`]-facet pyramids' LP, for the problems the 8-facet
+    /// ones neither start nor prove infeasible.
+    fine: MaxMarginSolver,
     /// Whether `warm` holds the rows of the last solve's problem.
     warm_built: bool,
     /// The diagnosis's Chebyshev LP (d ≤ [`DIAGNOSIS_CAP`]) as the last solve's
@@ -156,8 +167,10 @@ pub struct BarrierMinNormal {
     /// Newton steps of the last solve.
     pub newton_steps: usize,
     /// Dense LPs the last solve's start needed: 0 (the squeeze start), 1 (the
-    /// pyramids' Chebyshev centre) or 2 (the pyramids without an interior
-    /// point, and the circumscribed pyramids' LP).
+    /// pyramids' Chebyshev centre), 2 (the pyramids without an interior
+    /// point, and the circumscribed pyramids' LP), 3 (then the
+    /// [`FINE_FACETS`]-facet pyramids' centre) or 4 (they too without an
+    /// interior point, and their circumscribed LP).
     pub start_lps: usize,
     /// Whether the last solve ended by the active-set polish (otherwise by
     /// following the path to the final gap).
@@ -175,6 +188,7 @@ impl BarrierMinNormal {
     pub fn new() -> Self {
         Self {
             warm: MaxMarginSolver::new(8),
+            fine: MaxMarginSolver::new(FINE_FACETS),
             warm_built: false,
             diagnosis: None,
             outer: OuterPyramids::new(),
@@ -511,31 +525,46 @@ impl BarrierMinNormal {
     /// inside every pyramid and row by d > 0, the gap estimated as Σ f_n(λ_c).
     /// Where the pyramids have no interior point, that LP is the diagnosis's
     /// (kept for [`BarrierMinNormal::diagnose`]) and the circumscribed pyramids'
-    /// LP decides: its checked certificate proves the problem infeasible;
+    /// LP decides: its checked certificate proves the problem infeasible.
+    /// Where it proves nothing the problem lies between the cones and those
+    /// pyramids, and the same two steps are taken with [`FINE_FACETS`]-facet
+    /// pyramids, which are closer to the cones from inside and from outside
+    /// (μ cos(π/16) = 0.981 μ against 0.924 μ): their Chebyshev centre starts
+    /// the barrier, or their circumscribed certificate proves infeasibility;
     /// otherwise there is no interior start. Returns the gap estimate.
     fn lp_start(&mut self, p: &GfoProblem<'_>, l: usize) -> Result<Option<f64>, BarrierFailure> {
-        self.warm.build_shared(p, &self.f0, &self.null_rm);
-        self.warm_built = true;
-        self.start_lps = 1;
-        // The Chebyshev LP with d ≤ 1 N, the diagnosis's own: the pyramids'
-        // centre where they have an interior point, else the diagnosis.
-        match self.warm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
-            Ok(Ok(d)) if d > 0.0 => {
-                self.lambda.clear();
-                self.lambda.extend_from_slice(self.warm.lambda());
-                if self.strictly_inside(l) {
-                    let obj = self.obj0 + dot(&self.obj, &self.lambda);
-                    return Ok(Some(obj.abs()));
+        for fine in [false, true] {
+            let mm = if fine {
+                &mut self.fine
+            } else {
+                self.warm_built = true;
+                &mut self.warm
+            };
+            mm.build_shared(p, &self.f0, &self.null_rm);
+            self.start_lps += 1;
+            // The Chebyshev LP with d ≤ 1 N (with 8 facets the diagnosis's
+            // own): the pyramids' centre where they have an interior point,
+            // else (8 facets) the diagnosis.
+            match mm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
+                Ok(Ok(d)) if d > 0.0 => {
+                    self.lambda.clear();
+                    self.lambda.extend_from_slice(mm.lambda());
+                    if self.strictly_inside(l) {
+                        let obj = self.obj0 + dot(&self.obj, &self.lambda);
+                        return Ok(Some(obj.abs()));
+                    }
+                    return Err(BarrierFailure::NoInteriorStart);
                 }
-                return Err(BarrierFailure::NoInteriorStart);
+                Ok(Ok(_)) => {}
+                Ok(Err(kv)) if !fine => self.diagnosis = Some(kv),
+                Ok(Err(_)) => {}
+                Err(e) => return Err(BarrierFailure::Problem(e)),
             }
-            Ok(Ok(_)) => {}
-            Ok(Err(kv)) => self.diagnosis = Some(kv),
-            Err(e) => return Err(BarrierFailure::Problem(e)),
-        }
-        self.start_lps = 2;
-        if self.outer.certify(p, &self.warm, &self.obj) {
-            return Err(BarrierFailure::Infeasible);
+            self.start_lps += 1;
+            let mm = if fine { &self.fine } else { &self.warm };
+            if self.outer.certify(p, mm, &self.obj) {
+                return Err(BarrierFailure::Infeasible);
+            }
         }
         Err(BarrierFailure::NoInteriorStart)
     }
