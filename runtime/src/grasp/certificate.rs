@@ -227,7 +227,10 @@ impl OuterPyramids {
             if let ConstraintKind::FrictionFace(_) = r.kind {
                 if ct.model != ContactModel::P {
                     let ni = ct.model.normal_index();
-                    let outer = ct.mu * r.h[0].hypot(r.h[1]);
+                    // ‖u_k‖ as a plain square root: the directions have
+                    // unit length to rounding, where `hypot`'s guard against
+                    // overflow buys nothing and costs a library call.
+                    let outer = ct.mu * (r.h[0] * r.h[0] + r.h[1] * r.h[1]).sqrt();
                     let s = outer - r.h[ni];
                     let row = p.grip.offsets[r.contact] + ni;
                     let nrow = &mm.null_rm[row * l..(row + 1) * l];
