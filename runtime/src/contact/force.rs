@@ -48,7 +48,7 @@ impl ContactForce {
             tangential_norm,
             torsion,
             vector: frame.rotation * local,
-            cone_margin: model.cone_margin(f, mu, mu_torsion),
+            cone_margin: model.cone_margin_of(normal, tangential_norm, torsion, mu, mu_torsion),
         }
     }
 

@@ -84,13 +84,24 @@ impl ContactModel {
     /// Reserve to the whole contact cone FC_i (Murray 1989 eq. 2.9): the friction
     /// margin, and for SF `min(μ f_n − |f_t|, γ f_n − |m_n|)` (N). Negative = outside.
     pub fn cone_margin(self, f: &[f64], mu: f64, mu_torsion: f64) -> f64 {
-        let friction = self.friction_margin(f, mu);
+        let (normal, tangential, torsion) = self.split(f);
+        self.cone_margin_of(normal, tangential, torsion, mu, mu_torsion)
+    }
+
+    /// [`ContactModel::cone_margin`] from the parts [`ContactModel::split`]
+    /// gives (normal, |f_t|, m_n), for a caller that has them already.
+    pub fn cone_margin_of(
+        self,
+        normal: f64,
+        tangential: f64,
+        torsion: f64,
+        mu: f64,
+        mu_torsion: f64,
+    ) -> f64 {
         match self {
-            ContactModel::SF => {
-                let (normal, _, torsion) = self.split(f);
-                friction.min(mu_torsion * normal - torsion.abs())
-            }
-            ContactModel::P | ContactModel::PF => friction,
+            ContactModel::P => normal,
+            ContactModel::PF => mu * normal - tangential,
+            ContactModel::SF => (mu * normal - tangential).min(mu_torsion * normal - torsion.abs()),
         }
     }
 

@@ -235,6 +235,14 @@ impl BarrierMinNormal {
         self.warm_built = false;
         self.diagnosis = None;
         validate(p).map_err(BarrierFailure::Problem)?;
+        self.solve_validated(p)
+    }
+
+    /// [`BarrierMinNormal::solve`] for a `p` the caller has validated
+    /// ([`validate`]).
+    pub(crate) fn solve_validated(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
+        self.warm_built = false;
+        self.diagnosis = None;
         particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
         let wscale = p.wrench.force.norm() + p.wrench.moment.norm() / 0.05;

@@ -416,13 +416,27 @@ pub(crate) fn particular_checked(p: &GfoProblem<'_>, f0: &mut Vec<f64>) -> Resul
     let w = p.wrench.to_vector();
     let (pinv, g) = (&p.grip.pinv, &p.grip.g);
     let n = pinv.nrows();
+    // G⁺ w and G f₀ summed column by column (contiguous in the column-major
+    // matrices), each entry's terms in the order of its row.
     f0.clear();
-    for i in 0..n {
-        f0.push(-(0..6).map(|j| pinv[(i, j)] * w[j]).sum::<f64>());
+    f0.resize(n, 0.0);
+    for (col, wj) in pinv.as_slice().chunks_exact(n).zip(w.iter()) {
+        for (s, pij) in f0.iter_mut().zip(col) {
+            *s += pij * wj;
+        }
+    }
+    for s in f0.iter_mut() {
+        *s = -*s;
+    }
+    let mut gf = [0.0; 6];
+    for (col, fj) in g.as_slice().chunks_exact(g.nrows()).zip(f0.iter()) {
+        for (s, gij) in gf.iter_mut().zip(col) {
+            *s += gij * fj;
+        }
     }
     let mut r2 = 0.0;
-    for (i, wi) in w.iter().enumerate() {
-        let ri: f64 = wi + (0..n).map(|j| g[(i, j)] * f0[j]).sum::<f64>();
+    for (wi, s) in w.iter().zip(&gf) {
+        let ri = wi + s;
         r2 += ri * ri;
     }
     let residual = r2.sqrt();

@@ -142,7 +142,7 @@ impl MinNormalSolver {
             };
         }
         if self.method != MinNormalMethod::Clarabel {
-            match self.fast.solve(p) {
+            match self.fast.solve_validated(p) {
                 Ok(obj) => {
                     out.fill(
                         p,
