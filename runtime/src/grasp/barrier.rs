@@ -1015,8 +1015,7 @@ impl Path<'_> {
             if na == 0 {
                 return false;
             }
-            // The multipliers' estimates at λ_b: 1/(t q), 1/(t s).
-            self.eval_force::<L>(lam);
+            // The multipliers' estimates at λ_b (f is there): 1/(t q), 1/(t s).
             let mut y = [0.0; L];
             for (yi, &(is_cone, j)) in y.iter_mut().zip(&act[..na]) {
                 *yi = if is_cone {
@@ -1037,6 +1036,7 @@ impl Path<'_> {
             if let Some(i) = negative {
                 act.copy_within(i + 1..na, i);
                 na -= 1;
+                self.eval_force::<L>(lam);
                 continue;
             }
             let mut violated = None;
@@ -1065,6 +1065,7 @@ impl Path<'_> {
                 }
                 act[na] = v;
                 na += 1;
+                self.eval_force::<L>(lam);
                 continue;
             }
             // The optimum cannot lie above the interior point λ_b.
@@ -1097,8 +1098,8 @@ impl Path<'_> {
     }
 
     /// Newton's method on the KKT conditions of the active set `act`:
-    /// `c = Σ y_i ∇g_i(x)`, `g_i(x) = 0`, from (x, y); true once both hold to
-    /// rounding (f left at x, the active gradients in `grads`), false if the
+    /// `c = Σ y_i ∇g_i(x)`, `g_i(x) = 0`, from (x, y) with f at x; true once
+    /// both hold to rounding (f left at x, the active gradients in `grads`), false if the
     /// KKT matrix is singular or [`POLISH_ITERS`] steps do not get there.
     #[allow(clippy::needless_range_loop)] // index form mirrors the algebra
     fn kkt_newton<const L: usize>(
@@ -1112,7 +1113,6 @@ impl Path<'_> {
     ) -> bool {
         let na = act.len();
         for _ in 0..=POLISH_ITERS {
-            self.eval_force::<L>(x);
             let mut gv = [0.0; L];
             let mut r1 = *obj;
             let mut small = true;
@@ -1165,6 +1165,7 @@ impl Path<'_> {
             for i in 0..na {
                 y[i] += dy[i];
             }
+            self.eval_force::<L>(x);
         }
         false
     }
