@@ -490,9 +490,8 @@ impl BarrierMinNormal {
         if l == 0 {
             return None;
         }
-        let n = self.f0.len();
-        for i in 0..n {
-            self.df[i] = dot(&self.null_rm[i * l..(i + 1) * l], &self.dir);
+        for (dfi, row) in self.df.iter_mut().zip(self.null_rm.chunks_exact(l)) {
+            *dfi = dot(row, &self.dir);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for &(off, mu) in &self.cones {
@@ -799,14 +798,21 @@ impl Path<'_> {
             t *= T_GROWTH;
         }
         lambda.copy_from_slice(&lam);
-        // Leave f at the final λ.
-        self.eval_force::<L>(&lam);
+        // Leave f at the final λ (the polish has left it there).
+        if !self.polished {
+            self.eval_force::<L>(&lam);
+        }
         Ok(())
     }
 
     fn eval_force<const L: usize>(&mut self, x: &[f64; L]) {
-        for (i, fi) in self.f.iter_mut().enumerate() {
-            *fi = self.f0[i] + dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), x);
+        for ((fi, f0i), row) in self
+            .f
+            .iter_mut()
+            .zip(self.f0)
+            .zip(self.null.chunks_exact(L))
+        {
+            *fi = f0i + dotl(arr::<L>(row), x);
         }
     }
 
@@ -820,8 +826,8 @@ impl Path<'_> {
         mut alpha: f64,
         tries: usize,
     ) -> bool {
-        for (i, dfi) in self.df.iter_mut().enumerate() {
-            *dfi = dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), d);
+        for (dfi, row) in self.df.iter_mut().zip(self.null.chunks_exact(L)) {
+            *dfi = dotl(arr::<L>(row), d);
         }
         for (dsk, ak) in self.trial_slack.iter_mut().zip(self.a.chunks_exact(L)) {
             *dsk = dotl(arr::<L>(ak), d);
@@ -890,8 +896,13 @@ impl Path<'_> {
         let mut prev = f64::INFINITY;
         // f and the row slacks at λ (afterwards kept from the accepted trial).
         self.eval_force::<L>(lam);
-        for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
-            self.slack[k] = dotl(arr::<L>(ak), lam) + ck;
+        for ((sk, ak), ck) in self
+            .slack
+            .iter_mut()
+            .zip(self.a.chunks_exact(L))
+            .zip(self.c)
+        {
+            *sk = dotl(arr::<L>(ak), lam) + ck;
         }
         for _ in 0..MAX_NEWTON {
             let mut grad = [0.0; L];
