@@ -734,6 +734,15 @@ fn arr<const L: usize>(x: &[f64]) -> &[f64; L] {
     x.try_into().expect("slice of length L")
 }
 
+/// The rows of N (row-major, L columns) at a cone's components f_x, f_y, f_n
+/// (the contact block from `off`), taken with one bounds check.
+fn cone_rows<const L: usize>(null: &[f64], off: usize) -> [&[f64; L]; 3] {
+    let block = &null[off * L..(off + 3) * L];
+    let (nx, rest) = block.split_at(L);
+    let (ny, nn) = rest.split_at(L);
+    [arr::<L>(nx), arr::<L>(ny), arr::<L>(nn)]
+}
+
 fn dotl<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
     let mut s = 0.0;
     for i in 0..L {
@@ -759,9 +768,7 @@ impl Path<'_> {
             .iter()
             .zip(self.cone_hess.chunks_exact_mut(L * L))
         {
-            let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-            let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-            let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+            let [nx, ny, nn] = cone_rows::<L>(self.null, off);
             let mu2 = mu * mu;
             for r in 0..L {
                 for q in 0..=r {
@@ -834,9 +841,13 @@ impl Path<'_> {
         }
         'tries: for _ in 0..tries {
             for &(off, mu) in self.cones {
-                let fx = self.f[off] + alpha * self.df[off];
-                let fy = self.f[off + 1] + alpha * self.df[off + 1];
-                let u = mu * (self.f[off + 2] + alpha * self.df[off + 2]);
+                let (f, df) = (
+                    arr::<3>(&self.f[off..off + 3]),
+                    arr::<3>(&self.df[off..off + 3]),
+                );
+                let fx = f[0] + alpha * df[0];
+                let fy = f[1] + alpha * df[1];
+                let u = mu * (f[2] + alpha * df[2]);
                 if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
                     alpha *= 0.5;
                     continue 'tries;
@@ -911,12 +922,10 @@ impl Path<'_> {
             }
             *hess = [[0.0; L]; L];
             for (&(off, mu), hq) in self.cones.iter().zip(self.cone_hess.chunks_exact(L * L)) {
-                let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+                let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
                 let u = mu * fnn;
                 let qv = u * u - fx * fx - fy * fy;
-                let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-                let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-                let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+                let [nx, ny, nn] = cone_rows::<L>(self.null, off);
                 let mut gq = [0.0; L];
                 for r in 0..L {
                     gq[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
@@ -1183,11 +1192,9 @@ impl Path<'_> {
 
     /// A cone's q = μ² f_n² − f_x² − f_y² at the current f and its gradient in λ.
     fn cone_q<const L: usize>(&self, off: usize, mu: f64) -> (f64, [f64; L]) {
-        let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+        let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
         let u = mu * fnn;
-        let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-        let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-        let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+        let [nx, ny, nn] = cone_rows::<L>(self.null, off);
         let mut g = [0.0; L];
         for r in 0..L {
             g[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
