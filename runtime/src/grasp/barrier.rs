@@ -27,10 +27,14 @@
 //! [`BarrierMinNormal::diagnose`]), and one LP over the circumscribed pyramids
 //! (which contain the cones) decides: where it is infeasible too and its
 //! Farkas certificate checks ([`crate::grasp::certificate`]), the problem is
-//! proved infeasible ([`BarrierFailure::Infeasible`]); otherwise there is no
+//! proved infeasible ([`BarrierFailure::Infeasible`]). Where it proves
+//! nothing, the problem lies between the cones and the pyramids, and the
+//! same two LPs are solved over 16-facet pyramids, closer to the cones from
+//! both sides: their Chebyshev centre starts the barrier, or their
+//! circumscribed certificate proves infeasibility; otherwise there is no
 //! interior start ([`BarrierFailure::NoInteriorStart`]: the infeasible
-//! problems the certificate leaves and those feasible only outside the
-//! pyramids go to the primal–dual path).
+//! problems the certificates leave and those feasible only outside the
+//! 16-facet pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
 //! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
@@ -66,6 +70,9 @@ const MAX_NEWTON: usize = 60;
 /// where the squeeze cannot, and names the violated constraint where the
 /// pyramids have no interior point (the diagnosis).
 const DIAGNOSIS_CAP: f64 = 1.0;
+/// Facets of the finer pyramids the LP start tries where the 8-facet ones
+/// have no interior point and their circumscribed certificate proves nothing.
+const FINE_FACETS: usize = 16;
 /// Fraction of the way into the squeeze interval at which the barrier starts.
 const SQUEEZE_THETA: f64 = 0.05;
 /// Where the pairwise squeeze weights are taken in their feasible region (the
@@ -102,8 +109,9 @@ const POLISH_EXCESS: f64 = 1e-11;
 pub enum BarrierFailure {
     /// The problem itself is wrong (bad input, wrench out of range, …).
     Problem(GfoError),
-    /// The fast path cannot start: the pyramid LP has no strictly interior point
-    /// (the exact cones may still be feasible: use the general solver).
+    /// The fast path cannot start: the pyramid LPs (8 and 16 facets) have no
+    /// strictly interior point (the exact cones may still be feasible: use the
+    /// general solver).
     NoInteriorStart,
     /// Proved infeasible: the LP over the circumscribed pyramids (valid for the
     /// exact cones) is infeasible, by a Farkas certificate checked on its rows.
@@ -118,6 +126,9 @@ pub enum BarrierFailure {
 #[derive(Debug, Clone)]
 pub struct BarrierMinNormal {
     warm: MaxMarginSolver,
+    /// The [`FINE_FACETS`]-facet pyramids' LP, for the problems the 8-facet
+    /// ones neither start nor prove infeasible.
+    fine: MaxMarginSolver,
     /// Whether `warm` holds the rows of the last solve's problem.
     warm_built: bool,
     /// The diagnosis's Chebyshev LP (d ≤ [`DIAGNOSIS_CAP`]) as the last solve's
@@ -156,8 +167,10 @@ pub struct BarrierMinNormal {
     /// Newton steps of the last solve.
     pub newton_steps: usize,
     /// Dense LPs the last solve's start needed: 0 (the squeeze start), 1 (the
-    /// pyramids' Chebyshev centre) or 2 (the pyramids without an interior
-    /// point, and the circumscribed pyramids' LP).
+    /// pyramids' Chebyshev centre), 2 (the pyramids without an interior
+    /// point, and the circumscribed pyramids' LP), 3 (then the
+    /// [`FINE_FACETS`]-facet pyramids' centre) or 4 (they too without an
+    /// interior point, and their circumscribed LP).
     pub start_lps: usize,
     /// Whether the last solve ended by the active-set polish (otherwise by
     /// following the path to the final gap).
@@ -175,6 +188,7 @@ impl BarrierMinNormal {
     pub fn new() -> Self {
         Self {
             warm: MaxMarginSolver::new(8),
+            fine: MaxMarginSolver::new(FINE_FACETS),
             warm_built: false,
             diagnosis: None,
             outer: OuterPyramids::new(),
@@ -221,6 +235,14 @@ impl BarrierMinNormal {
         self.warm_built = false;
         self.diagnosis = None;
         validate(p).map_err(BarrierFailure::Problem)?;
+        self.solve_validated(p)
+    }
+
+    /// [`BarrierMinNormal::solve`] for a `p` the caller has validated
+    /// ([`validate`]).
+    pub(crate) fn solve_validated(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
+        self.warm_built = false;
+        self.diagnosis = None;
         particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
         let wscale = p.wrench.force.norm() + p.wrench.moment.norm() / 0.05;
@@ -468,9 +490,8 @@ impl BarrierMinNormal {
         if l == 0 {
             return None;
         }
-        let n = self.f0.len();
-        for i in 0..n {
-            self.df[i] = dot(&self.null_rm[i * l..(i + 1) * l], &self.dir);
+        for (dfi, row) in self.df.iter_mut().zip(self.null_rm.chunks_exact(l)) {
+            *dfi = dot(row, &self.dir);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for &(off, mu) in &self.cones {
@@ -511,31 +532,46 @@ impl BarrierMinNormal {
     /// inside every pyramid and row by d > 0, the gap estimated as Σ f_n(λ_c).
     /// Where the pyramids have no interior point, that LP is the diagnosis's
     /// (kept for [`BarrierMinNormal::diagnose`]) and the circumscribed pyramids'
-    /// LP decides: its checked certificate proves the problem infeasible;
+    /// LP decides: its checked certificate proves the problem infeasible.
+    /// Where it proves nothing the problem lies between the cones and those
+    /// pyramids, and the same two steps are taken with [`FINE_FACETS`]-facet
+    /// pyramids, which are closer to the cones from inside and from outside
+    /// (μ cos(π/16) = 0.981 μ against 0.924 μ): their Chebyshev centre starts
+    /// the barrier, or their circumscribed certificate proves infeasibility;
     /// otherwise there is no interior start. Returns the gap estimate.
     fn lp_start(&mut self, p: &GfoProblem<'_>, l: usize) -> Result<Option<f64>, BarrierFailure> {
-        self.warm.build_shared(p, &self.f0, &self.null_rm);
-        self.warm_built = true;
-        self.start_lps = 1;
-        // The Chebyshev LP with d ≤ 1 N, the diagnosis's own: the pyramids'
-        // centre where they have an interior point, else the diagnosis.
-        match self.warm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
-            Ok(Ok(d)) if d > 0.0 => {
-                self.lambda.clear();
-                self.lambda.extend_from_slice(self.warm.lambda());
-                if self.strictly_inside(l) {
-                    let obj = self.obj0 + dot(&self.obj, &self.lambda);
-                    return Ok(Some(obj.abs()));
+        for fine in [false, true] {
+            let mm = if fine {
+                &mut self.fine
+            } else {
+                self.warm_built = true;
+                &mut self.warm
+            };
+            mm.build_shared(p, &self.f0, &self.null_rm);
+            self.start_lps += 1;
+            // The Chebyshev LP with d ≤ 1 N (with 8 facets the diagnosis's
+            // own): the pyramids' centre where they have an interior point,
+            // else (8 facets) the diagnosis.
+            match mm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
+                Ok(Ok(d)) if d > 0.0 => {
+                    self.lambda.clear();
+                    self.lambda.extend_from_slice(mm.lambda());
+                    if self.strictly_inside(l) {
+                        let obj = self.obj0 + dot(&self.obj, &self.lambda);
+                        return Ok(Some(obj.abs()));
+                    }
+                    return Err(BarrierFailure::NoInteriorStart);
                 }
-                return Err(BarrierFailure::NoInteriorStart);
+                Ok(Ok(_)) => {}
+                Ok(Err(kv)) if !fine => self.diagnosis = Some(kv),
+                Ok(Err(_)) => {}
+                Err(e) => return Err(BarrierFailure::Problem(e)),
             }
-            Ok(Ok(_)) => {}
-            Ok(Err(kv)) => self.diagnosis = Some(kv),
-            Err(e) => return Err(BarrierFailure::Problem(e)),
-        }
-        self.start_lps = 2;
-        if self.outer.certify(p, &self.warm, &self.obj) {
-            return Err(BarrierFailure::Infeasible);
+            self.start_lps += 1;
+            let mm = if fine { &self.fine } else { &self.warm };
+            if self.outer.certify(p, mm, &self.obj) {
+                return Err(BarrierFailure::Infeasible);
+            }
         }
         Err(BarrierFailure::NoInteriorStart)
     }
@@ -698,6 +734,15 @@ fn arr<const L: usize>(x: &[f64]) -> &[f64; L] {
     x.try_into().expect("slice of length L")
 }
 
+/// The rows of N (row-major, L columns) at a cone's components f_x, f_y, f_n
+/// (the contact block from `off`), taken with one bounds check.
+fn cone_rows<const L: usize>(null: &[f64], off: usize) -> [&[f64; L]; 3] {
+    let block = &null[off * L..(off + 3) * L];
+    let (nx, rest) = block.split_at(L);
+    let (ny, nn) = rest.split_at(L);
+    [arr::<L>(nx), arr::<L>(ny), arr::<L>(nn)]
+}
+
 fn dotl<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
     let mut s = 0.0;
     for i in 0..L {
@@ -723,9 +768,7 @@ impl Path<'_> {
             .iter()
             .zip(self.cone_hess.chunks_exact_mut(L * L))
         {
-            let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-            let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-            let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+            let [nx, ny, nn] = cone_rows::<L>(self.null, off);
             let mu2 = mu * mu;
             for r in 0..L {
                 for q in 0..=r {
@@ -762,14 +805,21 @@ impl Path<'_> {
             t *= T_GROWTH;
         }
         lambda.copy_from_slice(&lam);
-        // Leave f at the final λ.
-        self.eval_force::<L>(&lam);
+        // Leave f at the final λ (the polish has left it there).
+        if !self.polished {
+            self.eval_force::<L>(&lam);
+        }
         Ok(())
     }
 
     fn eval_force<const L: usize>(&mut self, x: &[f64; L]) {
-        for (i, fi) in self.f.iter_mut().enumerate() {
-            *fi = self.f0[i] + dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), x);
+        for ((fi, f0i), row) in self
+            .f
+            .iter_mut()
+            .zip(self.f0)
+            .zip(self.null.chunks_exact(L))
+        {
+            *fi = f0i + dotl(arr::<L>(row), x);
         }
     }
 
@@ -783,17 +833,21 @@ impl Path<'_> {
         mut alpha: f64,
         tries: usize,
     ) -> bool {
-        for (i, dfi) in self.df.iter_mut().enumerate() {
-            *dfi = dotl(arr::<L>(&self.null[i * L..(i + 1) * L]), d);
+        for (dfi, row) in self.df.iter_mut().zip(self.null.chunks_exact(L)) {
+            *dfi = dotl(arr::<L>(row), d);
         }
         for (dsk, ak) in self.trial_slack.iter_mut().zip(self.a.chunks_exact(L)) {
             *dsk = dotl(arr::<L>(ak), d);
         }
         'tries: for _ in 0..tries {
             for &(off, mu) in self.cones {
-                let fx = self.f[off] + alpha * self.df[off];
-                let fy = self.f[off + 1] + alpha * self.df[off + 1];
-                let u = mu * (self.f[off + 2] + alpha * self.df[off + 2]);
+                let (f, df) = (
+                    arr::<3>(&self.f[off..off + 3]),
+                    arr::<3>(&self.df[off..off + 3]),
+                );
+                let fx = f[0] + alpha * df[0];
+                let fy = f[1] + alpha * df[1];
+                let u = mu * (f[2] + alpha * df[2]);
                 if u <= 0.0 || u * u - fx * fx - fy * fy <= 0.0 {
                     alpha *= 0.5;
                     continue 'tries;
@@ -853,8 +907,13 @@ impl Path<'_> {
         let mut prev = f64::INFINITY;
         // f and the row slacks at λ (afterwards kept from the accepted trial).
         self.eval_force::<L>(lam);
-        for (k, (ak, ck)) in self.a.chunks_exact(L).zip(self.c).enumerate() {
-            self.slack[k] = dotl(arr::<L>(ak), lam) + ck;
+        for ((sk, ak), ck) in self
+            .slack
+            .iter_mut()
+            .zip(self.a.chunks_exact(L))
+            .zip(self.c)
+        {
+            *sk = dotl(arr::<L>(ak), lam) + ck;
         }
         for _ in 0..MAX_NEWTON {
             let mut grad = [0.0; L];
@@ -863,12 +922,10 @@ impl Path<'_> {
             }
             *hess = [[0.0; L]; L];
             for (&(off, mu), hq) in self.cones.iter().zip(self.cone_hess.chunks_exact(L * L)) {
-                let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+                let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
                 let u = mu * fnn;
                 let qv = u * u - fx * fx - fy * fy;
-                let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-                let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-                let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+                let [nx, ny, nn] = cone_rows::<L>(self.null, off);
                 let mut gq = [0.0; L];
                 for r in 0..L {
                     gq[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
@@ -978,8 +1035,7 @@ impl Path<'_> {
             if na == 0 {
                 return false;
             }
-            // The multipliers' estimates at λ_b: 1/(t q), 1/(t s).
-            self.eval_force::<L>(lam);
+            // The multipliers' estimates at λ_b (f is there): 1/(t q), 1/(t s).
             let mut y = [0.0; L];
             for (yi, &(is_cone, j)) in y.iter_mut().zip(&act[..na]) {
                 *yi = if is_cone {
@@ -1000,6 +1056,7 @@ impl Path<'_> {
             if let Some(i) = negative {
                 act.copy_within(i + 1..na, i);
                 na -= 1;
+                self.eval_force::<L>(lam);
                 continue;
             }
             let mut violated = None;
@@ -1028,6 +1085,7 @@ impl Path<'_> {
                 }
                 act[na] = v;
                 na += 1;
+                self.eval_force::<L>(lam);
                 continue;
             }
             // The optimum cannot lie above the interior point λ_b.
@@ -1060,8 +1118,8 @@ impl Path<'_> {
     }
 
     /// Newton's method on the KKT conditions of the active set `act`:
-    /// `c = Σ y_i ∇g_i(x)`, `g_i(x) = 0`, from (x, y); true once both hold to
-    /// rounding (f left at x, the active gradients in `grads`), false if the
+    /// `c = Σ y_i ∇g_i(x)`, `g_i(x) = 0`, from (x, y) with f at x; true once
+    /// both hold to rounding (f left at x, the active gradients in `grads`), false if the
     /// KKT matrix is singular or [`POLISH_ITERS`] steps do not get there.
     #[allow(clippy::needless_range_loop)] // index form mirrors the algebra
     fn kkt_newton<const L: usize>(
@@ -1075,7 +1133,6 @@ impl Path<'_> {
     ) -> bool {
         let na = act.len();
         for _ in 0..=POLISH_ITERS {
-            self.eval_force::<L>(x);
             let mut gv = [0.0; L];
             let mut r1 = *obj;
             let mut small = true;
@@ -1128,17 +1185,16 @@ impl Path<'_> {
             for i in 0..na {
                 y[i] += dy[i];
             }
+            self.eval_force::<L>(x);
         }
         false
     }
 
     /// A cone's q = μ² f_n² − f_x² − f_y² at the current f and its gradient in λ.
     fn cone_q<const L: usize>(&self, off: usize, mu: f64) -> (f64, [f64; L]) {
-        let (fx, fy, fnn) = (self.f[off], self.f[off + 1], self.f[off + 2]);
+        let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
         let u = mu * fnn;
-        let nx = arr::<L>(&self.null[off * L..(off + 1) * L]);
-        let ny = arr::<L>(&self.null[(off + 1) * L..(off + 2) * L]);
-        let nn = arr::<L>(&self.null[(off + 2) * L..(off + 3) * L]);
+        let [nx, ny, nn] = cone_rows::<L>(self.null, off);
         let mut g = [0.0; L];
         for r in 0..L {
             g[r] = 2.0 * (u * mu * nn[r] - fx * nx[r] - fy * ny[r]);
