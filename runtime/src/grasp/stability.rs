@@ -823,7 +823,21 @@ pub(super) fn most_stable(
             p.security_rows(l, &grip.null, Some(cones.omega_max() - om - pad));
         }
         match solve(&p) {
-            Outcome::Optimal(x) => Ok(grasp_force(grip, cones, w, l.lambda(&x))),
+            Outcome::Optimal(x) => {
+                let g = grasp_force(grip, cones, w, l.lambda(&x));
+                match bound {
+                    // λ = 0 meets any bound up to Ω_max, so a point that misses it
+                    // beyond the padding is the solver's, not the problem's.
+                    Some(required) if g.omega < required => Err(StabilityError::Solver {
+                        what: "stability search",
+                        status: format!(
+                            "security {} N below the required {required} N",
+                            required - g.omega
+                        ),
+                    }),
+                    _ => Ok(g),
+                }
+            }
             // Only the security bound can make it infeasible (λ = 0, ψ → −∞ is
             // feasible without it).
             Outcome::Infeasible => Err(match bound {
