@@ -169,6 +169,22 @@ impl DenseConic {
         self.h.push(h);
     }
 
+    /// Appends the linear row g·x + s_r = h scaled to ‖g‖ = 1 (the same half-space
+    /// s_r ≥ 0; a row of zeros as it is).
+    pub(crate) fn push_unit_row(&mut self, g: impl IntoIterator<Item = f64>, h: f64) {
+        let before = self.g.len();
+        self.push_row(g, h);
+        let row = &mut self.g[before..];
+        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            let sc = 1.0 / norm;
+            row.iter_mut().for_each(|v| *v *= sc);
+            if let Some(h) = self.h.last_mut() {
+                *h *= sc;
+            }
+        }
+    }
+
     /// The rows pushed so far are the linear rows.
     pub(crate) fn end_linear(&mut self) {
         debug_assert!(self.soc.is_empty(), "linear rows come first");

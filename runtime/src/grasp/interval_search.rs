@@ -323,7 +323,7 @@ fn common_lambda(
         p.cone_rows(l, cones, &grip.null, fp);
     }
     p.security_rows(l, &grip.null, None);
-    p.bound_for_nonnegative_psi(cones, &fps.iter().collect::<Vec<_>>());
+    p.bound_for_nonnegative_psi(cones, fps);
     match stability::solve(&p) {
         Outcome::Optimal(x) => {
             let lambda = l.lambda(&x);

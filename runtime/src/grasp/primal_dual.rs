@@ -130,11 +130,8 @@ impl PrimalDualMinNormal {
         let k = &mut self.conic;
         k.begin(l);
         // Linear rows a·λ + c ≥ 0, scaled to ‖a‖ = 1: G = −a, h = c.
-        for r in 0..self.rows.len() {
-            let a = &self.la[r * l..(r + 1) * l];
-            let norm = a.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let sc = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-            k.push_row(a.iter().map(|v| -v * sc), self.lc[r] * sc);
+        for (a, &c) in self.la.chunks_exact(l).zip(&self.lc) {
+            k.push_unit_row(a.iter().map(|v| -v), c);
         }
         k.end_linear();
         // Cones (μ f_n, f_x, f_y) ∈ SOC(3).

@@ -563,7 +563,7 @@ impl Program {
 
     /// Bounds x for a program with `ψ ≥ ψ₀ ≥ 0` (see [`psi_bound`]), with the
     /// manipulation parts `fps` of its corners.
-    pub(super) fn bound_for_nonnegative_psi(&mut self, cones: &GraspCones, fps: &[&DVector<f64>]) {
+    pub(super) fn bound_for_nonnegative_psi(&mut self, cones: &GraspCones, fps: &[DVector<f64>]) {
         self.x_bound = psi_bound(cones, fps);
     }
 
@@ -679,7 +679,7 @@ impl Program {
 
 /// Solves a [`Program`]: by the dense interior point of
 /// [`crate::grasp::dense_conic`] first; where that ends without a verdict
-/// (it proves no infeasibility here, having no bound on x), by clarabel.
+/// (it proves infeasibility only with the program's bound on x), by clarabel.
 pub(super) fn solve(p: &Program) -> Outcome {
     let mut k = dense_program(p);
     // `Almost` stands with `Optimal`, as clarabel's "almost solved" does below:
@@ -698,7 +698,7 @@ pub(super) fn solve(p: &Program) -> Outcome {
 /// N is orthonormal, so ‖λ‖ = ‖Nλ‖ ≤ F + ‖f_p‖ for any corner; ψ is at most the
 /// largest single-cone Ψ; and s_i = |f_hi| (smaller s keeps every row) gives
 /// ‖s‖ = ‖Nλ‖. Hence ‖x‖² ≤ 2 (F + min ‖f_p‖)² + Ψ_max².
-fn psi_bound(cones: &GraspCones, fps: &[&DVector<f64>]) -> f64 {
+fn psi_bound(cones: &GraspCones, fps: &[DVector<f64>]) -> f64 {
     let f = cones
         .cones
         .iter()
@@ -724,9 +724,7 @@ fn dense_program(p: &Program) -> DenseConic {
     // Linear rows b − a·x ≥ 0 scaled to ‖a‖ = 1 (the same half-space); a cone's
     // rows keep their common scale.
     for row in &p.lin {
-        let norm = row.a.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let sc = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-        k.push_row(row.a.iter().map(|v| v * sc), row.b * sc);
+        k.push_unit_row(row.a.iter().copied(), row.b);
     }
     k.end_linear();
     for blk in &p.soc {
@@ -918,7 +916,7 @@ pub fn security_search(
     let fp = grip.particular(w);
     p.cone_rows(l, cones, &grip.null, &fp);
     p.security_rows(l, &grip.null, None);
-    p.bound_for_nonnegative_psi(cones, &[&fp]);
+    p.bound_for_nonnegative_psi(cones, std::slice::from_ref(&fp));
     let unreachable = || -> StabilityError {
         match most_stable(grip, cones, w, None) {
             Ok(best) if best.psi < 0.0 => StabilityError::OutsideCone {

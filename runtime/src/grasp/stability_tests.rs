@@ -170,7 +170,7 @@ fn the_dense_interior_point_agrees_with_clarabel() {
             secure.psi_at_least(ls, 0.5 * free.psi);
             secure.cone_rows(ls, &cs, &gm.null, &fp);
             secure.security_rows(ls, &gm.null, None);
-            secure.bound_for_nonnegative_psi(&cs, &[&fp]);
+            secure.bound_for_nonnegative_psi(&cs, std::slice::from_ref(&fp));
             for (name, p) in [("stable", stable), ("bounded", bounded), ("secure", secure)] {
                 let mut k = dense_program(&p);
                 assert_eq!(k.solve(), Ok(Verdict::Optimal), "{name} {shape:?} {w:?}");
@@ -195,7 +195,7 @@ fn the_dense_interior_point_agrees_with_clarabel() {
             beyond.psi_at_least(ls, free.psi + 0.01);
             beyond.cone_rows(ls, &cs, &gm.null, &fp);
             beyond.security_rows(ls, &gm.null, None);
-            beyond.bound_for_nonnegative_psi(&cs, &[&fp]);
+            beyond.bound_for_nonnegative_psi(&cs, std::slice::from_ref(&fp));
             assert_eq!(dense_program(&beyond).solve(), Ok(Verdict::Infeasible));
             assert!(matches!(solve_clarabel(&beyond), Outcome::Infeasible));
         }
