@@ -7,7 +7,7 @@
 //! for `benches/peers/peers.py`. It checks the answers against the set's
 //! verdicts first: a bench asserts correctness, never a time.
 
-use dexl_runtime::grasp::{MinNormalMethod, MinNormalSolver};
+use dexl_runtime::grasp::{GfoSolution, MinNormalMethod, MinNormalSolver};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -20,15 +20,18 @@ const PASSES: usize = 5;
 /// Per problem: the median time (s) and Σ f_n (`None`: no solution).
 fn timed(method: MinNormalMethod, set: &[problem_set::Gfo]) -> (Vec<f64>, Vec<Option<f64>>) {
     let mut solver = MinNormalSolver::new(method);
+    // One answer buffer for all problems, as a caller in a step loop keeps it
+    // (`solve_into` reuses its vectors; `solve` would allocate a new answer).
+    let mut out = GfoSolution::empty();
     let mut times = vec![Vec::with_capacity(PASSES); set.len()];
     let mut answers = vec![None; set.len()];
     for _ in 0..PASSES {
         for (i, g) in set.iter().enumerate() {
             let p = g.problem();
             let t0 = Instant::now();
-            let r = black_box(solver.solve(black_box(&p)));
+            let r = black_box(solver.solve_into(black_box(&p), &mut out));
             times[i].push(t0.elapsed().as_secs_f64());
-            answers[i] = r.ok().map(|s| s.objective);
+            answers[i] = r.ok().map(|()| out.objective);
         }
     }
     let medians = times
