@@ -135,12 +135,13 @@ fn the_barrier_starts_without_an_lp_on_nearly_every_feasible_problem() {
 }
 
 /// Issue 13: `min_normal` Auto decides every infeasible problem of the set (with
-/// and without joint-torque limits) with the diagnosis it gave before the
-/// circumscribed pyramids' certificate (the 8-facet pyramid LP's Chebyshev point
-/// with d ≤ 1 N, solved afresh), and the barrier's certificate is given to
-/// infeasible problems only: a feasible problem is never certified.
+/// and without joint-torque limits) with the diagnosis a fresh solver gives (the
+/// Chebyshev point, d ≤ 1 N, of the circumscribed 8-facet pyramids' LP where it
+/// has no interior point, else of the inscribed pyramids' LP), and the
+/// barrier's certificate is given to infeasible problems only: a feasible
+/// problem is never certified.
 #[test]
-fn the_certificate_proves_only_infeasible_problems_and_auto_names_as_before() {
+fn the_certificate_proves_only_infeasible_problems_and_auto_names_as_a_fresh_lp() {
     use dexl_runtime::grasp::barrier::BarrierFailure;
     use dexl_runtime::grasp::{
         BarrierMinNormal, MaxMarginSolver, MinNormalMethod, MinNormalSolver,
@@ -170,12 +171,17 @@ fn the_certificate_proves_only_infeasible_problems_and_auto_names_as_before() {
                 continue;
             }
             counts[usize::from(torque)][usize::from(certified)] += 1;
-            let before = MaxMarginSolver::new(8)
+            let fresh = MaxMarginSolver::circumscribed(8)
                 .solve_lambda(&g.problem(), Some(1.0))
-                .expect_err("the pyramid LP of an infeasible problem");
+                .err()
+                .unwrap_or_else(|| {
+                    MaxMarginSolver::new(8)
+                        .solve_lambda(&g.problem(), Some(1.0))
+                        .expect_err("the inscribed pyramid LP of an infeasible problem")
+                });
             assert_eq!(
                 auto.solve(&g.problem()).expect_err("infeasible"),
-                before,
+                fresh,
                 "problem {i} (torque limits {torque})"
             );
         }

@@ -17,24 +17,24 @@
 //! and increasing in s, so each cone holds exactly above the larger root of a
 //! quadratic, and each row is a half-line in s; λ₀ is 5 % of the way into the
 //! interval they leave, with the first gap estimated as Σ f_n(λ₀). Where N d
-//! is not inside every cone or the interval is empty (about a fifth of the
-//! problem set), one dense LP ([`MaxMarginSolver`]): the Chebyshev centre λ_c
-//! of the 8-facet pyramids (inscribed in the cones, the Karlsruhe paper §6.1)
-//! with its margin d capped at 1 N, strictly inside every pyramid and row,
-//! the first gap estimated as Σ f_n(λ_c). Where the pyramids have no interior
-//! point (d ≤ 0), that LP is the one the diagnosis of an infeasible problem
-//! solves (the constraint violated most at λ_c, kept for
-//! [`BarrierMinNormal::diagnose`]), and one LP over the circumscribed pyramids
-//! (which contain the cones) decides: where it is infeasible too and its
-//! Farkas certificate checks ([`crate::grasp::certificate`]), the problem is
-//! proved infeasible ([`BarrierFailure::Infeasible`]). Where it proves
-//! nothing, the problem lies between the cones and the pyramids, and the
-//! same two LPs are solved over 16-facet pyramids, closer to the cones from
-//! both sides: their Chebyshev centre starts the barrier, or their
-//! circumscribed certificate proves infeasibility; otherwise there is no
-//! interior start ([`BarrierFailure::NoInteriorStart`]: the infeasible
-//! problems the certificates leave and those feasible only outside the
-//! 16-facet pyramids go to the primal–dual path).
+//! is not inside every cone or the interval is empty (the pairwise squeezes
+//! are tried next, for three contacts), dense LPs ([`MaxMarginSolver`]),
+//! each the Chebyshev LP of 8-facet pyramids with its margin d capped at 1 N.
+//! First over the circumscribed pyramids (which contain the cones): where
+//! d* < 0 and its multipliers check as a Farkas certificate
+//! ([`crate::grasp::certificate`]) the problem is proved infeasible
+//! ([`BarrierFailure::Infeasible`]), and the constraint violated most at its
+//! Chebyshev point is the diagnosis (kept for [`BarrierMinNormal::diagnose`]);
+//! where d* > 0 and its centre λ_c is strictly inside every cone and row, λ_c
+//! starts the barrier. Otherwise the same LP over the inscribed pyramids (the
+//! Karlsruhe paper §6.1): its centre (d > 0) lies strictly inside every
+//! pyramid, hence cone, and row, and starts the barrier, the first gap
+//! estimated as Σ f_n(λ_c). Where it has no interior point either, the problem
+//! lies between the cones and the 8-facet pyramids, and the same two LPs are
+//! solved over 16-facet pyramids, closer to the cones from both sides;
+//! otherwise there is no interior start ([`BarrierFailure::NoInteriorStart`]:
+//! the infeasible problems the certificates leave and those feasible only
+//! outside the 16-facet pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
 //! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
@@ -47,13 +47,13 @@
 //! afterwards a solve does not allocate. See `docs/math/grasp_forces.md`.
 
 use crate::contact::ContactModel;
-use crate::grasp::certificate::OuterPyramids;
+use crate::grasp::certificate::Certificate;
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoProblem,
-    Row,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, ConstraintKind,
+    GfoError, GfoProblem, Row,
 };
 use crate::grasp::grip::fill_squeeze_basis;
-use crate::grasp::max_margin::{infeasible, MaxMarginSolver};
+use crate::grasp::max_margin::MaxMarginSolver;
 use nalgebra::DMatrix;
 
 /// Centring-parameter growth per outer iteration.
@@ -125,17 +125,24 @@ pub enum BarrierFailure {
 /// Barrier-method workspace.
 #[derive(Debug, Clone)]
 pub struct BarrierMinNormal {
+    /// The 8-facet pyramids' Chebyshev LPs: `warm` over the inscribed ones
+    /// (its centre starts the barrier), `outer` over the circumscribed ones
+    /// (its d* < 0 proves infeasibility, and its Chebyshev point is the
+    /// diagnosis).
     warm: MaxMarginSolver,
-    /// The [`FINE_FACETS`]-facet pyramids' LP, for the problems the 8-facet
-    /// ones neither start nor prove infeasible.
+    outer: MaxMarginSolver,
+    /// The same over [`FINE_FACETS`]-facet pyramids, for the problems the
+    /// 8-facet ones neither start nor prove infeasible.
     fine: MaxMarginSolver,
-    /// Whether `warm` holds the rows of the last solve's problem.
+    fine_outer: MaxMarginSolver,
+    /// Whether `warm` and `outer` hold the rows of the last solve's problem.
     warm_built: bool,
-    /// The diagnosis's Chebyshev LP (d ≤ [`DIAGNOSIS_CAP`]) as the last solve's
-    /// start solved it on `warm`'s rows, where it found the pyramids without an
-    /// interior point: (the row violated most, by how much).
-    diagnosis: Option<(usize, f64)>,
-    outer: OuterPyramids,
+    outer_built: bool,
+    /// The diagnosis as the last solve's start found it: (contact, the
+    /// constraint violated most at the Chebyshev point of the pyramids that
+    /// have no interior point, by how much).
+    diagnosis: Option<(usize, ConstraintKind, f64)>,
+    certificate: Certificate,
     f0: Vec<f64>,
     /// N row-major (n × L).
     null_rm: Vec<f64>,
@@ -188,10 +195,13 @@ impl BarrierMinNormal {
     pub fn new() -> Self {
         Self {
             warm: MaxMarginSolver::new(8),
+            outer: MaxMarginSolver::circumscribed(8),
             fine: MaxMarginSolver::new(FINE_FACETS),
+            fine_outer: MaxMarginSolver::circumscribed(FINE_FACETS),
             warm_built: false,
+            outer_built: false,
             diagnosis: None,
-            outer: OuterPyramids::new(),
+            certificate: Certificate::default(),
             f0: Vec::new(),
             null_rm: Vec::new(),
             squeeze_e: DMatrix::zeros(0, 0),
@@ -233,6 +243,7 @@ impl BarrierMinNormal {
     /// Minimises Σ f_n; returns it.
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
         self.warm_built = false;
+        self.outer_built = false;
         self.diagnosis = None;
         validate(p).map_err(BarrierFailure::Problem)?;
         self.solve_validated(p)
@@ -242,6 +253,7 @@ impl BarrierMinNormal {
     /// ([`validate`]).
     pub(crate) fn solve_validated(&mut self, p: &GfoProblem<'_>) -> Result<f64, BarrierFailure> {
         self.warm_built = false;
+        self.outer_built = false;
         self.diagnosis = None;
         particular_checked(p, &mut self.f0).map_err(BarrierFailure::Problem)?;
         let fmin_sum: f64 = p.limits.iter().map(|l| l.f_min).sum();
@@ -527,81 +539,127 @@ impl BarrierMinNormal {
         (lo.is_finite() && lo < hi).then_some((lo, hi))
     }
 
-    /// The start by LPs where the squeeze start has none: the Chebyshev centre
-    /// λ_c of the 8-facet pyramids with d ≤ [`DIAGNOSIS_CAP`] (one LP), strictly
-    /// inside every pyramid and row by d > 0, the gap estimated as Σ f_n(λ_c).
-    /// Where the pyramids have no interior point, that LP is the diagnosis's
-    /// (kept for [`BarrierMinNormal::diagnose`]) and the circumscribed pyramids'
-    /// LP decides: its checked certificate proves the problem infeasible.
-    /// Where it proves nothing the problem lies between the cones and those
-    /// pyramids, and the same two steps are taken with [`FINE_FACETS`]-facet
-    /// pyramids, which are closer to the cones from inside and from outside
-    /// (μ cos(π/16) = 0.981 μ against 0.924 μ): their Chebyshev centre starts
-    /// the barrier, or their circumscribed certificate proves infeasibility;
-    /// otherwise there is no interior start. Returns the gap estimate.
+    /// The start by LPs where the squeeze start has none. First the
+    /// Chebyshev LP of the circumscribed 8-facet pyramids with d ≤
+    /// [`DIAGNOSIS_CAP`]: where d* < 0 and its certificate checks, the problem
+    /// is proved infeasible, and the constraint violated most at its
+    /// Chebyshev point is the diagnosis (kept for
+    /// [`BarrierMinNormal::diagnose`]); where d* > 0 and its centre λ_c is
+    /// strictly inside every cone and row, it starts the barrier. Otherwise
+    /// the same LP over the inscribed pyramids: its centre (d > 0) is
+    /// strictly inside every pyramid, hence cone, and row, and starts the
+    /// barrier; where it has none either, the problem lies between the cones
+    /// and the 8-facet pyramids (its Chebyshev point is then the diagnosis),
+    /// and the same two LPs are solved with [`FINE_FACETS`]-facet pyramids,
+    /// closer to the cones from outside and from inside (μ cos(π/16) =
+    /// 0.981 μ against 0.924 μ); otherwise there is no interior start.
+    /// Returns the gap estimate Σ f_n(λ₀).
     fn lp_start(&mut self, p: &GfoProblem<'_>, l: usize) -> Result<Option<f64>, BarrierFailure> {
         for fine in [false, true] {
-            let mm = if fine {
+            let outer = if fine {
+                &mut self.fine_outer
+            } else {
+                self.outer_built = true;
+                &mut self.outer
+            };
+            outer.build_shared(p, &self.f0, &self.null_rm);
+            self.start_lps += 1;
+            match outer.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
+                Ok(Ok(d)) if d > 0.0 => {
+                    self.lambda.clear();
+                    self.lambda.extend_from_slice(outer.lambda());
+                    if self.strictly_inside(l) {
+                        return Ok(Some(self.objective_at_lambda().abs()));
+                    }
+                }
+                Ok(Ok(_)) => {}
+                Ok(Err((k, violation))) => {
+                    if self.certificate.certify(p, outer) {
+                        // With 16 facets the diagnosis stays the 8-facet
+                        // inscribed pyramids' (found below on the first pass),
+                        // as `diagnose` finds it afresh.
+                        if !fine {
+                            let r = &outer.rows[k];
+                            self.diagnosis = Some((r.contact, r.kind, violation));
+                        }
+                        return Err(BarrierFailure::Infeasible);
+                    }
+                }
+                Err(e) => return Err(BarrierFailure::Problem(e)),
+            }
+            let inner = if fine {
                 &mut self.fine
             } else {
                 self.warm_built = true;
                 &mut self.warm
             };
-            mm.build_shared(p, &self.f0, &self.null_rm);
+            inner.build_shared(p, &self.f0, &self.null_rm);
             self.start_lps += 1;
-            // The Chebyshev LP with d ≤ 1 N (with 8 facets the diagnosis's
-            // own): the pyramids' centre where they have an interior point,
-            // else (8 facets) the diagnosis.
-            match mm.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
+            match inner.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
                 Ok(Ok(d)) if d > 0.0 => {
                     self.lambda.clear();
-                    self.lambda.extend_from_slice(mm.lambda());
+                    self.lambda.extend_from_slice(inner.lambda());
                     if self.strictly_inside(l) {
-                        let obj = self.obj0 + dot(&self.obj, &self.lambda);
-                        return Ok(Some(obj.abs()));
+                        return Ok(Some(self.objective_at_lambda().abs()));
                     }
                     return Err(BarrierFailure::NoInteriorStart);
                 }
                 Ok(Ok(_)) => {}
-                Ok(Err(kv)) if !fine => self.diagnosis = Some(kv),
+                Ok(Err((k, violation))) if !fine => {
+                    let r = &inner.rows[k];
+                    self.diagnosis = Some((r.contact, r.kind, violation));
+                }
                 Ok(Err(_)) => {}
                 Err(e) => return Err(BarrierFailure::Problem(e)),
-            }
-            self.start_lps += 1;
-            let mm = if fine { &self.fine } else { &self.warm };
-            if self.outer.certify(p, mm, &self.obj) {
-                return Err(BarrierFailure::Infeasible);
             }
         }
         Err(BarrierFailure::NoInteriorStart)
     }
 
+    /// Σ f_n at `self.lambda`.
+    fn objective_at_lambda(&self) -> f64 {
+        self.obj0 + dot(&self.obj, &self.lambda)
+    }
+
     /// The diagnosis of an infeasible `p` ([`GfoError::Infeasible`]: the finger
-    /// and constraint most violated at the Chebyshev point of the 8-facet
-    /// pyramid LP with d capped at 1 N, and by how much), solved in the kept
-    /// [`MaxMarginSolver`] (no new solver; its name is the only allocation). With
-    /// `last`, `p` is the problem of the last [`BarrierMinNormal::solve`], whose
-    /// rows the solver holds if its start reached the LPs; otherwise they are
-    /// built. A pyramid LP that is feasible after all is a solver error.
+    /// and constraint most violated at the Chebyshev point, d capped at 1 N,
+    /// of the circumscribed 8-facet pyramids where they have no interior
+    /// point, else of the inscribed ones, and by how much), solved in the
+    /// kept [`MaxMarginSolver`]s (no new solver; its name is the only
+    /// allocation). With `last`, `p` is the problem of the last
+    /// [`BarrierMinNormal::solve`], whose rows the solvers hold if its start
+    /// reached the LPs; otherwise they are built. Pyramid LPs that are both
+    /// feasible after all are a solver error.
     pub(crate) fn diagnose(&mut self, p: &GfoProblem<'_>, last: bool) -> GfoError {
-        if let (true, Some((k, violation))) = (last, self.diagnosis) {
-            return infeasible(p, &self.warm.rows[k], violation);
-        }
-        let built = if last && self.warm_built {
-            Ok(())
-        } else {
-            self.warm.build(p)
+        let named = |(i, kind, violation): (usize, ConstraintKind, f64)| GfoError::Infeasible {
+            contact: p.contacts[i].name.clone(),
+            constraint: kind,
+            violation,
         };
-        self.warm_built = last && built.is_ok();
-        let r = built.and_then(|()| self.warm.chebyshev_built(p, Some(DIAGNOSIS_CAP)));
-        match r {
-            Err(e) => e,
-            Ok(Err((k, violation))) => infeasible(p, &self.warm.rows[k], violation),
-            Ok(Ok(d)) => GfoError::Solver {
-                status: format!(
-                    "clarabel reports infeasible but the pyramid LP has margin {d:.3e}"
-                ),
-            },
+        if let (true, Some(d)) = (last, self.diagnosis) {
+            return named(d);
+        }
+        for (mm, was_built) in [
+            (&mut self.outer, &mut self.outer_built),
+            (&mut self.warm, &mut self.warm_built),
+        ] {
+            let built = if last && *was_built {
+                Ok(())
+            } else {
+                mm.build(p)
+            };
+            *was_built = last && built.is_ok();
+            match built.and_then(|()| mm.chebyshev_built(p, Some(DIAGNOSIS_CAP))) {
+                Err(e) => return e,
+                Ok(Err((k, violation))) => {
+                    let r = &mm.rows[k];
+                    return named((r.contact, r.kind, violation));
+                }
+                Ok(Ok(_)) => {}
+            }
+        }
+        GfoError::Solver {
+            status: "the exact cones are reported infeasible, but the pyramid LPs have an interior point".into(),
         }
     }
 

@@ -20,10 +20,11 @@
 //! [`crate::grasp::min_normal`] before "infeasible" is said, and refines the pyramid
 //! when the cones admit a force.
 
+use crate::contact::ContactModel;
 use crate::grasp::conic::{self, Profile, Status};
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoMethod,
-    GfoProblem, GfoSolution, Row, SolveStatus,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, ConstraintKind,
+    GfoError, GfoMethod, GfoProblem, GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::min_normal::{MinNormalMethod, MinNormalSolver};
@@ -38,6 +39,10 @@ const CONST_ROW_TOL: f64 = 1e-12;
 pub struct MaxMarginSolver {
     /// Number of friction-pyramid facets (≥ 3; 4 = the paper's μ/√2, 8 is tighter).
     pub facets: usize,
+    /// Whether the pyramids are the circumscribed ones (faces `u_k·f_t ≤ μ f_n`,
+    /// which contain the exact cone: [`crate::grasp::certificate`]) instead of
+    /// the inscribed ones.
+    circumscribed: bool,
     pub(crate) rows: Vec<Row>,
     pub(crate) a: Vec<f64>,
     pub(crate) c: Vec<f64>,
@@ -46,7 +51,7 @@ pub struct MaxMarginSolver {
     lp_c: Vec<f64>,
     lp_row: Vec<usize>,
     /// Whether the LP's duals are those of an optimum with d < 0 on the rows
-    /// as built (see [`MaxMarginSolver::inner_weights`]).
+    /// as built (see [`MaxMarginSolver::infeasible_weights`]).
     infeasible_duals: bool,
     pub(crate) f0: Vec<f64>,
     pub(crate) norms: Vec<f64>,
@@ -62,6 +67,7 @@ impl MaxMarginSolver {
     pub fn new(facets: usize) -> Self {
         Self {
             facets: facets.max(3),
+            circumscribed: false,
             rows: Vec::new(),
             a: Vec::new(),
             c: Vec::new(),
@@ -79,6 +85,19 @@ impl MaxMarginSolver {
         }
     }
 
+    /// A solver over the circumscribed `facets`-sided pyramids: each face
+    /// `u_k·f_t ≤ μ cos(π/n) f_n` of the inscribed one with the coefficient
+    /// μ ‖u_k‖ instead (μ to rounding, so that the face holds on the exact
+    /// cone however the directions u_k were rounded). Its LP has no interior
+    /// point wherever the exact cones have none but a few on their boundary,
+    /// and d* < 0 is then a Farkas certificate ([`crate::grasp::certificate`]).
+    pub fn circumscribed(facets: usize) -> Self {
+        Self {
+            circumscribed: true,
+            ..Self::new(facets)
+        }
+    }
+
     /// Maximises the margin and returns the force at the Chebyshev centre
     /// (`objective` = d, N).
     pub fn solve(&mut self, p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
@@ -92,6 +111,12 @@ impl MaxMarginSolver {
             GfoMethod::MaxMarginLp,
             SolveStatus::Optimal,
         ))
+    }
+
+    /// Whether the pyramids are the circumscribed ones
+    /// ([`MaxMarginSolver::circumscribed`]).
+    pub(crate) fn is_circumscribed(&self) -> bool {
+        self.circumscribed
     }
 
     /// λ* of the last solve.
@@ -133,6 +158,20 @@ impl MaxMarginSolver {
     fn fill_rows(&mut self, p: &GfoProblem<'_>) {
         self.infeasible_duals = false;
         build_rows(p, self.facets, true, &mut self.rows);
+        if self.circumscribed {
+            for r in &mut self.rows {
+                let ct = &p.contacts[r.contact];
+                if let (ConstraintKind::FrictionFace(_), false) =
+                    (r.kind, ct.model == ContactModel::P)
+                {
+                    // ‖u_k‖ as a plain square root: the directions have unit
+                    // length to rounding, where `hypot`'s guard against
+                    // overflow buys nothing.
+                    r.h[ct.model.normal_index()] =
+                        ct.mu * (r.h[0] * r.h[0] + r.h[1] * r.h[1]).sqrt();
+                }
+            }
+        }
         let l = p.grip.internal_dim();
         let m = self.rows.len();
         lambda_rows(
@@ -281,16 +320,31 @@ impl MaxMarginSolver {
     /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
     /// y of the last Chebyshev LP, where it ended with d* < 0 on these rows:
     /// z_k = y_j / ‖a_k‖ for LP row j of row k, so that Σ z_k a_k = 0 and
-    /// Σ z_k c_k = d* (Σ y_j = 1), to rounding. False (z untouched) otherwise.
-    pub(crate) fn inner_weights(&self, z: &mut [f64]) -> bool {
-        if !self.infeasible_duals || z.len() != self.rows.len() {
-            return false;
+    /// Σ z_k c_k = d* (Σ y_j = 1), to rounding (the cap row's multiplier is 0
+    /// where d* < cap; a multiplier a rounding below 0 is taken as 0). Where a row independent of λ was violated, z is that
+    /// row alone. False (z untouched) otherwise.
+    pub(crate) fn infeasible_weights(&self, z: &mut Vec<f64>) -> bool {
+        let m = self.rows.len();
+        if self.infeasible_duals {
+            z.clear();
+            z.resize(m, 0.0);
+            // A basic multiplier of a degenerate vertex may come out of the
+            // tableau a rounding below 0; it is 0 (`verify` checks the rest).
+            for (&yj, &k) in self.lp.duals().iter().zip(&self.lp_row) {
+                z[k] = yj.max(0.0) / self.norms[k];
+            }
+            return true;
         }
-        z.fill(0.0);
-        for (&yj, &k) in self.lp.duals().iter().zip(&self.lp_row) {
-            z[k] = yj / self.norms[k];
+        let scale = 1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        match (0..m).find(|&k| self.norms[k] == 0.0 && self.c[k] < -1e-12 * scale) {
+            Some(k) => {
+                z.clear();
+                z.resize(m, 0.0);
+                z[k] = 1.0;
+                true
+            }
+            None => false,
         }
-        true
     }
 }
 
