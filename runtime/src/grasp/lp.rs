@@ -18,6 +18,13 @@
 //! `aᵀx ≤ β`, `−aᵀx ≤ −β`; a sign constraint `x_i ≥ 0` is the row `−x_i ≤ 0`;
 //! minimising cᵀx is maximising (−c)ᵀx.
 //!
+//! Where the caller knows a dual-feasible basis — n rows of A with c a
+//! nonnegative combination of them, such as the cap `d ≤ d_max` of a Chebyshev
+//! LP with any rows that complete a nonsingular basis — [`DenseLp::solve_from`]
+//! runs the dual simplex method from it instead: no phase 1 and no tableau,
+//! each step an n × n LU of the basis, x = A_B⁻¹ b_B, the row violated most
+//! entering and the ratio test on the multipliers choosing the row that leaves.
+//!
 //! [`DenseLp`] owns a workspace sized at construction (`max_rows × max_vars`, or
 //! grown by [`DenseLp::reserve`]) and never allocates in [`DenseLp::solve`]. Pivoting: Dantzig's rule, switching to
 //! Bland's rule (which cannot cycle) after `BLAND_AFTER` pivots.
@@ -171,26 +178,7 @@ impl DenseLp {
     /// `c.len()` columns). Never allocates.
     pub fn solve(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<LpStatus, LpError> {
         let (m, n) = (b.len(), c.len());
-        if m > self.max_rows || n > self.max_vars {
-            return Err(LpError::Capacity {
-                rows: m,
-                vars: n,
-                max_rows: self.max_rows,
-                max_vars: self.max_vars,
-            });
-        }
-        if a.len() != m * n {
-            return Err(LpError::Shape {
-                what: "a",
-                len: a.len(),
-                expected: m * n,
-            });
-        }
-        for (what, v) in [("a", a), ("b", b), ("c", c)] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-                return Err(LpError::NotFinite { what, index });
-            }
-        }
+        self.check(a, b, c)?;
         self.m = m;
         self.n = n;
         self.pivots = 0;
@@ -277,6 +265,185 @@ impl DenseLp {
         }
         self.objective = c.iter().zip(&self.x[..n]).map(|(c, x)| c * x).sum();
         Ok(LpStatus::Optimal)
+    }
+
+    /// The argument checks of [`DenseLp::solve`] and [`DenseLp::solve_from`].
+    fn check(&self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), LpError> {
+        let (m, n) = (b.len(), c.len());
+        if m > self.max_rows || n > self.max_vars {
+            return Err(LpError::Capacity {
+                rows: m,
+                vars: n,
+                max_rows: self.max_rows,
+                max_vars: self.max_vars,
+            });
+        }
+        if a.len() != m * n {
+            return Err(LpError::Shape {
+                what: "a",
+                len: a.len(),
+                expected: m * n,
+            });
+        }
+        for (what, v) in [("a", a), ("b", b), ("c", c)] {
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(LpError::NotFinite { what, index });
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `max cᵀx s.t. A x ≤ b` like [`DenseLp::solve`], by the dual
+    /// simplex method from the basis `start`: n rows of A whose matrix A_B is
+    /// nonsingular and dual feasible (c = A_Bᵀ y_B with y_B ≥ 0; a row of A
+    /// equal to c, such as the cap `d ≤ d_max` of a Chebyshev LP, with any
+    /// n − 1 rows that make A_B nonsingular, is one). No phase 1 and no
+    /// tableau: each step factors the n × n basis (LU with partial pivoting),
+    /// takes x = A_B⁻¹ b_B, lets the row violated most at x enter (Bland's
+    /// rule, the first violated row, after `BLAND_AFTER` steps), and the
+    /// ratio test y_i / α_i (α = A_B⁻ᵀ a_r) picks the row that leaves, so the
+    /// dual objective bᵀy falls by θ times the violation. Optimal once no row
+    /// is violated beyond rounding; a row with no α_i > 0 is a dual ray
+    /// (Infeasible, with [`DenseLp::farkas`]). Where `start` is not such a
+    /// basis (wrong length, repeated rows, singular, y_B < 0), the two-phase
+    /// method solves it instead. Never allocates.
+    pub fn solve_from(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        start: &[usize],
+    ) -> Result<LpStatus, LpError> {
+        self.check(a, b, c)?;
+        let (m, n) = (b.len(), c.len());
+        if start.len() != n
+            || start
+                .iter()
+                .enumerate()
+                .any(|(i, &j)| j >= m || start[..i].contains(&j))
+        {
+            return self.solve(a, b, c);
+        }
+        self.m = m;
+        self.n = n;
+        self.pivots = 0;
+        self.objective = f64::NAN;
+        self.has_ray = false;
+        // The iteration with n a constant up to eight (its loops unrolled,
+        // the basis on the stack); beyond, the two-phase method.
+        let r = match n {
+            1 => self.dual_simplex::<1>(a, b, c, start),
+            2 => self.dual_simplex::<2>(a, b, c, start),
+            3 => self.dual_simplex::<3>(a, b, c, start),
+            4 => self.dual_simplex::<4>(a, b, c, start),
+            5 => self.dual_simplex::<5>(a, b, c, start),
+            6 => self.dual_simplex::<6>(a, b, c, start),
+            7 => self.dual_simplex::<7>(a, b, c, start),
+            8 => self.dual_simplex::<8>(a, b, c, start),
+            _ => None,
+        };
+        match r {
+            Some(status) => Ok(status),
+            None => self.solve(a, b, c),
+        }
+    }
+
+    /// [`DenseLp::solve_from`] for n = N (checked by the caller); `None`
+    /// where `start` is not a nonsingular dual-feasible basis.
+    fn dual_simplex<const N: usize>(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        start: &[usize],
+    ) -> Option<LpStatus> {
+        let m = b.len();
+        let row = |j: usize| -> &[f64; N] { a[j * N..(j + 1) * N].try_into().expect("N columns") };
+        let c: &[f64; N] = c.try_into().ok()?;
+        let mut basis = [0usize; N];
+        basis.copy_from_slice(start);
+        let mut lu = Lu::<N>::of(&basis, row)?;
+        // y_B from A_Bᵀ y = c.
+        let mut y = lu.solve_t(c);
+        let c_scale = 1.0 + c.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        if y.iter().any(|&v| v < -1e-12 * c_scale) {
+            return None;
+        }
+        for v in &mut y {
+            *v = v.max(0.0);
+        }
+        let scale = 1.0 + b.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        let tol = 1e-12 * scale;
+        for it in 0..MAX_PIVOTS {
+            // x = A_B⁻¹ b_B.
+            let mut bb = [0.0; N];
+            for (v, &j) in bb.iter_mut().zip(&basis) {
+                *v = b[j];
+            }
+            let x = lu.solve(&bb);
+            // The entering row: violated most (Bland: the first violated).
+            let mut enter = usize::MAX;
+            let mut worst = -tol;
+            for (j, (aj, &bj)) in a.chunks_exact(N).zip(b).enumerate() {
+                let aj: &[f64; N] = aj.try_into().expect("N columns");
+                let mut s = bj;
+                for q in 0..N {
+                    s -= aj[q] * x[q];
+                }
+                if s < worst && !basis.contains(&j) {
+                    enter = j;
+                    if it >= BLAND_AFTER {
+                        break;
+                    }
+                    worst = s;
+                }
+            }
+            if enter == usize::MAX {
+                self.x[..N].copy_from_slice(&x);
+                self.y[..m].fill(0.0);
+                for (&j, &yj) in basis.iter().zip(&y) {
+                    self.y[j] = yj;
+                }
+                self.objective = c.iter().zip(&x).map(|(c, x)| c * x).sum();
+                return Some(LpStatus::Optimal);
+            }
+            // α = A_B⁻ᵀ a_r: a_r = Σ α_i a_{B_i}.
+            let alpha = lu.solve_t(row(enter));
+            let mut leave = usize::MAX;
+            let mut theta = f64::INFINITY;
+            for i in 0..N {
+                if alpha[i] > PIVOT_TOL {
+                    let t = y[i] / alpha[i];
+                    if t < theta - 1e-14
+                        || (t <= theta + 1e-14 && leave != usize::MAX && basis[i] < basis[leave])
+                    {
+                        theta = t;
+                        leave = i;
+                    }
+                }
+            }
+            if leave == usize::MAX {
+                // y_r = 1, y_B = −α ≥ 0: Aᵀy = 0, bᵀy = the violation < 0.
+                self.ray[..m].fill(0.0);
+                self.ray[enter] = 1.0;
+                for (&j, &al) in basis.iter().zip(&alpha) {
+                    self.ray[j] = (-al).max(0.0);
+                }
+                self.has_ray = true;
+                return Some(LpStatus::Infeasible);
+            }
+            for (yi, &al) in y.iter_mut().zip(&alpha) {
+                *yi = (*yi - theta * al).max(0.0);
+            }
+            y[leave] = theta;
+            basis[leave] = enter;
+            self.pivots += 1;
+            match Lu::<N>::of(&basis, row) {
+                Some(f) => lu = f,
+                None => return Some(LpStatus::IterationLimit),
+            }
+        }
+        Some(LpStatus::IterationLimit)
     }
 
     /// The dual ray along the unbounded column `enter` of phase 2: y_enter = 1,
@@ -411,6 +578,97 @@ impl DenseLp {
     }
 }
 
+/// LU factors with partial pivoting of an N × N basis matrix A_B (its rows
+/// rows of A): P A_B = L U, L unit lower triangular (below the diagonal of
+/// `lu`), U upper (on and above it), `perm[i]` the row of A_B in row i.
+struct Lu<const N: usize> {
+    lu: [[f64; N]; N],
+    perm: [usize; N],
+}
+
+impl<const N: usize> Lu<N> {
+    /// The factors of the matrix whose row i is `row(basis[i])`; `None` if a
+    /// pivot is below 1e-12 of its largest entry (singular to rounding).
+    fn of<'a>(basis: &[usize; N], row: impl Fn(usize) -> &'a [f64; N]) -> Option<Self> {
+        let mut lu = [[0.0; N]; N];
+        let mut scale = 0.0_f64;
+        for (r, &j) in lu.iter_mut().zip(basis) {
+            *r = *row(j);
+            scale = r.iter().fold(scale, |s, v| s.max(v.abs()));
+        }
+        let mut perm = [0usize; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..N {
+            let mut piv = k;
+            for r in k + 1..N {
+                if lu[r][k].abs() > lu[piv][k].abs() {
+                    piv = r;
+                }
+            }
+            // (Also false for NaN.)
+            if lu[piv][k].abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
+                return None;
+            }
+            lu.swap(k, piv);
+            perm.swap(k, piv);
+            let inv = 1.0 / lu[k][k];
+            let (top, below) = lu.split_at_mut(k + 1);
+            let pivot_row = &top[k];
+            for r in below.iter_mut() {
+                let f = r[k] * inv;
+                r[k] = f;
+                for (x, p) in r[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *x -= f * p;
+                }
+            }
+        }
+        Some(Self { lu, perm })
+    }
+
+    /// A_B⁻¹ v.
+    fn solve(&self, v: &[f64; N]) -> [f64; N] {
+        let mut x = [0.0; N];
+        for (xi, &p) in x.iter_mut().zip(&self.perm) {
+            *xi = v[p];
+        }
+        for i in 0..N {
+            for k in 0..i {
+                x[i] -= self.lu[i][k] * x[k];
+            }
+        }
+        for i in (0..N).rev() {
+            for k in i + 1..N {
+                x[i] -= self.lu[i][k] * x[k];
+            }
+            x[i] /= self.lu[i][i];
+        }
+        x
+    }
+
+    /// A_B⁻ᵀ v (A_Bᵀ = Uᵀ Lᵀ P).
+    fn solve_t(&self, v: &[f64; N]) -> [f64; N] {
+        let mut w = *v;
+        for i in 0..N {
+            for k in 0..i {
+                w[i] -= self.lu[k][i] * w[k];
+            }
+            w[i] /= self.lu[i][i];
+        }
+        for i in (0..N).rev() {
+            for k in i + 1..N {
+                w[i] -= self.lu[k][i] * w[k];
+            }
+        }
+        let mut x = [0.0; N];
+        for (&p, &wi) in self.perm.iter().zip(&w) {
+            x[p] = wi;
+        }
+        x
+    }
+}
+
 enum Phase {
     Optimal,
     /// No leaving row for this entering column.
@@ -533,6 +791,125 @@ mod tests {
             .solve(conic::Profile::Default)
             .ok()?;
         Some((s.status, -s.objective))
+    }
+
+    /// The dual simplex from a dual-feasible basis ([`DenseLp::solve_from`])
+    /// on random capped Chebyshev LPs (rows (−â_j, 1) with unit â_j in R^L,
+    /// L = 1…5, and the cap d ≤ 1 as the start's first row, with the first L
+    /// rows whose â are independent): the two-phase method's objective to
+    /// 1e-9, x meets every row, and the multipliers are an optimal dual
+    /// (y ≥ 0, Aᵀy = c, bᵀy = cᵀx). A start of the first n rows, dual
+    /// feasible or not (then the two-phase method answers), gives the same
+    /// optimum.
+    #[test]
+    fn the_dual_simplex_from_the_cap_agrees_with_the_two_phase_method() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, RngSeed, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 200,
+            rng_seed: RngSeed::Fixed(0x2c),
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let strategy = (1usize..6, 2usize..30).prop_flat_map(|(l, m)| {
+            (
+                prop::collection::vec(-1.0..1.0f64, m * l),
+                prop::collection::vec(-2.0..2.0f64, m),
+                Just(l),
+            )
+        });
+        runner
+            .run(&strategy, |(dirs, b0, l)| {
+                let n = l + 1;
+                let mut a = Vec::new();
+                let mut b = Vec::new();
+                for (d, bj) in dirs.chunks(l).zip(&b0) {
+                    let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if norm < 1e-3 {
+                        continue;
+                    }
+                    a.extend(d.iter().map(|v| -v / norm));
+                    a.push(1.0);
+                    b.push(*bj);
+                }
+                let rows = b.len();
+                a.extend(std::iter::repeat_n(0.0, l));
+                a.push(1.0);
+                b.push(1.0);
+                let mut c = vec![0.0; n];
+                c[l] = 1.0;
+                // The cap and the first L rows with independent â.
+                let mut start = vec![rows];
+                let mut span: Vec<Vec<f64>> = Vec::new();
+                for j in 0..rows {
+                    let mut v = a[j * n..j * n + l].to_vec();
+                    for q in &span {
+                        let d: f64 = v.iter().zip(q).map(|(x, y)| x * y).sum();
+                        v.iter_mut().zip(q).for_each(|(x, y)| *x -= d * y);
+                    }
+                    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    if norm > 0.1 && span.len() < l {
+                        v.iter_mut().for_each(|x| *x /= norm);
+                        span.push(v);
+                        start.push(j);
+                    }
+                }
+                let mut two = DenseLp::new(rows + 1, n);
+                let s2 = two.solve(&a, &b, &c).unwrap();
+                let mut lp = DenseLp::new(rows + 1, n);
+                let s1 = lp.solve_from(&a, &b, &c, &start).unwrap();
+                prop_assert_eq!(s1, s2);
+                if s1 != LpStatus::Optimal {
+                    return Ok(());
+                }
+                let obj = lp.objective();
+                prop_assert!((obj - two.objective()).abs() <= 1e-9 * (1.0 + obj.abs()));
+                for (row, bi) in a.chunks(n).zip(&b) {
+                    let ax: f64 = row.iter().zip(lp.x()).map(|(r, x)| r * x).sum();
+                    prop_assert!(ax <= bi + 1e-9);
+                }
+                let y = lp.duals();
+                prop_assert!(y.iter().all(|v| *v >= 0.0));
+                for i in 0..n {
+                    let aty: f64 = (0..b.len()).map(|j| a[j * n + i] * y[j]).sum();
+                    prop_assert!((aty - c[i]).abs() <= 1e-9, "{aty}");
+                }
+                let by: f64 = b.iter().zip(y).map(|(b, y)| b * y).sum();
+                prop_assert!((by - obj).abs() <= 1e-9 * (1.0 + obj.abs()));
+                // The first n rows as the start: the dual simplex where they
+                // are a nonsingular dual-feasible basis, else the two-phase
+                // method.
+                if rows > l {
+                    let other: Vec<usize> = (0..n).collect();
+                    let mut fb = DenseLp::new(rows + 1, n);
+                    prop_assert_eq!(fb.solve_from(&a, &b, &c, &other).unwrap(), s2);
+                    prop_assert!(
+                        (fb.objective() - two.objective()).abs() <= 1e-9 * (1.0 + obj.abs())
+                    );
+                }
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    /// `max x s.t. x ≤ 1, −x ≤ −2` from the dual-feasible basis {x ≤ 1}: the
+    /// second row enters with no positive α, a dual ray: infeasible, with the
+    /// Farkas ray y = (1, 1) (Aᵀy = 0, bᵀy = −1); a repeated or out-of-range
+    /// start row is the two-phase method's.
+    #[test]
+    fn the_dual_simplex_finds_an_infeasible_lp() {
+        let (a, b, c) = ([1.0, -1.0], [1.0, -2.0], [1.0]);
+        let mut lp = DenseLp::new(2, 1);
+        assert_eq!(lp.solve_from(&a, &b, &c, &[0]), Ok(LpStatus::Infeasible));
+        assert_eq!(lp.farkas(), Some(&[1.0, 1.0][..]));
+        assert_eq!(lp.solve_from(&a, &b, &c, &[5]), Ok(LpStatus::Infeasible));
+        let (a2, b2, c2) = ([1.0, 0.0, 0.0, 1.0], [1.0, 2.0], [1.0, 1.0]);
+        let mut lp2 = DenseLp::new(2, 2);
+        assert_eq!(
+            lp2.solve_from(&a2, &b2, &c2, &[0, 0]),
+            Ok(LpStatus::Optimal)
+        );
+        assert!((lp2.objective() - 3.0).abs() < 1e-12);
     }
 
     /// The dense simplex against clarabel on random LPs: max cᵀx over random

@@ -50,6 +50,10 @@ pub struct MaxMarginSolver {
     lp_b: Vec<f64>,
     lp_c: Vec<f64>,
     lp_row: Vec<usize>,
+    /// The dual simplex's start ([`MaxMarginSolver::crash_basis`]) and the
+    /// orthonormal span of its rows' λ-parts.
+    start: Vec<usize>,
+    span: Vec<f64>,
     /// Whether the LP's duals are those of an optimum with d < 0 on the rows
     /// as built (see [`MaxMarginSolver::infeasible_weights`]).
     infeasible_duals: bool,
@@ -75,6 +79,8 @@ impl MaxMarginSolver {
             lp_b: Vec::new(),
             lp_c: Vec::new(),
             lp_row: Vec::new(),
+            start: Vec::new(),
+            span: Vec::new(),
             infeasible_duals: false,
             f0: Vec::new(),
             norms: Vec::new(),
@@ -276,12 +282,19 @@ impl MaxMarginSolver {
         self.lp_c.clear();
         self.lp_c.resize(nv, 0.0);
         self.lp_c[l] = 1.0;
-        let status = self
-            .lp
-            .solve(&self.lp_a, &self.lp_b, &self.lp_c)
-            .map_err(|e| GfoError::Solver {
-                status: e.to_string(),
-            })?;
+        // With the cap, the dual simplex starts from the cap row and L rows
+        // that make the basis nonsingular (dual feasible: y = e_cap), taken
+        // greedily from those violated most at λ = 0 (smallest ĉ_k); without
+        // it, or where no such rows are found, the two-phase method.
+        let status = if d_cap.is_some() && self.crash_basis(l) {
+            self.lp
+                .solve_from(&self.lp_a, &self.lp_b, &self.lp_c, &self.start)
+        } else {
+            self.lp.solve(&self.lp_a, &self.lp_b, &self.lp_c)
+        }
+        .map_err(|e| GfoError::Solver {
+            status: e.to_string(),
+        })?;
         match status {
             LpStatus::Optimal => {}
             LpStatus::Unbounded => return Err(GfoError::Unbounded),
@@ -315,6 +328,60 @@ impl MaxMarginSolver {
             return Ok(Err(worst));
         }
         Ok(Ok(d))
+    }
+
+    /// The dual simplex's start for the capped Chebyshev LP in `lp_a`/`lp_b`
+    /// (its last row the cap): the cap and, in `start`, L rows whose
+    /// λ-parts are independent, each the one with the smallest right-hand
+    /// side ĉ_k among the rows whose λ-part keeps at least 0.1 of its length
+    /// off the span of those taken (the λ-parts are unit vectors). False if
+    /// there are no L such rows.
+    fn crash_basis(&mut self, l: usize) -> bool {
+        let nv = l + 1;
+        let rows = self.lp_b.len() - 1;
+        self.start.clear();
+        // Orthonormal basis of the λ-parts taken so far, row-major (l × l).
+        self.span.clear();
+        for _ in 0..l {
+            let mut best = (usize::MAX, f64::INFINITY);
+            for j in 0..rows {
+                let bj = self.lp_b[j];
+                if bj >= best.1 || self.start.contains(&j) {
+                    continue;
+                }
+                let aj = &self.lp_a[j * nv..j * nv + l];
+                let mut off2 = aj.iter().map(|v| v * v).sum::<f64>();
+                for q in self.span.chunks_exact(l) {
+                    let d = dot(aj, q);
+                    off2 -= d * d;
+                }
+                if off2 > 0.01 {
+                    best = (j, bj);
+                }
+            }
+            let (j, _) = best;
+            if j == usize::MAX {
+                return false;
+            }
+            self.start.push(j);
+            // Gram–Schmidt: the part of a_j off the span, normalised.
+            let base = self.span.len();
+            self.span.extend_from_slice(&self.lp_a[j * nv..j * nv + l]);
+            for k in 0..base / l {
+                let d = (0..l)
+                    .map(|i| self.span[base + i] * self.span[k * l + i])
+                    .sum::<f64>();
+                for i in 0..l {
+                    self.span[base + i] -= d * self.span[k * l + i];
+                }
+            }
+            let norm = self.span[base..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            for v in &mut self.span[base..] {
+                *v /= norm;
+            }
+        }
+        self.start.push(rows);
+        true
     }
 
     /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
