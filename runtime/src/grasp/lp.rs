@@ -39,6 +39,9 @@
 const BLAND_AFTER: usize = 64;
 /// Hard limit on pivots per phase.
 const MAX_PIVOTS: usize = 5000;
+/// Steps of [`DenseLp::solve_from`] between refactorings of its basis (the
+/// inverse is updated in between).
+const REFACTOR: usize = 16;
 /// Pivot-element tolerance.
 const PIVOT_TOL: f64 = 1e-11;
 /// Reduced-cost tolerance (relative to the cost scale).
@@ -362,9 +365,11 @@ impl DenseLp {
         let c: &[f64; N] = c.try_into().ok()?;
         let mut basis = [0usize; N];
         basis.copy_from_slice(start);
-        let mut lu = Lu::<N>::of(&basis, row)?;
-        // y_B from A_Bᵀ y = c.
-        let mut y = lu.solve_t(c);
+        // M = A_B⁻¹, from LU factors, updated by each exchange and
+        // refactored every `REFACTOR` steps.
+        let mut inv = Lu::<N>::of(&basis, row)?.inverse();
+        // y_B from A_Bᵀ y = c: y = Mᵀ c.
+        let mut y = mul_t(&inv, c);
         let c_scale = 1.0 + c.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
         if y.iter().any(|&v| v < -1e-12 * c_scale) {
             return None;
@@ -375,12 +380,13 @@ impl DenseLp {
         let scale = 1.0 + b.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
         let tol = 1e-12 * scale;
         for it in 0..MAX_PIVOTS {
-            // x = A_B⁻¹ b_B.
-            let mut bb = [0.0; N];
-            for (v, &j) in bb.iter_mut().zip(&basis) {
-                *v = b[j];
+            // x = M b_B.
+            let mut x = [0.0; N];
+            for (mi, xi) in inv.iter().zip(x.iter_mut()) {
+                for (mk, &j) in mi.iter().zip(&basis) {
+                    *xi += mk * b[j];
+                }
             }
-            let x = lu.solve(&bb);
             // The entering row: violated most (Bland: the first violated).
             let mut enter = usize::MAX;
             let mut worst = -tol;
@@ -407,8 +413,8 @@ impl DenseLp {
                 self.objective = c.iter().zip(&x).map(|(c, x)| c * x).sum();
                 return Some(LpStatus::Optimal);
             }
-            // α = A_B⁻ᵀ a_r: a_r = Σ α_i a_{B_i}.
-            let alpha = lu.solve_t(row(enter));
+            // α = Mᵀ a_r: a_r = Σ α_i a_{B_i}.
+            let alpha = mul_t(&inv, row(enter));
             let mut leave = usize::MAX;
             let mut theta = f64::INFINITY;
             for i in 0..N {
@@ -438,9 +444,23 @@ impl DenseLp {
             y[leave] = theta;
             basis[leave] = enter;
             self.pivots += 1;
-            match Lu::<N>::of(&basis, row) {
-                Some(f) => lu = f,
-                None => return Some(LpStatus::IterationLimit),
+            if self.pivots % REFACTOR == 0 {
+                match Lu::<N>::of(&basis, row) {
+                    Some(f) => inv = f.inverse(),
+                    None => return Some(LpStatus::IterationLimit),
+                }
+            } else {
+                // Row `leave` of A_B exchanged for a_r (Sherman–Morrison, the
+                // simplex pivot on the inverse): column `leave` of M divided
+                // by α_leave, α_j/α_leave of it taken from every other one.
+                let p = 1.0 / alpha[leave];
+                for mi in inv.iter_mut() {
+                    let ml = mi[leave] * p;
+                    for (mij, &aj) in mi.iter_mut().zip(&alpha) {
+                        *mij -= ml * aj;
+                    }
+                    mi[leave] = ml;
+                }
             }
         }
         Some(LpStatus::IterationLimit)
@@ -578,6 +598,17 @@ impl DenseLp {
     }
 }
 
+/// Mᵀ v for an N × N matrix M (row-major).
+fn mul_t<const N: usize>(m: &[[f64; N]; N], v: &[f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (mi, &vi) in m.iter().zip(v) {
+        for (o, &mij) in out.iter_mut().zip(mi) {
+            *o += mij * vi;
+        }
+    }
+    out
+}
+
 /// LU factors with partial pivoting of an N × N basis matrix A_B (its rows
 /// rows of A): P A_B = L U, L unit lower triangular (below the diagonal of
 /// `lu`), U upper (on and above it), `perm[i]` the row of A_B in row i.
@@ -627,6 +658,20 @@ impl<const N: usize> Lu<N> {
         Some(Self { lu, perm })
     }
 
+    /// A_B⁻¹, column by column.
+    fn inverse(&self) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        for j in 0..N {
+            let mut e = [0.0; N];
+            e[j] = 1.0;
+            let col = self.solve(&e);
+            for (mi, ci) in m.iter_mut().zip(col) {
+                mi[j] = ci;
+            }
+        }
+        m
+    }
+
     /// A_B⁻¹ v.
     fn solve(&self, v: &[f64; N]) -> [f64; N] {
         let mut x = [0.0; N];
@@ -643,27 +688,6 @@ impl<const N: usize> Lu<N> {
                 x[i] -= self.lu[i][k] * x[k];
             }
             x[i] /= self.lu[i][i];
-        }
-        x
-    }
-
-    /// A_B⁻ᵀ v (A_Bᵀ = Uᵀ Lᵀ P).
-    fn solve_t(&self, v: &[f64; N]) -> [f64; N] {
-        let mut w = *v;
-        for i in 0..N {
-            for k in 0..i {
-                w[i] -= self.lu[k][i] * w[k];
-            }
-            w[i] /= self.lu[i][i];
-        }
-        for i in (0..N).rev() {
-            for k in i + 1..N {
-                w[i] -= self.lu[k][i] * w[k];
-            }
-        }
-        let mut x = [0.0; N];
-        for (&p, &wi) in self.perm.iter().zip(&w) {
-            x[p] = wi;
         }
         x
     }

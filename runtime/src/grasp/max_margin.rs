@@ -54,6 +54,8 @@ pub struct MaxMarginSolver {
     /// orthonormal span of its rows' λ-parts.
     start: Vec<usize>,
     span: Vec<f64>,
+    /// The crash basis's candidate rows, smallest ĉ_k first.
+    cand: Vec<usize>,
     /// Whether the LP's duals are those of an optimum with d < 0 on the rows
     /// as built (see [`MaxMarginSolver::infeasible_weights`]).
     infeasible_duals: bool,
@@ -81,6 +83,7 @@ impl MaxMarginSolver {
             lp_row: Vec::new(),
             start: Vec::new(),
             span: Vec::new(),
+            cand: Vec::new(),
             infeasible_duals: false,
             f0: Vec::new(),
             norms: Vec::new(),
@@ -242,24 +245,33 @@ impl MaxMarginSolver {
             self.lp = DenseLp::new(cap_rows, nv);
         }
         self.infeasible_duals = false;
-        self.lp_a.clear();
-        self.lp_b.clear();
         self.lp_row.clear();
         let scale = 1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
         for k in 0..m {
-            let ak = &self.a[k * l..(k + 1) * l];
-            let norm = self.norms[k];
-            if norm == 0.0 {
+            if self.norms[k] == 0.0 {
                 if self.c[k] < -1e-12 * scale {
                     return Ok(Err((k, -self.c[k])));
                 }
                 continue;
             }
-            let inv = 1.0 / norm;
-            self.lp_a.extend(ak.iter().map(|v| -v * inv));
-            self.lp_a.push(1.0);
-            self.lp_b.push(self.c[k] * inv);
             self.lp_row.push(k);
+        }
+        // The rows (−a_k/‖a_k‖, 1) ≤ c_k/‖a_k‖, written in place.
+        let rows = self.lp_row.len();
+        self.lp_a.resize(rows * nv, 0.0);
+        self.lp_b.resize(rows, 0.0);
+        for ((out, bk), &k) in self
+            .lp_a
+            .chunks_exact_mut(nv)
+            .zip(self.lp_b.iter_mut())
+            .zip(&self.lp_row)
+        {
+            let inv = 1.0 / self.norms[k];
+            for (o, v) in out.iter_mut().zip(&self.a[k * l..(k + 1) * l]) {
+                *o = -v * inv;
+            }
+            out[l] = 1.0;
+            *bk = self.c[k] * inv;
         }
         if l == 0 {
             // No internal force: f = f₀ is the only equilibrium force; its margin
@@ -313,18 +325,17 @@ impl MaxMarginSolver {
             self.infeasible_duals = true;
             // Name the active constraint violated most, in its own units.
             // (All rows if rounding left no active row with a positive multiplier.)
-            let mut worst = (0, 0.0);
-            for active_only in [true, false] {
-                for (j, &k) in self.lp_row.iter().enumerate() {
-                    let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
-                    if (!active_only || self.lp.duals()[j] > 0.0) && viol > worst.1 {
-                        worst = (k, viol);
-                    }
+            let (mut active, mut any) = ((0, 0.0), (0, 0.0));
+            for (&k, &yj) in self.lp_row.iter().zip(self.lp.duals()) {
+                let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
+                if yj > 0.0 && viol > active.1 {
+                    active = (k, viol);
                 }
-                if worst.1 > 0.0 {
-                    break;
+                if viol > any.1 {
+                    any = (k, viol);
                 }
             }
+            let worst = if active.1 > 0.0 { active } else { any };
             return Ok(Err(worst));
         }
         Ok(Ok(d))
@@ -337,8 +348,38 @@ impl MaxMarginSolver {
     /// off the span of those taken (the λ-parts are unit vectors). False if
     /// there are no L such rows.
     fn crash_basis(&mut self, l: usize) -> bool {
-        let nv = l + 1;
         let rows = self.lp_b.len() - 1;
+        // The 2L + 2 rows of smallest ĉ_k, in ascending order (ties by
+        // index): the greedy choice below takes its rows from them in that
+        // order, so where they hold L independent ones it is the same choice
+        // as the passes over all rows, without them.
+        let keep = (2 * l + 2).min(rows);
+        self.cand.clear();
+        for j in 0..rows {
+            let bj = self.lp_b[j];
+            if self.cand.len() == keep {
+                match self.cand.last() {
+                    Some(&last) if bj < self.lp_b[last] => {
+                        self.cand.pop();
+                    }
+                    _ => continue,
+                }
+            }
+            let at = self.cand.partition_point(|&i| self.lp_b[i] <= bj);
+            self.cand.insert(at, j);
+        }
+        self.start.clear();
+        self.span.clear();
+        for ci in 0..self.cand.len() {
+            let j = self.cand[ci];
+            if self.independent(j, l) {
+                self.take(j, l);
+                if self.start.len() == l {
+                    self.start.push(rows);
+                    return true;
+                }
+            }
+        }
         self.start.clear();
         // Orthonormal basis of the λ-parts taken so far, row-major (l × l).
         self.span.clear();
@@ -346,16 +387,7 @@ impl MaxMarginSolver {
             let mut best = (usize::MAX, f64::INFINITY);
             for j in 0..rows {
                 let bj = self.lp_b[j];
-                if bj >= best.1 || self.start.contains(&j) {
-                    continue;
-                }
-                let aj = &self.lp_a[j * nv..j * nv + l];
-                let mut off2 = aj.iter().map(|v| v * v).sum::<f64>();
-                for q in self.span.chunks_exact(l) {
-                    let d = dot(aj, q);
-                    off2 -= d * d;
-                }
-                if off2 > 0.01 {
+                if bj < best.1 && !self.start.contains(&j) && self.independent(j, l) {
                     best = (j, bj);
                 }
             }
@@ -363,25 +395,44 @@ impl MaxMarginSolver {
             if j == usize::MAX {
                 return false;
             }
-            self.start.push(j);
-            // Gram–Schmidt: the part of a_j off the span, normalised.
-            let base = self.span.len();
-            self.span.extend_from_slice(&self.lp_a[j * nv..j * nv + l]);
-            for k in 0..base / l {
-                let d = (0..l)
-                    .map(|i| self.span[base + i] * self.span[k * l + i])
-                    .sum::<f64>();
-                for i in 0..l {
-                    self.span[base + i] -= d * self.span[k * l + i];
-                }
-            }
-            let norm = self.span[base..].iter().map(|v| v * v).sum::<f64>().sqrt();
-            for v in &mut self.span[base..] {
-                *v /= norm;
-            }
+            self.take(j, l);
         }
         self.start.push(rows);
         true
+    }
+
+    /// Whether LP row j's λ-part (a unit vector) keeps at least 0.1 of its
+    /// length off the span of the rows [`MaxMarginSolver::crash_basis`] has
+    /// taken.
+    fn independent(&self, j: usize, l: usize) -> bool {
+        let aj = &self.lp_a[j * (l + 1)..j * (l + 1) + l];
+        let mut off2 = aj.iter().map(|v| v * v).sum::<f64>();
+        for q in self.span.chunks_exact(l) {
+            let d = dot(aj, q);
+            off2 -= d * d;
+        }
+        off2 > 0.01
+    }
+
+    /// Takes LP row j into the crash basis: its λ-part off the span,
+    /// normalised (Gram–Schmidt), joins the span.
+    fn take(&mut self, j: usize, l: usize) {
+        self.start.push(j);
+        let base = self.span.len();
+        self.span
+            .extend_from_slice(&self.lp_a[j * (l + 1)..j * (l + 1) + l]);
+        for k in 0..base / l {
+            let d = (0..l)
+                .map(|i| self.span[base + i] * self.span[k * l + i])
+                .sum::<f64>();
+            for i in 0..l {
+                self.span[base + i] -= d * self.span[k * l + i];
+            }
+        }
+        let norm = self.span[base..].iter().map(|v| v * v).sum::<f64>().sqrt();
+        for v in &mut self.span[base..] {
+            *v /= norm;
+        }
     }
 
     /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
