@@ -289,7 +289,10 @@ impl DenseLp {
             });
         }
         for (what, v) in [("a", a), ("b", b), ("c", c)] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            // x · 0 is 0 for every finite x and NaN otherwise: one product
+            // and one sum per entry, the index looked for only on a miss.
+            if v.iter().fold(0.0, |s, x| s + x * 0.0) != 0.0 {
+                let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
                 return Err(LpError::NotFinite { what, index });
             }
         }
