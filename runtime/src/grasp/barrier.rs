@@ -389,8 +389,12 @@ impl BarrierMinNormal {
         for (x, d) in self.lambda.iter_mut().zip(&self.dir) {
             *x = s * d;
         }
-        // Strictly inside every cone and row at λ₀ (checked, not assumed).
-        if !self.strictly_inside(l) {
+        // Strictly inside every cone and row at λ₀ (checked, not assumed), f
+        // there as f₀ + s N d (N d is in `df`).
+        for ((fi, f0i), dfi) in self.f.iter_mut().zip(&self.f0).zip(&self.df) {
+            *fi = f0i + s * dfi;
+        }
+        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda) {
             return None;
         }
         let obj = self.obj0 + s * dot(&self.obj, &self.dir);
