@@ -924,7 +924,7 @@ impl Path<'_> {
             for q in 0..L {
                 grad[q] = t * obj[q];
             }
-            *hess = [[0.0; L]; L];
+            let mut h = [[0.0; L]; L];
             for (&(off, mu), hq) in self.cones.iter().zip(self.cone_hess.chunks_exact(L * L)) {
                 let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
                 let u = mu * fnn;
@@ -940,7 +940,7 @@ impl Path<'_> {
                     let hr = arr::<L>(&hq[r * L..(r + 1) * L]);
                     grad[r] -= gr;
                     for s in 0..=r {
-                        hess[r][s] += (gr * gq[s] - hr[s]) * iq;
+                        h[r][s] += (gr * gq[s] - hr[s]) * iq;
                     }
                 }
             }
@@ -954,10 +954,11 @@ impl Path<'_> {
                 for r in 0..L {
                     grad[r] -= b[r];
                     for q in 0..=r {
-                        hess[r][q] += b[r] * b[q];
+                        h[r][q] += b[r] * b[q];
                     }
                 }
             }
+            *hess = h;
             // Newton direction by Cholesky of the lower triangle.
             if !chol_factor::<L>(hess, L) {
                 return Err(BarrierFailure::Numerical);
@@ -1247,27 +1248,33 @@ fn kkt_step<const L: usize>(
     // Z: the unit vectors' largest residuals against Q (and the Z so far).
     let nz = L - na;
     for z in na..L {
-        let mut best = ([0.0; L], 0.0);
-        for e in 0..L {
-            let mut v = [0.0; L];
-            v[e] = 1.0;
-            for i in 0..z {
-                let c = q[i][e];
-                for k in 0..L {
-                    v[k] -= c * q[i][k];
-                }
+        // The residual of e_e is e_e − Σ_i q_ie q_i, of squared length
+        // 1 − Σ_i q_ie² (the q_i orthonormal): pick e by that, then form it.
+        let (mut e, mut en) = (0, f64::NEG_INFINITY);
+        for k in 0..L {
+            let mut s = 1.0;
+            for qi in &q[..z] {
+                s -= qi[k] * qi[k];
             }
-            let vn = dotl(&v, &v);
-            if vn > best.1 {
-                best = (v, vn);
+            if s > en {
+                (e, en) = (k, s);
             }
         }
-        if best.1.is_nan() || best.1 <= 1e-6 {
+        let mut v = [0.0; L];
+        v[e] = 1.0;
+        for i in 0..z {
+            let c = q[i][e];
+            for k in 0..L {
+                v[k] -= c * q[i][k];
+            }
+        }
+        let vn = dotl(&v, &v);
+        if vn.is_nan() || vn <= 1e-6 {
             return None;
         }
-        let vn = best.1.sqrt();
+        let vn = vn.sqrt();
         for k in 0..L {
-            q[z][k] = best.0[k] / vn;
+            q[z][k] = v[k] / vn;
         }
     }
     // p_y and the range-space part of dx.
