@@ -1013,6 +1013,8 @@ impl Path<'_> {
         let cn = dotl(obj, obj).sqrt();
         // Active constraints: (is a cone, index into cones or rows), ≤ L of them.
         let mut act = [(false, 0usize); L];
+        // Their q or slack at λ_b where known (NaN for one added later).
+        let mut at_b = [f64::NAN; L];
         let mut na = 0;
         self.eval_force::<L>(lam);
         for (j, &(off, mu)) in self.cones.iter().enumerate() {
@@ -1022,6 +1024,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = (true, j);
+                at_b[na] = q;
                 na += 1;
             }
         }
@@ -1033,6 +1036,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = (false, k);
+                at_b[na] = s;
                 na += 1;
             }
         }
@@ -1042,13 +1046,16 @@ impl Path<'_> {
             }
             // The multipliers' estimates at λ_b (f is there): 1/(t q), 1/(t s).
             let mut y = [0.0; L];
-            for (yi, &(is_cone, j)) in y.iter_mut().zip(&act[..na]) {
-                *yi = if is_cone {
-                    let (off, mu) = self.cones[j];
-                    1.0 / (t * self.cone_q::<L>(off, mu).0)
-                } else {
-                    1.0 / (t * (dotl(arr::<L>(&self.a[j * L..(j + 1) * L]), lam) + self.c[j]))
-                };
+            for ((yi, &(is_cone, j)), vb) in y.iter_mut().zip(&act[..na]).zip(&mut at_b) {
+                if vb.is_nan() {
+                    *vb = if is_cone {
+                        let (off, mu) = self.cones[j];
+                        self.cone_q::<L>(off, mu).0
+                    } else {
+                        dotl(arr::<L>(&self.a[j * L..(j + 1) * L]), lam) + self.c[j]
+                    };
+                }
+                *yi = 1.0 / (t * *vb);
             }
             let mut x = *lam;
             let mut grads = [[0.0; L]; L];
@@ -1060,6 +1067,7 @@ impl Path<'_> {
             let negative = (0..na).find(|&i| y[i] * dotl(&grads[i], &grads[i]).sqrt() < -1e-9 * cn);
             if let Some(i) = negative {
                 act.copy_within(i + 1..na, i);
+                at_b.copy_within(i + 1..na, i);
                 na -= 1;
                 self.eval_force::<L>(lam);
                 continue;
@@ -1089,6 +1097,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = v;
+                at_b[na] = f64::NAN;
                 na += 1;
                 self.eval_force::<L>(lam);
                 continue;
