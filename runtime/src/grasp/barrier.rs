@@ -37,7 +37,8 @@
 //! 16-facet pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
-//! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
+//! path, taken together with the centring's last Newton step (one step
+//! α d − t (1 − 1/30) H⁻¹ c on the same Hessian, halved as one). Once the relative gap is below [`POLISH_GAP`] the active-set polish
 //! ([`Path::polish`]) takes the constraints the barrier's multipliers name as
 //! active and solves their KKT conditions by Newton's method; its point is
 //! accepted only as a checked KKT point of the whole problem (so optimal), and
@@ -786,17 +787,26 @@ impl Path<'_> {
         loop {
             let objv = self.obj0 + dotl(&obj, &lam);
             let last = nu / t <= GAP_REL * objv.abs() + abs_tol;
-            self.centre::<L>(
+            let polish_now = !last && !polish_tried && nu / t <= POLISH_GAP * objv.abs() + abs_tol;
+            // Where the predictor follows, the centring's last Newton step and
+            // the predictor are taken as one step.
+            let predict = (!last && !polish_now).then_some(t * (1.0 - 1.0 / T_GROWTH));
+            let predicted = self.centre::<L>(
                 &mut lam,
                 &obj,
                 &mut hess,
                 t,
                 if last { FINAL_TOL } else { INNER_TOL },
+                predict,
             )?;
             if last {
                 break;
             }
-            if !polish_tried && nu / t <= POLISH_GAP * objv.abs() + abs_tol {
+            if predicted {
+                t *= T_GROWTH;
+                continue;
+            }
+            if polish_now {
                 polish_tried = true;
                 if self.polish::<L>(&mut lam, &obj, t) {
                     self.polished = true;
@@ -899,7 +909,10 @@ impl Path<'_> {
     }
 
     /// Damped Newton centring of F_t from λ; leaves the Cholesky factor of the
-    /// last Hessian in `hess`.
+    /// last Hessian in `hess`. With `predict` = τ, the last Newton step α d is
+    /// taken together with the predictor's −τ H⁻¹ c ([`Path::predict`], on that
+    /// Hessian) as the one step α d − τ H⁻¹ c where some halving of it is
+    /// strictly feasible; returns whether it was (else the step alone).
     fn centre<const L: usize>(
         &mut self,
         lam: &mut [f64; L],
@@ -907,7 +920,8 @@ impl Path<'_> {
         hess: &mut [[f64; L]; L],
         t: f64,
         tol: f64,
-    ) -> Result<(), BarrierFailure> {
+        predict: Option<f64>,
+    ) -> Result<bool, BarrierFailure> {
         let mut prev = f64::INFINITY;
         // f and the row slacks at λ (afterwards kept from the accepted trial).
         self.eval_force::<L>(lam);
@@ -979,18 +993,31 @@ impl Path<'_> {
             for v in step.iter_mut() {
                 *v = -*v;
             }
+            // Converged, or no longer quadratically convergent: the rounding
+            // floor of the gradient near the boundary has been reached.
+            let done = dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev);
+            if let (true, Some(tau)) = (done, predict) {
+                // This step and the predictor's (see `predict`, the same
+                // Hessian) as one: α d − τ H⁻¹ c, halved as one.
+                let pc = chol_apply::<L>(hess, obj, L);
+                let mut both = [0.0; L];
+                for q in 0..L {
+                    both[q] = alpha * step[q] - tau * pc[q];
+                }
+                if self.line_step::<L>(lam, &both, 1.0, 12) {
+                    return Ok(true);
+                }
+            }
             if !self.line_step::<L>(lam, &step, alpha, 40) {
                 return Err(BarrierFailure::Numerical);
             }
-            if dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev) {
-                // Converged, or no longer quadratically convergent: the rounding
-                // floor of the gradient near the boundary has been reached.
-                return Ok(());
+            if done {
+                return Ok(false);
             }
             prev = dec2;
         }
         // The last centring may stall at rounding level: accept it.
-        Ok(())
+        Ok(false)
     }
 
     /// The active-set polish (docs/math/grasp_forces.md): from the point λ_b the
