@@ -37,7 +37,8 @@
 //! outside the 16-facet pyramids go to the primal–dual path).
 //!
 //! t grows ×30 per stage with a predictor step along the central
-//! path. Once the relative gap is below [`POLISH_GAP`] the active-set polish
+//! path, taken together with the centring's last Newton step (one step
+//! α d − t (1 − 1/30) H⁻¹ c on the same Hessian, halved as one). Once the relative gap is below [`POLISH_GAP`] the active-set polish
 //! ([`Path::polish`]) takes the constraints the barrier's multipliers name as
 //! active and solves their KKT conditions by Newton's method; its point is
 //! accepted only as a checked KKT point of the whole problem (so optimal), and
@@ -401,8 +402,12 @@ impl BarrierMinNormal {
         for (x, d) in self.lambda.iter_mut().zip(&self.dir) {
             *x = s * d;
         }
-        // Strictly inside every cone and row at λ₀ (checked, not assumed).
-        if !self.strictly_inside(l) {
+        // Strictly inside every cone and row at λ₀ (checked, not assumed), f
+        // there as f₀ + s N d (N d is in `df`).
+        for ((fi, f0i), dfi) in self.f.iter_mut().zip(&self.f0).zip(&self.df) {
+            *fi = f0i + s * dfi;
+        }
+        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda) {
             return None;
         }
         let obj = self.obj0 + s * dot(&self.obj, &self.dir);
@@ -840,17 +845,26 @@ impl Path<'_> {
         loop {
             let objv = self.obj0 + dotl(&obj, &lam);
             let last = nu / t <= GAP_REL * objv.abs() + abs_tol;
-            self.centre::<L>(
+            let polish_now = !last && !polish_tried && nu / t <= POLISH_GAP * objv.abs() + abs_tol;
+            // Where the predictor follows, the centring's last Newton step and
+            // the predictor are taken as one step.
+            let predict = (!last && !polish_now).then_some(t * (1.0 - 1.0 / T_GROWTH));
+            let predicted = self.centre::<L>(
                 &mut lam,
                 &obj,
                 &mut hess,
                 t,
                 if last { FINAL_TOL } else { INNER_TOL },
+                predict,
             )?;
             if last {
                 break;
             }
-            if !polish_tried && nu / t <= POLISH_GAP * objv.abs() + abs_tol {
+            if predicted {
+                t *= T_GROWTH;
+                continue;
+            }
+            if polish_now {
                 polish_tried = true;
                 if self.polish::<L>(&mut lam, &obj, t) {
                     self.polished = true;
@@ -953,7 +967,10 @@ impl Path<'_> {
     }
 
     /// Damped Newton centring of F_t from λ; leaves the Cholesky factor of the
-    /// last Hessian in `hess`.
+    /// last Hessian in `hess`. With `predict` = τ, the last Newton step α d is
+    /// taken together with the predictor's −τ H⁻¹ c ([`Path::predict`], on that
+    /// Hessian) as the one step α d − τ H⁻¹ c where some halving of it is
+    /// strictly feasible; returns whether it was (else the step alone).
     fn centre<const L: usize>(
         &mut self,
         lam: &mut [f64; L],
@@ -961,7 +978,8 @@ impl Path<'_> {
         hess: &mut [[f64; L]; L],
         t: f64,
         tol: f64,
-    ) -> Result<(), BarrierFailure> {
+        predict: Option<f64>,
+    ) -> Result<bool, BarrierFailure> {
         let mut prev = f64::INFINITY;
         // f and the row slacks at λ (afterwards kept from the accepted trial).
         self.eval_force::<L>(lam);
@@ -978,7 +996,7 @@ impl Path<'_> {
             for q in 0..L {
                 grad[q] = t * obj[q];
             }
-            *hess = [[0.0; L]; L];
+            let mut h = [[0.0; L]; L];
             for (&(off, mu), hq) in self.cones.iter().zip(self.cone_hess.chunks_exact(L * L)) {
                 let [fx, fy, fnn] = *arr::<3>(&self.f[off..off + 3]);
                 let u = mu * fnn;
@@ -994,7 +1012,7 @@ impl Path<'_> {
                     let hr = arr::<L>(&hq[r * L..(r + 1) * L]);
                     grad[r] -= gr;
                     for s in 0..=r {
-                        hess[r][s] += (gr * gq[s] - hr[s]) * iq;
+                        h[r][s] += (gr * gq[s] - hr[s]) * iq;
                     }
                 }
             }
@@ -1008,10 +1026,11 @@ impl Path<'_> {
                 for r in 0..L {
                     grad[r] -= b[r];
                     for q in 0..=r {
-                        hess[r][q] += b[r] * b[q];
+                        h[r][q] += b[r] * b[q];
                     }
                 }
             }
+            *hess = h;
             // Newton direction by Cholesky of the lower triangle.
             if !chol_factor::<L>(hess, L) {
                 return Err(BarrierFailure::Numerical);
@@ -1032,18 +1051,31 @@ impl Path<'_> {
             for v in step.iter_mut() {
                 *v = -*v;
             }
+            // Converged, or no longer quadratically convergent: the rounding
+            // floor of the gradient near the boundary has been reached.
+            let done = dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev);
+            if let (true, Some(tau)) = (done, predict) {
+                // This step and the predictor's (see `predict`, the same
+                // Hessian) as one: α d − τ H⁻¹ c, halved as one.
+                let pc = chol_apply::<L>(hess, obj, L);
+                let mut both = [0.0; L];
+                for q in 0..L {
+                    both[q] = alpha * step[q] - tau * pc[q];
+                }
+                if self.line_step::<L>(lam, &both, 1.0, 12) {
+                    return Ok(true);
+                }
+            }
             if !self.line_step::<L>(lam, &step, alpha, 40) {
                 return Err(BarrierFailure::Numerical);
             }
-            if dec2 * 0.5 <= tol || (dec2 < 1e-6 && dec2 > 0.25 * prev) {
-                // Converged, or no longer quadratically convergent: the rounding
-                // floor of the gradient near the boundary has been reached.
-                return Ok(());
+            if done {
+                return Ok(false);
             }
             prev = dec2;
         }
         // The last centring may stall at rounding level: accept it.
-        Ok(())
+        Ok(false)
     }
 
     /// The active-set polish (docs/math/grasp_forces.md): from the point λ_b the
@@ -1066,6 +1098,8 @@ impl Path<'_> {
         let cn = dotl(obj, obj).sqrt();
         // Active constraints: (is a cone, index into cones or rows), ≤ L of them.
         let mut act = [(false, 0usize); L];
+        // Their q or slack at λ_b where known (NaN for one added later).
+        let mut at_b = [f64::NAN; L];
         let mut na = 0;
         self.eval_force::<L>(lam);
         for (j, &(off, mu)) in self.cones.iter().enumerate() {
@@ -1075,6 +1109,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = (true, j);
+                at_b[na] = q;
                 na += 1;
             }
         }
@@ -1086,6 +1121,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = (false, k);
+                at_b[na] = s;
                 na += 1;
             }
         }
@@ -1095,13 +1131,16 @@ impl Path<'_> {
             }
             // The multipliers' estimates at λ_b (f is there): 1/(t q), 1/(t s).
             let mut y = [0.0; L];
-            for (yi, &(is_cone, j)) in y.iter_mut().zip(&act[..na]) {
-                *yi = if is_cone {
-                    let (off, mu) = self.cones[j];
-                    1.0 / (t * self.cone_q::<L>(off, mu).0)
-                } else {
-                    1.0 / (t * (dotl(arr::<L>(&self.a[j * L..(j + 1) * L]), lam) + self.c[j]))
-                };
+            for ((yi, &(is_cone, j)), vb) in y.iter_mut().zip(&act[..na]).zip(&mut at_b) {
+                if vb.is_nan() {
+                    *vb = if is_cone {
+                        let (off, mu) = self.cones[j];
+                        self.cone_q::<L>(off, mu).0
+                    } else {
+                        dotl(arr::<L>(&self.a[j * L..(j + 1) * L]), lam) + self.c[j]
+                    };
+                }
+                *yi = 1.0 / (t * *vb);
             }
             let mut x = *lam;
             let mut grads = [[0.0; L]; L];
@@ -1113,6 +1152,7 @@ impl Path<'_> {
             let negative = (0..na).find(|&i| y[i] * dotl(&grads[i], &grads[i]).sqrt() < -1e-9 * cn);
             if let Some(i) = negative {
                 act.copy_within(i + 1..na, i);
+                at_b.copy_within(i + 1..na, i);
                 na -= 1;
                 self.eval_force::<L>(lam);
                 continue;
@@ -1142,6 +1182,7 @@ impl Path<'_> {
                     return false;
                 }
                 act[na] = v;
+                at_b[na] = f64::NAN;
                 na += 1;
                 self.eval_force::<L>(lam);
                 continue;
@@ -1301,27 +1342,33 @@ fn kkt_step<const L: usize>(
     // Z: the unit vectors' largest residuals against Q (and the Z so far).
     let nz = L - na;
     for z in na..L {
-        let mut best = ([0.0; L], 0.0);
-        for e in 0..L {
-            let mut v = [0.0; L];
-            v[e] = 1.0;
-            for i in 0..z {
-                let c = q[i][e];
-                for k in 0..L {
-                    v[k] -= c * q[i][k];
-                }
+        // The residual of e_e is e_e − Σ_i q_ie q_i, of squared length
+        // 1 − Σ_i q_ie² (the q_i orthonormal): pick e by that, then form it.
+        let (mut e, mut en) = (0, f64::NEG_INFINITY);
+        for k in 0..L {
+            let mut s = 1.0;
+            for qi in &q[..z] {
+                s -= qi[k] * qi[k];
             }
-            let vn = dotl(&v, &v);
-            if vn > best.1 {
-                best = (v, vn);
+            if s > en {
+                (e, en) = (k, s);
             }
         }
-        if best.1.is_nan() || best.1 <= 1e-6 {
+        let mut v = [0.0; L];
+        v[e] = 1.0;
+        for i in 0..z {
+            let c = q[i][e];
+            for k in 0..L {
+                v[k] -= c * q[i][k];
+            }
+        }
+        let vn = dotl(&v, &v);
+        if vn.is_nan() || vn <= 1e-6 {
             return None;
         }
-        let vn = best.1.sqrt();
+        let vn = vn.sqrt();
         for k in 0..L {
-            q[z][k] = best.0[k] / vn;
+            q[z][k] = v[k] / vn;
         }
     }
     // p_y and the range-space part of dx.
