@@ -571,10 +571,8 @@ impl BarrierMinNormal {
             self.start_lps += 1;
             match outer.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
                 Ok(Ok(d)) if d > 0.0 => {
-                    self.lambda.clear();
-                    self.lambda.extend_from_slice(outer.lambda());
-                    if self.strictly_inside(l) {
-                        return Ok(Some(self.objective_at_lambda().abs()));
+                    if let Some(gap) = self.start_at(l, fine, false) {
+                        return Ok(Some(gap));
                     }
                 }
                 Ok(Ok(_)) => {}
@@ -602,12 +600,10 @@ impl BarrierMinNormal {
             self.start_lps += 1;
             match inner.chebyshev_built(p, Some(DIAGNOSIS_CAP)) {
                 Ok(Ok(d)) if d > 0.0 => {
-                    self.lambda.clear();
-                    self.lambda.extend_from_slice(inner.lambda());
-                    if self.strictly_inside(l) {
-                        return Ok(Some(self.objective_at_lambda().abs()));
-                    }
-                    return Err(BarrierFailure::NoInteriorStart);
+                    return self
+                        .start_at(l, fine, true)
+                        .map(Some)
+                        .ok_or(BarrierFailure::NoInteriorStart);
                 }
                 Ok(Ok(_)) => {}
                 Ok(Err((k, violation))) if !fine => {
@@ -621,9 +617,20 @@ impl BarrierMinNormal {
         Err(BarrierFailure::NoInteriorStart)
     }
 
-    /// Σ f_n at `self.lambda`.
-    fn objective_at_lambda(&self) -> f64 {
-        self.obj0 + dot(&self.obj, &self.lambda)
+    /// λ₀ = the last Chebyshev centre of the circumscribed (`inscribed`
+    /// false) or inscribed pyramids, 8- or 16-facet (`fine`), if it is
+    /// strictly inside every cone and row: the gap estimate Σ f_n(λ₀).
+    fn start_at(&mut self, l: usize, fine: bool, inscribed: bool) -> Option<f64> {
+        let mm = match (fine, inscribed) {
+            (false, false) => &self.outer,
+            (false, true) => &self.warm,
+            (true, false) => &self.fine_outer,
+            (true, true) => &self.fine,
+        };
+        self.lambda.clear();
+        self.lambda.extend_from_slice(mm.lambda());
+        self.strictly_inside(l)
+            .then(|| (self.obj0 + dot(&self.obj, &self.lambda)).abs())
     }
 
     /// The diagnosis of an infeasible `p` ([`GfoError::Infeasible`]: the finger
