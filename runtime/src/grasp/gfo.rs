@@ -129,8 +129,10 @@ pub enum GfoError {
     },
     /// No force satisfies the constraints. `contact` and `constraint` name the
     /// constraint that stays most violated at the best compromise (the Chebyshev
-    /// point of the pyramid LP), `violation` by how much, in the constraint's own
-    /// units (N for forces, N·m for torques).
+    /// point, margin capped at 1 N, of the circumscribed pyramids' LP, or of the
+    /// inscribed pyramids' where the circumscribed ones admit a force; for the
+    /// max-margin method its own pyramid's), `violation` by how much, in the
+    /// constraint's own units (N for forces, N·m for torques).
     Infeasible {
         /// Contact (finger) name.
         contact: String,
