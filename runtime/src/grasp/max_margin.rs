@@ -245,11 +245,11 @@ impl MaxMarginSolver {
             self.lp = DenseLp::new(cap_rows, nv);
         }
         self.infeasible_duals = false;
+        let scale = self.force_scale();
         self.lp_row.clear();
-        let scale = 1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
         for k in 0..m {
             if self.norms[k] == 0.0 {
-                if self.c[k] < -1e-12 * scale {
+                if self.violates_constant(k, scale) {
                     return Ok(Err((k, -self.c[k])));
                 }
                 continue;
@@ -349,56 +349,55 @@ impl MaxMarginSolver {
     /// there are no L such rows.
     fn crash_basis(&mut self, l: usize) -> bool {
         let rows = self.lp_b.len() - 1;
-        // The 2L + 2 rows of smallest ĉ_k, in ascending order (ties by
-        // index): the greedy choice below takes its rows from them in that
-        // order, so where they hold L independent ones it is the same choice
-        // as the passes over all rows, without them.
-        let keep = (2 * l + 2).min(rows);
-        self.cand.clear();
-        for j in 0..rows {
-            let bj = self.lp_b[j];
-            if self.cand.len() == keep {
-                match self.cand.last() {
-                    Some(&last) if bj < self.lp_b[last] => {
-                        self.cand.pop();
-                    }
-                    _ => continue,
-                }
-            }
-            let at = self.cand.partition_point(|&i| self.lp_b[i] <= bj);
-            self.cand.insert(at, j);
-        }
-        self.start.clear();
-        self.span.clear();
-        for ci in 0..self.cand.len() {
-            let j = self.cand[ci];
-            if self.independent(j, l) {
-                self.take(j, l);
-                if self.start.len() == l {
-                    self.start.push(rows);
-                    return true;
-                }
-            }
-        }
-        self.start.clear();
-        // Orthonormal basis of the λ-parts taken so far, row-major (l × l).
-        self.span.clear();
-        for _ in 0..l {
-            let mut best = (usize::MAX, f64::INFINITY);
+        // The rows in ascending order of ĉ_k (ties by index), taken greedily:
+        // first only the 2L + 2 smallest, which most often hold L independent
+        // ones; all rows, in the same order, where they do not.
+        let mut keep = (2 * l + 2).min(rows);
+        loop {
+            self.cand.clear();
             for j in 0..rows {
                 let bj = self.lp_b[j];
-                if bj < best.1 && !self.start.contains(&j) && self.independent(j, l) {
-                    best = (j, bj);
+                if self.cand.len() == keep {
+                    match self.cand.last() {
+                        Some(&last) if bj < self.lp_b[last] => {
+                            self.cand.pop();
+                        }
+                        _ => continue,
+                    }
+                }
+                let at = self.cand.partition_point(|&i| self.lp_b[i] <= bj);
+                self.cand.insert(at, j);
+            }
+            // Orthonormal basis of the λ-parts taken so far, row-major.
+            self.start.clear();
+            self.span.clear();
+            for ci in 0..self.cand.len() {
+                let j = self.cand[ci];
+                if self.independent(j, l) {
+                    self.take(j, l);
+                    if self.start.len() == l {
+                        self.start.push(rows);
+                        return true;
+                    }
                 }
             }
-            let (j, _) = best;
-            if j == usize::MAX {
+            if keep == rows {
                 return false;
             }
-            self.take(j, l);
+            keep = rows;
         }
-        self.start.push(rows);
-        true
+    }
+
+    /// 1 + ‖f₀‖_∞: the scale of the rows' tolerances.
+    fn force_scale(&self) -> f64 {
+        1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()))
+    }
+
+    /// Whether row k, one that does not depend on λ (‖a_k‖ = 0), is violated
+    /// beyond rounding (c_k < −1e-12 of `scale`, [`Self::force_scale`]): it
+    /// fails for every λ, so no LP is needed, and it is a certificate alone.
+    fn violates_constant(&self, k: usize, scale: f64) -> bool {
+        self.c[k] < -1e-12 * scale
     }
 
     /// Whether LP row j's λ-part (a unit vector) keeps at least 0.1 of its
@@ -453,8 +452,8 @@ impl MaxMarginSolver {
             }
             return true;
         }
-        let scale = 1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
-        match (0..m).find(|&k| self.norms[k] == 0.0 && self.c[k] < -1e-12 * scale) {
+        let scale = self.force_scale();
+        match (0..m).find(|&k| self.norms[k] == 0.0 && self.violates_constant(k, scale)) {
             Some(k) => {
                 z.clear();
                 z.resize(m, 0.0);
