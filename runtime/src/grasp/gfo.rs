@@ -622,11 +622,11 @@ fn lambda_rows_of(
             .zip(&f0[off..off + dof])
             .zip(null_rm[off * l..(off + dof) * l].chunks_exact(l))
         {
-            if hj != 0.0 {
-                cv += hj * fj;
-                for (x, y) in ak.iter_mut().zip(nrow) {
-                    *x += hj * y;
-                }
+            // No test for h_j = 0 (the normal bounds' zeros): a branch the
+            // rows' mixed pattern mispredicts costs more than the products.
+            cv += hj * fj;
+            for (x, y) in ak.iter_mut().zip(nrow) {
+                *x += hj * y;
             }
         }
         *ck = cv;

@@ -391,22 +391,18 @@ impl DenseLp {
                 }
             }
             // The entering row: violated most (Bland: the first violated).
-            let mut enter = usize::MAX;
-            let mut worst = -tol;
-            for (j, (aj, &bj)) in a.chunks_exact(N).zip(b).enumerate() {
-                let aj: &[f64; N] = aj.try_into().expect("N columns");
-                let mut s = bj;
-                for q in 0..N {
-                    s -= aj[q] * x[q];
-                }
-                if s < worst && !basis.contains(&j) {
-                    enter = j;
-                    if it >= BLAND_AFTER {
-                        break;
+            let enter = if it >= BLAND_AFTER {
+                first_violated::<N>(a, b, &x, &basis, tol)
+            } else {
+                match most_violated::<N>(a, b, &x, tol, None) {
+                    // A basic row (slack 0 but for rounding) came out violated
+                    // beyond the tolerance: the scan again, basic rows left out.
+                    j if j != usize::MAX && basis.contains(&j) => {
+                        most_violated::<N>(a, b, &x, tol, Some(&basis))
                     }
-                    worst = s;
+                    j => j,
                 }
-            }
+            };
             if enter == usize::MAX {
                 self.x[..N].copy_from_slice(&x);
                 self.y[..m].fill(0.0);
@@ -599,6 +595,57 @@ impl DenseLp {
     pub fn pivots(&self) -> usize {
         self.pivots
     }
+}
+
+/// b_j − a_j·x, the slack of row j of `A x ≤ b` at x.
+#[inline(always)]
+fn slack<const N: usize>(aj: &[f64], bj: f64, x: &[f64; N]) -> f64 {
+    let aj: &[f64; N] = aj.try_into().expect("N columns");
+    let mut s = bj;
+    for q in 0..N {
+        s -= aj[q] * x[q];
+    }
+    s
+}
+
+/// The row of `A x ≤ b` violated most at x by more than `tol` (the first of
+/// equals), leaving out the rows of `skip`; `usize::MAX` if none. Without
+/// `skip` the scan is branch-free, a compare-and-select per row (whether a
+/// row beats the worst so far is what a branch predictor guesses worst): the
+/// dual simplex leaves its basis, whose rows have slack 0 to rounding, to
+/// the rare rescan.
+#[inline(always)]
+fn most_violated<const N: usize>(
+    a: &[f64],
+    b: &[f64],
+    x: &[f64; N],
+    tol: f64,
+    skip: Option<&[usize; N]>,
+) -> usize {
+    let (mut enter, mut worst) = (usize::MAX, -tol);
+    for (j, (aj, &bj)) in a.chunks_exact(N).zip(b).enumerate() {
+        let s = slack(aj, bj, x);
+        let less = s < worst && skip.is_none_or(|basis| !basis.contains(&j));
+        worst = if less { s } else { worst };
+        enter = if less { j } else { enter };
+    }
+    enter
+}
+
+/// The first row of `A x ≤ b` outside `basis` violated at x by more than
+/// `tol` (Bland's rule), `usize::MAX` if none.
+fn first_violated<const N: usize>(
+    a: &[f64],
+    b: &[f64],
+    x: &[f64; N],
+    basis: &[usize; N],
+    tol: f64,
+) -> usize {
+    a.chunks_exact(N)
+        .zip(b)
+        .enumerate()
+        .find(|&(j, (aj, &bj))| slack(aj, bj, x) < -tol && !basis.contains(&j))
+        .map_or(usize::MAX, |(j, _)| j)
 }
 
 /// Mᵀ v for an N × N matrix M (row-major).

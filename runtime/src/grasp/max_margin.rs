@@ -54,8 +54,8 @@ pub struct MaxMarginSolver {
     /// orthonormal span of its rows' λ-parts.
     start: Vec<usize>,
     span: Vec<f64>,
-    /// The crash basis's candidate rows, smallest ĉ_k first.
-    cand: Vec<usize>,
+    /// The crash basis's keys: ĉ_j of each LP row not yet tried, +∞ once tried.
+    key: Vec<f64>,
     /// Whether the LP's duals are those of an optimum with d < 0 on the rows
     /// as built (see [`MaxMarginSolver::infeasible_weights`]).
     infeasible_duals: bool,
@@ -83,7 +83,7 @@ impl MaxMarginSolver {
             lp_row: Vec::new(),
             start: Vec::new(),
             span: Vec::new(),
-            cand: Vec::new(),
+            key: Vec::new(),
             infeasible_duals: false,
             f0: Vec::new(),
             norms: Vec::new(),
@@ -192,14 +192,21 @@ impl MaxMarginSolver {
             &mut self.c,
         );
         self.norms.clear();
-        for k in 0..m {
-            let ak = &self.a[k * l..(k + 1) * l];
-            let hn2: f64 = self.rows[k].h.iter().map(|v| v * v).sum();
+        self.norms.resize(m, 0.0);
+        if l == 0 {
+            return;
+        }
+        for ((nk, r), ak) in self
+            .norms
+            .iter_mut()
+            .zip(&self.rows)
+            .zip(self.a.chunks_exact(l))
+        {
+            let hn2: f64 = r.h.iter().map(|v| v * v).sum();
             let norm2: f64 = ak.iter().map(|v| v * v).sum();
             // A row that does not depend on λ holds or fails for every λ: norm 0.
             let tol2 = CONST_ROW_TOL * CONST_ROW_TOL * hn2.max(1e-300);
-            self.norms
-                .push(if norm2 <= tol2 { 0.0 } else { norm2.sqrt() });
+            *nk = if norm2 <= tol2 { 0.0 } else { norm2.sqrt() };
         }
     }
 
@@ -246,33 +253,31 @@ impl MaxMarginSolver {
         }
         self.infeasible_duals = false;
         let scale = self.force_scale();
+        // The rows (−a_k/‖a_k‖, 1) ≤ c_k/‖a_k‖, written in place, one pass.
         self.lp_row.clear();
+        self.lp_a.resize(m * nv, 0.0);
+        self.lp_b.resize(m, 0.0);
+        let mut rows = 0;
         for k in 0..m {
-            if self.norms[k] == 0.0 {
+            let norm = self.norms[k];
+            if norm == 0.0 {
                 if self.violates_constant(k, scale) {
                     return Ok(Err((k, -self.c[k])));
                 }
                 continue;
             }
-            self.lp_row.push(k);
-        }
-        // The rows (−a_k/‖a_k‖, 1) ≤ c_k/‖a_k‖, written in place.
-        let rows = self.lp_row.len();
-        self.lp_a.resize(rows * nv, 0.0);
-        self.lp_b.resize(rows, 0.0);
-        for ((out, bk), &k) in self
-            .lp_a
-            .chunks_exact_mut(nv)
-            .zip(self.lp_b.iter_mut())
-            .zip(&self.lp_row)
-        {
-            let inv = 1.0 / self.norms[k];
+            let inv = 1.0 / norm;
+            let out = &mut self.lp_a[rows * nv..(rows + 1) * nv];
             for (o, v) in out.iter_mut().zip(&self.a[k * l..(k + 1) * l]) {
                 *o = -v * inv;
             }
             out[l] = 1.0;
-            *bk = self.c[k] * inv;
+            self.lp_b[rows] = self.c[k] * inv;
+            self.lp_row.push(k);
+            rows += 1;
         }
+        self.lp_a.truncate(rows * nv);
+        self.lp_b.truncate(rows);
         if l == 0 {
             // No internal force: f = f₀ is the only equilibrium force; its margin
             // is its smallest distance to a face in force space.
@@ -350,42 +355,33 @@ impl MaxMarginSolver {
     fn crash_basis(&mut self, l: usize) -> bool {
         let rows = self.lp_b.len() - 1;
         // The rows in ascending order of ĉ_k (ties by index), taken greedily:
-        // first only the 2L + 2 smallest, which most often hold L independent
-        // ones; all rows, in the same order, where they do not.
-        let mut keep = (2 * l + 2).min(rows);
-        loop {
-            self.cand.clear();
-            for j in 0..rows {
-                let bj = self.lp_b[j];
-                if self.cand.len() == keep {
-                    match self.cand.last() {
-                        Some(&last) if bj < self.lp_b[last] => {
-                            self.cand.pop();
-                        }
-                        _ => continue,
-                    }
-                }
-                let at = self.cand.partition_point(|&i| self.lp_b[i] <= bj);
-                self.cand.insert(at, j);
+        // each the first smallest key of a scan (branch-free, where a sorted
+        // insertion mispredicts), its key then set to +∞. Usually L + 1 scans.
+        self.key.clear();
+        self.key.extend_from_slice(&self.lp_b[..rows]);
+        // Orthonormal basis of the λ-parts taken so far, row-major.
+        self.start.clear();
+        self.span.clear();
+        for _ in 0..rows {
+            let (mut j, mut best) = (usize::MAX, f64::INFINITY);
+            for (i, &ki) in self.key.iter().enumerate() {
+                let less = ki < best;
+                best = if less { ki } else { best };
+                j = if less { i } else { j };
             }
-            // Orthonormal basis of the λ-parts taken so far, row-major.
-            self.start.clear();
-            self.span.clear();
-            for ci in 0..self.cand.len() {
-                let j = self.cand[ci];
-                if self.independent(j, l) {
-                    self.take(j, l);
-                    if self.start.len() == l {
-                        self.start.push(rows);
-                        return true;
-                    }
+            if j == usize::MAX {
+                break;
+            }
+            self.key[j] = f64::INFINITY;
+            if self.independent(j, l) {
+                self.take(j, l);
+                if self.start.len() == l {
+                    self.start.push(rows);
+                    return true;
                 }
             }
-            if keep == rows {
-                return false;
-            }
-            keep = rows;
         }
+        false
     }
 
     /// 1 + ‖f₀‖_∞: the scale of the rows' tolerances.
