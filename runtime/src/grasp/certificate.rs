@@ -98,7 +98,11 @@ pub(crate) fn verify(a: &[f64], c: &[f64], size: &[f64], l: usize, z: &[f64], bo
     if a.len() != c.len() * l {
         return false;
     }
-    if !z.iter().all(|v| v.is_finite() && *v >= 0.0) {
+    // Every z_k in [0, ∞) (NaN is not): one compare pair per entry, no branch.
+    if !z
+        .iter()
+        .fold(true, |ok, v| ok & (*v >= 0.0) & (*v < f64::INFINITY))
+    {
         return false;
     }
     let (mut v, mut e) = (0.0, 0.0);

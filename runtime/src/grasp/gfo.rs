@@ -589,16 +589,53 @@ pub(crate) fn lambda_rows(
         }
         return;
     }
-    // The row loop with L a constant in each arm up to six (so the loops
-    // over λ unroll), as a run-time value beyond.
+    // Up to L = 6 with L a constant (each row's λ-part summed on the stack,
+    // the contact's blocks of f₀ and N copied once per run of its rows); as a
+    // run-time value beyond.
     match l {
-        1 => lambda_rows_of(p, rows, f0, null_rm, 1, a, c),
-        2 => lambda_rows_of(p, rows, f0, null_rm, 2, a, c),
-        3 => lambda_rows_of(p, rows, f0, null_rm, 3, a, c),
-        4 => lambda_rows_of(p, rows, f0, null_rm, 4, a, c),
-        5 => lambda_rows_of(p, rows, f0, null_rm, 5, a, c),
-        6 => lambda_rows_of(p, rows, f0, null_rm, 6, a, c),
+        1 => lambda_rows_fixed::<1>(p, rows, f0, null_rm, a, c),
+        2 => lambda_rows_fixed::<2>(p, rows, f0, null_rm, a, c),
+        3 => lambda_rows_fixed::<3>(p, rows, f0, null_rm, a, c),
+        4 => lambda_rows_fixed::<4>(p, rows, f0, null_rm, a, c),
+        5 => lambda_rows_fixed::<5>(p, rows, f0, null_rm, a, c),
+        6 => lambda_rows_fixed::<6>(p, rows, f0, null_rm, a, c),
         _ => lambda_rows_of(p, rows, f0, null_rm, l, a, c),
+    }
+}
+
+/// The rows of [`lambda_rows`] for L = `L` (1 ≤ L ≤ 6).
+fn lambda_rows_fixed<const L: usize>(
+    p: &GfoProblem<'_>,
+    rows: &[Row],
+    f0: &[f64],
+    null_rm: &[f64],
+    a: &mut [f64],
+    c: &mut [f64],
+) {
+    let (mut contact, mut dof) = (usize::MAX, 0);
+    let mut f = [0.0; 4];
+    let mut n = [[0.0; L]; 4];
+    for ((r, ck), ak) in rows.iter().zip(c.iter_mut()).zip(a.chunks_exact_mut(L)) {
+        if r.contact != contact {
+            contact = r.contact;
+            let off = p.grip.offsets[contact];
+            dof = p.contacts[contact].model.dof();
+            for j in 0..dof {
+                f[j] = f0[off + j];
+                n[j].copy_from_slice(&null_rm[(off + j) * L..(off + j + 1) * L]);
+            }
+        }
+        let mut cv = -r.g;
+        let mut av = [0.0; L];
+        for j in 0..dof {
+            let hj = r.h[j];
+            cv += hj * f[j];
+            for q in 0..L {
+                av[q] += hj * n[j][q];
+            }
+        }
+        *ck = cv;
+        ak.copy_from_slice(&av);
     }
 }
 
@@ -613,15 +650,18 @@ fn lambda_rows_of(
     a: &mut [f64],
     c: &mut [f64],
 ) {
+    // The contact's blocks of f₀ and N, looked up once per run of its rows.
+    let (mut contact, mut f, mut n): (usize, &[f64], &[f64]) = (usize::MAX, &[], &[]);
     for ((r, ck), ak) in rows.iter().zip(c.iter_mut()).zip(a.chunks_exact_mut(l)) {
-        let off = p.grip.offsets[r.contact];
-        let dof = p.contacts[r.contact].model.dof();
+        if r.contact != contact {
+            contact = r.contact;
+            let off = p.grip.offsets[contact];
+            let dof = p.contacts[contact].model.dof();
+            f = &f0[off..off + dof];
+            n = &null_rm[off * l..(off + dof) * l];
+        }
         let mut cv = -r.g;
-        for ((&hj, &fj), nrow) in r.h[..dof]
-            .iter()
-            .zip(&f0[off..off + dof])
-            .zip(null_rm[off * l..(off + dof) * l].chunks_exact(l))
-        {
+        for ((&hj, &fj), nrow) in r.h.iter().zip(f).zip(n.chunks_exact(l)) {
             // No test for h_j = 0 (the normal bounds' zeros): a branch the
             // rows' mixed pattern mispredicts costs more than the products.
             cv += hj * fj;

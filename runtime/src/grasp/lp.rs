@@ -416,16 +416,19 @@ impl DenseLp {
             let alpha = mul_t(&inv, row(enter));
             let mut leave = usize::MAX;
             let mut theta = f64::INFINITY;
+            // Ties by the smallest row index (Bland); with selects, not
+            // branches, as in the scan for the entering row.
             for i in 0..N {
-                if alpha[i] > PIVOT_TOL {
-                    let t = y[i] / alpha[i];
-                    if t < theta - 1e-14
-                        || (t <= theta + 1e-14 && leave != usize::MAX && basis[i] < basis[leave])
-                    {
-                        theta = t;
-                        leave = i;
-                    }
-                }
+                let t = if alpha[i] > PIVOT_TOL {
+                    y[i] / alpha[i]
+                } else {
+                    f64::INFINITY
+                };
+                let tie = (t <= theta + 1e-14) & (leave != usize::MAX)
+                    && basis[i] < basis[leave.min(N - 1)];
+                let better = (t < theta - 1e-14) | tie;
+                theta = if better { t } else { theta };
+                leave = if better { i } else { leave };
             }
             if leave == usize::MAX {
                 // y_r = 1, y_B = −α ≥ 0: Aᵀy = 0, bᵀy = the violation < 0.
@@ -684,9 +687,11 @@ impl<const N: usize> Lu<N> {
         for k in 0..N {
             let mut piv = k;
             for r in k + 1..N {
-                if lu[r][k].abs() > lu[piv][k].abs() {
-                    piv = r;
-                }
+                piv = if lu[r][k].abs() > lu[piv][k].abs() {
+                    r
+                } else {
+                    piv
+                };
             }
             // (Also false for NaN.)
             if lu[piv][k].abs().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {

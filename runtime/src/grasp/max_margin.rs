@@ -333,12 +333,13 @@ impl MaxMarginSolver {
             let (mut active, mut any) = ((0, 0.0), (0, 0.0));
             for (&k, &yj) in self.lp_row.iter().zip(self.lp.duals()) {
                 let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
-                if yj > 0.0 && viol > active.1 {
-                    active = (k, viol);
-                }
-                if viol > any.1 {
-                    any = (k, viol);
-                }
+                // Selects, not branches (which of ~30 rows wins is data).
+                active = if (yj > 0.0) & (viol > active.1) {
+                    (k, viol)
+                } else {
+                    active
+                };
+                any = if viol > any.1 { (k, viol) } else { any };
             }
             let worst = if active.1 > 0.0 { active } else { any };
             return Ok(Err(worst));
