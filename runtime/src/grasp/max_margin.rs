@@ -196,17 +196,16 @@ impl MaxMarginSolver {
         if l == 0 {
             return;
         }
-        for ((nk, r), ak) in self
-            .norms
-            .iter_mut()
-            .zip(&self.rows)
-            .zip(self.a.chunks_exact(l))
-        {
-            let hn2: f64 = r.h.iter().map(|v| v * v).sum();
-            let norm2: f64 = ak.iter().map(|v| v * v).sum();
-            // A row that does not depend on λ holds or fails for every λ: norm 0.
-            let tol2 = CONST_ROW_TOL * CONST_ROW_TOL * hn2.max(1e-300);
-            *nk = if norm2 <= tol2 { 0.0 } else { norm2.sqrt() };
+        // L a literal up to seven, as in `chebyshev_built`.
+        match l {
+            1 => row_norms(&self.rows, &self.a, &mut self.norms, 1),
+            2 => row_norms(&self.rows, &self.a, &mut self.norms, 2),
+            3 => row_norms(&self.rows, &self.a, &mut self.norms, 3),
+            4 => row_norms(&self.rows, &self.a, &mut self.norms, 4),
+            5 => row_norms(&self.rows, &self.a, &mut self.norms, 5),
+            6 => row_norms(&self.rows, &self.a, &mut self.norms, 6),
+            7 => row_norms(&self.rows, &self.a, &mut self.norms, 7),
+            _ => row_norms(&self.rows, &self.a, &mut self.norms, l),
         }
     }
 
@@ -244,7 +243,28 @@ impl MaxMarginSolver {
         p: &GfoProblem<'_>,
         d_cap: Option<f64>,
     ) -> Result<Result<f64, (usize, f64)>, GfoError> {
-        let l = p.grip.internal_dim();
+        // With L a literal in each arm up to seven (the dual simplex's own
+        // limit, L + 1 ≤ 8), so that the row loops over λ unroll; a run-time
+        // value beyond.
+        match p.grip.internal_dim() {
+            1 => self.chebyshev_of(d_cap, 1),
+            2 => self.chebyshev_of(d_cap, 2),
+            3 => self.chebyshev_of(d_cap, 3),
+            4 => self.chebyshev_of(d_cap, 4),
+            5 => self.chebyshev_of(d_cap, 5),
+            6 => self.chebyshev_of(d_cap, 6),
+            7 => self.chebyshev_of(d_cap, 7),
+            l => self.chebyshev_of(d_cap, l),
+        }
+    }
+
+    /// [`MaxMarginSolver::chebyshev_built`] for L = `l`.
+    #[inline(always)]
+    fn chebyshev_of(
+        &mut self,
+        d_cap: Option<f64>,
+        l: usize,
+    ) -> Result<Result<f64, (usize, f64)>, GfoError> {
         let m = self.rows.len();
         let nv = l + 1;
         let cap_rows = m + 1;
@@ -253,31 +273,45 @@ impl MaxMarginSolver {
         }
         self.infeasible_duals = false;
         let scale = self.force_scale();
-        // The rows (−a_k/‖a_k‖, 1) ≤ c_k/‖a_k‖, written in place, one pass.
-        self.lp_row.clear();
-        self.lp_a.resize(m * nv, 0.0);
-        self.lp_b.resize(m, 0.0);
+        // The rows (−a_k/‖a_k‖, 1) ≤ c_k/‖a_k‖, written in place, one pass;
+        // a row independent of λ (norm 0) is not an LP row.
+        let Self {
+            a,
+            c,
+            norms,
+            lp_a,
+            lp_b,
+            lp_row,
+            ..
+        } = self;
+        lp_a.resize(m * nv, 0.0);
+        lp_b.resize(m, 0.0);
+        lp_row.resize(m, 0);
         let mut rows = 0;
-        for k in 0..m {
-            let norm = self.norms[k];
+        let mut out = lp_a
+            .chunks_exact_mut(nv)
+            .zip(lp_b.iter_mut())
+            .zip(lp_row.iter_mut());
+        for (k, (&ck, &norm)) in c.iter().zip(norms.iter()).enumerate() {
             if norm == 0.0 {
-                if self.violates_constant(k, scale) {
-                    return Ok(Err((k, -self.c[k])));
+                if violates_constant(ck, scale) {
+                    return Ok(Err((k, -ck)));
                 }
                 continue;
             }
+            let ((o, bo), ro) = out.next().expect("an LP row for each row");
             let inv = 1.0 / norm;
-            let out = &mut self.lp_a[rows * nv..(rows + 1) * nv];
-            for (o, v) in out.iter_mut().zip(&self.a[k * l..(k + 1) * l]) {
-                *o = -v * inv;
+            for (oq, v) in o.iter_mut().zip(&a[k * l..(k + 1) * l]) {
+                *oq = -v * inv;
             }
-            out[l] = 1.0;
-            self.lp_b[rows] = self.c[k] * inv;
-            self.lp_row.push(k);
+            o[l] = 1.0;
+            *bo = ck * inv;
+            *ro = k;
             rows += 1;
         }
         self.lp_a.truncate(rows * nv);
         self.lp_b.truncate(rows);
+        self.lp_row.truncate(rows);
         if l == 0 {
             // No internal force: f = f₀ is the only equilibrium force; its margin
             // is its smallest distance to a face in force space.
@@ -353,6 +387,7 @@ impl MaxMarginSolver {
     /// side ĉ_k among the rows whose λ-part keeps at least 0.1 of its length
     /// off the span of those taken (the λ-parts are unit vectors). False if
     /// there are no L such rows.
+    #[inline(always)]
     fn crash_basis(&mut self, l: usize) -> bool {
         let rows = self.lp_b.len() - 1;
         // The rows in ascending order of ĉ_k (ties by index), taken greedily:
@@ -390,16 +425,10 @@ impl MaxMarginSolver {
         1.0 + self.f0.iter().fold(0.0_f64, |s, v| s.max(v.abs()))
     }
 
-    /// Whether row k, one that does not depend on λ (‖a_k‖ = 0), is violated
-    /// beyond rounding (c_k < −1e-12 of `scale`, [`Self::force_scale`]): it
-    /// fails for every λ, so no LP is needed, and it is a certificate alone.
-    fn violates_constant(&self, k: usize, scale: f64) -> bool {
-        self.c[k] < -1e-12 * scale
-    }
-
     /// Whether LP row j's λ-part (a unit vector) keeps at least 0.1 of its
     /// length off the span of the rows [`MaxMarginSolver::crash_basis`] has
     /// taken.
+    #[inline(always)]
     fn independent(&self, j: usize, l: usize) -> bool {
         let aj = &self.lp_a[j * (l + 1)..j * (l + 1) + l];
         let mut off2 = aj.iter().map(|v| v * v).sum::<f64>();
@@ -412,6 +441,7 @@ impl MaxMarginSolver {
 
     /// Takes LP row j into the crash basis: its λ-part off the span,
     /// normalised (Gram–Schmidt), joins the span.
+    #[inline(always)]
     fn take(&mut self, j: usize, l: usize) {
         self.start.push(j);
         let base = self.span.len();
@@ -450,7 +480,7 @@ impl MaxMarginSolver {
             return true;
         }
         let scale = self.force_scale();
-        match (0..m).find(|&k| self.norms[k] == 0.0 && self.violates_constant(k, scale)) {
+        match (0..m).find(|&k| self.norms[k] == 0.0 && violates_constant(self.c[k], scale)) {
             Some(k) => {
                 z.clear();
                 z.resize(m, 0.0);
@@ -460,6 +490,27 @@ impl MaxMarginSolver {
             None => false,
         }
     }
+}
+
+/// ‖a_k‖ of each row's λ-part (a row-major, L = `l` ≥ 1 columns) into
+/// `norms`, 0 for a row that does not depend on λ (below [`CONST_ROW_TOL`] of
+/// ‖h_k‖): it holds or fails for every λ.
+#[inline(always)]
+fn row_norms(rows: &[Row], a: &[f64], norms: &mut [f64], l: usize) {
+    for ((nk, r), ak) in norms.iter_mut().zip(rows).zip(a.chunks_exact(l)) {
+        let hn2: f64 = r.h.iter().map(|v| v * v).sum();
+        let norm2: f64 = ak.iter().map(|v| v * v).sum();
+        let tol2 = CONST_ROW_TOL * CONST_ROW_TOL * hn2.max(1e-300);
+        *nk = if norm2 <= tol2 { 0.0 } else { norm2.sqrt() };
+    }
+}
+
+/// Whether a row that does not depend on λ (‖a_k‖ = 0), with constant c_k,
+/// is violated beyond rounding (c_k < −1e-12 of `scale`,
+/// [`MaxMarginSolver::force_scale`]): it fails for every λ, so no LP is
+/// needed, and it is a certificate alone.
+fn violates_constant(c: f64, scale: f64) -> bool {
+    c < -1e-12 * scale
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
