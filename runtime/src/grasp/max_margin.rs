@@ -364,18 +364,23 @@ impl MaxMarginSolver {
             self.infeasible_duals = true;
             // Name the active constraint violated most, in its own units.
             // (All rows if rounding left no active row with a positive multiplier.)
-            let (mut active, mut any) = ((0, 0.0), (0, 0.0));
+            let lambda = &self.lambda[..l];
+            let (mut active, mut active_v, mut any, mut any_v) = (0, 0.0, 0, 0.0);
             for (&k, &yj) in self.lp_row.iter().zip(self.lp.duals()) {
-                let viol = -(dot(&self.a[k * l..(k + 1) * l], &self.lambda) + self.c[k]);
+                let viol = -(dot(&self.a[k * l..(k + 1) * l], lambda) + self.c[k]);
                 // Selects, not branches (which of ~30 rows wins is data).
-                active = if (yj > 0.0) & (viol > active.1) {
-                    (k, viol)
-                } else {
-                    active
-                };
-                any = if viol > any.1 { (k, viol) } else { any };
+                let better = (yj > 0.0) & (viol > active_v);
+                active = if better { k } else { active };
+                active_v = if better { viol } else { active_v };
+                let worse = viol > any_v;
+                any = if worse { k } else { any };
+                any_v = if worse { viol } else { any_v };
             }
-            let worst = if active.1 > 0.0 { active } else { any };
+            let worst = if active_v > 0.0 {
+                (active, active_v)
+            } else {
+                (any, any_v)
+            };
             return Ok(Err(worst));
         }
         Ok(Ok(d))
