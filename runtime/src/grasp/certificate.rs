@@ -25,7 +25,7 @@
 //! A certificate so cancelling that rounding could matter is refused as well.
 //! Symbols: N, λ, f₀, μ, a'_k, c'_k, z, B.
 
-use crate::grasp::gfo::{lambda_bound, GfoProblem};
+use crate::grasp::gfo::{lambda_bound, GfoProblem, Row};
 use crate::grasp::max_margin::MaxMarginSolver;
 
 /// Largest Σ z_k E_k (E_k the size of row k's terms, see [`verify`]) per unit of
@@ -38,9 +38,14 @@ const MAX_CANCELLATION: f64 = 1e12;
 /// nothing is allocated.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Certificate {
-    /// The certificate's weights z on the rows.
+    /// The rows with positive weight (at most L + 1 from the LP's basis).
+    rows: Vec<usize>,
+    /// Their weights z_k > 0 (every other row's weight is 0).
     z: Vec<f64>,
-    /// E_k of each row ([`row_sizes`]).
+    /// Their λ-parts a_k (row-major), constants c_k and sizes E_k
+    /// ([`row_size`]), copied from the solver's rows.
+    a: Vec<f64>,
+    c: Vec<f64>,
     size: Vec<f64>,
 }
 
@@ -48,47 +53,64 @@ impl Certificate {
     /// Whether `p` is proved infeasible by the last Chebyshev LP of `mm`,
     /// which must be a [`MaxMarginSolver::circumscribed`] solver built for
     /// `p`: the LP ended with d* < 0 (or a row independent of λ violated) and
-    /// the weights from its multipliers pass [`verify`] on its rows. False,
-    /// never an error, whenever it is not so proved.
+    /// the weights from its multipliers pass [`verify`] on its rows (on those
+    /// of positive weight: a row of weight 0 adds exactly nothing to the
+    /// sums `verify` forms). False, never an error, whenever it is not so
+    /// proved.
     pub(crate) fn certify(&mut self, p: &GfoProblem<'_>, mm: &MaxMarginSolver) -> bool {
         let l = p.grip.internal_dim();
-        if l == 0 || !mm.is_circumscribed() || !mm.infeasible_weights(&mut self.z) {
+        if l == 0 || !mm.is_circumscribed() || !mm.infeasible_weights(&mut self.rows, &mut self.z) {
             return false;
         }
         let bound = lambda_bound(p, &mm.f0);
         if !bound.is_finite() {
             return false;
         }
-        row_sizes(mm, bound, &mut self.size);
-        verify(&mm.a, &mm.c, &self.size, l, &self.z, bound)
+        let f0_norm = norm(&mm.f0);
+        self.a.clear();
+        self.c.clear();
+        self.size.clear();
+        for &k in &self.rows {
+            self.a.extend_from_slice(&mm.a[k * l..(k + 1) * l]);
+            self.c.push(mm.c[k]);
+            self.size.push(row_size(&mm.rows[k], bound, f0_norm));
+        }
+        verify(&self.a, &self.c, &self.size, l, &self.z, bound)
     }
 
-    /// The certificate's weights z on the rows and their sizes E_k (after a
-    /// successful [`Certificate::certify`]).
+    /// The certificate's weights z on all of `mm`'s rows and the rows' sizes
+    /// E_k (after a successful [`Certificate::certify`] on `mm`).
     #[cfg(test)]
-    pub(crate) fn weights(&self) -> (&[f64], &[f64]) {
-        (&self.z, &self.size)
+    pub(crate) fn weights(&self, mm: &MaxMarginSolver, bound: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut z = vec![0.0; mm.rows.len()];
+        for (&k, &zk) in self.rows.iter().zip(&self.z) {
+            z[k] = zk;
+        }
+        let f0_norm = norm(&mm.f0);
+        let size = mm
+            .rows
+            .iter()
+            .map(|r| row_size(r, bound, f0_norm))
+            .collect();
+        (z, size)
     }
 }
 
-/// E_k = ‖h_k‖₁ (B + ‖f₀‖) + |g_k| for each of `mm`'s rows into `out`: a bound
-/// on the size of the terms of row k at any λ with ‖λ‖ ≤ B (N's rows have
-/// norm ≤ 1), for [`verify`].
-fn row_sizes(mm: &MaxMarginSolver, bound: f64, out: &mut Vec<f64>) {
-    let f0_norm = mm.f0.iter().map(|v| v * v).sum::<f64>().sqrt();
-    out.clear();
-    out.extend(
-        mm.rows
-            .iter()
-            .map(|r| r.h.iter().map(|v| v.abs()).sum::<f64>() * (bound + f0_norm) + r.g.abs()),
-    );
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// E_k = ‖h_k‖₁ (B + ‖f₀‖) + |g_k| of row k: a bound on the size of its terms
+/// at any λ with ‖λ‖ ≤ B (N's rows have norm ≤ 1), for [`verify`].
+fn row_size(r: &Row, bound: f64, f0_norm: f64) -> f64 {
+    r.h.iter().map(|v| v.abs()).sum::<f64>() * (bound + f0_norm) + r.g.abs()
 }
 
 /// Checks weights z on valid rows `a_k·λ + c_k ≥ 0` (a row-major, L = `l`
 /// columns) as a certificate that no λ with ‖λ‖ ≤ `bound` satisfies them all:
 /// every z_k finite and ≥ 0, v = Σ z_k c_k < 0, and with r = Σ z_k a_k scaled by
 /// 1/(−v), ‖r‖ B < 1/2 (then any such λ would give 0 ≤ r·λ − 1 ≤ ‖r‖ B − 1 < 0),
-/// B finite. `size` bounds each row's terms (E_k, see [`Certificate`]):
+/// B finite. `size` bounds each row's terms (E_k, see [`row_size`]):
 /// Σ z_k E_k / (−v) > `MAX_CANCELLATION` is refused, as a certificate whose
 /// inequality rounding could overturn.
 pub(crate) fn verify(a: &[f64], c: &[f64], size: &[f64], l: usize, z: &[f64], bound: f64) -> bool {
@@ -197,13 +219,14 @@ mod tests {
         if !cert.certify(p, &mm) {
             return None;
         }
-        let (z, size) = cert.weights();
+        let bound = lambda_bound(p, &mm.f0);
+        let (z, size) = cert.weights(&mm, bound);
         Some(Cert {
-            z: z.to_vec(),
+            z,
             a: mm.a.clone(),
             c: mm.c.clone(),
-            size: size.to_vec(),
-            bound: lambda_bound(p, &mm.f0),
+            size,
+            bound,
         })
     }
 
@@ -333,8 +356,8 @@ mod tests {
         let tri1 = tripod(1.0, 10.0);
         let p1 = tri1.problem();
         let (mm1, _) = circumscribed(&p1);
-        let mut size1 = Vec::new();
-        row_sizes(&mm1, lambda_bound(&p1, &mm1.f0), &mut size1);
+        let (b1, f0_norm1) = (lambda_bound(&p1, &mm1.f0), norm(&mm1.f0));
+        let size1: Vec<f64> = mm1.rows.iter().map(|r| row_size(r, b1, f0_norm1)).collect();
         let (a1, c1) = (&mm1.a, &mm1.c);
         assert!(!verify(a1, c1, &size1, l, &z, b), "another problem's rows");
     }

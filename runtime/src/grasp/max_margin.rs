@@ -466,30 +466,45 @@ impl MaxMarginSolver {
         }
     }
 
-    /// Weights z ≥ 0 on the built rows `a_k λ + c_k ≥ 0` from the multipliers
-    /// y of the last Chebyshev LP, where it ended with d* < 0 on these rows:
+    /// The rows with positive weight, in `rows`, and their weights z_k > 0 on
+    /// the built rows `a_k λ + c_k ≥ 0`, in `z`, from the multipliers y of the
+    /// last Chebyshev LP, where it ended with d* < 0 on these rows:
     /// z_k = y_j / ‖a_k‖ for LP row j of row k, so that Σ z_k a_k = 0 and
     /// Σ z_k c_k = d* (Σ y_j = 1), to rounding (the cap row's multiplier is 0
-    /// where d* < cap; a multiplier a rounding below 0 is taken as 0). Where a row independent of λ was violated, z is that
-    /// row alone. False (z untouched) otherwise.
-    pub(crate) fn infeasible_weights(&self, z: &mut Vec<f64>) -> bool {
-        let m = self.rows.len();
+    /// where d* < cap; a multiplier a rounding below 0 is taken as 0, and
+    /// every row left out has weight 0). Where a row independent of λ was
+    /// violated, that row alone with weight 1. False (both untouched)
+    /// otherwise.
+    pub(crate) fn infeasible_weights(&self, rows: &mut Vec<usize>, z: &mut Vec<f64>) -> bool {
         if self.infeasible_duals {
+            // The rows with y_j > 0 (at most L + 1 of ~30), kept without a
+            // branch on which: each written, the count advanced by y_j > 0.
+            let duals = self.lp.duals();
+            rows.clear();
+            rows.resize(duals.len(), 0);
             z.clear();
-            z.resize(m, 0.0);
-            // A basic multiplier of a degenerate vertex may come out of the
-            // tableau a rounding below 0; it is 0 (`verify` checks the rest).
-            for (&yj, &k) in self.lp.duals().iter().zip(&self.lp_row) {
-                z[k] = yj.max(0.0) / self.norms[k];
+            z.resize(duals.len(), 0.0);
+            let mut n = 0;
+            for (&yj, &k) in duals.iter().zip(&self.lp_row) {
+                rows[n] = k;
+                z[n] = yj;
+                n += usize::from(yj > 0.0);
+            }
+            rows.truncate(n);
+            z.truncate(n);
+            for (zk, &k) in z.iter_mut().zip(rows.iter()) {
+                *zk /= self.norms[k];
             }
             return true;
         }
         let scale = self.force_scale();
+        let m = self.rows.len();
         match (0..m).find(|&k| self.norms[k] == 0.0 && violates_constant(self.c[k], scale)) {
             Some(k) => {
+                rows.clear();
+                rows.push(k);
                 z.clear();
-                z.resize(m, 0.0);
-                z[k] = 1.0;
+                z.push(1.0);
                 true
             }
             None => false,
