@@ -49,6 +49,7 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::certificate::Certificate;
+use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, ConstraintKind,
     GfoError, GfoProblem, Row,
@@ -264,7 +265,7 @@ impl BarrierMinNormal {
         let n = p.grip.ncols();
         // Problem data in λ-space: the linear rows (torsion, normal bounds, joint
         // torques; f_n ≥ 0 only where no cone implies it), a_k · λ + c_k ≥ 0.
-        build_rows(p, self.warm.facets, false, &mut self.rows);
+        build_rows(p, Pyramids::None, &mut self.rows);
         null_row_major(p, &mut self.null_rm);
         lambda_rows(
             p,

@@ -491,13 +491,31 @@ pub(crate) struct Row {
     pub g: f64,
 }
 
-/// Appends the rows of `H f ≥ g` (the Karlsruhe paper §6.1): `facets`-sided friction pyramids
-/// inscribed in the Coulomb cones (faces `cos θ_k f_x + sin θ_k f_y ≤ μ cos(π/n) f_n`,
-/// θ_k = 2πk/n, so n = 4 gives the paper's μ/√2), SF torsion, normal bounds,
-/// joint torque limits. With `pyramids = false` the friction faces are left out
-/// (the barrier method treats the exact cones itself).
-pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows: &mut Vec<Row>) {
+/// The friction pyramids [`build_rows`] writes, with their number of facets n.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Pyramids {
+    /// None: the friction faces are left out (the barrier method treats the
+    /// exact cones itself).
+    None,
+    /// Inscribed in the Coulomb cones: faces `cos θ_k f_x + sin θ_k f_y ≤
+    /// μ cos(π/n) f_n`, θ_k = 2πk/n (n = 4 gives the Karlsruhe paper's μ/√2).
+    Inscribed(usize),
+    /// Circumscribed about them: the same directions u_k with the
+    /// coefficient μ ‖u_k‖ (μ to rounding, so that each face holds on the
+    /// exact cone however u_k was rounded; [`crate::grasp::certificate`]).
+    Circumscribed(usize),
+}
+
+/// Appends the rows of `H f ≥ g` (the Karlsruhe paper §6.1): the friction
+/// pyramids `pyramids` asks for, SF torsion, normal bounds, joint torque
+/// limits.
+pub(crate) fn build_rows(p: &GfoProblem<'_>, pyramids: Pyramids, rows: &mut Vec<Row>) {
     rows.clear();
+    let (facets, circumscribed) = match pyramids {
+        Pyramids::None => (0, false),
+        Pyramids::Inscribed(n) => (n, false),
+        Pyramids::Circumscribed(n) => (n, true),
+    };
     for (i, (c, l)) in p.contacts.iter().zip(p.limits).enumerate() {
         let ni = c.model.normal_index();
         let unit = |k: usize, s: f64| {
@@ -505,12 +523,19 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
             h[k] = s;
             h
         };
-        if pyramids {
+        if facets > 0 {
             for (k, h) in c.model.friction_pyramid_rows(c.mu, facets).enumerate() {
+                let mut h = h.dense();
+                if circumscribed {
+                    // ‖u_k‖ as a plain square root: the directions have unit
+                    // length to rounding, where `hypot`'s guard against
+                    // overflow buys nothing.
+                    h[ni] = c.mu * (h[0] * h[0] + h[1] * h[1]).sqrt();
+                }
                 rows.push(Row {
                     contact: i,
                     kind: ConstraintKind::FrictionFace(k),
-                    h: h.dense(),
+                    h,
                     g: 0.0,
                 });
             }
@@ -525,7 +550,7 @@ pub(crate) fn build_rows(p: &GfoProblem<'_>, facets: usize, pyramids: bool, rows
                 });
             }
         }
-        if pyramids || c.model == ContactModel::P || l.f_min > 0.0 {
+        if facets > 0 || c.model == ContactModel::P || l.f_min > 0.0 {
             rows.push(Row {
                 contact: i,
                 kind: ConstraintKind::MinNormal,

@@ -9,6 +9,7 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::conic::{self, Profile, Status};
+use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, validate, GfoError, GfoMethod, GfoProblem, GfoSolution, Row, SolveStatus,
 };
@@ -74,7 +75,7 @@ pub fn min_normal_kinetic(p: &GfoProblem<'_>) -> Result<GfoSolution, GfoError> {
     let weq = ur.transpose() * &w;
     // Rows of H f ≥ g through S, per contact block; f_n ≥ 0 for each sliding contact.
     let mut rows: Vec<Row> = Vec::new();
-    build_rows(p, 8, false, &mut rows);
+    build_rows(p, Pyramids::None, &mut rows);
     let mut lin: Vec<(DVector<f64>, f64)> = Vec::with_capacity(rows.len() + p.contacts.len());
     for r in &rows {
         let off = p.grip.offsets[r.contact];

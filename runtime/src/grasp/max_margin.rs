@@ -20,11 +20,11 @@
 //! [`crate::grasp::min_normal`] before "infeasible" is said, and refines the pyramid
 //! when the cones admit a force.
 
-use crate::contact::ContactModel;
 use crate::grasp::conic::{self, Profile, Status};
+use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
-    build_rows, lambda_rows, null_row_major, particular_checked, validate, ConstraintKind,
-    GfoError, GfoMethod, GfoProblem, GfoSolution, Row, SolveStatus,
+    build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoMethod,
+    GfoProblem, GfoSolution, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::min_normal::{MinNormalMethod, MinNormalSolver};
@@ -166,21 +166,12 @@ impl MaxMarginSolver {
     /// The rows and their λ-space form from `self.f0` and `self.null_rm`.
     fn fill_rows(&mut self, p: &GfoProblem<'_>) {
         self.infeasible_duals = false;
-        build_rows(p, self.facets, true, &mut self.rows);
-        if self.circumscribed {
-            for r in &mut self.rows {
-                let ct = &p.contacts[r.contact];
-                if let (ConstraintKind::FrictionFace(_), false) =
-                    (r.kind, ct.model == ContactModel::P)
-                {
-                    // ‖u_k‖ as a plain square root: the directions have unit
-                    // length to rounding, where `hypot`'s guard against
-                    // overflow buys nothing.
-                    r.h[ct.model.normal_index()] =
-                        ct.mu * (r.h[0] * r.h[0] + r.h[1] * r.h[1]).sqrt();
-                }
-            }
-        }
+        let pyramids = if self.circumscribed {
+            Pyramids::Circumscribed(self.facets)
+        } else {
+            Pyramids::Inscribed(self.facets)
+        };
+        build_rows(p, pyramids, &mut self.rows);
         let l = p.grip.internal_dim();
         let m = self.rows.len();
         lambda_rows(

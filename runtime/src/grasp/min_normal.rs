@@ -19,6 +19,7 @@
 use crate::contact::ContactModel;
 use crate::grasp::barrier::{BarrierFailure, BarrierMinNormal};
 use crate::grasp::conic::{self, Conic, Profile, Status};
+use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, particular_checked, validate, ConstraintKind, GfoError, GfoMethod, GfoProblem,
     GfoSolution, Row, SolveStatus,
@@ -220,7 +221,7 @@ impl MinNormalSolver {
         // its row space (U_rᵀ G f = −U_rᵀ w), so that the rows are independent.
         let (eq, weq) = equality_rows(p);
         let r = eq.nrows();
-        build_rows(p, 8, false, &mut self.rows);
+        build_rows(p, Pyramids::None, &mut self.rows);
         let structure = Structure {
             models: p.contacts.iter().map(|c| c.model).collect(),
             eq_rows: r,

@@ -20,6 +20,7 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::dense_conic::{DenseConic, Numerical, Verdict};
+use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, lambda_bound, lambda_rows, null_row_major, particular_checked,
 };
@@ -118,7 +119,7 @@ impl PrimalDualMinNormal {
         let l = p.grip.internal_dim();
         let n = p.grip.ncols();
         null_row_major(p, &mut self.null_rm);
-        build_rows(p, 8, false, &mut self.rows);
+        build_rows(p, Pyramids::None, &mut self.rows);
         lambda_rows(
             p,
             &self.rows,
