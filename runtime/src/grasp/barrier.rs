@@ -159,11 +159,7 @@ pub struct BarrierMinNormal {
     obj: Vec<f64>,
     obj0: f64,
     lambda: Vec<f64>,
-    trial: Vec<f64>,
-    grad: Vec<f64>,
-    hess: Vec<f64>,
     dir: Vec<f64>,
-    gq: Vec<f64>,
     f: Vec<f64>,
     df: Vec<f64>,
     slack: Vec<f64>,
@@ -214,11 +210,7 @@ impl BarrierMinNormal {
             obj: Vec::new(),
             obj0: 0.0,
             lambda: Vec::new(),
-            trial: Vec::new(),
-            grad: Vec::new(),
-            hess: Vec::new(),
             dir: Vec::new(),
-            gq: Vec::new(),
             f: Vec::new(),
             df: Vec::new(),
             slack: Vec::new(),
@@ -290,11 +282,8 @@ impl BarrierMinNormal {
                 self.obj[q] += p.grip.null[(ni, q)];
             }
         }
-        for v in [&mut self.trial, &mut self.grad, &mut self.dir, &mut self.gq] {
-            v.resize(l, 0.0);
-        }
+        self.dir.resize(l, 0.0);
         self.lambda.resize(l, 0.0);
-        self.hess.resize(l * l, 0.0);
         self.f.resize(n, 0.0);
         self.df.resize(n, 0.0);
         self.slack.resize(m, 0.0);
