@@ -375,10 +375,26 @@ impl BarrierMinNormal {
     }
 
     /// The squeeze start along the direction d in `self.dir` (see
-    /// [`BarrierMinNormal::squeeze_start`]).
+    /// [`BarrierMinNormal::squeeze_start`]), with L a constant in each arm up
+    /// to six (so the loops over λ unroll), a run-time value beyond.
     fn squeeze_along(&mut self, l: usize, cap: f64) -> Option<f64> {
+        match l {
+            1 => self.squeeze_along_of(1, cap),
+            2 => self.squeeze_along_of(2, cap),
+            3 => self.squeeze_along_of(3, cap),
+            4 => self.squeeze_along_of(4, cap),
+            5 => self.squeeze_along_of(5, cap),
+            6 => self.squeeze_along_of(6, cap),
+            _ => self.squeeze_along_of(l, cap),
+        }
+    }
+
+    /// [`BarrierMinNormal::squeeze_along`] for L = `l`.
+    #[inline(always)]
+    fn squeeze_along_of(&mut self, l: usize, cap: f64) -> Option<f64> {
         let (lo, hi) = self.squeeze_interval(l)?;
-        let dd = dot(&self.dir, &self.dir);
+        let dir = &self.dir[..l];
+        let dd = dot(dir, dir);
         let width = if hi.is_finite() {
             hi - lo
         } else {
@@ -388,7 +404,7 @@ impl BarrierMinNormal {
         if !(s > lo && s < hi) {
             return None;
         }
-        for (x, d) in self.lambda.iter_mut().zip(&self.dir) {
+        for (x, d) in self.lambda[..l].iter_mut().zip(dir) {
             *x = s * d;
         }
         // Strictly inside every cone and row at λ₀ (checked, not assumed), f
@@ -396,10 +412,10 @@ impl BarrierMinNormal {
         for ((fi, f0i), dfi) in self.f.iter_mut().zip(&self.f0).zip(&self.df) {
             *fi = f0i + s * dfi;
         }
-        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda) {
+        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda[..l]) {
             return None;
         }
-        let obj = self.obj0 + s * dot(&self.obj, &self.dir);
+        let obj = self.obj0 + s * dot(&self.obj[..l], dir);
         Some(obj.abs())
     }
 
@@ -492,12 +508,14 @@ impl BarrierMinNormal {
     /// The open interval of s for which f₀ + s N d is strictly inside every cone
     /// and row ([`BarrierMinNormal::squeeze_start`]); `None` if N d is not strictly
     /// inside every cone or the interval is empty.
+    #[inline(always)]
     fn squeeze_interval(&mut self, l: usize) -> Option<(f64, f64)> {
         if l == 0 {
             return None;
         }
+        let dir = &self.dir[..l];
         for (dfi, row) in self.df.iter_mut().zip(self.null_rm.chunks_exact(l)) {
-            *dfi = dot(row, &self.dir);
+            *dfi = dot(row, dir);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for &(off, mu) in &self.cones {
@@ -521,7 +539,7 @@ impl BarrierMinNormal {
             lo = lo.max(root);
         }
         for (ak, &ck) in self.a.chunks_exact(l).zip(&self.c) {
-            let ad = dot(ak, &self.dir);
+            let ad = dot(ak, dir);
             if ad > 0.0 {
                 lo = lo.max(-ck / ad);
             } else if ad < 0.0 {
@@ -744,6 +762,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// (`μ f_n > 0`, `(μ f_n)² − f_x² − f_y² > 0`) and λ strictly inside every row
 /// `a_k · λ + c_k > 0` (`a` row-major, λ.len() columns; without internal forces,
 /// λ empty, a row holds by its constant alone).
+#[inline(always)]
 fn strictly_feasible(
     f: &[f64],
     cones: &[(usize, f64)],
