@@ -317,7 +317,10 @@ impl GfoSolution {
             cone_margin = cone_margin.min(force.cone_margin);
             match self.contacts.get_mut(i) {
                 Some(slot) => {
-                    slot.name.clone_from(&c.name);
+                    // In a step loop the names are those of the last solve.
+                    if slot.name != c.name {
+                        slot.name.clone_from(&c.name);
+                    }
                     slot.force = force;
                     slot.torque_use = torque_use;
                 }
@@ -430,8 +433,10 @@ pub(crate) fn particular_checked(p: &GfoProblem<'_>, f0: &mut Vec<f64>) -> Resul
     for s in f0.iter_mut() {
         *s = -*s;
     }
+    // G has the wrench's six rows: a column as one fixed-size block.
     let mut gf = [0.0; 6];
-    for (col, fj) in g.as_slice().chunks_exact(g.nrows()).zip(f0.iter()) {
+    for (col, fj) in g.as_slice().chunks_exact(6).zip(f0.iter()) {
+        let col: &[f64; 6] = col.try_into().expect("a column of six rows");
         for (s, gij) in gf.iter_mut().zip(col) {
             *s += gij * fj;
         }
@@ -639,9 +644,27 @@ pub(crate) fn null_row_major(p: &GfoProblem<'_>, out: &mut Vec<f64>) {
     let col = p.grip.null.as_slice();
     out.clear();
     out.resize(n * l, 0.0);
-    for q in 0..l {
-        for i in 0..n {
-            out[i * l + q] = col[q * n + i];
+    // Row by row, with L a constant in each arm up to six (the copy of a row
+    // unrolls), a run-time value beyond.
+    match l {
+        0 => {}
+        1 => rows_of(col, n, 1, out),
+        2 => rows_of(col, n, 2, out),
+        3 => rows_of(col, n, 3, out),
+        4 => rows_of(col, n, 4, out),
+        5 => rows_of(col, n, 5, out),
+        6 => rows_of(col, n, 6, out),
+        _ => rows_of(col, n, l, out),
+    }
+}
+
+/// The rows of [`null_row_major`] for L = `l` ≥ 1 from N's columns `col` (n
+/// each), `out` sized.
+#[inline(always)]
+fn rows_of(col: &[f64], n: usize, l: usize, out: &mut [f64]) {
+    for (i, row) in out.chunks_exact_mut(l).enumerate() {
+        for (q, x) in row.iter_mut().enumerate() {
+            *x = col[q * n + i];
         }
     }
 }
