@@ -822,7 +822,9 @@ fn cone_rows<const L: usize>(null: &[f64], off: usize) -> [&[f64; L]; 3] {
 }
 
 fn dotl<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
-    let mut s = 0.0;
+    // From −0: x + (−0) = x for every x, so the first addition folds away
+    // (0 + x would turn a −0 product into +0).
+    let mut s = -0.0;
     for i in 0..L {
         s += a[i] * b[i];
     }
