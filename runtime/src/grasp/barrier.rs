@@ -160,11 +160,7 @@ pub struct BarrierMinNormal {
     obj: Vec<f64>,
     obj0: f64,
     lambda: Vec<f64>,
-    trial: Vec<f64>,
-    grad: Vec<f64>,
-    hess: Vec<f64>,
     dir: Vec<f64>,
-    gq: Vec<f64>,
     f: Vec<f64>,
     df: Vec<f64>,
     slack: Vec<f64>,
@@ -215,11 +211,7 @@ impl BarrierMinNormal {
             obj: Vec::new(),
             obj0: 0.0,
             lambda: Vec::new(),
-            trial: Vec::new(),
-            grad: Vec::new(),
-            hess: Vec::new(),
             dir: Vec::new(),
-            gq: Vec::new(),
             f: Vec::new(),
             df: Vec::new(),
             slack: Vec::new(),
@@ -291,11 +283,8 @@ impl BarrierMinNormal {
                 self.obj[q] += p.grip.null[(ni, q)];
             }
         }
-        for v in [&mut self.trial, &mut self.grad, &mut self.dir, &mut self.gq] {
-            v.resize(l, 0.0);
-        }
+        self.dir.resize(l, 0.0);
         self.lambda.resize(l, 0.0);
-        self.hess.resize(l * l, 0.0);
         self.f.resize(n, 0.0);
         self.df.resize(n, 0.0);
         self.slack.resize(m, 0.0);
@@ -387,10 +376,26 @@ impl BarrierMinNormal {
     }
 
     /// The squeeze start along the direction d in `self.dir` (see
-    /// [`BarrierMinNormal::squeeze_start`]).
+    /// [`BarrierMinNormal::squeeze_start`]), with L a constant in each arm up
+    /// to six (so the loops over λ unroll), a run-time value beyond.
     fn squeeze_along(&mut self, l: usize, cap: f64) -> Option<f64> {
+        match l {
+            1 => self.squeeze_along_of(1, cap),
+            2 => self.squeeze_along_of(2, cap),
+            3 => self.squeeze_along_of(3, cap),
+            4 => self.squeeze_along_of(4, cap),
+            5 => self.squeeze_along_of(5, cap),
+            6 => self.squeeze_along_of(6, cap),
+            _ => self.squeeze_along_of(l, cap),
+        }
+    }
+
+    /// [`BarrierMinNormal::squeeze_along`] for L = `l`.
+    #[inline(always)]
+    fn squeeze_along_of(&mut self, l: usize, cap: f64) -> Option<f64> {
         let (lo, hi) = self.squeeze_interval(l)?;
-        let dd = dot(&self.dir, &self.dir);
+        let dir = &self.dir[..l];
+        let dd = dot(dir, dir);
         let width = if hi.is_finite() {
             hi - lo
         } else {
@@ -400,7 +405,7 @@ impl BarrierMinNormal {
         if !(s > lo && s < hi) {
             return None;
         }
-        for (x, d) in self.lambda.iter_mut().zip(&self.dir) {
+        for (x, d) in self.lambda[..l].iter_mut().zip(dir) {
             *x = s * d;
         }
         // Strictly inside every cone and row at λ₀ (checked, not assumed), f
@@ -408,10 +413,10 @@ impl BarrierMinNormal {
         for ((fi, f0i), dfi) in self.f.iter_mut().zip(&self.f0).zip(&self.df) {
             *fi = f0i + s * dfi;
         }
-        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda) {
+        if !strictly_feasible(&self.f, &self.cones, &self.a, &self.c, &self.lambda[..l]) {
             return None;
         }
-        let obj = self.obj0 + s * dot(&self.obj, &self.dir);
+        let obj = self.obj0 + s * dot(&self.obj[..l], dir);
         Some(obj.abs())
     }
 
@@ -504,12 +509,14 @@ impl BarrierMinNormal {
     /// The open interval of s for which f₀ + s N d is strictly inside every cone
     /// and row ([`BarrierMinNormal::squeeze_start`]); `None` if N d is not strictly
     /// inside every cone or the interval is empty.
+    #[inline(always)]
     fn squeeze_interval(&mut self, l: usize) -> Option<(f64, f64)> {
         if l == 0 {
             return None;
         }
+        let dir = &self.dir[..l];
         for (dfi, row) in self.df.iter_mut().zip(self.null_rm.chunks_exact(l)) {
-            *dfi = dot(row, &self.dir);
+            *dfi = dot(row, dir);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for &(off, mu) in &self.cones {
@@ -533,7 +540,7 @@ impl BarrierMinNormal {
             lo = lo.max(root);
         }
         for (ak, &ck) in self.a.chunks_exact(l).zip(&self.c) {
-            let ad = dot(ak, &self.dir);
+            let ad = dot(ak, dir);
             if ad > 0.0 {
                 lo = lo.max(-ck / ad);
             } else if ad < 0.0 {
@@ -756,6 +763,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// (`μ f_n > 0`, `(μ f_n)² − f_x² − f_y² > 0`) and λ strictly inside every row
 /// `a_k · λ + c_k > 0` (`a` row-major, λ.len() columns; without internal forces,
 /// λ empty, a row holds by its constant alone).
+#[inline(always)]
 fn strictly_feasible(
     f: &[f64],
     cones: &[(usize, f64)],
@@ -815,7 +823,9 @@ fn cone_rows<const L: usize>(null: &[f64], off: usize) -> [&[f64; L]; 3] {
 }
 
 fn dotl<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
-    let mut s = 0.0;
+    // From −0: x + (−0) = x for every x, so the first addition folds away
+    // (0 + x would turn a −0 product into +0).
+    let mut s = -0.0;
     for i in 0..L {
         s += a[i] * b[i];
     }
