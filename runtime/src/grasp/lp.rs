@@ -405,6 +405,7 @@ impl DenseLp {
             };
             if enter == usize::MAX {
                 self.x[..N].copy_from_slice(&x);
+                self.basis[..N].copy_from_slice(&basis);
                 self.y[..m].fill(0.0);
                 for (&j, &yj) in basis.iter().zip(&y) {
                     self.y[j] = yj;
@@ -578,6 +579,14 @@ impl DenseLp {
     /// The multipliers y ≥ 0 of the rows of `A x ≤ b` (non-zero on active rows).
     pub fn duals(&self) -> &[f64] {
         &self.y[..self.m]
+    }
+
+    /// After an `Optimal` solve, the rows of `A x ≤ b` in its final basis:
+    /// the only ones whose multiplier in [`DenseLp::duals`] can be non-zero
+    /// (at most n of them, in the basis's order).
+    pub fn basic_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        let m = self.m;
+        self.basis[..self.n].iter().copied().filter(move |&j| j < m)
     }
 
     /// After an `Infeasible` solve, the Farkas ray y ≥ 0 (one entry per row of
@@ -955,6 +964,14 @@ mod tests {
                 }
                 let by: f64 = b.iter().zip(y).map(|(b, y)| b * y).sum();
                 prop_assert!((by - obj).abs() <= 1e-9 * (1.0 + obj.abs()));
+                // Only basic rows carry a multiplier, in both methods.
+                for solver in [&lp, &two] {
+                    let basic: Vec<usize> = solver.basic_rows().collect();
+                    prop_assert!(basic.len() <= n);
+                    for (j, yj) in solver.duals().iter().enumerate() {
+                        prop_assert!(*yj == 0.0 || basic.contains(&j), "row {j}: {yj}");
+                    }
+                }
                 // The first n rows as the start: the dual simplex where they
                 // are a nonsingular dual-feasible basis, else the two-phase
                 // method.

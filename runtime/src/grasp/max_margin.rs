@@ -468,23 +468,19 @@ impl MaxMarginSolver {
     /// otherwise.
     pub(crate) fn infeasible_weights(&self, rows: &mut Vec<usize>, z: &mut Vec<f64>) -> bool {
         if self.infeasible_duals {
-            // The rows with y_j > 0 (at most L + 1 of ~30), kept without a
-            // branch on which: each written, the count advanced by y_j > 0.
+            // Only the LP's basic rows (at most L + 1) can have y_j > 0; the
+            // cap row is not one of the rows. In ascending row order, as a
+            // scan over all rows would give them.
             let duals = self.lp.duals();
             rows.clear();
-            rows.resize(duals.len(), 0);
             z.clear();
-            z.resize(duals.len(), 0.0);
-            let mut n = 0;
-            for (&yj, &k) in duals.iter().zip(&self.lp_row) {
-                rows[n] = k;
-                z[n] = yj;
-                n += usize::from(yj > 0.0);
-            }
-            rows.truncate(n);
-            z.truncate(n);
-            for (zk, &k) in z.iter_mut().zip(rows.iter()) {
-                *zk /= self.norms[k];
+            for j in self.lp.basic_rows() {
+                if j < self.lp_row.len() && duals[j] > 0.0 {
+                    let k = self.lp_row[j];
+                    let at = rows.partition_point(|&r| r < k);
+                    rows.insert(at, k);
+                    z.insert(at, duals[j] / self.norms[k]);
+                }
             }
             return true;
         }
