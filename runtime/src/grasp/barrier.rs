@@ -49,10 +49,9 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::certificate::Certificate;
-use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, ConstraintKind,
-    GfoError, GfoProblem, Row,
+    GfoError, GfoProblem, Pyramids, Row,
 };
 use crate::grasp::grip::fill_squeeze_basis;
 use crate::grasp::max_margin::MaxMarginSolver;

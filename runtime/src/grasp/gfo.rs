@@ -669,8 +669,8 @@ fn lambda_rows_fixed<const L: usize>(
     }
 }
 
-/// The rows of [`lambda_rows`] for L = `l` ≥ 1, `a` and `c` sized and zero.
-#[inline(always)]
+/// The rows of [`lambda_rows`] for L = `l` > 6 (below, [`lambda_rows_fixed`]),
+/// `a` and `c` sized and zero.
 fn lambda_rows_of(
     p: &GfoProblem<'_>,
     rows: &[Row],

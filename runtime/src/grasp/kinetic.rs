@@ -9,9 +9,8 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::conic::{self, Profile, Status};
-use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
-    build_rows, validate, GfoError, GfoMethod, GfoProblem, GfoSolution, Row, SolveStatus,
+    build_rows, validate, GfoError, GfoMethod, GfoProblem, GfoSolution, Pyramids, Row, SolveStatus,
 };
 use nalgebra::{DMatrix, DVector};
 

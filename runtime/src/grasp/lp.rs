@@ -425,8 +425,11 @@ impl DenseLp {
                 } else {
                     f64::INFINITY
                 };
-                let tie = (t <= theta + 1e-14) & (leave != usize::MAX)
-                    && basis[i] < basis[leave.min(N - 1)];
+                // (`leave.min(N - 1)`: every term is evaluated, also before
+                // a row is chosen.)
+                let tie = (t <= theta + 1e-14)
+                    & (leave != usize::MAX)
+                    & (basis[i] < basis[leave.min(N - 1)]);
                 let better = (t < theta - 1e-14) | tie;
                 theta = if better { t } else { theta };
                 leave = if better { i } else { leave };

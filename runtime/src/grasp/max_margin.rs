@@ -21,10 +21,9 @@
 //! when the cones admit a force.
 
 use crate::grasp::conic::{self, Profile, Status};
-use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, lambda_rows, null_row_major, particular_checked, validate, GfoError, GfoMethod,
-    GfoProblem, GfoSolution, Row, SolveStatus,
+    GfoProblem, GfoSolution, Pyramids, Row, SolveStatus,
 };
 use crate::grasp::lp::{DenseLp, LpStatus};
 use crate::grasp::min_normal::{MinNormalMethod, MinNormalSolver};

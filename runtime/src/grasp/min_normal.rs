@@ -19,10 +19,9 @@
 use crate::contact::ContactModel;
 use crate::grasp::barrier::{BarrierFailure, BarrierMinNormal};
 use crate::grasp::conic::{self, Conic, Profile, Status};
-use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
     build_rows, particular_checked, validate, ConstraintKind, GfoError, GfoMethod, GfoProblem,
-    GfoSolution, Row, SolveStatus,
+    GfoSolution, Pyramids, Row, SolveStatus,
 };
 use crate::grasp::primal_dual::{PrimalDualFailure, PrimalDualMinNormal, PrimalDualOutcome};
 use clarabel::algebra::CscMatrix;

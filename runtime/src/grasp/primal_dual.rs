@@ -20,9 +20,8 @@
 
 use crate::contact::ContactModel;
 use crate::grasp::dense_conic::{DenseConic, Numerical, Verdict};
-use crate::grasp::gfo::Pyramids;
 use crate::grasp::gfo::{
-    build_rows, lambda_bound, lambda_rows, null_row_major, particular_checked,
+    build_rows, lambda_bound, lambda_rows, null_row_major, particular_checked, Pyramids,
 };
 use crate::grasp::gfo::{GfoError, GfoProblem, Row};
 
